@@ -1,0 +1,21 @@
+//! Shared vocabulary of doorsim: the messages a real robot's logs would contain.
+//!
+//! Everything here is plain data (serde, no physics, no GPU), so that `perception`
+//! and `control` can consume the same types from the simulator or from a log.
+//!
+//! Conventions (REP-103): x forward, y left, z up; angles counter-clockwise about +z,
+//! in radians; lengths in metres; times in seconds. Transforms are named `a_from_b`:
+//! `map_from_base * point_in_base = point_in_map`.
+
+mod command;
+mod door;
+mod geometry;
+mod scan;
+
+pub use command::{Twist2, WheelSpeeds};
+pub use door::{
+    DoorEntry, DoorGeometry, DoorGeometryError, DoorKeypoints, DoorState, DoorTruth,
+    OpeningDirection, ViewSide,
+};
+pub use geometry::{Point2, Pose2, normalize_angle};
+pub use scan::{BeamLabel, LaserScan};
