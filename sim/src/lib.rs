@@ -1,1 +1,23 @@
-//! placeholder
+//! The doorsim world: a rapier2d top-view physics world of rooms, walls, door frames and
+//! hinged doors, a differential-drive robot, wheel odometry and a 2D LiDAR.
+//!
+//! The simulator knows nothing of perception or control: it takes wheel-speed commands and
+//! answers with sensor messages ([`doorsim_msgs::LaserScan`], odometry) and ground truth.
+//! All physics quantities are SI: metres, radians, seconds, kilograms, newtons.
+
+mod build;
+mod convert;
+mod lidar;
+mod odometry;
+mod robot;
+mod spec;
+mod world;
+
+pub use build::LayoutError;
+pub use lidar::Lidar;
+pub use odometry::Odometry;
+pub use spec::{
+    DoorDynamics, DoorSpec, Footprint, LidarSpec, MountSpec, ObstacleShape, ObstacleSpec,
+    OdometrySpec, RobotSpec, WallSpec, WorldSpec,
+};
+pub use world::{Contact, Sim, SimError, Surface, SurfaceKind};

@@ -398,16 +398,34 @@ mod tests {
     fn leaf_wider_than_opening_is_rejected() {
         let door = entry(OpeningDirection::Left);
         let err = door.geometry.validate(0.85);
-        assert!(matches!(err, Err(DoorGeometryError::LeafWiderThanOpening { .. })));
+        assert!(matches!(
+            err,
+            Err(DoorGeometryError::LeafWiderThanOpening { .. })
+        ));
         assert!(door.geometry.validate(door.width()).is_ok());
     }
 
     #[test]
     fn state_from_angle_thresholds() {
-        assert_eq!(DoorState::from_angle(0.3_f64.to_radians(), false), DoorState::Closed);
-        assert_eq!(DoorState::from_angle(5f64.to_radians(), false), DoorState::Unlatched);
-        assert_eq!(DoorState::from_angle(40f64.to_radians(), false), DoorState::PartlyOpen);
-        assert_eq!(DoorState::from_angle(90f64.to_radians(), false), DoorState::FullyOpen);
-        assert_eq!(DoorState::from_angle(90f64.to_radians(), true), DoorState::Closed);
+        assert_eq!(
+            DoorState::from_angle(0.3_f64.to_radians(), false),
+            DoorState::Closed
+        );
+        assert_eq!(
+            DoorState::from_angle(5f64.to_radians(), false),
+            DoorState::Unlatched
+        );
+        assert_eq!(
+            DoorState::from_angle(40f64.to_radians(), false),
+            DoorState::PartlyOpen
+        );
+        assert_eq!(
+            DoorState::from_angle(90f64.to_radians(), false),
+            DoorState::FullyOpen
+        );
+        assert_eq!(
+            DoorState::from_angle(90f64.to_radians(), true),
+            DoorState::Closed
+        );
     }
 }

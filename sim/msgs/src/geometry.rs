@@ -5,8 +5,8 @@ use std::ops::{Add, Mul, Neg, Sub};
 
 /// Wraps an angle to (-π, π], radians.
 pub fn normalize_angle(angle_rad: f64) -> f64 {
-    let wrapped = (angle_rad + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-        - std::f64::consts::PI;
+    let wrapped =
+        (angle_rad + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
     if wrapped <= -std::f64::consts::PI {
         wrapped + std::f64::consts::TAU
     } else {
@@ -174,7 +174,11 @@ impl Pose2 {
     /// The inverse transform (`b_from_a` for `self = a_from_b`).
     pub fn inverse(&self) -> Self {
         let (s, c) = self.theta.sin_cos();
-        Self::new(-(c * self.x + s * self.y), s * self.x - c * self.y, -self.theta)
+        Self::new(
+            -(c * self.x + s * self.y),
+            s * self.x - c * self.y,
+            -self.theta,
+        )
     }
 
     /// Whether all components are finite.

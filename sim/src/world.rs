@@ -1,0 +1,505 @@
+//! The live world: rapier bodies for walls, frames, door leaves, obstacles and the robot,
+//! stepped at a fixed time step.
+
+use crate::build::{self, LayoutError, MapBox, StaticShape};
+use crate::convert::{from_pose, from_vector, to_pose, to_vector};
+use crate::robot::DiffDrive;
+use crate::spec::{DoorDynamics, Footprint, RobotSpec, WorldSpec};
+use doorsim_msgs::{DoorEntry, DoorState, DoorTruth, Point2, Pose2, Twist2, WheelSpeeds};
+use rapier2d::parry::query;
+use rapier2d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// What kind of thing a collider is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SurfaceKind {
+    /// A wall piece.
+    Wall,
+    /// A door frame part (jamb, stop, casing).
+    Frame,
+    /// A door leaf.
+    DoorLeaf,
+    /// A static obstacle.
+    Obstacle,
+    /// The robot itself.
+    Robot,
+}
+
+/// A collider's identity: its kind and the index of the wall, door or obstacle it belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct Surface {
+    /// Kind of surface.
+    pub kind: SurfaceKind,
+    /// Index into the world spec's walls, doors or obstacles.
+    pub index: u32,
+}
+
+impl Surface {
+    fn to_user_data(self) -> u128 {
+        let kind = match self.kind {
+            SurfaceKind::Wall => 0u128,
+            SurfaceKind::Frame => 1,
+            SurfaceKind::DoorLeaf => 2,
+            SurfaceKind::Obstacle => 3,
+            SurfaceKind::Robot => 4,
+        };
+        (kind << 32) | u128::from(self.index)
+    }
+
+    pub(crate) fn from_user_data(data: u128) -> Self {
+        let kind = match data >> 32 {
+            0 => SurfaceKind::Wall,
+            1 => SurfaceKind::Frame,
+            2 => SurfaceKind::DoorLeaf,
+            3 => SurfaceKind::Obstacle,
+            _ => SurfaceKind::Robot,
+        };
+        Surface {
+            kind,
+            index: (data & 0xFFFF_FFFF) as u32,
+        }
+    }
+}
+
+/// A contact between the robot and something else, when it began.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Contact {
+    /// Simulation time the contact began, seconds.
+    pub time_s: f64,
+    /// Contact point on the robot, map frame, metres.
+    pub point_in_map: Point2,
+    /// What was hit.
+    pub surface: Surface,
+}
+
+/// Why a world cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A door is not in any wall.
+    #[error(transparent)]
+    Layout(#[from] LayoutError),
+    /// The robot's footprint overlaps something at its start pose.
+    #[error("robot starts inside a {kind:?} (index {index}) at ({x:.3}, {y:.3})", kind = surface.kind, index = surface.index, x = start.x, y = start.y)]
+    StartInCollision {
+        /// The start pose, map frame.
+        start: Pose2,
+        /// What it overlaps.
+        surface: Surface,
+    },
+}
+
+const ROBOT_GROUP: Group = Group::GROUP_1;
+const LEAF_GROUP: Group = Group::GROUP_2;
+const STATIC_GROUP: Group = Group::GROUP_3;
+
+struct DoorBody {
+    entry: DoorEntry,
+    leaf: RigidBodyHandle,
+    latched: bool,
+    base_angle_rad: f64,
+    closer_stiffness: f64,
+    frame_colliders: Vec<ColliderHandle>,
+}
+
+/// A running simulation of one trial's world.
+pub struct Sim {
+    physics: PhysicsWorld,
+    robot_body: RigidBodyHandle,
+    robot_collider: ColliderHandle,
+    drive: DiffDrive,
+    doors: Vec<DoorBody>,
+    dt_s: f64,
+    time_s: f64,
+    touching: Vec<ColliderHandle>,
+    contacts_this_step: Vec<Contact>,
+}
+
+impl Sim {
+    /// Builds the world with the robot at `map_from_base`, stepping by `dt_s` seconds.
+    pub fn new(
+        world: &WorldSpec,
+        robot: &RobotSpec,
+        map_from_base: Pose2,
+        dt_s: f64,
+    ) -> Result<Self, SimError> {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::ZERO;
+        physics.integration_parameters.dt = dt_s as f32;
+
+        let statics = build::static_shapes(world)?;
+        let mut frame_colliders = vec![Vec::new(); world.doors.len()];
+        for shape in &statics {
+            let collider = static_collider(shape);
+            let handle = physics.colliders.insert(collider);
+            if let StaticShape::Box(MapBox { surface, .. }) = shape
+                && surface.kind == SurfaceKind::Frame
+            {
+                frame_colliders[surface.index as usize].push(handle);
+            }
+        }
+
+        let mut doors = Vec::with_capacity(world.doors.len());
+        for ((index, door), frames) in world.doors.iter().enumerate().zip(frame_colliders) {
+            doors.push(insert_door(
+                &mut physics,
+                index,
+                &door.entry,
+                &door.dynamics,
+                door.opening_angle_rad,
+                door.latched,
+                frames,
+            ));
+        }
+
+        let body = RigidBodyBuilder::dynamic()
+            .pose(to_pose(map_from_base))
+            .can_sleep(false)
+            .ccd_enabled(true)
+            .build();
+        let robot_body = physics.bodies.insert(body);
+        let shape = match robot.footprint {
+            Footprint::Circle { radius_m } => ColliderBuilder::ball(radius_m as f32),
+            Footprint::Rectangle { length_m, width_m } => {
+                ColliderBuilder::cuboid((0.5 * length_m) as f32, (0.5 * width_m) as f32)
+            }
+        };
+        let collider = shape
+            .mass(robot.mass_kg as f32)
+            .friction(0.3)
+            .collision_groups(InteractionGroups::new(
+                ROBOT_GROUP,
+                Group::ALL,
+                InteractionTestMode::And,
+            ))
+            .user_data(
+                Surface {
+                    kind: SurfaceKind::Robot,
+                    index: 0,
+                }
+                .to_user_data(),
+            )
+            .build();
+        let robot_collider =
+            physics
+                .colliders
+                .insert_with_parent(collider, robot_body, &mut physics.bodies);
+
+        let sim = Self {
+            physics,
+            robot_body,
+            robot_collider,
+            drive: DiffDrive::new(robot.clone()),
+            doors,
+            dt_s,
+            time_s: 0.0,
+            touching: Vec::new(),
+            contacts_this_step: Vec::new(),
+        };
+        if let Some(surface) = sim.overlap_at_start() {
+            return Err(SimError::StartInCollision {
+                start: map_from_base,
+                surface,
+            });
+        }
+        Ok(sim)
+    }
+
+    fn overlap_at_start(&self) -> Option<Surface> {
+        let robot = &self.physics.colliders[self.robot_collider];
+        self.physics
+            .colliders
+            .iter()
+            .filter(|(h, _)| *h != self.robot_collider)
+            .find(|(_, c)| {
+                query::intersection_test(robot.position(), robot.shape(), c.position(), c.shape())
+                    .is_ok_and(|i| i.intersecting)
+            })
+            .map(|(_, c)| Surface::from_user_data(c.user_data))
+    }
+
+    /// Fixed physics time step, seconds.
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Simulation time, seconds since the start.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Sets the wheel-speed set point for the coming steps, m/s.
+    pub fn command_wheels(&mut self, wheels: WheelSpeeds) {
+        self.drive.command(wheels);
+    }
+
+    /// Wheel speeds the motors turn at now, m/s.
+    pub fn wheel_speeds(&self) -> WheelSpeeds {
+        self.drive.wheels()
+    }
+
+    /// The robot's body parameters.
+    pub fn robot_spec(&self) -> &RobotSpec {
+        self.drive.spec()
+    }
+
+    /// Releases a latched door so it can swing (the arm's unlatch actuation).
+    /// Returns whether door `index` exists.
+    pub fn unlatch(&mut self, index: usize) -> bool {
+        let Some(door) = self.doors.get_mut(index) else {
+            return false;
+        };
+        if door.latched {
+            door.latched = false;
+            if let Some(body) = self.physics.bodies.get_mut(door.leaf) {
+                body.set_body_type(RigidBodyType::Dynamic, true);
+            }
+        }
+        true
+    }
+
+    /// Advances the world by one time step. Returns the contacts that began during it.
+    pub fn step(&mut self) -> &[Contact] {
+        if let Some(body) = self.physics.bodies.get_mut(self.robot_body) {
+            self.drive.actuate(body, self.dt_s);
+        }
+        for door in &self.doors {
+            if door.latched || door.closer_stiffness <= 0.0 {
+                continue;
+            }
+            if let Some(leaf) = self.physics.bodies.get_mut(door.leaf) {
+                let angle = door_angle(door, leaf);
+                let torque = -door.closer_stiffness * angle * door.entry.swing_sign();
+                leaf.reset_torques(true);
+                leaf.add_torque(torque as f32, true);
+            }
+        }
+        self.physics.step();
+        self.time_s += self.dt_s;
+        self.update_contacts();
+        &self.contacts_this_step
+    }
+
+    fn update_contacts(&mut self) {
+        self.contacts_this_step.clear();
+        let robot = self.robot_collider;
+        let mut now: Vec<ColliderHandle> = self
+            .physics
+            .narrow_phase
+            .contact_pairs_with(robot)
+            .filter(|pair| pair.has_any_active_contact())
+            .map(|pair| {
+                if pair.collider1 == robot {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                }
+            })
+            .collect();
+        now.sort_unstable_by_key(|h| h.into_raw_parts());
+        let colliders = &self.physics.colliders;
+        let robot_collider = &colliders[robot];
+        for other in now.iter().filter(|h| !self.touching.contains(h)) {
+            let Some(c) = colliders.get(*other) else {
+                continue;
+            };
+            let point = query::contact(
+                robot_collider.position(),
+                robot_collider.shape(),
+                c.position(),
+                c.shape(),
+                0.02,
+            )
+            .ok()
+            .flatten()
+            .map(|k| from_vector(k.point1))
+            .unwrap_or_else(|| from_vector(robot_collider.translation()));
+            self.contacts_this_step.push(Contact {
+                time_s: self.time_s,
+                point_in_map: point,
+                surface: Surface::from_user_data(c.user_data),
+            });
+        }
+        self.touching = now;
+    }
+
+    /// The robot's true pose, `map_from_base`.
+    pub fn robot_pose(&self) -> Pose2 {
+        self.physics
+            .bodies
+            .get(self.robot_body)
+            .map(|b| from_pose(b.position()))
+            .unwrap_or_default()
+    }
+
+    /// The robot's true body twist in the base frame.
+    pub fn robot_twist(&self) -> Twist2 {
+        let Some(body) = self.physics.bodies.get(self.robot_body) else {
+            return Twist2::default();
+        };
+        let heading = f64::from(body.rotation().angle());
+        let v = from_vector(body.linvel());
+        Twist2 {
+            v_mps: v.dot(Point2::from_angle(heading)),
+            omega_radps: f64::from(body.angvel()),
+        }
+    }
+
+    /// Number of doors.
+    pub fn door_count(&self) -> usize {
+        self.doors.len()
+    }
+
+    /// Ground truth of door `index`.
+    pub fn door_truth(&self, index: usize) -> Option<DoorTruth> {
+        let door = self.doors.get(index)?;
+        let leaf = self.physics.bodies.get(door.leaf)?;
+        let angle = door_angle(door, leaf);
+        Some(DoorTruth {
+            id: door.entry.id.clone(),
+            opening_angle_rad: angle,
+            latched: door.latched,
+            state: DoorState::from_angle(angle, door.latched),
+            keypoints_in_map: door.entry.keypoints_in_map(angle),
+        })
+    }
+
+    /// Smallest distance between the robot's footprint and door `index`'s frame, metres.
+    pub fn clearance_to_frame(&self, index: usize) -> Option<f64> {
+        let door = self.doors.get(index)?;
+        let robot = &self.physics.colliders[self.robot_collider];
+        door.frame_colliders
+            .iter()
+            .filter_map(|h| self.physics.colliders.get(*h))
+            .filter_map(|c| {
+                query::distance(robot.position(), robot.shape(), c.position(), c.shape()).ok()
+            })
+            .map(|d| f64::from(d.distance))
+            .reduce(f64::min)
+    }
+
+    /// Every collider but the robot's, with its identity (for sensors).
+    pub(crate) fn sensed_colliders(&self) -> impl Iterator<Item = (&Collider, Surface)> {
+        let robot = self.robot_collider;
+        self.physics
+            .colliders
+            .iter()
+            .filter(move |(h, _)| *h != robot)
+            .map(|(_, c)| (c, Surface::from_user_data(c.user_data)))
+    }
+}
+
+/// Opening angle of a leaf, radians, ≥ 0 towards the inside.
+fn door_angle(door: &DoorBody, leaf: &RigidBody) -> f64 {
+    let relative =
+        doorsim_msgs::normalize_angle(f64::from(leaf.rotation().angle()) - door.base_angle_rad);
+    relative * door.entry.swing_sign()
+}
+
+fn static_collider(shape: &StaticShape) -> Collider {
+    let groups = InteractionGroups::new(STATIC_GROUP, ROBOT_GROUP, InteractionTestMode::And);
+    match shape {
+        StaticShape::Box(b) => {
+            ColliderBuilder::cuboid(b.half_extents[0] as f32, b.half_extents[1] as f32)
+                .position(to_pose(Pose2::from_parts(b.center, b.angle_rad)))
+                .collision_groups(groups)
+                .user_data(b.surface.to_user_data())
+                .build()
+        }
+        StaticShape::Cylinder {
+            center,
+            radius_m,
+            surface,
+        } => ColliderBuilder::ball(*radius_m as f32)
+            .translation(to_vector(*center))
+            .collision_groups(groups)
+            .user_data(surface.to_user_data())
+            .build(),
+    }
+}
+
+fn insert_door(
+    physics: &mut PhysicsWorld,
+    index: usize,
+    entry: &DoorEntry,
+    dynamics: &DoorDynamics,
+    opening_angle_rad: f64,
+    latched: bool,
+    frame_colliders: Vec<ColliderHandle>,
+) -> DoorBody {
+    let g = &entry.geometry;
+    let s = entry.swing_sign();
+    let base_angle_rad = entry.axis().angle();
+    let ground = physics.bodies.insert(
+        RigidBodyBuilder::fixed()
+            .pose(to_pose(Pose2::from_parts(entry.hinge, base_angle_rad)))
+            .build(),
+    );
+    let inertia_about_hinge = dynamics.leaf_mass_kg * g.leaf_reach().powi(2) / 3.0;
+    let leaf_builder = if latched {
+        RigidBodyBuilder::fixed()
+    } else {
+        RigidBodyBuilder::dynamic()
+    };
+    let leaf = physics.bodies.insert(
+        leaf_builder
+            .pose(to_pose(Pose2::from_parts(
+                entry.hinge,
+                base_angle_rad + s * opening_angle_rad,
+            )))
+            .angular_damping(
+                (dynamics.hinge_damping_nms_per_rad / inertia_about_hinge.max(1e-6)) as f32,
+            )
+            .can_sleep(false)
+            .build(),
+    );
+    let collider = ColliderBuilder::cuboid(
+        (0.5 * g.width_inside) as f32,
+        (0.5 * g.leaf_thickness) as f32,
+    )
+    .translation(Vector::new(
+        (g.hinge_offset + 0.5 * g.width_inside) as f32,
+        (-s * 0.5 * g.leaf_thickness) as f32,
+    ))
+    .mass(dynamics.leaf_mass_kg as f32)
+    .friction(0.2)
+    .collision_groups(InteractionGroups::new(
+        LEAF_GROUP,
+        ROBOT_GROUP,
+        InteractionTestMode::And,
+    ))
+    .user_data(
+        Surface {
+            kind: SurfaceKind::DoorLeaf,
+            index: index as u32,
+        }
+        .to_user_data(),
+    )
+    .build();
+    physics
+        .colliders
+        .insert_with_parent(collider, leaf, &mut physics.bodies);
+    let max = dynamics.max_opening_deg.to_radians() as f32;
+    let limits = if s > 0.0 { [0.0, max] } else { [-max, 0.0] };
+    let mut joint = RevoluteJointBuilder::new()
+        .local_anchor1(Vector::ZERO)
+        .local_anchor2(Vector::ZERO)
+        .limits(limits);
+    if dynamics.hinge_friction_nm > 0.0 {
+        joint = joint
+            .motor_model(MotorModel::ForceBased)
+            .motor_velocity(0.0, (dynamics.hinge_friction_nm / 0.01) as f32)
+            .motor_max_force(dynamics.hinge_friction_nm as f32);
+    }
+    physics
+        .impulse_joints
+        .insert(ground, leaf, joint.build(), true);
+    DoorBody {
+        entry: entry.clone(),
+        leaf,
+        latched,
+        base_angle_rad,
+        closer_stiffness: dynamics.closer_stiffness_nm_per_rad,
+        frame_colliders,
+    }
+}
