@@ -1,1 +1,13 @@
-//! placeholder
+//! Controllers for a differential-drive robot passing through doors.
+//!
+//! Nothing here knows about the simulator: controllers take estimates (poses in named
+//! frames, metres and radians) and return [`doorsim_msgs::Twist2`] or
+//! [`doorsim_msgs::WheelSpeeds`] commands, so the same code runs on a real base.
+
+mod go_to_pose;
+mod kinematics;
+mod traverse;
+
+pub use go_to_pose::{GoToPose, GoToPoseGains};
+pub use kinematics::{DiffDriveKinematics, WheelRateLimiter};
+pub use traverse::{DoorTraversal, TraversalGains, TraversalInput, TraversalState};

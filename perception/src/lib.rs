@@ -1,1 +1,13 @@
-//! placeholder
+//! Door estimators: from sensor messages and the door-database prior to the door's pose
+//! and state relative to the robot.
+//!
+//! No physics or GPU dependency: estimators take [`doorsim_msgs`] types only, so they run
+//! unchanged on logs recorded on a real robot.
+
+mod estimator;
+mod map_prior;
+mod oracle;
+
+pub use estimator::{DoorEstimate, DoorEstimator, EstimatorInput, GroundTruth, NotFound};
+pub use map_prior::MapPriorEstimator;
+pub use oracle::OracleEstimator;

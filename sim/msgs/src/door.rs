@@ -342,6 +342,22 @@ impl DoorEntry {
         (self.hinge + self.lock).scale(0.5)
     }
 
+    /// The clear passage through the opening along the baseline, `[lo, hi]` in canonical
+    /// x, metres, for a leaf opened by `opening_angle_rad`: bounded by the jambs, the
+    /// outside stops and the opened leaf's footprint along the baseline.
+    pub fn clear_passage_x(&self, opening_angle_rad: f64) -> [f64; 2] {
+        let g = &self.geometry;
+        let w = self.width();
+        let stop = g.hinge_offset + 0.5 * (g.width_inside - g.width_outside);
+        let (sin, cos) = opening_angle_rad.sin_cos();
+        let leaf_x = [g.hinge_offset, g.leaf_reach()]
+            .into_iter()
+            .flat_map(|u| [u * cos, u * cos + g.leaf_thickness * sin])
+            .fold(0.0_f64, f64::max);
+        let lock_stop = w - (stop + g.width_outside);
+        [stop.max(leaf_x).min(w), (w - lock_stop.max(0.0)).max(0.0)]
+    }
+
     /// From which side a map point sees the door.
     pub fn side_of(&self, p_in_map: Point2) -> ViewSide {
         if self.from_map(p_in_map).y >= 0.0 {
@@ -403,6 +419,16 @@ mod tests {
             Err(DoorGeometryError::LeafWiderThanOpening { .. })
         ));
         assert!(door.geometry.validate(door.width()).is_ok());
+    }
+
+    #[test]
+    fn fully_open_leaf_leaves_the_opening_but_its_thickness() {
+        let door = entry(OpeningDirection::Left);
+        let [lo, hi] = door.clear_passage_x(std::f64::consts::FRAC_PI_2);
+        assert!((lo - 0.04).abs() < 1e-9, "lo {lo}");
+        assert!((hi - 0.87).abs() < 1e-9, "hi {hi}");
+        let [lo_half, _] = door.clear_passage_x(std::f64::consts::FRAC_PI_4);
+        assert!(lo_half > 0.6);
     }
 
     #[test]
