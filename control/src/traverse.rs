@@ -18,13 +18,16 @@ pub struct TraversalInput {
     pub passage_x_m: [f64; 2],
     /// The goal position in the door frame, metres.
     pub goal_in_door: Point2,
+    /// How far before the door plane the robot must be on the centre line, metres
+    /// (longer when an open leaf reaches into the start side); at least the gains' pass distance.
+    pub approach_distance_m: f64,
 }
 
 /// Phase of the traversal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TraversalState {
-    /// Converging onto the centre line before the door.
+    /// Going to the pre-door pose on the centre line, facing the door.
     Approach,
     /// In the doorway, on the centre line, slowly.
     Pass,
@@ -41,12 +44,12 @@ pub struct TraversalGains {
     pub approach_speed_mps: f64,
     /// Speed in the doorway, m/s.
     pub pass_speed_mps: f64,
-    /// Distance from the door plane where the pass begins, metres.
+    /// Shortest distance from the door plane where the pass begins, metres.
     pub pass_distance_m: f64,
     /// Distance beyond the door plane where the pass ends, metres.
     pub exit_distance_m: f64,
-    /// Pure-pursuit look-ahead on the centre line while approaching, metres.
-    pub approach_lookahead_m: f64,
+    /// Distance from the pre-door pose at which the pass begins, metres.
+    pub pre_door_tolerance_m: f64,
     /// Look-ahead in the doorway, metres.
     pub pass_lookahead_m: f64,
     /// Proportional gain from heading error to yaw rate, 1/s.
@@ -64,9 +67,9 @@ impl Default for TraversalGains {
         Self {
             approach_speed_mps: 0.5,
             pass_speed_mps: 0.35,
-            pass_distance_m: 0.8,
+            pass_distance_m: 0.9,
             exit_distance_m: 0.6,
-            approach_lookahead_m: 0.7,
+            pre_door_tolerance_m: 0.08,
             pass_lookahead_m: 0.5,
             k_heading: 2.5,
             max_yaw_rate_radps: 1.2,
@@ -109,8 +112,22 @@ impl DoorTraversal {
             .get_or_insert(if pose.y >= 0.0 { 1.0 } else { -1.0 });
         // Signed distance still to go to the door plane (negative once past it).
         let before_plane = side * pose.y;
+        let center_x = 0.5 * (input.passage_x_m[0] + input.passage_x_m[1]);
+        let approach_distance = input.approach_distance_m.max(g.pass_distance_m);
+        let toward_door = if side > 0.0 {
+            -std::f64::consts::FRAC_PI_2
+        } else {
+            std::f64::consts::FRAC_PI_2
+        };
+        let pre_door = Pose2::new(center_x, side * approach_distance, toward_door);
+        let at_pre_door =
+            pose.translation().distance(pre_door.translation()) < g.pre_door_tolerance_m;
         self.state = match self.state {
-            TraversalState::Approach if before_plane < g.pass_distance_m => TraversalState::Pass,
+            TraversalState::Approach
+                if at_pre_door || before_plane < approach_distance - g.pre_door_tolerance_m =>
+            {
+                TraversalState::Pass
+            }
             TraversalState::Pass if -before_plane > g.exit_distance_m => TraversalState::ToGoal,
             TraversalState::ToGoal
                 if pose.translation().distance(input.goal_in_door) < g.goal_tolerance_m =>
@@ -119,24 +136,22 @@ impl DoorTraversal {
             }
             other => other,
         };
-        let center_x = 0.5 * (input.passage_x_m[0] + input.passage_x_m[1]);
         match self.state {
-            TraversalState::Approach => self.follow_line(
-                pose,
-                center_x,
-                side,
-                g.approach_lookahead_m,
-                g.approach_speed_mps,
-            ),
+            TraversalState::Approach => {
+                let goto = GoToPose {
+                    gains: GoToPoseGains {
+                        max_speed_mps: g.approach_speed_mps,
+                        max_yaw_rate_radps: g.max_yaw_rate_radps,
+                        position_tolerance_m: 0.0,
+                        ..GoToPoseGains::default()
+                    },
+                };
+                goto.command(pose, pre_door)
+            }
             TraversalState::Pass => {
                 self.follow_line(pose, center_x, side, g.pass_lookahead_m, g.pass_speed_mps)
             }
             TraversalState::ToGoal => {
-                let heading_away = if side > 0.0 {
-                    -std::f64::consts::FRAC_PI_2
-                } else {
-                    std::f64::consts::FRAC_PI_2
-                };
                 let goto = GoToPose {
                     gains: GoToPoseGains {
                         max_speed_mps: g.approach_speed_mps,
@@ -146,7 +161,7 @@ impl DoorTraversal {
                         ..GoToPoseGains::default()
                     },
                 };
-                goto.command(pose, Pose2::from_parts(input.goal_in_door, heading_away))
+                goto.command(pose, Pose2::from_parts(input.goal_in_door, toward_door))
             }
             TraversalState::Done => Twist2::default(),
         }
@@ -190,6 +205,7 @@ mod tests {
             door_from_base: pose,
             passage_x_m: [0.04, 0.9],
             goal_in_door: Point2::new(0.47, 1.5),
+            approach_distance_m: 1.2,
         };
         let dt = 0.02;
         let mut crossing_x = None;

@@ -1,1 +1,17 @@
-//! placeholder
+//! Scenario files and suites, the trial runner that wires `sim`, `perception` and
+//! `control` together, scoring, reports, and the `doorsim` command line.
+
+pub mod batch;
+pub mod bench;
+pub mod cli;
+pub mod dist;
+pub mod error;
+pub mod presets;
+pub mod report;
+pub mod runner;
+pub mod scenario;
+pub mod schema;
+pub mod snapshot;
+pub mod suite;
+
+pub use error::InputError;

@@ -1,0 +1,106 @@
+//! `doorsim bench`: the speed targets, measured (never asserted in tests).
+
+use crate::presets::Presets;
+use crate::runner::run_trial;
+use crate::scenario::{Pipeline, Scenario};
+use doorsim_msgs::WheelSpeeds;
+use doorsim_sim::{Lidar, Sim};
+use rand::SeedableRng;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Measured figures and their targets.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    /// Scenario used.
+    pub scenario: String,
+    /// Beams per scan.
+    pub beams: usize,
+    /// Mean LiDAR cost per scan, microseconds (target ≤ 30).
+    pub lidar_us_per_scan: f64,
+    /// Rays per second.
+    pub lidar_rays_per_s: f64,
+    /// Mean physics step cost, microseconds (target ≤ 10).
+    pub physics_us_per_step: f64,
+    /// Whole-trial real-time factor on one core (target ≥ 500, aim 1000).
+    pub trial_realtime_factor: f64,
+    /// Trials timed.
+    pub trials_timed: u64,
+}
+
+/// Runs the benchmarks on `scenario` (a LiDAR-only one-door room).
+pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
+    let setup = scenario.sample(0);
+    let build = || Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s);
+    let Ok(mut sim) = build() else {
+        return BenchReport {
+            scenario: scenario.name.clone(),
+            beams: 0,
+            lidar_us_per_scan: f64::NAN,
+            lidar_rays_per_s: f64::NAN,
+            physics_us_per_step: f64::NAN,
+            trial_realtime_factor: f64::NAN,
+            trials_timed: 0,
+        };
+    };
+    let mut lidar = Lidar::new(scenario.lidar.clone(), scenario.lidar_mount);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut checksum = 0.0f64;
+    let started = Instant::now();
+    for _ in 0..iterations {
+        let scan = lidar.scan(&sim, &mut rng);
+        checksum += f64::from(scan.ranges[scan.ranges.len() / 2]);
+    }
+    let lidar_s = started.elapsed().as_secs_f64() / f64::from(iterations);
+    let beams = scenario.lidar.beam_count();
+
+    sim.command_wheels(WheelSpeeds {
+        left_mps: 0.2,
+        right_mps: 0.25,
+    });
+    let started = Instant::now();
+    for _ in 0..iterations {
+        sim.step();
+    }
+    let physics_s = started.elapsed().as_secs_f64() / f64::from(iterations);
+    checksum += sim.robot_pose().x;
+
+    let trials = 20u64;
+    let started = Instant::now();
+    let sim_time: f64 = (0..trials)
+        .map(|t| run_trial(scenario, Pipeline::Oracle, t).time_s)
+        .sum();
+    let wall = started.elapsed().as_secs_f64();
+    std::hint::black_box(checksum);
+    BenchReport {
+        scenario: scenario.name.clone(),
+        beams,
+        lidar_us_per_scan: lidar_s * 1e6,
+        lidar_rays_per_s: beams as f64 / lidar_s,
+        physics_us_per_step: physics_s * 1e6,
+        trial_realtime_factor: sim_time / wall,
+        trials_timed: trials,
+    }
+}
+
+/// The default bench scenario: the smoke suite's wide open door.
+pub fn default_scenario(presets: &Presets) -> Result<Scenario, crate::error::InputError> {
+    crate::suite::load_inputs(&["smoke".to_string()], presets)?
+        .into_iter()
+        .find(|s| s.name == "wide_door_open")
+        .ok_or_else(|| crate::error::InputError::new("builtin:smoke", "wide_door_open is missing"))
+}
+
+/// Human-readable lines.
+pub fn describe(r: &BenchReport) -> String {
+    format!(
+        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n",
+        r.scenario,
+        r.lidar_us_per_scan,
+        r.beams,
+        r.lidar_rays_per_s / 1e6,
+        r.physics_us_per_step,
+        r.trial_realtime_factor,
+        r.trials_timed
+    )
+}

@@ -1,0 +1,271 @@
+//! The `doorsim` command line: raw arguments parsed by clap, then validated into one
+//! configuration per command in one place, then run.
+
+use crate::batch::{RunConfig, apply_overrides, report, run_batch};
+use crate::error::InputError;
+use crate::presets::Presets;
+use crate::scenario::{MAX_TRIALS, Pipeline};
+use crate::suite::{builtin_suites, load_inputs};
+use clap::{Parser, Subcommand};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// doorsim: how often does a robot get through a door, and why does it fail?
+#[derive(Debug, Parser)]
+#[command(name = "doorsim", version, about)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run scenarios (files, folders, suite files or built-in suites; default: the smoke suite).
+    Run {
+        /// Scenario files, folders, suite files or built-in suite names.
+        inputs: Vec<String>,
+        /// Trials per scenario, replacing each file's count.
+        #[arg(long)]
+        trials: Option<u64>,
+        /// Seed, replacing each file's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long, short = 'j')]
+        jobs: Option<usize>,
+        /// Output folder for results.jsonl and summary.json.
+        #[arg(long, default_value = "doorsim-out")]
+        out: PathBuf,
+        /// Run only this pipeline: oracle or dead-reckoning.
+        #[arg(long)]
+        pipeline: Option<String>,
+    },
+    /// Check scenario files without running them.
+    Validate {
+        /// Files, folders or suite files.
+        #[arg(required = true)]
+        files: Vec<String>,
+    },
+    /// List built-in suites and presets.
+    List,
+    /// Write one labelled scan (scan.json) and the ground truth (truth.json) of a trial.
+    Snapshot {
+        /// One scenario file (or a built-in suite with --scenario).
+        scenario: String,
+        /// Pick this scenario by name when the input holds several.
+        #[arg(long = "scenario")]
+        name: Option<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Trial index.
+        #[arg(long, default_value_t = 0)]
+        trial: u64,
+        /// Simulated time to stop at, seconds.
+        #[arg(long, default_value_t = 0.0)]
+        time: f64,
+        /// Pipeline driving the robot until then.
+        #[arg(long, default_value = "oracle")]
+        pipeline: String,
+    },
+    /// Measure LiDAR, physics and whole-trial speed.
+    Bench {
+        /// Also write the figures as JSON here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Iterations of the LiDAR and physics loops.
+        #[arg(long, default_value_t = 20_000)]
+        iterations: u32,
+    },
+}
+
+/// An error of a command: bad input (exit 2) or anything else (exit 1).
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad input or usage.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// Anything else.
+    #[error(transparent)]
+    Other(#[from] anyhow::Error),
+}
+
+impl CliError {
+    /// Process exit status.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Other(_) => 1,
+        }
+    }
+}
+
+fn parse_pipeline(flag: &str, name: &str) -> Result<Pipeline, InputError> {
+    Pipeline::parse(name).map_err(|m| InputError::new(flag, m))
+}
+
+fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value).map_err(anyhow::Error::from)?;
+    std::fs::write(path, text + "\n").map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(())
+}
+
+/// Runs a parsed command line, printing to stdout.
+pub fn execute(cli: Cli) -> Result<(), CliError> {
+    let presets = Presets::builtin()?;
+    match cli.command {
+        Command::Run {
+            inputs,
+            trials,
+            seed,
+            jobs,
+            out,
+            pipeline,
+        } => {
+            if let Some(t) = trials
+                && (t == 0 || t > MAX_TRIALS)
+            {
+                return Err(InputError::new(
+                    "--trials",
+                    format!("must be between 1 and {MAX_TRIALS}, got {t}"),
+                )
+                .into());
+            }
+            let jobs = match jobs {
+                Some(0) => return Err(InputError::new("--jobs", "must be at least 1").into()),
+                Some(j) if j > 1024 => {
+                    return Err(
+                        InputError::new("--jobs", format!("{j} threads is more than 1024")).into(),
+                    );
+                }
+                Some(j) => j,
+                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            };
+            let config = RunConfig {
+                jobs,
+                out_dir: out,
+                trials,
+                seed,
+                pipeline: pipeline
+                    .as_deref()
+                    .map(|p| parse_pipeline("--pipeline", p))
+                    .transpose()?,
+                progress: std::io::stderr().is_terminal(),
+            };
+            let mut scenarios = load_inputs(&inputs, &presets)?;
+            apply_overrides(&mut scenarios, &config);
+            let summary = run_batch(&scenarios, &config).map_err(anyhow::Error::from)?;
+            print!("{}", report(&summary, &config.out_dir));
+            Ok(())
+        }
+        Command::Validate { files } => {
+            let scenarios = load_inputs(&files, &presets)?;
+            for s in &scenarios {
+                println!(
+                    "ok  {}  ({}; {} trials × {} pipelines)",
+                    s.name,
+                    s.origin,
+                    s.trials,
+                    s.pipelines.len()
+                );
+            }
+            Ok(())
+        }
+        Command::List => {
+            println!("built-in suites:");
+            for (name, n) in builtin_suites() {
+                println!("  {name:<16} {n} scenarios");
+            }
+            println!("pipelines:");
+            for p in Pipeline::ALL {
+                println!("  {}", p.name());
+            }
+            println!("robots:");
+            for (name, r) in &presets.robots {
+                println!("  {name:<16} {}", r.description);
+            }
+            println!("lidars:");
+            for (name, l) in &presets.lidars {
+                println!("  {name:<16} {}", l.description);
+            }
+            println!("doors:");
+            for (name, d) in &presets.doors {
+                println!("  {name:<16} {}", d.description);
+            }
+            Ok(())
+        }
+        Command::Snapshot {
+            scenario,
+            name,
+            out,
+            trial,
+            time,
+            pipeline,
+        } => {
+            let pipeline = parse_pipeline("--pipeline", &pipeline)?;
+            if !(time.is_finite() && time >= 0.0) {
+                return Err(InputError::new(
+                    "--time",
+                    format!("must be a finite time ≥ 0 s, got {time}"),
+                )
+                .into());
+            }
+            let scenarios = load_inputs(std::slice::from_ref(&scenario), &presets)?;
+            let chosen = match &name {
+                Some(n) => scenarios.iter().find(|s| &s.name == n).ok_or_else(|| {
+                    InputError::new(
+                        "--scenario",
+                        format!("no scenario named '{n}' in {scenario}"),
+                    )
+                })?,
+                None if scenarios.len() == 1 => &scenarios[0],
+                None => {
+                    return Err(InputError::new(
+                        scenario.clone(),
+                        format!(
+                            "holds {} scenarios; pick one with --scenario NAME",
+                            scenarios.len()
+                        ),
+                    )
+                    .into());
+                }
+            };
+            if trial >= chosen.trials {
+                return Err(InputError::new(
+                    "--trial",
+                    format!("scenario has trials 0..{}", chosen.trials),
+                )
+                .into());
+            }
+            let (scan, truth) = crate::snapshot::take(chosen, pipeline, trial, time)
+                .map_err(|e| anyhow::anyhow!(e))?;
+            std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+            write_json(&out.join("scan.json"), &scan)?;
+            write_json(&out.join("truth.json"), &truth)?;
+            println!(
+                "snapshot of {} trial {} at t = {:.2} s: {} beams → {}/scan.json, {}/truth.json",
+                chosen.name,
+                trial,
+                truth.time_s,
+                scan.ranges.len(),
+                out.display(),
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Bench { out, iterations } => {
+            if iterations == 0 {
+                return Err(InputError::new("--iterations", "must be at least 1").into());
+            }
+            let scenario = crate::bench::default_scenario(&presets)?;
+            let report = crate::bench::run(&scenario, iterations);
+            print!("{}", crate::bench::describe(&report));
+            if let Some(path) = out {
+                write_json(&path, &report)?;
+            }
+            Ok(())
+        }
+    }
+}

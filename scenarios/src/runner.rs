@@ -1,0 +1,428 @@
+//! One trial: the sim ↔ perception ↔ control loop at fixed rates, scored.
+//!
+//! Per physics step (`dt_s`): the LiDAR scans when its period is due, the estimator and
+//! controller run when the control period is due and set the wheel commands, physics
+//! steps, odometry integrates, and the scorer checks contacts, progress and success.
+
+use crate::scenario::{Pipeline, Scenario, Stream};
+use doorsim_control::{
+    DiffDriveKinematics, DoorTraversal, TraversalGains, TraversalInput, TraversalState,
+    WheelRateLimiter,
+};
+use doorsim_msgs::{LaserScan, Point2, Pose2};
+use doorsim_perception::{
+    DoorEstimator, EstimatorInput, GroundTruth, MapPriorEstimator, OracleEstimator,
+};
+use doorsim_sim::{Contact, Lidar, Odometry, Sim, SimError, SurfaceKind};
+use serde::{Deserialize, Serialize};
+
+/// Seed 001 §4's safety distance to the frame, metres.
+pub const SAFETY_DISTANCE_M: f64 = 0.06;
+/// Seed 001 §4's centring tolerance at the door plane, metres.
+pub const CENTERING_TOLERANCE_M: f64 = 0.05;
+/// Clearance is measured while the robot centre is this close to the door plane, metres.
+const PASSAGE_HALF_LENGTH_M: f64 = 1.0;
+/// A robot that moves less than this in the stuck window is stuck, metres.
+const STUCK_DISTANCE_M: f64 = 0.02;
+
+/// How a trial ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Through the door and in the goal region without collision.
+    Success,
+    /// Anything else; see the reason.
+    Failure,
+}
+
+/// The collision that ended a trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CollisionReport {
+    /// When, seconds.
+    pub time_s: f64,
+    /// Where on the robot, map frame, metres.
+    pub point_in_map: Point2,
+    /// What was hit: wall, frame, door_leaf, obstacle.
+    pub surface: SurfaceKind,
+    /// Index of that wall, door or obstacle in the scenario.
+    pub index: u32,
+}
+
+/// One trial's result: a line of `results.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// Pipeline name.
+    pub pipeline: Pipeline,
+    /// Trial index within the scenario.
+    pub trial: u64,
+    /// Trial seed (derived from the scenario seed and the trial index).
+    pub seed: u64,
+    /// Outcome.
+    pub outcome: Outcome,
+    /// Failure reason: `collision:<what>`, `timeout`, `stuck`, `goal_missed`, `start_in_collision`.
+    pub reason: Option<String>,
+    /// Simulated time at the end, seconds.
+    pub time_s: f64,
+    /// Length of the true path, metres.
+    pub path_length_m: f64,
+    /// Smallest footprint-to-frame distance while passing, metres.
+    pub min_clearance_m: Option<f64>,
+    /// |x − x_centre| of the robot centre where it crossed the door plane, metres.
+    pub lateral_deviation_m: Option<f64>,
+    /// Contacts that began during the trial (allowed leaf pushes included).
+    pub contacts: u32,
+    /// The ending collision, if any.
+    pub collision: Option<CollisionReport>,
+    /// True start pose, map.
+    pub start: Pose2,
+    /// Believed start pose, map.
+    pub believed_start: Pose2,
+    /// Initial opening angle of the task door, degrees.
+    pub door_angle_deg: f64,
+    /// Final controller state.
+    pub controller_state: TraversalState,
+    /// Wall-clock time of the trial, seconds (the only non-deterministic field).
+    pub wall_time_s: f64,
+}
+
+fn estimator_for(pipeline: Pipeline) -> Box<dyn DoorEstimator> {
+    match pipeline {
+        Pipeline::Oracle => Box::new(OracleEstimator),
+        Pipeline::DeadReckoning => Box::new(MapPriorEstimator::default()),
+    }
+}
+
+/// A trial in progress, exposed so `snapshot` can stop it at a time.
+pub struct Trial<'a> {
+    scenario: &'a Scenario,
+    pipeline: Pipeline,
+    trial: u64,
+    /// The simulation.
+    pub sim: Sim,
+    /// The LiDAR.
+    pub lidar: Lidar,
+    /// The latest scan.
+    pub last_scan: Option<LaserScan>,
+    odometry: Odometry,
+    map_from_odom: Pose2,
+    estimator: Box<dyn DoorEstimator>,
+    controller: DoorTraversal,
+    kinematics: DiffDriveKinematics,
+    limiter: WheelRateLimiter,
+    lidar_rng: rand_chacha::ChaCha8Rng,
+    odometry_rng: rand_chacha::ChaCha8Rng,
+    next_scan_s: f64,
+    next_control_s: f64,
+    goal_in_door: Point2,
+    goal_side: f64,
+    start: Pose2,
+    believed_start: Pose2,
+    door_angle_deg: f64,
+    path_length_m: f64,
+    min_clearance_m: Option<f64>,
+    lateral_deviation_m: Option<f64>,
+    contacts: u32,
+    stuck_anchor: (f64, Point2),
+    ended: Option<(Outcome, Option<String>, Option<CollisionReport>)>,
+}
+
+impl<'a> Trial<'a> {
+    /// Sets up trial `trial` of `scenario` under `pipeline`. Fails only when the sampled
+    /// start overlaps the world.
+    pub fn new(
+        scenario: &'a Scenario,
+        pipeline: Pipeline,
+        trial: u64,
+    ) -> Result<Self, (SimError, Pose2, Pose2)> {
+        let setup = scenario.sample(trial);
+        let sim = Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s)
+            .map_err(|e| (e, setup.start, setup.believed_start))?;
+        let door = &scenario.doors[scenario.task.door_index].entry;
+        let door_from_map = door.map_from_door().inverse();
+        let goal_in_door = door_from_map.transform_point(scenario.task.goal);
+        let door_angle_deg = setup.world.doors[scenario.task.door_index]
+            .opening_angle_rad
+            .to_degrees();
+        Ok(Self {
+            scenario,
+            pipeline,
+            trial,
+            lidar: Lidar::new(scenario.lidar.clone(), scenario.lidar_mount),
+            last_scan: None,
+            odometry: Odometry::new(setup.odometry.clone(), scenario.robot.track_m),
+            map_from_odom: setup.believed_start,
+            estimator: estimator_for(pipeline),
+            controller: DoorTraversal::new(TraversalGains::default()),
+            kinematics: DiffDriveKinematics {
+                track_m: scenario.robot.track_m,
+                max_wheel_speed_mps: scenario.robot.max_wheel_speed_mps,
+                max_wheel_accel_mps2: scenario.robot.max_wheel_accel_mps2,
+            },
+            limiter: WheelRateLimiter::default(),
+            lidar_rng: scenario.rng(trial, Stream::Lidar),
+            odometry_rng: scenario.rng(trial, Stream::Odometry),
+            next_scan_s: 0.0,
+            next_control_s: 0.0,
+            goal_side: goal_in_door.y.signum(),
+            goal_in_door,
+            start: setup.start,
+            believed_start: setup.believed_start,
+            door_angle_deg,
+            path_length_m: 0.0,
+            min_clearance_m: None,
+            lateral_deviation_m: None,
+            contacts: 0,
+            stuck_anchor: (0.0, setup.start.translation()),
+            ended: None,
+            sim,
+        })
+    }
+
+    /// Where the robot believes it is, `map_from_base`.
+    pub fn believed_map_from_base(&self) -> Pose2 {
+        self.map_from_odom * self.odometry.odom_from_base()
+    }
+
+    /// Whether the trial has ended.
+    pub fn is_over(&self) -> bool {
+        self.ended.is_some()
+    }
+
+    /// Advances one physics step: sense, estimate, control, step, score.
+    pub fn step(&mut self) {
+        if self.ended.is_some() {
+            return;
+        }
+        let now = self.sim.time_s();
+        if now + 1e-9 >= self.next_scan_s {
+            self.last_scan = Some(self.lidar.scan(&self.sim, &mut self.lidar_rng));
+            self.next_scan_s += self.lidar.period_s();
+        }
+        if now + 1e-9 >= self.next_control_s {
+            self.control(now);
+            self.next_control_s += self.scenario.control_period_s;
+        }
+        let before = self.sim.robot_pose();
+        let contacts: Vec<Contact> = self.sim.step().to_vec();
+        let after = self.sim.robot_pose();
+        self.odometry.integrate(
+            self.sim.robot_twist(),
+            self.sim.dt_s(),
+            &mut self.odometry_rng,
+        );
+        self.score(before, after, &contacts);
+    }
+
+    fn control(&mut self, now: f64) {
+        let task = &self.scenario.task;
+        let door = &self.scenario.doors[task.door_index].entry;
+        let truth = self
+            .sim
+            .door_truth(task.door_index)
+            .map(|door| GroundTruth {
+                map_from_base: self.sim.robot_pose(),
+                door,
+            });
+        let input = EstimatorInput {
+            stamp_s: now,
+            door,
+            believed_map_from_base: self.believed_map_from_base(),
+            scan: self.last_scan.as_ref(),
+            base_from_laser: self.lidar.base_from_laser(),
+            truth: truth.as_ref(),
+        };
+        let twist = match self.estimator.estimate(&input) {
+            Ok(estimate) => self.controller.command(&TraversalInput {
+                door_from_base: estimate.door_from_base,
+                // A leaf the robot may push ends up about fully open: aim for that passage.
+                passage_x_m: door.clear_passage_x(if task.allow_leaf_contact {
+                    estimate.opening_angle_rad.max(std::f64::consts::FRAC_PI_2)
+                } else {
+                    estimate.opening_angle_rad
+                }),
+                goal_in_door: self.goal_in_door,
+                approach_distance_m: self.approach_distance_m(
+                    door,
+                    estimate.opening_angle_rad,
+                    estimate.door_from_base,
+                ),
+            }),
+            Err(_) => doorsim_msgs::Twist2::default(),
+        };
+        let wanted = self.kinematics.saturated_wheels(twist);
+        let wheels = self
+            .limiter
+            .limit(wanted, &self.kinematics, self.scenario.control_period_s);
+        self.sim.command_wheels(wheels);
+    }
+
+    /// Distance before the door plane at which the robot must be on the centre line: an
+    /// open leaf on the start side must be passed first (its reach · sin θ plus the
+    /// footprint and a margin).
+    fn approach_distance_m(
+        &self,
+        door: &doorsim_msgs::DoorEntry,
+        opening_angle_rad: f64,
+        door_from_base: Pose2,
+    ) -> f64 {
+        const MARGIN_M: f64 = 0.15;
+        let robot_side_canonical = door_from_base.y * door.swing_sign();
+        let leaf_on_robot_side =
+            robot_side_canonical > 0.0 && !self.scenario.task.allow_leaf_contact;
+        if leaf_on_robot_side {
+            let reach = door.geometry.leaf_reach()
+                * opening_angle_rad.min(std::f64::consts::FRAC_PI_2).sin();
+            reach + self.scenario.robot.footprint.bounding_radius() + MARGIN_M
+        } else {
+            0.0
+        }
+    }
+
+    fn end(&mut self, outcome: Outcome, reason: Option<&str>, collision: Option<CollisionReport>) {
+        self.ended = Some((outcome, reason.map(str::to_string), collision));
+    }
+
+    fn score(&mut self, before: Pose2, after: Pose2, contacts: &[Contact]) {
+        let task = &self.scenario.task;
+        let door = &self.scenario.doors[task.door_index].entry;
+        let now = self.sim.time_s();
+        self.path_length_m += before.translation().distance(after.translation());
+
+        for contact in contacts {
+            self.contacts += 1;
+            let allowed = task.allow_leaf_contact && contact.surface.kind == SurfaceKind::DoorLeaf;
+            if !allowed {
+                let kind = contact.surface.kind;
+                let name = serde_json::to_value(kind)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .unwrap_or_default();
+                self.end(
+                    Outcome::Failure,
+                    Some(&format!("collision:{name}")),
+                    Some(CollisionReport {
+                        time_s: contact.time_s,
+                        point_in_map: contact.point_in_map,
+                        surface: kind,
+                        index: contact.surface.index,
+                    }),
+                );
+                return;
+            }
+        }
+
+        let door_from_map = door.map_from_door().inverse();
+        let before_in_door = door_from_map.transform_point(before.translation());
+        let after_in_door = door_from_map.transform_point(after.translation());
+        if after_in_door.y.abs() < PASSAGE_HALF_LENGTH_M {
+            let clearance = self.sim.clearance_to_frame(task.door_index);
+            self.min_clearance_m = match (self.min_clearance_m, clearance) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+        }
+        if self.lateral_deviation_m.is_none()
+            && before_in_door.y * after_in_door.y <= 0.0
+            && before_in_door.y != after_in_door.y
+        {
+            let t = before_in_door.y / (before_in_door.y - after_in_door.y);
+            let x = before_in_door.x + t * (after_in_door.x - before_in_door.x);
+            self.lateral_deviation_m = Some((x - 0.5 * door.width()).abs());
+        }
+
+        let footprint_past_plane = self
+            .scenario
+            .robot
+            .footprint
+            .outline_in_base()
+            .into_iter()
+            .all(|p| {
+                door_from_map.transform_point(after.transform_point(p)).y * self.goal_side > 0.0
+            });
+        let in_goal = after.translation().distance(task.goal) <= task.goal_radius_m;
+        if footprint_past_plane && in_goal {
+            self.end(Outcome::Success, None, None);
+            return;
+        }
+
+        if now - self.stuck_anchor.0 >= task.stuck_time_s {
+            let moved = after.translation().distance(self.stuck_anchor.1);
+            if moved < STUCK_DISTANCE_M {
+                let reason = if self.controller.state() == TraversalState::Done {
+                    "goal_missed"
+                } else {
+                    "stuck"
+                };
+                self.end(Outcome::Failure, Some(reason), None);
+                return;
+            }
+            self.stuck_anchor = (now, after.translation());
+        }
+        if now >= self.scenario.time_limit_s - 1e-9 {
+            self.end(Outcome::Failure, Some("timeout"), None);
+        }
+    }
+
+    /// Runs to the end and scores.
+    pub fn run(mut self) -> TrialResult {
+        while self.ended.is_none() {
+            self.step();
+        }
+        self.result()
+    }
+
+    /// The result so far (final once [`Self::is_over`]).
+    pub fn result(&self) -> TrialResult {
+        let (outcome, reason, collision) =
+            self.ended
+                .clone()
+                .unwrap_or((Outcome::Failure, Some("unfinished".into()), None));
+        TrialResult {
+            scenario: self.scenario.name.clone(),
+            pipeline: self.pipeline,
+            trial: self.trial,
+            seed: self.scenario.trial_seed(self.trial),
+            outcome,
+            reason,
+            time_s: self.sim.time_s(),
+            path_length_m: self.path_length_m,
+            min_clearance_m: self.min_clearance_m,
+            lateral_deviation_m: self.lateral_deviation_m,
+            contacts: self.contacts,
+            collision,
+            start: self.start,
+            believed_start: self.believed_start,
+            door_angle_deg: self.door_angle_deg,
+            controller_state: self.controller.state(),
+            wall_time_s: 0.0,
+        }
+    }
+}
+
+/// Runs trial `trial` of `scenario` under `pipeline` to its end.
+pub fn run_trial(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> TrialResult {
+    match Trial::new(scenario, pipeline, trial) {
+        Ok(t) => t.run(),
+        Err((_, start, believed_start)) => TrialResult {
+            scenario: scenario.name.clone(),
+            pipeline,
+            trial,
+            seed: scenario.trial_seed(trial),
+            outcome: Outcome::Failure,
+            reason: Some("start_in_collision".into()),
+            time_s: 0.0,
+            path_length_m: 0.0,
+            min_clearance_m: None,
+            lateral_deviation_m: None,
+            contacts: 0,
+            collision: None,
+            start,
+            believed_start,
+            door_angle_deg: 0.0,
+            controller_state: TraversalState::Approach,
+            wall_time_s: 0.0,
+        },
+    }
+}

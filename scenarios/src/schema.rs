@@ -1,0 +1,231 @@
+//! The scenario file format (TOML), as written by users. Every table rejects unknown keys.
+//! [`crate::scenario::Scenario::from_file`] validates it into a runnable scenario.
+
+use crate::dist::{Dist, OneOf};
+use doorsim_msgs::{DoorGeometry, DoorState, OpeningDirection, Point2};
+use doorsim_sim::DoorDynamics;
+use serde::Deserialize;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Scenario name; defaults to the file stem.
+    pub name: Option<String>,
+    /// What the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// Number of trials.
+    pub trials: u64,
+    /// Base seed of the trials.
+    pub seed: u64,
+    /// Pipelines to run, by name; default `["oracle"]`.
+    pub pipelines: Option<Vec<String>>,
+    /// Simulated time after which a trial times out, seconds.
+    pub time_limit_s: f64,
+    /// Physics time step, seconds.
+    #[serde(default = "default_dt")]
+    pub dt_s: f64,
+    /// Controller rate, hertz.
+    #[serde(default = "default_control_rate")]
+    pub control_rate_hz: f64,
+    /// Rectangular rooms: four walls each.
+    #[serde(default)]
+    pub rooms: Vec<RoomFile>,
+    /// Free-form walls.
+    #[serde(default)]
+    pub walls: Vec<WallFile>,
+    /// Doors, cut into the walls they sit in.
+    #[serde(default)]
+    pub doors: Vec<DoorFile>,
+    /// Static obstacles.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleFile>,
+    /// The robot and its start-pose distribution.
+    pub robot: RobotFile,
+    /// LiDAR overrides.
+    #[serde(default)]
+    pub lidar: LidarFile,
+    /// Error of the robot's believed start pose.
+    #[serde(default)]
+    pub localisation: LocalisationFile,
+    /// Wheel-odometry error.
+    #[serde(default)]
+    pub odometry: OdometryFile,
+    /// What the robot must do.
+    pub task: TaskFile,
+}
+
+fn default_dt() -> f64 {
+    0.01
+}
+
+fn default_control_rate() -> f64 {
+    20.0
+}
+
+/// A rectangular room, wall centre lines on its boundary.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoomFile {
+    /// Lower-left corner, metres.
+    pub min: Point2,
+    /// Upper-right corner, metres.
+    pub max: Point2,
+    /// Wall thickness, metres.
+    #[serde(default = "default_wall_thickness")]
+    pub wall_thickness_m: f64,
+}
+
+fn default_wall_thickness() -> f64 {
+    0.12
+}
+
+/// A polyline wall.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallFile {
+    /// Centre-line vertices, metres.
+    pub points: Vec<Point2>,
+    /// Thickness, metres.
+    #[serde(default = "default_wall_thickness")]
+    pub thickness_m: f64,
+    /// Whether the last vertex joins the first.
+    #[serde(default)]
+    pub closed: bool,
+}
+
+/// A door.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DoorFile {
+    /// Door name, unique.
+    pub id: String,
+    /// Door preset name (`doorsim list`); `geometry` and `dynamics` override it.
+    pub preset: Option<String>,
+    /// Inline geometry (seed 000 §2).
+    pub geometry: Option<DoorGeometry>,
+    /// Inline dynamics.
+    pub dynamics: Option<DoorDynamics>,
+    /// Hinge pivot in the map, metres.
+    pub hinge: Point2,
+    /// Lock point in the map, metres.
+    pub lock: Point2,
+    /// DIN 107 opening direction.
+    pub direction: OpeningDirection,
+    /// Initial state (seed 000 §4), or a choice of states.
+    pub state: OneOf<DoorState>,
+    /// Opening angle, degrees; defaults per state.
+    pub angle_deg: Option<Dist>,
+}
+
+/// An obstacle.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleFile {
+    /// "box" or "cylinder".
+    pub kind: ObstacleKind,
+    /// Centre in the map, metres.
+    pub center: Point2,
+    /// Box side lengths, metres.
+    pub size_m: Option<[f64; 2]>,
+    /// Cylinder radius, metres.
+    pub radius_m: Option<f64>,
+    /// Box yaw, degrees.
+    #[serde(default)]
+    pub yaw_deg: f64,
+}
+
+/// Obstacle shape kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstacleKind {
+    /// An oriented box.
+    Box,
+    /// An upright cylinder.
+    Cylinder,
+}
+
+/// The robot.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Robot preset name.
+    pub preset: String,
+    /// Start x in the map, metres.
+    pub x_m: Dist,
+    /// Start y in the map, metres.
+    pub y_m: Dist,
+    /// Start yaw in the map, degrees.
+    pub yaw_deg: Dist,
+}
+
+/// LiDAR overrides of the robot's preset.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LidarFile {
+    /// Another LiDAR preset.
+    pub preset: Option<String>,
+    /// Range noise, metres.
+    pub noise_std_m: Option<f64>,
+    /// Scans averaged per message.
+    pub average_scans: Option<u32>,
+}
+
+/// Error of the believed start pose, added in the map frame.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LocalisationFile {
+    /// x error, metres.
+    #[serde(default)]
+    pub x_m: Dist,
+    /// y error, metres.
+    #[serde(default)]
+    pub y_m: Dist,
+    /// Yaw error, degrees.
+    #[serde(default)]
+    pub yaw_deg: Dist,
+    /// Extra error along the door plane as a fraction of the start's distance to the door
+    /// centre (seed 001 §4: up to 25 %).
+    #[serde(default)]
+    pub door_distance_fraction: Dist,
+}
+
+/// Wheel-odometry error.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OdometryFile {
+    /// Per-wheel scale error, drawn once per wheel and trial (0.01 = 1 %).
+    #[serde(default)]
+    pub scale_error: Dist,
+    /// White noise on each wheel's travel, fraction of it.
+    #[serde(default)]
+    pub noise_fraction: f64,
+}
+
+/// The traversal task.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskFile {
+    /// The door to pass.
+    pub door: String,
+    /// Goal position on the far side, map, metres.
+    pub goal: Point2,
+    /// Goal region radius, metres.
+    #[serde(default = "default_goal_radius")]
+    pub goal_radius_m: f64,
+    /// Whether touching the leaf (pushing it) is allowed rather than a collision.
+    #[serde(default)]
+    pub allow_leaf_contact: bool,
+    /// A robot that moves less than 2 cm in this long is stuck, seconds.
+    #[serde(default = "default_stuck_time")]
+    pub stuck_time_s: f64,
+}
+
+fn default_goal_radius() -> f64 {
+    0.3
+}
+
+fn default_stuck_time() -> f64 {
+    5.0
+}
