@@ -136,9 +136,11 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             let jobs = match jobs {
                 Some(0) => return Err(InputError::new("--jobs", "must be at least 1").into()),
                 Some(j) if j > 1024 => {
-                    return Err(
-                        InputError::new("--jobs", format!("{j} threads is more than 1024")).into(),
-                    );
+                    return Err(InputError::new(
+                        "--jobs",
+                        format!("{j} threads is more than 1024"),
+                    )
+                    .into());
                 }
                 Some(j) => j,
                 None => std::thread::available_parallelism().map_or(1, |n| n.get()),

@@ -295,10 +295,7 @@ impl<'a> Trial<'a> {
             let allowed = task.allow_leaf_contact && contact.surface.kind == SurfaceKind::DoorLeaf;
             if !allowed {
                 let kind = contact.surface.kind;
-                let name = serde_json::to_value(kind)
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_string))
-                    .unwrap_or_default();
+                let name = kind.name();
                 self.end(
                     Outcome::Failure,
                     Some(&format!("collision:{name}")),

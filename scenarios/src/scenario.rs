@@ -629,8 +629,9 @@ impl Scenario {
                                 &self.origin,
                                 "robot",
                                 format!(
-                                    "start pose ({x:.3} m, {y:.3} m, {yaw:.1}°) puts the robot inside a {:?} (index {}): move the start distribution",
-                                    surface.kind, surface.index
+                                    "start pose ({x:.3} m, {y:.3} m, {yaw:.1}°) puts the robot inside a {} (index {}): move the start distribution",
+                                    surface.kind.name().replace('_', " "),
+                                    surface.index
                                 ),
                             ));
                         }

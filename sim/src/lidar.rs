@@ -147,7 +147,7 @@ impl Lidar {
     }
 
     /// Beam index range covering the angle interval `[lo, hi]` (radians, within [-π, π]).
-    fn beams_between(&self, lo: f64, hi: f64) -> std::ops::RangeInclusive<usize> {
+    fn beams_between(&self, lo: f64, hi: f64) -> std::ops::Range<usize> {
         let n = self.directions.len() as f64;
         let first = ((lo - self.angle_min) / self.angle_increment - 1e-9)
             .ceil()
@@ -156,10 +156,9 @@ impl Lidar {
             .floor()
             .min(n - 1.0);
         if last < first {
-            // An empty range: start past the end.
-            return 1..=0;
+            return 0..0;
         }
-        (first as usize)..=(last as usize)
+        (first as usize)..(last as usize + 1)
     }
 
     /// Calls `f` for the beam ranges covering the angular interval from `a` to `b`
@@ -168,7 +167,7 @@ impl Lidar {
         &mut self,
         a: f64,
         b: f64,
-        mut f: impl FnMut(&mut Self, std::ops::RangeInclusive<usize>),
+        mut f: impl FnMut(&mut Self, std::ops::Range<usize>),
     ) {
         let (lo, hi) = (a.min(b), a.max(b));
         if hi - lo <= PI {

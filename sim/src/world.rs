@@ -26,6 +26,19 @@ pub enum SurfaceKind {
     Robot,
 }
 
+impl SurfaceKind {
+    /// snake_case name, as in results files: `wall`, `frame`, `door_leaf`, `obstacle`, `robot`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SurfaceKind::Wall => "wall",
+            SurfaceKind::Frame => "frame",
+            SurfaceKind::DoorLeaf => "door_leaf",
+            SurfaceKind::Obstacle => "obstacle",
+            SurfaceKind::Robot => "robot",
+        }
+    }
+}
+
 /// A collider's identity: its kind and the index of the wall, door or obstacle it belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Surface {

@@ -1,4 +1,5 @@
 //! Integration tests of the simulator: physics, LiDAR and contacts on small worlds.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
 use doorsim_msgs::{
     BeamLabel, DoorEntry, DoorGeometry, OpeningDirection, Point2, Pose2, WheelSpeeds,
@@ -260,10 +261,7 @@ fn latched_door_holds_until_unlatched() {
     for _ in 0..300 {
         sim.step();
     }
-    assert_eq!(
-        sim.door_truth(0).unwrap().opening_angle_rad.abs() < 1e-6,
-        true
-    );
+    assert!(sim.door_truth(0).unwrap().opening_angle_rad.abs() < 1e-6);
     assert!(sim.robot_pose().y > 0.3);
     assert!(sim.unlatch(0));
     for _ in 0..500 {

@@ -190,6 +190,7 @@ impl Pose2 {
 impl Mul for Pose2 {
     type Output = Pose2;
     /// Composition: `a_from_b * b_from_c = a_from_c`.
+    #[allow(clippy::suspicious_arithmetic_impl)] // rotations compose by adding angles
     fn mul(self, rhs: Pose2) -> Pose2 {
         let t = self.transform_point(rhs.translation());
         Pose2::new(t.x, t.y, normalize_angle(self.theta + rhs.theta))

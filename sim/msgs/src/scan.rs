@@ -61,13 +61,15 @@ impl LaserScan {
 
     /// The valid returns as points in the laser frame, metres, with their beam index.
     pub fn points(&self) -> impl Iterator<Item = (usize, crate::Point2)> + '_ {
-        self.ranges.iter().enumerate().filter_map(|(i, &r)| {
-            self.is_valid(r).then(|| {
+        self.ranges
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| self.is_valid(**r))
+            .map(|(i, r)| {
                 (
                     i,
-                    crate::Point2::from_angle(self.angle(i)).scale(f64::from(r)),
+                    crate::Point2::from_angle(self.angle(i)).scale(f64::from(*r)),
                 )
             })
-        })
     }
 }
