@@ -116,6 +116,10 @@ pub struct Trial<'a> {
     next_scan_s: f64,
     next_control_s: f64,
     goal_in_door: Point2,
+    /// The task door's frame from the map, fixed for the trial.
+    door_from_map: Pose2,
+    /// Footprint outline points in the base frame, for the success check.
+    footprint_in_base: Vec<Point2>,
     goal_side: f64,
     start: Pose2,
     believed_start: Pose2,
@@ -167,6 +171,8 @@ impl<'a> Trial<'a> {
             next_control_s: 0.0,
             goal_side: goal_in_door.y.signum(),
             goal_in_door,
+            door_from_map,
+            footprint_in_base: scenario.robot.footprint.outline_in_base(),
             start: setup.start,
             believed_start: setup.believed_start,
             door_angle_deg,
@@ -310,7 +316,7 @@ impl<'a> Trial<'a> {
             }
         }
 
-        let door_from_map = door.map_from_door().inverse();
+        let door_from_map = self.door_from_map;
         let before_in_door = door_from_map.transform_point(before.translation());
         let after_in_door = door_from_map.transform_point(after.translation());
         if after_in_door.y.abs() < PASSAGE_HALF_LENGTH_M {
@@ -329,15 +335,9 @@ impl<'a> Trial<'a> {
             self.lateral_deviation_m = Some((x - 0.5 * door.width()).abs());
         }
 
-        let footprint_past_plane = self
-            .scenario
-            .robot
-            .footprint
-            .outline_in_base()
-            .into_iter()
-            .all(|p| {
-                door_from_map.transform_point(after.transform_point(p)).y * self.goal_side > 0.0
-            });
+        let footprint_past_plane = self.footprint_in_base.iter().all(|p| {
+            door_from_map.transform_point(after.transform_point(*p)).y * self.goal_side > 0.0
+        });
         let in_goal = after.translation().distance(task.goal) <= task.goal_radius_m;
         if footprint_past_plane && in_goal {
             self.end(Outcome::Success, None, None);
