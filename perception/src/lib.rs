@@ -5,9 +5,11 @@
 //! unchanged on logs recorded on a real robot.
 
 mod estimator;
+pub mod laser;
 mod map_prior;
 mod oracle;
 
 pub use estimator::{DoorEstimate, DoorEstimator, EstimatorInput, GroundTruth, NotFound};
+pub use laser::{LaserDoorDetection, LaserEstimator, LaserNotFound};
 pub use map_prior::MapPriorEstimator;
 pub use oracle::OracleEstimator;

@@ -57,6 +57,7 @@ mod tests {
                 jamb_width: 0.05,
                 casing_width: 0.0,
                 casing_thickness: 0.0,
+                frame_wall_gap: 0.0,
                 handle_offset: 0.06,
                 handle_height: 1.05,
             },

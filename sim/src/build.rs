@@ -145,7 +145,7 @@ fn cut_for_door(piece: WallPiece, thickness_m: f64, door: &DoorEntry) -> (Vec<Wa
     if !parallel || off_line(door.hinge) > reach || off_line(door.lock) > reach {
         return (vec![piece], false);
     }
-    let outer = g.jamb_width;
+    let outer = g.jamb_width + g.frame_wall_gap;
     let t_hinge = (door.to_map(Point2::new(-outer, 0.0)) - piece.a).dot(dir);
     let t_lock = (door.to_map(Point2::new(door.width() + outer, 0.0)) - piece.a).dot(dir);
     let (t0, t1) = (t_hinge.min(t_lock), t_hinge.max(t_lock));
@@ -253,6 +253,7 @@ mod tests {
                     jamb_width: 0.06,
                     casing_width: 0.0,
                     casing_thickness: 0.0,
+                    frame_wall_gap: 0.0,
                     handle_offset: 0.06,
                     handle_height: 1.05,
                 },

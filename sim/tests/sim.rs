@@ -63,6 +63,7 @@ fn door(direction: OpeningDirection, angle_deg: f64, latched: bool) -> DoorSpec 
                 jamb_width: 0.06,
                 casing_width: 0.0,
                 casing_thickness: 0.0,
+                frame_wall_gap: 0.0,
                 handle_offset: 0.06,
                 handle_height: 1.05,
             },

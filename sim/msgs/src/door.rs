@@ -108,6 +108,10 @@ pub struct DoorGeometry {
     /// How far the casing stands proud of the frame faces, metres.
     #[serde(default)]
     pub casing_thickness: f64,
+    /// Gap between each jamb's outer edge and the wall, metres (seed 000 §6: 4 mm on flush
+    /// office doors); 0 for a frame set tight into the wall.
+    #[serde(default)]
+    pub frame_wall_gap: f64,
     /// Handle pivot distance from the leaf's lock-side corner along the leaf, metres (seed 000 §2).
     #[serde(default = "default_handle_offset")]
     pub handle_offset: f64,
@@ -181,6 +185,7 @@ impl DoorGeometry {
             ("depth_outside", self.depth_outside),
             ("casing_width", self.casing_width),
             ("casing_thickness", self.casing_thickness),
+            ("frame_wall_gap", self.frame_wall_gap),
             ("handle_offset", self.handle_offset),
             ("handle_height", self.handle_height),
         ];
@@ -388,6 +393,7 @@ mod tests {
                 jamb_width: 0.05,
                 casing_width: 0.0,
                 casing_thickness: 0.0,
+                frame_wall_gap: 0.0,
                 handle_offset: 0.06,
                 handle_height: 1.05,
             },

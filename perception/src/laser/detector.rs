@@ -1,0 +1,738 @@
+//! The heuristic door-keypoint detector of seed 000 §5.1.
+//!
+//! All reasoning happens in the *prior's canonical door frame* (see `doorsim_msgs::door`):
+//! origin at the database hinge, +x along the database hinge→lock baseline, +y into the
+//! swing side. Results are returned in the laser frame.
+
+use super::line::{Line2, Run, RunningStats, longest_run};
+use doorsim_msgs::{DoorEntry, DoorKeypoints, DoorState, LaserScan, Point2, Pose2, ViewSide};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// Leaf angles this far below the baseline still count as closed (noise), radians.
+const NEGATIVE_ANGLE_SLACK_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// Parameters of the heuristic detector. Defaults are seed 000's values where it states
+/// them (§5.1.1 crop, §5.1.2 μ ± 3σ) and tuned choices elsewhere.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LaserDoorParams {
+    /// Crop margin beyond the hinge and beyond the lock along the baseline, metres
+    /// (§5.1.1: "the door's width plus 0.3 m", so 0.15 m each side).
+    pub crop_margin_along_m: f64,
+    /// Crop depth against the opening direction, metres (§5.1.1: −0.35 m).
+    pub crop_behind_m: f64,
+    /// Crop depth in the opening direction, in door widths (§5.1.1: 1.1).
+    pub crop_ahead_widths: f64,
+    /// Fewest cropped points worth a detection.
+    pub min_points: usize,
+    /// RANSAC hypotheses for the door-panel line.
+    pub ransac_iterations: u32,
+    /// RANSAC hypotheses for the wall/frame baseline.
+    pub baseline_iterations: u32,
+    /// Inlier distance for hypotheses, metres; refits narrow it to 3 σ of the residuals.
+    pub line_tolerance_m: f64,
+    /// Smallest inlier distance after refits, metres.
+    pub min_line_tolerance_m: f64,
+    /// Largest gap between consecutive inliers of one line, metres.
+    pub max_run_gap_m: f64,
+    /// Shortest accepted door line, as a fraction of the leaf width.
+    pub min_leaf_fraction: f64,
+    /// Largest distance of the door line from the prior hinge, metres: the localisation
+    /// error the detector tolerates (seed 000 §2 assumes ±10 cm, ±10°).
+    pub max_prior_offset_m: f64,
+    /// Largest angle of the baseline line from the prior baseline, radians.
+    pub max_baseline_deviation_rad: f64,
+    /// The outlier test's width in standard deviations (§5.1.2: 3).
+    pub outlier_sigmas: f64,
+    /// Floor on the outlier test's standard deviation, metres.
+    pub min_sigma_m: f64,
+    /// Skipped beams after which a leaf edge counts as an end of returns.
+    pub max_beam_gap: usize,
+    /// Below this angle to the baseline the leaf counts as closed: both leaf edges are
+    /// used and the opening angle is reported as measured, radians.
+    pub closed_max_rad: f64,
+    /// Below this angle the leaf is ajar: seen from outside, the lock-side stop still
+    /// hides the leaf end, so only the hinge side locates it, radians.
+    pub ajar_max_rad: f64,
+}
+
+impl Default for LaserDoorParams {
+    fn default() -> Self {
+        Self {
+            crop_margin_along_m: 0.15,
+            crop_behind_m: 0.35,
+            crop_ahead_widths: 1.1,
+            min_points: 8,
+            ransac_iterations: 96,
+            baseline_iterations: 48,
+            line_tolerance_m: 0.015,
+            min_line_tolerance_m: 0.004,
+            max_run_gap_m: 0.10,
+            min_leaf_fraction: 0.3,
+            max_prior_offset_m: 0.30,
+            max_baseline_deviation_rad: 20f64.to_radians(),
+            outlier_sigmas: 3.0,
+            min_sigma_m: 0.0015,
+            max_beam_gap: 3,
+            closed_max_rad: 2f64.to_radians(),
+            ajar_max_rad: 15f64.to_radians(),
+        }
+    }
+}
+
+/// Where the detected hinge→lock baseline direction came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BaselineSource {
+    /// A line fitted to the wall and frame beside the leaf.
+    WallLine,
+    /// The door line itself (a closed leaf flush with its wall).
+    DoorLine,
+    /// The database prior (nothing else was visible).
+    Prior,
+}
+
+/// A door found in one scan, in the laser frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LaserDoorDetection {
+    /// Hinge, lock and leaf-corner keypoints in the laser frame, metres.
+    pub keypoints_in_laser: DoorKeypoints,
+    /// Opening angle of the leaf against the detected baseline, radians, ≥ 0 towards the inside.
+    pub opening_angle_rad: f64,
+    /// State classified from the opening angle.
+    pub state: DoorState,
+    /// From which side the laser sees the door.
+    pub side: ViewSide,
+    /// 0 to 1: the share of expected leaf-edge cues found, times how much of the leaf the
+    /// door line covers.
+    pub confidence: f64,
+    /// The fitted door-panel line's end points in the laser frame, metres.
+    pub door_line_in_laser: [Point2; 2],
+    /// Where the baseline direction came from.
+    pub baseline: BaselineSource,
+    /// Points inside the crop polygon.
+    pub cropped_points: usize,
+}
+
+/// Why no door was found in a scan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, thiserror::Error)]
+#[serde(rename_all = "snake_case")]
+pub enum LaserNotFound {
+    /// Too few returns inside the crop polygon.
+    #[error("only {points} scan points inside the door's crop polygon")]
+    TooFewPoints {
+        /// Points found in the crop.
+        points: usize,
+    },
+    /// No line long enough and near enough to the prior hinge to be the leaf.
+    #[error("no door-panel line near the expected hinge")]
+    NoDoorLine,
+    /// A line was found but neither end of the leaf could be located on it.
+    #[error("door line found but no leaf edge on it")]
+    NoLeafEdge,
+}
+
+/// The crop polygon of §5.1.1 in the prior's canonical door frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CropRegion {
+    /// Range of canonical x, metres.
+    pub along_m: [f64; 2],
+    /// Range of canonical y, metres.
+    pub across_m: [f64; 2],
+}
+
+impl CropRegion {
+    /// The crop for a door of hinge→lock `width_m`.
+    pub fn new(params: &LaserDoorParams, width_m: f64) -> Self {
+        Self {
+            along_m: [
+                -params.crop_margin_along_m,
+                width_m + params.crop_margin_along_m,
+            ],
+            across_m: [-params.crop_behind_m, params.crop_ahead_widths * width_m],
+        }
+    }
+
+    /// Whether a canonical point lies inside.
+    pub fn contains(&self, p: Point2) -> bool {
+        (self.along_m[0]..=self.along_m[1]).contains(&p.x)
+            && (self.across_m[0]..=self.across_m[1]).contains(&p.y)
+    }
+
+    /// Distance of an inside point to the nearest edge, metres.
+    pub fn depth_inside(&self, p: Point2) -> f64 {
+        (p.x - self.along_m[0])
+            .min(self.along_m[1] - p.x)
+            .min(p.y - self.across_m[0])
+            .min(self.across_m[1] - p.y)
+    }
+}
+
+/// One end of the leaf located on the door line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Edge {
+    /// Coordinate along the door line, metres.
+    s_m: f64,
+}
+
+/// The heuristic detector, with scratch buffers reused across scans.
+#[derive(Debug, Clone, Default)]
+pub struct HeuristicDoorDetector {
+    params: LaserDoorParams,
+    /// Cropped points in the canonical frame, scan order.
+    points: Vec<Point2>,
+    /// Beam index of each cropped point.
+    beams: Vec<usize>,
+    /// Scratch: candidate indices and residuals.
+    scratch: Vec<usize>,
+    residuals: Vec<f64>,
+}
+
+impl HeuristicDoorDetector {
+    /// A detector with `params`.
+    pub fn new(params: LaserDoorParams) -> Self {
+        Self {
+            params,
+            ..Self::default()
+        }
+    }
+
+    /// Its parameters.
+    pub fn params(&self) -> &LaserDoorParams {
+        &self.params
+    }
+
+    /// Finds `door` in `scan`, given the believed `map_from_laser` and the door-database
+    /// entry (seed 000 §2). `rng` drives RANSAC, so a fixed seed gives a fixed result.
+    pub fn detect<R: Rng + ?Sized>(
+        &mut self,
+        scan: &LaserScan,
+        door: &DoorEntry,
+        map_from_laser: Pose2,
+        rng: &mut R,
+    ) -> Result<LaserDoorDetection, LaserNotFound> {
+        let width = door.width();
+        let crop = CropRegion::new(&self.params, width);
+        self.points.clear();
+        self.beams.clear();
+        for (beam, p_in_laser) in scan.points() {
+            let p = door.from_map(map_from_laser.transform_point(p_in_laser));
+            if crop.contains(p) {
+                self.points.push(p);
+                self.beams.push(beam);
+            }
+        }
+        let cropped_points = self.points.len();
+        if cropped_points < self.params.min_points {
+            return Err(LaserNotFound::TooFewPoints {
+                points: cropped_points,
+            });
+        }
+        let laser_in_door = door.from_map(map_from_laser.translation());
+        let side = if laser_in_door.y >= 0.0 {
+            ViewSide::Inside
+        } else {
+            ViewSide::Outside
+        };
+
+        let (line, run, tolerance) = self.door_line(door, rng)?;
+        let (baseline_dir, baseline) = self.baseline(&line, &run, tolerance, rng);
+        let angle = doorsim_msgs::normalize_angle(
+            baseline_dir
+                .cross(line.direction)
+                .atan2(baseline_dir.dot(line.direction)),
+        );
+        // A leaf cannot swing against its stops: a line leaning that way is not the leaf.
+        if angle < -NEGATIVE_ANGLE_SLACK_RAD {
+            return Err(LaserNotFound::NoDoorLine);
+        }
+        let opening = angle.max(0.0);
+
+        let g = &door.geometry;
+        let reach = g.leaf_reach();
+        // Which face of the leaf the laser sees: the inside face lies on the hinge line,
+        // the outside face `leaf_thickness` behind it.
+        let face_shift = if line.offset(laser_in_door) >= 0.0 {
+            0.0
+        } else {
+            g.leaf_thickness
+        };
+        let stop_offset = g.hinge_offset + 0.5 * (g.width_inside - g.width_outside);
+        let (hinge_known, lock_known, frame_depth) = match side {
+            ViewSide::Inside => (g.hinge_offset, reach, g.depth_inside),
+            ViewSide::Outside => (stop_offset, stop_offset + g.width_outside, g.depth_outside),
+        };
+        let closed = opening < self.params.closed_max_rad;
+        let ajar = opening < self.params.ajar_max_rad;
+        // Which leaf edges locate the hinge, and at which distance from it they lie.
+        let (use_hinge_side, lock_side_known) = match side {
+            ViewSide::Inside => (closed, Some(reach)),
+            ViewSide::Outside if closed => (true, Some(lock_known)),
+            ViewSide::Outside if ajar => (true, None),
+            ViewSide::Outside => (false, Some(reach)),
+        };
+        // Only a closed leaf has the frame's faces right beside its edges.
+        let face_offset = if closed {
+            line.offset(laser_in_door).signum() * frame_depth
+        } else {
+            0.0
+        };
+        let edges = self.leaf_edges(&line, &run, tolerance, &crop, face_offset);
+        let mut estimates = Vec::with_capacity(2);
+        let mut expected = 0;
+        if use_hinge_side {
+            expected += 1;
+            if let Some(edge) = edges.0 {
+                estimates.push(edge.s_m - hinge_known);
+            }
+        }
+        if let Some(known) = lock_side_known {
+            expected += 1;
+            if let Some(edge) = edges.1 {
+                estimates.push(edge.s_m - known);
+            }
+        }
+        if estimates.is_empty() {
+            return Err(LaserNotFound::NoLeafEdge);
+        }
+        let hinge_s = estimates.iter().sum::<f64>() / estimates.len() as f64;
+        let inside_face = |s: f64| line.at(s) + line.direction.perp().scale(face_shift);
+        let hinge = inside_face(hinge_s);
+        let corner = inside_face(hinge_s + reach);
+        let lock = hinge + baseline_dir.scale(width);
+
+        let laser_from_map = map_from_laser.inverse();
+        let to_laser = |p: Point2| laser_from_map.transform_point(door.to_map(p));
+        let ends = [
+            line.at(line.along(self.points[run.first])),
+            line.at(line.along(self.points[run.last])),
+        ];
+        let coverage = (run.length_m / (0.5 * g.width_inside)).min(1.0);
+        Ok(LaserDoorDetection {
+            keypoints_in_laser: DoorKeypoints {
+                hinge: to_laser(hinge),
+                lock: to_laser(lock),
+                corner: to_laser(corner),
+            },
+            opening_angle_rad: opening,
+            state: DoorState::from_angle(opening, false),
+            side,
+            confidence: coverage * estimates.len() as f64 / f64::from(expected),
+            door_line_in_laser: ends.map(to_laser),
+            baseline,
+            cropped_points,
+        })
+    }
+
+    /// §5.1.2: RANSAC for the longest line of points that passes near the prior hinge
+    /// ("longest" as the best-supported contiguous run, scored MSAC-style: by extent or by
+    /// count, a line slanted across the leaf and a wall face a few centimetres behind it
+    /// would win),
+    /// refitted by total least squares with a tolerance from the residuals. The returned
+    /// line is anchored at the foot of the prior hinge and points from it along the leaf.
+    fn door_line<R: Rng + ?Sized>(
+        &mut self,
+        door: &DoorEntry,
+        rng: &mut R,
+    ) -> Result<(Line2, Run, f64), LaserNotFound> {
+        let p = &self.params;
+        let points = &self.points;
+        let n = points.len();
+        let mut best: Option<(Line2, Run, f64)> = None;
+        for _ in 0..p.ransac_iterations {
+            let (i, j) = (rng.random_range(0..n), rng.random_range(0..n));
+            if i.abs_diff(j) < 2 {
+                continue;
+            }
+            let Some(line) = Line2::through(points[i], points[j]) else {
+                continue;
+            };
+            if line.offset(Point2::ZERO).abs() > p.max_prior_offset_m {
+                continue;
+            }
+            let Some(run) = longest_run(points, &line, p.line_tolerance_m, p.max_run_gap_m) else {
+                continue;
+            };
+            let score = msac_score(&points[run.first..=run.last], &line, p.line_tolerance_m);
+            if best.is_none_or(|(_, _, b)| score > b) {
+                best = Some((line, run, score));
+            }
+        }
+        let (mut line, mut run, _) = best.ok_or(LaserNotFound::NoDoorLine)?;
+        let mut tolerance = p.line_tolerance_m;
+        for _ in 0..2 {
+            let inliers = (run.first..=run.last)
+                .map(|k| points[k])
+                .filter(|&q| line.offset(q).abs() <= tolerance);
+            line = Line2::fit(inliers).ok_or(LaserNotFound::NoDoorLine)?;
+            self.residuals.clear();
+            self.residuals.extend(
+                (run.first..=run.last)
+                    .map(|k| line.offset(points[k]).abs())
+                    .filter(|r| *r <= tolerance),
+            );
+            let sigma = 1.4826 * median(&mut self.residuals);
+            tolerance = (3.0 * sigma).clamp(p.min_line_tolerance_m, p.line_tolerance_m);
+            run = longest_run(points, &line, tolerance, p.max_run_gap_m)
+                .ok_or(LaserNotFound::NoDoorLine)?;
+        }
+        if run.length_m < p.min_leaf_fraction * door.geometry.width_inside
+            || line.offset(Point2::ZERO).abs() > p.max_prior_offset_m
+        {
+            return Err(LaserNotFound::NoDoorLine);
+        }
+        let middle = (points[run.first] + points[run.last]).scale(0.5);
+        let line = if line.along(middle) < line.along(Point2::ZERO) {
+            line.reversed()
+        } else {
+            line
+        };
+        Ok((line.anchored_at_foot_of(Point2::ZERO), run, tolerance))
+    }
+
+    /// The hinge→lock baseline direction in the canonical frame: RANSAC for the wall and
+    /// frame line among the points off the door line, near the prior's direction.
+    fn baseline<R: Rng + ?Sized>(
+        &mut self,
+        door_line: &Line2,
+        run: &Run,
+        tolerance: f64,
+        rng: &mut R,
+    ) -> (Point2, BaselineSource) {
+        let p = &self.params;
+        let points = &self.points;
+        self.scratch.clear();
+        self.scratch.extend((0..points.len()).filter(|&k| {
+            k < run.first || k > run.last || door_line.offset(points[k]).abs() > tolerance
+        }));
+        let candidates = &self.scratch;
+        let max_sin = p.max_baseline_deviation_rad.sin();
+        let mut best: Option<(Line2, usize)> = None;
+        if candidates.len() >= 4 {
+            for _ in 0..p.baseline_iterations {
+                let a = candidates[rng.random_range(0..candidates.len())];
+                let b = candidates[rng.random_range(0..candidates.len())];
+                if a.abs_diff(b) < 2 {
+                    continue;
+                }
+                let Some(line) = Line2::through(points[a], points[b]) else {
+                    continue;
+                };
+                if line.direction.y.abs() > max_sin {
+                    continue;
+                }
+                let count = candidates
+                    .iter()
+                    .filter(|&&k| line.offset(points[k]).abs() <= tolerance)
+                    .count();
+                if best.is_none_or(|(_, c)| count > c) {
+                    best = Some((line, count));
+                }
+            }
+        }
+        let refined = best.filter(|(_, count)| *count >= 4).and_then(|(line, _)| {
+            Line2::fit(
+                candidates
+                    .iter()
+                    .map(|&k| points[k])
+                    .filter(|&q| line.offset(q).abs() <= tolerance),
+            )
+        });
+        let forward = |d: Point2| if d.x < 0.0 { -d } else { d };
+        match refined {
+            Some(line) if line.direction.y.abs() <= max_sin => {
+                (forward(line.direction), BaselineSource::WallLine)
+            }
+            _ if door_line.direction.y.abs() <= max_sin => {
+                (forward(door_line.direction), BaselineSource::DoorLine)
+            }
+            _ => (Point2::new(1.0, 0.0), BaselineSource::Prior),
+        }
+    }
+
+    /// §5.1.2's outlier search: the perpendicular distances of the points in the central
+    /// part of the door line seed a Gaussian; walking outwards in scan order, inliers join
+    /// it and the first point beyond μ ± kσ marks a leaf edge. Returns the hinge-side and
+    /// the lock-side edge. `face_offset_m` is where a frame face standing proud of the leaf
+    /// lies (signed, canonical metres); points on the frame's edge face between the two
+    /// refine the edge (the orthogonal frame line of §5.1.2).
+    fn leaf_edges(
+        &self,
+        line: &Line2,
+        run: &Run,
+        tolerance: f64,
+        crop: &CropRegion,
+        face_offset_m: f64,
+    ) -> (Option<Edge>, Option<Edge>) {
+        let points = &self.points;
+        let s = |k: usize| line.along(points[k]);
+        let (s_a, s_b) = (s(run.first), s(run.last));
+        let middle = 0.5 * (s_a + s_b);
+        let half = 0.15 * (s_b - s_a).abs();
+        let mut stats = RunningStats::default();
+        let (mut lo, mut hi) = (usize::MAX, 0);
+        for k in run.first..=run.last {
+            if (s(k) - middle).abs() <= half && line.offset(points[k]).abs() <= 3.0 * tolerance {
+                stats.push(line.offset(points[k]));
+                lo = lo.min(k);
+                hi = hi.max(k);
+            }
+        }
+        if stats.count() < 3 {
+            return (None, None);
+        }
+        // Scan order runs along +s when the run's last point lies further along.
+        let ascending = s_b >= s_a;
+        let up = hi + 1..points.len();
+        let down = (0..lo).rev();
+        let (towards_lock, towards_hinge): (Vec<usize>, Vec<usize>) = if ascending {
+            (up.collect(), down.collect())
+        } else {
+            (down.collect(), up.collect())
+        };
+        let lock_start = if ascending { hi } else { lo };
+        let hinge_start = if ascending { lo } else { hi };
+        let lock = self.walk(
+            line,
+            stats,
+            lock_start,
+            &towards_lock,
+            crop,
+            face_offset_m,
+            1.0,
+        );
+        let hinge = self.walk(
+            line,
+            stats,
+            hinge_start,
+            &towards_hinge,
+            crop,
+            face_offset_m,
+            -1.0,
+        );
+        (hinge, lock)
+    }
+
+    /// Walks `order` from point `start`; `sign` is +1 when s grows along the walk.
+    #[allow(clippy::too_many_arguments)]
+    fn walk(
+        &self,
+        line: &Line2,
+        mut stats: RunningStats,
+        start: usize,
+        order: &[usize],
+        crop: &CropRegion,
+        face_offset_m: f64,
+        sign: f64,
+    ) -> Option<Edge> {
+        let p = &self.params;
+        let points = &self.points;
+        let s = |k: usize| line.along(points[k]);
+        let mut last = start;
+        let mut spacing = 0.0_f64;
+        for (position, &k) in order.iter().enumerate() {
+            if self.beams[k].abs_diff(self.beams[last]) > p.max_beam_gap + 1 {
+                // Returns stop: the leaf ends between its last point and the missing beams.
+                return Some(Edge {
+                    s_m: s(last) + sign * 0.5 * spacing,
+                });
+            }
+            let offset = line.offset(points[k]);
+            let sigma = stats.std_dev().max(p.min_sigma_m);
+            if (offset - stats.mean()).abs() > p.outlier_sigmas * sigma {
+                let step = (sign * (s(k) - s(last))).clamp(0.0, spacing.max(1e-3));
+                let mut edge = s(last) + sign * 0.5 * step;
+                // Points on the frame's edge face (between the leaf and the proud frame
+                // face, at about one s) give that face's position along the line.
+                if face_offset_m.abs() > 2.0 * sigma {
+                    let face: Vec<f64> = order[position..]
+                        .iter()
+                        .take_while(|&&q| {
+                            let o = line.offset(points[q]) * face_offset_m.signum();
+                            o > 0.5 * p.outlier_sigmas * sigma
+                                && o < face_offset_m.abs() - p.outlier_sigmas * sigma
+                        })
+                        .map(|&q| s(q))
+                        .filter(|sq| (sq - s(k)).abs() < 0.01)
+                        .collect();
+                    if !face.is_empty() {
+                        edge = face.iter().sum::<f64>() / face.len() as f64;
+                    }
+                }
+                return Some(Edge { s_m: edge });
+            }
+            stats.push(offset);
+            spacing = (s(k) - s(last)).abs();
+            last = k;
+        }
+        // No outlier and no end of returns: the line runs out of the crop, or the leaf
+        // ends right at the last return.
+        if crop.depth_inside(points[last]) < 0.03 {
+            None
+        } else {
+            Some(Edge {
+                s_m: s(last) + sign * 0.5 * spacing,
+            })
+        }
+    }
+}
+
+/// MSAC support of `line` on `points`: Σ max(0, 1 − (r / tolerance)²) over residuals r.
+fn msac_score(points: &[Point2], line: &Line2, tolerance: f64) -> f64 {
+    points
+        .iter()
+        .map(|&p| {
+            let r = line.offset(p) / tolerance;
+            (1.0 - r * r).max(0.0)
+        })
+        .sum()
+}
+
+/// Median of `values` (reordered), 0 for none.
+fn median(values: &mut [f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mid = values.len() / 2;
+    let (_, m, _) = values.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use doorsim_msgs::{DoorGeometry, OpeningDirection};
+    use rand::SeedableRng;
+
+    fn door() -> DoorEntry {
+        DoorEntry {
+            id: "d".into(),
+            hinge: Point2::new(0.0, 0.0),
+            lock: Point2::new(0.9, 0.0),
+            direction: OpeningDirection::Right,
+            geometry: DoorGeometry {
+                width_inside: 0.88,
+                width_outside: 0.84,
+                hinge_offset: 0.01,
+                depth_inside: 0.0,
+                depth_outside: 0.025,
+                leaf_thickness: 0.04,
+                jamb_width: 0.05,
+                casing_width: 0.0,
+                casing_thickness: 0.0,
+                frame_wall_gap: 0.0,
+                handle_offset: 0.06,
+                handle_height: 1.05,
+            },
+        }
+    }
+
+    /// A noise-free scan of axis-aligned boxes `[x0, x1, y0, y1]` from `map_from_laser`.
+    fn scan_of_boxes(boxes: &[[f64; 4]], map_from_laser: Pose2) -> LaserScan {
+        let (n, increment) = (541, 0.5f64.to_radians());
+        let angle_min = -135f64.to_radians();
+        let origin = map_from_laser.translation();
+        let ranges = (0..n)
+            .map(|i| {
+                let dir = map_from_laser
+                    .transform_vector(Point2::from_angle(angle_min + i as f64 * increment));
+                let mut best = f64::INFINITY;
+                for &[x0, x1, y0, y1] in boxes {
+                    let corners = [
+                        Point2::new(x0, y0),
+                        Point2::new(x1, y0),
+                        Point2::new(x1, y1),
+                        Point2::new(x0, y1),
+                    ];
+                    for k in 0..4 {
+                        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+                        let e = b - a;
+                        let denom = dir.cross(e);
+                        if denom.abs() < 1e-12 {
+                            continue;
+                        }
+                        let t = (a - origin).cross(e) / denom;
+                        let u = (a - origin).cross(dir) / denom;
+                        if t > 0.0 && (0.0..=1.0).contains(&u) {
+                            best = best.min(t);
+                        }
+                    }
+                }
+                best as f32
+            })
+            .collect();
+        LaserScan {
+            stamp_s: 0.0,
+            angle_min,
+            angle_increment: increment,
+            range_min: 0.05,
+            range_max: 30.0,
+            ranges,
+            labels: vec![],
+        }
+    }
+
+    /// Wall pieces, jambs and stops of `door()` closed, the wall flush with the frame.
+    fn closed_door_world() -> Vec<[f64; 4]> {
+        let g = door().geometry;
+        let (y_in, y_out) = (g.depth_inside, -(g.leaf_thickness + g.depth_outside));
+        let a = g.hinge_offset + 0.5 * (g.width_inside - g.width_outside);
+        vec![
+            [-3.0, -0.05, y_out, y_in],
+            [0.95, 4.0, y_out, y_in],
+            [-0.05, 0.0, y_out, y_in],
+            [0.9, 0.95, y_out, y_in],
+            [0.0, a, y_out, -g.leaf_thickness - 0.002],
+            [a + g.width_outside, 0.9, y_out, -g.leaf_thickness - 0.002],
+            [0.01, 0.89, -g.leaf_thickness, 0.0],
+        ]
+    }
+
+    #[test]
+    fn closed_door_from_outside_is_localised_within_a_centimetre() {
+        let door = door();
+        let map_from_laser = Pose2::new(0.45, -1.0, 90f64.to_radians());
+        let scan = scan_of_boxes(&closed_door_world(), map_from_laser);
+        // The database believes the door 6 cm to the left and turned by 4°.
+        let prior = DoorEntry {
+            hinge: Point2::new(-0.06, 0.0),
+            lock: Point2::new(
+                -0.06 + 0.9 * 4f64.to_radians().cos(),
+                0.9 * 4f64.to_radians().sin(),
+            ),
+            ..door.clone()
+        };
+        let mut detector = HeuristicDoorDetector::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let found = detector
+            .detect(&scan, &prior, map_from_laser, &mut rng)
+            .unwrap();
+        let truth = door
+            .keypoints_in_map(0.0)
+            .transformed(&map_from_laser.inverse());
+        let error = found.keypoints_in_laser.mean_distance(&truth);
+        assert!(error < 0.01, "mean keypoint error {error} m: {found:?}");
+        assert_eq!(found.side, ViewSide::Outside);
+        assert_eq!(found.state, DoorState::Closed);
+    }
+
+    #[test]
+    fn scan_with_no_door_is_not_found_rather_than_guessed() {
+        let door = door();
+        let map_from_laser = Pose2::new(0.45, -1.0, 90f64.to_radians());
+        let mut detector = HeuristicDoorDetector::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let empty = scan_of_boxes(&[], map_from_laser);
+        assert_eq!(
+            detector.detect(&empty, &door, map_from_laser, &mut rng),
+            Err(LaserNotFound::TooFewPoints { points: 0 })
+        );
+        // A plain wall where the database has a door: a line, but no leaf edge on it.
+        let wall = scan_of_boxes(&[[-3.0, 4.0, -0.065, 0.0]], map_from_laser);
+        assert_eq!(
+            detector.detect(&wall, &door, map_from_laser, &mut rng),
+            Err(LaserNotFound::NoLeafEdge)
+        );
+    }
+}

@@ -1,0 +1,187 @@
+//! The `laser` pipeline's door estimator: the heuristic detector on each new scan, its
+//! keypoints filtered by their geometric median in the believed map frame.
+
+use super::detector::{HeuristicDoorDetector, LaserDoorDetection, LaserDoorParams, LaserNotFound};
+use super::filter::GeometricMedianFilter;
+use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
+use crate::map_prior::MapPriorEstimator;
+use doorsim_msgs::{DoorEntry, DoorKeypoints, Pose2};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the live laser estimator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LaserEstimatorConfig {
+    /// Detector parameters.
+    pub detector: LaserDoorParams,
+    /// Estimates in the geometric-median window (seed 000 §6).
+    pub window: usize,
+    /// Detection passes per scan: each later pass crops around the previous pass's door,
+    /// which recovers doors that the database prior's crop cut.
+    pub passes: usize,
+    /// Once the filter holds estimates, a detection whose hinge lies further than this from
+    /// the filtered hinge is rejected as an outlier, metres.
+    pub max_jump_m: f64,
+    /// The detector runs only while the laser is at least this far from the door plane;
+    /// closer, the leaf and frame are seen edge-on and the last estimate is kept, metres.
+    pub min_plane_distance_m: f64,
+}
+
+impl Default for LaserEstimatorConfig {
+    fn default() -> Self {
+        Self {
+            detector: LaserDoorParams {
+                // Live use starts further away than the data set's 1 m, so the believed
+                // pose's heading error moves the door further: allow more.
+                max_prior_offset_m: 0.45,
+                ..LaserDoorParams::default()
+            },
+            window: 5,
+            passes: 2,
+            max_jump_m: 0.2,
+            min_plane_distance_m: 0.6,
+        }
+    }
+}
+
+/// Counts of what the estimator did, for reports.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LaserEstimatorStats {
+    /// Scans given to the detector.
+    pub scans: u32,
+    /// Scans with a detection accepted into the filter.
+    pub accepted: u32,
+    /// Detections rejected as jumps away from the filtered estimate.
+    pub rejected: u32,
+    /// Scans where no door was found.
+    pub not_found: u32,
+}
+
+/// Door estimator from a 2D LiDAR and the door database (seed 000 §5.1 and §6).
+#[derive(Debug, Clone)]
+pub struct LaserEstimator<R> {
+    config: LaserEstimatorConfig,
+    detector: HeuristicDoorDetector,
+    filter: GeometricMedianFilter,
+    rng: R,
+    last_scan_stamp_s: Option<f64>,
+    /// Filtered keypoints in the believed map frame, and the opening angle.
+    filtered: Option<(DoorKeypoints, f64)>,
+    last_detection: Option<Result<LaserDoorDetection, LaserNotFound>>,
+    stats: LaserEstimatorStats,
+    near_plane: bool,
+}
+
+impl<R: Rng> LaserEstimator<R> {
+    /// An estimator with `config`, drawing RANSAC samples from `rng`.
+    pub fn new(config: LaserEstimatorConfig, rng: R) -> Self {
+        Self {
+            detector: HeuristicDoorDetector::new(config.detector.clone()),
+            filter: GeometricMedianFilter::new(config.window),
+            config,
+            rng,
+            last_scan_stamp_s: None,
+            filtered: None,
+            last_detection: None,
+            stats: LaserEstimatorStats::default(),
+            near_plane: false,
+        }
+    }
+
+    /// The outcome of the latest detector run, if any.
+    pub fn last_detection(&self) -> Option<&Result<LaserDoorDetection, LaserNotFound>> {
+        self.last_detection.as_ref()
+    }
+
+    /// What the estimator did so far.
+    pub fn stats(&self) -> LaserEstimatorStats {
+        self.stats
+    }
+
+    fn detect(&mut self, input: &EstimatorInput<'_>, map_from_laser: Pose2) {
+        let Some(scan) = input.scan else { return };
+        self.stats.scans += 1;
+        let mut prior: DoorEntry = match self.filtered {
+            Some((k, _)) => DoorEntry {
+                hinge: k.hinge,
+                lock: k.lock,
+                ..input.door.clone()
+            },
+            None => input.door.clone(),
+        };
+        let mut result = Err(LaserNotFound::NoDoorLine);
+        for _ in 0..self.config.passes.max(1) {
+            result = self
+                .detector
+                .detect(scan, &prior, map_from_laser, &mut self.rng);
+            match &result {
+                Ok(d) => {
+                    let k = d.keypoints_in_laser.transformed(&map_from_laser);
+                    prior.hinge = k.hinge;
+                    prior.lock = k.lock;
+                }
+                Err(_) => break,
+            }
+        }
+        match &result {
+            Ok(detection) => {
+                let in_map = detection.keypoints_in_laser.transformed(&map_from_laser);
+                let jump = self
+                    .filtered
+                    .filter(|_| self.filter.len() >= 3)
+                    .map(|(k, _)| k.hinge.distance(in_map.hinge));
+                if jump.is_some_and(|j| j > self.config.max_jump_m) {
+                    self.stats.rejected += 1;
+                } else {
+                    self.stats.accepted += 1;
+                    self.filter.push(in_map, detection.opening_angle_rad);
+                    self.filtered = self.filter.estimate();
+                }
+            }
+            Err(_) => self.stats.not_found += 1,
+        }
+        self.last_detection = Some(result);
+    }
+}
+
+impl<R: Rng> DoorEstimator for LaserEstimator<R> {
+    fn name(&self) -> &'static str {
+        "laser"
+    }
+
+    fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
+        let map_from_laser = input.believed_map_from_base * input.base_from_laser;
+        let reference = match self.filtered {
+            Some((k, _)) => DoorEntry {
+                hinge: k.hinge,
+                lock: k.lock,
+                ..input.door.clone()
+            },
+            None => input.door.clone(),
+        };
+        let plane_distance = reference.from_map(map_from_laser.translation()).y.abs();
+        self.near_plane |= plane_distance < self.config.min_plane_distance_m;
+        let new_scan = input
+            .scan
+            .is_some_and(|s| self.last_scan_stamp_s != Some(s.stamp_s));
+        if new_scan && !self.near_plane {
+            self.last_scan_stamp_s = input.scan.map(|s| s.stamp_s);
+            self.detect(input, map_from_laser);
+        }
+        let Some((keypoints_in_map, opening_angle_rad)) = self.filtered else {
+            return MapPriorEstimator::default().estimate(input);
+        };
+        let map_from_door = Pose2::from_parts(
+            keypoints_in_map.hinge,
+            (keypoints_in_map.lock - keypoints_in_map.hinge).angle(),
+        );
+        let base_from_map = input.believed_map_from_base.inverse();
+        Ok(DoorEstimate {
+            stamp_s: input.stamp_s,
+            door_from_base: map_from_door.inverse() * input.believed_map_from_base,
+            opening_angle_rad,
+            keypoints_in_base: keypoints_in_map.transformed(&base_from_map),
+        })
+    }
+}
