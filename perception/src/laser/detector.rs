@@ -472,9 +472,9 @@ impl HeuristicDoorDetector {
         let half = 0.15 * (s_b - s_a).abs();
         let mut stats = RunningStats::default();
         let (mut lo, mut hi) = (usize::MAX, 0);
-        for k in run.first..=run.last {
-            if (s(k) - middle).abs() <= half && line.offset(points[k]).abs() <= 3.0 * tolerance {
-                stats.push(line.offset(points[k]));
+        for (k, &q) in points.iter().enumerate().take(run.last + 1).skip(run.first) {
+            if (line.along(q) - middle).abs() <= half && line.offset(q).abs() <= 3.0 * tolerance {
+                stats.push(line.offset(q));
                 lo = lo.min(k);
                 hi = hi.max(k);
             }
