@@ -26,6 +26,11 @@ pub struct BenchReport {
     pub trial_realtime_factor: f64,
     /// Trials timed.
     pub trials_timed: u64,
+    /// Mean heuristic laser door detector cost per 541-beam scan, microseconds, over the
+    /// LaserDoors-like samples (target ≤ 100).
+    pub detector_us_per_scan: f64,
+    /// Samples the detector was timed on.
+    pub detector_samples: usize,
 }
 
 /// Runs the benchmarks on `scenario` (a LiDAR-only one-door room).
@@ -41,6 +46,8 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
             physics_us_per_step: f64::NAN,
             trial_realtime_factor: f64::NAN,
             trials_timed: 0,
+            detector_us_per_scan: f64::NAN,
+            detector_samples: 0,
         };
     };
     let mut lidar = Lidar::new(scenario.lidar.clone(), scenario.lidar_mount);
@@ -71,6 +78,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
         .map(|t| run_trial(scenario, Pipeline::Oracle, t).time_s)
         .sum();
     let wall = started.elapsed().as_secs_f64();
+    let (detector_us_per_scan, detector_samples) = detector_bench(iterations);
     std::hint::black_box(checksum);
     BenchReport {
         scenario: scenario.name.clone(),
@@ -80,7 +88,41 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
         physics_us_per_step: physics_s * 1e6,
         trial_realtime_factor: sim_time / wall,
         trials_timed: trials,
+        detector_us_per_scan,
+        detector_samples,
     }
+}
+
+/// Times the seed 000 detector on 96 LaserDoors-like samples at 0.5° (541 beams): every
+/// door class, side, position and state. Returns (µs per scan, samples).
+fn detector_bench(iterations: u32) -> (f64, usize) {
+    use crate::laser_eval::{EvalSuite, detector_rng, generate};
+    use doorsim_perception::laser::HeuristicDoorDetector;
+    let Ok(mut suite) = EvalSuite::builtin() else {
+        return (f64::NAN, 0);
+    };
+    suite.settings.resolutions_deg = vec![0.5];
+    let samples: Vec<_> = (0..96).filter_map(|i| generate(&suite, i).ok()).collect();
+    if samples.is_empty() {
+        return (f64::NAN, 0);
+    }
+    let mut detector = HeuristicDoorDetector::new(suite.detector.clone());
+    let mut rng = detector_rng(0, 0);
+    let mut found = 0usize;
+    let started = Instant::now();
+    for k in 0..iterations as usize {
+        let s = &samples[k % samples.len()];
+        found += usize::from(
+            detector
+                .detect(&s.scan, &s.prior, s.map_from_laser, &mut rng)
+                .is_ok(),
+        );
+    }
+    std::hint::black_box(found);
+    (
+        started.elapsed().as_secs_f64() * 1e6 / f64::from(iterations.max(1)),
+        samples.len(),
+    )
 }
 
 /// The default bench scenario: the smoke suite's wide open door.
@@ -94,13 +136,15 @@ pub fn default_scenario(presets: &Presets) -> Result<Scenario, crate::error::Inp
 /// Human-readable lines.
 pub fn describe(r: &BenchReport) -> String {
     format!(
-        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n",
+        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n",
         r.scenario,
         r.lidar_us_per_scan,
         r.beams,
         r.lidar_rays_per_s / 1e6,
         r.physics_us_per_step,
         r.trial_realtime_factor,
-        r.trials_timed
+        r.trials_timed,
+        r.detector_us_per_scan,
+        r.detector_samples
     )
 }

@@ -70,6 +70,18 @@ pub enum Command {
         #[arg(long, default_value = "oracle")]
         pipeline: String,
     },
+    /// Evaluate a perception module on a generated benchmark.
+    Eval {
+        /// What to evaluate.
+        #[command(subcommand)]
+        what: EvalCommand,
+    },
+    /// Write labelled training data.
+    Dataset {
+        /// Which data set.
+        #[command(subcommand)]
+        what: DatasetCommand,
+    },
     /// Measure LiDAR, physics and whole-trial speed.
     Bench {
         /// Also write the figures as JSON here.
@@ -79,6 +91,109 @@ pub enum Command {
         #[arg(long, default_value_t = 20_000)]
         iterations: u32,
     },
+}
+
+/// `doorsim eval` targets.
+#[derive(Debug, Subcommand)]
+pub enum EvalCommand {
+    /// The heuristic laser door detector on seed 000's LaserDoors protocol, rendered in the
+    /// simulator: Table 1, Table 5, Figs. 5 and 6, state confusion.
+    Laser {
+        /// Suite file (`[eval]` settings and `[[door]]` types); default: the built-in
+        /// 24-door catalogue.
+        suite: Option<PathBuf>,
+        /// Output folder for report.json, report.md, samples.csv, histograms (CSV, PNG).
+        #[arg(long, default_value = "doorsim-eval")]
+        out: PathBuf,
+        /// Samples, replacing the suite's count (default 5000).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Seed, replacing the suite's.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long, short = 'j')]
+        jobs: Option<usize>,
+    },
+}
+
+/// `doorsim dataset` targets.
+#[derive(Debug, Subcommand)]
+pub enum DatasetCommand {
+    /// Labelled laser samples (ranges, scanner origin, prior, keypoints, door parameters,
+    /// state, side) as JSON Lines, from the generator of `eval laser`.
+    Laser {
+        /// Suite file; default: the built-in catalogue.
+        suite: Option<PathBuf>,
+        /// Output file (JSON Lines).
+        #[arg(long)]
+        out: PathBuf,
+        /// Samples to write.
+        #[arg(long, default_value_t = 100_000)]
+        samples: usize,
+        /// Seed, replacing the suite's.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long, short = 'j')]
+        jobs: Option<usize>,
+    },
+}
+
+/// At most this many samples per evaluation or data set.
+const MAX_SAMPLES: usize = 10_000_000;
+
+fn validate_jobs(jobs: Option<usize>) -> Result<usize, InputError> {
+    match jobs {
+        Some(0) => Err(InputError::new("--jobs", "must be at least 1")),
+        Some(j) if j > 1024 => Err(InputError::new(
+            "--jobs",
+            format!("{j} threads is more than 1024"),
+        )),
+        Some(j) => Ok(j),
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
+}
+
+fn validate_samples(samples: usize) -> Result<usize, InputError> {
+    if samples == 0 || samples > MAX_SAMPLES {
+        return Err(InputError::new(
+            "--samples",
+            format!("must be between 1 and {MAX_SAMPLES}, got {samples}"),
+        ));
+    }
+    Ok(samples)
+}
+
+fn load_eval_suite(
+    suite: Option<&Path>,
+    seed: Option<u64>,
+) -> Result<crate::laser_eval::EvalSuite, InputError> {
+    let mut suite = match suite {
+        Some(path) => crate::laser_eval::EvalSuite::from_file(path)?,
+        None => crate::laser_eval::EvalSuite::builtin()?,
+    };
+    if let Some(seed) = seed {
+        suite.settings.seed = seed;
+    }
+    Ok(suite)
+}
+
+fn thread_pool(jobs: usize) -> Result<rayon::ThreadPool, CliError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| CliError::Other(anyhow::anyhow!("starting {jobs} worker threads: {e}")))
+}
+
+fn progress_bar(len: usize, what: &str) -> indicatif::ProgressBar {
+    if std::io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new(len as u64);
+        bar.set_message(what.to_string());
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    }
 }
 
 /// An error of a command: bad input (exit 2) or anything else (exit 1).
@@ -133,18 +248,7 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                 )
                 .into());
             }
-            let jobs = match jobs {
-                Some(0) => return Err(InputError::new("--jobs", "must be at least 1").into()),
-                Some(j) if j > 1024 => {
-                    return Err(InputError::new(
-                        "--jobs",
-                        format!("{j} threads is more than 1024"),
-                    )
-                    .into());
-                }
-                Some(j) => j,
-                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-            };
+            let jobs = validate_jobs(jobs)?;
             let config = RunConfig {
                 jobs,
                 out_dir: out,
@@ -254,6 +358,75 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                 scan.ranges.len(),
                 out.display(),
                 out.display()
+            );
+            Ok(())
+        }
+        Command::Eval {
+            what:
+                EvalCommand::Laser {
+                    suite,
+                    out,
+                    samples,
+                    seed,
+                    jobs,
+                },
+        } => {
+            let jobs = validate_jobs(jobs)?;
+            let mut suite = load_eval_suite(suite.as_deref(), seed)?;
+            if let Some(n) = samples {
+                suite.settings.samples = validate_samples(n)?;
+            }
+            let params = suite.detector.clone();
+            let bar = progress_bar(suite.settings.samples, "eval laser");
+            let results = thread_pool(jobs)?
+                .install(|| crate::laser_eval::evaluate_suite(&suite, &params, || bar.inc(1)))
+                .map_err(|e| InputError::new(suite.origin.clone(), e.to_string()))?;
+            bar.finish_and_clear();
+            let report = crate::laser_eval::report(&results, suite.settings.seed);
+            crate::laser_eval::write_all(&out, &report, &results)
+                .map_err(|e| anyhow::anyhow!(e))?;
+            print!("{}", crate::laser_eval::markdown(&report));
+            println!(
+                "wrote report.json, report.md, samples.csv, histogram_{{both,inside}}.{{csv,png}} to {}",
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Dataset {
+            what:
+                DatasetCommand::Laser {
+                    suite,
+                    out,
+                    samples,
+                    seed,
+                    jobs,
+                },
+        } => {
+            let jobs = validate_jobs(jobs)?;
+            let samples = validate_samples(samples)?;
+            let suite = load_eval_suite(suite.as_deref(), seed)?;
+            let file = std::fs::File::create(&out)
+                .map_err(|e| InputError::new(out.display().to_string(), e.to_string()))?;
+            let mut writer = std::io::BufWriter::with_capacity(1 << 20, file);
+            let bar = progress_bar(samples, "dataset laser");
+            let started = std::time::Instant::now();
+            thread_pool(jobs)?
+                .install(|| {
+                    crate::laser_eval::write_dataset(&suite, samples, &mut writer, |n| {
+                        bar.set_position(n as u64)
+                    })
+                })
+                .map_err(|e| match e {
+                    crate::laser_eval::DatasetError::Sample(e) => {
+                        CliError::Input(InputError::new(suite.origin.clone(), e.to_string()))
+                    }
+                    other => CliError::Other(anyhow::anyhow!("{}: {other}", out.display())),
+                })?;
+            bar.finish_and_clear();
+            println!(
+                "wrote {samples} labelled laser samples to {} in {:.1} s",
+                out.display(),
+                started.elapsed().as_secs_f64()
             );
             Ok(())
         }

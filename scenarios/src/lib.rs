@@ -6,6 +6,7 @@ pub mod bench;
 pub mod cli;
 pub mod dist;
 pub mod error;
+pub mod laser_eval;
 pub mod presets;
 pub mod report;
 pub mod runner;

@@ -26,9 +26,12 @@ pub struct LaserDoorParams {
     pub crop_ahead_widths: f64,
     /// Fewest cropped points worth a detection.
     pub min_points: usize,
-    /// RANSAC hypotheses for the door-panel line.
+    /// RANSAC stops once an all-inlier sample has been drawn with this probability,
+    /// given the best hypothesis's inlier share.
+    pub ransac_confidence: f64,
+    /// Most RANSAC hypotheses for the door-panel line.
     pub ransac_iterations: u32,
-    /// RANSAC hypotheses for the wall/frame baseline.
+    /// Most RANSAC hypotheses for the wall/frame baseline.
     pub baseline_iterations: u32,
     /// Inlier distance for hypotheses, metres; refits narrow it to 3 σ of the residuals.
     pub line_tolerance_m: f64,
@@ -45,6 +48,9 @@ pub struct LaserDoorParams {
     pub max_baseline_deviation_rad: f64,
     /// The outlier test's width in standard deviations (§5.1.2: 3).
     pub outlier_sigmas: f64,
+    /// Accept an outlier as a leaf edge only when it is gross (beyond 2kσ) or followed by
+    /// another; `false` is §5.1.2's plain first-outlier rule.
+    pub confirm_outliers: bool,
     /// Floor on the outlier test's standard deviation, metres.
     pub min_sigma_m: f64,
     /// Skipped beams after which a leaf edge counts as an end of returns.
@@ -64,6 +70,7 @@ impl Default for LaserDoorParams {
             crop_behind_m: 0.35,
             crop_ahead_widths: 1.1,
             min_points: 8,
+            ransac_confidence: 0.999,
             ransac_iterations: 96,
             baseline_iterations: 48,
             line_tolerance_m: 0.015,
@@ -73,6 +80,7 @@ impl Default for LaserDoorParams {
             max_prior_offset_m: 0.30,
             max_baseline_deviation_rad: 20f64.to_radians(),
             outlier_sigmas: 3.0,
+            confirm_outliers: true,
             min_sigma_m: 0.0015,
             max_beam_gap: 3,
             closed_max_rad: 2f64.to_radians(),
@@ -184,6 +192,12 @@ pub struct HeuristicDoorDetector {
     points: Vec<Point2>,
     /// Beam index of each cropped point.
     beams: Vec<usize>,
+    /// Measured range of each cropped point, metres.
+    ranges: Vec<f64>,
+    /// Beam unit vectors in the laser frame for the scan layout in `layout`.
+    directions: Vec<Point2>,
+    /// (angle_min, angle_increment, beams) the directions were computed for.
+    layout: (f64, f64, usize),
     /// Scratch: candidate indices and residuals.
     scratch: Vec<usize>,
     residuals: Vec<f64>,
@@ -216,11 +230,25 @@ impl HeuristicDoorDetector {
         let crop = CropRegion::new(&self.params, width);
         self.points.clear();
         self.beams.clear();
-        for (beam, p_in_laser) in scan.points() {
-            let p = door.from_map(map_from_laser.transform_point(p_in_laser));
+        self.ranges.clear();
+        self.cache_directions(scan);
+        // laser → canonical door frame is affine (a reflection for DIN-left doors).
+        let to_door = |p: Point2| door.from_map(map_from_laser.transform_point(p));
+        let origin = to_door(Point2::ZERO);
+        let (ex, ey) = (
+            to_door(Point2::new(1.0, 0.0)) - origin,
+            to_door(Point2::new(0.0, 1.0)) - origin,
+        );
+        for (beam, (&range, direction)) in scan.ranges.iter().zip(&self.directions).enumerate() {
+            if !scan.is_valid(range) {
+                continue;
+            }
+            let r = f64::from(range);
+            let p = origin + ex.scale(r * direction.x) + ey.scale(r * direction.y);
             if crop.contains(p) {
                 self.points.push(p);
                 self.beams.push(beam);
+                self.ranges.push(r);
             }
         }
         let cropped_points = self.points.len();
@@ -336,11 +364,19 @@ impl HeuristicDoorDetector {
         door: &DoorEntry,
         rng: &mut R,
     ) -> Result<(Line2, Run, f64), LaserNotFound> {
+        let noise = self.range_noise();
         let p = &self.params;
         let points = &self.points;
         let n = points.len();
+        // Hypotheses are scored at 3σ of the measured range noise: a tolerance much wider
+        // than the noise lets a line slanted across the leaf and a wall face a few
+        // centimetres behind it outscore the leaf.
+        let hypothesis_tolerance = (3.0 * noise).clamp(p.min_line_tolerance_m, p.line_tolerance_m);
         let mut best: Option<(Line2, Run, f64)> = None;
-        for _ in 0..p.ransac_iterations {
+        let mut needed = p.ransac_iterations;
+        let mut iteration = 0;
+        while iteration < needed {
+            iteration += 1;
             let (i, j) = (rng.random_range(0..n), rng.random_range(0..n));
             if i.abs_diff(j) < 2 {
                 continue;
@@ -351,16 +387,18 @@ impl HeuristicDoorDetector {
             if line.offset(Point2::ZERO).abs() > p.max_prior_offset_m {
                 continue;
             }
-            let Some(run) = longest_run(points, &line, p.line_tolerance_m, p.max_run_gap_m) else {
+            let Some(run) = longest_run(points, &line, hypothesis_tolerance, p.max_run_gap_m)
+            else {
                 continue;
             };
-            let score = msac_score(&points[run.first..=run.last], &line, p.line_tolerance_m);
+            let score = msac_score(&points[run.first..=run.last], &line, hypothesis_tolerance);
             if best.is_none_or(|(_, _, b)| score > b) {
+                needed = needed.min(iterations_for(p.ransac_confidence, run.count, n));
                 best = Some((line, run, score));
             }
         }
         let (mut line, mut run, _) = best.ok_or(LaserNotFound::NoDoorLine)?;
-        let mut tolerance = p.line_tolerance_m;
+        let mut tolerance = hypothesis_tolerance;
         for _ in 0..2 {
             let inliers = (run.first..=run.last)
                 .map(|k| points[k])
@@ -391,6 +429,30 @@ impl HeuristicDoorDetector {
         Ok((line.anchored_at_foot_of(Point2::ZERO), run, tolerance))
     }
 
+    fn cache_directions(&mut self, scan: &LaserScan) {
+        let layout = (scan.angle_min, scan.angle_increment, scan.ranges.len());
+        if self.layout != layout || self.directions.len() != scan.ranges.len() {
+            self.directions.clear();
+            self.directions
+                .extend((0..scan.ranges.len()).map(|i| Point2::from_angle(scan.angle(i))));
+            self.layout = layout;
+        }
+    }
+
+    /// Range noise σ of the cropped returns, metres, from the second differences of
+    /// consecutive ranges (σ(r₋ − 2r + r₊) = √6 σ on smooth surfaces; edges are outliers
+    /// of the median).
+    fn range_noise(&mut self) -> f64 {
+        self.residuals.clear();
+        for k in 1..self.ranges.len().saturating_sub(1) {
+            if self.beams[k + 1] - self.beams[k - 1] == 2 {
+                let d2 = self.ranges[k - 1] - 2.0 * self.ranges[k] + self.ranges[k + 1];
+                self.residuals.push(d2.abs());
+            }
+        }
+        1.4826 * median(&mut self.residuals) / 6f64.sqrt()
+    }
+
     /// The hinge→lock baseline direction in the canonical frame: RANSAC for the wall and
     /// frame line among the points off the door line, near the prior's direction.
     fn baseline<R: Rng + ?Sized>(
@@ -410,7 +472,10 @@ impl HeuristicDoorDetector {
         let max_sin = p.max_baseline_deviation_rad.sin();
         let mut best: Option<(Line2, usize)> = None;
         if candidates.len() >= 4 {
-            for _ in 0..p.baseline_iterations {
+            let mut needed = p.baseline_iterations;
+            let mut iteration = 0;
+            while iteration < needed {
+                iteration += 1;
                 let a = candidates[rng.random_range(0..candidates.len())];
                 let b = candidates[rng.random_range(0..candidates.len())];
                 if a.abs_diff(b) < 2 {
@@ -427,6 +492,8 @@ impl HeuristicDoorDetector {
                     .filter(|&&k| line.offset(points[k]).abs() <= tolerance)
                     .count();
                 if best.is_none_or(|(_, c)| count > c) {
+                    needed =
+                        needed.min(iterations_for(p.ransac_confidence, count, candidates.len()));
                     best = Some((line, count));
                 }
             }
@@ -531,6 +598,8 @@ impl HeuristicDoorDetector {
         let s = |k: usize| line.along(points[k]);
         let mut last = start;
         let mut spacing = 0.0_f64;
+        // The first lone outlier, used when no confirmed edge follows (§5.1.2's rule).
+        let mut first_lone: Option<Edge> = None;
         for (position, &k) in order.iter().enumerate() {
             if self.beams[k].abs_diff(self.beams[last]) > p.max_beam_gap + 1 {
                 // Returns stop: the leaf ends between its last point and the missing beams.
@@ -540,36 +609,52 @@ impl HeuristicDoorDetector {
             }
             let offset = line.offset(points[k]);
             let sigma = stats.std_dev().max(p.min_sigma_m);
-            if (offset - stats.mean()).abs() > p.outlier_sigmas * sigma {
-                let step = (sign * (s(k) - s(last))).clamp(0.0, spacing.max(1e-3));
-                let mut edge = s(last) + sign * 0.5 * step;
-                // Points on the frame's edge face (between the leaf and the proud frame
-                // face, at about one s) give that face's position along the line.
-                if face_offset_m.abs() > 2.0 * sigma {
-                    let face: Vec<f64> = order[position..]
-                        .iter()
-                        .take_while(|&&q| {
-                            let o = line.offset(points[q]) * face_offset_m.signum();
-                            o > 0.5 * p.outlier_sigmas * sigma
-                                && o < face_offset_m.abs() - p.outlier_sigmas * sigma
-                        })
-                        .map(|&q| s(q))
-                        .filter(|sq| (sq - s(k)).abs() < 0.01)
-                        .collect();
-                    if !face.is_empty() {
-                        edge = face.iter().sum::<f64>() / face.len() as f64;
-                    }
-                }
-                return Some(Edge { s_m: edge });
+            let threshold = p.outlier_sigmas * sigma;
+            let deviation = (offset - stats.mean()).abs();
+            if deviation <= threshold {
+                stats.push(offset);
+                spacing = (s(k) - s(last)).abs();
+                last = k;
+                continue;
             }
-            stats.push(offset);
-            spacing = (s(k) - s(last)).abs();
-            last = k;
+            let step = (sign * (s(k) - s(last))).clamp(0.0, spacing.max(1e-3));
+            let mut edge = Edge {
+                s_m: s(last) + sign * 0.5 * step,
+            };
+            // Points on the frame's edge face (between the leaf and the proud frame face,
+            // at about one s) give that face's position along the line.
+            if face_offset_m.abs() > 2.0 * sigma {
+                let face: Vec<f64> = order[position..]
+                    .iter()
+                    .take_while(|&&q| {
+                        let o = line.offset(points[q]) * face_offset_m.signum();
+                        o > 0.5 * threshold && o < face_offset_m.abs() - threshold
+                    })
+                    .map(|&q| s(q))
+                    .filter(|sq| (sq - s(k)).abs() < 0.01)
+                    .collect();
+                if !face.is_empty() {
+                    edge.s_m = face.iter().sum::<f64>() / face.len() as f64;
+                }
+            }
+            if p.confirm_outliers {
+                // One point just past μ ± kσ with an inlier after it is likely noise (3σ
+                // alone fires on 1 in 370 points); a leaf edge is a gross jump or two
+                // outliers in a row.
+                let next_is_outlier = order
+                    .get(position + 1)
+                    .is_none_or(|&q| (line.offset(points[q]) - stats.mean()).abs() > threshold);
+                if deviation <= 2.0 * threshold && !next_is_outlier {
+                    first_lone.get_or_insert(edge);
+                    continue;
+                }
+            }
+            return Some(edge);
         }
-        // No outlier and no end of returns: the line runs out of the crop, or the leaf
-        // ends right at the last return.
+        // No confirmed edge and no end of returns: the line runs out of the crop (take the
+        // first lone outlier if there was one), or the leaf ends right at the last return.
         if crop.depth_inside(points[last]) < 0.03 {
-            None
+            first_lone
         } else {
             Some(Edge {
                 s_m: s(last) + sign * 0.5 * spacing,
@@ -577,6 +662,18 @@ impl HeuristicDoorDetector {
         }
     }
 }
+
+/// RANSAC iterations after which a two-point sample of all inliers has been drawn with
+/// probability `confidence`, given `inliers` of `points` (at least [`MIN_ITERATIONS`]).
+fn iterations_for(confidence: f64, inliers: usize, points: usize) -> u32 {
+    let w = inliers as f64 / points.max(1) as f64;
+    let miss = (1.0 - w * w).clamp(1e-12, 1.0 - 1e-12);
+    let k = ((1.0 - confidence).ln() / miss.ln()).ceil();
+    (k.min(f64::from(u32::MAX)) as u32).max(MIN_ITERATIONS)
+}
+
+/// Fewest RANSAC iterations, however good the first hypothesis looks.
+const MIN_ITERATIONS: u32 = 16;
 
 /// MSAC support of `line` on `points`: Σ max(0, 1 − (r / tolerance)²) over residuals r.
 fn msac_score(points: &[Point2], line: &Line2, tolerance: f64) -> f64 {
