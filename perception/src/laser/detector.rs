@@ -287,9 +287,18 @@ impl HeuristicDoorDetector {
             g.leaf_thickness
         };
         let stop_offset = g.hinge_offset + 0.5 * (g.width_inside - g.width_outside);
+        // Seen from outside, a leaf edge is where a stop's inner face (perpendicular to the
+        // baseline at canonical x = u) cuts the leaf's outside face, which the opening
+        // turns and `leaf_thickness` offsets: at s = (u − t·sin θ) / cos θ along it.
+        let (sin, cos) = opening.sin_cos();
+        let at_stop = |u: f64| (u - g.leaf_thickness * sin) / cos.max(0.1);
         let (hinge_known, lock_known, frame_depth) = match side {
             ViewSide::Inside => (g.hinge_offset, reach, g.depth_inside),
-            ViewSide::Outside => (stop_offset, stop_offset + g.width_outside, g.depth_outside),
+            ViewSide::Outside => (
+                at_stop(stop_offset),
+                at_stop(stop_offset + g.width_outside),
+                g.depth_outside,
+            ),
         };
         let closed = opening < self.params.closed_max_rad;
         let ajar = opening < self.params.ajar_max_rad;
@@ -470,7 +479,18 @@ impl HeuristicDoorDetector {
         }));
         let candidates = &self.scratch;
         let max_sin = p.max_baseline_deviation_rad.sin();
-        let mut best: Option<(Line2, usize)> = None;
+        let mut best: Option<(Line2, usize, f64)> = None;
+        let support = |line: &Line2| {
+            let (mut count, mut score) = (0, 0.0);
+            for &k in candidates {
+                let r = line.offset(points[k]) / tolerance;
+                if r.abs() <= 1.0 {
+                    count += 1;
+                    score += 1.0 - r * r;
+                }
+            }
+            (count, score)
+        };
         if candidates.len() >= 4 {
             let mut needed = p.baseline_iterations;
             let mut iteration = 0;
@@ -487,25 +507,29 @@ impl HeuristicDoorDetector {
                 if line.direction.y.abs() > max_sin {
                     continue;
                 }
-                let count = candidates
-                    .iter()
-                    .filter(|&&k| line.offset(points[k]).abs() <= tolerance)
-                    .count();
-                if best.is_none_or(|(_, c)| count > c) {
+                let (count, score) = support(&line);
+                if best.is_none_or(|(_, _, s)| score > s) {
                     needed =
                         needed.min(iterations_for(p.ransac_confidence, count, candidates.len()));
-                    best = Some((line, count));
+                    best = Some((line, count, score));
                 }
             }
         }
-        let refined = best.filter(|(_, count)| *count >= 4).and_then(|(line, _)| {
-            Line2::fit(
-                candidates
-                    .iter()
-                    .map(|&k| points[k])
-                    .filter(|&q| line.offset(q).abs() <= tolerance),
-            )
-        });
+        // Local optimisation: refit on the inliers twice, so a hypothesis through one wall
+        // point and one frame-edge point settles on the wall.
+        let mut refined = best
+            .filter(|(_, count, _)| *count >= 4)
+            .map(|(line, _, _)| line);
+        for _ in 0..2 {
+            refined = refined.and_then(|line| {
+                Line2::fit(
+                    candidates
+                        .iter()
+                        .map(|&k| points[k])
+                        .filter(|&q| line.offset(q).abs() <= tolerance),
+                )
+            });
+        }
         let forward = |d: Point2| if d.x < 0.0 { -d } else { d };
         match refined {
             Some(line) if line.direction.y.abs() <= max_sin => {

@@ -119,6 +119,8 @@ pub struct GroupStats {
     pub median_m: Option<f64>,
     /// Share of detections with an error above 0.2 m (the overflow bin).
     pub over_20cm: Option<f64>,
+    /// Mean over all samples with each "not found" counted as a 0.2 m error, metres.
+    pub mean_misses_as_20cm_m: Option<f64>,
 }
 
 impl GroupStats {
@@ -136,12 +138,16 @@ impl GroupStats {
         let median_m = (found > 0).then(|| errors[found / 2]);
         let over_20cm =
             (found > 0).then(|| errors.iter().filter(|e| **e > 0.2).count() as f64 / found as f64);
+        let mean_misses_as_20cm_m = (samples > 0).then(|| {
+            (errors.iter().sum::<f64>() + 0.2 * (samples - found) as f64) / samples as f64
+        });
         Self {
             samples,
             found,
             mean_m,
             median_m,
             over_20cm,
+            mean_misses_as_20cm_m,
         }
     }
 }
@@ -180,6 +186,8 @@ pub struct LaserEvalReport {
     pub confusion: [[usize; 5]; 4],
     /// Share of samples whose state was classified right (not-found counts as wrong).
     pub state_accuracy: f64,
+    /// Share of detections whose state was classified right.
+    pub state_accuracy_found: f64,
     /// Not-found reasons and counts.
     pub not_found: Vec<(LaserNotFound, usize)>,
     /// Mean and 99th-percentile detection time, microseconds.
@@ -286,6 +294,12 @@ pub fn report(results: &[SampleResult], seed: u64) -> LaserEvalReport {
         by_resolution_side_state,
         confusion,
         state_accuracy: right as f64 / results.len().max(1) as f64,
+        state_accuracy_found: right as f64
+            / results
+                .iter()
+                .filter(|r| r.detected_state.is_some())
+                .count()
+                .max(1) as f64,
         not_found,
         detect_us,
     }

@@ -29,6 +29,8 @@ pub enum RecordingPosition {
 
 /// Placement attempts before a sample whose scanner would sit inside the leaf gives up.
 const PLACEMENT_ATTEMPTS: usize = 32;
+/// How much further back each new placement attempt starts, metres.
+const PLACEMENT_BACKOFF_M: f64 = 0.05;
 /// Half size of the room on each side of the door wall, metres.
 const ROOM_HALF_M: f64 = 3.0;
 
@@ -213,10 +215,13 @@ pub fn generate(suite: &EvalSuite, index: usize) -> Result<LaserSample, SampleEr
         traction: 0.5,
     };
     let mut why = String::new();
-    for _ in 0..PLACEMENT_ATTEMPTS {
+    for attempt in 0..PLACEMENT_ATTEMPTS {
+        // A scanner that would sit in an opened leaf (a wide leaf reaches past 1 m) is
+        // drawn again, each time a little further back.
+        let distance = s.distance_m + PLACEMENT_BACKOFF_M * attempt as f64;
         let laser_c = Point2::new(
             u_nominal + symmetric(&mut rng, s.origin_offset_m),
-            v_sign * s.distance_m + symmetric(&mut rng, s.origin_offset_m),
+            v_sign * distance + symmetric(&mut rng, s.origin_offset_m),
         );
         // Facing the door plane, then turned by the heading offset.
         let facing_c = Point2::new(0.0, -v_sign);

@@ -15,9 +15,10 @@ fn cm(value: Option<f64>) -> String {
 
 fn stats_cells(s: &GroupStats) -> String {
     format!(
-        "{} | {} | {} | {}/{} | {}",
+        "{} | {} | {} | {} | {}/{} | {}",
         cm(s.mean_m),
         cm(s.median_m),
+        cm(s.mean_misses_as_20cm_m),
         s.over_20cm
             .map_or("–".into(), |v| format!("{:.1} %", v * 100.0)),
         s.samples - s.found,
@@ -44,9 +45,9 @@ pub fn markdown(report: &LaserEvalReport) -> String {
     let _ = writeln!(out, "Table 1 (seed 000 §5.1.3), heuristic method");
     let _ = writeln!(
         out,
-        "| side | states | paper | ours mean | ours median | > 20 cm | not found | found |"
+        "| side | states | paper | ours mean | ours median | ours, misses as 20 cm | > 20 cm | not found | found |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
     for row in &report.table1 {
         let _ = writeln!(
             out,
@@ -66,9 +67,9 @@ pub fn markdown(report: &LaserEvalReport) -> String {
     let _ = writeln!(out, "By side and true state");
     let _ = writeln!(
         out,
-        "| side | state | mean | median | > 20 cm | not found | found |"
+        "| side | state | mean | median | mean, misses as 20 cm | > 20 cm | not found | found |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
     for (side, state, s) in &report.by_side_state {
         let _ = writeln!(
             out,
@@ -81,9 +82,9 @@ pub fn markdown(report: &LaserEvalReport) -> String {
     let _ = writeln!(out, "\nBy door class, side and true state");
     let _ = writeln!(
         out,
-        "| class | side | state | mean | median | > 20 cm | not found | found |"
+        "| class | side | state | mean | median | mean, misses as 20 cm | > 20 cm | not found | found |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
     for (class, side, state, s) in &report.by_class_side_state {
         let _ = writeln!(
             out,
@@ -97,9 +98,9 @@ pub fn markdown(report: &LaserEvalReport) -> String {
     let _ = writeln!(out, "\nBy angular resolution, side and true state");
     let _ = writeln!(
         out,
-        "| resolution | side | state | mean | median | > 20 cm | not found | found |"
+        "| resolution | side | state | mean | median | mean, misses as 20 cm | > 20 cm | not found | found |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
     for (resolution, side, state, s) in &report.by_resolution_side_state {
         let _ = writeln!(
             out,
@@ -122,8 +123,9 @@ pub fn markdown(report: &LaserEvalReport) -> String {
     }
     let _ = writeln!(
         out,
-        "\nState accuracy {:.1} % (not found counts as wrong)",
-        report.state_accuracy * 100.0
+        "\nState accuracy {:.1} % of samples (not found counts as wrong), {:.1} % of detections",
+        report.state_accuracy * 100.0,
+        report.state_accuracy_found * 100.0
     );
     let reasons: Vec<String> = report
         .not_found
