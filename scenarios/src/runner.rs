@@ -10,6 +10,7 @@ use doorsim_control::{
     WheelRateLimiter,
 };
 use doorsim_msgs::{LaserScan, Point2, Pose2};
+use doorsim_perception::laser::{LaserEstimator, LaserEstimatorConfig};
 use doorsim_perception::{
     DoorEstimator, EstimatorInput, GroundTruth, MapPriorEstimator, OracleEstimator,
 };
@@ -87,10 +88,14 @@ pub struct TrialResult {
     pub wall_time_s: f64,
 }
 
-fn estimator_for(pipeline: Pipeline) -> Box<dyn DoorEstimator> {
+fn estimator_for(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> Box<dyn DoorEstimator> {
     match pipeline {
         Pipeline::Oracle => Box::new(OracleEstimator),
         Pipeline::DeadReckoning => Box::new(MapPriorEstimator::default()),
+        Pipeline::Laser => Box::new(LaserEstimator::new(
+            LaserEstimatorConfig::default(),
+            scenario.rng(trial, Stream::Perception),
+        )),
     }
 }
 
@@ -157,7 +162,7 @@ impl<'a> Trial<'a> {
             last_scan: None,
             odometry: Odometry::new(setup.odometry.clone(), scenario.robot.track_m),
             map_from_odom: setup.believed_start,
-            estimator: estimator_for(pipeline),
+            estimator: estimator_for(scenario, pipeline, trial),
             controller: DoorTraversal::new(TraversalGains::default()),
             kinematics: DiffDriveKinematics {
                 track_m: scenario.robot.track_m,

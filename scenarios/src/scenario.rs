@@ -25,17 +25,22 @@ pub enum Pipeline {
     /// The door database seen through the believed pose (localisation + odometry).
     #[serde(rename = "dead-reckoning")]
     DeadReckoning,
+    /// Seed 000's heuristic laser door detector with its geometric-median filter, on the
+    /// LiDAR scans and the door database seen through the believed pose.
+    #[serde(rename = "laser")]
+    Laser,
 }
 
 impl Pipeline {
     /// All pipelines.
-    pub const ALL: [Pipeline; 2] = [Pipeline::Oracle, Pipeline::DeadReckoning];
+    pub const ALL: [Pipeline; 3] = [Pipeline::Oracle, Pipeline::DeadReckoning, Pipeline::Laser];
 
     /// Name as on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Pipeline::Oracle => "oracle",
             Pipeline::DeadReckoning => "dead-reckoning",
+            Pipeline::Laser => "laser",
         }
     }
 
@@ -150,6 +155,8 @@ pub enum Stream {
     Odometry = 4,
     /// LiDAR noise.
     Lidar = 5,
+    /// Randomised perception (RANSAC).
+    Perception = 6,
 }
 
 fn splitmix64(mut z: u64) -> u64 {

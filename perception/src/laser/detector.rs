@@ -24,6 +24,11 @@ pub struct LaserDoorParams {
     pub crop_behind_m: f64,
     /// Crop depth in the opening direction, in door widths (§5.1.1: 1.1).
     pub crop_ahead_widths: f64,
+    /// The baseline (wall line) also uses returns up to this far beyond the hinge and the
+    /// lock along the baseline, within `crop_behind_m` of it, metres. Equal to
+    /// `crop_margin_along_m` it adds nothing (seed 000's crop); wider, it steadies the
+    /// opening angle seen from further away.
+    pub baseline_margin_m: f64,
     /// Fewest cropped points worth a detection.
     pub min_points: usize,
     /// RANSAC stops once an all-inlier sample has been drawn with this probability,
@@ -69,6 +74,7 @@ impl Default for LaserDoorParams {
             crop_margin_along_m: 0.15,
             crop_behind_m: 0.35,
             crop_ahead_widths: 1.1,
+            baseline_margin_m: 0.15,
             min_points: 8,
             ransac_confidence: 0.999,
             ransac_iterations: 96,
@@ -139,6 +145,10 @@ pub enum LaserNotFound {
     /// A line was found but neither end of the leaf could be located on it.
     #[error("door line found but no leaf edge on it")]
     NoLeafEdge,
+    /// The door found lies further from the database prior than the localisation error
+    /// the detector allows.
+    #[error("door found too far from the database prior")]
+    FarFromPrior,
 }
 
 /// The crop polygon of §5.1.1 in the prior's canonical door frame.
@@ -177,6 +187,21 @@ impl CropRegion {
     }
 }
 
+/// A located door in the prior's canonical frame.
+#[derive(Debug, Clone, Copy)]
+struct Located {
+    hinge: Point2,
+    lock: Point2,
+    corner: Point2,
+    opening: f64,
+    confidence: f64,
+    ends: [Point2; 2],
+    baseline: BaselineSource,
+    line: Line2,
+    run: Run,
+    tolerance: f64,
+}
+
 /// One end of the leaf located on the door line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Edge {
@@ -194,12 +219,15 @@ pub struct HeuristicDoorDetector {
     beams: Vec<usize>,
     /// Measured range of each cropped point, metres.
     ranges: Vec<f64>,
+    /// Returns beside the crop along the wall, for the baseline only.
+    wall_points: Vec<Point2>,
+    /// Scratch: the baseline's candidate points.
+    baseline_points: Vec<Point2>,
     /// Beam unit vectors in the laser frame for the scan layout in `layout`.
     directions: Vec<Point2>,
     /// (angle_min, angle_increment, beams) the directions were computed for.
     layout: (f64, f64, usize),
-    /// Scratch: candidate indices and residuals.
-    scratch: Vec<usize>,
+    /// Scratch: residuals.
     residuals: Vec<f64>,
 }
 
@@ -231,6 +259,7 @@ impl HeuristicDoorDetector {
         self.points.clear();
         self.beams.clear();
         self.ranges.clear();
+        self.wall_points.clear();
         self.cache_directions(scan);
         // laser → canonical door frame is affine (a reflection for DIN-left doors).
         let to_door = |p: Point2| door.from_map(map_from_laser.transform_point(p));
@@ -249,6 +278,11 @@ impl HeuristicDoorDetector {
                 self.points.push(p);
                 self.beams.push(beam);
                 self.ranges.push(r);
+            } else if p.y.abs() <= self.params.crop_behind_m
+                && (-self.params.baseline_margin_m..=width + self.params.baseline_margin_m)
+                    .contains(&p.x)
+            {
+                self.wall_points.push(p);
             }
         }
         let cropped_points = self.points.len();
@@ -264,6 +298,51 @@ impl HeuristicDoorDetector {
             ViewSide::Outside
         };
 
+        let mut located = self.locate(door, laser_in_door, side, &crop, rng);
+        if let Ok(first) = &located
+            && first.hinge.norm() > self.params.max_prior_offset_m
+        {
+            // A wall beside the opening can outscore a leaf seen at grazing incidence, and
+            // then its end poses as a leaf edge far from the prior: drop it and look again.
+            let (line, run, tolerance) = (first.line, first.run, first.tolerance);
+            self.drop_inliers(&line, &run, tolerance);
+            located = if self.points.len() < self.params.min_points {
+                Err(LaserNotFound::FarFromPrior)
+            } else {
+                self.locate(door, laser_in_door, side, &crop, rng)
+            };
+        }
+        let located = located?;
+        if located.hinge.norm() > self.params.max_prior_offset_m {
+            return Err(LaserNotFound::FarFromPrior);
+        }
+        let laser_from_map = map_from_laser.inverse();
+        let to_laser = |p: Point2| laser_from_map.transform_point(door.to_map(p));
+        Ok(LaserDoorDetection {
+            keypoints_in_laser: DoorKeypoints {
+                hinge: to_laser(located.hinge),
+                lock: to_laser(located.lock),
+                corner: to_laser(located.corner),
+            },
+            opening_angle_rad: located.opening,
+            state: DoorState::from_angle(located.opening, false),
+            side,
+            confidence: located.confidence,
+            door_line_in_laser: located.ends.map(to_laser),
+            baseline: located.baseline,
+            cropped_points,
+        })
+    }
+
+    /// Door line, baseline, leaf edges and keypoints in the canonical frame (§5.1.2).
+    fn locate<R: Rng + ?Sized>(
+        &mut self,
+        door: &DoorEntry,
+        laser_in_door: Point2,
+        side: ViewSide,
+        crop: &CropRegion,
+        rng: &mut R,
+    ) -> Result<Located, LaserNotFound> {
         let (line, run, tolerance) = self.door_line(door, rng)?;
         let (baseline_dir, baseline) = self.baseline(&line, &run, tolerance, rng);
         let angle = doorsim_msgs::normalize_angle(
@@ -315,7 +394,7 @@ impl HeuristicDoorDetector {
         } else {
             0.0
         };
-        let edges = self.leaf_edges(&line, &run, tolerance, &crop, face_offset);
+        let edges = self.leaf_edges(&line, &run, tolerance, crop, face_offset);
         let mut estimates = Vec::with_capacity(2);
         let mut expected = 0;
         if use_hinge_side {
@@ -336,30 +415,40 @@ impl HeuristicDoorDetector {
         let hinge_s = estimates.iter().sum::<f64>() / estimates.len() as f64;
         let inside_face = |s: f64| line.at(s) + line.direction.perp().scale(face_shift);
         let hinge = inside_face(hinge_s);
-        let corner = inside_face(hinge_s + reach);
-        let lock = hinge + baseline_dir.scale(width);
-
-        let laser_from_map = map_from_laser.inverse();
-        let to_laser = |p: Point2| laser_from_map.transform_point(door.to_map(p));
-        let ends = [
-            line.at(line.along(self.points[run.first])),
-            line.at(line.along(self.points[run.last])),
-        ];
         let coverage = (run.length_m / (0.5 * g.width_inside)).min(1.0);
-        Ok(LaserDoorDetection {
-            keypoints_in_laser: DoorKeypoints {
-                hinge: to_laser(hinge),
-                lock: to_laser(lock),
-                corner: to_laser(corner),
-            },
-            opening_angle_rad: opening,
-            state: DoorState::from_angle(opening, false),
-            side,
+        Ok(Located {
+            hinge,
+            lock: hinge + baseline_dir.scale(door.width()),
+            corner: inside_face(hinge_s + reach),
+            opening,
             confidence: coverage * estimates.len() as f64 / f64::from(expected),
-            door_line_in_laser: ends.map(to_laser),
+            ends: [
+                line.at(line.along(self.points[run.first])),
+                line.at(line.along(self.points[run.last])),
+            ],
             baseline,
-            cropped_points,
+            line,
+            run,
+            tolerance,
         })
+    }
+
+    /// Removes the inliers of `line` within `run` from the cropped points.
+    fn drop_inliers(&mut self, line: &Line2, run: &Run, tolerance: f64) {
+        let mut keep = 0;
+        for k in 0..self.points.len() {
+            let inlier = (run.first..=run.last).contains(&k)
+                && line.offset(self.points[k]).abs() <= tolerance;
+            if !inlier {
+                self.points[keep] = self.points[k];
+                self.beams[keep] = self.beams[k];
+                self.ranges[keep] = self.ranges[k];
+                keep += 1;
+            }
+        }
+        self.points.truncate(keep);
+        self.beams.truncate(keep);
+        self.ranges.truncate(keep);
     }
 
     /// §5.1.2: RANSAC for the longest line of points that passes near the prior hinge
@@ -473,17 +562,22 @@ impl HeuristicDoorDetector {
     ) -> (Point2, BaselineSource) {
         let p = &self.params;
         let points = &self.points;
-        self.scratch.clear();
-        self.scratch.extend((0..points.len()).filter(|&k| {
-            k < run.first || k > run.last || door_line.offset(points[k]).abs() > tolerance
-        }));
-        let candidates = &self.scratch;
+        self.baseline_points.clear();
+        self.baseline_points.extend(
+            (0..points.len())
+                .filter(|&k| {
+                    k < run.first || k > run.last || door_line.offset(points[k]).abs() > tolerance
+                })
+                .map(|k| points[k]),
+        );
+        self.baseline_points.extend_from_slice(&self.wall_points);
+        let candidates = &self.baseline_points;
         let max_sin = p.max_baseline_deviation_rad.sin();
         let mut best: Option<(Line2, usize, f64)> = None;
         let support = |line: &Line2| {
             let (mut count, mut score) = (0, 0.0);
-            for &k in candidates {
-                let r = line.offset(points[k]) / tolerance;
+            for &q in candidates {
+                let r = line.offset(q) / tolerance;
                 if r.abs() <= 1.0 {
                     count += 1;
                     score += 1.0 - r * r;
@@ -496,12 +590,12 @@ impl HeuristicDoorDetector {
             let mut iteration = 0;
             while iteration < needed {
                 iteration += 1;
-                let a = candidates[rng.random_range(0..candidates.len())];
-                let b = candidates[rng.random_range(0..candidates.len())];
+                let a = rng.random_range(0..candidates.len());
+                let b = rng.random_range(0..candidates.len());
                 if a.abs_diff(b) < 2 {
                     continue;
                 }
-                let Some(line) = Line2::through(points[a], points[b]) else {
+                let Some(line) = Line2::through(candidates[a], candidates[b]) else {
                     continue;
                 };
                 if line.direction.y.abs() > max_sin {
@@ -525,7 +619,7 @@ impl HeuristicDoorDetector {
                 Line2::fit(
                     candidates
                         .iter()
-                        .map(|&k| points[k])
+                        .copied()
                         .filter(|&q| line.offset(q).abs() <= tolerance),
                 )
             });

@@ -33,8 +33,11 @@ impl Default for LaserEstimatorConfig {
         Self {
             detector: LaserDoorParams {
                 // Live use starts further away than the data set's 1 m, so the believed
-                // pose's heading error moves the door further: allow more.
+                // pose's heading error moves the door further: allow more, and steady the
+                // baseline with a metre of wall each side.
                 max_prior_offset_m: 0.45,
+                crop_margin_along_m: 0.3,
+                baseline_margin_m: 1.0,
                 ..LaserDoorParams::default()
             },
             window: 5,
@@ -102,14 +105,9 @@ impl<R: Rng> LaserEstimator<R> {
     fn detect(&mut self, input: &EstimatorInput<'_>, map_from_laser: Pose2) {
         let Some(scan) = input.scan else { return };
         self.stats.scans += 1;
-        let mut prior: DoorEntry = match self.filtered {
-            Some((k, _)) => DoorEntry {
-                hinge: k.hinge,
-                lock: k.lock,
-                ..input.door.clone()
-            },
-            None => input.door.clone(),
-        };
+        // Always crop around the database door seen through the believed pose: cropping
+        // around the last estimate would feed an error back into the next scan.
+        let mut prior = input.door.clone();
         let mut result = Err(LaserNotFound::NoDoorLine);
         for _ in 0..self.config.passes.max(1) {
             result = self
