@@ -22,6 +22,10 @@ const BUILTIN: &[(&str, &[(&str, &str)])] = &[(
             "push_unlatched_door",
             include_str!("../suites/smoke/push_unlatched_door.toml"),
         ),
+        (
+            "laser_partly_open",
+            include_str!("../suites/smoke/laser_partly_open.toml"),
+        ),
     ],
 )];
 

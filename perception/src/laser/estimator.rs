@@ -183,3 +183,57 @@ impl<R: Rng> DoorEstimator for LaserEstimator<R> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laser::test_support::{closed_door_world, door, scan_of_boxes};
+    use rand::SeedableRng;
+
+    #[test]
+    fn scans_correct_a_mislocalised_door_estimate_and_the_filter_keeps_it() {
+        let door = door();
+        let true_map_from_base = Pose2::new(0.45, -1.2, 90f64.to_radians());
+        let base_from_laser = Pose2::new(0.2, 0.0, 0.0);
+        // The robot believes itself 8 cm right, 5 cm back and turned by 6°.
+        let believed = true_map_from_base * Pose2::new(-0.05, -0.08, 6f64.to_radians());
+        let mut estimator = LaserEstimator::new(
+            LaserEstimatorConfig::default(),
+            rand_chacha::ChaCha8Rng::seed_from_u64(1),
+        );
+        let truth = DoorEstimate::from_map_pose(0.0, &door, true_map_from_base, 0.0);
+        let dead_reckoning = DoorEstimate::from_map_pose(0.0, &door, believed, 0.0);
+        let mut last = None;
+        for k in 0..6 {
+            let mut scan =
+                scan_of_boxes(&closed_door_world(), true_map_from_base * base_from_laser);
+            scan.stamp_s = f64::from(k) * 0.1;
+            let input = EstimatorInput {
+                stamp_s: scan.stamp_s,
+                door: &door,
+                believed_map_from_base: believed,
+                scan: Some(&scan),
+                base_from_laser,
+                truth: None,
+            };
+            last = Some(estimator.estimate(&input).unwrap());
+        }
+        let estimate = last.unwrap();
+        let error = estimate
+            .keypoints_in_base
+            .mean_distance(&truth.keypoints_in_base);
+        let prior_error = dead_reckoning
+            .keypoints_in_base
+            .mean_distance(&truth.keypoints_in_base);
+        assert!(prior_error > 0.05, "{prior_error}");
+        assert!(error < 0.01, "keypoints off by {error} m");
+        let d = estimate.door_from_base;
+        let t = truth.door_from_base;
+        assert!(
+            d.translation().distance(t.translation()) < 0.01,
+            "{d:?} vs {t:?}"
+        );
+        assert!((d.theta - t.theta).abs() < 1f64.to_radians());
+        assert_eq!(estimator.stats().accepted, 6);
+    }
+}

@@ -6,6 +6,8 @@ mod detector;
 mod estimator;
 mod filter;
 mod line;
+#[cfg(test)]
+mod test_support;
 
 pub use detector::{
     BaselineSource, CropRegion, HeuristicDoorDetector, LaserDoorDetection, LaserDoorParams,
