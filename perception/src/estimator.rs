@@ -1,5 +1,6 @@
 //! The estimator interface.
 
+use doorsim_msgs::draw::Canvas;
 use doorsim_msgs::{DoorEntry, DoorKeypoints, DoorTruth, LaserScan, Pose2};
 use serde::{Deserialize, Serialize};
 
@@ -62,6 +63,10 @@ pub trait DoorEstimator {
 
     /// The door estimate for this tick, or why there is none.
     fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound>;
+
+    /// Hands what this estimator wants seen in a recording (detections, fitted lines,
+    /// hypotheses) to `canvas`; called after [`Self::estimate`], only when recording.
+    fn draw(&self, _canvas: &mut dyn Canvas) {}
 }
 
 impl DoorEstimate {

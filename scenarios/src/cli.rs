@@ -35,12 +35,51 @@ pub enum Command {
         /// Worker threads (default: all cores).
         #[arg(long, short = 'j')]
         jobs: Option<usize>,
-        /// Output folder for results.jsonl and summary.json.
-        #[arg(long, default_value = "doorsim-out")]
-        out: PathBuf,
-        /// Run only this pipeline: oracle or dead-reckoning.
+        /// Output folder for results.jsonl, summary.json, timing.json and plan.json.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only this pipeline: oracle, dead-reckoning or laser.
         #[arg(long)]
         pipeline: Option<String>,
+        /// Run only shard I of N (0-based) of the trial list; join shards with `doorsim merge`.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Continue the interrupted run in this folder (same inputs and flags).
+        #[arg(long, value_name = "DIR")]
+        resume: Option<PathBuf>,
+        /// Write a Rerun recording (.rrd) of every trial into this folder.
+        #[arg(long, value_name = "DIR")]
+        record: Option<PathBuf>,
+        /// Record only these trial indices (comma-separated); implies --record DIR/recordings
+        /// when --record is not given.
+        #[arg(long, value_name = "0,5,17", value_delimiter = ',')]
+        record_trials: Option<Vec<u64>>,
+        /// Log sensor data into recordings every K-th control tick.
+        #[arg(long, value_name = "K", default_value_t = 1)]
+        record_decimate: u32,
+        /// Also write JUnit XML (one testsuite per scenario × pipeline, one testcase per trial).
+        #[arg(long, value_name = "FILE")]
+        junit: Option<PathBuf>,
+    },
+    /// Compare a run's success rates with a baseline (one-sided Fisher exact test per
+    /// scenario × pipeline); exit 1 when one is significantly worse or missing.
+    Compare {
+        /// Baseline summary.json, or a run folder holding one.
+        baseline: PathBuf,
+        /// Current summary.json, or a run folder holding one.
+        current: PathBuf,
+        /// Significance level of the one-sided tests.
+        #[arg(long, default_value_t = 0.05)]
+        alpha: f64,
+    },
+    /// Join the output folders of the shards of one run into the unsharded run's outputs.
+    Merge {
+        /// The shard folders (every shard of the run, each once).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Check scenario files without running them.
     Validate {
@@ -196,12 +235,19 @@ fn progress_bar(len: usize, what: &str) -> indicatif::ProgressBar {
     }
 }
 
-/// An error of a command: bad input (exit 2) or anything else (exit 1).
+/// An error of a command: bad input (exit 2), a regression found (exit 1), an
+/// interrupted run (exit 130), or anything else (exit 1).
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     /// Bad input or usage.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// `doorsim compare` found a regression.
+    #[error("{0}")]
+    Regression(String),
+    /// The run was interrupted (Ctrl-C); its summary covers what finished.
+    #[error("interrupted")]
+    Interrupted,
     /// Anything else.
     #[error(transparent)]
     Other(#[from] anyhow::Error),
@@ -212,9 +258,54 @@ impl CliError {
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Input(_) => 2,
-            CliError::Other(_) => 1,
+            CliError::Regression(_) | CliError::Other(_) => 1,
+            CliError::Interrupted => 130,
         }
     }
+}
+
+impl From<crate::batch::BatchError> for CliError {
+    fn from(e: crate::batch::BatchError) -> Self {
+        match e {
+            crate::batch::BatchError::Input { place, message } => {
+                CliError::Input(InputError::new(place, message))
+            }
+            other => CliError::Other(anyhow::Error::from(other)),
+        }
+    }
+}
+
+/// Set by Ctrl-C: the run stops starting trials, writes what finished, exits 130.
+static STOP: std::sync::OnceLock<std::sync::Arc<std::sync::atomic::AtomicBool>> =
+    std::sync::OnceLock::new();
+
+fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    STOP.get_or_init(|| {
+        let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let handler_flag = flag.clone();
+        // Without a handler (e.g. one already installed), Ctrl-C just ends the process;
+        // results written so far stay valid for --resume.
+        let _ = ctrlc::set_handler(move || {
+            handler_flag.store(true, std::sync::atomic::Ordering::SeqCst);
+        });
+        flag
+    })
+    .clone()
+}
+
+fn read_summary(path: &Path) -> Result<crate::report::RunSummary, InputError> {
+    let file = if path.is_dir() {
+        path.join("summary.json")
+    } else {
+        path.to_path_buf()
+    };
+    let text = std::fs::read_to_string(&file).map_err(|e| InputError::io(&file, &e))?;
+    serde_json::from_str(&text).map_err(|e| {
+        InputError::new(
+            format!("{}:{}:{}", file.display(), e.line(), e.column()),
+            format!("not a doorsim summary: {e}"),
+        )
+    })
 }
 
 fn parse_pipeline(flag: &str, name: &str) -> Result<Pipeline, InputError> {
@@ -238,6 +329,12 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             jobs,
             out,
             pipeline,
+            shard,
+            resume,
+            record,
+            record_trials,
+            record_decimate,
+            junit,
         } => {
             if let Some(t) = trials
                 && (t == 0 || t > MAX_TRIALS)
@@ -249,9 +346,43 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                 .into());
             }
             let jobs = validate_jobs(jobs)?;
+            let out_dir = match (&resume, out) {
+                (Some(r), Some(o)) if r != &o => {
+                    return Err(InputError::new(
+                        "--resume",
+                        format!(
+                            "resumes {} but --out names {}; give one of them",
+                            r.display(),
+                            o.display()
+                        ),
+                    )
+                    .into());
+                }
+                (Some(r), _) => r.clone(),
+                (None, Some(o)) => o,
+                (None, None) => PathBuf::from("doorsim-out"),
+            };
+            if resume.is_some() && !out_dir.join("plan.json").is_file() {
+                return Err(InputError::new(
+                    "--resume",
+                    format!("{} holds no doorsim run (no plan.json)", out_dir.display()),
+                )
+                .into());
+            }
+            if record_decimate == 0 {
+                return Err(InputError::new("--record-decimate", "must be at least 1").into());
+            }
+            let record = match (record, record_trials) {
+                (None, None) => None,
+                (dir, trials) => Some(crate::record::RecordConfig {
+                    dir: dir.unwrap_or_else(|| out_dir.join("recordings")),
+                    trials,
+                    decimate: record_decimate,
+                }),
+            };
             let config = RunConfig {
                 jobs,
-                out_dir: out,
+                out_dir,
                 trials,
                 seed,
                 pipeline: pipeline
@@ -259,11 +390,72 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                     .map(|p| parse_pipeline("--pipeline", p))
                     .transpose()?,
                 progress: std::io::stderr().is_terminal(),
+                shard: shard
+                    .as_deref()
+                    .map(|s| {
+                        crate::batch::Shard::parse(s).map_err(|m| InputError::new("--shard", m))
+                    })
+                    .transpose()?,
+                resume: resume.is_some(),
+                record,
+                junit,
+                stop: stop_flag(),
             };
             let mut scenarios = load_inputs(&inputs, &presets)?;
             apply_overrides(&mut scenarios, &config);
-            let summary = run_batch(&scenarios, &config).map_err(anyhow::Error::from)?;
-            print!("{}", report(&summary, &config.out_dir));
+            let outcome = run_batch(&scenarios, &config)?;
+            print!("{}", report(&outcome, &config.out_dir));
+            if outcome.summary.complete {
+                Ok(())
+            } else {
+                Err(CliError::Interrupted)
+            }
+        }
+        Command::Compare {
+            baseline,
+            current,
+            alpha,
+        } => {
+            if !(alpha > 0.0 && alpha < 1.0) {
+                return Err(
+                    InputError::new("--alpha", format!("must lie in (0, 1), got {alpha}")).into(),
+                );
+            }
+            let base = read_summary(&baseline)?;
+            let cur = read_summary(&current)?;
+            let rows = crate::compare::compare(&base, &cur, alpha);
+            print!("{}", crate::compare::table(&rows, alpha));
+            if crate::compare::is_regression(&rows) {
+                let n = rows
+                    .iter()
+                    .filter(|r| {
+                        matches!(
+                            r.verdict,
+                            crate::compare::Verdict::Worse | crate::compare::Verdict::Missing
+                        )
+                    })
+                    .count();
+                Err(CliError::Regression(format!(
+                    "{n} scenario × pipeline rows are significantly worse than or missing from {}",
+                    baseline.display()
+                )))
+            } else {
+                Ok(())
+            }
+        }
+        Command::Merge { dirs, out } => {
+            let (summary, timing) = crate::merge::merge(&dirs, &out)?;
+            print!(
+                "{}",
+                crate::report::table(&summary.scenarios, Some(&timing))
+            );
+            println!(
+                "merged {} shards: {} trials → {}/results.jsonl, {}/summary.json",
+                dirs.len(),
+                summary.total_trials,
+                out.display(),
+                out.display()
+            );
             Ok(())
         }
         Command::Validate { files } => {

@@ -4,10 +4,14 @@
 pub mod batch;
 pub mod bench;
 pub mod cli;
+pub mod compare;
 pub mod dist;
 pub mod error;
+pub mod junit;
 pub mod laser_eval;
+pub mod merge;
 pub mod presets;
+pub mod record;
 pub mod report;
 pub mod runner;
 pub mod scenario;

@@ -70,10 +70,6 @@ pub struct ScenarioSummary {
     pub failures: BTreeMap<String, u64>,
     /// Total simulated time, seconds.
     pub sim_time_s: f64,
-    /// Total wall-clock time of the trials (summed over workers), seconds.
-    pub wall_time_s: f64,
-    /// sim_time_s / wall_time_s: real-time factor per core.
-    pub realtime_factor: f64,
     /// Time to success, seconds (successful trials).
     pub time_to_goal_s: Stats,
     /// Path length, metres (successful trials).
@@ -90,17 +86,94 @@ pub struct ScenarioSummary {
     pub contacts: Stats,
 }
 
-/// Summary of a whole run.
+/// How far a metric mean may move the wrong way before `doorsim compare` calls it a
+/// regression; written into every summary so a committed baseline names its own.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Tolerances {
+    /// Largest allowed increase of the mean lateral deviation at the door plane, metres.
+    pub lateral_deviation_mean_m: f64,
+    /// Largest allowed decrease of the mean minimum clearance to the frame, metres.
+    pub min_clearance_mean_m: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Self {
+            lateral_deviation_mean_m: 0.02,
+            min_clearance_mean_m: 0.02,
+        }
+    }
+}
+
+/// Summary of a whole run: a pure function of the scenarios, seeds and trial lists (no
+/// wall-clock field), so equal runs give byte-equal files.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// doorsim version that produced it.
     pub doorsim_version: String,
-    /// Number of worker threads.
-    pub jobs: usize,
-    /// Total trials.
+    /// Trials summarised.
     pub total_trials: u64,
+    /// Trials planned (fewer were run when the run was interrupted).
+    #[serde(default)]
+    pub planned_trials: u64,
+    /// Whether every planned trial ran.
+    #[serde(default = "yes")]
+    pub complete: bool,
     /// Per scenario × pipeline, in run order.
     pub scenarios: Vec<ScenarioSummary>,
+    /// Regression tolerances for `doorsim compare` when this summary is the baseline.
+    #[serde(default)]
+    pub tolerances: Tolerances,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// Wall-clock figures of a run (`timing.json`), kept apart from the deterministic summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunTiming {
+    /// Worker threads.
+    pub jobs: usize,
+    /// Per scenario × pipeline, in run order.
+    pub rows: Vec<RowTiming>,
+}
+
+/// Wall-clock figures of one scenario × pipeline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RowTiming {
+    /// Scenario name.
+    pub name: String,
+    /// Pipeline.
+    pub pipeline: Pipeline,
+    /// Wall-clock time of the trials, summed over workers, seconds.
+    pub wall_time_s: f64,
+    /// Simulated over wall-clock time per core.
+    pub realtime_factor: f64,
+}
+
+/// Wall-clock figures of `results`, one row per (scenario, pipeline) in `order`.
+pub fn timing(order: &[(String, Pipeline)], results: &[TrialResult], jobs: usize) -> RunTiming {
+    RunTiming {
+        jobs,
+        rows: order
+            .iter()
+            .map(|(name, pipeline)| {
+                let rows = results
+                    .iter()
+                    .filter(|r| &r.scenario == name && r.pipeline == *pipeline);
+                let (sim, wall) =
+                    rows.fold((0.0, 0.0), |(s, w), r| (s + r.time_s, w + r.wall_time_s));
+                RowTiming {
+                    name: name.clone(),
+                    pipeline: *pipeline,
+                    wall_time_s: wall,
+                    realtime_factor: if wall > 0.0 { sim / wall } else { 0.0 },
+                }
+            })
+            .collect(),
+    }
 }
 
 /// Summarises results (any order) into one row per (scenario, pipeline), in `order`.
@@ -124,7 +197,6 @@ pub fn summarize(order: &[(String, Pipeline)], results: &[TrialResult]) -> Vec<S
                 }
             }
             let sim_time_s: f64 = rows.iter().map(|r| r.time_s).sum();
-            let wall_time_s: f64 = rows.iter().map(|r| r.wall_time_s).sum();
             let ok = || rows.iter().filter(|r| r.outcome == Outcome::Success);
             let clearances: Vec<f64> = rows.iter().filter_map(|r| r.min_clearance_m).collect();
             let deviations: Vec<f64> = rows.iter().filter_map(|r| r.lateral_deviation_m).collect();
@@ -146,12 +218,6 @@ pub fn summarize(order: &[(String, Pipeline)], results: &[TrialResult]) -> Vec<S
                 ci95: wilson_ci95(successes, trials),
                 failures,
                 sim_time_s,
-                wall_time_s,
-                realtime_factor: if wall_time_s > 0.0 {
-                    sim_time_s / wall_time_s
-                } else {
-                    0.0
-                },
                 time_to_goal_s: Stats::of(ok().map(|r| r.time_s)),
                 path_length_m: Stats::of(ok().map(|r| r.path_length_m)),
                 below_safety_distance_fraction: fraction(&clearances, &|c| c < SAFETY_DISTANCE_M),
@@ -168,14 +234,21 @@ fn cm(v: Option<f64>) -> String {
     v.map_or_else(|| "-".into(), |v| format!("{:.1}", 100.0 * v))
 }
 
-/// A readable table of the summaries.
-pub fn table(rows: &[ScenarioSummary]) -> String {
+/// A readable table of the summaries, with real-time factors from `timing` when given.
+pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
     let mut out = format!(
         "{:<28} {:<15} {:>7} {:>7} {:>19} {:>8} {:>9} {:>8}  {}\n",
         "scenario", "pipeline", "trials", "rate", "ci95", "dev cm", "clear cm", "rt×", "failures"
     );
     for r in rows {
         let failures: Vec<String> = r.failures.iter().map(|(k, v)| format!("{k}×{v}")).collect();
+        let realtime = timing
+            .and_then(|t| {
+                t.rows
+                    .iter()
+                    .find(|t| t.name == r.name && t.pipeline == r.pipeline)
+            })
+            .map_or(f64::NAN, |t| t.realtime_factor);
         out.push_str(&format!(
             "{:<28} {:<15} {:>7} {:>6.1}% {:>8.1}%–{:>6.1}%  {:>8} {:>9} {:>8.0}  {}\n",
             r.name,
@@ -186,7 +259,7 @@ pub fn table(rows: &[ScenarioSummary]) -> String {
             100.0 * r.ci95[1],
             cm(r.lateral_deviation_m.mean),
             cm(r.min_clearance_m.min),
-            r.realtime_factor,
+            realtime,
             if failures.is_empty() {
                 "-".to_string()
             } else {

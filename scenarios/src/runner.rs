@@ -4,18 +4,20 @@
 //! controller run when the control period is due and set the wheel commands, physics
 //! steps, odometry integrates, and the scorer checks contacts, progress and success.
 
+use crate::record::{RecordConfig, RecordError, TickView, TrialRecorder};
 use crate::scenario::{Pipeline, Scenario, Stream};
 use doorsim_control::{
     DiffDriveKinematics, DoorTraversal, TraversalGains, TraversalInput, TraversalState,
     WheelRateLimiter,
 };
-use doorsim_msgs::{LaserScan, Point2, Pose2};
+use doorsim_msgs::{LaserScan, Point2, Pose2, WheelSpeeds};
 use doorsim_perception::laser::{LaserEstimator, LaserEstimatorConfig};
 use doorsim_perception::{
     DoorEstimator, EstimatorInput, GroundTruth, MapPriorEstimator, OracleEstimator,
 };
 use doorsim_sim::{Contact, Lidar, Odometry, Sim, SimError, SurfaceKind};
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
 /// Seed 001 §4's safety distance to the frame, metres.
 pub const SAFETY_DISTANCE_M: f64 = 0.06;
@@ -135,6 +137,10 @@ pub struct Trial<'a> {
     contacts: u32,
     stuck_anchor: (f64, Point2),
     ended: Option<(Outcome, Option<String>, Option<CollisionReport>)>,
+    /// The recording, when this trial is recorded (an observer only).
+    recorder: Option<TrialRecorder>,
+    /// Whether `last_scan` arrived since the last control tick.
+    scan_is_new: bool,
 }
 
 impl<'a> Trial<'a> {
@@ -187,8 +193,30 @@ impl<'a> Trial<'a> {
             contacts: 0,
             stuck_anchor: (0.0, setup.start.translation()),
             ended: None,
+            recorder: None,
+            scan_is_new: false,
             sim,
         })
+    }
+
+    /// Records this trial into `recorder`: logs the static scene now, every control tick
+    /// and contact from now on, and the outcome at the end of [`Self::run_recorded`].
+    pub fn with_recorder(mut self, mut recorder: TrialRecorder) -> Self {
+        let door = &self.scenario.doors[self.scenario.task.door_index].entry;
+        let outlines: Vec<_> = self
+            .sim
+            .outlines_in_map()
+            .into_iter()
+            .filter(|(s, _)| s.kind != SurfaceKind::DoorLeaf)
+            .collect();
+        recorder.scene(
+            &outlines,
+            door,
+            &self.footprint_in_base,
+            self.lidar.base_from_laser(),
+        );
+        self.recorder = Some(recorder);
+        self
     }
 
     /// Where the robot believes it is, `map_from_base`.
@@ -209,6 +237,7 @@ impl<'a> Trial<'a> {
         let now = self.sim.time_s();
         if now + 1e-9 >= self.next_scan_s {
             self.last_scan = Some(self.lidar.scan(&self.sim, &mut self.lidar_rng));
+            self.scan_is_new = true;
             self.next_scan_s += self.lidar.period_s();
         }
         if now + 1e-9 >= self.next_control_s {
@@ -267,6 +296,41 @@ impl<'a> Trial<'a> {
             .limiter
             .limit(wanted, &self.kinematics, self.scenario.control_period_s);
         self.sim.command_wheels(wheels);
+        if self.recorder.is_some() {
+            self.record_tick(now, twist, wheels);
+        }
+        self.scan_is_new = false;
+    }
+
+    fn record_tick(&mut self, now: f64, twist: doorsim_msgs::Twist2, wheels: WheelSpeeds) {
+        let door_index = self.scenario.task.door_index;
+        let leaf_outline = self
+            .sim
+            .outlines_in_map()
+            .into_iter()
+            .find(|(s, _)| s.kind == SurfaceKind::DoorLeaf && s.index as usize == door_index)
+            .map(|(_, o)| o)
+            .unwrap_or_default();
+        let view = TickView {
+            time_s: now,
+            map_from_base: self.sim.robot_pose(),
+            believed_map_from_base: self.believed_map_from_base(),
+            odometry_map_from_base: self.start * self.odometry.odom_from_base(),
+            scan: self.last_scan.as_ref().filter(|_| self.scan_is_new),
+            door_angle_rad: self
+                .sim
+                .door_truth(door_index)
+                .map_or(0.0, |d| d.opening_angle_rad),
+            leaf_outline: &leaf_outline,
+            state: self.controller.state(),
+            twist,
+            wheels,
+            clearance_m: self.sim.clearance_to_frame(door_index),
+        };
+        if let Some(recorder) = self.recorder.as_mut() {
+            recorder.tick(&view);
+            self.estimator.draw(recorder);
+        }
     }
 
     /// Distance before the door plane at which the robot must be on the centre line: an
@@ -303,6 +367,9 @@ impl<'a> Trial<'a> {
 
         for contact in contacts {
             self.contacts += 1;
+            if let Some(recorder) = self.recorder.as_mut() {
+                recorder.contact(contact.time_s, contact.surface.kind, contact.point_in_map);
+            }
             let allowed = task.allow_leaf_contact && contact.surface.kind == SurfaceKind::DoorLeaf;
             if !allowed {
                 let kind = contact.surface.kind;
@@ -368,11 +435,19 @@ impl<'a> Trial<'a> {
     }
 
     /// Runs to the end and scores.
-    pub fn run(mut self) -> TrialResult {
+    pub fn run(self) -> TrialResult {
+        self.run_recorded().0
+    }
+
+    /// Runs to the end, scores, and closes the recording if there is one (its final path,
+    /// or why it could not be written).
+    pub fn run_recorded(mut self) -> (TrialResult, Option<Result<PathBuf, RecordError>>) {
         while self.ended.is_none() {
             self.step();
         }
-        self.result()
+        let result = self.result();
+        let recording = self.recorder.take().map(|r| r.finish(&result));
+        (result, recording)
     }
 
     /// The result so far (final once [`Self::is_over`]).
@@ -405,26 +480,64 @@ impl<'a> Trial<'a> {
 
 /// Runs trial `trial` of `scenario` under `pipeline` to its end.
 pub fn run_trial(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> TrialResult {
+    run_trial_recorded(scenario, pipeline, trial, None).0
+}
+
+/// Runs trial `trial` of `scenario` under `pipeline` to its end, recording it when `record`
+/// asks for it; returns the result and, for a recorded trial, the recording's path or why
+/// it could not be written. The result does not depend on recording.
+pub fn run_trial_recorded(
+    scenario: &Scenario,
+    pipeline: Pipeline,
+    trial: u64,
+    record: Option<&RecordConfig>,
+) -> (TrialResult, Option<Result<PathBuf, RecordError>>) {
     match Trial::new(scenario, pipeline, trial) {
-        Ok(t) => t.run(),
-        Err((_, start, believed_start)) => TrialResult {
-            scenario: scenario.name.clone(),
-            pipeline,
-            trial,
-            seed: scenario.trial_seed(trial),
-            outcome: Outcome::Failure,
-            reason: Some("start_in_collision".into()),
-            time_s: 0.0,
-            path_length_m: 0.0,
-            min_clearance_m: None,
-            lateral_deviation_m: None,
-            contacts: 0,
-            collision: None,
-            start,
-            believed_start,
-            door_angle_deg: 0.0,
-            controller_state: TraversalState::Approach,
-            wall_time_s: 0.0,
+        Ok(t) => match record.filter(|r| r.wants(trial)) {
+            Some(config) => match TrialRecorder::create(
+                &config.dir,
+                &scenario.name,
+                pipeline,
+                trial,
+                scenario.trial_seed(trial),
+                config.decimate,
+            ) {
+                Ok(recorder) => t.with_recorder(recorder).run_recorded(),
+                Err(e) => (t.run(), Some(Err(e))),
+            },
+            None => t.run_recorded(),
         },
+        Err((_, start, believed_start)) => (
+            start_in_collision(scenario, pipeline, trial, start, believed_start),
+            None,
+        ),
+    }
+}
+
+fn start_in_collision(
+    scenario: &Scenario,
+    pipeline: Pipeline,
+    trial: u64,
+    start: Pose2,
+    believed_start: Pose2,
+) -> TrialResult {
+    TrialResult {
+        scenario: scenario.name.clone(),
+        pipeline,
+        trial,
+        seed: scenario.trial_seed(trial),
+        outcome: Outcome::Failure,
+        reason: Some("start_in_collision".into()),
+        time_s: 0.0,
+        path_length_m: 0.0,
+        min_clearance_m: None,
+        lateral_deviation_m: None,
+        contacts: 0,
+        collision: None,
+        start,
+        believed_start,
+        door_angle_deg: 0.0,
+        controller_state: TraversalState::Approach,
+        wall_time_s: 0.0,
     }
 }

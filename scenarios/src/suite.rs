@@ -6,32 +6,44 @@ use crate::scenario::Scenario;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-/// The built-in suites, embedded in the binary: (suite, [(scenario file stem, text)]).
-const BUILTIN: &[(&str, &[(&str, &str)])] = &[(
-    "smoke",
-    &[
-        (
-            "wide_door_open",
-            include_str!("../suites/smoke/wide_door_open.toml"),
-        ),
-        (
-            "narrow_door_open",
-            include_str!("../suites/smoke/narrow_door_open.toml"),
-        ),
-        (
-            "push_unlatched_door",
-            include_str!("../suites/smoke/push_unlatched_door.toml"),
-        ),
-        (
-            "laser_partly_open",
-            include_str!("../suites/smoke/laser_partly_open.toml"),
-        ),
-    ],
-)];
+/// Embedded scenario files: (file stem, text).
+type Files = &'static [(&'static str, &'static str)];
+
+/// The smoke suite's scenario files.
+const SMOKE: Files = &[
+    (
+        "wide_door_open",
+        include_str!("../suites/smoke/wide_door_open.toml"),
+    ),
+    (
+        "narrow_door_open",
+        include_str!("../suites/smoke/narrow_door_open.toml"),
+    ),
+    (
+        "push_unlatched_door",
+        include_str!("../suites/smoke/push_unlatched_door.toml"),
+    ),
+    (
+        "laser_partly_open",
+        include_str!("../suites/smoke/laser_partly_open.toml"),
+    ),
+];
+
+/// Trials per scenario of the `regression` suite: enough for the one-sided Fisher test
+/// to see a drop of about 20 points, small enough for CI (`scenarios/baselines/`).
+pub const REGRESSION_TRIALS: u64 = 60;
+
+/// The built-in suites, embedded in the binary: (suite, scenario files, trial override).
+/// `regression` is the smoke scenarios with more trials, compared against the committed
+/// baseline `scenarios/baselines/regression.json` by CI.
+const BUILTIN: &[(&str, Files, Option<u64>)] = &[
+    ("smoke", SMOKE, None),
+    ("regression", SMOKE, Some(REGRESSION_TRIALS)),
+];
 
 /// Names of the built-in suites.
 pub fn builtin_suites() -> impl Iterator<Item = (&'static str, usize)> {
-    BUILTIN.iter().map(|(name, files)| (*name, files.len()))
+    BUILTIN.iter().map(|(name, files, _)| (*name, files.len()))
 }
 
 /// A suite file: `[suite] name = "…", scenarios = ["a.toml", …]` (paths relative to it).
@@ -53,12 +65,21 @@ struct SuiteTable {
 }
 
 fn load_builtin(name: &str, presets: &Presets) -> Option<Result<Vec<Scenario>, InputError>> {
-    let (suite, files) = BUILTIN.iter().find(|(n, _)| *n == name)?;
+    let (suite, files, trials) = BUILTIN.iter().find(|(n, _, _)| *n == name)?;
     Some(
         files
             .iter()
             .map(|(stem, text)| {
-                Scenario::from_text(&format!("builtin:{suite}/{stem}.toml"), stem, text, presets)
+                let mut scenario = Scenario::from_text(
+                    &format!("builtin:{suite}/{stem}.toml"),
+                    stem,
+                    text,
+                    presets,
+                )?;
+                if let Some(t) = trials {
+                    scenario.trials = *t;
+                }
+                Ok(scenario)
             })
             .collect(),
     )

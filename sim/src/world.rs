@@ -391,6 +391,46 @@ impl Sim {
             .reduce(f64::min)
     }
 
+    /// Outlines of every shape but the robot's, in the map, metres: box corners
+    /// counter-clockwise, or 24 points around a circle; for drawing. The leaves are at their
+    /// current angle.
+    pub fn outlines_in_map(&self) -> Vec<(Surface, Vec<Point2>)> {
+        self.sensed_colliders()
+            .filter_map(|(collider, surface)| {
+                let map_from_shape = from_pose(collider.position());
+                let shape = collider.shape();
+                let local: Vec<Point2> = if let Some(cuboid) = shape.as_cuboid() {
+                    let (hx, hy) = (
+                        f64::from(cuboid.half_extents.x),
+                        f64::from(cuboid.half_extents.y),
+                    );
+                    vec![
+                        Point2::new(hx, hy),
+                        Point2::new(-hx, hy),
+                        Point2::new(-hx, -hy),
+                        Point2::new(hx, -hy),
+                    ]
+                } else if let Some(ball) = shape.as_ball() {
+                    let r = f64::from(ball.radius);
+                    (0..24)
+                        .map(|k| {
+                            Point2::from_angle(f64::from(k) * std::f64::consts::TAU / 24.0).scale(r)
+                        })
+                        .collect()
+                } else {
+                    return None;
+                };
+                Some((
+                    surface,
+                    local
+                        .into_iter()
+                        .map(|p| map_from_shape.transform_point(p))
+                        .collect(),
+                ))
+            })
+            .collect()
+    }
+
     /// Every collider but the robot's, with its identity (for sensors).
     pub(crate) fn sensed_colliders(&self) -> impl Iterator<Item = (&Collider, Surface)> {
         let robot = self.robot_collider;

@@ -5,6 +5,7 @@ use super::detector::{HeuristicDoorDetector, LaserDoorDetection, LaserDoorParams
 use super::filter::GeometricMedianFilter;
 use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
 use crate::map_prior::MapPriorEstimator;
+use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
 use doorsim_msgs::{DoorEntry, DoorKeypoints, Pose2};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -74,6 +75,8 @@ pub struct LaserEstimator<R> {
     last_detection: Option<Result<LaserDoorDetection, LaserNotFound>>,
     stats: LaserEstimatorStats,
     near_plane: bool,
+    /// The last filtered keypoints in the base frame, for drawing.
+    last_in_base: Option<DoorKeypoints>,
 }
 
 impl<R: Rng> LaserEstimator<R> {
@@ -89,6 +92,7 @@ impl<R: Rng> LaserEstimator<R> {
             last_detection: None,
             stats: LaserEstimatorStats::default(),
             near_plane: false,
+            last_in_base: None,
         }
     }
 
@@ -148,6 +152,68 @@ impl<R: Rng> DoorEstimator for LaserEstimator<R> {
         "laser"
     }
 
+    fn draw(&self, canvas: &mut dyn Canvas) {
+        match &self.last_detection {
+            Some(Ok(d)) => {
+                let k = d.keypoints_in_laser;
+                canvas.draw(
+                    DrawFrame::Laser,
+                    "detection/keypoints",
+                    Shape::Points {
+                        points: vec![k.hinge, k.lock, k.corner],
+                        colour: Rgba::ORANGE,
+                        radius_m: 0.025,
+                        labels: vec!["hinge".into(), "lock".into(), "corner".into()],
+                    },
+                );
+                canvas.draw(
+                    DrawFrame::Laser,
+                    "detection/door_line",
+                    Shape::Lines {
+                        strips: vec![d.door_line_in_laser.to_vec()],
+                        colour: Rgba::MAGENTA,
+                    },
+                );
+                canvas.draw(
+                    DrawFrame::Laser,
+                    "detection/leaf",
+                    Shape::Lines {
+                        strips: vec![vec![k.hinge, k.corner], vec![k.hinge, k.lock]],
+                        colour: Rgba::ORANGE,
+                    },
+                );
+                canvas.draw(
+                    DrawFrame::Laser,
+                    "detection/opening_angle_deg",
+                    Shape::Scalar(d.opening_angle_rad.to_degrees()),
+                );
+                canvas.draw(
+                    DrawFrame::Laser,
+                    "detection/confidence",
+                    Shape::Scalar(d.confidence),
+                );
+            }
+            Some(Err(e)) => canvas.draw(
+                DrawFrame::Laser,
+                "detection",
+                Shape::Text(format!("not found: {e}")),
+            ),
+            None => {}
+        }
+        if let Some(k) = self.last_in_base {
+            canvas.draw(
+                DrawFrame::Base,
+                "filtered/keypoints",
+                Shape::Points {
+                    points: vec![k.hinge, k.lock, k.corner],
+                    colour: Rgba::GREEN,
+                    radius_m: 0.02,
+                    labels: vec![],
+                },
+            );
+        }
+    }
+
     fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
         let map_from_laser = input.believed_map_from_base * input.base_from_laser;
         let reference = match self.filtered {
@@ -175,11 +241,13 @@ impl<R: Rng> DoorEstimator for LaserEstimator<R> {
             (keypoints_in_map.lock - keypoints_in_map.hinge).angle(),
         );
         let base_from_map = input.believed_map_from_base.inverse();
+        let keypoints_in_base = keypoints_in_map.transformed(&base_from_map);
+        self.last_in_base = Some(keypoints_in_base);
         Ok(DoorEstimate {
             stamp_s: input.stamp_s,
             door_from_base: map_from_door.inverse() * input.believed_map_from_base,
             opening_angle_rad,
-            keypoints_in_base: keypoints_in_map.transformed(&base_from_map),
+            keypoints_in_base,
         })
     }
 }

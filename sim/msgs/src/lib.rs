@@ -9,6 +9,7 @@
 
 mod command;
 mod door;
+pub mod draw;
 mod geometry;
 mod scan;
 

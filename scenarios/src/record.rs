@@ -1,0 +1,418 @@
+//! Rerun recordings of trials: one `.rrd` per trial on a `sim_time` timeline, in a
+//! REP-103 (FLU) world, with a default blueprint (top view, time series, state log).
+//!
+//! The recorder is an observer: it reads the trial's state and never feeds back, so a
+//! recorded trial gives the same result as an unrecorded one. Modules hand over what they
+//! want drawn through [`doorsim_msgs::draw::Canvas`], which the recorder implements.
+
+use crate::runner::{Outcome, TrialResult};
+use crate::scenario::Pipeline;
+use doorsim_control::TraversalState;
+use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
+use doorsim_msgs::{BeamLabel, DoorEntry, LaserScan, Point2, Pose2, Twist2, WheelSpeeds};
+use doorsim_sim::{Surface, SurfaceKind};
+use std::path::{Path, PathBuf};
+
+/// The timeline every recording uses, seconds of simulated time.
+pub const TIMELINE: &str = "sim_time";
+
+/// Why a recording could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The Rerun SDK refused.
+    #[error("{path}: {message}")]
+    Sdk {
+        /// The recording's file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// The file could not be moved to its final name.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+/// Which trials to record, and how densely.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordConfig {
+    /// Folder for the `.rrd` files.
+    pub dir: PathBuf,
+    /// Only these trial indices (every trial when `None`).
+    pub trials: Option<Vec<u64>>,
+    /// Log sensor data (scans, later images) every this many control ticks.
+    pub decimate: u32,
+}
+
+impl RecordConfig {
+    /// Whether trial `trial` is recorded.
+    pub fn wants(&self, trial: u64) -> bool {
+        self.trials.as_ref().is_none_or(|t| t.contains(&trial))
+    }
+}
+
+/// The file name a trial's recording ends up with: scenario, pipeline, trial index, seed
+/// and outcome, so a line of `results.jsonl` leads to its recording.
+pub fn recording_name(result: &TrialResult) -> String {
+    let outcome = match result.outcome {
+        Outcome::Success => "success".to_string(),
+        Outcome::Failure => result
+            .reason
+            .as_deref()
+            .unwrap_or("failure")
+            .replace(':', "-"),
+    };
+    format!(
+        "{}__{}__trial{:05}__seed{:016x}__{}.rrd",
+        result.scenario,
+        result.pipeline.name(),
+        result.trial,
+        result.seed,
+        outcome
+    )
+}
+
+fn colour(c: Rgba) -> rerun::Color {
+    let [r, g, b, a] = c.0;
+    rerun::Color::from_unmultiplied_rgba(r, g, b, a)
+}
+
+fn surface_colour(kind: SurfaceKind) -> Rgba {
+    match kind {
+        SurfaceKind::Wall => Rgba::GREY,
+        SurfaceKind::Frame => Rgba::BLUE,
+        SurfaceKind::DoorLeaf => Rgba::ORANGE,
+        SurfaceKind::Obstacle => Rgba::RED,
+        SurfaceKind::Robot => Rgba::GREEN,
+    }
+}
+
+fn label_colour(label: BeamLabel) -> Rgba {
+    match label {
+        BeamLabel::Wall => Rgba::GREY,
+        BeamLabel::Frame => Rgba::BLUE,
+        BeamLabel::DoorLeaf => Rgba::ORANGE,
+        BeamLabel::Obstacle => Rgba::RED,
+        BeamLabel::Nothing => Rgba::MAGENTA,
+    }
+}
+
+fn xy(p: Point2) -> [f32; 2] {
+    [p.x as f32, p.y as f32]
+}
+
+fn transform(pose: Pose2) -> rerun::Transform3D {
+    rerun::Transform3D::from_translation_rotation(
+        [pose.x as f32, pose.y as f32, 0.0],
+        rerun::RotationAxisAngle::new(
+            [0.0, 0.0, 1.0],
+            rerun::Angle::from_radians(pose.theta as f32),
+        ),
+    )
+}
+
+fn closed(mut outline: Vec<Point2>) -> Vec<[f32; 2]> {
+    if let Some(first) = outline.first().copied() {
+        outline.push(first);
+    }
+    outline.into_iter().map(xy).collect()
+}
+
+fn blueprint() -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{
+        Blueprint, Horizontal, Spatial2DView, StateTimelineView, TextLogView, TimeSeriesView,
+        Vertical,
+    };
+    Blueprint::new(Horizontal::new([
+        Spatial2DView::new("top view").with_origin("world").into(),
+        Vertical::new([
+            TimeSeriesView::new("signals").with_origin("plot").into(),
+            StateTimelineView::new("controller")
+                .with_origin("state")
+                .into(),
+            TextLogView::new("log").with_origin("log").into(),
+        ])
+        .into(),
+    ]))
+}
+
+/// Everything the recorder reads at one control tick.
+#[derive(Debug, Clone, Copy)]
+pub struct TickView<'a> {
+    /// Simulated time, seconds.
+    pub time_s: f64,
+    /// True `map_from_base`.
+    pub map_from_base: Pose2,
+    /// Believed `map_from_base` (localisation + odometry).
+    pub believed_map_from_base: Pose2,
+    /// Pure odometry from the true start, `map_from_base`.
+    pub odometry_map_from_base: Pose2,
+    /// The latest scan, when it is new this tick and not decimated.
+    pub scan: Option<&'a LaserScan>,
+    /// True opening angle of the task door, radians.
+    pub door_angle_rad: f64,
+    /// Outline of the task door's leaf in the map.
+    pub leaf_outline: &'a [Point2],
+    /// Controller state after this tick.
+    pub state: TraversalState,
+    /// Commanded body twist.
+    pub twist: Twist2,
+    /// Commanded wheel speeds.
+    pub wheels: WheelSpeeds,
+    /// Footprint-to-frame clearance, metres.
+    pub clearance_m: Option<f64>,
+}
+
+/// The recording of one trial, written to a temporary name until it ends.
+pub struct TrialRecorder {
+    rec: rerun::RecordingStream,
+    partial_path: PathBuf,
+    dir: PathBuf,
+    decimate: u32,
+    ticks: u32,
+    last_state: Option<TraversalState>,
+}
+
+impl TrialRecorder {
+    /// Starts the recording of one trial in `dir`.
+    pub fn create(
+        dir: &Path,
+        scenario: &str,
+        pipeline: Pipeline,
+        trial: u64,
+        seed: u64,
+        decimate: u32,
+    ) -> Result<Self, RecordError> {
+        let partial_path = dir.join(format!(
+            "{scenario}__{}__trial{trial:05}.rrd.partial",
+            pipeline.name()
+        ));
+        let sdk = |e: &dyn std::fmt::Display| RecordError::Sdk {
+            path: partial_path.clone(),
+            message: e.to_string(),
+        };
+        std::fs::create_dir_all(dir).map_err(|source| RecordError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let rec = rerun::RecordingStreamBuilder::new("doorsim")
+            .recording_id(format!(
+                "{scenario}/{}/{trial}/{seed:016x}",
+                pipeline.name()
+            ))
+            .with_default_blueprint(blueprint())
+            .save(&partial_path)
+            .map_err(|e| sdk(&e))?;
+        // Reproducible files: simulated time only, no wall-clock or tick timelines.
+        rec.set_log_time_enabled(false);
+        rec.set_log_tick_enabled(false);
+        Ok(Self {
+            rec,
+            partial_path,
+            dir: dir.to_path_buf(),
+            decimate: decimate.max(1),
+            ticks: 0,
+            last_state: None,
+        })
+    }
+
+    /// Logs the static scene: world axes, the map's shapes, the door-database prior, and
+    /// the robot's footprint and laser mount.
+    pub fn scene(
+        &mut self,
+        outlines: &[(Surface, Vec<Point2>)],
+        door_db: &DoorEntry,
+        footprint_in_base: &[Point2],
+        base_from_laser: Pose2,
+    ) {
+        let rec = &self.rec;
+        let _ = rec.log_static("world", &rerun::ViewCoordinates::FLU());
+        for kind in [SurfaceKind::Wall, SurfaceKind::Frame, SurfaceKind::Obstacle] {
+            let strips: Vec<Vec<[f32; 2]>> = outlines
+                .iter()
+                .filter(|(s, _)| s.kind == kind)
+                .map(|(_, o)| closed(o.clone()))
+                .collect();
+            if !strips.is_empty() {
+                let _ = rec.log_static(
+                    format!("world/map/{}", kind.name()),
+                    &rerun::LineStrips2D::new(strips).with_colors([colour(surface_colour(kind))]),
+                );
+            }
+        }
+        let k = door_db.keypoints_in_map(0.0);
+        let _ = rec.log_static(
+            format!("world/map/door_db/{}", door_db.id),
+            &rerun::LineStrips2D::new([vec![xy(k.hinge), xy(k.lock)]])
+                .with_colors([colour(Rgba::GREEN)])
+                .with_labels([format!("{} (database)", door_db.id)]),
+        );
+        for (path, colour_of) in [
+            ("world/robot/footprint", Rgba::GREEN),
+            ("world/believed/footprint", Rgba::MAGENTA),
+            ("world/odometry/footprint", Rgba::GREY),
+        ] {
+            let _ = rec.log_static(
+                path,
+                &rerun::LineStrips2D::new([closed(footprint_in_base.to_vec())])
+                    .with_colors([colour(colour_of)]),
+            );
+        }
+        let _ = rec.log_static("world/robot/laser", &transform(base_from_laser));
+    }
+
+    /// Logs one control tick.
+    pub fn tick(&mut self, view: &TickView<'_>) {
+        let rec = &self.rec;
+        rec.set_duration_secs(TIMELINE, view.time_s);
+        let _ = rec.log("world/robot", &transform(view.map_from_base));
+        let _ = rec.log("world/believed", &transform(view.believed_map_from_base));
+        let _ = rec.log("world/odometry", &transform(view.odometry_map_from_base));
+        let _ = rec.log(
+            "world/map/door/leaf",
+            &rerun::LineStrips2D::new([closed(view.leaf_outline.to_vec())])
+                .with_colors([colour(Rgba::ORANGE)]),
+        );
+        if let Some(scan) = view.scan
+            && self.ticks.is_multiple_of(self.decimate)
+        {
+            let (points, colours): (Vec<[f32; 2]>, Vec<rerun::Color>) = scan
+                .points()
+                .map(|(i, p)| {
+                    let label = scan.labels.get(i).copied().unwrap_or(BeamLabel::Nothing);
+                    (xy(p), colour(label_colour(label)))
+                })
+                .unzip();
+            let _ = rec.log(
+                "world/robot/laser/scan",
+                &rerun::Points2D::new(points)
+                    .with_colors(colours)
+                    .with_radii([0.01]),
+            );
+        }
+        self.ticks += 1;
+        let scalars = [
+            ("plot/door_angle_deg", view.door_angle_rad.to_degrees()),
+            ("plot/cmd/linear_mps", view.twist.v_mps),
+            ("plot/cmd/angular_radps", view.twist.omega_radps),
+            ("plot/wheels/left_mps", view.wheels.left_mps),
+            ("plot/wheels/right_mps", view.wheels.right_mps),
+            ("plot/controller_state", f64::from(view.state as u8)),
+        ];
+        for (path, value) in scalars {
+            let _ = rec.log(path, &rerun::Scalars::single(value));
+        }
+        if let Some(c) = view.clearance_m {
+            let _ = rec.log("plot/clearance_to_frame_m", &rerun::Scalars::single(c));
+        }
+        if self.last_state != Some(view.state) {
+            let name = format!("{:?}", view.state);
+            let _ = rec.log(
+                "state/controller",
+                &rerun::StateChange::single(name.clone()),
+            );
+            let _ = rec.log(
+                "log/controller",
+                &rerun::TextLog::new(format!("controller → {name}")),
+            );
+            self.last_state = Some(view.state);
+        }
+    }
+
+    /// Logs a contact that began.
+    pub fn contact(&mut self, time_s: f64, surface: SurfaceKind, point_in_map: Point2) {
+        self.rec.set_duration_secs(TIMELINE, time_s);
+        let _ = self.rec.log(
+            "log/contacts",
+            &rerun::TextLog::new(format!(
+                "contact with {} at ({:.3}, {:.3}) m",
+                surface.name(),
+                point_in_map.x,
+                point_in_map.y
+            ))
+            .with_level(rerun::TextLogLevel::WARN),
+        );
+        let _ = self.rec.log(
+            "world/map/contacts",
+            &rerun::Points2D::new([xy(point_in_map)])
+                .with_colors([colour(Rgba::RED)])
+                .with_radii([0.03]),
+        );
+    }
+
+    /// Logs the outcome, closes the file and gives it its final name.
+    pub fn finish(self, result: &TrialResult) -> Result<PathBuf, RecordError> {
+        self.rec.set_duration_secs(TIMELINE, result.time_s);
+        let text = match &result.reason {
+            None => "outcome: success".to_string(),
+            Some(reason) => format!("outcome: failure ({reason})"),
+        };
+        let level = if result.outcome == Outcome::Success {
+            rerun::TextLogLevel::INFO
+        } else {
+            rerun::TextLogLevel::ERROR
+        };
+        let _ = self
+            .rec
+            .log("log/outcome", &rerun::TextLog::new(text).with_level(level));
+        self.rec.flush_blocking().map_err(|e| RecordError::Sdk {
+            path: self.partial_path.clone(),
+            message: e.to_string(),
+        })?;
+        let Self {
+            rec,
+            partial_path,
+            dir,
+            ..
+        } = self;
+        drop(rec);
+        let path = dir.join(recording_name(result));
+        std::fs::rename(&partial_path, &path).map_err(|source| RecordError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        Ok(path)
+    }
+}
+
+impl Canvas for TrialRecorder {
+    fn draw(&mut self, frame: DrawFrame, path: &str, shape: Shape) {
+        let root = match frame {
+            DrawFrame::Map => "world/map",
+            DrawFrame::Base => "world/robot",
+            DrawFrame::Laser => "world/robot/laser",
+        };
+        let rec = &self.rec;
+        let _ = match shape {
+            Shape::Points {
+                points,
+                colour: c,
+                radius_m,
+                labels,
+            } => {
+                let mut points2d = rerun::Points2D::new(points.into_iter().map(xy))
+                    .with_colors([colour(c)])
+                    .with_radii([radius_m as f32]);
+                if !labels.is_empty() {
+                    points2d = points2d.with_labels(labels);
+                }
+                rec.log(format!("{root}/{path}"), &points2d)
+            }
+            Shape::Lines { strips, colour: c } => rec.log(
+                format!("{root}/{path}"),
+                &rerun::LineStrips2D::new(
+                    strips
+                        .into_iter()
+                        .map(|s| s.into_iter().map(xy).collect::<Vec<_>>()),
+                )
+                .with_colors([colour(c)]),
+            ),
+            Shape::Text(text) => rec.log(format!("log/{path}"), &rerun::TextLog::new(text)),
+            Shape::Scalar(value) => rec.log(format!("plot/{path}"), &rerun::Scalars::single(value)),
+        };
+    }
+}
