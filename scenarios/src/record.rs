@@ -67,7 +67,7 @@ pub fn recording_name(result: &TrialResult) -> String {
             .replace(':', "-"),
     };
     format!(
-        "{}__{}__trial{:05}__seed{:016x}__{}.rrd",
+        "{}__{}__trial{:05}__seed{}__{}.rrd",
         result.scenario,
         result.pipeline.name(),
         result.trial,
