@@ -1,0 +1,243 @@
+//! Pinhole cameras and the pan-tilt head they sit on (REP-103 frames; the optical frame
+//! has z forward, x right, y down).
+
+use glam::{DAffine3, DMat3, DVec3};
+use serde::{Deserialize, Serialize};
+
+/// Pinhole intrinsics in pixels: a point (x, y, z) in the optical frame lands at
+/// u = fx·x/z + cx, v = fy·y/z + cy, with pixel (i, j) covering [i, i+1) × [j, j+1) and
+/// its centre at (i + ½, j + ½) − ½ = (i, j) in these coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Intrinsics {
+    /// Focal length along u, pixels.
+    pub fx: f64,
+    /// Focal length along v, pixels.
+    pub fy: f64,
+    /// Principal point u, pixels.
+    pub cx: f64,
+    /// Principal point v, pixels.
+    pub cy: f64,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+}
+
+impl Intrinsics {
+    /// Kinect-v1-like RGB-D camera, 640×480, about 62° × 48° (seed 003).
+    pub const KINECT_V1: Intrinsics = Intrinsics {
+        fx: 525.0,
+        fy: 525.0,
+        cx: 319.5,
+        cy: 239.5,
+        width: 640,
+        height: 480,
+    };
+
+    /// Bumblebee-like 640×480 camera with a 3.8 mm lens, 66° wide (seed 002).
+    pub const BUMBLEBEE: Intrinsics = Intrinsics {
+        fx: 490.0,
+        fy: 490.0,
+        cx: 319.5,
+        cy: 239.5,
+        width: 640,
+        height: 480,
+    };
+
+    /// A 640×480 camera with seed 001's 6 mm lens on 7.4 µm pixels (f = 811 px).
+    pub const LENS_6MM: Intrinsics = Intrinsics {
+        fx: 811.0,
+        fy: 811.0,
+        cx: 319.5,
+        cy: 239.5,
+        width: 640,
+        height: 480,
+    };
+
+    /// Pixel coordinates of a point in the optical frame, or `None` behind the camera.
+    pub fn project(&self, p_in_optical: DVec3) -> Option<[f64; 2]> {
+        (p_in_optical.z > 1e-9).then(|| {
+            [
+                self.fx * p_in_optical.x / p_in_optical.z + self.cx,
+                self.fy * p_in_optical.y / p_in_optical.z + self.cy,
+            ]
+        })
+    }
+
+    /// Checks the values, naming the first bad field.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [("fx", self.fx), ("fy", self.fy)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "{name}: must be a positive focal length in pixels, got {v}"
+                ));
+            }
+        }
+        for (name, v) in [("cx", self.cx), ("cy", self.cy)] {
+            if !v.is_finite() {
+                return Err(format!("{name}: must be finite, got {v}"));
+            }
+        }
+        if !(8..=8192).contains(&self.width) || !(8..=8192).contains(&self.height) {
+            return Err(format!(
+                "width × height must lie in 8..8192 pixels, got {} × {}",
+                self.width, self.height
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `camera_from_optical`: REP-103 camera body frame (x forward, y left, z up) from the
+/// optical frame (z forward, x right, y down).
+pub fn camera_from_optical() -> DAffine3 {
+    DAffine3::from_mat3(DMat3::from_cols(
+        DVec3::new(0.0, -1.0, 0.0),
+        DVec3::new(0.0, 0.0, -1.0),
+        DVec3::new(1.0, 0.0, 0.0),
+    ))
+}
+
+/// A pan-tilt unit between the robot base and the camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PanTiltSpec {
+    /// Pan axis position in the base frame, metres (x forward, y left, z up).
+    pub base_from_pan_m: [f64; 3],
+    /// Yaw of the pan zero direction in the base frame, radians.
+    #[serde(default)]
+    pub base_from_pan_yaw_rad: f64,
+    /// Tilt axis height above the pan frame's origin, metres.
+    #[serde(default)]
+    pub pan_from_tilt_z_m: f64,
+    /// Camera position in the tilt frame, metres.
+    #[serde(default)]
+    pub tilt_from_camera_m: [f64; 3],
+    /// Pan joint limits, radians (positive turns left).
+    pub pan_limits_rad: [f64; 2],
+    /// Tilt joint limits, radians (positive looks down, REP-103 pitch).
+    pub tilt_limits_rad: [f64; 2],
+    /// Largest joint speed, rad/s.
+    pub max_speed_radps: f64,
+}
+
+impl PanTiltSpec {
+    /// A head like Playbot's: camera 1.2 m above the floor on a pan-tilt unit, ±150° pan,
+    /// −30°…+60° tilt, 1.5 rad/s (seed 002; mount it on the arm's waist with
+    /// `base_from_pan_m`).
+    pub fn playbot_like() -> Self {
+        Self {
+            base_from_pan_m: [0.1, 0.0, 1.1],
+            base_from_pan_yaw_rad: 0.0,
+            pan_from_tilt_z_m: 0.1,
+            tilt_from_camera_m: [0.05, 0.0, 0.0],
+            pan_limits_rad: [-150f64.to_radians(), 150f64.to_radians()],
+            tilt_limits_rad: [-30f64.to_radians(), 60f64.to_radians()],
+            max_speed_radps: 1.5,
+        }
+    }
+}
+
+/// The joint state of a pan-tilt unit: where it is and where it is told to go.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PanTilt {
+    spec: PanTiltSpec,
+    pan_rad: f64,
+    tilt_rad: f64,
+    target: [f64; 2],
+}
+
+impl PanTilt {
+    /// A head at (0, 0).
+    pub fn new(spec: PanTiltSpec) -> Self {
+        Self {
+            spec,
+            pan_rad: 0.0,
+            tilt_rad: 0.0,
+            target: [0.0, 0.0],
+        }
+    }
+
+    /// Commands joint angles, radians; clamped to the limits.
+    pub fn command(&mut self, pan_rad: f64, tilt_rad: f64) {
+        let [p0, p1] = self.spec.pan_limits_rad;
+        let [t0, t1] = self.spec.tilt_limits_rad;
+        self.target = [pan_rad.clamp(p0, p1), tilt_rad.clamp(t0, t1)];
+    }
+
+    /// Moves towards the command at the speed limit for `dt_s` seconds.
+    pub fn step(&mut self, dt_s: f64) {
+        let max = self.spec.max_speed_radps * dt_s;
+        self.pan_rad += (self.target[0] - self.pan_rad).clamp(-max, max);
+        self.tilt_rad += (self.target[1] - self.tilt_rad).clamp(-max, max);
+    }
+
+    /// Current (pan, tilt), radians.
+    pub fn joints_rad(&self) -> [f64; 2] {
+        [self.pan_rad, self.tilt_rad]
+    }
+
+    /// `base_from_pan`: the pan frame, turned by the pan angle about z.
+    pub fn base_from_pan(&self) -> DAffine3 {
+        DAffine3::from_translation(DVec3::from_array(self.spec.base_from_pan_m))
+            * DAffine3::from_rotation_z(self.spec.base_from_pan_yaw_rad + self.pan_rad)
+    }
+
+    /// `pan_from_tilt`: the tilt frame, pitched by the tilt angle about y (positive down).
+    pub fn pan_from_tilt(&self) -> DAffine3 {
+        DAffine3::from_translation(DVec3::new(0.0, 0.0, self.spec.pan_from_tilt_z_m))
+            * DAffine3::from_rotation_y(self.tilt_rad)
+    }
+
+    /// `tilt_from_camera`: the camera body frame (x forward) on the tilt frame.
+    pub fn tilt_from_camera(&self) -> DAffine3 {
+        DAffine3::from_translation(DVec3::from_array(self.spec.tilt_from_camera_m))
+    }
+
+    /// `base_from_optical`: the whole chain down to the optical frame.
+    pub fn base_from_optical(&self) -> DAffine3 {
+        self.base_from_pan()
+            * self.pan_from_tilt()
+            * self.tilt_from_camera()
+            * camera_from_optical()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn optical_z_looks_along_camera_x() {
+        let p = camera_from_optical().transform_point3(DVec3::new(0.0, 0.0, 2.0));
+        assert!((p - DVec3::new(2.0, 0.0, 0.0)).length() < 1e-12);
+        // Optical x (right) is camera −y, optical y (down) is camera −z.
+        let r = camera_from_optical().transform_vector3(DVec3::X);
+        assert!((r - DVec3::new(0.0, -1.0, 0.0)).length() < 1e-12);
+        let d = camera_from_optical().transform_vector3(DVec3::Y);
+        assert!((d - DVec3::new(0.0, 0.0, -1.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn pan_tilt_respects_limits_and_speed() {
+        let mut head = PanTilt::new(PanTiltSpec::playbot_like());
+        head.command(10.0, -10.0);
+        head.step(0.1);
+        let [pan, tilt] = head.joints_rad();
+        assert!((pan - 0.15).abs() < 1e-12 && (tilt + 0.15).abs() < 1e-12);
+        for _ in 0..100 {
+            head.step(0.1);
+        }
+        let [pan, tilt] = head.joints_rad();
+        assert!((pan - 150f64.to_radians()).abs() < 1e-12);
+        assert!((tilt + 30f64.to_radians()).abs() < 1e-12);
+        // Panning left by 90° points the optical axis along base +y.
+        head.command(std::f64::consts::FRAC_PI_2, 0.0);
+        for _ in 0..100 {
+            head.step(0.1);
+        }
+        let axis = head.base_from_optical().transform_vector3(DVec3::Z);
+        assert!((axis - DVec3::Y).length() < 1e-9, "{axis}");
+    }
+}

@@ -1,0 +1,584 @@
+//! The offscreen wgpu renderer: one pass into a grey R8Unorm target and an R32Uint
+//! target holding metric depth bits, both read back with the 256-byte row padding
+//! stripped and the staging buffers reused.
+
+use crate::camera::Intrinsics;
+use crate::scene::{Mesh, Vertex};
+use bytemuck::{Pod, Zeroable};
+use glam::{DAffine3, DMat4, DVec3, DVec4};
+use serde::{Deserialize, Serialize};
+
+/// Near and far clipping distances along the optical axis, metres.
+const NEAR_M: f64 = 0.05;
+const FAR_M: f64 = 50.0;
+/// The depth value of pixels where nothing was drawn (ROS depth-image convention).
+pub const INVALID_DEPTH_M: f32 = 0.0;
+
+/// Which graphics backend to ask for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backend {
+    /// Whatever wgpu finds (a real GPU first); `WGPU_BACKEND` may narrow it.
+    Auto,
+    /// OpenGL ES through EGL: Mesa llvmpipe on a machine without a GPU.
+    Gl,
+    /// Vulkan: a GPU driver, or lavapipe from `mesa-vulkan-drivers`.
+    Vulkan,
+}
+
+impl Backend {
+    /// Parses `auto`, `gl` or `vulkan`.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "auto" => Ok(Self::Auto),
+            "gl" => Ok(Self::Gl),
+            "vulkan" => Ok(Self::Vulkan),
+            other => Err(format!(
+                "unknown render backend '{other}' (known: auto, gl, vulkan)"
+            )),
+        }
+    }
+
+    fn backends(self) -> wgpu::Backends {
+        match self {
+            Self::Auto => {
+                wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY | wgpu::Backends::GL)
+            }
+            Self::Gl => wgpu::Backends::GL,
+            Self::Vulkan => wgpu::Backends::VULKAN,
+        }
+    }
+}
+
+/// Why rendering is not possible.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No graphics adapter on this machine for the backend asked for.
+    #[error(
+        "no graphics adapter for backend {backend:?} ({message}); on a machine without a GPU, \
+         the GL backend needs EGL with Mesa llvmpipe (libegl1, libgl1-mesa-dri) and Vulkan \
+         needs lavapipe (apt-get install mesa-vulkan-drivers)"
+    )]
+    NoAdapter {
+        /// The backend asked for.
+        backend: Backend,
+        /// wgpu's reason.
+        message: String,
+    },
+    /// The adapter refused a device.
+    #[error("the graphics adapter refused a device: {0}")]
+    Device(String),
+    /// A frame could not be read back.
+    #[error("reading the rendered frame back failed: {0}")]
+    Readback(String),
+    /// Bad camera parameters.
+    #[error("camera: {0}")]
+    Camera(String),
+}
+
+/// One rendered frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Grey levels, row-major, top row first.
+    pub grey: Vec<u8>,
+    /// Depth along the optical axis, metres, row-major; [`INVALID_DEPTH_M`] where nothing
+    /// was hit.
+    pub depth_m: Vec<f32>,
+}
+
+impl Frame {
+    /// Depth at pixel (u, v), metres.
+    pub fn depth_at(&self, u: u32, v: u32) -> f32 {
+        self.depth_m[(v * self.width + u) as usize]
+    }
+
+    /// Grey level at pixel (u, v).
+    pub fn grey_at(&self, u: u32, v: u32) -> u8 {
+        self.grey[(v * self.width + u) as usize]
+    }
+}
+
+/// Lights of the scene.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Lighting {
+    /// Ambient strength.
+    pub ambient: f32,
+    /// Directional light strength.
+    pub directional: f32,
+    /// Direction the directional light travels, map frame (need not be unit).
+    pub direction: [f32; 3],
+    /// Exposure gain.
+    pub exposure: f32,
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Self {
+            ambient: 0.45,
+            directional: 0.6,
+            direction: [0.4, 0.3, -1.0],
+            exposure: 1.0,
+        }
+    }
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct Uniforms {
+    clip_from_world: [[f32; 4]; 4],
+    optical_from_world: [[f32; 4]; 4],
+    light_dir: [f32; 4],
+    params: [f32; 4],
+}
+
+/// `clip_from_optical` for pinhole `k` (wgpu NDC: x right, y up, z in [0, 1]).
+pub fn clip_from_optical(k: &Intrinsics) -> DMat4 {
+    let (w, h) = (f64::from(k.width), f64::from(k.height));
+    let (a, b) = (FAR_M / (FAR_M - NEAR_M), -FAR_M * NEAR_M / (FAR_M - NEAR_M));
+    // Rows: clip.x = (2fx/W)·x + (2(cx+½)/W − 1)·z, clip.y = −(2fy/H)·y + (1 − 2(cy+½)/H)·z,
+    // clip.z = a·z + b, clip.w = z.
+    DMat4::from_cols(
+        DVec4::new(2.0 * k.fx / w, 0.0, 0.0, 0.0),
+        DVec4::new(0.0, -2.0 * k.fy / h, 0.0, 0.0),
+        DVec4::new(
+            2.0 * (k.cx + 0.5) / w - 1.0,
+            1.0 - 2.0 * (k.cy + 0.5) / h,
+            a,
+            1.0,
+        ),
+        DVec4::new(0.0, 0.0, b, 0.0),
+    )
+}
+
+fn padded_row(bytes: u32) -> u32 {
+    bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
+}
+
+struct Targets {
+    intrinsics: Intrinsics,
+    grey: wgpu::Texture,
+    depth_bits: wgpu::Texture,
+    depth: wgpu::Texture,
+    grey_readback: wgpu::Buffer,
+    depth_readback: wgpu::Buffer,
+}
+
+/// A headless renderer on one adapter.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::RenderPipeline,
+    uniforms: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    vertices: Option<(wgpu::Buffer, usize)>,
+    indices: Option<(wgpu::Buffer, usize)>,
+    index_count: u32,
+    targets: Option<Targets>,
+    adapter_name: String,
+}
+
+impl Renderer {
+    /// Opens an adapter on `backend` and prepares the pipeline.
+    pub fn new(backend: Backend) -> Result<Self, RenderError> {
+        Self::with_backends(backend.backends(), backend)
+    }
+
+    fn with_backends(backends: wgpu::Backends, backend: Backend) -> Result<Self, RenderError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends = backends;
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+        }))
+        .map_err(|e| RenderError::NoAdapter {
+            backend,
+            message: e.to_string(),
+        })?;
+        let info = adapter.get_info();
+        let adapter_name = format!("{} ({:?})", info.name, info.backend);
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("doorsim"),
+            required_features: wgpu::Features::empty(),
+            required_limits:
+                wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits()),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| RenderError::Device(e.to_string()))?;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("doorsim shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("uniforms"),
+            size: std::mem::size_of::<Uniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("uniforms"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("uniforms"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("doorsim"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("grey + depth"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                }],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[
+                    Some(wgpu::ColorTargetState {
+                        format: wgpu::TextureFormat::R8Unorm,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    }),
+                    Some(wgpu::ColorTargetState {
+                        format: wgpu::TextureFormat::R32Uint,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    }),
+                ],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Ok(Self {
+            device,
+            queue,
+            pipeline,
+            uniforms,
+            bind_group,
+            vertices: None,
+            indices: None,
+            index_count: 0,
+            targets: None,
+            adapter_name,
+        })
+    }
+
+    /// The adapter in use, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Gl)".
+    pub fn adapter_name(&self) -> &str {
+        &self.adapter_name
+    }
+
+    /// Uploads the scene mesh (reusing buffers that are large enough).
+    pub fn set_mesh(&mut self, mesh: &Mesh) {
+        let vertex_bytes: &[u8] = bytemuck::cast_slice(&mesh.vertices);
+        let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
+        let upload =
+            |slot: &mut Option<(wgpu::Buffer, usize)>, bytes: &[u8], usage: wgpu::BufferUsages| {
+                let needed = bytes.len().max(4).next_multiple_of(4);
+                if slot.as_ref().is_none_or(|(_, size)| *size < needed) {
+                    *slot = Some((
+                        self.device.create_buffer(&wgpu::BufferDescriptor {
+                            label: Some("mesh"),
+                            size: needed as u64,
+                            usage: usage | wgpu::BufferUsages::COPY_DST,
+                            mapped_at_creation: false,
+                        }),
+                        needed,
+                    ));
+                }
+                if let Some((buffer, _)) = slot.as_ref()
+                    && !bytes.is_empty()
+                {
+                    let mut padded = bytes.to_vec();
+                    padded.resize(bytes.len().next_multiple_of(4), 0);
+                    self.queue.write_buffer(buffer, 0, &padded);
+                }
+            };
+        upload(&mut self.vertices, vertex_bytes, wgpu::BufferUsages::VERTEX);
+        upload(&mut self.indices, index_bytes, wgpu::BufferUsages::INDEX);
+        self.index_count = mesh.indices.len() as u32;
+    }
+
+    fn targets(&mut self, k: &Intrinsics) -> &Targets {
+        if self
+            .targets
+            .as_ref()
+            .is_none_or(|t| t.intrinsics.width != k.width || t.intrinsics.height != k.height)
+        {
+            let size = wgpu::Extent3d {
+                width: k.width,
+                height: k.height,
+                depth_or_array_layers: 1,
+            };
+            let texture = |format, usage| {
+                self.device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("target"),
+                    size,
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+            };
+            let colour = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+            let readback = |bytes_per_row: u32| {
+                self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("readback"),
+                    size: u64::from(padded_row(bytes_per_row)) * u64::from(k.height),
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
+            };
+            self.targets = Some(Targets {
+                intrinsics: *k,
+                grey: texture(wgpu::TextureFormat::R8Unorm, colour),
+                depth_bits: texture(wgpu::TextureFormat::R32Uint, colour),
+                depth: texture(
+                    wgpu::TextureFormat::Depth32Float,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT,
+                ),
+                grey_readback: readback(k.width),
+                depth_readback: readback(4 * k.width),
+            });
+        }
+        match &self.targets {
+            Some(t) => t,
+            None => unreachable!("targets were just created"),
+        }
+    }
+
+    /// Renders the uploaded mesh seen through a camera at `world_from_optical` (map frame,
+    /// z up) with intrinsics `k`, and reads the frame back.
+    pub fn render(
+        &mut self,
+        world_from_optical: DAffine3,
+        k: &Intrinsics,
+        lighting: &Lighting,
+    ) -> Result<Frame, RenderError> {
+        k.validate().map_err(RenderError::Camera)?;
+        let optical_from_world = DMat4::from(world_from_optical.inverse());
+        let clip_from_world = clip_from_optical(k) * optical_from_world;
+        let light = DVec3::from_array(lighting.direction.map(f64::from)).normalize_or_zero();
+        let uniforms = Uniforms {
+            clip_from_world: clip_from_world.as_mat4().to_cols_array_2d(),
+            optical_from_world: optical_from_world.as_mat4().to_cols_array_2d(),
+            light_dir: [light.x as f32, light.y as f32, light.z as f32, 0.0],
+            params: [
+                lighting.ambient,
+                lighting.directional,
+                lighting.exposure,
+                0.0,
+            ],
+        };
+        self.queue
+            .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        self.targets(k);
+        let Some(t) = self.targets.as_ref() else {
+            return Err(RenderError::Readback("no render targets".into()));
+        };
+        let grey_view = t.grey.create_view(&Default::default());
+        let bits_view = t.depth_bits.create_view(&Default::default());
+        let depth_view = t.depth.create_view(&Default::default());
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        {
+            let clear = |view| {
+                Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })
+            };
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("grey + depth"),
+                color_attachments: &[clear(&grey_view), clear(&bits_view)],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if let (Some((vb, _)), Some((ib, _))) = (&self.vertices, &self.indices)
+                && self.index_count > 0
+            {
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                pass.set_vertex_buffer(0, vb.slice(..));
+                pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..self.index_count, 0, 0..1);
+            }
+        }
+        let size = wgpu::Extent3d {
+            width: k.width,
+            height: k.height,
+            depth_or_array_layers: 1,
+        };
+        for (texture, buffer, bytes_per_pixel) in [
+            (&t.grey, &t.grey_readback, 1),
+            (&t.depth_bits, &t.depth_readback, 4),
+        ] {
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(padded_row(bytes_per_pixel * k.width)),
+                        rows_per_image: Some(k.height),
+                    },
+                },
+                size,
+            );
+        }
+        self.queue.submit([encoder.finish()]);
+        let grey = read_rows(&self.device, &t.grey_readback, k.width, k.height, 1)?;
+        let bits = read_rows(&self.device, &t.depth_readback, k.width, k.height, 4)?;
+        let depth_m = bits
+            .chunks_exact(4)
+            .map(|b| f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+            .map(|d| {
+                if d.is_finite() && d > 0.0 {
+                    d
+                } else {
+                    INVALID_DEPTH_M
+                }
+            })
+            .collect();
+        Ok(Frame {
+            width: k.width,
+            height: k.height,
+            grey,
+            depth_m,
+        })
+    }
+}
+
+/// Maps `buffer`, copies its rows without the 256-byte padding, unmaps it.
+fn read_rows(
+    device: &wgpu::Device,
+    buffer: &wgpu::Buffer,
+    width: u32,
+    height: u32,
+    bytes_per_pixel: u32,
+) -> Result<Vec<u8>, RenderError> {
+    let slice = buffer.slice(..);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = sender.send(r);
+    });
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        })
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    receiver
+        .recv()
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let row = (width * bytes_per_pixel) as usize;
+    let padded = padded_row(width * bytes_per_pixel) as usize;
+    let mut out = Vec::with_capacity(row * height as usize);
+    {
+        let data = slice.get_mapped_range();
+        for r in 0..height as usize {
+            out.extend_from_slice(&data[r * padded..r * padded + row]);
+        }
+    }
+    buffer.unmap();
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_adapter_is_a_clear_error_not_a_panic() {
+        let err = Renderer::with_backends(wgpu::Backends::empty(), Backend::Vulkan)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(
+            err.contains("no graphics adapter") && err.contains("mesa-vulkan-drivers"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn the_principal_point_maps_to_its_pixel_centre() {
+        let k = Intrinsics::KINECT_V1;
+        let clip = clip_from_optical(&k) * DVec4::new(0.0, 0.0, 2.0, 1.0);
+        let ndc = [clip.x / clip.w, clip.y / clip.w];
+        // Pixel centre (319.5, 239.5) in these coordinates is framebuffer (320, 240): NDC 0.
+        assert!(ndc[0].abs() < 1e-12 && ndc[1].abs() < 1e-12, "{ndc:?}");
+        assert!((0.0..=1.0).contains(&(clip.z / clip.w)));
+    }
+}

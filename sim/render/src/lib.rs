@@ -1,0 +1,18 @@
+//! Headless rendering of the doorsim world for camera sensors: the 2D physics world
+//! extruded into 3D (walls, frames with heads, leaves at their angle, lever handles,
+//! furniture, floor and ceiling), shaded grey levels and metric depth, through pinhole
+//! cameras on a pan-tilt head.
+//!
+//! Rendering is offscreen with wgpu: on a machine without a GPU the GL backend runs on
+//! Mesa llvmpipe through EGL, Vulkan on lavapipe. Nothing here knows about physics: the
+//! caller hands over 2D outlines and door entries.
+
+mod camera;
+mod gpu;
+mod scene;
+
+pub use camera::{Intrinsics, PanTilt, PanTiltSpec, camera_from_optical};
+pub use gpu::{
+    Backend, Frame, INVALID_DEPTH_M, Lighting, RenderError, Renderer, clip_from_optical,
+};
+pub use scene::{Heights, Material, Materials, Mesh, ShapeKind, Vertex, build_mesh};

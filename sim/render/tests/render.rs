@@ -1,0 +1,213 @@
+//! Rendering checks on the CPU adapter (GL on Mesa llvmpipe where there is no GPU).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use doorsim_msgs::{DoorEntry, DoorGeometry, OpeningDirection, Point2};
+use doorsim_render::{
+    Backend, Frame, Heights, INVALID_DEPTH_M, Intrinsics, Lighting, Materials, Renderer, ShapeKind,
+    build_mesh, camera_from_optical,
+};
+use glam::{DAffine3, DVec3};
+
+fn renderer() -> Renderer {
+    Renderer::new(Backend::Auto)
+        .expect("a graphics adapter (EGL + Mesa llvmpipe on CPU-only machines)")
+}
+
+fn rect(x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<Point2> {
+    vec![
+        Point2::new(x0, y0),
+        Point2::new(x1, y0),
+        Point2::new(x1, y1),
+        Point2::new(x0, y1),
+    ]
+}
+
+/// A camera at `position` (map, z up) looking along `yaw` with no tilt.
+fn world_from_optical(position: DVec3, yaw_rad: f64) -> DAffine3 {
+    DAffine3::from_translation(position)
+        * DAffine3::from_rotation_z(yaw_rad)
+        * camera_from_optical()
+}
+
+fn render(
+    renderer: &mut Renderer,
+    shapes: &[(ShapeKind, Vec<Point2>)],
+    doors: &[(DoorEntry, f64)],
+    pose: DAffine3,
+) -> Frame {
+    let mesh = build_mesh(shapes, doors, &Materials::default(), &Heights::default());
+    renderer.set_mesh(&mesh);
+    renderer
+        .render(pose, &Intrinsics::KINECT_V1, &Lighting::default())
+        .unwrap()
+}
+
+#[test]
+fn a_wall_two_metres_ahead_reads_two_metres_at_the_centre() {
+    let mut r = renderer();
+    // Wall face at x = 2.0, camera at the origin 1.2 m up looking along +x.
+    let wall = (ShapeKind::Wall, rect(2.0, 2.2, -3.0, 3.0));
+    let frame = render(
+        &mut r,
+        &[wall],
+        &[],
+        world_from_optical(DVec3::new(0.0, 0.0, 1.2), 0.0),
+    );
+    let d = frame.depth_at(320, 240);
+    assert!((d - 2.0).abs() <= 0.01, "centre depth {d} m");
+    // Metric depth is along the optical axis, so it is 2 m across the whole wall.
+    assert!((frame.depth_at(100, 240) - 2.0).abs() <= 0.01);
+    assert!(frame.grey_at(320, 240) > 0);
+}
+
+#[test]
+fn a_frame_corner_lands_where_the_pinhole_model_puts_it() {
+    let mut r = renderer();
+    // A jamb-like box whose near vertical edge is at (2.0, 0.3); camera 1.9 m up.
+    let jamb = (ShapeKind::Frame, rect(2.0, 2.1, 0.3, 0.36));
+    let pose = world_from_optical(DVec3::new(0.0, 0.0, 1.9), 0.0);
+    let frame = render(&mut r, &[jamb], &[], pose);
+    let k = Intrinsics::KINECT_V1;
+    // The box's silhouette: on the right, its far vertical edge at (2.1, 0.3) (the side face
+    // at y = 0.3 faces the camera); on top, its near top edge at x = 2.0, at the frame
+    // height (door height + 5 cm head).
+    let height = f64::from(Heights::default().door_m) + 0.05;
+    let far = DVec3::new(2.1, 0.3, height);
+    let near_top = DVec3::new(2.0, 0.3, height);
+    let [u_edge, _] = k.project(pose.inverse().transform_point3(far)).unwrap();
+    let [_, v_top] = k
+        .project(pose.inverse().transform_point3(near_top))
+        .unwrap();
+    // Pixel i is drawn iff its centre (i in these coordinates) lies inside the shape.
+    // The box is what lies 2.0–2.2 m away (the floor and ceiling are further).
+    let on_box = |u: u32, v: u32| (1.95..2.2).contains(&frame.depth_at(u, v));
+    let row = 240u32;
+    for i in (u_edge.floor() as i64 - 3)..=(u_edge.ceil() as i64 + 3) {
+        let covered = on_box(i as u32, row);
+        let expected = (i as f64) < u_edge;
+        if (i as f64 - u_edge).abs() > 0.5 {
+            assert_eq!(covered, expected, "column {i}, edge at u = {u_edge:.3}");
+        }
+    }
+    let column = (u_edge - 3.0) as u32;
+    for j in (v_top.floor() as i64 - 3)..=(v_top.ceil() as i64 + 3) {
+        let covered = on_box(column, j as u32);
+        if (j as f64 - v_top).abs() > 0.5 {
+            assert_eq!(
+                covered,
+                (j as f64) > v_top,
+                "row {j}, top at v = {v_top:.3}"
+            );
+        }
+    }
+}
+
+fn door() -> DoorEntry {
+    DoorEntry {
+        id: "d".into(),
+        hinge: Point2::new(2.0, -0.45),
+        lock: Point2::new(2.0, 0.45),
+        direction: OpeningDirection::Left,
+        geometry: DoorGeometry {
+            width_inside: 0.88,
+            width_outside: 0.84,
+            hinge_offset: 0.01,
+            depth_inside: 0.0,
+            depth_outside: 0.02,
+            leaf_thickness: 0.04,
+            jamb_width: 0.05,
+            casing_width: 0.0,
+            casing_thickness: 0.0,
+            frame_wall_gap: 0.0,
+            handle_offset: 0.06,
+            handle_height: 1.05,
+        },
+    }
+}
+
+#[test]
+fn a_leaf_at_thirty_degrees_shows_its_edge_where_geometry_says() {
+    let mut r = renderer();
+    let door = door();
+    let angle = 30f64.to_radians();
+    // The leaf as the physics world has it: a box turned about the hinge.
+    let (sin, cos) = angle.sin_cos();
+    let g = &door.geometry;
+    let leaf: Vec<Point2> = [
+        (g.hinge_offset, 0.0),
+        (g.leaf_reach(), 0.0),
+        (g.leaf_reach(), -g.leaf_thickness),
+        (g.hinge_offset, -g.leaf_thickness),
+    ]
+    .into_iter()
+    .map(|(u, v)| door.to_map(Point2::new(u * cos - v * sin, u * sin + v * cos)))
+    .collect();
+    let pose = world_from_optical(DVec3::new(0.0, 0.0, 1.2), 0.0);
+    let frame = render(&mut r, &[(ShapeKind::Leaf, leaf)], &[], pose);
+    let k = Intrinsics::KINECT_V1;
+    // The free edge of the leaf on its outside face (the face towards the camera), 0.6 m up.
+    let (u_leaf, v_leaf) = (g.leaf_reach(), -g.leaf_thickness);
+    let corner = door.to_map(Point2::new(
+        u_leaf * cos - v_leaf * sin,
+        u_leaf * sin + v_leaf * cos,
+    ));
+    let edge = DVec3::new(corner.x, corner.y, 0.6);
+    let [u, v] = k.project(pose.inverse().transform_point3(edge)).unwrap();
+    let row = v.round() as u32;
+    // The leaf swings towards the camera's side and away to −x in view: find where the
+    // drawn run ends next to the projected edge, within a pixel.
+    let drawn: Vec<bool> = (0..k.width)
+        .map(|i| frame.depth_at(i, row) != INVALID_DEPTH_M)
+        .collect();
+    let transitions: Vec<f64> = (1..k.width as usize)
+        .filter(|&i| drawn[i] != drawn[i - 1])
+        .map(|i| i as f64 - 0.5)
+        .collect();
+    let nearest = transitions
+        .iter()
+        .map(|t| (t - u).abs())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        nearest <= 0.5,
+        "leaf edge projects to u = {u:.2}; transitions {transitions:?}"
+    );
+    // Its depth there matches the geometry.
+    let inside = if drawn[(u - 2.0) as usize] {
+        u - 2.0
+    } else {
+        u + 2.0
+    };
+    let d = frame.depth_at(inside as u32, row);
+    let expected = pose.inverse().transform_point3(edge).z;
+    assert!(
+        (f64::from(d) - expected).abs() < 0.05,
+        "depth {d} vs {expected}"
+    );
+}
+
+#[test]
+fn the_same_inputs_give_the_same_image() {
+    let mut r = renderer();
+    let shapes = vec![
+        (ShapeKind::Wall, rect(2.0, 2.2, -3.0, -0.5)),
+        (ShapeKind::Wall, rect(2.0, 2.2, 0.5, 3.0)),
+        (ShapeKind::Obstacle, rect(1.0, 1.4, -1.0, -0.6)),
+    ];
+    let doors = vec![(door(), 0.5)];
+    let pose = world_from_optical(DVec3::new(0.0, 0.1, 1.1), 0.1);
+    let a = render(&mut r, &shapes, &doors, pose);
+    let b = render(&mut r, &shapes, &doors, pose);
+    assert_eq!(a, b);
+    let mut other = renderer();
+    let c = render(&mut other, &shapes, &doors, pose);
+    let differing = a
+        .grey
+        .iter()
+        .zip(&c.grey)
+        .filter(|(x, y)| x.abs_diff(**y) > 2)
+        .count();
+    assert!(
+        differing * 1000 < a.grey.len(),
+        "{differing} grey pixels differ"
+    );
+}
