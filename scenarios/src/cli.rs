@@ -108,6 +108,19 @@ pub enum Command {
         /// Pipeline driving the robot until then.
         #[arg(long, default_value = "oracle")]
         pipeline: String,
+        /// Also render a camera on a Playbot-like pan-tilt head: kinect_v1, bumblebee or
+        /// lens_6mm (writes gray.png, depth_mm.png, depth_m.npy, camera truth).
+        #[arg(long)]
+        camera: Option<String>,
+        /// Pan angle of the head, degrees (left positive).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        pan_deg: f64,
+        /// Tilt angle of the head, degrees (down positive).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        tilt_deg: f64,
+        /// Graphics backend: auto, gl or vulkan.
+        #[arg(long, default_value = "auto")]
+        backend: String,
     },
     /// Evaluate a perception module on a generated benchmark.
     Eval {
@@ -501,8 +514,36 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             trial,
             time,
             pipeline,
+            camera,
+            pan_deg,
+            tilt_deg,
+            backend,
         } => {
             let pipeline = parse_pipeline("--pipeline", &pipeline)?;
+            let backend = doorsim_render::Backend::parse(&backend)
+                .map_err(|m| InputError::new("--backend", m))?;
+            for (flag, v) in [("--pan-deg", pan_deg), ("--tilt-deg", tilt_deg)] {
+                if !(v.is_finite() && v.abs() <= 360.0) {
+                    return Err(InputError::new(
+                        flag,
+                        format!("must be a finite angle within ±360°, got {v}"),
+                    )
+                    .into());
+                }
+            }
+            let camera = camera
+                .as_deref()
+                .map(|c| {
+                    crate::camera::intrinsics_preset(c)
+                        .map_err(|m| InputError::new("--camera", m))
+                        .map(|intrinsics| crate::camera::CameraRequest {
+                            intrinsics,
+                            head: doorsim_render::PanTiltSpec::playbot_like(),
+                            pan_tilt_rad: [pan_deg.to_radians(), tilt_deg.to_radians()],
+                            backend,
+                        })
+                })
+                .transpose()?;
             if !(time.is_finite() && time >= 0.0) {
                 return Err(InputError::new(
                     "--time",
@@ -537,10 +578,19 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                 )
                 .into());
             }
-            let (scan, truth) = crate::snapshot::take(chosen, pipeline, trial, time)
-                .map_err(|e| anyhow::anyhow!(e))?;
+            let (scan, mut truth, frame) =
+                crate::snapshot::take(chosen, pipeline, trial, time, camera.as_ref())
+                    .map_err(|e| anyhow::anyhow!(e))?;
             std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
             write_json(&out.join("scan.json"), &scan)?;
+            if let Some((frame, camera_truth)) = frame {
+                crate::camera::write_images(&out, &frame).map_err(|e| anyhow::anyhow!(e))?;
+                println!(
+                    "camera {}×{} on {}: gray.png, depth_mm.png, depth_m.npy",
+                    frame.width, frame.height, camera_truth.adapter
+                );
+                truth.camera = Some(camera_truth);
+            }
             write_json(&out.join("truth.json"), &truth)?;
             println!(
                 "snapshot of {} trial {} at t = {:.2} s: {} beams → {}/scan.json, {}/truth.json",

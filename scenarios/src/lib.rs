@@ -3,6 +3,7 @@
 
 pub mod batch;
 pub mod bench;
+pub mod camera;
 pub mod cli;
 pub mod compare;
 pub mod dist;

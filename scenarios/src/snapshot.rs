@@ -44,15 +44,23 @@ pub struct TruthSnapshot {
     pub believed_map_from_base: Pose2,
     /// Every door.
     pub doors: Vec<DoorSnapshot>,
+    /// The camera, when one was rendered.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera: Option<crate::camera::CameraTruth>,
 }
 
-/// Runs trial `trial` under `pipeline` until `time_s` (or its end) and takes a fresh scan.
+/// A rendered camera frame and its ground truth.
+pub type CameraShot = (doorsim_render::Frame, crate::camera::CameraTruth);
+
+/// Runs trial `trial` under `pipeline` until `time_s` (or its end), takes a fresh scan and,
+/// when asked, renders the camera.
 pub fn take(
     scenario: &Scenario,
     pipeline: Pipeline,
     trial: u64,
     time_s: f64,
-) -> Result<(LaserScan, TruthSnapshot), String> {
+    camera: Option<&crate::camera::CameraRequest>,
+) -> Result<(LaserScan, TruthSnapshot, Option<CameraShot>), String> {
     let mut t = Trial::new(scenario, pipeline, trial).map_err(|(e, _, _)| e.to_string())?;
     while t.sim.time_s() + 1e-9 < time_s && !t.is_over() {
         t.step();
@@ -84,6 +92,10 @@ pub fn take(
         base_from_laser,
         believed_map_from_base: t.believed_map_from_base(),
         doors,
+        camera: None,
     };
-    Ok((scan, truth))
+    let shot = camera
+        .map(|request| crate::camera::shoot(&t.sim, request).map_err(|e| e.to_string()))
+        .transpose()?;
+    Ok((scan, truth, shot))
 }

@@ -363,6 +363,11 @@ impl Sim {
         self.doors.len()
     }
 
+    /// The database entry (placement and geometry) of door `index`.
+    pub fn door_entry(&self, index: usize) -> Option<&DoorEntry> {
+        self.doors.get(index).map(|d| &d.entry)
+    }
+
     /// Ground truth of door `index`.
     pub fn door_truth(&self, index: usize) -> Option<DoorTruth> {
         let door = self.doors.get(index)?;

@@ -11,6 +11,7 @@ mod command;
 mod door;
 pub mod draw;
 mod geometry;
+pub mod image;
 mod scan;
 
 pub use command::{Twist2, WheelSpeeds};

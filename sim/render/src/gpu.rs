@@ -11,8 +11,7 @@ use serde::{Deserialize, Serialize};
 /// Near and far clipping distances along the optical axis, metres.
 const NEAR_M: f64 = 0.05;
 const FAR_M: f64 = 50.0;
-/// The depth value of pixels where nothing was drawn (ROS depth-image convention).
-pub const INVALID_DEPTH_M: f32 = 0.0;
+pub use doorsim_msgs::image::INVALID_DEPTH_M;
 
 /// Which graphics backend to ask for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

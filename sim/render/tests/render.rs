@@ -74,9 +74,11 @@ fn a_frame_corner_lands_where_the_pinhole_model_puts_it() {
     let height = f64::from(Heights::default().door_m) + 0.05;
     let far = DVec3::new(2.1, 0.3, height);
     let near_top = DVec3::new(2.0, 0.3, height);
-    let [u_edge, _] = k.project(pose.inverse().transform_point3(far)).unwrap();
+    let [u_edge, _] = k
+        .project(pose.inverse().transform_point3(far).to_array())
+        .unwrap();
     let [_, v_top] = k
-        .project(pose.inverse().transform_point3(near_top))
+        .project(pose.inverse().transform_point3(near_top).to_array())
         .unwrap();
     // Pixel i is drawn iff its centre (i in these coordinates) lies inside the shape.
     // The box is what lies 2.0–2.2 m away (the floor and ceiling are further).
@@ -152,7 +154,9 @@ fn a_leaf_at_thirty_degrees_shows_its_edge_where_geometry_says() {
         u_leaf * sin + v_leaf * cos,
     ));
     let edge = DVec3::new(corner.x, corner.y, 0.6);
-    let [u, v] = k.project(pose.inverse().transform_point3(edge)).unwrap();
+    let [u, v] = k
+        .project(pose.inverse().transform_point3(edge).to_array())
+        .unwrap();
     let row = v.round() as u32;
     // The leaf swings towards the camera's side and away to −x in view: find where the
     // drawn run ends next to the projected edge, within a pixel.

@@ -1,0 +1,90 @@
+//! A virtual laser scan from a depth image (seed 000 §6: a depth camera's row band gives a
+//! scan with finer angular resolution than the LiDAR, and the heuristic detector runs on it
+//! unchanged).
+
+use doorsim_msgs::LaserScan;
+use doorsim_msgs::image::{DepthImage, INVALID_DEPTH_M};
+
+/// The scan in the camera's body frame (x forward, y left; REP-103) seen by a level camera
+/// (optical axis horizontal): one beam per image column, equally spaced in angle across the
+/// horizontal field of view; each beam takes the nearest valid return of the rows
+/// `rows[0]..=rows[1]` in the column nearest to it, as a horizontal range in metres.
+/// Returns outside `range_m` are invalid (`+inf` beyond, `-inf` too close).
+pub fn virtual_scan(
+    image: &DepthImage,
+    rows: [u32; 2],
+    range_m: [f64; 2],
+    stamp_s: f64,
+) -> LaserScan {
+    let k = image.intrinsics;
+    let (w, h) = (k.width, k.height);
+    let [r0, r1] = [rows[0].min(h - 1), rows[1].min(h - 1)];
+    let (r0, r1) = (r0.min(r1), r0.max(r1));
+    // Column u looks at angle atan(−(u − cx)/fx) (left positive).
+    let angle_of = |u: f64| (-(u - k.cx) / k.fx).atan();
+    let angle_max = angle_of(0.0);
+    let angle_min = angle_of(f64::from(w - 1));
+    let beams = w as usize;
+    let increment = (angle_max - angle_min) / (beams.max(2) - 1) as f64;
+    let ranges = (0..beams)
+        .map(|i| {
+            let angle = angle_min + i as f64 * increment;
+            let u = (k.cx - k.fx * angle.tan())
+                .round()
+                .clamp(0.0, f64::from(w - 1)) as u32;
+            let x_n = (f64::from(u) - k.cx) / k.fx;
+            let nearest = (r0..=r1)
+                .map(|v| image.at(u, v))
+                .filter(|d| *d != INVALID_DEPTH_M && d.is_finite())
+                .fold(f32::INFINITY, f32::min);
+            if !nearest.is_finite() {
+                return f32::INFINITY;
+            }
+            let range = f64::from(nearest) * (1.0 + x_n * x_n).sqrt();
+            if range > range_m[1] {
+                f32::INFINITY
+            } else if range < range_m[0] {
+                f32::NEG_INFINITY
+            } else {
+                range as f32
+            }
+        })
+        .collect();
+    LaserScan {
+        stamp_s,
+        angle_min,
+        angle_increment: increment,
+        range_min: range_m[0],
+        range_max: range_m[1],
+        ranges,
+        labels: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use doorsim_msgs::image::Intrinsics;
+
+    #[test]
+    fn a_flat_wall_two_metres_ahead_gives_two_over_cosine() {
+        let k = Intrinsics::KINECT_V1;
+        let image = DepthImage {
+            stamp_s: 0.0,
+            intrinsics: k,
+            depth_m: vec![2.0; (k.width * k.height) as usize],
+        };
+        let scan = virtual_scan(&image, [230, 250], [0.1, 10.0], 0.0);
+        assert_eq!(scan.ranges.len(), 640);
+        for (i, r) in scan.ranges.iter().enumerate() {
+            let expected = 2.0 / scan.angle(i).cos();
+            // Nearest-column sampling: within one column's angle of the exact beam.
+            assert!(
+                (f64::from(*r) - expected).abs() < 2.0 * 0.6 / 525.0 + 1e-6,
+                "beam {i}: {r} vs {expected}"
+            );
+        }
+        // Finer than a 0.33° LiDAR, as seed 000 §6 says of depth cameras.
+        assert!(scan.angle_increment.to_degrees() < 0.12);
+    }
+}

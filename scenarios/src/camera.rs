@@ -1,0 +1,257 @@
+//! Camera sensors on the live world: the physics state extruded into a 3D scene and
+//! rendered by `doorsim-render` from a pinhole camera on a pan-tilt head; image files and
+//! the camera's ground truth (intrinsics, extrinsics, where door features land).
+
+use doorsim_msgs::{DoorEntry, Point2, Pose2};
+use doorsim_render::{
+    Backend, Frame, Heights, INVALID_DEPTH_M, Intrinsics, Lighting, Materials, Mesh, PanTilt,
+    PanTiltSpec, RenderError, Renderer, ShapeKind, build_mesh,
+};
+use doorsim_sim::{Sim, SurfaceKind};
+use glam::{DAffine3, DMat4, DVec3};
+use serde::Serialize;
+use std::path::Path;
+
+/// Camera presets by name.
+pub fn intrinsics_preset(name: &str) -> Result<Intrinsics, String> {
+    match name {
+        "kinect_v1" => Ok(Intrinsics::KINECT_V1),
+        "bumblebee" => Ok(Intrinsics::BUMBLEBEE),
+        "lens_6mm" => Ok(Intrinsics::LENS_6MM),
+        other => Err(format!(
+            "unknown camera '{other}' (known: kinect_v1, bumblebee, lens_6mm)"
+        )),
+    }
+}
+
+/// The 3D scene of the live world: every shape extruded, leaves at their current angle.
+pub fn scene_mesh(sim: &Sim, materials: &Materials, heights: &Heights) -> Mesh {
+    let shapes: Vec<(ShapeKind, Vec<Point2>)> = sim
+        .outlines_in_map()
+        .into_iter()
+        .filter_map(|(surface, outline)| {
+            let kind = match surface.kind {
+                SurfaceKind::Wall => ShapeKind::Wall,
+                SurfaceKind::Frame => ShapeKind::Frame,
+                SurfaceKind::DoorLeaf => ShapeKind::Leaf,
+                SurfaceKind::Obstacle => ShapeKind::Obstacle,
+                SurfaceKind::Robot => return None,
+            };
+            Some((kind, outline))
+        })
+        .collect();
+    let doors: Vec<(DoorEntry, f64)> = (0..sim.door_count())
+        .filter_map(|i| {
+            Some((
+                sim.door_entry(i)?.clone(),
+                sim.door_truth(i)?.opening_angle_rad,
+            ))
+        })
+        .collect();
+    build_mesh(&shapes, &doors, materials, heights)
+}
+
+/// `world_from_base` in 3D (z up) for a planar `map_from_base`.
+pub fn world_from_base(map_from_base: Pose2) -> DAffine3 {
+    DAffine3::from_translation(DVec3::new(map_from_base.x, map_from_base.y, 0.0))
+        * DAffine3::from_rotation_z(map_from_base.theta)
+}
+
+fn rows(a: DAffine3) -> [[f64; 4]; 4] {
+    let m = DMat4::from(a).transpose();
+    m.to_cols_array_2d()
+}
+
+/// A named 3D point and where the camera sees it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ImagePoint {
+    /// What it is.
+    pub name: String,
+    /// Position in the map (z up), metres.
+    pub point_in_map: [f64; 3],
+    /// Pinhole pixel coordinates (u right, v down), when in front of the camera.
+    pub pixel: Option<[f64; 2]>,
+    /// Whether it is inside the image and not hidden (rendered depth within 3 cm).
+    pub visible: bool,
+}
+
+/// The camera's ground truth at the snapshot.
+#[derive(Debug, Clone, Serialize)]
+pub struct CameraTruth {
+    /// Adapter that rendered the frame.
+    pub adapter: String,
+    /// Intrinsics.
+    pub intrinsics: Intrinsics,
+    /// Pan and tilt joint angles, radians.
+    pub pan_tilt_rad: [f64; 2],
+    /// Extrinsics as row-major 4×4 matrices (metres): the chain
+    /// `world_from_base · base_from_pan · pan_from_tilt · tilt_from_camera · camera_from_optical`.
+    pub world_from_base: [[f64; 4]; 4],
+    /// Pan frame on the base.
+    pub base_from_pan: [[f64; 4]; 4],
+    /// Tilt frame on the pan frame.
+    pub pan_from_tilt: [[f64; 4]; 4],
+    /// Camera body (x forward) on the tilt frame.
+    pub tilt_from_camera: [[f64; 4]; 4],
+    /// Optical frame (z forward, x right, y down) on the camera body.
+    pub camera_from_optical: [[f64; 4]; 4],
+    /// The composed `world_from_optical`.
+    pub world_from_optical: [[f64; 4]; 4],
+    /// Door frame corners (floor and head on both jambs) and handles, in the image.
+    pub door_features: Vec<ImagePoint>,
+    /// Depth value meaning "no measurement", metres.
+    pub invalid_depth_m: f32,
+}
+
+/// What to render.
+#[derive(Debug, Clone)]
+pub struct CameraRequest {
+    /// Intrinsics.
+    pub intrinsics: Intrinsics,
+    /// Head.
+    pub head: PanTiltSpec,
+    /// Pan, tilt, radians (clamped to the limits).
+    pub pan_tilt_rad: [f64; 2],
+    /// Backend.
+    pub backend: Backend,
+}
+
+/// Renders the camera at the sim's current instant.
+pub fn shoot(sim: &Sim, request: &CameraRequest) -> Result<(Frame, CameraTruth), RenderError> {
+    let mut renderer = Renderer::new(request.backend)?;
+    let heights = Heights::default();
+    let mesh = scene_mesh(sim, &Materials::default(), &heights);
+    renderer.set_mesh(&mesh);
+    let mut head = PanTilt::new(request.head.clone());
+    head.command(request.pan_tilt_rad[0], request.pan_tilt_rad[1]);
+    head.step(1e3);
+    let world_from_base = world_from_base(sim.robot_pose());
+    let world_from_optical = world_from_base * head.base_from_optical();
+    let k = request.intrinsics;
+    let frame = renderer.render(world_from_optical, &k, &Lighting::default())?;
+    let optical_from_world = world_from_optical.inverse();
+    let mut door_features = Vec::new();
+    let head_z = f64::from(heights.door_m);
+    for i in 0..sim.door_count() {
+        let (Some(door), Some(truth)) = (sim.door_entry(i), sim.door_truth(i)) else {
+            continue;
+        };
+        let g = &door.geometry;
+        let mut points: Vec<(String, DVec3)> = Vec::new();
+        for (side, y) in [
+            ("inside", g.frame_inside_y()),
+            ("outside", g.frame_outside_y()),
+        ] {
+            for (jamb, x) in [("hinge", 0.0), ("lock", door.width())] {
+                let p = door.to_map(Point2::new(x, y));
+                for (level, z) in [("floor", 0.0), ("head", head_z)] {
+                    points.push((
+                        format!("{}/frame/{jamb}_{side}_{level}", door.id),
+                        DVec3::new(p.x, p.y, z),
+                    ));
+                }
+            }
+        }
+        let (sin, cos) = truth.opening_angle_rad.sin_cos();
+        let along = g.leaf_reach() - g.handle_offset;
+        for (face, v) in [("inside", 0.055), ("outside", -g.leaf_thickness - 0.055)] {
+            let c = door.to_map(Point2::new(along * cos - v * sin, along * sin + v * cos));
+            points.push((
+                format!("{}/handle/{face}", door.id),
+                DVec3::new(c.x, c.y, g.handle_height),
+            ));
+        }
+        for (name, p) in points {
+            let in_optical = optical_from_world.transform_point3(p);
+            let pixel = k.project(in_optical.to_array());
+            let visible = pixel.is_some_and(|[u, v]| {
+                let (iu, iv) = (u.round(), v.round());
+                iu >= 0.0 && iv >= 0.0 && iu < f64::from(k.width) && iv < f64::from(k.height) && {
+                    let d = frame.depth_at(iu as u32, iv as u32);
+                    d != INVALID_DEPTH_M && (f64::from(d) - in_optical.z).abs() < 0.03
+                }
+            });
+            door_features.push(ImagePoint {
+                name,
+                point_in_map: p.to_array(),
+                pixel,
+                visible,
+            });
+        }
+    }
+    let truth = CameraTruth {
+        adapter: renderer.adapter_name().to_string(),
+        intrinsics: k,
+        pan_tilt_rad: head.joints_rad(),
+        world_from_base: rows(world_from_base),
+        base_from_pan: rows(head.base_from_pan()),
+        pan_from_tilt: rows(head.pan_from_tilt()),
+        tilt_from_camera: rows(head.tilt_from_camera()),
+        camera_from_optical: rows(doorsim_render::camera_from_optical()),
+        world_from_optical: rows(world_from_optical),
+        door_features,
+        invalid_depth_m: INVALID_DEPTH_M,
+    };
+    Ok((frame, truth))
+}
+
+/// Writes `gray.png` (8-bit), `depth_mm.png` (16-bit millimetres, 0 invalid) and
+/// `depth_m.npy` (float32 metres, lossless; opens with `numpy.load`).
+pub fn write_images(dir: &Path, frame: &Frame) -> Result<(), String> {
+    let err = |name: &str, e: &dyn std::fmt::Display| format!("{}: {e}", dir.join(name).display());
+    let grey = image::GrayImage::from_raw(frame.width, frame.height, frame.grey.clone())
+        .ok_or_else(|| "grey image has the wrong size".to_string())?;
+    grey.save(dir.join("gray.png"))
+        .map_err(|e| err("gray.png", &e))?;
+    let mm: Vec<u16> = frame
+        .depth_m
+        .iter()
+        .map(|d| (f64::from(*d) * 1000.0).round().clamp(0.0, 65535.0) as u16)
+        .collect();
+    let depth =
+        image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(frame.width, frame.height, mm)
+            .ok_or_else(|| "depth image has the wrong size".to_string())?;
+    depth
+        .save(dir.join("depth_mm.png"))
+        .map_err(|e| err("depth_mm.png", &e))?;
+    std::fs::write(
+        dir.join("depth_m.npy"),
+        npy_f32(frame.height, frame.width, &frame.depth_m),
+    )
+    .map_err(|e| err("depth_m.npy", &e))?;
+    Ok(())
+}
+
+/// A NumPy `.npy` (format 1.0) file of a row-major float32 `rows × cols` array.
+fn npy_f32(rows: u32, cols: u32, data: &[f32]) -> Vec<u8> {
+    let mut header =
+        format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
+    // Magic (6) + version (2) + header length (2) + header, padded to 64 bytes with '\n' last.
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + 4 * data.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_header_is_aligned_and_describes_the_array() {
+        let bytes = npy_f32(2, 3, &[0.0; 6]);
+        let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+        assert_eq!((10 + header_len) % 64, 0);
+        let header = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
+        assert!(header.contains("'shape': (2, 3)") && header.ends_with('\n'));
+        assert_eq!(bytes.len(), 10 + header_len + 24);
+    }
+}
