@@ -31,6 +31,13 @@ pub struct BenchReport {
     pub detector_us_per_scan: f64,
     /// Samples the detector was timed on.
     pub detector_samples: usize,
+    /// Camera frames per second, 640×480 grey + metric depth, scene rebuilt and uploaded,
+    /// both targets read back; NaN when no graphics adapter exists.
+    pub render_fps: f64,
+    /// Triangles in the rendered room.
+    pub render_triangles: usize,
+    /// The adapter, or why there is none.
+    pub render_adapter: String,
 }
 
 /// Runs the benchmarks on `scenario` (a LiDAR-only one-door room).
@@ -48,6 +55,9 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
             trials_timed: 0,
             detector_us_per_scan: f64::NAN,
             detector_samples: 0,
+            render_fps: f64::NAN,
+            render_triangles: 0,
+            render_adapter: String::new(),
         };
     };
     let mut lidar = Lidar::new(scenario.lidar.clone(), scenario.lidar_mount);
@@ -79,6 +89,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
         .sum();
     let wall = started.elapsed().as_secs_f64();
     let (detector_us_per_scan, detector_samples) = detector_bench(iterations);
+    let (render_fps, render_triangles, render_adapter) = render_bench(&sim, 200);
     std::hint::black_box(checksum);
     BenchReport {
         scenario: scenario.name.clone(),
@@ -90,7 +101,70 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
         trials_timed: trials,
         detector_us_per_scan,
         detector_samples,
+        render_fps,
+        render_triangles,
+        render_adapter,
     }
+}
+
+/// Renders `frames` Kinect-like frames of the bench room with furniture added (cabinets,
+/// tables, bins, persons) from a slowly panning head, rebuilding and uploading the scene
+/// each frame as the runner would. Returns (frames per second, triangles, adapter).
+fn render_bench(sim: &Sim, frames: u32) -> (f64, usize, String) {
+    use doorsim_msgs::Point2;
+    use doorsim_render::{
+        Backend, Heights, Intrinsics, Lighting, Materials, PanTilt, PanTiltSpec, Renderer,
+    };
+    let mut renderer = match Renderer::new(Backend::Auto) {
+        Ok(r) => r,
+        Err(e) => return (f64::NAN, 0, e.to_string()),
+    };
+    let (materials, heights) = (Materials::default(), Heights::default());
+    let furniture = |mesh: &mut doorsim_render::Mesh| {
+        for k in 0..6 {
+            let (x, y) = (-2.5 + f64::from(k), -2.4 + 0.3 * f64::from(k % 2));
+            let outline = [(0.0, 0.0), (0.6, 0.0), (0.6, 0.4), (0.0, 0.4)]
+                .map(|(dx, dy)| Point2::new(x + dx, y + dy));
+            mesh.prism(&outline, 0.0, 0.75 + 0.1 * k as f32, materials.obstacle);
+        }
+        for k in 0..4 {
+            let centre = Point2::new(-2.0 + 1.3 * f64::from(k), 2.0);
+            let outline: Vec<Point2> = (0..24)
+                .map(|j| {
+                    centre
+                        + Point2::from_angle(f64::from(j) * std::f64::consts::TAU / 24.0).scale(0.2)
+                })
+                .collect();
+            mesh.prism(&outline, 0.0, 1.7, materials.obstacle);
+        }
+    };
+    let mut head = PanTilt::new(PanTiltSpec::playbot_like());
+    let world_from_base = crate::camera::world_from_base(sim.robot_pose());
+    let mut triangles = 0;
+    let mut checksum = 0u64;
+    let started = Instant::now();
+    for f in 0..frames {
+        let mut mesh = crate::camera::scene_mesh(sim, &materials, &heights);
+        furniture(&mut mesh);
+        triangles = mesh.triangles();
+        renderer.set_mesh(&mesh);
+        head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
+        head.step(0.02);
+        match renderer.render(
+            world_from_base * head.base_from_optical(),
+            &Intrinsics::KINECT_V1,
+            &Lighting::default(),
+        ) {
+            Ok(frame) => checksum += u64::from(frame.grey[frame.grey.len() / 2]),
+            Err(e) => return (f64::NAN, triangles, e.to_string()),
+        }
+    }
+    std::hint::black_box(checksum);
+    (
+        f64::from(frames) / started.elapsed().as_secs_f64(),
+        triangles,
+        renderer.adapter_name().to_string(),
+    )
 }
 
 /// Times the seed 000 detector on 96 LaserDoors-like samples at 0.5° (541 beams): every
@@ -136,7 +210,7 @@ pub fn default_scenario(presets: &Presets) -> Result<Scenario, crate::error::Inp
 /// Human-readable lines.
 pub fn describe(r: &BenchReport) -> String {
     format!(
-        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n",
+        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n  camera  {:>9.0} frames/s, 640×480 grey + depth read back, {} triangles, on {} (target ≥ 400)\n",
         r.scenario,
         r.lidar_us_per_scan,
         r.beams,
@@ -145,6 +219,9 @@ pub fn describe(r: &BenchReport) -> String {
         r.trial_realtime_factor,
         r.trials_timed,
         r.detector_us_per_scan,
-        r.detector_samples
+        r.detector_samples,
+        r.render_fps,
+        r.render_triangles,
+        r.render_adapter
     )
 }

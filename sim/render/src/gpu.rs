@@ -497,8 +497,13 @@ impl Renderer {
             );
         }
         self.queue.submit([encoder.finish()]);
-        let grey = read_rows(&self.device, &t.grey_readback, k.width, k.height, 1)?;
-        let bits = read_rows(&self.device, &t.depth_readback, k.width, k.height, 4)?;
+        let [grey, bits] = read_rows(
+            &self.device,
+            [&t.grey_readback, &t.depth_readback],
+            k.width,
+            k.height,
+            [1, 4],
+        )?;
         let depth_m = bits
             .chunks_exact(4)
             .map(|b| f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]])))
@@ -519,40 +524,52 @@ impl Renderer {
     }
 }
 
-/// Maps `buffer`, copies its rows without the 256-byte padding, unmaps it.
+/// Maps both `buffers` (one wait for the GPU), copies their rows without the 256-byte
+/// padding, unmaps them.
 fn read_rows(
     device: &wgpu::Device,
-    buffer: &wgpu::Buffer,
+    buffers: [&wgpu::Buffer; 2],
     width: u32,
     height: u32,
-    bytes_per_pixel: u32,
-) -> Result<Vec<u8>, RenderError> {
-    let slice = buffer.slice(..);
+    bytes_per_pixel: [u32; 2],
+) -> Result<[Vec<u8>; 2], RenderError> {
     let (sender, receiver) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = sender.send(r);
-    });
+    for (i, buffer) in buffers.iter().enumerate() {
+        let sender = sender.clone();
+        buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            let _ = sender.send((i, r));
+        });
+    }
+    drop(sender);
     device
         .poll(wgpu::PollType::Wait {
             submission_index: None,
             timeout: None,
         })
         .map_err(|e| RenderError::Readback(e.to_string()))?;
-    receiver
-        .recv()
-        .map_err(|e| RenderError::Readback(e.to_string()))?
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    let row = (width * bytes_per_pixel) as usize;
-    let padded = padded_row(width * bytes_per_pixel) as usize;
-    let mut out = Vec::with_capacity(row * height as usize);
-    {
-        let data = slice.get_mapped_range();
-        for r in 0..height as usize {
-            out.extend_from_slice(&data[r * padded..r * padded + row]);
-        }
+    for _ in 0..2 {
+        let (_, mapped) = receiver
+            .recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        mapped.map_err(|e| RenderError::Readback(e.to_string()))?;
     }
-    buffer.unmap();
-    Ok(out)
+    let read = |buffer: &wgpu::Buffer, bpp: u32| {
+        let row = (width * bpp) as usize;
+        let padded = padded_row(width * bpp) as usize;
+        let mut out = Vec::with_capacity(row * height as usize);
+        {
+            let data = buffer.slice(..).get_mapped_range();
+            for r in 0..height as usize {
+                out.extend_from_slice(&data[r * padded..r * padded + row]);
+            }
+        }
+        buffer.unmap();
+        out
+    };
+    Ok([
+        read(buffers[0], bytes_per_pixel[0]),
+        read(buffers[1], bytes_per_pixel[1]),
+    ])
 }
 
 #[cfg(test)]
