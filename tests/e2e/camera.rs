@@ -1,0 +1,66 @@
+//! Camera snapshots.
+
+use crate::*;
+
+#[test]
+fn snapshot_renders_grey_and_depth_images_with_the_camera_truth() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "snapshot",
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("suites/smoke/laser_partly_open.toml")
+            .to_str()
+            .unwrap(),
+        "--out",
+        out.path().to_str().unwrap(),
+        "--camera",
+        "kinect_v1",
+        "--tilt-deg",
+        "5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let grey = std::fs::read(out.path().join("gray.png")).unwrap();
+    assert_eq!(&grey[1..4], b"PNG");
+    let depth_png = std::fs::read(out.path().join("depth_mm.png")).unwrap();
+    assert_eq!(&depth_png[1..4], b"PNG");
+    let npy = std::fs::read(out.path().join("depth_m.npy")).unwrap();
+    let header_len = u16::from_le_bytes([npy[8], npy[9]]) as usize;
+    assert_eq!(npy.len(), 10 + header_len + 4 * 640 * 480);
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("truth.json")).unwrap())
+            .unwrap();
+    let camera = &truth["camera"];
+    assert_eq!(camera["intrinsics"]["width"], 640);
+    assert_eq!(camera["world_from_optical"].as_array().unwrap().len(), 4);
+    // The robot starts facing the door: its outside handle is in view and not hidden.
+    let features = camera["door_features"].as_array().unwrap();
+    assert_eq!(features.len(), 10);
+    let handle = features
+        .iter()
+        .find(|f| f["name"] == "D1/handle/outside")
+        .unwrap();
+    assert_eq!(handle["visible"], true, "{handle}");
+    // Unknown camera and backend names are bad input.
+    let o = doorsim(&[
+        "snapshot",
+        fixture("open_door.toml").to_str().unwrap(),
+        "--out",
+        out.path().to_str().unwrap(),
+        "--camera",
+        "hubble",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--camera"), "{}", stderr(&o));
+    let o = doorsim(&[
+        "snapshot",
+        fixture("open_door.toml").to_str().unwrap(),
+        "--out",
+        out.path().to_str().unwrap(),
+        "--camera",
+        "kinect_v1",
+        "--backend",
+        "metal",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--backend"), "{}", stderr(&o));
+}

@@ -1,0 +1,134 @@
+//! `eval laser` and `dataset laser`.
+
+use crate::*;
+
+#[test]
+fn eval_laser_writes_the_papers_tables_and_plots() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "eval",
+        "laser",
+        "--samples",
+        "96",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("Table 1") && stdout.contains("| both | all | 4.01 |"),
+        "{stdout}"
+    );
+    for file in [
+        "report.json",
+        "report.md",
+        "samples.csv",
+        "histogram_both.csv",
+        "histogram_both.png",
+        "histogram_inside.csv",
+        "histogram_inside.png",
+    ] {
+        let path = out.path().join(file);
+        assert!(
+            path.metadata().map(|m| m.len() > 0).unwrap_or(false),
+            "{file} missing"
+        );
+    }
+    let png = std::fs::read(out.path().join("histogram_both.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["samples"], 96);
+    // Every sample is in the confusion matrix, found or not.
+    let total: u64 = report["confusion"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|row| row.as_array().unwrap().iter().map(|v| v.as_u64().unwrap()))
+        .sum();
+    assert_eq!(total, 96);
+    // samples.csv: a header and one row per sample.
+    let csv = std::fs::read_to_string(out.path().join("samples.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 97);
+    // 22 histogram rows: 20 bins of 1 cm, the overflow bin and the header.
+    let hist = std::fs::read_to_string(out.path().join("histogram_both.csv")).unwrap();
+    assert_eq!(hist.lines().count(), 22);
+}
+
+#[test]
+fn dataset_laser_writes_one_labelled_line_per_sample() {
+    let out = tempfile::tempdir().unwrap();
+    let file = out.path().join("laser.jsonl");
+    let o = doorsim(&[
+        "dataset",
+        "laser",
+        "--samples",
+        "30",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&file).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 30);
+    for (i, line) in lines.iter().enumerate() {
+        assert_eq!(line["index"], i);
+        assert!(line["ranges"].as_array().unwrap().len() >= 541);
+        assert!(line["keypoints_in_laser"]["hinge"].is_array());
+        assert!(line["geometry"]["width_inside"].is_number());
+    }
+}
+
+#[test]
+fn eval_and_dataset_reject_bad_input_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "eval",
+        "laser",
+        "--samples",
+        "0",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--samples"), "{}", stderr(&o));
+    let suite = dir.path().join("suite.toml");
+    std::fs::write(&suite, "[eval]\nsamples = 10\nresolution = 0.5\n").unwrap();
+    let o = doorsim(&[
+        "eval",
+        "laser",
+        suite.to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("suite.toml:3:1"), "{}", stderr(&o));
+    std::fs::write(&suite, "[eval]\nnoise_std_m = [0.02, 0.01]\n").unwrap();
+    let o = doorsim(&[
+        "eval",
+        "laser",
+        suite.to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("eval.noise_std_m"), "{}", stderr(&o));
+    let o = doorsim(&[
+        "dataset",
+        "laser",
+        "--out",
+        "/nonexistent-dir/x.jsonl",
+        "--samples",
+        "3",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("/nonexistent-dir/x.jsonl"),
+        "{}",
+        stderr(&o)
+    );
+}

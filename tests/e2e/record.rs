@@ -1,0 +1,98 @@
+//! Rerun recordings.
+
+use crate::*;
+
+/// Entity paths in an .rrd file, decoded with the SDK's own decoder.
+fn entity_paths(path: &Path) -> std::collections::BTreeSet<String> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::external::re_log_types::LogMsg;
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut paths = std::collections::BTreeSet::new();
+    for msg in DecoderApp::decode_lazy(file) {
+        if let LogMsg::ArrowMsg(_, arrow) = msg.unwrap() {
+            let chunk =
+                rerun::external::re_chunk_store::external::re_chunk::Chunk::from_arrow_msg(&arrow)
+                    .unwrap();
+            paths.insert(chunk.entity_path().to_string());
+        }
+    }
+    paths
+}
+
+#[test]
+fn recordings_hold_the_scene_and_do_not_change_results() {
+    let plain = tempfile::tempdir().unwrap();
+    let recorded = tempfile::tempdir().unwrap();
+    let scenario = fixture("open_door.toml");
+    let o = doorsim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        plain.path().to_str().unwrap(),
+        "--pipeline",
+        "laser",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rec_dir = recorded.path().join("rrd");
+    let o = doorsim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        recorded.path().to_str().unwrap(),
+        "--pipeline",
+        "laser",
+        "--record",
+        rec_dir.to_str().unwrap(),
+        "--record-trials",
+        "0,2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        results_without_wall_time(plain.path()),
+        results_without_wall_time(recorded.path())
+    );
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&rec_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 2, "{files:?}");
+    let name = files[0].file_name().unwrap().to_string_lossy().into_owned();
+    let first = &results_without_wall_time(plain.path())[0];
+    assert!(
+        name.starts_with("e2e_open_door__laser__trial00000__seed"),
+        "{name}"
+    );
+    assert!(
+        name.ends_with(&format!(
+            "__{}.rrd",
+            if first["outcome"] == "success" {
+                "success".to_string()
+            } else {
+                first["reason"].as_str().unwrap().replace(':', "-")
+            }
+        )),
+        "{name}"
+    );
+    let paths = entity_paths(&files[0]);
+    for expected in [
+        "/world/map/wall",
+        "/world/map/frame",
+        "/world/map/door/leaf",
+        "/world/robot",
+        "/world/robot/footprint",
+        "/world/believed",
+        "/world/odometry",
+        "/world/robot/laser/scan",
+        "/world/robot/laser/detection/keypoints",
+        "/plot/door_angle_deg",
+        "/plot/cmd/linear_mps",
+        "/state/controller",
+        "/log/outcome",
+    ] {
+        assert!(
+            paths.contains(expected),
+            "{expected} missing from {paths:?}"
+        );
+    }
+}

@@ -1,0 +1,374 @@
+//! Running scenarios: outcomes, determinism, the smoke suite, snapshots, validation and bad input.
+
+use crate::*;
+
+#[test]
+fn open_door_passes_with_the_oracle() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "run",
+        fixture("open_door.toml").to_str().unwrap(),
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = summary(out.path());
+    let row = &s["scenarios"][0];
+    assert_eq!(row["name"], "e2e_open_door");
+    assert_eq!(row["trials"], 6);
+    assert_eq!(row["successes"], 6, "{row}");
+    assert!(row["ci95"][0].as_f64().unwrap() > 0.5);
+    assert!(row["lateral_deviation_m"]["max"].as_f64().unwrap() < 0.10);
+    assert_eq!(results_without_wall_time(out.path()).len(), 6);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("e2e_open_door"));
+}
+
+#[test]
+fn blocked_doorway_fails_with_a_collision_reason() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "run",
+        fixture("blocked_doorway.toml").to_str().unwrap(),
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let row = &summary(out.path())["scenarios"][0];
+    assert_eq!(row["successes"], 0);
+    assert_eq!(row["failures"]["collision:obstacle"], 6, "{row}");
+    let results = results_without_wall_time(out.path());
+    assert!(
+        results
+            .iter()
+            .all(|r| r["collision"]["surface"] == "obstacle")
+    );
+}
+
+#[test]
+fn same_seed_and_any_jobs_give_identical_results() {
+    let dirs: Vec<_> = (0..3).map(|_| tempfile::tempdir().unwrap()).collect();
+    for (dir, jobs) in dirs.iter().zip(["1", "4", "1"]) {
+        let o = doorsim(&[
+            "run",
+            "--trials",
+            "4",
+            "--seed",
+            "5",
+            "--jobs",
+            jobs,
+            "--out",
+            dir.path().to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let first = results_without_wall_time(dirs[0].path());
+    assert_eq!(
+        first.len(),
+        10 * 4,
+        "smoke suite: 10 scenario × pipeline rows of 4 trials"
+    );
+    assert_eq!(
+        first,
+        results_without_wall_time(dirs[1].path()),
+        "--jobs 1 vs --jobs 4"
+    );
+    assert_eq!(
+        first,
+        results_without_wall_time(dirs[2].path()),
+        "run to run"
+    );
+    // A different seed changes the trials.
+    let other = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "run",
+        "--trials",
+        "4",
+        "--seed",
+        "6",
+        "--out",
+        other.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert_ne!(first, results_without_wall_time(other.path()));
+}
+
+#[test]
+fn smoke_suite_shows_dead_reckoning_failing_where_the_oracle_passes() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "run",
+        "smoke",
+        "--trials",
+        "10",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = summary(out.path());
+    let rate = |name: &str, pipeline: &str| {
+        s["scenarios"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["name"] == name && r["pipeline"] == pipeline)
+            .and_then(|r| r["success_rate"].as_f64())
+            .unwrap()
+    };
+    assert_eq!(rate("narrow_door_open", "oracle"), 1.0);
+    assert!(rate("narrow_door_open", "dead-reckoning") <= 0.2);
+    assert!(rate("wide_door_open", "oracle") >= rate("wide_door_open", "dead-reckoning"));
+    // Seed 000's detector corrects ±10 cm / ±10° of mislocalisation where dead reckoning
+    // runs into the leaf and the frame.
+    for name in ["wide_door_open", "laser_partly_open"] {
+        let (laser, dead) = (rate(name, "laser"), rate(name, "dead-reckoning"));
+        assert!(laser >= 0.8, "{name}: laser {laser}");
+        assert!(
+            laser >= dead + 0.3,
+            "{name}: laser {laser} vs dead reckoning {dead}"
+        );
+    }
+}
+
+#[test]
+fn snapshot_writes_a_labelled_scan_and_the_truth() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "snapshot",
+        fixture("open_door.toml").to_str().unwrap(),
+        "--out",
+        out.path().to_str().unwrap(),
+        "--time",
+        "1.0",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let scan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("scan.json")).unwrap())
+            .unwrap();
+    assert_eq!(scan["ranges"].as_array().unwrap().len(), 541);
+    let labels = scan["labels"].as_array().unwrap();
+    for label in ["wall", "frame", "door_leaf"] {
+        assert!(labels.iter().any(|l| l == label), "no {label} beam");
+    }
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("truth.json")).unwrap())
+            .unwrap();
+    assert!((truth["time_s"].as_f64().unwrap() - 1.0).abs() < 0.02);
+    assert_eq!(truth["doors"][0]["state"], "fully_open");
+    // The hinge is the same point in both frames.
+    let hinge_map = &truth["doors"][0]["keypoints_in_map"]["hinge"];
+    assert_eq!(hinge_map[0].as_f64().unwrap(), -0.55);
+    assert!(
+        truth["doors"][0]["keypoints_in_laser"]["hinge"][0]
+            .as_f64()
+            .unwrap()
+            > 0.5
+    );
+}
+
+#[test]
+fn list_and_validate() {
+    let o = doorsim(&["list"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for name in [
+        "smoke",
+        "nomad200",
+        "tiago_base",
+        "sick_s300",
+        "tim571",
+        "public_wide",
+        "private_home",
+    ] {
+        assert!(text.contains(name), "list lacks {name}");
+    }
+    let o = doorsim(&["validate", fixture("open_door.toml").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("ok"));
+}
+
+/// Each bad scenario gives exit status 2 and a message naming the place.
+#[test]
+fn bad_inputs_exit_2_and_name_the_place() {
+    let good = std::fs::read_to_string(fixture("open_door.toml")).unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "syntax error",
+            good.replace("trials = 6", "trials = "),
+            "bad.toml:3:10",
+        ),
+        (
+            "wrong type",
+            good.replace("trials = 6", "trials = \"six\""),
+            "bad.toml:3:10",
+        ),
+        (
+            "unknown key",
+            good.replace("trials = 6", "trials = 6\ntrails = 6"),
+            "bad.toml:4:1",
+        ),
+        (
+            "missing key",
+            good.replace("time_limit_s = 30.0", ""),
+            "missing field `time_limit_s`",
+        ),
+        (
+            "zero dimension",
+            good.replace("thickness_m = 0.12", "thickness_m = 0.0"),
+            "walls[0].thickness_m",
+        ),
+        (
+            "negative dimension",
+            good.replace(
+                "max = [3.0, 3.0]",
+                "max = [3.0, 3.0]\nwall_thickness_m = -0.1",
+            ),
+            "rooms[0].wall_thickness_m",
+        ),
+        (
+            "NaN",
+            good.replace("time_limit_s = 30.0", "time_limit_s = nan"),
+            "time_limit_s",
+        ),
+        (
+            "infinity",
+            good.replace("x_m = { uniform = [-0.3, 0.3] }", "x_m = inf"),
+            "robot.x_m",
+        ),
+        (
+            "leaf wider than opening",
+            good.replace("lock = [0.55, 0.0]", "lock = [0.50, 0.0]"),
+            "leaf wider than its opening",
+        ),
+        (
+            "robot inside a wall",
+            good.replace(
+                "x_m = { uniform = [-0.3, 0.3] }",
+                "x_m = { uniform = [-0.3, 2.95] }",
+            ),
+            "inside a wall",
+        ),
+        (
+            "empty distribution",
+            good.replace("uniform = [80.0, 100.0]", "uniform = [100.0, 80.0]"),
+            "empty distribution",
+        ),
+        (
+            "empty choice",
+            good.replace("state = \"fully_open\"", "state = { choice = [] }"),
+            "doors[0].state",
+        ),
+        (
+            "unknown preset",
+            good.replace("preset = \"nomad200\"", "preset = \"r2d2\""),
+            "unknown robot preset 'r2d2'",
+        ),
+        (
+            "trials = 0",
+            good.replace("trials = 6", "trials = 0"),
+            "trials",
+        ),
+        (
+            "absurd trials",
+            good.replace("trials = 6", "trials = 100000000000"),
+            "trials",
+        ),
+        (
+            "unknown door",
+            good.replace("door = \"D1\"", "door = \"D9\""),
+            "task.door",
+        ),
+        (
+            "door off the wall",
+            good.replace(
+                "hinge = [-0.55, 0.0]\nlock = [0.55, 0.0]",
+                "hinge = [-0.55, 1.0]\nlock = [0.55, 1.0]",
+            ),
+            "does not lie in any wall",
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    for (what, text, expected) in cases {
+        std::fs::write(&path, text).unwrap();
+        for command in ["validate", "run"] {
+            let o = doorsim(
+                &[
+                    command,
+                    path.to_str().unwrap(),
+                    "--out",
+                    dir.path().join("out").to_str().unwrap(),
+                ][..if command == "run" { 4 } else { 2 }],
+            );
+            assert_eq!(
+                o.status.code(),
+                Some(2),
+                "{what} ({command}): {}",
+                stderr(&o)
+            );
+            let message = stderr(&o);
+            assert!(
+                message.contains(expected),
+                "{what} ({command}): expected '{expected}' in {message}"
+            );
+            assert!(!message.contains("panicked"), "{what}: {message}");
+        }
+    }
+}
+
+#[test]
+fn bad_files_folders_and_flags_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nope.toml");
+    let o = doorsim(&["validate", missing.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("nope.toml: no such file"),
+        "{}",
+        stderr(&o)
+    );
+
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let o = doorsim(&["run", empty.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("folder holds no scenario files"),
+        "{}",
+        stderr(&o)
+    );
+
+    let binary = dir.path().join("binary.toml");
+    std::fs::write(&binary, b"name = \"x\"\ntrials = \xff\xfe\n").unwrap();
+    let o = doorsim(&["validate", binary.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("binary.toml:2:10: file is not valid UTF-8"),
+        "{}",
+        stderr(&o)
+    );
+
+    for flags in [
+        &["run", "--jobs", "0"][..],
+        &["run", "--pipeline", "telepathy"],
+        &["run", "--trials", "0"],
+        &["frobnicate"],
+    ] {
+        let o = doorsim(flags);
+        assert_eq!(o.status.code(), Some(2), "{flags:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_suite_file_groups_scenarios_by_relative_path() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(fixture("open_door.toml"), dir.path().join("a.toml")).unwrap();
+    let suite = dir.path().join("suite.toml");
+    std::fs::write(
+        &suite,
+        "[suite]\nname = \"mine\"\nscenarios = [\"a.toml\"]\n",
+    )
+    .unwrap();
+    let o = doorsim(&["validate", suite.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("e2e_open_door"));
+}

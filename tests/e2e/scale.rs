@@ -1,0 +1,251 @@
+//! Shards, merge, resume, Ctrl-C, compare, the regression baseline and JUnit.
+
+use crate::*;
+
+/// summary.json as text (it has no wall-clock field).
+fn summary_text(dir: &Path) -> String {
+    std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written")
+}
+
+fn run_smoke(dir: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        "--trials",
+        "3",
+        "--seed",
+        "9",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    doorsim(&args)
+}
+
+#[test]
+fn shards_merge_into_the_unsharded_run() {
+    let whole = tempfile::tempdir().unwrap();
+    let o = run_smoke(whole.path(), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let shards: Vec<_> = (0..3).map(|_| tempfile::tempdir().unwrap()).collect();
+    for (i, dir) in shards.iter().enumerate() {
+        let shard = format!("{i}/3");
+        let o = run_smoke(dir.path(), &["--shard", &shard, "--jobs", "1"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(results_without_wall_time(dir.path()).len() < 30);
+    }
+    let merged = tempfile::tempdir().unwrap();
+    let mut args = vec!["merge"];
+    let paths: Vec<String> = shards
+        .iter()
+        .rev()
+        .map(|d| d.path().display().to_string())
+        .collect();
+    args.extend(paths.iter().map(String::as_str));
+    args.extend(["--out", merged.path().to_str().unwrap()]);
+    let o = doorsim(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        results_without_wall_time(merged.path()),
+        results_without_wall_time(whole.path())
+    );
+    assert_eq!(summary_text(merged.path()), summary_text(whole.path()));
+    // A missing shard is bad input.
+    let o = doorsim(&[
+        "merge",
+        &paths[0],
+        &paths[1],
+        "--out",
+        merged.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("missing"), "{}", stderr(&o));
+    // A bad shard spec names the flag.
+    let o = run_smoke(merged.path(), &["--shard", "3/3"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--shard"), "{}", stderr(&o));
+}
+
+#[test]
+fn resume_after_a_kill_equals_the_uninterrupted_run() {
+    let whole = tempfile::tempdir().unwrap();
+    let o = run_smoke(whole.path(), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // What kill -9 leaves: the plan, 7 complete lines and half of the 8th.
+    let killed = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        whole.path().join("plan.json"),
+        killed.path().join("plan.json"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(whole.path().join("results.jsonl")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut partial: String = lines[..7].iter().map(|l| format!("{l}\n")).collect();
+    partial.push_str(&lines[7][..lines[7].len() / 2]);
+    std::fs::write(killed.path().join("results.jsonl"), partial).unwrap();
+    let o = run_smoke(
+        killed.path(),
+        &["--resume", killed.path().to_str().unwrap(), "--jobs", "2"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("resumed: 7 trials"));
+    assert_eq!(
+        results_without_wall_time(killed.path()),
+        results_without_wall_time(whole.path())
+    );
+    assert_eq!(summary_text(killed.path()), summary_text(whole.path()));
+    // Resuming with other inputs is refused.
+    let o = doorsim(&[
+        "run",
+        "--trials",
+        "4",
+        "--seed",
+        "9",
+        "--resume",
+        killed.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn ctrl_c_writes_the_summary_of_what_finished() {
+    let dir = tempfile::tempdir().unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_doorsim"))
+        .args([
+            "run",
+            "--trials",
+            "100000",
+            "--jobs",
+            "1",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until trials are being written, then interrupt.
+    let results = dir.path().join("results.jsonl");
+    for _ in 0..200 {
+        if std::fs::metadata(&results)
+            .map(|m| m.len() > 0)
+            .unwrap_or(false)
+        {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let s = summary(dir.path());
+    assert_eq!(s["complete"], false);
+    let done = results_without_wall_time(dir.path()).len() as u64;
+    assert_eq!(s["total_trials"].as_u64().unwrap(), done);
+    assert!(done > 0 && done < 1_000_000);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("--resume"));
+}
+
+#[test]
+fn compare_passes_identical_runs_and_fails_a_significant_drop() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "run",
+        "smoke",
+        "--trials",
+        "20",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let d = dir.path().to_str().unwrap();
+    let o = doorsim(&["compare", d, d]);
+    assert!(
+        o.status.success(),
+        "{}{}",
+        stderr(&o),
+        String::from_utf8_lossy(&o.stdout)
+    );
+    // Craft a drop: wide_door_open/oracle from 20/20 down to 8/20.
+    let mut s = summary(dir.path());
+    let row = s["scenarios"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|r| r["name"] == "wide_door_open" && r["pipeline"] == "oracle")
+        .unwrap();
+    assert!(row["successes"].as_u64().unwrap() >= 19);
+    row["successes"] = 8.into();
+    row["success_rate"] = 0.4.into();
+    let worse = dir.path().join("worse.json");
+    std::fs::write(&worse, serde_json::to_string(&s).unwrap()).unwrap();
+    let o = doorsim(&["compare", d, worse.to_str().unwrap()]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("WORSE"), "{table}");
+    // The other way round it is an improvement: reported, exit 0.
+    let o = doorsim(&["compare", worse.to_str().unwrap(), d]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("raise the baseline"));
+    // A scenario missing from the current run fails.
+    s["scenarios"].as_array_mut().unwrap().remove(0);
+    std::fs::write(&worse, serde_json::to_string(&s).unwrap()).unwrap();
+    let o = doorsim(&["compare", d, worse.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("MISSING"));
+    // Bad input names the place.
+    std::fs::write(&worse, "{ not json").unwrap();
+    let o = doorsim(&["compare", d, worse.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("worse.json:1:"), "{}", stderr(&o));
+}
+
+#[test]
+fn regression_suite_matches_the_committed_baseline() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = doorsim(&["run", "regression", "--out", dir.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let baseline = Path::new(env!("CARGO_MANIFEST_DIR")).join("baselines/regression.json");
+    let o = doorsim(&[
+        "compare",
+        baseline.to_str().unwrap(),
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "regression against {}:\n{}",
+        baseline.display(),
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+#[test]
+fn junit_lists_every_trial_with_failures_carrying_reason_and_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let junit = dir.path().join("junit.xml");
+    let o = doorsim(&[
+        "run",
+        fixture("blocked_doorway.toml").to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--junit",
+        junit.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(xml.matches("<testsuite ").count(), 1);
+    assert_eq!(xml.matches("<testcase ").count(), 6);
+    assert_eq!(xml.matches("<failure ").count(), 6);
+    assert!(
+        xml.contains("collision:obstacle") && xml.contains("seed "),
+        "{xml}"
+    );
+}
