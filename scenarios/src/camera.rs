@@ -114,10 +114,17 @@ pub struct CameraRequest {
     pub pan_tilt_rad: [f64; 2],
     /// Backend.
     pub backend: Backend,
+    /// Sensor noise applied to the rendered frame.
+    pub noise: doorsim_render::CameraNoise,
 }
 
-/// Renders the camera at the sim's current instant.
-pub fn shoot(sim: &Sim, request: &CameraRequest) -> Result<(Frame, CameraTruth), RenderError> {
+/// Renders the camera at the sim's current instant; noise draws from `rng`. The camera
+/// truth (feature visibility) is taken from the noise-free frame.
+pub fn shoot<R: rand::Rng + ?Sized>(
+    sim: &Sim,
+    request: &CameraRequest,
+    rng: &mut R,
+) -> Result<(Frame, CameraTruth), RenderError> {
     let mut renderer = Renderer::new(request.backend)?;
     let heights = Heights::default();
     let mesh = scene_mesh(sim, &Materials::default(), &heights);
@@ -192,6 +199,8 @@ pub fn shoot(sim: &Sim, request: &CameraRequest) -> Result<(Frame, CameraTruth),
         door_features,
         invalid_depth_m: INVALID_DEPTH_M,
     };
+    let mut frame = frame;
+    request.noise.apply(&mut frame, &k, rng);
     Ok((frame, truth))
 }
 

@@ -121,6 +121,10 @@ pub enum Command {
         /// Graphics backend: auto, gl or vulkan.
         #[arg(long, default_value = "auto")]
         backend: String,
+        /// Camera noise model: none or kinect_v1 (grey read and shot noise, depth noise
+        /// growing with z², no return at grazing incidence, flying pixels at edges).
+        #[arg(long, default_value = "none")]
+        camera_noise: String,
     },
     /// Evaluate a perception module on a generated benchmark.
     Eval {
@@ -518,7 +522,19 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             pan_deg,
             tilt_deg,
             backend,
+            camera_noise,
         } => {
+            let noise = match camera_noise.as_str() {
+                "none" => doorsim_render::CameraNoise::NONE,
+                "kinect_v1" => doorsim_render::CameraNoise::KINECT_V1,
+                other => {
+                    return Err(InputError::new(
+                        "--camera-noise",
+                        format!("unknown noise model '{other}' (known: none, kinect_v1)"),
+                    )
+                    .into());
+                }
+            };
             let pipeline = parse_pipeline("--pipeline", &pipeline)?;
             let backend = doorsim_render::Backend::parse(&backend)
                 .map_err(|m| InputError::new("--backend", m))?;
@@ -541,6 +557,7 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                             head: doorsim_render::PanTiltSpec::playbot_like(),
                             pan_tilt_rad: [pan_deg.to_radians(), tilt_deg.to_radians()],
                             backend,
+                            noise,
                         })
                 })
                 .transpose()?;

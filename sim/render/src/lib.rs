@@ -9,10 +9,12 @@
 
 mod camera;
 mod gpu;
+mod noise;
 mod scene;
 
 pub use camera::{Intrinsics, PanTilt, PanTiltSpec, camera_from_optical};
 pub use gpu::{
     Backend, Frame, INVALID_DEPTH_M, Lighting, RenderError, Renderer, clip_from_optical,
 };
+pub use noise::CameraNoise;
 pub use scene::{Heights, Material, Materials, Mesh, ShapeKind, Vertex, build_mesh};
