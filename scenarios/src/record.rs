@@ -122,22 +122,41 @@ fn closed(mut outline: Vec<Point2>) -> Vec<[f32; 2]> {
     outline.into_iter().map(xy).collect()
 }
 
-fn blueprint() -> rerun::blueprint::Blueprint {
+/// The camera entity: below the robot, through the pan and tilt joints.
+pub const CAMERA_ENTITY: &str = "world/robot/pan/tilt/camera";
+
+fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
     use rerun::blueprint::{
-        Blueprint, Horizontal, Spatial2DView, StateTimelineView, TextLogView, TimeSeriesView,
-        Vertical,
+        Blueprint, ContainerLike, Horizontal, Spatial2DView, StateTimelineView, TextLogView,
+        TimeSeriesView, Vertical,
     };
+    let mut right: Vec<ContainerLike> = Vec::new();
+    if has_camera {
+        right.push(
+            Spatial2DView::new("camera")
+                .with_origin(CAMERA_ENTITY)
+                .into(),
+        );
+    }
+    right.push(TimeSeriesView::new("signals").with_origin("plot").into());
+    right.push(
+        StateTimelineView::new("controller")
+            .with_origin("state")
+            .into(),
+    );
+    right.push(TextLogView::new("log").with_origin("log").into());
     Blueprint::new(Horizontal::new([
         Spatial2DView::new("top view").with_origin("world").into(),
-        Vertical::new([
-            TimeSeriesView::new("signals").with_origin("plot").into(),
-            StateTimelineView::new("controller")
-                .with_origin("state")
-                .into(),
-            TextLogView::new("log").with_origin("log").into(),
-        ])
-        .into(),
+        Vertical::new(right).into(),
     ]))
+}
+
+fn transform3(a: glam::DAffine3) -> rerun::Transform3D {
+    let (_, rotation, translation) = a.to_scale_rotation_translation();
+    rerun::Transform3D::from_translation_rotation(
+        translation.as_vec3().to_array(),
+        rerun::Quaternion::from_xyzw(rotation.as_quat().to_array()),
+    )
 }
 
 /// Everything the recorder reads at one control tick.
@@ -175,6 +194,7 @@ pub struct TrialRecorder {
     decimate: u32,
     ticks: u32,
     last_state: Option<TraversalState>,
+    camera_frames: u32,
 }
 
 impl TrialRecorder {
@@ -186,6 +206,7 @@ impl TrialRecorder {
         trial: u64,
         seed: u64,
         decimate: u32,
+        has_camera: bool,
     ) -> Result<Self, RecordError> {
         let partial_path = dir.join(format!(
             "{scenario}__{}__trial{trial:05}.rrd.partial",
@@ -204,7 +225,7 @@ impl TrialRecorder {
                 "{scenario}/{}/{trial}/{seed:016x}",
                 pipeline.name()
             ))
-            .with_default_blueprint(blueprint())
+            .with_default_blueprint(blueprint(has_camera))
             .save(&partial_path)
             .map_err(|e| sdk(&e))?;
         // Reproducible files: simulated time only, no wall-clock or tick timelines.
@@ -217,6 +238,7 @@ impl TrialRecorder {
             decimate: decimate.max(1),
             ticks: 0,
             last_state: None,
+            camera_frames: 0,
         })
     }
 
@@ -321,6 +343,64 @@ impl TrialRecorder {
             );
             self.last_state = Some(view.state);
         }
+    }
+
+    /// Logs a camera frame with its pan-tilt transforms and pinhole (every `decimate`-th).
+    pub fn camera_frame(
+        &mut self,
+        time_s: f64,
+        frame: &doorsim_render::Frame,
+        k: &doorsim_render::Intrinsics,
+        head: &doorsim_render::PanTilt,
+    ) {
+        let first = self.camera_frames == 0;
+        self.camera_frames += 1;
+        if !(self.camera_frames - 1).is_multiple_of(self.decimate) {
+            return;
+        }
+        let rec = &self.rec;
+        rec.set_duration_secs(TIMELINE, time_s);
+        if first {
+            // Rerun puts pixel corners at integers, so its principal point is ours + ½.
+            let _ = rec.log_static(
+                CAMERA_ENTITY,
+                &rerun::Pinhole::from_focal_length_and_resolution(
+                    [k.fx as f32, k.fy as f32],
+                    [k.width as f32, k.height as f32],
+                )
+                .with_principal_point([(k.cx + 0.5) as f32, (k.cy + 0.5) as f32]),
+            );
+        }
+        let _ = rec.log("world/robot/pan", &transform3(head.base_from_pan()));
+        let _ = rec.log("world/robot/pan/tilt", &transform3(head.pan_from_tilt()));
+        let _ = rec.log(
+            CAMERA_ENTITY,
+            &transform3(head.tilt_from_camera() * doorsim_render::camera_from_optical()),
+        );
+        let _ = rec.log(
+            format!("{CAMERA_ENTITY}/grey"),
+            &rerun::Image::from_l8(frame.grey.clone(), [frame.width, frame.height]),
+        );
+        let mm: Vec<u8> = frame
+            .depth_m
+            .iter()
+            .flat_map(|d| {
+                ((f64::from(*d) * 1000.0).round().clamp(0.0, 65535.0) as u16).to_le_bytes()
+            })
+            .collect();
+        let _ = rec.log(
+            format!("{CAMERA_ENTITY}/depth"),
+            &rerun::DepthImage::from_gray16(mm, [frame.width, frame.height]).with_meter(1000.0),
+        );
+    }
+
+    /// Logs a line of text at `path` under `log/`.
+    pub fn text(&mut self, time_s: f64, path: &str, text: &str) {
+        self.rec.set_duration_secs(TIMELINE, time_s);
+        let _ = self.rec.log(
+            format!("log/{path}"),
+            &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::WARN),
+        );
     }
 
     /// Logs a contact that began.

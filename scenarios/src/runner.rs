@@ -141,6 +141,18 @@ pub struct Trial<'a> {
     recorder: Option<TrialRecorder>,
     /// Whether `last_scan` arrived since the last control tick.
     scan_is_new: bool,
+    /// The camera, rendered only for a consumer (now: the recording).
+    camera: Option<CameraSensor>,
+}
+
+/// A camera on its pan-tilt head, rendering at its own rate.
+struct CameraSensor {
+    config: crate::scenario::CameraConfig,
+    renderer: Result<doorsim_render::Renderer, String>,
+    head: doorsim_render::PanTilt,
+    rng: rand_chacha::ChaCha8Rng,
+    next_s: f64,
+    reported: bool,
 }
 
 impl<'a> Trial<'a> {
@@ -195,6 +207,7 @@ impl<'a> Trial<'a> {
             ended: None,
             recorder: None,
             scan_is_new: false,
+            camera: None,
             sim,
         })
     }
@@ -216,7 +229,62 @@ impl<'a> Trial<'a> {
             self.lidar.base_from_laser(),
         );
         self.recorder = Some(recorder);
+        if let Some(config) = &self.scenario.camera {
+            let mut head =
+                doorsim_render::PanTilt::new(doorsim_render::PanTiltSpec::playbot_like());
+            head.command(config.pan_tilt_rad[0], config.pan_tilt_rad[1]);
+            self.camera = Some(CameraSensor {
+                config: config.clone(),
+                renderer: doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
+                    .map_err(|e| e.to_string()),
+                head,
+                rng: self.scenario.rng(self.trial, Stream::Camera),
+                next_s: 0.0,
+                reported: false,
+            });
+        }
         self
+    }
+
+    fn camera_tick(&mut self, now: f64) {
+        let (Some(camera), Some(recorder)) = (self.camera.as_mut(), self.recorder.as_mut()) else {
+            return;
+        };
+        if now + 1e-9 < camera.next_s {
+            return;
+        }
+        camera.head.step(camera.config.period_s);
+        camera.next_s += camera.config.period_s;
+        let renderer = match camera.renderer.as_mut() {
+            Ok(r) => r,
+            Err(e) => {
+                if !camera.reported {
+                    recorder.text(now, "camera", &format!("camera not rendered: {e}"));
+                    camera.reported = true;
+                }
+                return;
+            }
+        };
+        let mesh = crate::camera::scene_mesh(
+            &self.sim,
+            &doorsim_render::Materials::default(),
+            &doorsim_render::Heights::default(),
+        );
+        renderer.set_mesh(&mesh);
+        let world_from_optical =
+            crate::camera::world_from_base(self.sim.robot_pose()) * camera.head.base_from_optical();
+        let k = camera.config.intrinsics;
+        match renderer.render(world_from_optical, &k, &doorsim_render::Lighting::default()) {
+            Ok(mut frame) => {
+                camera.config.noise.apply(&mut frame, &k, &mut camera.rng);
+                recorder.camera_frame(now, &frame, &k, &camera.head);
+            }
+            Err(e) if !camera.reported => {
+                recorder.text(now, "camera", &format!("camera frame failed: {e}"));
+                camera.reported = true;
+            }
+            Err(_) => {}
+        }
     }
 
     /// Where the robot believes it is, `map_from_base`.
@@ -239,6 +307,9 @@ impl<'a> Trial<'a> {
             self.last_scan = Some(self.lidar.scan(&self.sim, &mut self.lidar_rng));
             self.scan_is_new = true;
             self.next_scan_s += self.lidar.period_s();
+        }
+        if self.camera.is_some() {
+            self.camera_tick(now);
         }
         if now + 1e-9 >= self.next_control_s {
             self.control(now);
@@ -501,6 +572,7 @@ pub fn run_trial_recorded(
                 trial,
                 scenario.trial_seed(trial),
                 config.decimate,
+                scenario.camera.is_some(),
             ) {
                 Ok(recorder) => t.with_recorder(recorder).run_recorded(),
                 Err(e) => (t.run(), Some(Err(e))),

@@ -127,6 +127,21 @@ pub struct Scenario {
     pub odometry: OdometryFile,
     /// The task.
     pub task: Task,
+    /// The camera, if the scenario has one.
+    pub camera: Option<CameraConfig>,
+}
+
+/// A validated camera: what it sees through and how often.
+#[derive(Debug, Clone)]
+pub struct CameraConfig {
+    /// Intrinsics.
+    pub intrinsics: doorsim_render::Intrinsics,
+    /// Time between frames, seconds.
+    pub period_s: f64,
+    /// Pan and tilt, radians.
+    pub pan_tilt_rad: [f64; 2],
+    /// Noise model.
+    pub noise: doorsim_render::CameraNoise,
 }
 
 /// One trial's sampled world and errors.
@@ -157,6 +172,8 @@ pub enum Stream {
     Lidar = 5,
     /// Randomised perception (RANSAC).
     Perception = 6,
+    /// Camera noise.
+    Camera = 7,
 }
 
 fn splitmix64(mut z: u64) -> u64 {
@@ -591,6 +608,50 @@ impl Scenario {
                 allow_leaf_contact: task.allow_leaf_contact,
                 stuck_time_s: task.stuck_time_s,
             },
+            camera: file
+                .camera
+                .as_ref()
+                .map(|c| {
+                    let intrinsics = crate::camera::intrinsics_preset(&c.preset)
+                        .map_err(|m| InputError::field(o, "camera.preset", m))?;
+                    if !(c.rate_hz.is_finite() && c.rate_hz > 0.0 && c.rate_hz <= 100.0) {
+                        return Err(InputError::field(
+                            o,
+                            "camera.rate_hz",
+                            format!("must lie in (0, 100] Hz, got {}", c.rate_hz),
+                        ));
+                    }
+                    for (path, v) in [
+                        ("camera.pan_deg", c.pan_deg),
+                        ("camera.tilt_deg", c.tilt_deg),
+                    ] {
+                        if !(v.is_finite() && v.abs() <= 360.0) {
+                            return Err(InputError::field(
+                                o,
+                                path,
+                                format!("must be a finite angle within ±360°, got {v}"),
+                            ));
+                        }
+                    }
+                    let noise = match c.noise.as_str() {
+                        "none" => doorsim_render::CameraNoise::NONE,
+                        "kinect_v1" => doorsim_render::CameraNoise::KINECT_V1,
+                        other => {
+                            return Err(InputError::field(
+                                o,
+                                "camera.noise",
+                                format!("unknown noise model '{other}' (known: none, kinect_v1)"),
+                            ));
+                        }
+                    };
+                    Ok(CameraConfig {
+                        intrinsics,
+                        period_s: 1.0 / c.rate_hz,
+                        pan_tilt_rad: [c.pan_deg.to_radians(), c.tilt_deg.to_radians()],
+                        noise,
+                    })
+                })
+                .transpose()?,
         };
         scenario.check_start_poses()?;
         Ok(scenario)

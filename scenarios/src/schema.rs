@@ -54,6 +54,37 @@ pub struct ScenarioFile {
     pub odometry: OdometryFile,
     /// What the robot must do.
     pub task: TaskFile,
+    /// A camera on a pan-tilt head (rendered for recordings).
+    #[serde(default)]
+    pub camera: Option<CameraFile>,
+}
+
+/// A camera on a Playbot-like pan-tilt head.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraFile {
+    /// Intrinsics preset: kinect_v1, bumblebee or lens_6mm.
+    pub preset: String,
+    /// Frame rate, hertz.
+    #[serde(default = "default_camera_rate")]
+    pub rate_hz: f64,
+    /// Pan angle, degrees (left positive).
+    #[serde(default)]
+    pub pan_deg: f64,
+    /// Tilt angle, degrees (down positive).
+    #[serde(default)]
+    pub tilt_deg: f64,
+    /// Noise model: none or kinect_v1.
+    #[serde(default = "default_camera_noise")]
+    pub noise: String,
+}
+
+fn default_camera_rate() -> f64 {
+    10.0
+}
+
+fn default_camera_noise() -> String {
+    "none".into()
 }
 
 fn default_dt() -> f64 {

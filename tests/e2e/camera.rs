@@ -64,3 +64,64 @@ fn snapshot_renders_grey_and_depth_images_with_the_camera_truth() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--backend"), "{}", stderr(&o));
 }
+
+#[test]
+fn recordings_of_a_camera_scenario_hold_images_under_the_pan_tilt_chain() {
+    let plain = tempfile::tempdir().unwrap();
+    let recorded = tempfile::tempdir().unwrap();
+    let scenario = fixture("camera_door.toml");
+    let o = doorsim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        plain.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rrd = recorded.path().join("rrd");
+    let o = doorsim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        recorded.path().to_str().unwrap(),
+        "--record",
+        rrd.to_str().unwrap(),
+        "--record-trials",
+        "0",
+        "--record-decimate",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The camera only observes: results are the same with and without it rendering.
+    assert_eq!(
+        results_without_wall_time(plain.path()),
+        results_without_wall_time(recorded.path())
+    );
+    let file = std::fs::read_dir(&rrd)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let paths = crate::record::entity_paths(&file);
+    for expected in [
+        "/world/robot/pan",
+        "/world/robot/pan/tilt",
+        "/world/robot/pan/tilt/camera",
+        "/world/robot/pan/tilt/camera/grey",
+        "/world/robot/pan/tilt/camera/depth",
+    ] {
+        assert!(
+            paths.contains(expected),
+            "{expected} missing from {paths:?}"
+        );
+    }
+    // Bad camera settings name their field.
+    let bad = recorded.path().join("bad.toml");
+    let text = std::fs::read_to_string(&scenario)
+        .unwrap()
+        .replace("rate_hz = 5.0", "rate_hz = 0.0");
+    std::fs::write(&bad, text).unwrap();
+    let o = doorsim(&["validate", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("camera.rate_hz"), "{}", stderr(&o));
+}

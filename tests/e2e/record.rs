@@ -3,7 +3,7 @@
 use crate::*;
 
 /// Entity paths in an .rrd file, decoded with the SDK's own decoder.
-fn entity_paths(path: &Path) -> std::collections::BTreeSet<String> {
+pub fn entity_paths(path: &Path) -> std::collections::BTreeSet<String> {
     use rerun::external::re_log_encoding::DecoderApp;
     use rerun::external::re_log_types::LogMsg;
     let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
