@@ -273,11 +273,21 @@ impl<'a> Trial<'a> {
         renderer.set_mesh(&mesh);
         let world_from_optical =
             crate::camera::world_from_base(self.sim.robot_pose()) * camera.head.base_from_optical();
-        let k = camera.config.intrinsics;
-        match renderer.render(world_from_optical, &k, &doorsim_render::Lighting::default()) {
-            Ok(mut frame) => {
-                camera.config.noise.apply(&mut frame, &k, &mut camera.rng);
-                recorder.camera_frame(now, &frame, &k, &camera.head);
+        // The actual camera forms the image; the recording names the nominal one.
+        let calibration = camera.config.calibration;
+        let actual = calibration.actual;
+        match renderer.render(
+            world_from_optical,
+            &actual,
+            &doorsim_render::Lighting::default(),
+        ) {
+            Ok(frame) => {
+                let mut frame = calibration.distortion.apply(&frame, &actual);
+                camera
+                    .config
+                    .noise
+                    .apply(&mut frame, &actual, &mut camera.rng);
+                recorder.camera_frame(now, &frame, &calibration.nominal, &camera.head);
             }
             Err(e) if !camera.reported => {
                 recorder.text(now, "camera", &format!("camera frame failed: {e}"));

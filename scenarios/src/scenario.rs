@@ -142,6 +142,8 @@ pub struct CameraConfig {
     pub pan_tilt_rad: [f64; 2],
     /// Noise model.
     pub noise: doorsim_render::CameraNoise,
+    /// Nominal and actual intrinsics and the lens distortion.
+    pub calibration: doorsim_render::Calibration,
 }
 
 /// One trial's sampled world and errors.
@@ -644,7 +646,36 @@ impl Scenario {
                             ));
                         }
                     };
+                    for (path, v) in [
+                        ("camera.k1", c.k1),
+                        ("camera.k2", c.k2),
+                        ("camera.focal_error", c.focal_error),
+                        ("camera.principal_error_px[0]", c.principal_error_px[0]),
+                        ("camera.principal_error_px[1]", c.principal_error_px[1]),
+                    ] {
+                        if !v.is_finite() {
+                            return Err(InputError::field(
+                                o,
+                                path,
+                                format!("must be finite, got {v}"),
+                            ));
+                        }
+                    }
+                    if c.k1.abs() > 1.0 || c.k2.abs() > 1.0 || c.focal_error.abs() > 0.5 {
+                        return Err(InputError::field(
+                            o,
+                            "camera",
+                            "k1, k2 must lie within ±1 and focal_error within ±0.5",
+                        ));
+                    }
+                    let calibration = doorsim_render::Calibration::perturbed(
+                        intrinsics,
+                        c.focal_error,
+                        c.principal_error_px,
+                        doorsim_render::RadialDistortion { k1: c.k1, k2: c.k2 },
+                    );
                     Ok(CameraConfig {
+                        calibration,
                         intrinsics,
                         period_s: 1.0 / c.rate_hz,
                         pan_tilt_rad: [c.pan_deg.to_radians(), c.tilt_deg.to_radians()],

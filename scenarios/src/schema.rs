@@ -77,6 +77,18 @@ pub struct CameraFile {
     /// Noise model: none or kinect_v1.
     #[serde(default = "default_camera_noise")]
     pub noise: String,
+    /// Radial distortion of the actual lens, second order (perception is told none).
+    #[serde(default)]
+    pub k1: f64,
+    /// Radial distortion, fourth order.
+    #[serde(default)]
+    pub k2: f64,
+    /// Calibration error of the focal lengths, as a fraction (0.02: 2 % long).
+    #[serde(default)]
+    pub focal_error: f64,
+    /// Calibration error of the principal point, pixels.
+    #[serde(default)]
+    pub principal_error_px: [f64; 2],
 }
 
 fn default_camera_rate() -> f64 {

@@ -8,11 +8,13 @@
 //! caller hands over 2D outlines and door entries.
 
 mod camera;
+mod distortion;
 mod gpu;
 mod noise;
 mod scene;
 
 pub use camera::{Intrinsics, PanTilt, PanTiltSpec, camera_from_optical};
+pub use distortion::{Calibration, RadialDistortion};
 pub use gpu::{
     Backend, Frame, INVALID_DEPTH_M, Lighting, RenderError, Renderer, clip_from_optical,
 };

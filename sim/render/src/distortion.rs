@@ -1,0 +1,166 @@
+//! Radial lens distortion (Brown–Conrady k1, k2) applied to rendered frames, and the
+//! calibration-error model: the image is formed by the true (perturbed) camera while
+//! perception is told the nominal one.
+
+use crate::gpu::Frame;
+use doorsim_msgs::image::{INVALID_DEPTH_M, Intrinsics};
+use serde::{Deserialize, Serialize};
+
+/// Radial distortion: a normalised undistorted point (x, y) images at
+/// (x, y) · (1 + k1 r² + k2 r⁴), r² = x² + y².
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RadialDistortion {
+    /// Second-order coefficient.
+    pub k1: f64,
+    /// Fourth-order coefficient.
+    pub k2: f64,
+}
+
+impl RadialDistortion {
+    /// Whether this is no distortion at all.
+    pub fn is_identity(&self) -> bool {
+        self.k1 == 0.0 && self.k2 == 0.0
+    }
+
+    /// The distorted image of normalised point (x, y).
+    pub fn distort(&self, x: f64, y: f64) -> (f64, f64) {
+        let r2 = x * x + y * y;
+        let f = 1.0 + self.k1 * r2 + self.k2 * r2 * r2;
+        (x * f, y * f)
+    }
+
+    /// The undistorted normalised point imaging at (xd, yd) (fixed-point iteration).
+    pub fn undistort(&self, xd: f64, yd: f64) -> (f64, f64) {
+        let (mut x, mut y) = (xd, yd);
+        for _ in 0..20 {
+            let r2 = x * x + y * y;
+            let f = 1.0 + self.k1 * r2 + self.k2 * r2 * r2;
+            if f.abs() < 1e-9 {
+                break;
+            }
+            (x, y) = (xd / f, yd / f);
+        }
+        (x, y)
+    }
+
+    /// Resamples an undistorted `frame` (rendered with `k`) into the distorted image the
+    /// lens forms with the same intrinsics; pixels whose source falls outside the frame get
+    /// grey 0 and invalid depth. Nearest-neighbour sampling keeps depth values unmixed.
+    pub fn apply(&self, frame: &Frame, k: &Intrinsics) -> Frame {
+        if self.is_identity() {
+            return frame.clone();
+        }
+        let (w, h) = (frame.width, frame.height);
+        let mut out = Frame {
+            width: w,
+            height: h,
+            grey: vec![0; (w * h) as usize],
+            depth_m: vec![INVALID_DEPTH_M; (w * h) as usize],
+        };
+        for v in 0..h {
+            for u in 0..w {
+                let xd = (f64::from(u) - k.cx) / k.fx;
+                let yd = (f64::from(v) - k.cy) / k.fy;
+                let (x, y) = self.undistort(xd, yd);
+                let (us, vs) = ((k.fx * x + k.cx).round(), (k.fy * y + k.cy).round());
+                if us >= 0.0 && vs >= 0.0 && us < f64::from(w) && vs < f64::from(h) {
+                    let (i, j) = ((v * w + u) as usize, (vs as u32 * w + us as u32) as usize);
+                    out.grey[i] = frame.grey[j];
+                    out.depth_m[i] = frame.depth_m[j];
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The camera a scenario believes in and the one that forms its images.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// What perception is told.
+    pub nominal: Intrinsics,
+    /// What renders the image (nominal plus the calibration error).
+    pub actual: Intrinsics,
+    /// The lens's actual distortion (perception is told none, as in an uncalibrated setup).
+    pub distortion: RadialDistortion,
+}
+
+impl Calibration {
+    /// A camera whose true focal lengths are off by `focal_error` (0.02 = 2 % long) and
+    /// principal point by `principal_error_px`, with `distortion`.
+    pub fn perturbed(
+        nominal: Intrinsics,
+        focal_error: f64,
+        principal_error_px: [f64; 2],
+        distortion: RadialDistortion,
+    ) -> Self {
+        let actual = Intrinsics {
+            fx: nominal.fx * (1.0 + focal_error),
+            fy: nominal.fy * (1.0 + focal_error),
+            cx: nominal.cx + principal_error_px[0],
+            cy: nominal.cy + principal_error_px[1],
+            ..nominal
+        };
+        Self {
+            nominal,
+            actual,
+            distortion,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn undistort_inverts_distort() {
+        let d = RadialDistortion {
+            k1: -0.25,
+            k2: 0.06,
+        };
+        for (x, y) in [(0.0, 0.0), (0.3, -0.2), (-0.55, 0.4)] {
+            let (xd, yd) = d.distort(x, y);
+            let (xu, yu) = d.undistort(xd, yd);
+            assert!(
+                (xu - x).abs() < 1e-9 && (yu - y).abs() < 1e-9,
+                "{x} {y} → {xu} {yu}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_marked_pixel_moves_where_the_brown_model_says() {
+        let k = Intrinsics::KINECT_V1;
+        let (w, h) = (k.width, k.height);
+        // One bright pixel at an undistorted position off-centre.
+        let (u0, v0) = (520u32, 400u32);
+        let mut frame = Frame {
+            width: w,
+            height: h,
+            grey: vec![0; (w * h) as usize],
+            depth_m: vec![1.0; (w * h) as usize],
+        };
+        frame.grey[(v0 * w + u0) as usize] = 255;
+        let d = RadialDistortion { k1: -0.2, k2: 0.0 };
+        let out = d.apply(&frame, &k);
+        let (x, y) = ((f64::from(u0) - k.cx) / k.fx, (f64::from(v0) - k.cy) / k.fy);
+        let (xd, yd) = d.distort(x, y);
+        let (ud, vd) = (k.fx * xd + k.cx, k.fy * yd + k.cy);
+        let lit: Vec<(u32, u32)> = (0..h)
+            .flat_map(|v| (0..w).map(move |u| (u, v)))
+            .filter(|&(u, v)| out.grey[(v * w + u) as usize] == 255)
+            .collect();
+        assert!(!lit.is_empty());
+        for (u, v) in lit {
+            assert!(
+                (f64::from(u) - ud).abs() <= 1.0 && (f64::from(v) - vd).abs() <= 1.0,
+                "({u}, {v}) vs ({ud:.1}, {vd:.1})"
+            );
+        }
+        // Barrel distortion pulls the image inwards: the corners have no source.
+        assert_eq!(out.depth_m[0], INVALID_DEPTH_M);
+        assert_eq!(RadialDistortion::default().apply(&frame, &k), frame);
+    }
+}
