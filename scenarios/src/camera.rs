@@ -24,6 +24,26 @@ pub fn intrinsics_preset(name: &str) -> Result<Intrinsics, String> {
     }
 }
 
+/// Camera noise models by name.
+pub fn noise_preset(name: &str) -> Result<doorsim_render::CameraNoise, String> {
+    match name {
+        "none" => Ok(doorsim_render::CameraNoise::NONE),
+        "kinect_v1" => Ok(doorsim_render::CameraNoise::KINECT_V1),
+        other => Err(format!(
+            "unknown noise model '{other}' (known: none, kinect_v1)"
+        )),
+    }
+}
+
+/// Checks a pan or tilt angle in degrees.
+pub fn check_head_angle_deg(value: f64) -> Result<(), String> {
+    if value.is_finite() && value.abs() <= 360.0 {
+        Ok(())
+    } else {
+        Err(format!("must be a finite angle within ±360°, got {value}"))
+    }
+}
+
 /// The 3D scene of the live world: every shape extruded, leaves at their current angle.
 pub fn scene_mesh(sim: &Sim, materials: &Materials, heights: &Heights) -> Mesh {
     let shapes: Vec<(ShapeKind, Vec<Point2>)> = sim
@@ -212,14 +232,12 @@ pub fn write_images(dir: &Path, frame: &Frame) -> Result<(), String> {
         .ok_or_else(|| "grey image has the wrong size".to_string())?;
     grey.save(dir.join("gray.png"))
         .map_err(|e| err("gray.png", &e))?;
-    let mm: Vec<u16> = frame
-        .depth_m
-        .iter()
-        .map(|d| (f64::from(*d) * 1000.0).round().clamp(0.0, 65535.0) as u16)
-        .collect();
-    let depth =
-        image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(frame.width, frame.height, mm)
-            .ok_or_else(|| "depth image has the wrong size".to_string())?;
+    let depth = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(
+        frame.width,
+        frame.height,
+        frame.depth_mm(),
+    )
+    .ok_or_else(|| "depth image has the wrong size".to_string())?;
     depth
         .save(dir.join("depth_mm.png"))
         .map_err(|e| err("depth_mm.png", &e))?;

@@ -524,28 +524,13 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             backend,
             camera_noise,
         } => {
-            let noise = match camera_noise.as_str() {
-                "none" => doorsim_render::CameraNoise::NONE,
-                "kinect_v1" => doorsim_render::CameraNoise::KINECT_V1,
-                other => {
-                    return Err(InputError::new(
-                        "--camera-noise",
-                        format!("unknown noise model '{other}' (known: none, kinect_v1)"),
-                    )
-                    .into());
-                }
-            };
+            let noise = crate::camera::noise_preset(&camera_noise)
+                .map_err(|m| InputError::new("--camera-noise", m))?;
             let pipeline = parse_pipeline("--pipeline", &pipeline)?;
             let backend = doorsim_render::Backend::parse(&backend)
                 .map_err(|m| InputError::new("--backend", m))?;
             for (flag, v) in [("--pan-deg", pan_deg), ("--tilt-deg", tilt_deg)] {
-                if !(v.is_finite() && v.abs() <= 360.0) {
-                    return Err(InputError::new(
-                        flag,
-                        format!("must be a finite angle within ±360°, got {v}"),
-                    )
-                    .into());
-                }
+                crate::camera::check_head_angle_deg(v).map_err(|m| InputError::new(flag, m))?;
             }
             let camera = camera
                 .as_deref()

@@ -382,11 +382,9 @@ impl TrialRecorder {
             &rerun::Image::from_l8(frame.grey.clone(), [frame.width, frame.height]),
         );
         let mm: Vec<u8> = frame
-            .depth_m
-            .iter()
-            .flat_map(|d| {
-                ((f64::from(*d) * 1000.0).round().clamp(0.0, 65535.0) as u16).to_le_bytes()
-            })
+            .depth_mm()
+            .into_iter()
+            .flat_map(u16::to_le_bytes)
             .collect();
         let _ = rec.log(
             format!("{CAMERA_ENTITY}/depth"),

@@ -627,25 +627,11 @@ impl Scenario {
                         ("camera.pan_deg", c.pan_deg),
                         ("camera.tilt_deg", c.tilt_deg),
                     ] {
-                        if !(v.is_finite() && v.abs() <= 360.0) {
-                            return Err(InputError::field(
-                                o,
-                                path,
-                                format!("must be a finite angle within ±360°, got {v}"),
-                            ));
-                        }
+                        crate::camera::check_head_angle_deg(v)
+                            .map_err(|m| InputError::field(o, path, m))?;
                     }
-                    let noise = match c.noise.as_str() {
-                        "none" => doorsim_render::CameraNoise::NONE,
-                        "kinect_v1" => doorsim_render::CameraNoise::KINECT_V1,
-                        other => {
-                            return Err(InputError::field(
-                                o,
-                                "camera.noise",
-                                format!("unknown noise model '{other}' (known: none, kinect_v1)"),
-                            ));
-                        }
-                    };
+                    let noise = crate::camera::noise_preset(&c.noise)
+                        .map_err(|m| InputError::field(o, "camera.noise", m))?;
                     for (path, v) in [
                         ("camera.k1", c.k1),
                         ("camera.k2", c.k2),

@@ -6,7 +6,7 @@ use super::filter::GeometricMedianFilter;
 use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
 use crate::map_prior::MapPriorEstimator;
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
-use doorsim_msgs::{DoorEntry, DoorKeypoints, Pose2};
+use doorsim_msgs::{DoorKeypoints, Pose2};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -216,15 +216,16 @@ impl<R: Rng> DoorEstimator for LaserEstimator<R> {
 
     fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
         let map_from_laser = input.believed_map_from_base * input.base_from_laser;
-        let reference = match self.filtered {
-            Some((k, _)) => DoorEntry {
-                hinge: k.hinge,
-                lock: k.lock,
-                ..input.door.clone()
-            },
-            None => input.door.clone(),
+        // Distance of the laser from the door plane: the line through the filtered (or the
+        // database) hinge and lock.
+        let (hinge, lock) = match self.filtered {
+            Some((k, _)) => (k.hinge, k.lock),
+            None => (input.door.hinge, input.door.lock),
         };
-        let plane_distance = reference.from_map(map_from_laser.translation()).y.abs();
+        let plane_distance = match (lock - hinge).normalized() {
+            Some(axis) => (map_from_laser.translation() - hinge).cross(axis).abs(),
+            None => f64::INFINITY,
+        };
         self.near_plane |= plane_distance < self.config.min_plane_distance_m;
         let new_scan = input
             .scan

@@ -34,6 +34,29 @@ fn side_name(side: ViewSide) -> &'static str {
     }
 }
 
+/// A Markdown table of group statistics under `title`, the rows keyed by `keys`.
+fn group_table<'a>(
+    out: &mut String,
+    title: &str,
+    keys: &[&str],
+    rows: impl Iterator<Item = (Vec<String>, &'a GroupStats)>,
+) {
+    let columns = [
+        "mean",
+        "median",
+        "mean, misses as 20 cm",
+        "> 20 cm",
+        "not found",
+        "found",
+    ];
+    let _ = writeln!(out, "{title}");
+    let _ = writeln!(out, "| {} | {} |", keys.join(" | "), columns.join(" | "));
+    let _ = writeln!(out, "|{}", "---|".repeat(keys.len() + columns.len()));
+    for (values, stats) in rows {
+        let _ = writeln!(out, "| {} | {} |", values.join(" | "), stats_cells(stats));
+    }
+}
+
 /// The report as Markdown tables, the paper's numbers beside ours.
 pub fn markdown(report: &LaserEvalReport) -> String {
     let mut out = String::new();
@@ -64,53 +87,47 @@ pub fn markdown(report: &LaserEvalReport) -> String {
         report.table5_heuristic.0 * 100.0,
         cm(report.table5_heuristic.1)
     );
-    let _ = writeln!(out, "By side and true state");
-    let _ = writeln!(
-        out,
-        "| side | state | mean | median | mean, misses as 20 cm | > 20 cm | not found | found |"
+    group_table(
+        &mut out,
+        "By side and true state",
+        &["side", "state"],
+        report
+            .by_side_state
+            .iter()
+            .map(|(side, state, s)| (vec![side_name(*side).into(), state.name().into()], s)),
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
-    for (side, state, s) in &report.by_side_state {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} |",
-            side_name(*side),
-            state.name(),
-            stats_cells(s)
-        );
-    }
-    let _ = writeln!(out, "\nBy door class, side and true state");
-    let _ = writeln!(
-        out,
-        "| class | side | state | mean | median | mean, misses as 20 cm | > 20 cm | not found | found |"
+    group_table(
+        &mut out,
+        "\nBy door class, side and true state",
+        &["class", "side", "state"],
+        report
+            .by_class_side_state
+            .iter()
+            .map(|(class, side, state, s)| {
+                let keys = vec![
+                    class.name().into(),
+                    side_name(*side).into(),
+                    state.name().into(),
+                ];
+                (keys, s)
+            }),
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
-    for (class, side, state, s) in &report.by_class_side_state {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} |",
-            class.name(),
-            side_name(*side),
-            state.name(),
-            stats_cells(s)
-        );
-    }
-    let _ = writeln!(out, "\nBy angular resolution, side and true state");
-    let _ = writeln!(
-        out,
-        "| resolution | side | state | mean | median | mean, misses as 20 cm | > 20 cm | not found | found |"
+    group_table(
+        &mut out,
+        "\nBy angular resolution, side and true state",
+        &["resolution", "side", "state"],
+        report
+            .by_resolution_side_state
+            .iter()
+            .map(|(resolution, side, state, s)| {
+                let keys = vec![
+                    format!("{resolution:.2}°"),
+                    side_name(*side).into(),
+                    state.name().into(),
+                ];
+                (keys, s)
+            }),
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
-    for (resolution, side, state, s) in &report.by_resolution_side_state {
-        let _ = writeln!(
-            out,
-            "| {:.2}° | {} | {} | {} |",
-            resolution,
-            side_name(*side),
-            state.name(),
-            stats_cells(s)
-        );
-    }
     let _ = writeln!(out, "\nState confusion (rows: true, columns: detected)");
     let _ = writeln!(
         out,

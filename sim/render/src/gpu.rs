@@ -99,6 +99,15 @@ impl Frame {
     pub fn grey_at(&self, u: u32, v: u32) -> u8 {
         self.grey[(v * self.width + u) as usize]
     }
+
+    /// Depth in whole millimetres (saturating at 65.535 m; 0 stays invalid), as 16-bit
+    /// depth images store it.
+    pub fn depth_mm(&self) -> Vec<u16> {
+        self.depth_m
+            .iter()
+            .map(|d| (f64::from(*d) * 1000.0).round().clamp(0.0, 65535.0) as u16)
+            .collect()
+    }
 }
 
 /// Lights of the scene.
