@@ -107,55 +107,35 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
     }
 }
 
-/// Renders `frames` Kinect-like frames of the bench room with furniture added (cabinets,
-/// tables, bins, persons) from a slowly panning head, rebuilding and uploading the scene
+/// Renders `frames` Kinect-like frames of the bench room with [`doorsim_render::furnish_office`]'s furniture from a slowly panning head, rebuilding and uploading the scene
 /// each frame as the runner would. Returns (frames per second, triangles, adapter).
 fn render_bench(sim: &Sim, frames: u32) -> (f64, usize, String) {
-    use doorsim_msgs::Point2;
-    use doorsim_render::{
-        Backend, Heights, Intrinsics, Lighting, Materials, PanTilt, PanTiltSpec, Renderer,
-    };
+    use doorsim_render::{Backend, Intrinsics, PanTilt, PanTiltSpec, Renderer};
     let mut renderer = match Renderer::new(Backend::Auto) {
         Ok(r) => r,
         Err(e) => return (f64::NAN, 0, e.to_string()),
     };
-    let (materials, heights) = (Materials::default(), Heights::default());
-    let furniture = |mesh: &mut doorsim_render::Mesh| {
-        for k in 0..6 {
-            let (x, y) = (-2.5 + f64::from(k), -2.4 + 0.3 * f64::from(k % 2));
-            let outline = [(0.0, 0.0), (0.6, 0.0), (0.6, 0.4), (0.0, 0.4)]
-                .map(|(dx, dy)| Point2::new(x + dx, y + dy));
-            mesh.prism(&outline, 0.0, 0.75 + 0.1 * k as f32, materials.obstacle);
-        }
-        for k in 0..4 {
-            let centre = Point2::new(-2.0 + 1.3 * f64::from(k), 2.0);
-            let outline: Vec<Point2> = (0..24)
-                .map(|j| {
-                    centre
-                        + Point2::from_angle(f64::from(j) * std::f64::consts::TAU / 24.0).scale(0.2)
-                })
-                .collect();
-            mesh.prism(&outline, 0.0, 1.7, materials.obstacle);
-        }
-    };
+    let scene = crate::scene::SceneConfig::default();
     let mut head = PanTilt::new(PanTiltSpec::playbot_like());
     let world_from_base = crate::camera::world_from_base(sim.robot_pose());
     let mut triangles = 0;
     let mut checksum = 0u64;
+    let mut frame = doorsim_render::Frame::default();
     let started = Instant::now();
     for f in 0..frames {
-        let mut mesh = crate::camera::scene_mesh(sim, &materials, &heights);
-        furniture(&mut mesh);
+        let mut mesh = crate::camera::scene_mesh(sim, &scene);
+        doorsim_render::furnish_office(&mut mesh, &scene.materials);
         triangles = mesh.triangles();
         renderer.set_mesh(&mesh);
         head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
         head.step(0.02);
-        match renderer.render(
+        match renderer.render_into(
             world_from_base * head.base_from_optical(),
             &Intrinsics::KINECT_V1,
-            &Lighting::default(),
+            &scene.lighting,
+            &mut frame,
         ) {
-            Ok(frame) => checksum += u64::from(frame.grey[frame.grey.len() / 2]),
+            Ok(()) => checksum += u64::from(frame.grey[frame.grey.len() / 2]),
             Err(e) => return (f64::NAN, triangles, e.to_string()),
         }
     }

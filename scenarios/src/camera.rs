@@ -2,10 +2,12 @@
 //! rendered by `doorsim-render` from a pinhole camera on a pan-tilt head; image files and
 //! the camera's ground truth (intrinsics, extrinsics, where door features land).
 
+use crate::scenario::Exposure;
+use crate::scene::SceneConfig;
 use doorsim_msgs::{DoorEntry, Point2, Pose2};
 use doorsim_render::{
-    Backend, Frame, Heights, INVALID_DEPTH_M, Intrinsics, Lighting, Materials, Mesh, PanTilt,
-    PanTiltSpec, RenderError, Renderer, ShapeKind, build_mesh,
+    AutoExposure, Backend, Calibration, CameraNoise, Frame, INVALID_DEPTH_M, Intrinsics, Lighting,
+    Mesh, PanTilt, PanTiltSpec, RadialDistortion, RenderError, Renderer, ShapeKind, build_mesh,
 };
 use doorsim_sim::{Sim, SurfaceKind};
 use glam::{DAffine3, DMat4, DVec3};
@@ -44,8 +46,9 @@ pub fn check_head_angle_deg(value: f64) -> Result<(), String> {
     }
 }
 
-/// The 3D scene of the live world: every shape extruded, leaves at their current angle.
-pub fn scene_mesh(sim: &Sim, materials: &Materials, heights: &Heights) -> Mesh {
+/// The 3D scene of the live world: every shape extruded, leaves at their current angle,
+/// the scenario's windows and stairs (whose obstacle footprints are not drawn as boxes).
+pub fn scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
     let shapes: Vec<(ShapeKind, Vec<Point2>)> = sim
         .outlines_in_map()
         .into_iter()
@@ -54,6 +57,9 @@ pub fn scene_mesh(sim: &Sim, materials: &Materials, heights: &Heights) -> Mesh {
                 SurfaceKind::Wall => ShapeKind::Wall,
                 SurfaceKind::Frame => ShapeKind::Frame,
                 SurfaceKind::DoorLeaf => ShapeKind::Leaf,
+                SurfaceKind::Obstacle if surface.index as usize >= scene.first_stairs_obstacle => {
+                    return None;
+                }
                 SurfaceKind::Obstacle => ShapeKind::Obstacle,
                 SurfaceKind::Robot => return None,
             };
@@ -68,7 +74,93 @@ pub fn scene_mesh(sim: &Sim, materials: &Materials, heights: &Heights) -> Mesh {
             ))
         })
         .collect();
-    build_mesh(&shapes, &doors, materials, heights)
+    build_mesh(
+        &shapes,
+        &doors,
+        &scene.fixtures,
+        &scene.materials,
+        &scene.heights,
+    )
+}
+
+/// A camera's exposure as it runs: a fixed gain or an automatic-exposure loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ExposureState {
+    /// A fixed gain.
+    Fixed(f32),
+    /// Automatic exposure.
+    Auto(AutoExposure),
+}
+
+impl ExposureState {
+    /// The state a camera with `exposure` starts in.
+    pub fn new(exposure: Exposure) -> Self {
+        match exposure {
+            Exposure::Fixed(g) => Self::Fixed(g),
+            Exposure::Auto => Self::Auto(AutoExposure::default()),
+        }
+    }
+
+    /// The gain of the next frame.
+    pub fn gain(&self) -> f32 {
+        match self {
+            Self::Fixed(g) => *g,
+            Self::Auto(ae) => ae.gain,
+        }
+    }
+}
+
+/// A camera's state between frames: exposure and the last clean (undistorted,
+/// noise-free) frame, whose buffers are reused.
+#[derive(Debug, Clone)]
+pub struct CameraState {
+    /// Exposure.
+    pub exposure: ExposureState,
+    /// The last frame as rendered, before distortion and noise.
+    pub clean: Frame,
+}
+
+impl CameraState {
+    /// A camera that has taken no frame yet.
+    pub fn new(exposure: Exposure) -> Self {
+        Self {
+            exposure: ExposureState::new(exposure),
+            clean: Frame::default(),
+        }
+    }
+}
+
+/// Takes one image with the mesh `renderer` holds: rendered by the actual camera of
+/// `calibration` from `world_from_optical` at the current exposure (kept in
+/// `state.clean`), then distorted by its lens and given sensor `noise` drawn from `rng`.
+/// Automatic exposure then adjusts for the next frame.
+pub fn capture<R: rand::Rng + ?Sized>(
+    renderer: &mut Renderer,
+    world_from_optical: DAffine3,
+    calibration: &Calibration,
+    lighting: &Lighting,
+    noise: &CameraNoise,
+    state: &mut CameraState,
+    rng: &mut R,
+) -> Result<Frame, RenderError> {
+    let lighting = Lighting {
+        exposure: state.exposure.gain(),
+        ..lighting.clone()
+    };
+    renderer.render_into(
+        world_from_optical,
+        &calibration.actual,
+        &lighting,
+        &mut state.clean,
+    )?;
+    if let ExposureState::Auto(ae) = &mut state.exposure {
+        ae.update(&state.clean);
+    }
+    let mut image = calibration
+        .distortion
+        .apply(&state.clean, &calibration.actual);
+    noise.apply(&mut image, &calibration.actual, rng);
+    Ok(image)
 }
 
 /// `world_from_base` in 3D (z up) for a planar `map_from_base`.
@@ -89,7 +181,8 @@ pub struct ImagePoint {
     pub name: String,
     /// Position in the map (z up), metres.
     pub point_in_map: [f64; 3],
-    /// Pinhole pixel coordinates (u right, v down), when in front of the camera.
+    /// Where it appears in the image (u right, v down, pixels): the actual camera's
+    /// projection through its lens distortion, when in front of the camera.
     pub pixel: Option<[f64; 2]>,
     /// Whether it is inside the image and not hidden (rendered depth within 3 cm).
     pub visible: bool,
@@ -100,8 +193,14 @@ pub struct ImagePoint {
 pub struct CameraTruth {
     /// Adapter that rendered the frame.
     pub adapter: String,
-    /// Intrinsics.
+    /// Intrinsics perception is told (nominal).
     pub intrinsics: Intrinsics,
+    /// Intrinsics that formed the image (nominal plus the calibration error).
+    pub actual_intrinsics: Intrinsics,
+    /// The lens's actual radial distortion (perception is told none).
+    pub distortion: RadialDistortion,
+    /// Exposure gain of the frame.
+    pub exposure_gain: f32,
     /// Pan and tilt joint angles, radians.
     pub pan_tilt_rad: [f64; 2],
     /// Extrinsics as row-major 4×4 matrices (metres): the chain
@@ -126,8 +225,10 @@ pub struct CameraTruth {
 /// What to render.
 #[derive(Debug, Clone)]
 pub struct CameraRequest {
-    /// Intrinsics.
-    pub intrinsics: Intrinsics,
+    /// Nominal and actual intrinsics and the lens distortion.
+    pub calibration: Calibration,
+    /// Exposure control; automatic exposure settles over up to 8 frames first.
+    pub exposure: Exposure,
     /// Head.
     pub head: PanTiltSpec,
     /// Pan, tilt, radians (clamped to the limits).
@@ -135,27 +236,71 @@ pub struct CameraRequest {
     /// Backend.
     pub backend: Backend,
     /// Sensor noise applied to the rendered frame.
-    pub noise: doorsim_render::CameraNoise,
+    pub noise: CameraNoise,
+}
+
+impl CameraRequest {
+    /// The scenario's own camera, as its `[camera]` section describes it.
+    pub fn from_config(config: &crate::scenario::CameraConfig, backend: Backend) -> Self {
+        Self {
+            calibration: config.calibration,
+            exposure: config.exposure,
+            head: PanTiltSpec::playbot_like(),
+            pan_tilt_rad: config.pan_tilt_rad,
+            backend,
+            noise: config.noise,
+        }
+    }
 }
 
 /// Renders the camera at the sim's current instant; noise draws from `rng`. The camera
 /// truth (feature visibility) is taken from the noise-free frame.
 pub fn shoot<R: rand::Rng + ?Sized>(
     sim: &Sim,
+    scene: &SceneConfig,
     request: &CameraRequest,
     rng: &mut R,
 ) -> Result<(Frame, CameraTruth), RenderError> {
     let mut renderer = Renderer::new(request.backend)?;
-    let heights = Heights::default();
-    let mesh = scene_mesh(sim, &Materials::default(), &heights);
-    renderer.set_mesh(&mesh);
+    let heights = scene.heights;
+    renderer.set_mesh(&scene_mesh(sim, scene));
     let mut head = PanTilt::new(request.head.clone());
     head.command(request.pan_tilt_rad[0], request.pan_tilt_rad[1]);
     head.step(1e3);
     let world_from_base = world_from_base(sim.robot_pose());
     let world_from_optical = world_from_base * head.base_from_optical();
-    let k = request.intrinsics;
-    let frame = renderer.render(world_from_optical, &k, &Lighting::default())?;
+    let calibration = request.calibration;
+    let mut state = CameraState::new(request.exposure);
+    if let ExposureState::Auto(_) = state.exposure {
+        // Let automatic exposure settle as it would over a camera's first frames.
+        for _ in 0..8 {
+            let before = state.exposure.gain();
+            capture(
+                &mut renderer,
+                world_from_optical,
+                &calibration,
+                &scene.lighting,
+                &CameraNoise::NONE,
+                &mut state,
+                rng,
+            )?;
+            if (state.exposure.gain() - before).abs() <= 0.01 * before {
+                break;
+            }
+        }
+    }
+    let exposure_gain = state.exposure.gain();
+    let image = capture(
+        &mut renderer,
+        world_from_optical,
+        &calibration,
+        &scene.lighting,
+        &request.noise,
+        &mut state,
+        rng,
+    )?;
+    let frame = &state.clean;
+    let k = calibration.actual;
     let optical_from_world = world_from_optical.inverse();
     let mut door_features = Vec::new();
     let head_z = f64::from(heights.door_m);
@@ -190,13 +335,20 @@ pub fn shoot<R: rand::Rng + ?Sized>(
         }
         for (name, p) in points {
             let in_optical = optical_from_world.transform_point3(p);
-            let pixel = k.project(in_optical.to_array());
-            let visible = pixel.is_some_and(|[u, v]| {
+            let pinhole = k.project(in_optical.to_array());
+            let pixel = pinhole.map(|[u, v]| {
+                let d = &calibration.distortion;
+                let (x, y) = d.distort((u - k.cx) / k.fx, (v - k.cy) / k.fy);
+                [k.fx * x + k.cx, k.fy * y + k.cy]
+            });
+            let visible = pinhole.is_some_and(|[u, v]| {
                 let (iu, iv) = (u.round(), v.round());
                 iu >= 0.0 && iv >= 0.0 && iu < f64::from(k.width) && iv < f64::from(k.height) && {
                     let d = frame.depth_at(iu as u32, iv as u32);
                     d != INVALID_DEPTH_M && (f64::from(d) - in_optical.z).abs() < 0.03
                 }
+            }) && pixel.is_some_and(|[u, v]| {
+                (0.0..f64::from(k.width)).contains(&u) && (0.0..f64::from(k.height)).contains(&v)
             });
             door_features.push(ImagePoint {
                 name,
@@ -208,7 +360,10 @@ pub fn shoot<R: rand::Rng + ?Sized>(
     }
     let truth = CameraTruth {
         adapter: renderer.adapter_name().to_string(),
-        intrinsics: k,
+        intrinsics: calibration.nominal,
+        actual_intrinsics: k,
+        distortion: calibration.distortion,
+        exposure_gain,
         pan_tilt_rad: head.joints_rad(),
         world_from_base: rows(world_from_base),
         base_from_pan: rows(head.base_from_pan()),
@@ -219,9 +374,7 @@ pub fn shoot<R: rand::Rng + ?Sized>(
         door_features,
         invalid_depth_m: INVALID_DEPTH_M,
     };
-    let mut frame = frame;
-    request.noise.apply(&mut frame, &k, rng);
-    Ok((frame, truth))
+    Ok((image, truth))
 }
 
 /// Writes `gray.png` (8-bit), `depth_mm.png` (16-bit millimetres, 0 invalid) and

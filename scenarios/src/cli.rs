@@ -109,22 +109,27 @@ pub enum Command {
         #[arg(long, default_value = "oracle")]
         pipeline: String,
         /// Also render a camera on a Playbot-like pan-tilt head: kinect_v1, bumblebee or
-        /// lens_6mm (writes gray.png, depth_mm.png, depth_m.npy, camera truth).
+        /// lens_6mm, or `scenario` for the scenario's own `[camera]` with its calibration
+        /// error (writes gray.png, depth_mm.png, depth_m.npy, camera truth).
         #[arg(long)]
         camera: Option<String>,
-        /// Pan angle of the head, degrees (left positive).
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-        pan_deg: f64,
-        /// Tilt angle of the head, degrees (down positive).
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-        tilt_deg: f64,
+        /// Pan angle of the head, degrees (left positive) [default: 0 or the scenario's].
+        #[arg(long, allow_negative_numbers = true)]
+        pan_deg: Option<f64>,
+        /// Tilt angle of the head, degrees (down positive) [default: 0 or the scenario's].
+        #[arg(long, allow_negative_numbers = true)]
+        tilt_deg: Option<f64>,
         /// Graphics backend: auto, gl or vulkan.
         #[arg(long, default_value = "auto")]
         backend: String,
         /// Camera noise model: none or kinect_v1 (grey read and shot noise, depth noise
-        /// growing with z², no return at grazing incidence, flying pixels at edges).
-        #[arg(long, default_value = "none")]
-        camera_noise: String,
+        /// growing with z², no return at grazing incidence or on metal, flying pixels at
+        /// edges) [default: none or the scenario's].
+        #[arg(long)]
+        camera_noise: Option<String>,
+        /// Exposure: a gain (1 = nominal) or `auto` [default: 1 or the scenario's].
+        #[arg(long)]
+        exposure: Option<String>,
     },
     /// Evaluate a perception module on a generated benchmark.
     Eval {
@@ -523,27 +528,42 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             tilt_deg,
             backend,
             camera_noise,
+            exposure,
         } => {
-            let noise = crate::camera::noise_preset(&camera_noise)
-                .map_err(|m| InputError::new("--camera-noise", m))?;
+            let noise = camera_noise
+                .as_deref()
+                .map(|n| {
+                    crate::camera::noise_preset(n).map_err(|m| InputError::new("--camera-noise", m))
+                })
+                .transpose()?;
             let pipeline = parse_pipeline("--pipeline", &pipeline)?;
             let backend = doorsim_render::Backend::parse(&backend)
                 .map_err(|m| InputError::new("--backend", m))?;
             for (flag, v) in [("--pan-deg", pan_deg), ("--tilt-deg", tilt_deg)] {
-                crate::camera::check_head_angle_deg(v).map_err(|m| InputError::new(flag, m))?;
+                if let Some(v) = v {
+                    crate::camera::check_head_angle_deg(v).map_err(|m| InputError::new(flag, m))?;
+                }
             }
-            let camera = camera
+            let exposure = exposure
                 .as_deref()
+                .map(|e| match e {
+                    "auto" => Ok(crate::scenario::Exposure::Auto),
+                    gain => match gain.parse::<f32>() {
+                        Ok(g) if g.is_finite() && g > 0.0 && g <= 100.0 => {
+                            Ok(crate::scenario::Exposure::Fixed(g))
+                        }
+                        _ => Err(InputError::new(
+                            "--exposure",
+                            format!("must be a gain in (0, 100] or 'auto', got '{gain}'"),
+                        )),
+                    },
+                })
+                .transpose()?;
+            let preset = camera
+                .as_deref()
+                .filter(|c| *c != "scenario")
                 .map(|c| {
-                    crate::camera::intrinsics_preset(c)
-                        .map_err(|m| InputError::new("--camera", m))
-                        .map(|intrinsics| crate::camera::CameraRequest {
-                            intrinsics,
-                            head: doorsim_render::PanTiltSpec::playbot_like(),
-                            pan_tilt_rad: [pan_deg.to_radians(), tilt_deg.to_radians()],
-                            backend,
-                            noise,
-                        })
+                    crate::camera::intrinsics_preset(c).map_err(|m| InputError::new("--camera", m))
                 })
                 .transpose()?;
             if !(time.is_finite() && time >= 0.0) {
@@ -580,6 +600,49 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                 )
                 .into());
             }
+            let camera = match (camera.as_deref(), preset) {
+                (None, _) => None,
+                (Some(_), Some(intrinsics)) => Some(crate::camera::CameraRequest {
+                    calibration: doorsim_render::Calibration::perturbed(
+                        intrinsics,
+                        0.0,
+                        [0.0, 0.0],
+                        doorsim_render::RadialDistortion::default(),
+                    ),
+                    exposure: crate::scenario::Exposure::Fixed(1.0),
+                    head: doorsim_render::PanTiltSpec::playbot_like(),
+                    pan_tilt_rad: [0.0, 0.0],
+                    backend,
+                    noise: doorsim_render::CameraNoise::NONE,
+                }),
+                (Some(_), None) => Some(crate::camera::CameraRequest::from_config(
+                    chosen.camera.as_ref().ok_or_else(|| {
+                        InputError::new(
+                            "--camera",
+                            format!(
+                                "'scenario' needs a [camera] section, and {} has none",
+                                chosen.origin
+                            ),
+                        )
+                    })?,
+                    backend,
+                )),
+            }
+            .map(|mut request| {
+                if let Some(p) = pan_deg {
+                    request.pan_tilt_rad[0] = p.to_radians();
+                }
+                if let Some(t) = tilt_deg {
+                    request.pan_tilt_rad[1] = t.to_radians();
+                }
+                if let Some(n) = noise {
+                    request.noise = n;
+                }
+                if let Some(e) = exposure {
+                    request.exposure = e;
+                }
+                request
+            });
             let (scan, mut truth, frame) =
                 crate::snapshot::take(chosen, pipeline, trial, time, camera.as_ref())
                     .map_err(|e| anyhow::anyhow!(e))?;

@@ -16,6 +16,7 @@ pub mod record;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod scene;
 pub mod schema;
 pub mod snapshot;
 pub mod suite;

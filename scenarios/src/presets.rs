@@ -44,6 +44,26 @@ pub struct DoorPreset {
     pub dynamics: DoorDynamics,
 }
 
+/// A materials preset file (`assets/materials/*.toml`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialsPreset {
+    /// One line for `doorsim list`.
+    pub description: String,
+    /// Materials per kind of surface.
+    pub materials: doorsim_render::Materials,
+}
+
+/// A lighting preset file (`assets/lighting/*.toml`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightingPreset {
+    /// One line for `doorsim list`.
+    pub description: String,
+    /// Ambient, directional and point lights.
+    pub lighting: doorsim_render::Lighting,
+}
+
 macro_rules! embedded {
     ($dir:literal, [$($name:literal),* $(,)?]) => {
         &[$(($name, include_str!(concat!("../../assets/", $dir, "/", $name, ".toml")))),*]
@@ -53,6 +73,8 @@ macro_rules! embedded {
 const ROBOTS: &[(&str, &str)] = embedded!("robots", ["nomad200", "scitos_g5", "tiago_base"]);
 const LIDARS: &[(&str, &str)] = embedded!("sensors", ["sick_s300", "tim571"]);
 const DOORS: &[(&str, &str)] = embedded!("doors", ["flush_office", "private_home", "public_wide"]);
+const MATERIALS: &[(&str, &str)] = embedded!("materials", ["low_contrast", "office"]);
+const LIGHTING: &[(&str, &str)] = embedded!("lighting", ["evening", "office", "sunlit"]);
 
 /// All presets, parsed.
 #[derive(Debug, Clone)]
@@ -63,6 +85,10 @@ pub struct Presets {
     pub lidars: Vec<(String, LidarPreset)>,
     /// Doors by name, sorted.
     pub doors: Vec<(String, DoorPreset)>,
+    /// Materials by name, sorted.
+    pub materials: Vec<(String, MaterialsPreset)>,
+    /// Lighting by name, sorted.
+    pub lighting: Vec<(String, LightingPreset)>,
 }
 
 fn parse_all<T: serde::de::DeserializeOwned>(
@@ -87,6 +113,8 @@ impl Presets {
             robots: parse_all("robots", ROBOTS)?,
             lidars: parse_all("sensors", LIDARS)?,
             doors: parse_all("doors", DOORS)?,
+            materials: parse_all("materials", MATERIALS)?,
+            lighting: parse_all("lighting", LIGHTING)?,
         })
     }
 
@@ -103,6 +131,18 @@ impl Presets {
     /// A door preset by name.
     pub fn door(&self, name: &str) -> Option<&DoorPreset> {
         find(&self.doors, name)
+    }
+}
+
+impl Presets {
+    /// A materials preset by name.
+    pub fn materials(&self, name: &str) -> Option<&MaterialsPreset> {
+        find(&self.materials, name)
+    }
+
+    /// A lighting preset by name.
+    pub fn lighting(&self, name: &str) -> Option<&LightingPreset> {
+        find(&self.lighting, name)
     }
 }
 
@@ -133,6 +173,21 @@ mod tests {
                 "{name}"
             );
         }
+        for (name, m) in &presets.materials {
+            assert!(m.materials.validate().is_ok(), "{name}");
+        }
+        for (name, l) in &presets.lighting {
+            assert!(l.lighting.validate().is_ok(), "{name}");
+        }
+        // The built-in defaults are the office presets.
+        assert_eq!(
+            presets.materials("office").unwrap().materials,
+            doorsim_render::Materials::default()
+        );
+        assert_eq!(
+            presets.lighting("office").unwrap().lighting,
+            doorsim_render::Lighting::default()
+        );
         for (name, robot) in &presets.robots {
             assert!(
                 presets.lidar(&robot.lidar).is_some(),

@@ -151,6 +151,7 @@ struct CameraSensor {
     renderer: Result<doorsim_render::Renderer, String>,
     head: doorsim_render::PanTilt,
     rng: rand_chacha::ChaCha8Rng,
+    state: crate::camera::CameraState,
     next_s: f64,
     reported: bool,
 }
@@ -239,6 +240,7 @@ impl<'a> Trial<'a> {
                     .map_err(|e| e.to_string()),
                 head,
                 rng: self.scenario.rng(self.trial, Stream::Camera),
+                state: crate::camera::CameraState::new(config.exposure),
                 next_s: 0.0,
                 reported: false,
             });
@@ -265,29 +267,26 @@ impl<'a> Trial<'a> {
                 return;
             }
         };
-        let mesh = crate::camera::scene_mesh(
-            &self.sim,
-            &doorsim_render::Materials::default(),
-            &doorsim_render::Heights::default(),
-        );
-        renderer.set_mesh(&mesh);
+        renderer.set_mesh(&crate::camera::scene_mesh(&self.sim, &self.scenario.scene));
         let world_from_optical =
             crate::camera::world_from_base(self.sim.robot_pose()) * camera.head.base_from_optical();
         // The actual camera forms the image; the recording names the nominal one.
-        let calibration = camera.config.calibration;
-        let actual = calibration.actual;
-        match renderer.render(
+        match crate::camera::capture(
+            renderer,
             world_from_optical,
-            &actual,
-            &doorsim_render::Lighting::default(),
+            &camera.config.calibration,
+            &self.scenario.scene.lighting,
+            &camera.config.noise,
+            &mut camera.state,
+            &mut camera.rng,
         ) {
-            Ok(frame) => {
-                let mut frame = calibration.distortion.apply(&frame, &actual);
-                camera
-                    .config
-                    .noise
-                    .apply(&mut frame, &actual, &mut camera.rng);
-                recorder.camera_frame(now, &frame, &calibration.nominal, &camera.head);
+            Ok(image) => {
+                recorder.camera_frame(
+                    now,
+                    &image,
+                    &camera.config.calibration.nominal,
+                    &camera.head,
+                );
             }
             Err(e) if !camera.reported => {
                 recorder.text(now, "camera", &format!("camera frame failed: {e}"));

@@ -129,6 +129,8 @@ pub struct Scenario {
     pub task: Task,
     /// The camera, if the scenario has one.
     pub camera: Option<CameraConfig>,
+    /// What cameras see: materials, lights, windows, stairs.
+    pub scene: crate::scene::SceneConfig,
 }
 
 /// A validated camera: what it sees through and how often.
@@ -144,6 +146,17 @@ pub struct CameraConfig {
     pub noise: doorsim_render::CameraNoise,
     /// Nominal and actual intrinsics and the lens distortion.
     pub calibration: doorsim_render::Calibration,
+    /// Exposure control.
+    pub exposure: Exposure,
+}
+
+/// How a camera sets its exposure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exposure {
+    /// A fixed gain.
+    Fixed(f32),
+    /// Automatic exposure (a mean grey level of 0.45), settling over the first frames.
+    Auto,
 }
 
 /// One trial's sampled world and errors.
@@ -509,6 +522,10 @@ impl Scenario {
             });
         }
 
+        let (scene, stairs_footprints) =
+            crate::scene::SceneConfig::from_file(o, &file, presets, obstacles.len())?;
+        obstacles.extend(stairs_footprints);
+
         let robot_preset = presets.robot(&file.robot.preset).ok_or_else(|| {
             InputError::field(
                 o,
@@ -660,7 +677,25 @@ impl Scenario {
                         c.principal_error_px,
                         doorsim_render::RadialDistortion { k1: c.k1, k2: c.k2 },
                     );
+                    let exposure = match c.exposure {
+                        crate::schema::ExposureFile::Gain(g)
+                            if g.is_finite() && g > 0.0 && g <= 100.0 =>
+                        {
+                            Exposure::Fixed(g)
+                        }
+                        crate::schema::ExposureFile::Gain(g) => {
+                            return Err(InputError::field(
+                                o,
+                                "camera.exposure",
+                                format!("must be a gain in (0, 100] or \"auto\", got {g}"),
+                            ));
+                        }
+                        crate::schema::ExposureFile::Mode(crate::schema::ExposureMode::Auto) => {
+                            Exposure::Auto
+                        }
+                    };
                     Ok(CameraConfig {
+                        exposure,
                         calibration,
                         intrinsics,
                         period_s: 1.0 / c.rate_hz,
@@ -669,6 +704,7 @@ impl Scenario {
                     })
                 })
                 .transpose()?,
+            scene,
         };
         scenario.check_start_poses()?;
         Ok(scenario)

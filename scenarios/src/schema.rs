@@ -57,6 +57,136 @@ pub struct ScenarioFile {
     /// A camera on a pan-tilt head (rendered for recordings).
     #[serde(default)]
     pub camera: Option<CameraFile>,
+    /// What the camera sees beyond the 2D world: materials, lights.
+    #[serde(default)]
+    pub scene: SceneFile,
+    /// Windows in wall faces (emissive panes casting daylight).
+    #[serde(default)]
+    pub windows: Vec<doorsim_render::Window>,
+    /// Flights of stairs: an obstacle footprint to the 2D world, steps to the camera.
+    #[serde(default)]
+    pub stairs: Vec<StairsFile>,
+}
+
+/// Materials and lights of the rendered scene.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Materials preset (`doorsim list`).
+    #[serde(default = "default_scene_preset")]
+    pub materials: String,
+    /// Per-surface overrides of the preset.
+    #[serde(default)]
+    pub material: MaterialOverrides,
+    /// Lighting preset (`doorsim list`).
+    #[serde(default = "default_scene_preset")]
+    pub lighting: String,
+    /// Ambient strength override.
+    pub ambient: Option<f32>,
+    /// Directional light strength override.
+    pub directional: Option<f32>,
+    /// Lamps, besides the lights windows cast.
+    #[serde(default)]
+    pub lights: Vec<doorsim_render::PointLight>,
+}
+
+impl Default for SceneFile {
+    fn default() -> Self {
+        Self {
+            materials: default_scene_preset(),
+            material: MaterialOverrides::default(),
+            lighting: default_scene_preset(),
+            ambient: None,
+            directional: None,
+            lights: Vec::new(),
+        }
+    }
+}
+
+fn default_scene_preset() -> String {
+    "office".into()
+}
+
+/// Materials replacing the preset's, per kind of surface.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialOverrides {
+    /// Walls.
+    pub wall: Option<doorsim_render::Material>,
+    /// Door frames and heads.
+    pub frame: Option<doorsim_render::Material>,
+    /// Door leaves.
+    pub leaf: Option<doorsim_render::Material>,
+    /// Handles.
+    pub handle: Option<doorsim_render::Material>,
+    /// Obstacles.
+    pub obstacle: Option<doorsim_render::Material>,
+    /// Floor.
+    pub floor: Option<doorsim_render::Material>,
+    /// Ceiling.
+    pub ceiling: Option<doorsim_render::Material>,
+    /// Stairs.
+    pub stairs: Option<doorsim_render::Material>,
+    /// Window panes.
+    pub window: Option<doorsim_render::Material>,
+}
+
+/// A straight flight of stairs going up.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StairsFile {
+    /// Middle of the first riser's foot, map frame, metres.
+    pub start: Point2,
+    /// Direction of ascent, degrees (map frame, counter-clockwise from +x).
+    #[serde(default)]
+    pub heading_deg: f64,
+    /// Width, metres.
+    #[serde(default = "default_stairs_width")]
+    pub width_m: f64,
+    /// Number of steps.
+    pub steps: u32,
+    /// Rise per step, metres (seed 003: about 0.2).
+    #[serde(default = "default_stairs_rise")]
+    pub rise_m: f64,
+    /// Run per step, metres (seed 003: about 0.3).
+    #[serde(default = "default_stairs_run")]
+    pub run_m: f64,
+}
+
+fn default_stairs_width() -> f64 {
+    1.2
+}
+
+fn default_stairs_rise() -> f64 {
+    0.2
+}
+
+fn default_stairs_run() -> f64 {
+    0.3
+}
+
+/// A fixed exposure gain or `"auto"`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum ExposureFile {
+    /// A fixed gain.
+    Gain(f32),
+    /// A mode by name: only `auto`.
+    Mode(ExposureMode),
+}
+
+/// Named exposure modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExposureMode {
+    /// Automatic exposure aiming at a mean grey level of 0.45.
+    Auto,
+}
+
+impl Default for ExposureFile {
+    fn default() -> Self {
+        Self::Gain(1.0)
+    }
 }
 
 /// A camera on a Playbot-like pan-tilt head.
@@ -89,6 +219,9 @@ pub struct CameraFile {
     /// Calibration error of the principal point, pixels.
     #[serde(default)]
     pub principal_error_px: [f64; 2],
+    /// Exposure: a gain (1 = nominal) or `"auto"`.
+    #[serde(default)]
+    pub exposure: ExposureFile,
 }
 
 fn default_camera_rate() -> f64 {

@@ -95,7 +95,10 @@ pub fn take(
         camera: None,
     };
     let shot = camera
-        .map(|request| crate::camera::shoot(&t.sim, request, &mut rng).map_err(|e| e.to_string()))
+        .map(|request| {
+            crate::camera::shoot(&t.sim, &scenario.scene, request, &mut rng)
+                .map_err(|e| e.to_string())
+        })
         .transpose()?;
     Ok((scan, truth, shot))
 }

@@ -3,7 +3,7 @@
 //! stripped and the staging buffers reused.
 
 use crate::camera::Intrinsics;
-use crate::scene::{Mesh, Vertex};
+use crate::scene::{Mesh, Part, PointLight, Vertex};
 use bytemuck::{Pod, Zeroable};
 use glam::{DAffine3, DMat4, DVec3, DVec4};
 use serde::{Deserialize, Serialize};
@@ -73,10 +73,13 @@ pub enum RenderError {
     /// Bad camera parameters.
     #[error("camera: {0}")]
     Camera(String),
+    /// Bad lighting.
+    #[error("lighting: {0}")]
+    Lighting(String),
 }
 
 /// One rendered frame.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Frame {
     /// Width, pixels.
     pub width: u32,
@@ -85,7 +88,8 @@ pub struct Frame {
     /// Grey levels, row-major, top row first.
     pub grey: Vec<u8>,
     /// Depth along the optical axis, metres, row-major; [`INVALID_DEPTH_M`] where nothing
-    /// was hit.
+    /// was hit. The least significant mantissa bit is set on specular surfaces (see
+    /// [`Frame::is_specular`]); that is one ulp, under 0.5 µm up to 8 m.
     pub depth_m: Vec<f32>,
 }
 
@@ -93,6 +97,11 @@ impl Frame {
     /// Depth at pixel (u, v), metres.
     pub fn depth_at(&self, u: u32, v: u32) -> f32 {
         self.depth_m[(v * self.width + u) as usize]
+    }
+
+    /// Whether pixel index `i` (row-major) shows a specular surface (a metal handle).
+    pub fn is_specular(&self, i: usize) -> bool {
+        self.depth_m[i].to_bits() & 1 == 1
     }
 
     /// Grey level at pixel (u, v).
@@ -110,8 +119,11 @@ impl Frame {
     }
 }
 
-/// Lights of the scene.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Most point lights a scene may hold.
+pub const MAX_POINT_LIGHTS: usize = 8;
+
+/// Lights of the scene and the camera's exposure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Lighting {
     /// Ambient strength.
@@ -120,8 +132,44 @@ pub struct Lighting {
     pub directional: f32,
     /// Direction the directional light travels, map frame (need not be unit).
     pub direction: [f32; 3],
-    /// Exposure gain.
+    /// Exposure gain: grey level = clamp(exposure × radiance), radiance 1 is white.
     pub exposure: f32,
+    /// Point lights (lamps; windows add theirs), at most [`MAX_POINT_LIGHTS`].
+    pub points: Vec<PointLight>,
+}
+
+impl Lighting {
+    /// Checks the ranges and the light count; names the bad field.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("ambient", self.ambient),
+            ("directional", self.directional),
+            ("exposure", self.exposure),
+        ] {
+            if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
+                return Err(format!("{name} must be within 0..=100, got {v}"));
+            }
+        }
+        if self.direction.iter().any(|d| !d.is_finite()) {
+            return Err("direction must be finite".into());
+        }
+        if self.points.len() > MAX_POINT_LIGHTS {
+            return Err(format!(
+                "at most {MAX_POINT_LIGHTS} point lights (windows count one each), got {}",
+                self.points.len()
+            ));
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            if !(p.intensity.is_finite() && p.intensity >= 0.0)
+                || p.position_m.iter().any(|c| !c.is_finite())
+            {
+                return Err(format!(
+                    "points[{i}] needs a finite position and an intensity ≥ 0"
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for Lighting {
@@ -131,6 +179,7 @@ impl Default for Lighting {
             directional: 0.6,
             direction: [0.4, 0.3, -1.0],
             exposure: 1.0,
+            points: Vec::new(),
         }
     }
 }
@@ -142,6 +191,7 @@ struct Uniforms {
     optical_from_world: [[f32; 4]; 4],
     light_dir: [f32; 4],
     params: [f32; 4],
+    points: [[f32; 4]; MAX_POINT_LIGHTS],
 }
 
 /// `clip_from_optical` for pinhole `k` (wgpu NDC: x right, y up, z in [0, 1]).
@@ -186,6 +236,9 @@ pub struct Renderer {
     vertices: Option<(wgpu::Buffer, usize)>,
     indices: Option<(wgpu::Buffer, usize)>,
     index_count: u32,
+    /// The uploaded mesh's indices and parts, reordered nearest part first each frame.
+    indices_by_part: (Vec<u32>, Vec<Part>),
+    draw_order: Vec<u32>,
     targets: Option<Targets>,
     adapter_name: String,
 }
@@ -257,7 +310,7 @@ impl Renderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("grey + depth"),
             layout: Some(&pipeline_layout),
@@ -273,7 +326,8 @@ impl Renderer {
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: None,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: Some(wgpu::Face::Back),
                 ..Default::default()
             },
             depth_stencil: Some(wgpu::DepthStencilState {
@@ -313,6 +367,8 @@ impl Renderer {
             vertices: None,
             indices: None,
             index_count: 0,
+            indices_by_part: (Vec::new(), Vec::new()),
+            draw_order: Vec::new(),
             targets: None,
             adapter_name,
         })
@@ -352,6 +408,36 @@ impl Renderer {
         upload(&mut self.vertices, vertex_bytes, wgpu::BufferUsages::VERTEX);
         upload(&mut self.indices, index_bytes, wgpu::BufferUsages::INDEX);
         self.index_count = mesh.indices.len() as u32;
+        self.indices_by_part.0.clone_from(&mesh.indices);
+        self.indices_by_part.1.clone_from(&mesh.parts);
+    }
+
+    /// Rewrites the index buffer with the mesh's parts sorted nearest `eye` first
+    /// (floor and ceiling last), so early depth testing skips hidden fragments.
+    fn sort_parts(&mut self, eye: DVec3) {
+        let (indices, parts) = &mut self.indices_by_part;
+        let Some((buffer, _)) = &self.indices else {
+            return;
+        };
+        if parts.is_empty() {
+            return;
+        }
+        let eye = eye.as_vec3().to_array();
+        parts.sort_by(|a, b| {
+            (a.backdrop, a.distance_sq(eye))
+                .partial_cmp(&(b.backdrop, b.distance_sq(eye)))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        self.draw_order.clear();
+        for p in parts.iter() {
+            self.draw_order
+                .extend_from_slice(&indices[p.first as usize..(p.first + p.count) as usize]);
+        }
+        // Only when the parts cover every index (they do for `build_mesh` meshes).
+        if self.draw_order.len() == indices.len() {
+            self.queue
+                .write_buffer(buffer, 0, bytemuck::cast_slice(&self.draw_order));
+        }
     }
 
     fn targets(&mut self, k: &Intrinsics) -> &Targets {
@@ -412,7 +498,31 @@ impl Renderer {
         k: &Intrinsics,
         lighting: &Lighting,
     ) -> Result<Frame, RenderError> {
+        let mut frame = Frame::default();
+        self.render_into(world_from_optical, k, lighting, &mut frame)?;
+        Ok(frame)
+    }
+
+    /// [`Renderer::render`] into `frame`, reusing its pixel buffers (a camera rendering
+    /// at its rate keeps one frame and allocates nothing per image).
+    pub fn render_into(
+        &mut self,
+        world_from_optical: DAffine3,
+        k: &Intrinsics,
+        lighting: &Lighting,
+        frame: &mut Frame,
+    ) -> Result<(), RenderError> {
         k.validate().map_err(RenderError::Camera)?;
+        lighting.validate().map_err(RenderError::Lighting)?;
+        let mut points = [[0.0; 4]; MAX_POINT_LIGHTS];
+        for (slot, p) in points.iter_mut().zip(&lighting.points) {
+            *slot = [
+                p.position_m[0],
+                p.position_m[1],
+                p.position_m[2],
+                p.intensity,
+            ];
+        }
         let optical_from_world = DMat4::from(world_from_optical.inverse());
         let clip_from_world = clip_from_optical(k) * optical_from_world;
         let light = DVec3::from_array(lighting.direction.map(f64::from)).normalize_or_zero();
@@ -424,11 +534,13 @@ impl Renderer {
                 lighting.ambient,
                 lighting.directional,
                 lighting.exposure,
-                0.0,
+                lighting.points.len() as f32,
             ],
+            points,
         };
         self.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        self.sort_parts(world_from_optical.translation);
         self.targets(k);
         let Some(t) = self.targets.as_ref() else {
             return Err(RenderError::Readback("no render targets".into()));
@@ -506,47 +618,26 @@ impl Renderer {
             );
         }
         self.queue.submit([encoder.finish()]);
-        let [grey, bits] = read_rows(
-            &self.device,
-            [&t.grey_readback, &t.depth_readback],
-            k.width,
-            k.height,
-            [1, 4],
-        )?;
-        let depth_m = bits
-            .chunks_exact(4)
-            .map(|b| f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]])))
-            .map(|d| {
-                if d.is_finite() && d > 0.0 {
-                    d
-                } else {
-                    INVALID_DEPTH_M
-                }
-            })
-            .collect();
-        Ok(Frame {
-            width: k.width,
-            height: k.height,
-            grey,
-            depth_m,
-        })
+        frame.width = k.width;
+        frame.height = k.height;
+        read_back(&self.device, t, k, frame)
     }
 }
 
-/// Maps both `buffers` (one wait for the GPU), copies their rows without the 256-byte
-/// padding, unmaps them.
-fn read_rows(
+/// Maps both readback buffers (one wait for the GPU) and copies their rows into `frame`
+/// without the 256-byte padding.
+fn read_back(
     device: &wgpu::Device,
-    buffers: [&wgpu::Buffer; 2],
-    width: u32,
-    height: u32,
-    bytes_per_pixel: [u32; 2],
-) -> Result<[Vec<u8>; 2], RenderError> {
+    t: &Targets,
+    k: &Intrinsics,
+    frame: &mut Frame,
+) -> Result<(), RenderError> {
+    let buffers = [&t.grey_readback, &t.depth_readback];
     let (sender, receiver) = std::sync::mpsc::channel();
-    for (i, buffer) in buffers.iter().enumerate() {
+    for buffer in buffers {
         let sender = sender.clone();
         buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-            let _ = sender.send((i, r));
+            let _ = sender.send(r);
         });
     }
     drop(sender);
@@ -556,29 +647,42 @@ fn read_rows(
             timeout: None,
         })
         .map_err(|e| RenderError::Readback(e.to_string()))?;
-    for _ in 0..2 {
-        let (_, mapped) = receiver
+    for _ in buffers {
+        receiver
             .recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
             .map_err(|e| RenderError::Readback(e.to_string()))?;
-        mapped.map_err(|e| RenderError::Readback(e.to_string()))?;
     }
-    let read = |buffer: &wgpu::Buffer, bpp: u32| {
-        let row = (width * bpp) as usize;
-        let padded = padded_row(width * bpp) as usize;
-        let mut out = Vec::with_capacity(row * height as usize);
-        {
-            let data = buffer.slice(..).get_mapped_range();
-            for r in 0..height as usize {
-                out.extend_from_slice(&data[r * padded..r * padded + row]);
+    let (width, height) = (k.width as usize, k.height as usize);
+    frame.grey.clear();
+    frame.depth_m.clear();
+    {
+        let data = t.grey_readback.slice(..).get_mapped_range();
+        let padded = padded_row(k.width) as usize;
+        for row in data.chunks(padded).take(height) {
+            frame.grey.extend_from_slice(&row[..width]);
+        }
+    }
+    {
+        let data = t.depth_readback.slice(..).get_mapped_range();
+        let padded = padded_row(4 * k.width) as usize;
+        // The shader writes metres (with the specular flag bit) and the clear leaves 0 bits,
+        // which is INVALID_DEPTH_M: the texels are the depth image as they are.
+        for row in data.chunks(padded).take(height) {
+            let row = &row[..4 * width];
+            // Mapped ranges are aligned for f32; fall back to byte-wise reads if not.
+            match bytemuck::try_cast_slice::<u8, f32>(row) {
+                Ok(metres) => frame.depth_m.extend_from_slice(metres),
+                Err(_) => frame.depth_m.extend(
+                    row.chunks_exact(4)
+                        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+                ),
             }
         }
-        buffer.unmap();
-        out
-    };
-    Ok([
-        read(buffers[0], bytes_per_pixel[0]),
-        read(buffers[1], bytes_per_pixel[1]),
-    ])
+    }
+    t.grey_readback.unmap();
+    t.depth_readback.unmap();
+    Ok(())
 }
 
 #[cfg(test)]

@@ -9,14 +9,20 @@
 
 mod camera;
 mod distortion;
+mod exposure;
 mod gpu;
 mod noise;
 mod scene;
 
 pub use camera::{Intrinsics, PanTilt, PanTiltSpec, camera_from_optical};
 pub use distortion::{Calibration, RadialDistortion};
+pub use exposure::AutoExposure;
 pub use gpu::{
-    Backend, Frame, INVALID_DEPTH_M, Lighting, RenderError, Renderer, clip_from_optical,
+    Backend, Frame, INVALID_DEPTH_M, Lighting, MAX_POINT_LIGHTS, RenderError, Renderer,
+    clip_from_optical,
 };
 pub use noise::CameraNoise;
-pub use scene::{Heights, Material, Materials, Mesh, ShapeKind, Vertex, build_mesh};
+pub use scene::{
+    Fixtures, Heights, Material, Materials, Mesh, Part, PointLight, ShapeKind, Stairs, Vertex,
+    Window, build_mesh, furnish_office,
+};

@@ -1,6 +1,7 @@
 //! Sensor noise applied to rendered frames: grey-level Gaussian and shot noise with an
 //! exposure gain, and a Kinect-like depth model — noise growing with the square of the
-//! distance, no return at grazing incidence, mixed ("flying") pixels at depth edges.
+//! distance, no return at grazing incidence or on metal, mixed ("flying") pixels at depth
+//! edges.
 
 use crate::gpu::Frame;
 use doorsim_msgs::image::{INVALID_DEPTH_M, Intrinsics};
@@ -25,6 +26,10 @@ pub struct CameraNoise {
     /// At a depth jump larger than this fraction of the depth, the nearer pixel becomes a
     /// mix of both sides (a flying pixel) with probability one half; 0 disables.
     pub mixed_pixel_jump: f64,
+    /// No depth return on specular surfaces (metal handles: seed 000 §1 reports depth
+    /// cameras failing there).
+    #[serde(default)]
+    pub specular_no_return: bool,
 }
 
 impl Default for CameraNoise {
@@ -41,6 +46,7 @@ impl CameraNoise {
         depth_sigma_at_1m_m: 0.0,
         max_incidence_deg: 90.0,
         mixed_pixel_jump: 0.0,
+        specular_no_return: false,
     };
 
     /// A Kinect-v1-like RGB-D sensor.
@@ -50,6 +56,7 @@ impl CameraNoise {
         depth_sigma_at_1m_m: 0.0014,
         max_incidence_deg: 78.0,
         mixed_pixel_jump: 0.05,
+        specular_no_return: true,
     };
 
     /// Applies the noise to `frame` (rendered with intrinsics `k`), drawing from `rng`.
@@ -81,6 +88,10 @@ impl CameraNoise {
                 let i = v * w + u;
                 let z = at(u, v);
                 if z == INVALID_DEPTH_M {
+                    continue;
+                }
+                if self.specular_no_return && frame.is_specular(i) {
+                    frame.depth_m[i] = INVALID_DEPTH_M;
                     continue;
                 }
                 let (u1, v1) = (

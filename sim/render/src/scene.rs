@@ -5,7 +5,8 @@ use bytemuck::{Pod, Zeroable};
 use doorsim_msgs::{DoorEntry, Point2};
 use serde::{Deserialize, Serialize};
 
-/// A surface material: grey albedo and the strength of its procedural texture.
+/// A surface material: grey albedo, the strength of its procedural texture, light it
+/// gives off, and whether it is specular (metal: no structured-light depth return).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Material {
@@ -13,6 +14,37 @@ pub struct Material {
     pub albedo: f32,
     /// Amplitude of the procedural texture (paint stipple, wood grain), 0 to 1.
     pub texture: f32,
+    /// Radiance the surface emits, in grey levels at exposure 1 (1 = white): windows.
+    #[serde(default)]
+    pub emission: f32,
+    /// Specular (polished metal): depth sensors with a noise model get no return here.
+    #[serde(default)]
+    pub specular: bool,
+}
+
+impl Material {
+    fn vertex_material(self) -> [f32; 4] {
+        [
+            self.albedo,
+            self.texture,
+            self.emission,
+            if self.specular { 1.0 } else { 0.0 },
+        ]
+    }
+
+    /// Checks the ranges; names the bad field.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, value, max) in [
+            ("albedo", self.albedo, 1.0),
+            ("texture", self.texture, 1.0),
+            ("emission", self.emission, 100.0),
+        ] {
+            if !(value.is_finite() && (0.0..=max).contains(&value)) {
+                return Err(format!("{name} must be within 0..={max}, got {value}"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Materials per kind of surface (presets; scenario files may override them).
@@ -33,19 +65,61 @@ pub struct Materials {
     pub floor: Material,
     /// Ceiling.
     pub ceiling: Material,
+    /// Stairs.
+    pub stairs: Material,
+    /// Window panes (emissive: daylight).
+    pub window: Material,
+}
+
+impl Materials {
+    /// Every material with its field name, for validation and listings.
+    pub fn named(&self) -> [(&'static str, &Material); 9] {
+        [
+            ("wall", &self.wall),
+            ("frame", &self.frame),
+            ("leaf", &self.leaf),
+            ("handle", &self.handle),
+            ("obstacle", &self.obstacle),
+            ("floor", &self.floor),
+            ("ceiling", &self.ceiling),
+            ("stairs", &self.stairs),
+            ("window", &self.window),
+        ]
+    }
+
+    /// Checks every material; names the bad one, e.g. `leaf.albedo must be ...`.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, m) in self.named() {
+            m.validate().map_err(|e| format!("{name}.{e}"))?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for Materials {
     fn default() -> Self {
-        let m = |albedo, texture| Material { albedo, texture };
+        let m = |albedo, texture| Material {
+            albedo,
+            texture,
+            emission: 0.0,
+            specular: false,
+        };
         Self {
             wall: m(0.80, 0.05),
             frame: m(0.55, 0.08),
             leaf: m(0.70, 0.15),
-            handle: m(0.35, 0.0),
+            handle: Material {
+                specular: true,
+                ..m(0.35, 0.0)
+            },
             obstacle: m(0.45, 0.2),
             floor: m(0.40, 0.25),
             ceiling: m(0.90, 0.02),
+            stairs: m(0.50, 0.2),
+            window: Material {
+                emission: 1.6,
+                ..m(0.2, 0.0)
+            },
         }
     }
 }
@@ -72,6 +146,140 @@ impl Default for Heights {
     }
 }
 
+/// A window in a wall face: an emissive pane between sill and head (daylight, seed 001
+/// §2.3's strong illumination changes), lighting the room like a point light set back
+/// from it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Window {
+    /// One end of the pane on the wall's room-side face, map frame, metres.
+    pub a: Point2,
+    /// The other end; the room is on the left of a → b.
+    pub b: Point2,
+    /// Sill height above the floor, metres.
+    pub sill_m: f32,
+    /// Head height above the floor, metres.
+    pub head_m: f32,
+    /// Intensity of the light the window casts into the room, as a point light 1 m in
+    /// front of the pane's centre (irradiance at 1 m from it, in units of the
+    /// directional light).
+    pub light: f32,
+}
+
+impl Window {
+    /// Unit normal into the room, map frame.
+    fn inward(&self) -> Option<Point2> {
+        let d = (self.b - self.a).normalized()?;
+        Some(Point2::new(-d.y, d.x))
+    }
+
+    /// The point light standing for the daylight the window lets in.
+    pub fn point_light(&self) -> Option<PointLight> {
+        let n = self.inward()?;
+        let c = (self.a + self.b).scale(0.5) + n;
+        Some(PointLight {
+            position_m: [c.x as f32, c.y as f32, 0.5 * (self.sill_m + self.head_m)],
+            intensity: self.light,
+        })
+    }
+
+    /// Checks the geometry.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.inward().is_none() {
+            return Err("a and b must differ".into());
+        }
+        if !(self.sill_m.is_finite() && self.head_m.is_finite() && 0.0 <= self.sill_m)
+            || self.head_m <= self.sill_m
+        {
+            return Err(format!(
+                "need 0 ≤ sill_m < head_m, got {} and {}",
+                self.sill_m, self.head_m
+            ));
+        }
+        if !(self.light.is_finite() && self.light >= 0.0) {
+            return Err(format!("light must be ≥ 0, got {}", self.light));
+        }
+        Ok(())
+    }
+}
+
+/// A point light: Lambertian, inverse-square falloff, no shadows.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointLight {
+    /// Position, map frame (z up), metres.
+    pub position_m: [f32; 3],
+    /// Irradiance on a facing surface 1 m away, in units of the directional light.
+    pub intensity: f32,
+}
+
+/// A straight flight of stairs going up from the floor (seed 003 §5: steps about 0.2 m
+/// high and 0.3 m deep).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stairs {
+    /// Middle of the first riser's foot, map frame, metres.
+    pub start: Point2,
+    /// Direction of ascent, map frame, radians.
+    pub heading_rad: f64,
+    /// Width across the flight, metres.
+    pub width_m: f64,
+    /// Number of steps.
+    pub steps: u32,
+    /// Rise per step, metres.
+    pub rise_m: f64,
+    /// Run (tread depth) per step, metres.
+    pub run_m: f64,
+}
+
+impl Stairs {
+    /// Outline (counter-clockwise, map frame) of the part from `u0` to `u1` metres along
+    /// the flight.
+    fn outline(&self, u0: f64, u1: f64) -> Vec<Point2> {
+        let along = Point2::from_angle(self.heading_rad);
+        let across = Point2::new(-along.y, along.x);
+        let h = 0.5 * self.width_m;
+        [(u0, -h), (u1, -h), (u1, h), (u0, h)]
+            .into_iter()
+            .map(|(u, v)| self.start + along.scale(u) + across.scale(v))
+            .collect()
+    }
+
+    /// The flight's footprint, map frame (what a 2D world holds as an obstacle).
+    pub fn footprint(&self) -> Vec<Point2> {
+        self.outline(0.0, f64::from(self.steps) * self.run_m)
+    }
+
+    /// Checks the geometry.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("width_m", self.width_m),
+            ("rise_m", self.rise_m),
+            ("run_m", self.run_m),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 10.0) {
+                return Err(format!("{name} must be within 0..10 m, got {v}"));
+            }
+        }
+        if !(1..=100).contains(&self.steps) {
+            return Err(format!("steps must be 1 to 100, got {}", self.steps));
+        }
+        if !self.heading_rad.is_finite() {
+            return Err("heading must be finite".into());
+        }
+        Ok(())
+    }
+}
+
+/// Scene fixtures beyond the 2D world's shapes.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Fixtures {
+    /// Windows.
+    pub windows: Vec<Window>,
+    /// Flights of stairs.
+    pub stairs: Vec<Stairs>,
+}
+
 /// What a 2D shape is, for its material and height.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ShapeKind {
@@ -93,8 +301,8 @@ pub struct Vertex {
     pub position: [f32; 3],
     /// Unit normal.
     pub normal: [f32; 3],
-    /// Albedo and texture amplitude.
-    pub material: [f32; 2],
+    /// Albedo, texture amplitude, emission, specular (0 or 1).
+    pub material: [f32; 4],
 }
 
 /// A triangle mesh in the map frame.
@@ -104,6 +312,38 @@ pub struct Mesh {
     pub vertices: Vec<Vertex>,
     /// Triangle indices, counter-clockwise seen from outside.
     pub indices: Vec<u32>,
+    /// The solids the indices form, in order, so that the renderer can draw them nearest
+    /// first (a software rasteriser then shades each pixel about once).
+    pub parts: Vec<Part>,
+}
+
+/// One solid of a [`Mesh`]: a contiguous run of its indices and their bounds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Part {
+    /// First index.
+    pub first: u32,
+    /// Number of indices.
+    pub count: u32,
+    /// Lower corner of the bounding box, map frame, metres.
+    pub min: [f32; 3],
+    /// Upper corner of the bounding box, map frame, metres.
+    pub max: [f32; 3],
+    /// Floor and ceiling planes: behind everything, so drawn last.
+    pub backdrop: bool,
+}
+
+impl Part {
+    /// Squared distance from `point` (map frame, metres) to the bounding box.
+    pub fn distance_sq(&self, point: [f32; 3]) -> f32 {
+        (0..3)
+            .map(|i| {
+                let d = (self.min[i] - point[i])
+                    .max(point[i] - self.max[i])
+                    .max(0.0);
+                d * d
+            })
+            .sum()
+    }
 }
 
 impl Mesh {
@@ -112,13 +352,34 @@ impl Mesh {
         self.indices.len() / 3
     }
 
+    /// Closes the part formed by the indices added since index `first`.
+    fn close_part(&mut self, first: usize, backdrop: bool) {
+        let (mut min, mut max) = ([f32::MAX; 3], [f32::MIN; 3]);
+        for &i in &self.indices[first..] {
+            let p = self.vertices[i as usize].position;
+            for k in 0..3 {
+                min[k] = min[k].min(p[k]);
+                max[k] = max[k].max(p[k]);
+            }
+        }
+        if self.indices.len() > first {
+            self.parts.push(Part {
+                first: first as u32,
+                count: (self.indices.len() - first) as u32,
+                min,
+                max,
+                backdrop,
+            });
+        }
+    }
+
     fn quad(&mut self, corners: [[f32; 3]; 4], normal: [f32; 3], m: Material) {
         let base = self.vertices.len() as u32;
         for position in corners {
             self.vertices.push(Vertex {
                 position,
                 normal,
-                material: [m.albedo, m.texture],
+                material: m.vertex_material(),
             });
         }
         self.indices
@@ -132,6 +393,7 @@ impl Mesh {
         if n < 3 {
             return;
         }
+        let first = self.indices.len();
         let ccw = signed_area(outline) >= 0.0;
         let at = |k: usize| {
             let p = outline[if ccw { k % n } else { (n - k % n) % n }];
@@ -164,7 +426,7 @@ impl Mesh {
                 self.vertices.push(Vertex {
                     position: [p[0], p[1], z],
                     normal,
-                    material: [m.albedo, m.texture],
+                    material: m.vertex_material(),
                 });
             }
             for k in 1..n as u32 - 1 {
@@ -177,6 +439,7 @@ impl Mesh {
                 }
             }
         }
+        self.close_part(first, false);
     }
 
     /// Adds an axis-aligned horizontal rectangle at height `z` facing up or down.
@@ -187,11 +450,13 @@ impl Mesh {
             [max[0], max[1], z],
             [min[0], max[1], z],
         ];
+        let first = self.indices.len();
         if up {
             self.quad(c, [0.0, 0.0, 1.0], m);
         } else {
             self.quad([c[0], c[3], c[2], c[1]], [0.0, 0.0, -1.0], m);
         }
+        self.close_part(first, true);
     }
 }
 
@@ -213,10 +478,11 @@ fn door_rect(door: &DoorEntry, x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<Point2
 
 /// Builds the mesh of a world: `shapes` are the 2D outlines in the map (from the physics
 /// world, leaves at their current angles), `doors` with their opening angles give heads
-/// and handles.
+/// and handles, `fixtures` add windows and stairs.
 pub fn build_mesh(
     shapes: &[(ShapeKind, Vec<Point2>)],
     doors: &[(DoorEntry, f64)],
+    fixtures: &Fixtures,
     materials: &Materials,
     heights: &Heights,
 ) -> Mesh {
@@ -305,6 +571,41 @@ pub fn build_mesh(
             );
         }
     }
+    for w in &fixtures.windows {
+        let Some(n) = w.inward() else { continue };
+        // The pane stands 5 mm in front of the wall face.
+        let (a, b) = (w.a + n.scale(0.005), w.b + n.scale(0.005));
+        let (a, b) = ([a.x as f32, a.y as f32], [b.x as f32, b.y as f32]);
+        let first = mesh.indices.len();
+        // Seen from the room b is on the left: b, a, a up, b up winds counter-clockwise.
+        mesh.quad(
+            [
+                [b[0], b[1], w.sill_m],
+                [a[0], a[1], w.sill_m],
+                [a[0], a[1], w.head_m],
+                [b[0], b[1], w.head_m],
+            ],
+            [n.x as f32, n.y as f32, 0.0],
+            materials.window,
+        );
+        mesh.close_part(first, false);
+    }
+    for flight in &fixtures.stairs {
+        for k in 0..flight.steps {
+            // Step k as a solid block from the floor to its tread.
+            let u0 = f64::from(k) * flight.run_m;
+            mesh.prism(
+                &flight.outline(u0, u0 + flight.run_m),
+                0.0,
+                (f64::from(k + 1) * flight.rise_m) as f32,
+                materials.stairs,
+            );
+        }
+        for p in flight.footprint() {
+            min = [min[0].min(p.x as f32), min[1].min(p.y as f32)];
+            max = [max[0].max(p.x as f32), max[1].max(p.y as f32)];
+        }
+    }
     if min[0] <= max[0] {
         let pad = 1.0;
         let (lo, hi) = ([min[0] - pad, min[1] - pad], [max[0] + pad, max[1] + pad]);
@@ -312,6 +613,62 @@ pub fn build_mesh(
         mesh.horizontal(lo, hi, heights.wall_m, false, materials.ceiling);
     }
     mesh
+}
+
+/// Adds office furniture to a room spanning about x, y ∈ [−3, 3] m (map frame), for
+/// benchmarks and examples: desks on legs, chairs, a bookshelf, bins and
+/// standing persons (body, shoulders, head), about 2500 triangles.
+pub fn furnish_office(mesh: &mut Mesh, materials: &Materials) {
+    let m = materials.obstacle;
+    let boxed = |mesh: &mut Mesh, x: f64, y: f64, dx: f64, dy: f64, z0, z1| {
+        let outline =
+            [(0.0, 0.0), (dx, 0.0), (dx, dy), (0.0, dy)].map(|(u, v)| Point2::new(x + u, y + v));
+        mesh.prism(&outline, z0, z1, m);
+    };
+    let cylinder = |mesh: &mut Mesh, x: f64, y: f64, r: f64, z0, z1| {
+        let outline: Vec<Point2> = (0..32)
+            .map(|j| {
+                Point2::new(x, y)
+                    + Point2::from_angle(f64::from(j) * std::f64::consts::TAU / 32.0).scale(r)
+            })
+            .collect();
+        mesh.prism(&outline, z0, z1, m);
+    };
+    for k in 0..4 {
+        // A desk: top and four legs, and a chair: seat, back and a five-spoke base column.
+        let (x, y) = (-2.6 + 1.3 * f64::from(k), -2.5);
+        boxed(mesh, x, y, 1.2, 0.7, 0.72, 0.75);
+        for (u, v) in [(0.03, 0.03), (1.13, 0.03), (0.03, 0.63), (1.13, 0.63)] {
+            boxed(mesh, x + u, y + v, 0.04, 0.04, 0.0, 0.72);
+        }
+        let (cx, cy) = (x + 0.6, y + 1.0);
+        boxed(mesh, cx - 0.22, cy - 0.22, 0.44, 0.44, 0.45, 0.5);
+        boxed(mesh, cx - 0.22, cy + 0.18, 0.44, 0.04, 0.5, 0.95);
+        cylinder(mesh, cx, cy, 0.03, 0.08, 0.45);
+        for spoke in 0..5 {
+            let a = Point2::from_angle(f64::from(spoke) * std::f64::consts::TAU / 5.0);
+            cylinder(mesh, cx + 0.25 * a.x, cy + 0.25 * a.y, 0.03, 0.0, 0.08);
+        }
+    }
+    // A bookshelf with five shelves and its sides.
+    for shelf in 0..6 {
+        let z = 0.02 + 0.38 * f64::from(shelf) as f32;
+        boxed(mesh, 2.0, 1.5, 0.9, 0.3, z, z + 0.02);
+    }
+    boxed(mesh, 2.0, 1.5, 0.02, 0.3, 0.0, 1.95);
+    boxed(mesh, 2.88, 1.5, 0.02, 0.3, 0.0, 1.95);
+    for k in 0..3 {
+        // Persons: legs, body, shoulders, head.
+        let (x, y) = (-1.5 + 1.2 * f64::from(k), 2.0);
+        cylinder(mesh, x - 0.08, y, 0.07, 0.0, 0.85);
+        cylinder(mesh, x + 0.08, y, 0.07, 0.0, 0.85);
+        cylinder(mesh, x, y, 0.18, 0.85, 1.45);
+        cylinder(mesh, x, y, 0.22, 1.4, 1.5);
+        cylinder(mesh, x, y, 0.1, 1.55, 1.78);
+    }
+    for k in 0..3 {
+        cylinder(mesh, 2.5, -1.0 + 0.5 * f64::from(k), 0.15, 0.0, 0.4);
+    }
 }
 
 #[cfg(test)]

@@ -1,15 +1,22 @@
 // Grey-level and metric-depth rendering of the extruded doorsim world.
 // Target 0 (R8Unorm): shaded grey level. Target 1 (R32Uint): the f32 bits of the depth
 // along the optical axis in metres (0 where nothing was drawn), because R32Float is not
-// renderable on every backend and depth buffers cannot be copied on GL.
+// renderable on every backend and depth buffers cannot be copied on GL. The least
+// significant mantissa bit of a depth texel is 1 on specular (metal) surfaces, where a
+// structured-light sensor gets no return (one ulp: under 0.5 µm up to 8 m).
+
+const MAX_POINT_LIGHTS: u32 = 8u;
 
 struct Uniforms {
     clip_from_world: mat4x4<f32>,
     optical_from_world: mat4x4<f32>,
     // Direction the directional light travels, world frame (xyz); w unused.
     light_dir: vec4<f32>,
-    // ambient, directional strength, exposure, unused.
+    // ambient, directional strength, exposure, number of point lights.
     params: vec4<f32>,
+    // Point lights: position in the world frame, metres (xyz); intensity (w), the
+    // irradiance on a facing surface 1 m away, in units of the directional light.
+    points: array<vec4<f32>, MAX_POINT_LIGHTS>,
 };
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
@@ -17,14 +24,24 @@ struct Uniforms {
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    @location(2) material: vec2<f32>,
+    // albedo, texture amplitude, emission, specular (0 or 1).
+    @location(2) material: vec4<f32>,
 };
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) material: vec2<f32>,
+    // Ambient and directional light on the flat face, times the albedo and exposure,
+    // plus the face's own emission times the exposure.
+    @location(1) shade: f32,
+    @location(2) @interpolate(flat) texture: f32,
+    // Depth along the optical axis, metres: affine in the world position, so the
+    // perspective-correct interpolation is exact.
+    @location(3) optical_z: f32,
+    @location(4) @interpolate(flat) normal: vec3<f32>,
+    // Albedo times exposure, for the point lights.
+    @location(5) @interpolate(flat) albedo: f32,
+    @location(6) @interpolate(flat) specular: u32,
 };
 
 @vertex
@@ -32,16 +49,23 @@ fn vs_main(v: VertexIn) -> VertexOut {
     var out: VertexOut;
     out.clip = u.clip_from_world * vec4<f32>(v.position, 1.0);
     out.world = v.position;
+    let diffuse = max(dot(v.normal, -u.light_dir.xyz), 0.0);
+    let exposure = u.params.z;
+    out.albedo = v.material.x * exposure;
+    out.shade = out.albedo * (u.params.x + u.params.y * diffuse) + v.material.z * exposure;
+    out.texture = v.material.y;
+    out.optical_z = (u.optical_from_world * vec4<f32>(v.position, 1.0)).z;
     out.normal = v.normal;
-    out.material = v.material;
+    out.specular = select(0u, 1u, v.material.w > 0.5);
     return out;
 }
 
 // A hash of an integer lattice cell to [0, 1).
-fn hash3(c: vec3<f32>) -> f32 {
-    let q = fract(c * vec3<f32>(0.1031, 0.1030, 0.0973));
-    let d = dot(q, q.yxz + 33.33);
-    return fract((q.x + q.y + d) * (q.z + d));
+fn hash_cell(c: vec3<f32>) -> f32 {
+    let i = bitcast<vec3<u32>>(vec3<i32>(c));
+    var h = (i.x * 73856093u) ^ (i.y * 19349663u) ^ (i.z * 83492791u);
+    h = (h ^ (h >> 13u)) * 1274126177u;
+    return f32(h >> 8u) * (1.0 / 16777216.0);
 }
 
 struct FragmentOut {
@@ -51,18 +75,22 @@ struct FragmentOut {
 
 @fragment
 fn fs_main(f: VertexOut) -> FragmentOut {
-    let n = normalize(f.normal);
-    let diffuse = max(dot(n, -u.light_dir.xyz), 0.0);
+    // Point lights: Lambertian, inverse-square falloff, no shadows.
+    var shade = f.shade;
+    let lights = u32(u.params.w);
+    for (var i = 0u; i < lights; i++) {
+        let to_light = u.points[i].xyz - f.world;
+        let d2 = max(dot(to_light, to_light), 0.01);
+        let facing = max(dot(f.normal, to_light), 0.0) * inverseSqrt(d2);
+        shade += f.albedo * u.points[i].w * facing / d2;
+    }
     // Procedural texture: a 2.5 cm stipple and a slow 40 cm variation, so that faces carry
     // texture while edges and corners stay where the geometry puts them.
-    let fine = hash3(floor(f.world * 40.0)) - 0.5;
-    let coarse = hash3(floor(f.world * 2.5) + 17.0) - 0.5;
-    let texture = 1.0 + f.material.y * (0.6 * fine + 0.4 * coarse);
-    let light = u.params.x + u.params.y * diffuse;
-    let grey = clamp(f.material.x * light * texture * u.params.z, 0.0, 1.0);
+    let fine = hash_cell(floor(f.world * 40.0)) - 0.5;
+    let coarse = hash_cell(floor(f.world * 2.5) + 17.0) - 0.5;
+    let texture = 1.0 + f.texture * (0.6 * fine + 0.4 * coarse);
     var out: FragmentOut;
-    out.grey = vec4<f32>(grey, 0.0, 0.0, 1.0);
-    let optical = u.optical_from_world * vec4<f32>(f.world, 1.0);
-    out.depth_bits = bitcast<u32>(optical.z);
+    out.grey = vec4<f32>(clamp(shade * texture, 0.0, 1.0), 0.0, 0.0, 1.0);
+    out.depth_bits = (bitcast<u32>(f.optical_z) & 0xfffffffeu) | f.specular;
     return out;
 }

@@ -3,8 +3,8 @@
 
 use doorsim_msgs::{DoorEntry, DoorGeometry, OpeningDirection, Point2};
 use doorsim_render::{
-    Backend, Frame, Heights, INVALID_DEPTH_M, Intrinsics, Lighting, Materials, Renderer, ShapeKind,
-    build_mesh, camera_from_optical,
+    Backend, CameraNoise, Fixtures, Frame, Heights, INVALID_DEPTH_M, Intrinsics, Lighting,
+    Materials, PointLight, Renderer, ShapeKind, Stairs, Window, build_mesh, camera_from_optical,
 };
 use glam::{DAffine3, DVec3};
 
@@ -35,10 +35,34 @@ fn render(
     doors: &[(DoorEntry, f64)],
     pose: DAffine3,
 ) -> Frame {
-    let mesh = build_mesh(shapes, doors, &Materials::default(), &Heights::default());
+    render_with(
+        renderer,
+        shapes,
+        doors,
+        &Fixtures::default(),
+        &Lighting::default(),
+        pose,
+    )
+}
+
+fn render_with(
+    renderer: &mut Renderer,
+    shapes: &[(ShapeKind, Vec<Point2>)],
+    doors: &[(DoorEntry, f64)],
+    fixtures: &Fixtures,
+    lighting: &Lighting,
+    pose: DAffine3,
+) -> Frame {
+    let mesh = build_mesh(
+        shapes,
+        doors,
+        fixtures,
+        &Materials::default(),
+        &Heights::default(),
+    );
     renderer.set_mesh(&mesh);
     renderer
-        .render(pose, &Intrinsics::KINECT_V1, &Lighting::default())
+        .render(pose, &Intrinsics::KINECT_V1, lighting)
         .unwrap()
 }
 

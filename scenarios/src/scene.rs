@@ -1,0 +1,159 @@
+//! The rendered scene of a scenario: materials, lights, windows and stairs, validated
+//! from the scenario file and the presets under `assets/materials` and `assets/lighting`.
+
+use crate::error::InputError;
+use crate::presets::{Presets, names};
+use crate::schema::ScenarioFile;
+use doorsim_msgs::Pose2;
+use doorsim_render::{Fixtures, Heights, Lighting, Materials, Stairs};
+use doorsim_sim::{ObstacleShape, ObstacleSpec};
+
+/// What a camera sees beyond the 2D world's shapes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneConfig {
+    /// Materials per kind of surface.
+    pub materials: Materials,
+    /// Heights of the extruded world.
+    pub heights: Heights,
+    /// Lights: the preset's, the lamps, and one per window. Exposure is the camera's.
+    pub lighting: Lighting,
+    /// Windows and stairs.
+    pub fixtures: Fixtures,
+    /// The world's obstacles from this index on are the stairs' footprints, drawn as
+    /// steps rather than boxes.
+    pub first_stairs_obstacle: usize,
+}
+
+impl Default for SceneConfig {
+    fn default() -> Self {
+        Self {
+            materials: Materials::default(),
+            heights: Heights::default(),
+            lighting: Lighting::default(),
+            fixtures: Fixtures::default(),
+            first_stairs_obstacle: usize::MAX,
+        }
+    }
+}
+
+impl SceneConfig {
+    /// Validates the `[scene]`, `[[windows]]` and `[[stairs]]` of `file` (from `origin`).
+    /// Returns the scene and the stairs' footprints, to append to the world's obstacles
+    /// after the `user_obstacles` the file lists.
+    pub fn from_file(
+        origin: &str,
+        file: &ScenarioFile,
+        presets: &Presets,
+        user_obstacles: usize,
+    ) -> Result<(Self, Vec<ObstacleSpec>), InputError> {
+        let scene = &file.scene;
+        let mut materials = presets
+            .materials(&scene.materials)
+            .ok_or_else(|| {
+                InputError::field(
+                    origin,
+                    "scene.materials",
+                    format!(
+                        "unknown materials preset '{}' (known: {})",
+                        scene.materials,
+                        names(&presets.materials)
+                    ),
+                )
+            })?
+            .materials;
+        let o = &scene.material;
+        for (slot, value) in [
+            (&mut materials.wall, o.wall),
+            (&mut materials.frame, o.frame),
+            (&mut materials.leaf, o.leaf),
+            (&mut materials.handle, o.handle),
+            (&mut materials.obstacle, o.obstacle),
+            (&mut materials.floor, o.floor),
+            (&mut materials.ceiling, o.ceiling),
+            (&mut materials.stairs, o.stairs),
+            (&mut materials.window, o.window),
+        ] {
+            if let Some(m) = value {
+                *slot = m;
+            }
+        }
+        materials
+            .validate()
+            .map_err(|m| InputError::field(origin, "scene.material", m))?;
+        let mut lighting = presets
+            .lighting(&scene.lighting)
+            .ok_or_else(|| {
+                InputError::field(
+                    origin,
+                    "scene.lighting",
+                    format!(
+                        "unknown lighting preset '{}' (known: {})",
+                        scene.lighting,
+                        names(&presets.lighting)
+                    ),
+                )
+            })?
+            .lighting
+            .clone();
+        if let Some(a) = scene.ambient {
+            lighting.ambient = a;
+        }
+        if let Some(d) = scene.directional {
+            lighting.directional = d;
+        }
+        lighting.points.extend(scene.lights.iter().copied());
+        for (i, w) in file.windows.iter().enumerate() {
+            w.validate()
+                .map_err(|m| InputError::field(origin, &format!("windows[{i}]"), m))?;
+            lighting.points.extend(w.point_light());
+        }
+        lighting
+            .validate()
+            .map_err(|m| InputError::field(origin, "scene.lights", m))?;
+        let mut stairs = Vec::new();
+        let mut footprints = Vec::new();
+        for (i, s) in file.stairs.iter().enumerate() {
+            let flight = Stairs {
+                start: s.start,
+                heading_rad: s.heading_deg.to_radians(),
+                width_m: s.width_m,
+                steps: s.steps,
+                rise_m: s.rise_m,
+                run_m: s.run_m,
+            };
+            if !(s.start.x.is_finite() && s.start.y.is_finite()) {
+                return Err(InputError::field(
+                    origin,
+                    &format!("stairs[{i}].start"),
+                    "must be finite",
+                ));
+            }
+            flight
+                .validate()
+                .map_err(|m| InputError::field(origin, &format!("stairs[{i}]"), m))?;
+            let length = f64::from(flight.steps) * flight.run_m;
+            let centre = flight.start
+                + doorsim_msgs::Point2::from_angle(flight.heading_rad).scale(0.5 * length);
+            footprints.push(ObstacleSpec {
+                map_from_obstacle: Pose2::from_parts(centre, flight.heading_rad),
+                shape: ObstacleShape::Box {
+                    size_m: [length, flight.width_m],
+                },
+            });
+            stairs.push(flight);
+        }
+        Ok((
+            Self {
+                materials,
+                heights: Heights::default(),
+                lighting,
+                fixtures: Fixtures {
+                    windows: file.windows.clone(),
+                    stairs,
+                },
+                first_stairs_obstacle: user_obstacles,
+            },
+            footprints,
+        ))
+    }
+}
