@@ -128,7 +128,7 @@ pub enum Command {
         #[arg(long)]
         camera_noise: Option<String>,
         /// Exposure: a gain (1 = nominal) or `auto` [default: 1 or the scenario's].
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         exposure: Option<String>,
     },
     /// Evaluate a perception module on a generated benchmark.

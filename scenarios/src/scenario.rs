@@ -690,9 +690,7 @@ impl Scenario {
                                 format!("must be a gain in (0, 100] or \"auto\", got {g}"),
                             ));
                         }
-                        crate::schema::ExposureFile::Mode(crate::schema::ExposureMode::Auto) => {
-                            Exposure::Auto
-                        }
+                        crate::schema::ExposureFile::Auto => Exposure::Auto,
                     };
                     Ok(CameraConfig {
                         exposure,

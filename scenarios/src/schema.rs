@@ -166,21 +166,40 @@ fn default_stairs_run() -> f64 {
 }
 
 /// A fixed exposure gain or `"auto"`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ExposureFile {
     /// A fixed gain.
     Gain(f32),
-    /// A mode by name: only `auto`.
-    Mode(ExposureMode),
-}
-
-/// Named exposure modes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ExposureMode {
     /// Automatic exposure aiming at a mean grey level of 0.45.
     Auto,
+}
+
+impl<'de> Deserialize<'de> for ExposureFile {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = ExposureFile;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a gain (a number, 1 = nominal) or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<ExposureFile, E> {
+                Ok(ExposureFile::Gain(v as f32))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<ExposureFile, E> {
+                Ok(ExposureFile::Gain(v as f32))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<ExposureFile, E> {
+                Ok(ExposureFile::Gain(v as f32))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ExposureFile, E> {
+                match v {
+                    "auto" => Ok(ExposureFile::Auto),
+                    other => Err(E::invalid_value(serde::de::Unexpected::Str(other), &self)),
+                }
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 impl Default for ExposureFile {

@@ -125,3 +125,113 @@ fn recordings_of_a_camera_scenario_hold_images_under_the_pan_tilt_chain() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("camera.rate_hz"), "{}", stderr(&o));
 }
+
+#[test]
+fn snapshot_of_the_scenario_camera_carries_its_calibration_error_and_auto_exposure() {
+    let out = tempfile::tempdir().unwrap();
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/camera/window_and_stairs.toml");
+    let o = doorsim(&[
+        "snapshot",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.path().to_str().unwrap(),
+        "--camera",
+        "scenario",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("truth.json")).unwrap())
+            .unwrap();
+    let camera = &truth["camera"];
+    // Perception is told the nominal Kinect; the image came from a 2 % longer lens, shifted
+    // by (3, -2) px, with barrel distortion.
+    assert_eq!(camera["intrinsics"]["fx"], 525.0);
+    assert!((camera["actual_intrinsics"]["fx"].as_f64().unwrap() - 535.5).abs() < 1e-9);
+    assert!((camera["actual_intrinsics"]["cx"].as_f64().unwrap() - 322.5).abs() < 1e-9);
+    assert!((camera["distortion"]["k1"].as_f64().unwrap() + 0.12).abs() < 1e-9);
+    // The bright window in view makes automatic exposure turn the gain down from 1.
+    let gain = camera["exposure_gain"].as_f64().unwrap();
+    assert!(gain < 0.95, "exposure gain {gain}");
+    // A fixed exposure from the flag overrides the scenario's.
+    let o = doorsim(&[
+        "snapshot",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.path().to_str().unwrap(),
+        "--camera",
+        "scenario",
+        "--exposure",
+        "1.5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("truth.json")).unwrap())
+            .unwrap();
+    assert_eq!(truth["camera"]["exposure_gain"], 1.5);
+    // `scenario` needs a [camera] section; exposure must be a gain or auto.
+    for (args, place) in [
+        (vec!["--camera", "scenario"], "--camera"),
+        (
+            vec!["--camera", "kinect_v1", "--exposure", "-1"],
+            "--exposure",
+        ),
+    ] {
+        let mut all = vec![
+            "snapshot",
+            fixture("open_door.toml")
+                .to_str()
+                .unwrap()
+                .to_string()
+                .leak() as &str,
+            "--out",
+            out.path().to_str().unwrap().to_string().leak(),
+        ];
+        all.extend(args);
+        let o = doorsim(&all);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(place), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn bad_scene_materials_windows_and_stairs_name_their_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/camera/window_and_stairs.toml");
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    let o = doorsim(&["validate", scenario.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (from, to, place) in [
+        (
+            "materials = \"low_contrast\"",
+            "materials = \"marble\"",
+            "scene.materials",
+        ),
+        (
+            "lighting = \"evening\"",
+            "lighting = \"disco\"",
+            "scene.lighting",
+        ),
+        ("head_m = 2.1", "head_m = 0.5", "windows[0]"),
+        ("steps = 4", "steps = 0", "stairs[0]"),
+        // Parse errors name file:line:column.
+        (
+            "exposure = \"auto\"",
+            "exposure = \"manual\"",
+            "bad.toml:63:12",
+        ),
+        (
+            "materials = \"low_contrast\"",
+            "materials = \"office\"\nmaterial.leaf = { albedo = 1.5, texture = 0.1 }",
+            "scene.material",
+        ),
+    ] {
+        let bad = dir.path().join("bad.toml");
+        assert!(text.contains(from), "{from}");
+        std::fs::write(&bad, text.replacen(from, to, 1)).unwrap();
+        let o = doorsim(&["validate", bad.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{to}: {}", stderr(&o));
+        assert!(stderr(&o).contains(place), "{to}: {}", stderr(&o));
+    }
+}

@@ -7,6 +7,7 @@ use doorsim_render::{
     Materials, PointLight, Renderer, ShapeKind, Stairs, Window, build_mesh, camera_from_optical,
 };
 use glam::{DAffine3, DVec3};
+use rand::SeedableRng;
 
 fn renderer() -> Renderer {
     Renderer::new(Backend::Auto)
@@ -238,4 +239,187 @@ fn the_same_inputs_give_the_same_image() {
         differing * 1000 < a.grey.len(),
         "{differing} grey pixels differ"
     );
+}
+
+fn closed_leaf(door: &DoorEntry) -> Vec<Point2> {
+    let g = &door.geometry;
+    [
+        (g.hinge_offset, 0.0),
+        (g.leaf_reach(), 0.0),
+        (g.leaf_reach(), -g.leaf_thickness),
+        (g.hinge_offset, -g.leaf_thickness),
+    ]
+    .into_iter()
+    .map(|(u, v)| door.to_map(Point2::new(u, v)))
+    .collect()
+}
+
+#[test]
+fn the_metal_handle_has_depth_when_clean_and_none_under_the_kinect_model() {
+    let mut r = renderer();
+    let door = door();
+    let g = &door.geometry;
+    // The lever on the camera's face of the closed leaf (canonical −y faces −x here),
+    // 1.05 m up, 9.5 cm proud of the leaf's centre line.
+    let lever = door.to_map(Point2::new(
+        g.leaf_reach() - g.handle_offset - 0.06,
+        -g.leaf_thickness - 0.055,
+    ));
+    let pose = world_from_optical(DVec3::new(lever.x - 0.7, lever.y, g.handle_height), 0.0);
+    let clean = render(
+        &mut r,
+        &[(ShapeKind::Leaf, closed_leaf(&door))],
+        &[(door.clone(), 0.0)],
+        pose,
+    );
+    let specular: Vec<usize> = (0..clean.depth_m.len())
+        .filter(|&i| clean.is_specular(i))
+        .collect();
+    assert!(specular.len() > 200, "{} handle pixels", specular.len());
+    for &i in &specular {
+        let d = clean.depth_m[i];
+        // Lever 0.69–0.71 m, neck and key plate up to the leaf face at 0.755 m.
+        assert!((0.68..0.76).contains(&d), "handle pixel {i} at {d} m");
+    }
+    let mut noisy = clean.clone();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    CameraNoise::KINECT_V1.apply(&mut noisy, &Intrinsics::KINECT_V1, &mut rng);
+    assert!(
+        specular
+            .iter()
+            .all(|&i| noisy.depth_m[i] == INVALID_DEPTH_M)
+    );
+    // The painted leaf around it keeps its return.
+    let leaf: Vec<usize> = (0..clean.depth_m.len())
+        .filter(|&i| !clean.is_specular(i) && (0.75..0.77).contains(&clean.depth_m[i]))
+        .collect();
+    let kept = leaf
+        .iter()
+        .filter(|&&i| noisy.depth_m[i] != INVALID_DEPTH_M)
+        .count();
+    assert!(
+        leaf.len() > 10_000 && kept * 10 > leaf.len() * 9,
+        "{kept} of {} leaf pixels",
+        leaf.len()
+    );
+}
+
+#[test]
+fn a_point_light_lights_a_facing_wall_by_the_inverse_square_of_its_distance() {
+    let mut r = renderer();
+    let wall = (ShapeKind::Wall, rect(2.0, 2.2, -3.0, 3.0));
+    let pose = world_from_optical(DVec3::new(0.0, 0.0, 1.2), 0.0);
+    let mut lit_from = |x: f32| {
+        let lighting = Lighting {
+            ambient: 0.0,
+            directional: 0.0,
+            points: vec![PointLight {
+                position_m: [x, 0.0, 1.2],
+                intensity: 0.25,
+            }],
+            ..Lighting::default()
+        };
+        let f = render_with(
+            &mut r,
+            &[wall.clone()],
+            &[],
+            &Fixtures::default(),
+            &lighting,
+            pose,
+        );
+        // Mean over a 5×5 patch straight behind the light: texture averages out.
+        let sum: u32 = (318..323)
+            .flat_map(|u| (238..243).map(move |v| (u, v)))
+            .map(|(u, v)| u32::from(f.grey_at(u, v)))
+            .sum();
+        f64::from(sum) / 25.0
+    };
+    let albedo = f64::from(Materials::default().wall.albedo);
+    let (at_1m, at_half_m) = (lit_from(1.0), lit_from(1.5));
+    // Radiance = albedo · intensity · cos / d²; grey level 255 is radiance 1.
+    for (grey, d) in [(at_1m, 1.0), (at_half_m, 0.5)] {
+        let expected = 255.0 * albedo * 0.25 / (d * d);
+        assert!(
+            (grey - expected).abs() <= 0.06 * expected + 1.0,
+            "{grey} at {d} m, expected {expected}"
+        );
+    }
+    assert!(at_half_m > 3.5 * at_1m);
+}
+
+#[test]
+fn a_window_pane_is_bright_at_the_wall_face_and_lights_the_room() {
+    let mut r = renderer();
+    let wall = (ShapeKind::Wall, rect(2.0, 2.2, -3.0, 3.0));
+    let window = Window {
+        a: Point2::new(2.0, -0.5),
+        b: Point2::new(2.0, 0.5),
+        sill_m: 0.9,
+        head_m: 2.0,
+        light: 1.0,
+    };
+    let pose = world_from_optical(DVec3::new(0.0, 0.0, 1.2), 0.0);
+    let lighting = Lighting {
+        points: window.point_light().into_iter().collect(),
+        ..Lighting::default()
+    };
+    let fixtures = Fixtures {
+        windows: vec![window],
+        stairs: Vec::new(),
+    };
+    let lit = render_with(&mut r, &[wall.clone()], &[], &fixtures, &lighting, pose);
+    let dark = render(&mut r, &[wall], &[], pose);
+    assert_eq!(lit.grey_at(320, 240), 255, "the pane saturates");
+    assert!((lit.depth_at(320, 240) - 1.995).abs() < 0.01);
+    // Below the sill (0.6 m up, 2 m ahead: row 240 + 525·0.6/2), the window's light adds
+    // to the wall's.
+    let below = 240 + 158;
+    assert!(
+        u32::from(lit.grey_at(320, below)) > u32::from(dark.grey_at(320, below)) + 20,
+        "{} vs {}",
+        lit.grey_at(320, below),
+        dark.grey_at(320, below)
+    );
+}
+
+#[test]
+fn stairs_show_a_riser_every_run_at_each_step_height() {
+    let mut r = renderer();
+    let fixtures = Fixtures {
+        windows: Vec::new(),
+        stairs: vec![Stairs {
+            start: Point2::new(2.0, 0.0),
+            heading_rad: 0.0,
+            width_m: 1.2,
+            steps: 5,
+            rise_m: 0.2,
+            run_m: 0.3,
+        }],
+    };
+    // A camera looking level at height z sees the riser of step floor(z / rise): 0.3 m
+    // further for every step.
+    for (z, riser_x) in [(0.1, 2.0), (0.3, 2.3), (0.5, 2.6), (0.9, 3.2)] {
+        let pose = world_from_optical(DVec3::new(0.0, 0.0, z), 0.0);
+        let f = render_with(&mut r, &[], &[], &fixtures, &Lighting::default(), pose);
+        let d = f.depth_at(320, 240);
+        assert!((d - riser_x as f32).abs() < 0.01, "at {z} m up: {d} m");
+    }
+}
+
+#[test]
+fn back_face_culling_keeps_every_inward_face_of_a_closed_room() {
+    let mut r = renderer();
+    let walls = [
+        rect(-3.0, 3.0, 3.0, 3.1),
+        rect(-3.0, 3.0, -3.1, -3.0),
+        rect(3.0, 3.1, -3.1, 3.1),
+        rect(-3.1, -3.0, -3.1, 3.1),
+    ]
+    .map(|o| (ShapeKind::Wall, o));
+    for yaw in [0.0, 1.0, 2.0, 3.0, 4.0, 5.0] {
+        let pose = world_from_optical(DVec3::new(0.5, -0.3, 1.2), yaw);
+        let f = render(&mut r, &walls, &[], pose);
+        let holes = f.depth_m.iter().filter(|d| **d == INVALID_DEPTH_M).count();
+        assert_eq!(holes, 0, "yaw {yaw}: {holes} pixels see out of the room");
+    }
 }
