@@ -32,8 +32,10 @@ pub struct BenchReport {
     /// Samples the detector was timed on.
     pub detector_samples: usize,
     /// Camera frames per second, 640×480 grey + metric depth, scene rebuilt and uploaded,
-    /// both targets read back; NaN when no graphics adapter exists.
+    /// both targets read back, office light; NaN when no graphics adapter exists.
     pub render_fps: f64,
+    /// The same with three point lights.
+    pub render_fps_point_lights: f64,
     /// Triangles in the rendered room.
     pub render_triangles: usize,
     /// The adapter, or why there is none.
@@ -56,6 +58,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
             detector_us_per_scan: f64::NAN,
             detector_samples: 0,
             render_fps: f64::NAN,
+            render_fps_point_lights: f64::NAN,
             render_triangles: 0,
             render_adapter: String::new(),
         };
@@ -89,7 +92,11 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
         .sum();
     let wall = started.elapsed().as_secs_f64();
     let (detector_us_per_scan, detector_samples) = detector_bench(iterations);
-    let (render_fps, render_triangles, render_adapter) = render_bench(&sim, 200);
+    // The camera looks from the start pose (the physics bench has driven the robot off).
+    let ([render_fps, render_fps_point_lights], render_triangles, render_adapter) = match build() {
+        Ok(fresh) => render_bench(&fresh, 400),
+        Err(e) => ([f64::NAN; 2], 0, e.to_string()),
+    };
     std::hint::black_box(checksum);
     BenchReport {
         scenario: scenario.name.clone(),
@@ -102,49 +109,64 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
         detector_us_per_scan,
         detector_samples,
         render_fps,
+        render_fps_point_lights,
         render_triangles,
         render_adapter,
     }
 }
 
-/// Renders `frames` Kinect-like frames of the bench room with [`doorsim_render::furnish_office`]'s furniture from a slowly panning head, rebuilding and uploading the scene
-/// each frame as the runner would. Returns (frames per second, triangles, adapter).
-fn render_bench(sim: &Sim, frames: u32) -> (f64, usize, String) {
-    use doorsim_render::{Backend, Intrinsics, PanTilt, PanTiltSpec, Renderer};
+/// Renders `frames` Kinect-like frames of the bench room with
+/// [`doorsim_render::furnish_office`]'s furniture from a slowly panning head, rebuilding
+/// and uploading the scene each frame as the runner would: once in the office light, once
+/// with three point lights (a lamp per room and a window's). Returns (frames per second
+/// without and with point lights, triangles, adapter).
+fn render_bench(sim: &Sim, frames: u32) -> ([f64; 2], usize, String) {
+    use doorsim_render::{Backend, Intrinsics, PanTilt, PanTiltSpec, PointLight, Renderer};
     let mut renderer = match Renderer::new(Backend::Auto) {
         Ok(r) => r,
-        Err(e) => return (f64::NAN, 0, e.to_string()),
+        Err(e) => return ([f64::NAN; 2], 0, e.to_string()),
     };
-    let scene = crate::scene::SceneConfig::default();
-    let mut head = PanTilt::new(PanTiltSpec::playbot_like());
+    let mut scene = crate::scene::SceneConfig::default();
     let world_from_base = crate::camera::world_from_base(sim.robot_pose());
     let mut triangles = 0;
-    let mut checksum = 0u64;
+    let mut fps = [f64::NAN; 2];
     let mut frame = doorsim_render::Frame::default();
-    let started = Instant::now();
-    for f in 0..frames {
-        let mut mesh = crate::camera::scene_mesh(sim, &scene);
-        doorsim_render::furnish_office(&mut mesh, &scene.materials);
-        triangles = mesh.triangles();
-        renderer.set_mesh(&mesh);
-        head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
-        head.step(0.02);
-        match renderer.render_into(
-            world_from_base * head.base_from_optical(),
-            &Intrinsics::KINECT_V1,
-            &scene.lighting,
-            &mut frame,
-        ) {
-            Ok(()) => checksum += u64::from(frame.grey[frame.grey.len() / 2]),
-            Err(e) => return (f64::NAN, triangles, e.to_string()),
+    for (lit, fps) in fps.iter_mut().enumerate() {
+        if lit == 1 {
+            scene.lighting.points = [[-1.5, -1.5, 2.3], [1.0, 1.5, 2.3], [2.0, -0.8, 1.5]]
+                .map(|position_m| PointLight {
+                    position_m,
+                    intensity: 1.0,
+                })
+                .to_vec();
         }
+        let mut head = PanTilt::new(PanTiltSpec::playbot_like());
+        // The first frames compile the shaders (llvmpipe JIT): untimed.
+        let warm_up = 10;
+        let mut started = Instant::now();
+        for f in 0..frames + warm_up {
+            if f == warm_up {
+                started = Instant::now();
+            }
+            let mut mesh = crate::camera::scene_mesh(sim, &scene);
+            doorsim_render::furnish_office(&mut mesh, &scene.materials);
+            triangles = mesh.triangles();
+            renderer.set_mesh(&mesh);
+            head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
+            head.step(0.02);
+            if let Err(e) = renderer.render_into(
+                world_from_base * head.base_from_optical(),
+                &Intrinsics::KINECT_V1,
+                &scene.lighting,
+                &mut frame,
+            ) {
+                return ([f64::NAN; 2], triangles, e.to_string());
+            }
+            std::hint::black_box(&frame);
+        }
+        *fps = f64::from(frames) / started.elapsed().as_secs_f64();
     }
-    std::hint::black_box(checksum);
-    (
-        f64::from(frames) / started.elapsed().as_secs_f64(),
-        triangles,
-        renderer.adapter_name().to_string(),
-    )
+    (fps, triangles, renderer.adapter_name().to_string())
 }
 
 /// Times the seed 000 detector on 96 LaserDoors-like samples at 0.5° (541 beams): every
@@ -190,7 +212,7 @@ pub fn default_scenario(presets: &Presets) -> Result<Scenario, crate::error::Inp
 /// Human-readable lines.
 pub fn describe(r: &BenchReport) -> String {
     format!(
-        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n  camera  {:>9.0} frames/s, 640×480 grey + depth read back, {} triangles, on {} (target ≥ 400)\n",
+        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n  camera  {:>9.0} frames/s, 640×480 grey + depth read back, {} triangles, on {} (target ≥ 400)\n          {:>9.0} frames/s with three point lights\n",
         r.scenario,
         r.lidar_us_per_scan,
         r.beams,
@@ -202,6 +224,7 @@ pub fn describe(r: &BenchReport) -> String {
         r.detector_samples,
         r.render_fps,
         r.render_triangles,
-        r.render_adapter
+        r.render_adapter,
+        r.render_fps_point_lights
     )
 }

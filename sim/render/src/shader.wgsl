@@ -73,17 +73,8 @@ struct FragmentOut {
     @location(1) depth_bits: u32,
 };
 
-@fragment
-fn fs_main(f: VertexOut) -> FragmentOut {
-    // Point lights: Lambertian, inverse-square falloff, no shadows.
-    var shade = f.shade;
-    let lights = u32(u.params.w);
-    for (var i = 0u; i < lights; i++) {
-        let to_light = u.points[i].xyz - f.world;
-        let d2 = max(dot(to_light, to_light), 0.01);
-        let facing = max(dot(f.normal, to_light), 0.0) * inverseSqrt(d2);
-        shade += f.albedo * u.points[i].w * facing / d2;
-    }
+// The texture and the two targets, from the shade at the fragment.
+fn finish(f: VertexOut, shade: f32) -> FragmentOut {
     // Procedural texture: a 2.5 cm stipple and a slow 40 cm variation, so that faces carry
     // texture while edges and corners stay where the geometry puts them.
     let fine = hash_cell(floor(f.world * 40.0)) - 0.5;
@@ -93,4 +84,25 @@ fn fs_main(f: VertexOut) -> FragmentOut {
     out.grey = vec4<f32>(clamp(shade * texture, 0.0, 1.0), 0.0, 0.0, 1.0);
     out.depth_bits = (bitcast<u32>(f.optical_z) & 0xfffffffeu) | f.specular;
     return out;
+}
+
+// Scenes without point lights: a loop here, even of no iterations, costs a software
+// rasteriser more than half its speed, so it has its own entry point.
+@fragment
+fn fs_main(f: VertexOut) -> FragmentOut {
+    return finish(f, f.shade);
+}
+
+// Scenes with point lights: Lambertian, inverse-square falloff, no shadows.
+@fragment
+fn fs_lit(f: VertexOut) -> FragmentOut {
+    var shade = f.shade;
+    let lights = u32(u.params.w);
+    for (var i = 0u; i < lights; i++) {
+        let to_light = u.points[i].xyz - f.world;
+        let d2 = max(dot(to_light, to_light), 0.01);
+        let facing = max(dot(f.normal, to_light), 0.0) * inverseSqrt(d2);
+        shade += f.albedo * u.points[i].w * facing / d2;
+    }
+    return finish(f, shade);
 }

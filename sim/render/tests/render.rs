@@ -321,7 +321,7 @@ fn a_point_light_lights_a_facing_wall_by_the_inverse_square_of_its_distance() {
         };
         let f = render_with(
             &mut r,
-            &[wall.clone()],
+            std::slice::from_ref(&wall),
             &[],
             &Fixtures::default(),
             &lighting,
@@ -367,7 +367,14 @@ fn a_window_pane_is_bright_at_the_wall_face_and_lights_the_room() {
         windows: vec![window],
         stairs: Vec::new(),
     };
-    let lit = render_with(&mut r, &[wall.clone()], &[], &fixtures, &lighting, pose);
+    let lit = render_with(
+        &mut r,
+        std::slice::from_ref(&wall),
+        &[],
+        &fixtures,
+        &lighting,
+        pose,
+    );
     let dark = render(&mut r, &[wall], &[], pose);
     assert_eq!(lit.grey_at(320, 240), 255, "the pane saturates");
     assert!((lit.depth_at(320, 240) - 1.995).abs() < 0.01);
