@@ -60,7 +60,10 @@ pub fn scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
                 SurfaceKind::Obstacle if surface.index as usize >= scene.first_stairs_obstacle => {
                     return None;
                 }
-                SurfaceKind::Obstacle => ShapeKind::Obstacle,
+                SurfaceKind::Obstacle => scene
+                    .obstacle_heights_m
+                    .get(surface.index as usize)
+                    .map_or(ShapeKind::Obstacle, |h| ShapeKind::ObstacleOfHeight(*h)),
                 SurfaceKind::Robot => return None,
             };
             Some((kind, outline))
@@ -131,7 +134,8 @@ impl CameraState {
 }
 
 /// Takes one image with the mesh `renderer` holds: rendered by the actual camera of
-/// `calibration` from `world_from_optical` at the current exposure (kept in
+/// `calibration` (intrinsics and mount) whose nominal pose is `world_from_optical`, at
+/// the current exposure (kept in
 /// `state.clean`), then distorted by its lens and given sensor `noise` drawn from `rng`.
 /// Automatic exposure then adjusts for the next frame.
 pub fn capture<R: rand::Rng + ?Sized>(
@@ -148,7 +152,7 @@ pub fn capture<R: rand::Rng + ?Sized>(
         ..lighting.clone()
     };
     renderer.render_into(
-        world_from_optical,
+        calibration.actual_world_from_optical(world_from_optical),
         &calibration.actual,
         &lighting,
         &mut state.clean,
@@ -214,8 +218,12 @@ pub struct CameraTruth {
     pub tilt_from_camera: [[f64; 4]; 4],
     /// Optical frame (z forward, x right, y down) on the camera body.
     pub camera_from_optical: [[f64; 4]; 4],
-    /// The composed `world_from_optical`.
+    /// The composed `world_from_optical`, nominal (what perception is told).
     pub world_from_optical: [[f64; 4]; 4],
+    /// Where the optical frame actually was (the mount error applied).
+    pub actual_world_from_optical: [[f64; 4]; 4],
+    /// The mount error behind it.
+    pub mount_error: doorsim_render::MountError,
     /// Door frame corners (floor and head on both jambs) and handles, in the image.
     pub door_features: Vec<ImagePoint>,
     /// Depth value meaning "no measurement", metres.
@@ -231,6 +239,8 @@ pub struct CameraRequest {
     pub exposure: Exposure,
     /// Head.
     pub head: PanTiltSpec,
+    /// The arm's waist angle, radians (heads on a waist).
+    pub waist_rad: f64,
     /// Pan, tilt, radians (clamped to the limits).
     pub pan_tilt_rad: [f64; 2],
     /// Backend.
@@ -245,7 +255,8 @@ impl CameraRequest {
         Self {
             calibration: config.calibration,
             exposure: config.exposure,
-            head: PanTiltSpec::playbot_like(),
+            head: config.head.clone(),
+            waist_rad: config.waist_rad,
             pan_tilt_rad: config.pan_tilt_rad,
             backend,
             noise: config.noise,
@@ -265,6 +276,7 @@ pub fn shoot<R: rand::Rng + ?Sized>(
     let heights = scene.heights;
     renderer.set_mesh(&scene_mesh(sim, scene));
     let mut head = PanTilt::new(request.head.clone());
+    head.set_waist_rad(request.waist_rad);
     head.command(request.pan_tilt_rad[0], request.pan_tilt_rad[1]);
     head.step(1e3);
     let world_from_base = world_from_base(sim.robot_pose());
@@ -301,7 +313,9 @@ pub fn shoot<R: rand::Rng + ?Sized>(
     )?;
     let frame = &state.clean;
     let k = calibration.actual;
-    let optical_from_world = world_from_optical.inverse();
+    // Features land where the actual camera (intrinsics, mount, lens) puts them.
+    let actual_world_from_optical = calibration.actual_world_from_optical(world_from_optical);
+    let optical_from_world = actual_world_from_optical.inverse();
     let mut door_features = Vec::new();
     let head_z = f64::from(heights.door_m);
     for i in 0..sim.door_count() {
@@ -371,6 +385,8 @@ pub fn shoot<R: rand::Rng + ?Sized>(
         tilt_from_camera: rows(head.tilt_from_camera()),
         camera_from_optical: rows(doorsim_render::camera_from_optical()),
         world_from_optical: rows(world_from_optical),
+        actual_world_from_optical: rows(actual_world_from_optical),
+        mount_error: calibration.mount_error,
         door_features,
         invalid_depth_m: INVALID_DEPTH_M,
     };

@@ -611,6 +611,7 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                     ),
                     exposure: crate::scenario::Exposure::Fixed(1.0),
                     head: doorsim_render::PanTiltSpec::playbot_like(),
+                    waist_rad: 0.0,
                     pan_tilt_rad: [0.0, 0.0],
                     backend,
                     noise: doorsim_render::CameraNoise::NONE,

@@ -231,8 +231,8 @@ impl<'a> Trial<'a> {
         );
         self.recorder = Some(recorder);
         if let Some(config) = &self.scenario.camera {
-            let mut head =
-                doorsim_render::PanTilt::new(doorsim_render::PanTiltSpec::playbot_like());
+            let mut head = doorsim_render::PanTilt::new(config.head.clone());
+            head.set_waist_rad(config.waist_rad);
             head.command(config.pan_tilt_rad[0], config.pan_tilt_rad[1]);
             self.camera = Some(CameraSensor {
                 config: config.clone(),

@@ -148,6 +148,10 @@ pub struct CameraConfig {
     pub calibration: doorsim_render::Calibration,
     /// Exposure control.
     pub exposure: Exposure,
+    /// The pan-tilt head.
+    pub head: doorsim_render::PanTiltSpec,
+    /// The arm's waist angle, radians (heads on a waist).
+    pub waist_rad: f64,
 }
 
 /// How a camera sets its exposure.
@@ -522,8 +526,7 @@ impl Scenario {
             });
         }
 
-        let (scene, stairs_footprints) =
-            crate::scene::SceneConfig::from_file(o, &file, presets, obstacles.len())?;
+        let (scene, stairs_footprints) = crate::scene::SceneConfig::from_file(o, &file, presets)?;
         obstacles.extend(stairs_footprints);
 
         let robot_preset = presets.robot(&file.robot.preset).ok_or_else(|| {
@@ -671,12 +674,36 @@ impl Scenario {
                             "k1, k2 must lie within ±1 and focal_error within ±0.5",
                         ));
                     }
-                    let calibration = doorsim_render::Calibration::perturbed(
+                    let head = doorsim_render::PanTiltSpec::preset(&c.head)
+                        .map_err(|m| InputError::field(o, "camera.head", m))?;
+                    for (path, v) in [
+                        ("camera.waist_deg", c.waist_deg),
+                        ("camera.mount_error_deg[0]", c.mount_error_deg[0]),
+                        ("camera.mount_error_deg[1]", c.mount_error_deg[1]),
+                        ("camera.mount_error_deg[2]", c.mount_error_deg[2]),
+                    ] {
+                        crate::camera::check_head_angle_deg(v)
+                            .map_err(|m| InputError::field(o, path, m))?;
+                    }
+                    for (i, v) in c.mount_error_m.iter().enumerate() {
+                        if !(v.is_finite() && v.abs() <= 1.0) {
+                            return Err(InputError::field(
+                                o,
+                                &format!("camera.mount_error_m[{i}]"),
+                                format!("must lie within ±1 m, got {v}"),
+                            ));
+                        }
+                    }
+                    let mut calibration = doorsim_render::Calibration::perturbed(
                         intrinsics,
                         c.focal_error,
                         c.principal_error_px,
                         doorsim_render::RadialDistortion { k1: c.k1, k2: c.k2 },
                     );
+                    calibration.mount_error = doorsim_render::MountError {
+                        translation_m: c.mount_error_m,
+                        rotation_rad: c.mount_error_deg.map(f64::to_radians),
+                    };
                     let exposure = match c.exposure {
                         crate::schema::ExposureFile::Gain(g)
                             if g.is_finite() && g > 0.0 && g <= 100.0 =>
@@ -693,6 +720,8 @@ impl Scenario {
                         crate::schema::ExposureFile::Auto => Exposure::Auto,
                     };
                     Ok(CameraConfig {
+                        head,
+                        waist_rad: c.waist_deg.to_radians(),
                         exposure,
                         calibration,
                         intrinsics,

@@ -22,6 +22,8 @@ pub struct SceneConfig {
     /// The world's obstacles from this index on are the stairs' footprints, drawn as
     /// steps rather than boxes.
     pub first_stairs_obstacle: usize,
+    /// Heights of the obstacles before it, metres (`heights.obstacle_m` where unset).
+    pub obstacle_heights_m: Vec<f32>,
 }
 
 impl Default for SceneConfig {
@@ -32,20 +34,33 @@ impl Default for SceneConfig {
             lighting: Lighting::default(),
             fixtures: Fixtures::default(),
             first_stairs_obstacle: usize::MAX,
+            obstacle_heights_m: Vec::new(),
         }
     }
 }
 
 impl SceneConfig {
-    /// Validates the `[scene]`, `[[windows]]` and `[[stairs]]` of `file` (from `origin`).
-    /// Returns the scene and the stairs' footprints, to append to the world's obstacles
-    /// after the `user_obstacles` the file lists.
+    /// Validates the `[scene]`, `[[windows]]`, `[[stairs]]` and obstacle heights of `file`
+    /// (from `origin`). Returns the scene and the stairs' footprints, to append to the
+    /// world's obstacles after the ones the file lists.
     pub fn from_file(
         origin: &str,
         file: &ScenarioFile,
         presets: &Presets,
-        user_obstacles: usize,
     ) -> Result<(Self, Vec<ObstacleSpec>), InputError> {
+        let heights = Heights::default();
+        let mut obstacle_heights_m = Vec::with_capacity(file.obstacles.len());
+        for (i, ob) in file.obstacles.iter().enumerate() {
+            let h = ob.height_m.unwrap_or(f64::from(heights.obstacle_m));
+            if !(h.is_finite() && h > 0.0 && h <= 10.0) {
+                return Err(InputError::field(
+                    origin,
+                    &format!("obstacles[{i}].height_m"),
+                    format!("must lie in (0, 10] m, got {h}"),
+                ));
+            }
+            obstacle_heights_m.push(h as f32);
+        }
         let scene = &file.scene;
         let mut materials = presets
             .materials(&scene.materials)
@@ -145,13 +160,14 @@ impl SceneConfig {
         Ok((
             Self {
                 materials,
-                heights: Heights::default(),
+                heights,
                 lighting,
                 fixtures: Fixtures {
                     windows: file.windows.clone(),
                     stairs,
                 },
-                first_stairs_obstacle: user_obstacles,
+                first_stairs_obstacle: file.obstacles.len(),
+                obstacle_heights_m,
             },
             footprints,
         ))

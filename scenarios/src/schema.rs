@@ -241,6 +241,24 @@ pub struct CameraFile {
     /// Exposure: a gain (1 = nominal) or `"auto"`.
     #[serde(default)]
     pub exposure: ExposureFile,
+    /// Pan-tilt head preset: `playbot` (on the base) or `playbot_waist` (on the arm's
+    /// waist, seed 002).
+    #[serde(default = "default_head")]
+    pub head: String,
+    /// Waist angle of the arm, degrees (left positive), for heads on a waist.
+    #[serde(default)]
+    pub waist_deg: f64,
+    /// Where the camera body actually sits from its nominal mount, metres (x forward,
+    /// y left, z up in the nominal camera frame); perception is told zero.
+    #[serde(default)]
+    pub mount_error_m: [f64; 3],
+    /// Roll, pitch, yaw of the actual camera body against the nominal one, degrees.
+    #[serde(default)]
+    pub mount_error_deg: [f64; 3],
+}
+
+fn default_head() -> String {
+    "playbot".into()
 }
 
 fn default_camera_rate() -> f64 {
@@ -329,6 +347,8 @@ pub struct ObstacleFile {
     /// Box yaw, degrees.
     #[serde(default)]
     pub yaw_deg: f64,
+    /// Height for cameras, metres (a person about 1.7); default 0.9.
+    pub height_m: Option<f64>,
 }
 
 /// Obstacle shape kinds.

@@ -150,6 +150,15 @@ fn snapshot_of_the_scenario_camera_carries_its_calibration_error_and_auto_exposu
     assert!((camera["actual_intrinsics"]["fx"].as_f64().unwrap() - 535.5).abs() < 1e-9);
     assert!((camera["actual_intrinsics"]["cx"].as_f64().unwrap() - 322.5).abs() < 1e-9);
     assert!((camera["distortion"]["k1"].as_f64().unwrap() + 0.12).abs() < 1e-9);
+    // The camera body is pitched 1° and yawed −0.5° off its calibration.
+    assert!(
+        (camera["mount_error"]["rotation_rad"][1].as_f64().unwrap() - 1f64.to_radians()).abs()
+            < 1e-12
+    );
+    assert_ne!(
+        camera["world_from_optical"],
+        camera["actual_world_from_optical"]
+    );
     // The bright window in view makes automatic exposure turn the gain down from 1.
     let gain = camera["exposure_gain"].as_f64().unwrap();
     assert!(gain < 0.95, "exposure gain {gain}");
@@ -215,6 +224,16 @@ fn bad_scene_materials_windows_and_stairs_name_their_field() {
         ),
         ("head_m = 2.1", "head_m = 0.5", "windows[0]"),
         ("steps = 4", "steps = 0", "stairs[0]"),
+        (
+            "height_m = 1.75",
+            "height_m = -1.0",
+            "obstacles[0].height_m",
+        ),
+        (
+            "tilt_deg = 5.0",
+            "tilt_deg = 5.0\nhead = \"gimbal\"",
+            "camera.head",
+        ),
         // Parse errors name file:line:column.
         (
             "exposure = \"auto\"",

@@ -16,11 +16,24 @@ pub fn camera_from_optical() -> DAffine3 {
     ))
 }
 
-/// A pan-tilt unit between the robot base and the camera.
+/// The arm's waist a pan-tilt unit rides on (Playbot, seed 002 §2 and Fig. 2: turning the
+/// waist turns the pan-tilt unit and the camera about the waist's vertical axis).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaistMount {
+    /// Waist axis position in the base frame, metres.
+    pub base_from_waist_m: [f64; 3],
+}
+
+/// A pan-tilt unit between the robot base (or the arm's waist) and the camera.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PanTiltSpec {
-    /// Pan axis position in the base frame, metres (x forward, y left, z up).
+    /// The waist it rides on; none when it sits on the base.
+    #[serde(default)]
+    pub waist: Option<WaistMount>,
+    /// Pan axis position in the base frame, metres (x forward, y left, z up); in the waist
+    /// frame at waist angle 0 when it rides on a waist.
     pub base_from_pan_m: [f64; 3],
     /// Yaw of the pan zero direction in the base frame, radians.
     #[serde(default)]
@@ -45,6 +58,7 @@ impl PanTiltSpec {
     /// `base_from_pan_m`).
     pub fn playbot_like() -> Self {
         Self {
+            waist: None,
             base_from_pan_m: [0.1, 0.0, 1.1],
             base_from_pan_yaw_rad: 0.0,
             pan_from_tilt_z_m: 0.1,
@@ -52,6 +66,29 @@ impl PanTiltSpec {
             pan_limits_rad: [-150f64.to_radians(), 150f64.to_radians()],
             tilt_limits_rad: [-30f64.to_radians(), 60f64.to_radians()],
             max_speed_radps: 1.5,
+        }
+    }
+
+    /// Playbot's actual mounting: the same unit on the waist of the arm, whose axis stands
+    /// 0.25 m right of the base centre; the camera sits 0.15 m forward of the waist axis.
+    pub fn playbot_waist() -> Self {
+        Self {
+            waist: Some(WaistMount {
+                base_from_waist_m: [0.1, -0.25, 0.8],
+            }),
+            base_from_pan_m: [0.15, 0.0, 0.3],
+            ..Self::playbot_like()
+        }
+    }
+
+    /// A head preset by name: `playbot` (on the base) or `playbot_waist`.
+    pub fn preset(name: &str) -> Result<Self, String> {
+        match name {
+            "playbot" => Ok(Self::playbot_like()),
+            "playbot_waist" => Ok(Self::playbot_waist()),
+            other => Err(format!(
+                "unknown head '{other}' (known: playbot, playbot_waist)"
+            )),
         }
     }
 }
@@ -63,6 +100,7 @@ pub struct PanTilt {
     pan_rad: f64,
     tilt_rad: f64,
     target: [f64; 2],
+    waist_rad: f64,
 }
 
 impl PanTilt {
@@ -73,7 +111,14 @@ impl PanTilt {
             pan_rad: 0.0,
             tilt_rad: 0.0,
             target: [0.0, 0.0],
+            waist_rad: 0.0,
         }
+    }
+
+    /// Sets the arm's waist angle, radians (positive turns left); no effect on a unit
+    /// that sits on the base.
+    pub fn set_waist_rad(&mut self, waist_rad: f64) {
+        self.waist_rad = waist_rad;
     }
 
     /// Commands joint angles, radians; clamped to the limits.
@@ -95,10 +140,19 @@ impl PanTilt {
         [self.pan_rad, self.tilt_rad]
     }
 
-    /// `base_from_pan`: the pan frame, turned by the pan angle about z.
+    /// `base_from_pan`: the pan frame, turned by the pan angle about z (and, on a waist,
+    /// carried round the waist axis by the waist angle).
     pub fn base_from_pan(&self) -> DAffine3 {
-        DAffine3::from_translation(DVec3::from_array(self.spec.base_from_pan_m))
-            * DAffine3::from_rotation_z(self.spec.base_from_pan_yaw_rad + self.pan_rad)
+        let mount = DAffine3::from_translation(DVec3::from_array(self.spec.base_from_pan_m))
+            * DAffine3::from_rotation_z(self.spec.base_from_pan_yaw_rad + self.pan_rad);
+        match self.spec.waist {
+            None => mount,
+            Some(w) => {
+                DAffine3::from_translation(DVec3::from_array(w.base_from_waist_m))
+                    * DAffine3::from_rotation_z(self.waist_rad)
+                    * mount
+            }
+        }
     }
 
     /// `pan_from_tilt`: the tilt frame, pitched by the tilt angle about y (positive down).
@@ -156,5 +210,28 @@ mod tests {
         }
         let axis = head.base_from_optical().transform_vector3(DVec3::Z);
         assert!((axis - DVec3::Y).length() < 1e-9, "{axis}");
+    }
+
+    #[test]
+    fn turning_the_waist_carries_the_camera_round_the_waist_axis() {
+        let mut head = PanTilt::new(PanTiltSpec::playbot_waist());
+        let camera = |h: &PanTilt| h.base_from_optical().translation;
+        let at_zero = camera(&head);
+        head.set_waist_rad(std::f64::consts::FRAC_PI_2);
+        let turned = camera(&head);
+        let axis = DVec3::new(0.1, -0.25, 0.0);
+        let (r0, r1) = (at_zero - axis, turned - axis);
+        // Same height, same distance from the axis, a quarter turn round it.
+        assert!((r0.z - r1.z).abs() < 1e-12);
+        assert!((r0.truncate().length() - r1.truncate().length()).abs() < 1e-12);
+        assert!(r0.truncate().dot(r1.truncate()).abs() < 1e-12);
+        // And the optical axis turns with it.
+        let view = head.base_from_optical().transform_vector3(DVec3::Z);
+        assert!((view - DVec3::Y).length() < 1e-9, "{view}");
+        // A unit on the base ignores the waist.
+        let mut base = PanTilt::new(PanTiltSpec::playbot_like());
+        let before = base.base_from_optical();
+        base.set_waist_rad(1.0);
+        assert_eq!(before, base.base_from_optical());
     }
 }

@@ -4,6 +4,7 @@
 
 use crate::gpu::Frame;
 use doorsim_msgs::image::{INVALID_DEPTH_M, Intrinsics};
+use glam::{DAffine3, DVec3};
 use serde::{Deserialize, Serialize};
 
 /// Radial distortion: a normalised undistorted point (x, y) images at
@@ -75,6 +76,28 @@ impl RadialDistortion {
     }
 }
 
+/// How far the camera body actually sits from where the calibration says: a translation
+/// and roll/pitch/yaw about the nominal camera body axes (x forward, y left, z up).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MountError {
+    /// Offset, nominal camera frame, metres.
+    pub translation_m: [f64; 3],
+    /// Roll, pitch, yaw, radians (applied yaw, then pitch, then roll).
+    pub rotation_rad: [f64; 3],
+}
+
+impl MountError {
+    /// `nominal_camera_from_actual_camera`.
+    pub fn nominal_from_actual(&self) -> DAffine3 {
+        let [roll, pitch, yaw] = self.rotation_rad;
+        DAffine3::from_translation(DVec3::from_array(self.translation_m))
+            * DAffine3::from_rotation_z(yaw)
+            * DAffine3::from_rotation_y(pitch)
+            * DAffine3::from_rotation_x(roll)
+    }
+}
+
 /// The camera a scenario believes in and the one that forms its images.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
@@ -84,6 +107,9 @@ pub struct Calibration {
     pub actual: Intrinsics,
     /// The lens's actual distortion (perception is told none, as in an uncalibrated setup).
     pub distortion: RadialDistortion,
+    /// Where the camera actually sits relative to its nominal extrinsics.
+    #[serde(default)]
+    pub mount_error: MountError,
 }
 
 impl Calibration {
@@ -106,7 +132,18 @@ impl Calibration {
             nominal,
             actual,
             distortion,
+            mount_error: MountError::default(),
         }
+    }
+
+    /// The actual `world_from_optical` of a camera whose nominal one is
+    /// `nominal_world_from_optical`.
+    pub fn actual_world_from_optical(&self, nominal_world_from_optical: DAffine3) -> DAffine3 {
+        let camera_from_optical = crate::camera::camera_from_optical();
+        nominal_world_from_optical
+            * camera_from_optical.inverse()
+            * self.mount_error.nominal_from_actual()
+            * camera_from_optical
     }
 }
 

@@ -14,8 +14,8 @@ mod gpu;
 mod noise;
 mod scene;
 
-pub use camera::{Intrinsics, PanTilt, PanTiltSpec, camera_from_optical};
-pub use distortion::{Calibration, RadialDistortion};
+pub use camera::{Intrinsics, PanTilt, PanTiltSpec, WaistMount, camera_from_optical};
+pub use distortion::{Calibration, MountError, RadialDistortion};
 pub use exposure::AutoExposure;
 pub use gpu::{
     Backend, Frame, INVALID_DEPTH_M, Lighting, MAX_POINT_LIGHTS, RenderError, Renderer,

@@ -132,7 +132,7 @@ pub struct Heights {
     pub wall_m: f32,
     /// Door leaves and the underside of door heads.
     pub door_m: f32,
-    /// Obstacles.
+    /// Obstacles without a height of their own.
     pub obstacle_m: f32,
 }
 
@@ -281,7 +281,7 @@ pub struct Fixtures {
 }
 
 /// What a 2D shape is, for its material and height.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ShapeKind {
     /// Room or corridor wall.
     Wall,
@@ -289,8 +289,10 @@ pub enum ShapeKind {
     Frame,
     /// Door leaf.
     Leaf,
-    /// Obstacle.
+    /// Obstacle of [`Heights::obstacle_m`].
     Obstacle,
+    /// Obstacle of its own height, metres (a person, a cabinet).
+    ObstacleOfHeight(f32),
 }
 
 /// One vertex: position in the map (z up), normal, material.
@@ -494,6 +496,7 @@ pub fn build_mesh(
             ShapeKind::Frame => (heights.door_m + 0.05, materials.frame),
             ShapeKind::Leaf => (heights.door_m, materials.leaf),
             ShapeKind::Obstacle => (heights.obstacle_m, materials.obstacle),
+            ShapeKind::ObstacleOfHeight(h) => (*h, materials.obstacle),
         };
         mesh.prism(outline, 0.0, z1, m);
         for p in outline {
