@@ -34,7 +34,9 @@ pub struct BenchReport {
     /// Camera frames per second, 640×480 grey + metric depth, scene rebuilt and uploaded,
     /// both targets read back, office light; NaN when no graphics adapter exists.
     pub render_fps: f64,
-    /// The same with three point lights.
+    /// The same with the scene uploaded once (the runner while no leaf moves).
+    pub render_fps_static: f64,
+    /// The static scene with three point lights.
     pub render_fps_point_lights: f64,
     /// Triangles in the rendered room.
     pub render_triangles: usize,
@@ -58,6 +60,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
             detector_us_per_scan: f64::NAN,
             detector_samples: 0,
             render_fps: f64::NAN,
+            render_fps_static: f64::NAN,
             render_fps_point_lights: f64::NAN,
             render_triangles: 0,
             render_adapter: String::new(),
@@ -93,9 +96,13 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
     let wall = started.elapsed().as_secs_f64();
     let (detector_us_per_scan, detector_samples) = detector_bench(iterations);
     // The camera looks from the start pose (the physics bench has driven the robot off).
-    let ([render_fps, render_fps_point_lights], render_triangles, render_adapter) = match build() {
+    let (
+        [render_fps, render_fps_static, render_fps_point_lights],
+        render_triangles,
+        render_adapter,
+    ) = match build() {
         Ok(fresh) => render_bench(&fresh, 400),
-        Err(e) => ([f64::NAN; 2], 0, e.to_string()),
+        Err(e) => ([f64::NAN; 3], 0, e.to_string()),
     };
     std::hint::black_box(checksum);
     BenchReport {
@@ -109,6 +116,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
         detector_us_per_scan,
         detector_samples,
         render_fps,
+        render_fps_static,
         render_fps_point_lights,
         render_triangles,
         render_adapter,
@@ -116,23 +124,29 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
 }
 
 /// Renders `frames` Kinect-like frames of the bench room with
-/// [`doorsim_render::furnish_office`]'s furniture from a slowly panning head, rebuilding
-/// and uploading the scene each frame as the runner would: once in the office light, once
-/// with three point lights (a lamp per room and a window's). Returns (frames per second
-/// without and with point lights, triangles, adapter).
-fn render_bench(sim: &Sim, frames: u32) -> ([f64; 2], usize, String) {
+/// [`doorsim_render::furnish_office`]'s furniture from a slowly panning head: with the
+/// scene rebuilt from the sim and uploaded every frame; uploaded once, as the runner does
+/// while no leaf moves; and uploaded once with three point lights (a lamp per room and a
+/// window's). Returns those three frame rates, the triangles and the adapter.
+fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
     use doorsim_render::{Backend, Intrinsics, PanTilt, PanTiltSpec, PointLight, Renderer};
     let mut renderer = match Renderer::new(Backend::Auto) {
         Ok(r) => r,
-        Err(e) => return ([f64::NAN; 2], 0, e.to_string()),
+        Err(e) => return ([f64::NAN; 3], 0, e.to_string()),
     };
     let mut scene = crate::scene::SceneConfig::default();
     let world_from_base = crate::camera::world_from_base(sim.robot_pose());
-    let mut triangles = 0;
-    let mut fps = [f64::NAN; 2];
+    let mesh = |scene: &crate::scene::SceneConfig| {
+        let mut mesh = crate::camera::scene_mesh(sim, scene);
+        doorsim_render::furnish_office(&mut mesh, &scene.materials);
+        mesh
+    };
+    let triangles = mesh(&scene).triangles();
+    let mut fps = [f64::NAN; 3];
     let mut frame = doorsim_render::Frame::default();
-    for (lit, fps) in fps.iter_mut().enumerate() {
-        if lit == 1 {
+    for (case, fps) in fps.iter_mut().enumerate() {
+        let rebuild = case == 0;
+        if case == 2 {
             scene.lighting.points = [[-1.5, -1.5, 2.3], [1.0, 1.5, 2.3], [2.0, -0.8, 1.5]]
                 .map(|position_m| PointLight {
                     position_m,
@@ -140,6 +154,7 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 2], usize, String) {
                 })
                 .to_vec();
         }
+        renderer.set_mesh(&mesh(&scene));
         let mut head = PanTilt::new(PanTiltSpec::playbot_like());
         // The first frames compile the shaders (llvmpipe JIT): untimed.
         let warm_up = 10;
@@ -148,10 +163,9 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 2], usize, String) {
             if f == warm_up {
                 started = Instant::now();
             }
-            let mut mesh = crate::camera::scene_mesh(sim, &scene);
-            doorsim_render::furnish_office(&mut mesh, &scene.materials);
-            triangles = mesh.triangles();
-            renderer.set_mesh(&mesh);
+            if rebuild {
+                renderer.set_mesh(&mesh(&scene));
+            }
             head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
             head.step(0.02);
             if let Err(e) = renderer.render_into(
@@ -160,7 +174,7 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 2], usize, String) {
                 &scene.lighting,
                 &mut frame,
             ) {
-                return ([f64::NAN; 2], triangles, e.to_string());
+                return ([f64::NAN; 3], triangles, e.to_string());
             }
             std::hint::black_box(&frame);
         }
@@ -212,7 +226,7 @@ pub fn default_scenario(presets: &Presets) -> Result<Scenario, crate::error::Inp
 /// Human-readable lines.
 pub fn describe(r: &BenchReport) -> String {
     format!(
-        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n  camera  {:>9.0} frames/s, 640×480 grey + depth read back, {} triangles, on {} (target ≥ 400)\n          {:>9.0} frames/s with three point lights\n",
+        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n  camera  {:>9.0} frames/s, 640×480 grey + depth read back, {} triangles rebuilt and uploaded each frame, on {} (target ≥ 400)\n          {:>9.0} frames/s with the scene uploaded once (the runner while no leaf moves)\n          {:>9.0} frames/s uploaded once, with three point lights\n",
         r.scenario,
         r.lidar_us_per_scan,
         r.beams,
@@ -225,6 +239,7 @@ pub fn describe(r: &BenchReport) -> String {
         r.render_fps,
         r.render_triangles,
         r.render_adapter,
+        r.render_fps_static,
         r.render_fps_point_lights
     )
 }

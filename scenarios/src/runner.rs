@@ -152,6 +152,8 @@ struct CameraSensor {
     head: doorsim_render::PanTilt,
     rng: rand_chacha::ChaCha8Rng,
     state: crate::camera::CameraState,
+    /// Door angles the uploaded scene was built with, radians.
+    door_angles_rad: Option<Vec<f64>>,
     next_s: f64,
     reported: bool,
 }
@@ -241,6 +243,7 @@ impl<'a> Trial<'a> {
                 head,
                 rng: self.scenario.rng(self.trial, Stream::Camera),
                 state: crate::camera::CameraState::new(config.exposure),
+                door_angles_rad: None,
                 next_s: 0.0,
                 reported: false,
             });
@@ -267,7 +270,21 @@ impl<'a> Trial<'a> {
                 return;
             }
         };
-        renderer.set_mesh(&crate::camera::scene_mesh(&self.sim, &self.scenario.scene));
+        // Only the leaves move: rebuild and upload the scene when one of them has.
+        let door_angles: Vec<f64> = (0..self.sim.door_count())
+            .filter_map(|i| self.sim.door_truth(i).map(|d| d.opening_angle_rad))
+            .collect();
+        let moved = camera.door_angles_rad.as_ref().is_none_or(|last| {
+            last.len() != door_angles.len()
+                || last
+                    .iter()
+                    .zip(&door_angles)
+                    .any(|(a, b)| (a - b).abs() > 1e-6)
+        });
+        if moved {
+            renderer.set_mesh(&crate::camera::scene_mesh(&self.sim, &self.scenario.scene));
+            camera.door_angles_rad = Some(door_angles);
+        }
         let world_from_optical =
             crate::camera::world_from_base(self.sim.robot_pose()) * camera.head.base_from_optical();
         // The actual camera forms the image; the recording names the nominal one.

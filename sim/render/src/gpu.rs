@@ -230,9 +230,11 @@ struct Targets {
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    /// Shading without point lights, and with them.
-    pipeline: wgpu::RenderPipeline,
-    lit_pipeline: wgpu::RenderPipeline,
+    module: wgpu::ShaderModule,
+    pipeline_layout: wgpu::PipelineLayout,
+    /// One pipeline per number of point lights (the shader's loop bound is a pipeline
+    /// constant, so a software rasteriser unrolls it), made when first needed.
+    pipelines: [Option<wgpu::RenderPipeline>; MAX_POINT_LIGHTS + 1],
     uniforms: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     vertices: Option<(wgpu::Buffer, usize)>,
@@ -312,13 +314,39 @@ impl Renderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
+        Ok(Self {
+            device,
+            queue,
+            module,
+            pipeline_layout,
+            pipelines: Default::default(),
+            uniforms,
+            bind_group,
+            vertices: None,
+            indices: None,
+            index_count: 0,
+            indices_by_part: (Vec::new(), Vec::new()),
+            draw_order: Vec::new(),
+            targets: None,
+            adapter_name,
+        })
+    }
+
+    /// The pipeline for scenes with `lights` point lights (at most [`MAX_POINT_LIGHTS`]).
+    fn make_pipeline(&mut self, lights: usize) {
+        let lights = lights.min(MAX_POINT_LIGHTS);
+        if self.pipelines[lights].is_some() {
+            return;
+        }
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
-        let pipeline = |entry_point: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        let constants = [("POINT_LIGHTS", lights as f64)];
+        let pipeline = self
+            .device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("grey + depth"),
-                layout: Some(&pipeline_layout),
+                layout: Some(&self.pipeline_layout),
                 vertex: wgpu::VertexState {
-                    module: &module,
+                    module: &self.module,
                     entry_point: Some("vs_main"),
                     compilation_options: Default::default(),
                     buffers: &[wgpu::VertexBufferLayout {
@@ -342,9 +370,12 @@ impl Renderer {
                 }),
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(entry_point),
-                    compilation_options: Default::default(),
+                    module: &self.module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        ..Default::default()
+                    },
                     targets: &[
                         Some(wgpu::ColorTargetState {
                             format: wgpu::TextureFormat::R8Unorm,
@@ -360,24 +391,8 @@ impl Renderer {
                 }),
                 multiview_mask: None,
                 cache: None,
-            })
-        };
-        let (pipeline, lit_pipeline) = (pipeline("fs_main"), pipeline("fs_lit"));
-        Ok(Self {
-            device,
-            queue,
-            pipeline,
-            lit_pipeline,
-            uniforms,
-            bind_group,
-            vertices: None,
-            indices: None,
-            index_count: 0,
-            indices_by_part: (Vec::new(), Vec::new()),
-            draw_order: Vec::new(),
-            targets: None,
-            adapter_name,
-        })
+            });
+        self.pipelines[lights] = Some(pipeline);
     }
 
     /// The adapter in use, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Gl)".
@@ -540,13 +555,14 @@ impl Renderer {
                 lighting.ambient,
                 lighting.directional,
                 lighting.exposure,
-                lighting.points.len() as f32,
+                0.0,
             ],
             points,
         };
         self.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
         self.sort_parts(world_from_optical.translation);
+        self.make_pipeline(lighting.points.len());
         self.targets(k);
         let Some(t) = self.targets.as_ref() else {
             return Err(RenderError::Readback("no render targets".into()));
@@ -589,11 +605,9 @@ impl Renderer {
             if let (Some((vb, _)), Some((ib, _))) = (&self.vertices, &self.indices)
                 && self.index_count > 0
             {
-                pass.set_pipeline(if lighting.points.is_empty() {
-                    &self.pipeline
-                } else {
-                    &self.lit_pipeline
-                });
+                if let Some(pipeline) = &self.pipelines[lighting.points.len()] {
+                    pass.set_pipeline(pipeline);
+                }
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_vertex_buffer(0, vb.slice(..));
                 pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);

@@ -12,7 +12,7 @@ struct Uniforms {
     optical_from_world: mat4x4<f32>,
     // Direction the directional light travels, world frame (xyz); w unused.
     light_dir: vec4<f32>,
-    // ambient, directional strength, exposure, number of point lights.
+    // ambient, directional strength, exposure, unused.
     params: vec4<f32>,
     // Point lights: position in the world frame, metres (xyz); intensity (w), the
     // irradiance on a facing surface 1 m away, in units of the directional light.
@@ -86,19 +86,15 @@ fn finish(f: VertexOut, shade: f32) -> FragmentOut {
     return out;
 }
 
-// Scenes without point lights: a loop here, even of no iterations, costs a software
-// rasteriser more than half its speed, so it has its own entry point.
+// Point lights in the scene: a pipeline constant, so that the loop below has a fixed trip
+// count a software rasteriser unrolls (a uniform bound, even of zero, halves its speed).
+override POINT_LIGHTS: u32 = 0u;
+
+// Point lights: Lambertian, inverse-square falloff, no shadows.
 @fragment
 fn fs_main(f: VertexOut) -> FragmentOut {
-    return finish(f, f.shade);
-}
-
-// Scenes with point lights: Lambertian, inverse-square falloff, no shadows.
-@fragment
-fn fs_lit(f: VertexOut) -> FragmentOut {
     var shade = f.shade;
-    let lights = u32(u.params.w);
-    for (var i = 0u; i < lights; i++) {
+    for (var i = 0u; i < POINT_LIGHTS; i++) {
         let to_light = u.points[i].xyz - f.world;
         let d2 = max(dot(to_light, to_light), 0.01);
         let facing = max(dot(f.normal, to_light), 0.0) * inverseSqrt(d2);
