@@ -213,6 +213,23 @@ pub fn clip_from_optical(k: &Intrinsics) -> DMat4 {
     )
 }
 
+/// The six planes (a, b, c, d: inside where a·x + b·y + c·z + d ≥ 0, world frame) of the
+/// view volume of `clip_from_world` (wgpu clip space, z in [0, 1]).
+fn frustum_planes(clip_from_world: DMat4) -> [DVec4; 6] {
+    let m = clip_from_world.transpose();
+    let (r0, r1, r2, r3) = (m.x_axis, m.y_axis, m.z_axis, m.w_axis);
+    [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2]
+}
+
+/// Whether a part's bounding box reaches into the view volume (conservative).
+fn in_frustum(planes: &[DVec4; 6], part: &Part) -> bool {
+    planes.iter().all(|p| {
+        // The box corner furthest along the plane's normal.
+        let corner = |i: usize, n: f64| f64::from(if n >= 0.0 { part.max[i] } else { part.min[i] });
+        p.x * corner(0, p.x) + p.y * corner(1, p.y) + p.z * corner(2, p.z) + p.w >= 0.0
+    })
+}
+
 fn padded_row(bytes: u32) -> u32 {
     bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }
@@ -435,13 +452,18 @@ impl Renderer {
 
     /// Rewrites the index buffer with the mesh's parts sorted nearest `eye` first
     /// (floor and ceiling last), so early depth testing skips hidden fragments.
-    fn sort_parts(&mut self, eye: DVec3) {
+    /// Rewrites the index buffer with the parts inside the view frustum of
+    /// `clip_from_world`, sorted nearest `eye` first (floor and ceiling last), so early
+    /// depth testing skips hidden fragments. Returns the number of indices to draw.
+    fn cull_and_sort_parts(&mut self, eye: DVec3, clip_from_world: DMat4) -> u32 {
         let (indices, parts) = &mut self.indices_by_part;
         let Some((buffer, _)) = &self.indices else {
-            return;
+            return self.index_count;
         };
-        if parts.is_empty() {
-            return;
+        let covered: u32 = parts.iter().map(|p| p.count).sum();
+        if parts.is_empty() || covered as usize != indices.len() {
+            // Not every index belongs to a part: draw the mesh as uploaded.
+            return self.index_count;
         }
         let eye = eye.as_vec3().to_array();
         parts.sort_by(|a, b| {
@@ -449,16 +471,17 @@ impl Renderer {
                 .partial_cmp(&(b.backdrop, b.distance_sq(eye)))
                 .unwrap_or(std::cmp::Ordering::Equal)
         });
+        let planes = frustum_planes(clip_from_world);
         self.draw_order.clear();
-        for p in parts.iter() {
+        for p in parts.iter().filter(|p| in_frustum(&planes, p)) {
             self.draw_order
                 .extend_from_slice(&indices[p.first as usize..(p.first + p.count) as usize]);
         }
-        // Only when the parts cover every index (they do for `build_mesh` meshes).
-        if self.draw_order.len() == indices.len() {
+        if !self.draw_order.is_empty() {
             self.queue
                 .write_buffer(buffer, 0, bytemuck::cast_slice(&self.draw_order));
         }
+        self.draw_order.len() as u32
     }
 
     fn targets(&mut self, k: &Intrinsics) -> &Targets {
@@ -561,7 +584,7 @@ impl Renderer {
         };
         self.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
-        self.sort_parts(world_from_optical.translation);
+        let index_count = self.cull_and_sort_parts(world_from_optical.translation, clip_from_world);
         self.make_pipeline(lighting.points.len());
         self.targets(k);
         let Some(t) = self.targets.as_ref() else {
@@ -603,7 +626,7 @@ impl Renderer {
                 multiview_mask: None,
             });
             if let (Some((vb, _)), Some((ib, _))) = (&self.vertices, &self.indices)
-                && self.index_count > 0
+                && index_count > 0
             {
                 if let Some(pipeline) = &self.pipelines[lighting.points.len()] {
                     pass.set_pipeline(pipeline);
@@ -611,7 +634,7 @@ impl Renderer {
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_vertex_buffer(0, vb.slice(..));
                 pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..self.index_count, 0, 0..1);
+                pass.draw_indexed(0..index_count, 0, 0..1);
             }
         }
         let size = wgpu::Extent3d {
@@ -723,6 +746,42 @@ mod tests {
             err.contains("no graphics adapter") && err.contains("mesa-vulkan-drivers"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn frustum_culling_drops_parts_behind_or_beside_the_camera_only() {
+        // A camera at the origin looking along world +x (optical z), 1.2 m up.
+        let world_from_optical = DAffine3::from_translation(DVec3::new(0.0, 0.0, 1.2))
+            * crate::camera::camera_from_optical();
+        let clip_from_world =
+            clip_from_optical(&Intrinsics::KINECT_V1) * DMat4::from(world_from_optical.inverse());
+        let planes = frustum_planes(clip_from_world);
+        let part = |min: [f32; 3], max: [f32; 3]| Part {
+            first: 0,
+            count: 3,
+            min,
+            max,
+            backdrop: false,
+        };
+        // Ahead; straddling the view's edge; behind; far off to the left (62° field of view).
+        assert!(in_frustum(
+            &planes,
+            &part([2.0, -0.5, 0.0], [2.2, 0.5, 2.0])
+        ));
+        assert!(in_frustum(&planes, &part([1.0, 0.5, 0.0], [1.2, 3.0, 2.0])));
+        assert!(!in_frustum(
+            &planes,
+            &part([-2.2, -0.5, 0.0], [-2.0, 0.5, 2.0])
+        ));
+        assert!(!in_frustum(
+            &planes,
+            &part([1.0, 2.0, 0.0], [1.2, 2.5, 2.0])
+        ));
+        // Beyond the far plane (50 m).
+        assert!(!in_frustum(
+            &planes,
+            &part([60.0, -0.5, 0.0], [61.0, 0.5, 2.0])
+        ));
     }
 
     #[test]
