@@ -514,6 +514,23 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             for (name, d) in &presets.doors {
                 println!("  {name:<16} {}", d.description);
             }
+            println!("materials (scene.materials):");
+            for (name, m) in &presets.materials {
+                println!("  {name:<16} {}", m.description);
+            }
+            println!("lighting (scene.lighting):");
+            for (name, l) in &presets.lighting {
+                println!("  {name:<16} {}", l.description);
+            }
+            println!("camera heads (camera.head):");
+            println!(
+                "  {:<16} pan-tilt unit on the base, camera 1.2 m up",
+                "playbot"
+            );
+            println!(
+                "  {:<16} the same unit on the arm's waist (seed 002)",
+                "playbot_waist"
+            );
             Ok(())
         }
         Command::Snapshot {
