@@ -179,6 +179,7 @@ fn snapshot_of_the_scenario_camera_carries_its_calibration_error_and_auto_exposu
             .unwrap();
     assert_eq!(truth["camera"]["exposure_gain"], 1.5);
     // `scenario` needs a [camera] section; exposure must be a gain or auto.
+    let lidar_only = fixture("open_door.toml");
     for (args, place) in [
         (vec!["--camera", "scenario"], "--camera"),
         (
@@ -188,13 +189,9 @@ fn snapshot_of_the_scenario_camera_carries_its_calibration_error_and_auto_exposu
     ] {
         let mut all = vec![
             "snapshot",
-            fixture("open_door.toml")
-                .to_str()
-                .unwrap()
-                .to_string()
-                .leak() as &str,
+            lidar_only.to_str().unwrap(),
             "--out",
-            out.path().to_str().unwrap().to_string().leak(),
+            out.path().to_str().unwrap(),
         ];
         all.extend(args);
         let o = doorsim(&all);
