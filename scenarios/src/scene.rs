@@ -8,6 +8,25 @@ use doorsim_msgs::Pose2;
 use doorsim_render::{Fixtures, Heights, Lighting, Materials, Stairs};
 use doorsim_sim::{ObstacleShape, ObstacleSpec};
 
+/// The preset `name` of `list`, or an error at `field` naming the known ones.
+fn preset<'a, T>(
+    origin: &str,
+    field: &str,
+    list: &'a [(String, T)],
+    name: &str,
+) -> Result<&'a T, InputError> {
+    list.iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, p)| p)
+        .ok_or_else(|| {
+            InputError::field(
+                origin,
+                field,
+                format!("unknown preset '{name}' (known: {})", names(list)),
+            )
+        })
+}
+
 /// What a camera sees beyond the 2D world's shapes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneConfig {
@@ -62,20 +81,13 @@ impl SceneConfig {
             obstacle_heights_m.push(h as f32);
         }
         let scene = &file.scene;
-        let mut materials = presets
-            .materials(&scene.materials)
-            .ok_or_else(|| {
-                InputError::field(
-                    origin,
-                    "scene.materials",
-                    format!(
-                        "unknown materials preset '{}' (known: {})",
-                        scene.materials,
-                        names(&presets.materials)
-                    ),
-                )
-            })?
-            .materials;
+        let mut materials = preset(
+            origin,
+            "scene.materials",
+            &presets.materials,
+            &scene.materials,
+        )?
+        .materials;
         let o = &scene.material;
         for (slot, value) in [
             (&mut materials.wall, o.wall),
@@ -95,19 +107,7 @@ impl SceneConfig {
         materials
             .validate()
             .map_err(|m| InputError::field(origin, "scene.material", m))?;
-        let mut lighting = presets
-            .lighting(&scene.lighting)
-            .ok_or_else(|| {
-                InputError::field(
-                    origin,
-                    "scene.lighting",
-                    format!(
-                        "unknown lighting preset '{}' (known: {})",
-                        scene.lighting,
-                        names(&presets.lighting)
-                    ),
-                )
-            })?
+        let mut lighting = preset(origin, "scene.lighting", &presets.lighting, &scene.lighting)?
             .lighting
             .clone();
         if let Some(a) = scene.ambient {

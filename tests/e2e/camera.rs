@@ -131,19 +131,24 @@ fn snapshot_of_the_scenario_camera_carries_its_calibration_error_and_auto_exposu
     let out = tempfile::tempdir().unwrap();
     let scenario =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/camera/window_and_stairs.toml");
-    let o = doorsim(&[
-        "snapshot",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.path().to_str().unwrap(),
-        "--camera",
-        "scenario",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.path().join("truth.json")).unwrap())
-            .unwrap();
-    let camera = &truth["camera"];
+    let camera_truth = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "snapshot",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.path().to_str().unwrap(),
+            "--camera",
+            "scenario",
+        ];
+        args.extend(extra);
+        let o = doorsim(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let truth: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.path().join("truth.json")).unwrap())
+                .unwrap();
+        truth["camera"].clone()
+    };
+    let camera = &camera_truth(&[]);
     // Perception is told the nominal Kinect; the image came from a 2 % longer lens, shifted
     // by (3, -2) px, with barrel distortion.
     assert_eq!(camera["intrinsics"]["fx"], 525.0);
@@ -163,21 +168,7 @@ fn snapshot_of_the_scenario_camera_carries_its_calibration_error_and_auto_exposu
     let gain = camera["exposure_gain"].as_f64().unwrap();
     assert!(gain < 0.95, "exposure gain {gain}");
     // A fixed exposure from the flag overrides the scenario's.
-    let o = doorsim(&[
-        "snapshot",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.path().to_str().unwrap(),
-        "--camera",
-        "scenario",
-        "--exposure",
-        "1.5",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.path().join("truth.json")).unwrap())
-            .unwrap();
-    assert_eq!(truth["camera"]["exposure_gain"], 1.5);
+    assert_eq!(camera_truth(&["--exposure", "1.5"])["exposure_gain"], 1.5);
     // `scenario` needs a [camera] section; exposure must be a gain or auto.
     let lidar_only = fixture("open_door.toml");
     for (args, place) in [
