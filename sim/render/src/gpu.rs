@@ -119,6 +119,9 @@ impl Frame {
     }
 }
 
+// Mesh uploads skip padding: vertex and index sizes are multiples of wgpu's copy alignment.
+const _: () = assert!(std::mem::size_of::<Vertex>() % wgpu::COPY_BUFFER_ALIGNMENT as usize == 0);
+
 /// Most point lights a scene may hold.
 pub const MAX_POINT_LIGHTS: usize = 8;
 
@@ -435,12 +438,12 @@ impl Renderer {
                         needed,
                     ));
                 }
+                // Vertices (40 bytes) and u32 indices are whole multiples of the 4-byte
+                // copy alignment.
                 if let Some((buffer, _)) = slot.as_ref()
                     && !bytes.is_empty()
                 {
-                    let mut padded = bytes.to_vec();
-                    padded.resize(bytes.len().next_multiple_of(4), 0);
-                    self.queue.write_buffer(buffer, 0, &padded);
+                    self.queue.write_buffer(buffer, 0, bytes);
                 }
             };
         upload(&mut self.vertices, vertex_bytes, wgpu::BufferUsages::VERTEX);
