@@ -120,7 +120,8 @@ impl Frame {
 }
 
 // Mesh uploads skip padding: vertex and index sizes are multiples of wgpu's copy alignment.
-const _: () = assert!(std::mem::size_of::<Vertex>() % wgpu::COPY_BUFFER_ALIGNMENT as usize == 0);
+const _: () =
+    assert!(std::mem::size_of::<Vertex>().is_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT as usize));
 
 /// Most point lights a scene may hold.
 pub const MAX_POINT_LIGHTS: usize = 8;
