@@ -172,6 +172,7 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
                 world_from_base * head.base_from_optical(),
                 &Intrinsics::KINECT_V1,
                 &scene.lighting,
+                1.0,
                 &mut frame,
             ) {
                 return ([f64::NAN; 3], triangles, e.to_string());

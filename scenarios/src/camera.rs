@@ -113,14 +113,16 @@ impl ExposureState {
     }
 }
 
-/// A camera's state between frames: exposure and the last clean (undistorted,
-/// noise-free) frame, whose buffers are reused.
+/// A camera's state between frames: exposure, and the last frame as rendered and as
+/// sensed, whose buffers are reused.
 #[derive(Debug, Clone)]
 pub struct CameraState {
     /// Exposure.
     pub exposure: ExposureState,
     /// The last frame as rendered, before distortion and noise.
     pub clean: Frame,
+    /// The last image: distorted and with sensor noise.
+    pub image: Frame,
 }
 
 impl CameraState {
@@ -129,6 +131,7 @@ impl CameraState {
         Self {
             exposure: ExposureState::new(exposure),
             clean: Frame::default(),
+            image: Frame::default(),
         }
     }
 }
@@ -138,33 +141,30 @@ impl CameraState {
 /// the current exposure (kept in
 /// `state.clean`), then distorted by its lens and given sensor `noise` drawn from `rng`.
 /// Automatic exposure then adjusts for the next frame.
-pub fn capture<R: rand::Rng + ?Sized>(
+pub fn capture<'s, R: rand::Rng + ?Sized>(
     renderer: &mut Renderer,
     world_from_optical: DAffine3,
     calibration: &Calibration,
     lighting: &Lighting,
     noise: &CameraNoise,
-    state: &mut CameraState,
+    state: &'s mut CameraState,
     rng: &mut R,
-) -> Result<Frame, RenderError> {
-    let lighting = Lighting {
-        exposure: state.exposure.gain(),
-        ..lighting.clone()
-    };
+) -> Result<&'s Frame, RenderError> {
     renderer.render_into(
         calibration.actual_world_from_optical(world_from_optical),
         &calibration.actual,
-        &lighting,
+        lighting,
+        state.exposure.gain(),
         &mut state.clean,
     )?;
     if let ExposureState::Auto(ae) = &mut state.exposure {
         ae.update(&state.clean);
     }
-    let mut image = calibration
+    calibration
         .distortion
-        .apply(&state.clean, &calibration.actual);
-    noise.apply(&mut image, &calibration.actual, rng);
-    Ok(image)
+        .apply_into(&state.clean, &calibration.actual, &mut state.image);
+    noise.apply(&mut state.image, &calibration.actual, rng);
+    Ok(&state.image)
 }
 
 /// `world_from_base` in 3D (z up) for a planar `map_from_base`.
@@ -310,7 +310,8 @@ pub fn shoot<R: rand::Rng + ?Sized>(
         &request.noise,
         &mut state,
         rng,
-    )?;
+    )?
+    .clone();
     let frame = &state.clean;
     let k = calibration.actual;
     // Features land where the actual camera (intrinsics, mount, lens) puts them.

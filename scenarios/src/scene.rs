@@ -110,21 +110,47 @@ impl SceneConfig {
         let mut lighting = preset(origin, "scene.lighting", &presets.lighting, &scene.lighting)?
             .lighting
             .clone();
-        if let Some(a) = scene.ambient {
-            lighting.ambient = a;
+        for (field, value, slot) in [
+            ("scene.ambient", scene.ambient, &mut lighting.ambient),
+            (
+                "scene.directional",
+                scene.directional,
+                &mut lighting.directional,
+            ),
+        ] {
+            if let Some(v) = value {
+                if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
+                    return Err(InputError::field(
+                        origin,
+                        field,
+                        format!("must lie within 0..=100, got {v}"),
+                    ));
+                }
+                *slot = v;
+            }
         }
-        if let Some(d) = scene.directional {
-            lighting.directional = d;
+        for (i, lamp) in scene.lights.iter().enumerate() {
+            lamp.validate()
+                .map_err(|m| InputError::field(origin, &format!("scene.lights[{i}]"), m))?;
+            lighting.points.push(*lamp);
         }
-        lighting.points.extend(scene.lights.iter().copied());
         for (i, w) in file.windows.iter().enumerate() {
             w.validate()
                 .map_err(|m| InputError::field(origin, &format!("windows[{i}]"), m))?;
             lighting.points.extend(w.point_light());
         }
-        lighting
-            .validate()
-            .map_err(|m| InputError::field(origin, "scene.lights", m))?;
+        if lighting.points.len() > doorsim_render::MAX_POINT_LIGHTS {
+            return Err(InputError::field(
+                origin,
+                "scene.lights",
+                format!(
+                    "{} point lights (the lighting preset's, the lamps and one per window); \
+                     at most {}",
+                    lighting.points.len(),
+                    doorsim_render::MAX_POINT_LIGHTS
+                ),
+            ));
+        }
         let mut stairs = Vec::new();
         let mut footprints = Vec::new();
         for (i, s) in file.stairs.iter().enumerate() {

@@ -213,6 +213,12 @@ fn bad_scene_materials_windows_and_stairs_name_their_field() {
         ("head_m = 2.1", "head_m = 0.5", "windows[0]"),
         ("steps = 4", "steps = 0", "stairs[0]"),
         (
+            "lighting = \"evening\"",
+            "lighting = \"evening\"\nambient = -1.0",
+            "scene.ambient",
+        ),
+        ("intensity = 1.5", "intensity = -1.0", "scene.lights[0]"),
+        (
             "height_m = 1.75",
             "height_m = -1.0",
             "obstacles[0].height_m",

@@ -56,7 +56,7 @@ fn main() {
             let pose = DAffine3::from_translation(DVec3::new(-1.0, 0.0, 1.2))
                 * DAffine3::from_rotation_z(yaw)
                 * camera_from_optical();
-            r.render_into(pose, &k, &Lighting::default(), &mut frame)
+            r.render_into(pose, &k, &Lighting::default(), 1.0, &mut frame)
                 .unwrap();
             std::hint::black_box(&frame);
         }

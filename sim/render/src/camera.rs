@@ -35,7 +35,8 @@ pub struct PanTiltSpec {
     /// Pan axis position in the base frame, metres (x forward, y left, z up); in the waist
     /// frame at waist angle 0 when it rides on a waist.
     pub base_from_pan_m: [f64; 3],
-    /// Yaw of the pan zero direction in the base frame, radians.
+    /// Yaw of the pan zero direction in the base frame (the waist frame on a waist),
+    /// radians.
     #[serde(default)]
     pub base_from_pan_yaw_rad: f64,
     /// Tilt axis height above the pan frame's origin, metres.
@@ -53,9 +54,9 @@ pub struct PanTiltSpec {
 }
 
 impl PanTiltSpec {
-    /// A head like Playbot's: camera 1.2 m above the floor on a pan-tilt unit, ±150° pan,
-    /// −30°…+60° tilt, 1.5 rad/s (seed 002; mount it on the arm's waist with
-    /// `base_from_pan_m`).
+    /// A head like Playbot's: camera 1.2 m above the floor on a pan-tilt unit on the base,
+    /// ±150° pan, −30°…+60° tilt, 1.5 rad/s (seed 002; [`Self::playbot_waist`] puts it on
+    /// the arm's waist).
     pub fn playbot_like() -> Self {
         Self {
             waist: None,
@@ -70,7 +71,8 @@ impl PanTiltSpec {
     }
 
     /// Playbot's actual mounting: the same unit on the waist of the arm, whose axis stands
-    /// 0.25 m right of the base centre; the camera sits 0.15 m forward of the waist axis.
+    /// 0.25 m right of the base centre; the pan axis sits 0.15 m forward of the waist axis
+    /// (the camera 0.05 m further) and the camera 1.2 m above the floor.
     pub fn playbot_waist() -> Self {
         Self {
             waist: Some(WaistMount {

@@ -49,16 +49,24 @@ impl RadialDistortion {
     /// lens forms with the same intrinsics; pixels whose source falls outside the frame get
     /// grey 0 and invalid depth. Nearest-neighbour sampling keeps depth values unmixed.
     pub fn apply(&self, frame: &Frame, k: &Intrinsics) -> Frame {
+        let mut out = Frame::default();
+        self.apply_into(frame, k, &mut out);
+        out
+    }
+
+    /// [`RadialDistortion::apply`] into `out`, reusing its buffers.
+    pub fn apply_into(&self, frame: &Frame, k: &Intrinsics, out: &mut Frame) {
         if self.is_identity() {
-            return frame.clone();
+            out.clone_from(frame);
+            return;
         }
         let (w, h) = (frame.width, frame.height);
-        let mut out = Frame {
-            width: w,
-            height: h,
-            grey: vec![0; (w * h) as usize],
-            depth_m: vec![INVALID_DEPTH_M; (w * h) as usize],
-        };
+        out.width = w;
+        out.height = h;
+        out.grey.clear();
+        out.grey.resize((w * h) as usize, 0);
+        out.depth_m.clear();
+        out.depth_m.resize((w * h) as usize, INVALID_DEPTH_M);
         for v in 0..h {
             for u in 0..w {
                 let xd = (f64::from(u) - k.cx) / k.fx;
@@ -72,7 +80,6 @@ impl RadialDistortion {
                 }
             }
         }
-        out
     }
 }
 

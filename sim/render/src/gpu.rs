@@ -99,7 +99,8 @@ impl Frame {
         self.depth_m[(v * self.width + u) as usize]
     }
 
-    /// Whether pixel index `i` (row-major) shows a specular surface (a metal handle).
+    /// Whether pixel index `i` (row-major) shows a specular surface (a metal handle), on a
+    /// frame as rendered; sensor noise clears the flag.
     pub fn is_specular(&self, i: usize) -> bool {
         self.depth_m[i].to_bits() & 1 == 1
     }
@@ -126,7 +127,7 @@ const _: () =
 /// Most point lights a scene may hold.
 pub const MAX_POINT_LIGHTS: usize = 8;
 
-/// Lights of the scene and the camera's exposure.
+/// Lights of the scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Lighting {
@@ -136,8 +137,6 @@ pub struct Lighting {
     pub directional: f32,
     /// Direction the directional light travels, map frame (need not be unit).
     pub direction: [f32; 3],
-    /// Exposure gain: grey level = clamp(exposure × radiance), radiance 1 is white.
-    pub exposure: f32,
     /// Point lights (lamps; windows add theirs), at most [`MAX_POINT_LIGHTS`].
     pub points: Vec<PointLight>,
 }
@@ -145,11 +144,7 @@ pub struct Lighting {
 impl Lighting {
     /// Checks the ranges and the light count; names the bad field.
     pub fn validate(&self) -> Result<(), String> {
-        for (name, v) in [
-            ("ambient", self.ambient),
-            ("directional", self.directional),
-            ("exposure", self.exposure),
-        ] {
+        for (name, v) in [("ambient", self.ambient), ("directional", self.directional)] {
             if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
                 return Err(format!("{name} must be within 0..=100, got {v}"));
             }
@@ -164,13 +159,7 @@ impl Lighting {
             ));
         }
         for (i, p) in self.points.iter().enumerate() {
-            if !(p.intensity.is_finite() && p.intensity >= 0.0)
-                || p.position_m.iter().any(|c| !c.is_finite())
-            {
-                return Err(format!(
-                    "points[{i}] needs a finite position and an intensity ≥ 0"
-                ));
-            }
+            p.validate().map_err(|e| format!("points[{i}].{e}"))?;
         }
         Ok(())
     }
@@ -182,7 +171,6 @@ impl Default for Lighting {
             ambient: 0.45,
             directional: 0.6,
             direction: [0.4, 0.3, -1.0],
-            exposure: 1.0,
             points: Vec::new(),
         }
     }
@@ -335,7 +323,7 @@ impl Renderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        Ok(Self {
+        let mut renderer = Self {
             device,
             queue,
             module,
@@ -350,15 +338,25 @@ impl Renderer {
             draw_order: Vec::new(),
             targets: None,
             adapter_name,
-        })
+        };
+        // The plain pipeline now, so that a driver refusing it fails here.
+        renderer.make_pipeline(0)?;
+        Ok(renderer)
     }
 
-    /// The pipeline for scenes with `lights` point lights (at most [`MAX_POINT_LIGHTS`]).
-    fn make_pipeline(&mut self, lights: usize) {
-        let lights = lights.min(MAX_POINT_LIGHTS);
-        if self.pipelines[lights].is_some() {
-            return;
+    /// Makes the pipeline for scenes with `lights` (≤ [`MAX_POINT_LIGHTS`]) point lights
+    /// unless it exists.
+    fn make_pipeline(&mut self, lights: usize) -> Result<(), RenderError> {
+        if self.pipelines[lights].is_none() {
+            self.pipelines[lights] = Some(self.create_pipeline(lights)?);
         }
+        Ok(())
+    }
+
+    /// Compiles the pipeline for `lights` point lights, reporting a driver's refusal as an
+    /// error rather than wgpu's uncaptured-error panic.
+    fn create_pipeline(&self, lights: usize) -> Result<wgpu::RenderPipeline, RenderError> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
         let constants = [("POINT_LIGHTS", lights as f64)];
         let pipeline = self
@@ -413,7 +411,12 @@ impl Renderer {
                 multiview_mask: None,
                 cache: None,
             });
-        self.pipelines[lights] = Some(pipeline);
+        match pollster::block_on(scope.pop()) {
+            None => Ok(pipeline),
+            Some(e) => Err(RenderError::Device(format!(
+                "pipeline for {lights} point lights: {e}"
+            ))),
+        }
     }
 
     /// The adapter in use, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Gl)".
@@ -451,11 +454,20 @@ impl Renderer {
         upload(&mut self.indices, index_bytes, wgpu::BufferUsages::INDEX);
         self.index_count = mesh.indices.len() as u32;
         self.indices_by_part.0.clone_from(&mesh.indices);
-        self.indices_by_part.1.clone_from(&mesh.parts);
+        // Parts are used only when they tile the index list exactly, in order; otherwise
+        // the mesh is drawn as given.
+        let mut next = 0u64;
+        let tiled = mesh.parts.iter().all(|p| {
+            let ok = u64::from(p.first) == next;
+            next += u64::from(p.count);
+            ok
+        }) && next == mesh.indices.len() as u64;
+        self.indices_by_part.1.clear();
+        if tiled {
+            self.indices_by_part.1.extend_from_slice(&mesh.parts);
+        }
     }
 
-    /// Rewrites the index buffer with the mesh's parts sorted nearest `eye` first
-    /// (floor and ceiling last), so early depth testing skips hidden fragments.
     /// Rewrites the index buffer with the parts inside the view frustum of
     /// `clip_from_world`, sorted nearest `eye` first (floor and ceiling last), so early
     /// depth testing skips hidden fragments. Returns the number of indices to draw.
@@ -464,9 +476,8 @@ impl Renderer {
         let Some((buffer, _)) = &self.indices else {
             return self.index_count;
         };
-        let covered: u32 = parts.iter().map(|p| p.count).sum();
-        if parts.is_empty() || covered as usize != indices.len() {
-            // Not every index belongs to a part: draw the mesh as uploaded.
+        if parts.is_empty() {
+            // No parts, or parts that do not tile the indices: draw the mesh as uploaded.
             return self.index_count;
         }
         let eye = eye.as_vec3().to_array();
@@ -539,15 +550,17 @@ impl Renderer {
     }
 
     /// Renders the uploaded mesh seen through a camera at `world_from_optical` (map frame,
-    /// z up) with intrinsics `k`, and reads the frame back.
+    /// z up) with intrinsics `k` and exposure gain `exposure` (grey level = exposure ×
+    /// radiance, clamped; radiance 1 is white), and reads the frame back.
     pub fn render(
         &mut self,
         world_from_optical: DAffine3,
         k: &Intrinsics,
         lighting: &Lighting,
+        exposure: f32,
     ) -> Result<Frame, RenderError> {
         let mut frame = Frame::default();
-        self.render_into(world_from_optical, k, lighting, &mut frame)?;
+        self.render_into(world_from_optical, k, lighting, exposure, &mut frame)?;
         Ok(frame)
     }
 
@@ -558,10 +571,21 @@ impl Renderer {
         world_from_optical: DAffine3,
         k: &Intrinsics,
         lighting: &Lighting,
+        exposure: f32,
         frame: &mut Frame,
     ) -> Result<(), RenderError> {
         k.validate().map_err(RenderError::Camera)?;
         lighting.validate().map_err(RenderError::Lighting)?;
+        if !world_from_optical.is_finite() {
+            return Err(RenderError::Camera(format!(
+                "the camera pose is not finite: {world_from_optical:?}"
+            )));
+        }
+        if !(exposure.is_finite() && exposure > 0.0) {
+            return Err(RenderError::Camera(format!(
+                "exposure must be a positive gain, got {exposure}"
+            )));
+        }
         let mut points = [[0.0; 4]; MAX_POINT_LIGHTS];
         for (slot, p) in points.iter_mut().zip(&lighting.points) {
             *slot = [
@@ -578,18 +602,14 @@ impl Renderer {
             clip_from_world: clip_from_world.as_mat4().to_cols_array_2d(),
             optical_from_world: optical_from_world.as_mat4().to_cols_array_2d(),
             light_dir: [light.x as f32, light.y as f32, light.z as f32, 0.0],
-            params: [
-                lighting.ambient,
-                lighting.directional,
-                lighting.exposure,
-                0.0,
-            ],
+            params: [lighting.ambient, lighting.directional, exposure, 0.0],
             points,
         };
         self.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
         let index_count = self.cull_and_sort_parts(world_from_optical.translation, clip_from_world);
-        self.make_pipeline(lighting.points.len());
+        let lights = lighting.points.len();
+        self.make_pipeline(lights)?;
         self.targets(k);
         let Some(t) = self.targets.as_ref() else {
             return Err(RenderError::Readback("no render targets".into()));
@@ -629,12 +649,11 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if let (Some((vb, _)), Some((ib, _))) = (&self.vertices, &self.indices)
+            if let (Some((vb, _)), Some((ib, _)), Some(pipeline)) =
+                (&self.vertices, &self.indices, &self.pipelines[lights])
                 && index_count > 0
             {
-                if let Some(pipeline) = &self.pipelines[lighting.points.len()] {
-                    pass.set_pipeline(pipeline);
-                }
+                pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_vertex_buffer(0, vb.slice(..));
                 pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
@@ -786,6 +805,19 @@ mod tests {
             &planes,
             &part([60.0, -0.5, 0.0], [61.0, 0.5, 2.0])
         ));
+    }
+
+    #[test]
+    fn the_shader_and_the_uniforms_agree_on_the_point_light_count() {
+        let source = include_str!("shader.wgsl");
+        assert!(source.contains(&format!(
+            "const MAX_POINT_LIGHTS: u32 = {MAX_POINT_LIGHTS}u;"
+        )));
+        // Two matrices, two vec4s and the light array: no padding.
+        assert_eq!(
+            std::mem::size_of::<Uniforms>(),
+            4 * (32 + 8 + 4 * MAX_POINT_LIGHTS)
+        );
     }
 
     #[test]

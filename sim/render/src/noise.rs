@@ -75,6 +75,17 @@ impl CameraNoise {
                 *g = (level + sigma * n).round().clamp(0.0, 255.0) as u8;
             }
         }
+        if !self.models_depth() {
+            return;
+        }
+        if self.specular_no_return {
+            // Before anything else, so that neighbours see the handle as no return too.
+            for i in 0..frame.depth_m.len() {
+                if frame.is_specular(i) {
+                    frame.depth_m[i] = INVALID_DEPTH_M;
+                }
+            }
+        }
         let clean = frame.depth_m.clone();
         let at = |u: usize, v: usize| clean[v * w + u];
         let point = |u: usize, v: usize| {
@@ -88,10 +99,6 @@ impl CameraNoise {
                 let i = v * w + u;
                 let z = at(u, v);
                 if z == INVALID_DEPTH_M {
-                    continue;
-                }
-                if self.specular_no_return && frame.is_specular(i) {
-                    frame.depth_m[i] = INVALID_DEPTH_M;
                     continue;
                 }
                 let (u1, v1) = (
@@ -139,6 +146,19 @@ impl CameraNoise {
                 }
             }
         }
+        // The specular flag describes the rendered surface, not a measurement: a sensor's
+        // depth carries none.
+        for d in &mut frame.depth_m {
+            *d = f32::from_bits(d.to_bits() & !1);
+        }
+    }
+
+    /// Whether any part of the depth model is on.
+    fn models_depth(&self) -> bool {
+        self.depth_sigma_at_1m_m > 0.0
+            || self.max_incidence_deg < 90.0
+            || self.mixed_pixel_jump > 0.0
+            || self.specular_no_return
     }
 }
 

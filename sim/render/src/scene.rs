@@ -154,7 +154,8 @@ impl Default for Heights {
 pub struct Window {
     /// One end of the pane on the wall's room-side face, map frame, metres.
     pub a: Point2,
-    /// The other end; the room is on the left of a → b.
+    /// The other end; the room is on the left of a → b (a pane given the other way round
+    /// faces into the wall, is culled and lights the wall's far side).
     pub b: Point2,
     /// Sill height above the floor, metres.
     pub sill_m: f32,
@@ -185,6 +186,12 @@ impl Window {
 
     /// Checks the geometry.
     pub fn validate(&self) -> Result<(), String> {
+        if ![self.a.x, self.a.y, self.b.x, self.b.y]
+            .iter()
+            .all(|c| c.is_finite())
+        {
+            return Err("a and b must be finite points".into());
+        }
         if self.inward().is_none() {
             return Err("a and b must differ".into());
         }
@@ -196,8 +203,11 @@ impl Window {
                 self.sill_m, self.head_m
             ));
         }
-        if !(self.light.is_finite() && self.light >= 0.0) {
-            return Err(format!("light must be ≥ 0, got {}", self.light));
+        if !(self.light.is_finite() && (0.0..=1000.0).contains(&self.light)) {
+            return Err(format!(
+                "light must lie within 0..=1000, got {}",
+                self.light
+            ));
         }
         Ok(())
     }
@@ -211,6 +221,25 @@ pub struct PointLight {
     pub position_m: [f32; 3],
     /// Irradiance on a facing surface 1 m away, in units of the directional light.
     pub intensity: f32,
+}
+
+impl PointLight {
+    /// Checks for a finite position and an intensity in 0..=1000.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.position_m.iter().any(|c| !c.is_finite()) {
+            return Err(format!(
+                "position_m must be finite, got {:?}",
+                self.position_m
+            ));
+        }
+        if !(self.intensity.is_finite() && (0.0..=1000.0).contains(&self.intensity)) {
+            return Err(format!(
+                "intensity must lie within 0..=1000, got {}",
+                self.intensity
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A straight flight of stairs going up from the floor (seed 003 §5: steps about 0.2 m

@@ -63,7 +63,7 @@ fn render_with(
     );
     renderer.set_mesh(&mesh);
     renderer
-        .render(pose, &Intrinsics::KINECT_V1, lighting)
+        .render(pose, &Intrinsics::KINECT_V1, lighting, 1.0)
         .unwrap()
 }
 
