@@ -300,7 +300,7 @@ impl<'a> Trial<'a> {
             Ok(image) => {
                 recorder.camera_frame(
                     now,
-                    &image,
+                    image,
                     &camera.config.calibration.nominal,
                     &camera.head,
                 );
