@@ -298,12 +298,7 @@ impl<'a> Trial<'a> {
             &mut camera.rng,
         ) {
             Ok(image) => {
-                recorder.camera_frame(
-                    now,
-                    image,
-                    &camera.config.calibration.nominal,
-                    &camera.head,
-                );
+                recorder.camera_frame(now, image, &camera.config.calibration.nominal, &camera.head);
             }
             Err(e) if !camera.reported => {
                 recorder.text(now, "camera", &format!("camera frame failed: {e}"));
