@@ -31,10 +31,11 @@ pub struct BenchReport {
     pub detector_us_per_scan: f64,
     /// Samples the detector was timed on.
     pub detector_samples: usize,
-    /// Camera frames per second, 640×480 grey + metric depth, scene rebuilt and uploaded,
-    /// both targets read back, office light; NaN when no graphics adapter exists.
+    /// Camera frames per second, 640×480 grey + metric depth, both targets read back,
+    /// office light, leaves and handles rebuilt and uploaded every frame; NaN when no
+    /// graphics adapter exists.
     pub render_fps: f64,
-    /// The same with the scene uploaded once (the runner while no leaf moves).
+    /// The same with no leaf moving (nothing uploaded).
     pub render_fps_static: f64,
     /// The static scene with three point lights.
     pub render_fps_point_lights: f64,
@@ -124,10 +125,11 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
 }
 
 /// Renders `frames` Kinect-like frames of the bench room with
-/// [`doorsim_render::furnish_office`]'s furniture from a slowly panning head: with the
-/// scene rebuilt from the sim and uploaded every frame; uploaded once, as the runner does
-/// while no leaf moves; and uploaded once with three point lights (a lamp per room and a
-/// window's). Returns those three frame rates, the triangles and the adapter.
+/// [`doorsim_render::furnish_office`]'s furniture from a slowly panning head, as the
+/// runner does: with the leaves and handles rebuilt from the sim and uploaded every frame
+/// (a leaf moving); with nothing uploaded (no leaf moving); and the latter with three
+/// point lights (a lamp per room and a window's). Returns those three frame rates, the
+/// triangles and the adapter.
 fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
     use doorsim_render::{Backend, Intrinsics, PanTilt, PanTiltSpec, PointLight, Renderer};
     let mut renderer = match Renderer::new(Backend::Auto) {
@@ -136,16 +138,17 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
     };
     let mut scene = crate::scene::SceneConfig::default();
     let world_from_base = crate::camera::world_from_base(sim.robot_pose());
-    let mesh = |scene: &crate::scene::SceneConfig| {
-        let mut mesh = crate::camera::scene_mesh(sim, scene);
+    let fixed = |scene: &crate::scene::SceneConfig| {
+        let mut mesh = crate::camera::static_scene_mesh(sim, scene);
         doorsim_render::furnish_office(&mut mesh, &scene.materials);
         mesh
     };
-    let triangles = mesh(&scene).triangles();
+    let triangles =
+        fixed(&scene).triangles() + crate::camera::moving_scene_mesh(sim, &scene).triangles();
     let mut fps = [f64::NAN; 3];
     let mut frame = doorsim_render::Frame::default();
     for (case, fps) in fps.iter_mut().enumerate() {
-        let rebuild = case == 0;
+        let leaf_moving = case == 0;
         if case == 2 {
             scene.lighting.points = [[-1.5, -1.5, 2.3], [1.0, 1.5, 2.3], [2.0, -0.8, 1.5]]
                 .map(|position_m| PointLight {
@@ -154,7 +157,8 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
                 })
                 .to_vec();
         }
-        renderer.set_mesh(&mesh(&scene));
+        renderer.set_mesh(&fixed(&scene));
+        renderer.set_moving_mesh(&crate::camera::moving_scene_mesh(sim, &scene));
         let mut head = PanTilt::new(PanTiltSpec::playbot_like());
         // The first frames compile the shaders (llvmpipe JIT): untimed.
         let warm_up = 10;
@@ -163,8 +167,8 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
             if f == warm_up {
                 started = Instant::now();
             }
-            if rebuild {
-                renderer.set_mesh(&mesh(&scene));
+            if leaf_moving {
+                renderer.set_moving_mesh(&crate::camera::moving_scene_mesh(sim, &scene));
             }
             head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
             head.step(0.02);
@@ -227,7 +231,7 @@ pub fn default_scenario(presets: &Presets) -> Result<Scenario, crate::error::Inp
 /// Human-readable lines.
 pub fn describe(r: &BenchReport) -> String {
     format!(
-        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n  camera  {:>9.0} frames/s, 640×480 grey + depth read back, {} triangles rebuilt and uploaded each frame, on {} (target ≥ 400)\n          {:>9.0} frames/s with the scene uploaded once (the runner while no leaf moves)\n          {:>9.0} frames/s uploaded once, with three point lights\n",
+        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n  camera  {:>9.0} frames/s, 640×480 grey + depth read back, {} triangles, leaves and handles rebuilt and uploaded each frame (a leaf moving), on {} (target ≥ 400)\n          {:>9.0} frames/s with no leaf moving (nothing uploaded)\n          {:>9.0} frames/s with no leaf moving and three point lights\n",
         r.scenario,
         r.lidar_us_per_scan,
         r.beams,

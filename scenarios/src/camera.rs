@@ -7,7 +7,8 @@ use crate::scene::SceneConfig;
 use doorsim_msgs::{DoorEntry, Point2, Pose2};
 use doorsim_render::{
     AutoExposure, Backend, Calibration, CameraNoise, Frame, INVALID_DEPTH_M, Intrinsics, Lighting,
-    Mesh, PanTilt, PanTiltSpec, RadialDistortion, RenderError, Renderer, ShapeKind, build_mesh,
+    Mesh, PanTilt, PanTiltSpec, RadialDistortion, RenderError, Renderer, ShapeKind,
+    build_moving_mesh, build_static_mesh,
 };
 use doorsim_sim::{Sim, SurfaceKind};
 use glam::{DAffine3, DMat4, DVec3};
@@ -49,6 +50,14 @@ pub fn check_head_angle_deg(value: f64) -> Result<(), String> {
 /// The 3D scene of the live world: every shape extruded, leaves at their current angle,
 /// the scenario's windows and stairs (whose obstacle footprints are not drawn as boxes).
 pub fn scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
+    let mut mesh = static_scene_mesh(sim, scene);
+    mesh.append(&moving_scene_mesh(sim, scene));
+    mesh
+}
+
+/// The part of [`scene_mesh`] that does not move during a trial: all but the leaves and
+/// their handles.
+pub fn static_scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
     let shapes: Vec<(ShapeKind, Vec<Point2>)> = sim
         .outlines_in_map()
         .into_iter()
@@ -56,7 +65,6 @@ pub fn scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
             let kind = match surface.kind {
                 SurfaceKind::Wall => ShapeKind::Wall,
                 SurfaceKind::Frame => ShapeKind::Frame,
-                SurfaceKind::DoorLeaf => ShapeKind::Leaf,
                 SurfaceKind::Obstacle if surface.index as usize >= scene.first_stairs_obstacle => {
                     return None;
                 }
@@ -64,10 +72,30 @@ pub fn scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
                     .obstacle_heights_m
                     .get(surface.index as usize)
                     .map_or(ShapeKind::Obstacle, |h| ShapeKind::ObstacleOfHeight(*h)),
-                SurfaceKind::Robot => return None,
+                SurfaceKind::DoorLeaf | SurfaceKind::Robot => return None,
             };
             Some((kind, outline))
         })
+        .collect();
+    let doors: Vec<&DoorEntry> = (0..sim.door_count())
+        .filter_map(|i| sim.door_entry(i))
+        .collect();
+    build_static_mesh(
+        &shapes,
+        &doors,
+        &scene.fixtures,
+        &scene.materials,
+        &scene.heights,
+    )
+}
+
+/// The leaves at their current angles and their handles.
+pub fn moving_scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
+    let leaves: Vec<(ShapeKind, Vec<Point2>)> = sim
+        .outlines_in_map()
+        .into_iter()
+        .filter(|(surface, _)| surface.kind == SurfaceKind::DoorLeaf)
+        .map(|(_, outline)| (ShapeKind::Leaf, outline))
         .collect();
     let doors: Vec<(DoorEntry, f64)> = (0..sim.door_count())
         .filter_map(|i| {
@@ -77,13 +105,7 @@ pub fn scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
             ))
         })
         .collect();
-    build_mesh(
-        &shapes,
-        &doors,
-        &scene.fixtures,
-        &scene.materials,
-        &scene.heights,
-    )
+    build_moving_mesh(&leaves, &doors, &scene.materials, &scene.heights)
 }
 
 /// A camera's exposure as it runs: a fixed gain or an automatic-exposure loop.

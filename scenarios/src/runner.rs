@@ -270,7 +270,8 @@ impl<'a> Trial<'a> {
                 return;
             }
         };
-        // Only the leaves move: rebuild and upload the scene when one of them has.
+        // Only the leaves move: the static scene is uploaded once, the leaves and handles
+        // again when one of them has moved.
         let door_angles: Vec<f64> = (0..self.sim.door_count())
             .filter_map(|i| self.sim.door_truth(i).map(|d| d.opening_angle_rad))
             .collect();
@@ -281,8 +282,17 @@ impl<'a> Trial<'a> {
                     .zip(&door_angles)
                     .any(|(a, b)| (a - b).abs() > 1e-6)
         });
+        if camera.door_angles_rad.is_none() {
+            renderer.set_mesh(&crate::camera::static_scene_mesh(
+                &self.sim,
+                &self.scenario.scene,
+            ));
+        }
         if moved {
-            renderer.set_mesh(&crate::camera::scene_mesh(&self.sim, &self.scenario.scene));
+            renderer.set_moving_mesh(&crate::camera::moving_scene_mesh(
+                &self.sim,
+                &self.scenario.scene,
+            ));
             camera.door_angles_rad = Some(door_angles);
         }
         let world_from_optical =

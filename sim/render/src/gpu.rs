@@ -249,7 +249,11 @@ pub struct Renderer {
     vertices: Option<(wgpu::Buffer, usize)>,
     indices: Option<(wgpu::Buffer, usize)>,
     index_count: u32,
-    /// The uploaded mesh's indices and parts, reordered nearest part first each frame.
+    /// CPU copies of what the vertex buffer holds: the static mesh, then the moving one.
+    static_mesh: Mesh,
+    moving_mesh: Mesh,
+    /// The uploaded meshes' indices and parts (static then moving), reordered nearest part
+    /// first each frame.
     indices_by_part: (Vec<u32>, Vec<Part>),
     draw_order: Vec<u32>,
     targets: Option<Targets>,
@@ -334,6 +338,8 @@ impl Renderer {
             vertices: None,
             indices: None,
             index_count: 0,
+            static_mesh: Mesh::default(),
+            moving_mesh: Mesh::default(),
             indices_by_part: (Vec::new(), Vec::new()),
             draw_order: Vec::new(),
             targets: None,
@@ -424,47 +430,116 @@ impl Renderer {
         &self.adapter_name
     }
 
-    /// Uploads the scene mesh (reusing buffers that are large enough).
+    /// Uploads the scene mesh (reusing buffers that are large enough); it replaces any
+    /// moving mesh too.
     pub fn set_mesh(&mut self, mesh: &Mesh) {
-        let vertex_bytes: &[u8] = bytemuck::cast_slice(&mesh.vertices);
-        let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
-        let upload =
-            |slot: &mut Option<(wgpu::Buffer, usize)>, bytes: &[u8], usage: wgpu::BufferUsages| {
-                let needed = bytes.len().max(4).next_multiple_of(4);
-                if slot.as_ref().is_none_or(|(_, size)| *size < needed) {
-                    *slot = Some((
-                        self.device.create_buffer(&wgpu::BufferDescriptor {
-                            label: Some("mesh"),
-                            size: needed as u64,
-                            usage: usage | wgpu::BufferUsages::COPY_DST,
-                            mapped_at_creation: false,
-                        }),
-                        needed,
-                    ));
-                }
-                // Vertices (40 bytes) and u32 indices are whole multiples of the 4-byte
-                // copy alignment.
-                if let Some((buffer, _)) = slot.as_ref()
-                    && !bytes.is_empty()
-                {
-                    self.queue.write_buffer(buffer, 0, bytes);
-                }
-            };
-        upload(&mut self.vertices, vertex_bytes, wgpu::BufferUsages::VERTEX);
-        upload(&mut self.indices, index_bytes, wgpu::BufferUsages::INDEX);
-        self.index_count = mesh.indices.len() as u32;
-        self.indices_by_part.0.clone_from(&mesh.indices);
-        // Parts are used only when they tile the index list exactly, in order; otherwise
-        // the mesh is drawn as given.
-        let mut next = 0u64;
-        let tiled = mesh.parts.iter().all(|p| {
-            let ok = u64::from(p.first) == next;
-            next += u64::from(p.count);
-            ok
-        }) && next == mesh.indices.len() as u64;
-        self.indices_by_part.1.clear();
-        if tiled {
-            self.indices_by_part.1.extend_from_slice(&mesh.parts);
+        self.static_mesh.clone_from(mesh);
+        self.moving_mesh = Mesh::default();
+        self.upload_all();
+    }
+
+    /// Replaces the moving part of the scene (door leaves and their handles), keeping the
+    /// static mesh uploaded: only the moving vertices travel.
+    pub fn set_moving_mesh(&mut self, moving: &Mesh) {
+        self.moving_mesh.clone_from(moving);
+        let fits = |slot: &Option<(wgpu::Buffer, usize)>, bytes: usize| {
+            slot.as_ref().is_some_and(|(_, size)| *size >= bytes)
+        };
+        let vertices = self.static_mesh.vertices.len() + moving.vertices.len();
+        let indices = self.static_mesh.indices.len() + moving.indices.len();
+        if !(fits(&self.vertices, vertices * std::mem::size_of::<Vertex>())
+            && fits(&self.indices, indices * 4))
+        {
+            self.upload_all();
+            return;
+        }
+        if let Some((buffer, _)) = &self.vertices
+            && !moving.vertices.is_empty()
+        {
+            let offset = self.static_mesh.vertices.len() * std::mem::size_of::<Vertex>();
+            self.queue.write_buffer(
+                buffer,
+                offset as u64,
+                bytemuck::cast_slice(&moving.vertices),
+            );
+        }
+        self.combine_indices();
+    }
+
+    /// Uploads the static and the moving mesh into buffers with room for the moving part
+    /// to grow.
+    fn upload_all(&mut self) {
+        let (fixed, moving) = (&self.static_mesh, &self.moving_mesh);
+        let vertex_size = std::mem::size_of::<Vertex>();
+        // Room for twice the moving part plus 2048 vertices and 6144 indices (doors added
+        // or handles at new angles) before buffers are made again.
+        let vertex_bytes = (fixed.vertices.len() + 2 * moving.vertices.len() + 2048) * vertex_size;
+        let index_bytes = (fixed.indices.len() + 2 * moving.indices.len() + 6144) * 4;
+        let device = &self.device;
+        let ensure = |slot: &mut Option<(wgpu::Buffer, usize)>, bytes: usize, usage| {
+            if slot.as_ref().is_none_or(|(_, size)| *size < bytes) {
+                *slot = Some((
+                    device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("mesh"),
+                        size: bytes as u64,
+                        usage: usage | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    }),
+                    bytes,
+                ));
+            }
+        };
+        ensure(&mut self.vertices, vertex_bytes, wgpu::BufferUsages::VERTEX);
+        ensure(&mut self.indices, index_bytes, wgpu::BufferUsages::INDEX);
+        // Vertices (40 bytes) and u32 indices are whole multiples of the copy alignment.
+        if let Some((buffer, _)) = &self.vertices {
+            if !fixed.vertices.is_empty() {
+                self.queue
+                    .write_buffer(buffer, 0, bytemuck::cast_slice(&fixed.vertices));
+            }
+            if !moving.vertices.is_empty() {
+                let offset = (fixed.vertices.len() * vertex_size) as u64;
+                self.queue
+                    .write_buffer(buffer, offset, bytemuck::cast_slice(&moving.vertices));
+            }
+        }
+        self.combine_indices();
+    }
+
+    /// The indices and parts of static and moving meshes as one list (moving indices
+    /// shifted past the static vertices), uploaded in that order. Parts are used only
+    /// when each mesh's parts tile its index list exactly, in order; otherwise the meshes
+    /// are drawn as given.
+    fn combine_indices(&mut self) {
+        let (fixed, moving) = (&self.static_mesh, &self.moving_mesh);
+        let tiles = |mesh: &Mesh| {
+            let mut next = 0u64;
+            mesh.parts.iter().all(|p| {
+                let ok = u64::from(p.first) == next;
+                next += u64::from(p.count);
+                ok
+            }) && next == mesh.indices.len() as u64
+        };
+        let (indices, parts) = &mut self.indices_by_part;
+        indices.clear();
+        indices.extend_from_slice(&fixed.indices);
+        let vertex_shift = fixed.vertices.len() as u32;
+        indices.extend(moving.indices.iter().map(|i| i + vertex_shift));
+        parts.clear();
+        if tiles(fixed) && tiles(moving) {
+            parts.extend_from_slice(&fixed.parts);
+            let index_shift = fixed.indices.len() as u32;
+            parts.extend(moving.parts.iter().map(|p| Part {
+                first: p.first + index_shift,
+                ..*p
+            }));
+        }
+        self.index_count = indices.len() as u32;
+        if let Some((buffer, _)) = &self.indices
+            && !indices.is_empty()
+        {
+            self.queue
+                .write_buffer(buffer, 0, bytemuck::cast_slice(indices));
         }
     }
 

@@ -24,5 +24,5 @@ pub use gpu::{
 pub use noise::CameraNoise;
 pub use scene::{
     Fixtures, Heights, Material, Materials, Mesh, Part, PointLight, ShapeKind, Stairs, Vertex,
-    Window, build_mesh, furnish_office,
+    Window, build_mesh, build_moving_mesh, build_static_mesh, furnish_office,
 };

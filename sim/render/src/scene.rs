@@ -383,6 +383,36 @@ impl Mesh {
         self.indices.len() / 3
     }
 
+    /// Appends `other`, its indices and parts shifted past this mesh's.
+    pub fn append(&mut self, other: &Mesh) {
+        let (vertex_shift, index_shift) = (self.vertices.len() as u32, self.indices.len() as u32);
+        self.vertices.extend_from_slice(&other.vertices);
+        self.indices
+            .extend(other.indices.iter().map(|i| i + vertex_shift));
+        self.parts.extend(other.parts.iter().map(|p| Part {
+            first: p.first + index_shift,
+            ..*p
+        }));
+    }
+
+    /// Adds the upright prism of a 2D shape of `kind`, at its kind's height and material.
+    fn extrude(
+        &mut self,
+        kind: ShapeKind,
+        outline: &[Point2],
+        materials: &Materials,
+        heights: &Heights,
+    ) {
+        let (z1, m) = match kind {
+            ShapeKind::Wall => (heights.wall_m, materials.wall),
+            ShapeKind::Frame => (heights.door_m + 0.05, materials.frame),
+            ShapeKind::Leaf => (heights.door_m, materials.leaf),
+            ShapeKind::Obstacle => (heights.obstacle_m, materials.obstacle),
+            ShapeKind::ObstacleOfHeight(h) => (h, materials.obstacle),
+        };
+        self.prism(outline, 0.0, z1, m);
+    }
+
     /// Closes the part formed by the indices added since index `first`.
     fn close_part(&mut self, first: usize, backdrop: bool) {
         let (mut min, mut max) = ([f32::MAX; 3], [f32::MIN; 3]);
@@ -509,7 +539,8 @@ fn door_rect(door: &DoorEntry, x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<Point2
 
 /// Builds the mesh of a world: `shapes` are the 2D outlines in the map (from the physics
 /// world, leaves at their current angles), `doors` with their opening angles give heads
-/// and handles, `fixtures` add windows and stairs.
+/// and handles, `fixtures` add windows and stairs. It is [`build_static_mesh`] of the
+/// shapes that are not leaves with [`build_moving_mesh`] of the leaves appended.
 pub fn build_mesh(
     shapes: &[(ShapeKind, Vec<Point2>)],
     doors: &[(DoorEntry, f64)],
@@ -517,39 +548,30 @@ pub fn build_mesh(
     materials: &Materials,
     heights: &Heights,
 ) -> Mesh {
+    let (leaves, fixed): (Vec<_>, Vec<_>) = shapes
+        .iter()
+        .cloned()
+        .partition(|(kind, _)| *kind == ShapeKind::Leaf);
+    let entries: Vec<&DoorEntry> = doors.iter().map(|(d, _)| d).collect();
+    let mut mesh = build_static_mesh(&fixed, &entries, fixtures, materials, heights);
+    mesh.append(&build_moving_mesh(&leaves, doors, materials, heights));
+    mesh
+}
+
+/// The moving part of a world's mesh: the `leaves` (outlines in the map at their current
+/// angles) and the handles of `doors` at their opening angles.
+pub fn build_moving_mesh(
+    leaves: &[(ShapeKind, Vec<Point2>)],
+    doors: &[(DoorEntry, f64)],
+    materials: &Materials,
+    heights: &Heights,
+) -> Mesh {
     let mut mesh = Mesh::default();
-    let (mut min, mut max) = ([f32::MAX; 2], [f32::MIN; 2]);
-    for (kind, outline) in shapes {
-        let (z1, m) = match kind {
-            ShapeKind::Wall => (heights.wall_m, materials.wall),
-            ShapeKind::Frame => (heights.door_m + 0.05, materials.frame),
-            ShapeKind::Leaf => (heights.door_m, materials.leaf),
-            ShapeKind::Obstacle => (heights.obstacle_m, materials.obstacle),
-            ShapeKind::ObstacleOfHeight(h) => (*h, materials.obstacle),
-        };
-        mesh.prism(outline, 0.0, z1, m);
-        for p in outline {
-            min = [min[0].min(p.x as f32), min[1].min(p.y as f32)];
-            max = [max[0].max(p.x as f32), max[1].max(p.y as f32)];
-        }
+    for (kind, outline) in leaves {
+        mesh.extrude(*kind, outline, materials, heights);
     }
     for (door, angle) in doors {
         let g = &door.geometry;
-        let w = door.width();
-        let (y_in, y_out) = (g.frame_inside_y(), g.frame_outside_y());
-        // The frame's head and the wall above the opening.
-        mesh.prism(
-            &door_rect(door, -g.jamb_width, w + g.jamb_width, y_out, y_in),
-            heights.door_m,
-            heights.door_m + 0.05,
-            materials.frame,
-        );
-        mesh.prism(
-            &door_rect(door, -g.jamb_width, w + g.jamb_width, y_out, y_in),
-            heights.door_m + 0.05,
-            heights.wall_m,
-            materials.wall,
-        );
         // Lever handles on both faces near the leaf's lock-side corner, with a key plate.
         let (sin, cos) = angle.sin_cos();
         let along = g.leaf_reach() - g.handle_offset;
@@ -602,6 +624,46 @@ pub fn build_mesh(
                 materials.handle,
             );
         }
+    }
+    mesh
+}
+
+/// The part of a world's mesh that does not move: `shapes` (walls, frames, obstacles;
+/// leaves are drawn too if given), the doors' heads and the wall above them, windows,
+/// stairs, and floor and ceiling spanning the shapes with a metre to spare.
+pub fn build_static_mesh(
+    shapes: &[(ShapeKind, Vec<Point2>)],
+    doors: &[&DoorEntry],
+    fixtures: &Fixtures,
+    materials: &Materials,
+    heights: &Heights,
+) -> Mesh {
+    let mut mesh = Mesh::default();
+    let (mut min, mut max) = ([f32::MAX; 2], [f32::MIN; 2]);
+    for (kind, outline) in shapes {
+        mesh.extrude(*kind, outline, materials, heights);
+        for p in outline {
+            min = [min[0].min(p.x as f32), min[1].min(p.y as f32)];
+            max = [max[0].max(p.x as f32), max[1].max(p.y as f32)];
+        }
+    }
+    for door in doors {
+        let g = &door.geometry;
+        let w = door.width();
+        let (y_in, y_out) = (g.frame_inside_y(), g.frame_outside_y());
+        // The frame's head and the wall above the opening.
+        mesh.prism(
+            &door_rect(door, -g.jamb_width, w + g.jamb_width, y_out, y_in),
+            heights.door_m,
+            heights.door_m + 0.05,
+            materials.frame,
+        );
+        mesh.prism(
+            &door_rect(door, -g.jamb_width, w + g.jamb_width, y_out, y_in),
+            heights.door_m + 0.05,
+            heights.wall_m,
+            materials.wall,
+        );
     }
     for w in &fixtures.windows {
         let Some(n) = w.inward() else { continue };

@@ -4,7 +4,8 @@
 use doorsim_msgs::{DoorEntry, DoorGeometry, OpeningDirection, Point2};
 use doorsim_render::{
     Backend, CameraNoise, Fixtures, Frame, Heights, INVALID_DEPTH_M, Intrinsics, Lighting,
-    Materials, PointLight, Renderer, ShapeKind, Stairs, Window, build_mesh, camera_from_optical,
+    Materials, PointLight, Renderer, ShapeKind, Stairs, Window, build_mesh, build_moving_mesh,
+    build_static_mesh, camera_from_optical,
 };
 use glam::{DAffine3, DVec3};
 use rand::SeedableRng;
@@ -428,5 +429,62 @@ fn back_face_culling_keeps_every_inward_face_of_a_closed_room() {
         let f = render(&mut r, &walls, &[], pose);
         let holes = f.depth_m.iter().filter(|d| **d == INVALID_DEPTH_M).count();
         assert_eq!(holes, 0, "yaw {yaw}: {holes} pixels see out of the room");
+    }
+}
+
+#[test]
+fn a_moving_mesh_on_a_static_one_renders_as_the_whole_mesh_does() {
+    let mut r = renderer();
+    let door = door();
+    let g = door.geometry.clone();
+    let leaf_at = |angle: f64| -> Vec<Point2> {
+        let (sin, cos) = angle.sin_cos();
+        [
+            (g.hinge_offset, 0.0),
+            (g.leaf_reach(), 0.0),
+            (g.leaf_reach(), -g.leaf_thickness),
+            (g.hinge_offset, -g.leaf_thickness),
+        ]
+        .into_iter()
+        .map(|(u, v)| door.to_map(Point2::new(u * cos - v * sin, u * sin + v * cos)))
+        .collect()
+    };
+    let walls = vec![
+        (ShapeKind::Wall, rect(1.95, 2.05, -3.0, -0.5)),
+        (ShapeKind::Wall, rect(1.95, 2.05, 0.5, 3.0)),
+        (ShapeKind::Wall, rect(4.0, 4.1, -3.0, 3.0)),
+    ];
+    let (materials, heights) = (Materials::default(), Heights::default());
+    let pose = world_from_optical(DVec3::new(0.3, 0.2, 1.1), 0.1);
+    let shoot = |r: &mut Renderer| {
+        r.render(pose, &Intrinsics::KINECT_V1, &Lighting::default(), 1.0)
+            .unwrap()
+    };
+    let fixed = build_static_mesh(&walls, &[&door], &Fixtures::default(), &materials, &heights);
+    for angle in [30f64.to_radians(), 75f64.to_radians()] {
+        let leaf = vec![(ShapeKind::Leaf, leaf_at(angle))];
+        let mut all = walls.clone();
+        all.extend(leaf.clone());
+        let whole = build_mesh(
+            &all,
+            &[(door.clone(), angle)],
+            &Fixtures::default(),
+            &materials,
+            &heights,
+        );
+        r.set_mesh(&whole);
+        let expected = shoot(&mut r);
+        // The static part once, the leaf and handles on top (and again at the next angle).
+        if angle < 1.0 {
+            r.set_mesh(&fixed);
+        }
+        r.set_moving_mesh(&build_moving_mesh(
+            &leaf,
+            &[(door.clone(), angle)],
+            &materials,
+            &heights,
+        ));
+        let layered = shoot(&mut r);
+        assert_eq!(expected, layered, "leaf at {angle} rad");
     }
 }
