@@ -21,8 +21,9 @@ pub fn intrinsics_preset(name: &str) -> Result<Intrinsics, String> {
         "kinect_v1" => Ok(Intrinsics::KINECT_V1),
         "bumblebee" => Ok(Intrinsics::BUMBLEBEE),
         "lens_6mm" => Ok(Intrinsics::LENS_6MM),
+        "azure_kinect_wfov" => Ok(Intrinsics::AZURE_KINECT_WFOV),
         other => Err(format!(
-            "unknown camera '{other}' (known: kinect_v1, bumblebee, lens_6mm)"
+            "unknown camera '{other}' (known: kinect_v1, bumblebee, lens_6mm, azure_kinect_wfov)"
         )),
     }
 }

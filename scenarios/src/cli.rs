@@ -176,6 +176,34 @@ pub enum EvalCommand {
         #[arg(long, short = 'j')]
         jobs: Option<usize>,
     },
+    /// Seed 000 §6: the detector on a 0.5° LiDAR scan against a virtual scan from a
+    /// Kinect-like depth camera at the same pose, per door family (flush doors with 4 mm
+    /// gaps are the case the LiDAR cannot resolve).
+    Depth {
+        /// Suite file; default: the built-in 24-door catalogue.
+        suite: Option<PathBuf>,
+        /// Output folder for depth_report.json and depth_report.md.
+        #[arg(long, default_value = "doorsim-eval-depth")]
+        out: PathBuf,
+        /// Samples (default 480: each door type, side and state five times).
+        #[arg(long, default_value_t = 480)]
+        samples: usize,
+        /// Seed, replacing the suite's.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Height of the level depth camera, metres.
+        #[arg(long, default_value_t = 0.8)]
+        camera_height_m: f64,
+        /// Depth camera: azure_kinect_wfov (seed 000 §6's, 120°) or kinect_v1 (62°).
+        #[arg(long, default_value = "azure_kinect_wfov")]
+        camera: String,
+        /// Graphics backend: auto, gl or vulkan.
+        #[arg(long, default_value = "auto")]
+        backend: String,
+        /// Worker threads (default: all cores).
+        #[arg(long, short = 'j')]
+        jobs: Option<usize>,
+    },
 }
 
 /// `doorsim dataset` targets.
@@ -713,6 +741,69 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             print!("{}", crate::laser_eval::markdown(&report));
             println!(
                 "wrote report.json, report.md, samples.csv, histogram_{{both,inside}}.{{csv,png}} to {}",
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Eval {
+            what:
+                EvalCommand::Depth {
+                    suite,
+                    out,
+                    samples,
+                    seed,
+                    camera_height_m,
+                    camera,
+                    backend,
+                    jobs,
+                },
+        } => {
+            let intrinsics = crate::camera::intrinsics_preset(&camera)
+                .map_err(|m| InputError::new("--camera", m))?;
+            let jobs = validate_jobs(jobs)?;
+            let backend = doorsim_render::Backend::parse(&backend)
+                .map_err(|m| InputError::new("--backend", m))?;
+            if !(camera_height_m.is_finite() && (0.1..=2.5).contains(&camera_height_m)) {
+                return Err(InputError::new(
+                    "--camera-height-m",
+                    format!("must lie within 0.1..=2.5 m, got {camera_height_m}"),
+                )
+                .into());
+            }
+            let mut suite = load_eval_suite(suite.as_deref(), seed)?;
+            suite.settings.samples = validate_samples(samples)?;
+            let setup = crate::laser_eval::DepthScanSetup {
+                intrinsics,
+                camera_height_m,
+                ..Default::default()
+            };
+            let params = suite.detector.clone();
+            let bar = progress_bar(suite.settings.samples, "eval depth");
+            let results = thread_pool(jobs)?
+                .install(|| {
+                    crate::laser_eval::evaluate_depth(&suite, &params, &setup, backend, || {
+                        bar.inc(1)
+                    })
+                })
+                .map_err(|e| match e {
+                    crate::laser_eval::DepthEvalError::Sample(e) => {
+                        CliError::Input(InputError::new(suite.origin.clone(), e.to_string()))
+                    }
+                    other => CliError::Other(anyhow::anyhow!(other)),
+                })?;
+            bar.finish_and_clear();
+            let rows = crate::laser_eval::depth_report(&results);
+            let markdown = crate::laser_eval::depth_markdown(&rows, &setup);
+            std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+            write_json(
+                &out.join("depth_report.json"),
+                &serde_json::json!({ "setup": setup, "seed": suite.settings.seed, "rows": rows }),
+            )?;
+            std::fs::write(out.join("depth_report.md"), &markdown)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", out.join("depth_report.md").display()))?;
+            print!("{markdown}");
+            println!(
+                "wrote depth_report.json, depth_report.md to {}",
                 out.display()
             );
             Ok(())

@@ -1,4 +1,4 @@
-//! `eval laser` and `dataset laser`.
+//! `eval laser`, `eval depth` and `dataset laser`.
 
 use crate::*;
 
@@ -131,4 +131,57 @@ fn eval_and_dataset_reject_bad_input_with_exit_2() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn eval_depth_compares_the_lidar_with_a_depth_cameras_virtual_scan() {
+    let out = tempfile::tempdir().unwrap();
+    let run = |dir: &Path| {
+        doorsim(&[
+            "eval",
+            "depth",
+            "--samples",
+            "48",
+            "--camera",
+            "kinect_v1",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+    };
+    let o = run(out.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.path().join("depth_report.json")).unwrap(),
+    )
+    .unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    // Per family (all, public, private, flush) × (all states, closed).
+    assert_eq!(rows.len(), 8);
+    assert_eq!(rows[0]["lidar"]["samples"], 48);
+    assert_eq!(rows[0]["depth"]["samples"], 48);
+    assert!(rows[0]["depth"]["found"].as_u64().unwrap() > 0);
+    let md = std::fs::read_to_string(out.path().join("depth_report.md")).unwrap();
+    assert!(md.contains("| flush | closed |"), "{md}");
+    // Deterministic: a second run writes the same report.
+    let again = tempfile::tempdir().unwrap();
+    assert!(run(again.path()).status.success());
+    assert_eq!(
+        std::fs::read_to_string(out.path().join("depth_report.json")).unwrap(),
+        std::fs::read_to_string(again.path().join("depth_report.json")).unwrap()
+    );
+    // Bad input exits 2 and names the flag.
+    for (flag, value) in [("--camera", "hubble"), ("--camera-height-m", "7")] {
+        let o = doorsim(&[
+            "eval",
+            "depth",
+            "--samples",
+            "4",
+            flag,
+            value,
+            "--out",
+            out.path().to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{}", stderr(&o));
+    }
 }

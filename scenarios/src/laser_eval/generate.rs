@@ -158,6 +158,15 @@ fn world_for(door: &DoorEntry, angle_rad: f64, obstacles: Vec<ObstacleSpec>) -> 
 
 /// Draws and renders sample `index` of `suite`.
 pub fn generate(suite: &EvalSuite, index: usize) -> Result<LaserSample, SampleError> {
+    generate_with_sim(suite, index).map(|(sample, _)| sample)
+}
+
+/// [`generate`], with the simulated world the sample was scanned in (for other sensors
+/// at the same pose).
+pub fn generate_with_sim(
+    suite: &EvalSuite,
+    index: usize,
+) -> Result<(LaserSample, Sim), SampleError> {
     let s = &suite.settings;
     let mut rng = sample_rng(s.seed, index);
     // Stratify the protocol's discrete factors so every door, side, position and state
@@ -251,7 +260,7 @@ pub fn generate(suite: &EvalSuite, index: usize) -> Result<LaserSample, SampleEr
         let keypoints_in_laser = door
             .keypoints_in_map(angle_rad)
             .transformed(&map_from_laser.inverse());
-        return Ok(LaserSample {
+        let sample = LaserSample {
             index,
             door_type: door_type.name.clone(),
             class: door_type.class,
@@ -268,7 +277,8 @@ pub fn generate(suite: &EvalSuite, index: usize) -> Result<LaserSample, SampleEr
             door,
             keypoints_in_laser,
             scan,
-        });
+        };
+        return Ok((sample, sim));
     }
     Err(SampleError { index, why })
 }

@@ -2,17 +2,24 @@
 //! reproduced in the simulator, for the heuristic detector and for training data.
 
 mod dataset;
+mod depth;
 mod evaluate;
 mod generate;
 mod output;
 mod suite;
 
 pub use dataset::{DatasetError, DatasetRecord, write_dataset};
+pub use depth::{
+    DepthEvalError, DepthRow, DepthScanSetup, PairedResult, S300_RESOLUTION_DEG, depth_markdown,
+    depth_report, evaluate_depth,
+};
 pub use evaluate::{
     GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, SampleResult, Table1Row, evaluate_sample,
     evaluate_suite, histogram, report,
 };
-pub use generate::{LaserSample, RecordingPosition, SampleError, detector_rng, generate};
+pub use generate::{
+    LaserSample, RecordingPosition, SampleError, detector_rng, generate, generate_with_sim,
+};
 pub use output::{histogram_csv, markdown, samples_csv, write_all};
 pub use suite::{DoorClass, DoorType, EvalSettings, EvalSuite};
 

@@ -54,6 +54,17 @@ impl Intrinsics {
         height: 480,
     };
 
+    /// The Azure Kinect's wide depth mode (1024×1024, 120° × 120°; seed 000 §6's camera) as
+    /// a pinhole: the real mode is a fisheye, whose outer rays this overstretches.
+    pub const AZURE_KINECT_WFOV: Intrinsics = Intrinsics {
+        fx: 295.6,
+        fy: 295.6,
+        cx: 511.5,
+        cy: 511.5,
+        width: 1024,
+        height: 1024,
+    };
+
     /// Pixel coordinates of a point `[x, y, z]` in the optical frame (metres), or `None`
     /// behind the camera.
     pub fn project(&self, p_in_optical: [f64; 3]) -> Option<[f64; 2]> {
