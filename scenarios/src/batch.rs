@@ -199,8 +199,12 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> BatchError + '_ {
     }
 }
 
-/// Applies the run-wide overrides to the scenarios.
-pub fn apply_overrides(scenarios: &mut [Scenario], config: &RunConfig) {
+/// Applies the run-wide overrides to the scenarios; a `--pipeline depth` on a scenario
+/// without a level camera is refused, naming the scenario.
+pub fn apply_overrides(
+    scenarios: &mut [Scenario],
+    config: &RunConfig,
+) -> Result<(), crate::error::InputError> {
     for s in scenarios {
         if let Some(t) = config.trials {
             s.trials = t;
@@ -209,9 +213,18 @@ pub fn apply_overrides(scenarios: &mut [Scenario], config: &RunConfig) {
             s.seed = seed;
         }
         if let Some(p) = config.pipeline {
+            if p == Pipeline::Depth {
+                s.check_depth_camera().map_err(|m| {
+                    crate::error::InputError::new(
+                        "--pipeline",
+                        format!("scenario {} ({}): {m}", s.name, s.origin),
+                    )
+                })?;
+            }
             s.pipelines = vec![p];
         }
     }
+    Ok(())
 }
 
 /// What a run produced.

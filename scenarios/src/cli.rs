@@ -38,7 +38,8 @@ pub enum Command {
         /// Output folder for results.jsonl, summary.json, timing.json and plan.json.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Run only this pipeline: oracle, dead-reckoning or laser.
+        /// Run only this pipeline: oracle, dead-reckoning, laser or depth (needs a level
+        /// scenario camera).
         #[arg(long)]
         pipeline: Option<String>,
         /// Run only shard I of N (0-based) of the trial list; join shards with `doorsim merge`.
@@ -452,7 +453,15 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                 stop: stop_flag(),
             };
             let mut scenarios = load_inputs(&inputs, &presets)?;
-            apply_overrides(&mut scenarios, &config);
+            apply_overrides(&mut scenarios, &config)?;
+            if scenarios
+                .iter()
+                .any(|s| s.pipelines.contains(&Pipeline::Depth))
+            {
+                // The depth pipeline cannot run without its camera: say so before any trial.
+                doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
+                    .map_err(|e| anyhow::anyhow!("the depth pipeline renders its camera: {e}"))?;
+            }
             let outcome = run_batch(&scenarios, &config)?;
             print!("{}", report(&outcome, &config.out_dir));
             if outcome.summary.complete {

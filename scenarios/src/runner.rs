@@ -10,7 +10,9 @@ use doorsim_control::{
     DiffDriveKinematics, DoorTraversal, TraversalGains, TraversalInput, TraversalState,
     WheelRateLimiter,
 };
+use doorsim_msgs::image::DepthImage;
 use doorsim_msgs::{LaserScan, Point2, Pose2, WheelSpeeds};
+use doorsim_perception::depth_scan::virtual_scan;
 use doorsim_perception::laser::{LaserEstimator, LaserEstimatorConfig};
 use doorsim_perception::{
     DoorEstimator, EstimatorInput, GroundTruth, MapPriorEstimator, OracleEstimator,
@@ -94,7 +96,7 @@ fn estimator_for(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> Box<dyn
     match pipeline {
         Pipeline::Oracle => Box::new(OracleEstimator),
         Pipeline::DeadReckoning => Box::new(MapPriorEstimator::default()),
-        Pipeline::Laser => Box::new(LaserEstimator::new(
+        Pipeline::Laser | Pipeline::Depth => Box::new(LaserEstimator::new(
             LaserEstimatorConfig::default(),
             scenario.rng(trial, Stream::Perception),
         )),
@@ -141,8 +143,42 @@ pub struct Trial<'a> {
     recorder: Option<TrialRecorder>,
     /// Whether `last_scan` arrived since the last control tick.
     scan_is_new: bool,
-    /// The camera, rendered only for a consumer (now: the recording).
+    /// The camera, rendered only for a consumer: the recording or the depth pipeline.
     camera: Option<CameraSensor>,
+    /// Where the latest scan was taken on the base: the LiDAR mount, or the depth
+    /// pipeline's camera.
+    base_from_scan: Pose2,
+}
+
+impl CameraSensor {
+    /// The scenario's camera for trial `trial`, if it has one.
+    fn new(scenario: &Scenario, trial: u64) -> Option<Self> {
+        let config = scenario.camera.as_ref()?;
+        let mut head = doorsim_render::PanTilt::new(config.head.clone());
+        head.set_waist_rad(config.waist_rad);
+        head.command(config.pan_tilt_rad[0], config.pan_tilt_rad[1]);
+        Some(CameraSensor {
+            config: config.clone(),
+            renderer: doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
+                .map_err(|e| e.to_string()),
+            head,
+            rng: scenario.rng(trial, Stream::Camera),
+            state: crate::camera::CameraState::new(config.exposure),
+            door_angles_rad: None,
+            next_s: 0.0,
+            reported: false,
+        })
+    }
+
+    /// `base_from_laser` of the virtual scan: the nominal camera body frame, flattened
+    /// onto the floor plane.
+    fn base_from_scan(&self) -> Pose2 {
+        let base_from_camera =
+            self.head.base_from_optical() * doorsim_render::camera_from_optical().inverse();
+        let forward = base_from_camera.transform_vector3(glam::DVec3::X);
+        let at = base_from_camera.translation;
+        Pose2::new(at.x, at.y, forward.y.atan2(forward.x))
+    }
 }
 
 /// A camera on its pan-tilt head, rendering at its own rate.
@@ -172,6 +208,7 @@ impl<'a> Trial<'a> {
         let door = &scenario.doors[scenario.task.door_index].entry;
         let door_from_map = door.map_from_door().inverse();
         let goal_in_door = door_from_map.transform_point(scenario.task.goal);
+        let lidar = Lidar::new(scenario.lidar.clone(), scenario.lidar_mount);
         let door_angle_deg = setup.world.doors[scenario.task.door_index]
             .opening_angle_rad
             .to_degrees();
@@ -179,7 +216,6 @@ impl<'a> Trial<'a> {
             scenario,
             pipeline,
             trial,
-            lidar: Lidar::new(scenario.lidar.clone(), scenario.lidar_mount),
             last_scan: None,
             odometry: Odometry::new(setup.odometry.clone(), scenario.robot.track_m),
             map_from_odom: setup.believed_start,
@@ -210,7 +246,13 @@ impl<'a> Trial<'a> {
             ended: None,
             recorder: None,
             scan_is_new: false,
-            camera: None,
+            camera: if pipeline == Pipeline::Depth {
+                CameraSensor::new(scenario, trial)
+            } else {
+                None
+            },
+            base_from_scan: lidar.base_from_laser(),
+            lidar,
             sim,
         })
     }
@@ -232,41 +274,34 @@ impl<'a> Trial<'a> {
             self.lidar.base_from_laser(),
         );
         self.recorder = Some(recorder);
-        if let Some(config) = &self.scenario.camera {
-            let mut head = doorsim_render::PanTilt::new(config.head.clone());
-            head.set_waist_rad(config.waist_rad);
-            head.command(config.pan_tilt_rad[0], config.pan_tilt_rad[1]);
-            self.camera = Some(CameraSensor {
-                config: config.clone(),
-                renderer: doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
-                    .map_err(|e| e.to_string()),
-                head,
-                rng: self.scenario.rng(self.trial, Stream::Camera),
-                state: crate::camera::CameraState::new(config.exposure),
-                door_angles_rad: None,
-                next_s: 0.0,
-                reported: false,
-            });
+        if self.camera.is_none() {
+            self.camera = CameraSensor::new(self.scenario, self.trial);
         }
         self
     }
 
+    /// Renders the camera when its period is due, for the recording and, in the `depth`
+    /// pipeline, as the virtual scan the estimator gets.
     fn camera_tick(&mut self, now: f64) {
-        let (Some(camera), Some(recorder)) = (self.camera.as_mut(), self.recorder.as_mut()) else {
+        let Some(camera) = self.camera.as_mut() else {
             return;
         };
+        let mut recorder = self.recorder.as_mut();
         if now + 1e-9 < camera.next_s {
             return;
         }
         camera.head.step(camera.config.period_s);
         camera.next_s += camera.config.period_s;
+        let base_from_scan = camera.base_from_scan();
         let renderer = match camera.renderer.as_mut() {
             Ok(r) => r,
             Err(e) => {
-                if !camera.reported {
+                if !camera.reported
+                    && let Some(recorder) = recorder
+                {
                     recorder.text(now, "camera", &format!("camera not rendered: {e}"));
-                    camera.reported = true;
                 }
+                camera.reported = true;
                 return;
             }
         };
@@ -308,13 +343,36 @@ impl<'a> Trial<'a> {
             &mut camera.rng,
         ) {
             Ok(image) => {
-                recorder.camera_frame(now, image, &camera.config.calibration.nominal, &camera.head);
+                let nominal = camera.config.calibration.nominal;
+                if self.pipeline == Pipeline::Depth {
+                    // Perception reads the image with the nominal intrinsics and mount.
+                    let setup = crate::laser_eval::DepthScanSetup::default();
+                    let depth = DepthImage {
+                        stamp_s: now,
+                        intrinsics: nominal,
+                        depth_m: image.depth_m.clone(),
+                    };
+                    let row = nominal.cy.round() as u32;
+                    let rows = [
+                        row.saturating_sub(setup.band_half_rows),
+                        row + setup.band_half_rows,
+                    ];
+                    self.last_scan = Some(virtual_scan(&depth, rows, setup.range_m, now));
+                    self.scan_is_new = true;
+                    self.base_from_scan = base_from_scan;
+                }
+                if let Some(recorder) = recorder.as_mut() {
+                    recorder.camera_frame(now, image, &nominal, &camera.head);
+                }
             }
-            Err(e) if !camera.reported => {
-                recorder.text(now, "camera", &format!("camera frame failed: {e}"));
+            Err(e) => {
+                if !camera.reported
+                    && let Some(recorder) = recorder.as_mut()
+                {
+                    recorder.text(now, "camera", &format!("camera frame failed: {e}"));
+                }
                 camera.reported = true;
             }
-            Err(_) => {}
         }
     }
 
@@ -334,7 +392,8 @@ impl<'a> Trial<'a> {
             return;
         }
         let now = self.sim.time_s();
-        if now + 1e-9 >= self.next_scan_s {
+        // The depth pipeline's scans come from the camera instead.
+        if now + 1e-9 >= self.next_scan_s && self.pipeline != Pipeline::Depth {
             self.last_scan = Some(self.lidar.scan(&self.sim, &mut self.lidar_rng));
             self.scan_is_new = true;
             self.next_scan_s += self.lidar.period_s();
@@ -372,7 +431,7 @@ impl<'a> Trial<'a> {
             door,
             believed_map_from_base: self.believed_map_from_base(),
             scan: self.last_scan.as_ref(),
-            base_from_laser: self.lidar.base_from_laser(),
+            base_from_laser: self.base_from_scan,
             truth: truth.as_ref(),
         };
         let twist = match self.estimator.estimate(&input) {

@@ -29,11 +29,20 @@ pub enum Pipeline {
     /// LiDAR scans and the door database seen through the believed pose.
     #[serde(rename = "laser")]
     Laser,
+    /// The same detector and filter on a virtual scan from the scenario's depth camera
+    /// (seed 000 §6): the horizon rows of its depth image, at the camera's rate.
+    #[serde(rename = "depth")]
+    Depth,
 }
 
 impl Pipeline {
     /// All pipelines.
-    pub const ALL: [Pipeline; 3] = [Pipeline::Oracle, Pipeline::DeadReckoning, Pipeline::Laser];
+    pub const ALL: [Pipeline; 4] = [
+        Pipeline::Oracle,
+        Pipeline::DeadReckoning,
+        Pipeline::Laser,
+        Pipeline::Depth,
+    ];
 
     /// Name as on the command line.
     pub fn name(self) -> &'static str {
@@ -41,6 +50,7 @@ impl Pipeline {
             Pipeline::Oracle => "oracle",
             Pipeline::DeadReckoning => "dead-reckoning",
             Pipeline::Laser => "laser",
+            Pipeline::Depth => "depth",
         }
     }
 
@@ -733,8 +743,26 @@ impl Scenario {
                 .transpose()?,
             scene,
         };
+        if scenario.pipelines.contains(&Pipeline::Depth) {
+            scenario
+                .check_depth_camera()
+                .map_err(|m| InputError::field(o, "pipelines", m))?;
+        }
         scenario.check_start_poses()?;
         Ok(scenario)
+    }
+
+    /// Whether the `depth` pipeline can run here: it needs a level camera (its virtual scan
+    /// takes the horizon rows of a camera without tilt).
+    pub fn check_depth_camera(&self) -> Result<(), String> {
+        match &self.camera {
+            None => Err("the depth pipeline needs a [camera] section".into()),
+            Some(c) if c.pan_tilt_rad[1] != 0.0 => Err(format!(
+                "the depth pipeline needs a level camera (camera.tilt_deg = 0, got {})",
+                c.pan_tilt_rad[1].to_degrees()
+            )),
+            Some(_) => Ok(()),
+        }
     }
 
     /// Builds the world at the corners of the start distribution and refuses starts in walls.

@@ -248,3 +248,55 @@ fn bad_scene_materials_windows_and_stairs_name_their_field() {
         assert!(stderr(&o).contains(place), "{to}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn the_depth_pipeline_drives_through_on_a_virtual_scan_from_the_camera() {
+    let out = tempfile::tempdir().unwrap();
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/camera/depth_partly_open.toml");
+    let o = doorsim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--pipeline",
+        "depth",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("summary.json")).unwrap())
+            .unwrap();
+    let row = &summary["scenarios"][0];
+    assert_eq!(row["pipeline"], "depth", "{summary}");
+    assert_eq!(row["trials"], 2);
+    // The detector locks on through the camera: both trials get through.
+    assert_eq!(row["successes"], 2, "{row}");
+    // Without a level camera the pipeline is refused, naming the place.
+    let o = doorsim(&[
+        "run",
+        fixture("open_door.toml").to_str().unwrap(),
+        "--pipeline",
+        "depth",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--pipeline"), "{}", stderr(&o));
+    let tilted = out.path().join("tilted.toml");
+    std::fs::write(
+        &tilted,
+        std::fs::read_to_string(fixture("camera_door.toml"))
+            .unwrap()
+            .replace("pipelines = [\"laser\"]", "pipelines = [\"depth\"]"),
+    )
+    .unwrap();
+    let o = doorsim(&["validate", tilted.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("pipelines") && stderr(&o).contains("level camera"),
+        "{}",
+        stderr(&o)
+    );
+}
