@@ -2,7 +2,7 @@
 //! calibration-error model: the image is formed by the true (perturbed) camera while
 //! perception is told the nominal one.
 
-use crate::gpu::Frame;
+use crate::frame::Frame;
 use doorsim_msgs::image::{INVALID_DEPTH_M, Intrinsics};
 use glam::{DAffine3, DVec3};
 use serde::{Deserialize, Serialize};

@@ -2,7 +2,7 @@
 //! level of its image sits at a target, as consumer cameras do. A bright window in view
 //! darkens everything else and flattens the door/wall contrast (seed 001 §2.3).
 
-use crate::gpu::Frame;
+use crate::frame::Frame;
 use serde::{Deserialize, Serialize};
 
 /// An exposure controller, updated once per frame from the frame it produced.

@@ -3,15 +3,13 @@
 //! stripped and the staging buffers reused.
 
 use crate::camera::Intrinsics;
-use crate::scene::{Mesh, Part, PointLight, Vertex};
+use crate::frame::Frame;
+use crate::lighting::{Lighting, MAX_POINT_LIGHTS};
+use crate::projection::{clip_from_optical, frustum_planes, in_frustum};
+use crate::scene::{Mesh, Part, Vertex};
 use bytemuck::{Pod, Zeroable};
-use glam::{DAffine3, DMat4, DVec3, DVec4};
+use glam::{DAffine3, DMat4, DVec3};
 use serde::{Deserialize, Serialize};
-
-/// Near and far clipping distances along the optical axis, metres.
-const NEAR_M: f64 = 0.05;
-const FAR_M: f64 = 50.0;
-pub use doorsim_msgs::image::INVALID_DEPTH_M;
 
 /// Which graphics backend to ask for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -78,103 +76,9 @@ pub enum RenderError {
     Lighting(String),
 }
 
-/// One rendered frame.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Frame {
-    /// Width, pixels.
-    pub width: u32,
-    /// Height, pixels.
-    pub height: u32,
-    /// Grey levels, row-major, top row first.
-    pub grey: Vec<u8>,
-    /// Depth along the optical axis, metres, row-major; [`INVALID_DEPTH_M`] where nothing
-    /// was hit. The least significant mantissa bit is set on specular surfaces (see
-    /// [`Frame::is_specular`]); that is one ulp, under 0.5 µm up to 8 m.
-    pub depth_m: Vec<f32>,
-}
-
-impl Frame {
-    /// Depth at pixel (u, v), metres.
-    pub fn depth_at(&self, u: u32, v: u32) -> f32 {
-        self.depth_m[(v * self.width + u) as usize]
-    }
-
-    /// Whether pixel index `i` (row-major) shows a specular surface (a metal handle), on a
-    /// frame as rendered; sensor noise clears the flag.
-    pub fn is_specular(&self, i: usize) -> bool {
-        self.depth_m[i].to_bits() & 1 == 1
-    }
-
-    /// Grey level at pixel (u, v).
-    pub fn grey_at(&self, u: u32, v: u32) -> u8 {
-        self.grey[(v * self.width + u) as usize]
-    }
-
-    /// Depth in whole millimetres (saturating at 65.535 m; 0 stays invalid), as 16-bit
-    /// depth images store it.
-    pub fn depth_mm(&self) -> Vec<u16> {
-        self.depth_m
-            .iter()
-            .map(|d| (f64::from(*d) * 1000.0).round().clamp(0.0, 65535.0) as u16)
-            .collect()
-    }
-}
-
 // Mesh uploads skip padding: vertex and index sizes are multiples of wgpu's copy alignment.
 const _: () =
     assert!(std::mem::size_of::<Vertex>().is_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT as usize));
-
-/// Most point lights a scene may hold.
-pub const MAX_POINT_LIGHTS: usize = 8;
-
-/// Lights of the scene.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Lighting {
-    /// Ambient strength.
-    pub ambient: f32,
-    /// Directional light strength.
-    pub directional: f32,
-    /// Direction the directional light travels, map frame (need not be unit).
-    pub direction: [f32; 3],
-    /// Point lights (lamps; windows add theirs), at most [`MAX_POINT_LIGHTS`].
-    pub points: Vec<PointLight>,
-}
-
-impl Lighting {
-    /// Checks the ranges and the light count; names the bad field.
-    pub fn validate(&self) -> Result<(), String> {
-        for (name, v) in [("ambient", self.ambient), ("directional", self.directional)] {
-            if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
-                return Err(format!("{name} must be within 0..=100, got {v}"));
-            }
-        }
-        if self.direction.iter().any(|d| !d.is_finite()) {
-            return Err("direction must be finite".into());
-        }
-        if self.points.len() > MAX_POINT_LIGHTS {
-            return Err(format!(
-                "at most {MAX_POINT_LIGHTS} point lights (windows count one each), got {}",
-                self.points.len()
-            ));
-        }
-        for (i, p) in self.points.iter().enumerate() {
-            p.validate().map_err(|e| format!("points[{i}].{e}"))?;
-        }
-        Ok(())
-    }
-}
-
-impl Default for Lighting {
-    fn default() -> Self {
-        Self {
-            ambient: 0.45,
-            directional: 0.6,
-            direction: [0.4, 0.3, -1.0],
-            points: Vec::new(),
-        }
-    }
-}
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
@@ -184,42 +88,6 @@ struct Uniforms {
     light_dir: [f32; 4],
     params: [f32; 4],
     points: [[f32; 4]; MAX_POINT_LIGHTS],
-}
-
-/// `clip_from_optical` for pinhole `k` (wgpu NDC: x right, y up, z in [0, 1]).
-pub fn clip_from_optical(k: &Intrinsics) -> DMat4 {
-    let (w, h) = (f64::from(k.width), f64::from(k.height));
-    let (a, b) = (FAR_M / (FAR_M - NEAR_M), -FAR_M * NEAR_M / (FAR_M - NEAR_M));
-    // Rows: clip.x = (2fx/W)·x + (2(cx+½)/W − 1)·z, clip.y = −(2fy/H)·y + (1 − 2(cy+½)/H)·z,
-    // clip.z = a·z + b, clip.w = z.
-    DMat4::from_cols(
-        DVec4::new(2.0 * k.fx / w, 0.0, 0.0, 0.0),
-        DVec4::new(0.0, -2.0 * k.fy / h, 0.0, 0.0),
-        DVec4::new(
-            2.0 * (k.cx + 0.5) / w - 1.0,
-            1.0 - 2.0 * (k.cy + 0.5) / h,
-            a,
-            1.0,
-        ),
-        DVec4::new(0.0, 0.0, b, 0.0),
-    )
-}
-
-/// The six planes (a, b, c, d: inside where a·x + b·y + c·z + d ≥ 0, world frame) of the
-/// view volume of `clip_from_world` (wgpu clip space, z in [0, 1]).
-fn frustum_planes(clip_from_world: DMat4) -> [DVec4; 6] {
-    let m = clip_from_world.transpose();
-    let (r0, r1, r2, r3) = (m.x_axis, m.y_axis, m.z_axis, m.w_axis);
-    [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2]
-}
-
-/// Whether a part's bounding box reaches into the view volume (conservative).
-fn in_frustum(planes: &[DVec4; 6], part: &Part) -> bool {
-    planes.iter().all(|p| {
-        // The box corner furthest along the plane's normal.
-        let corner = |i: usize, n: f64| f64::from(if n >= 0.0 { part.max[i] } else { part.min[i] });
-        p.x * corner(0, p.x) + p.y * corner(1, p.y) + p.z * corner(2, p.z) + p.w >= 0.0
-    })
 }
 
 fn padded_row(bytes: u32) -> u32 {
@@ -847,42 +715,6 @@ mod tests {
     }
 
     #[test]
-    fn frustum_culling_drops_parts_behind_or_beside_the_camera_only() {
-        // A camera at the origin looking along world +x (optical z), 1.2 m up.
-        let world_from_optical = DAffine3::from_translation(DVec3::new(0.0, 0.0, 1.2))
-            * crate::camera::camera_from_optical();
-        let clip_from_world =
-            clip_from_optical(&Intrinsics::KINECT_V1) * DMat4::from(world_from_optical.inverse());
-        let planes = frustum_planes(clip_from_world);
-        let part = |min: [f32; 3], max: [f32; 3]| Part {
-            first: 0,
-            count: 3,
-            min,
-            max,
-            backdrop: false,
-        };
-        // Ahead; straddling the view's edge; behind; far off to the left (62° field of view).
-        assert!(in_frustum(
-            &planes,
-            &part([2.0, -0.5, 0.0], [2.2, 0.5, 2.0])
-        ));
-        assert!(in_frustum(&planes, &part([1.0, 0.5, 0.0], [1.2, 3.0, 2.0])));
-        assert!(!in_frustum(
-            &planes,
-            &part([-2.2, -0.5, 0.0], [-2.0, 0.5, 2.0])
-        ));
-        assert!(!in_frustum(
-            &planes,
-            &part([1.0, 2.0, 0.0], [1.2, 2.5, 2.0])
-        ));
-        // Beyond the far plane (50 m).
-        assert!(!in_frustum(
-            &planes,
-            &part([60.0, -0.5, 0.0], [61.0, 0.5, 2.0])
-        ));
-    }
-
-    #[test]
     fn the_shader_and_the_uniforms_agree_on_the_point_light_count() {
         let source = include_str!("shader.wgsl");
         assert!(source.contains(&format!(
@@ -893,15 +725,5 @@ mod tests {
             std::mem::size_of::<Uniforms>(),
             4 * (32 + 8 + 4 * MAX_POINT_LIGHTS)
         );
-    }
-
-    #[test]
-    fn the_principal_point_maps_to_its_pixel_centre() {
-        let k = Intrinsics::KINECT_V1;
-        let clip = clip_from_optical(&k) * DVec4::new(0.0, 0.0, 2.0, 1.0);
-        let ndc = [clip.x / clip.w, clip.y / clip.w];
-        // Pixel centre (319.5, 239.5) in these coordinates is framebuffer (320, 240): NDC 0.
-        assert!(ndc[0].abs() < 1e-12 && ndc[1].abs() < 1e-12, "{ndc:?}");
-        assert!((0.0..=1.0).contains(&(clip.z / clip.w)));
     }
 }

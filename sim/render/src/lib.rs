@@ -10,18 +10,22 @@
 mod camera;
 mod distortion;
 mod exposure;
+mod frame;
 mod gpu;
+mod lighting;
 mod noise;
+mod projection;
 mod scene;
 
 pub use camera::{Intrinsics, PanTilt, PanTiltSpec, WaistMount, camera_from_optical};
 pub use distortion::{Calibration, MountError, RadialDistortion};
+pub use doorsim_msgs::image::INVALID_DEPTH_M;
 pub use exposure::AutoExposure;
-pub use gpu::{
-    Backend, Frame, INVALID_DEPTH_M, Lighting, MAX_POINT_LIGHTS, RenderError, Renderer,
-    clip_from_optical,
-};
+pub use frame::Frame;
+pub use gpu::{Backend, RenderError, Renderer};
+pub use lighting::{Lighting, MAX_POINT_LIGHTS};
 pub use noise::CameraNoise;
+pub use projection::clip_from_optical;
 pub use scene::{
     Fixtures, Heights, Material, Materials, Mesh, Part, PointLight, ShapeKind, Stairs, Vertex,
     Window, build_mesh, build_moving_mesh, build_static_mesh, furnish_office,

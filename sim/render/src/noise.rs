@@ -3,7 +3,7 @@
 //! distance, no return at grazing incidence or on metal, mixed ("flying") pixels at depth
 //! edges.
 
-use crate::gpu::Frame;
+use crate::frame::Frame;
 use doorsim_msgs::image::{INVALID_DEPTH_M, Intrinsics};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
