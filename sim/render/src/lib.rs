@@ -10,7 +10,9 @@
 mod camera;
 mod distortion;
 mod exposure;
+mod fixtures;
 mod frame;
+mod furniture;
 mod gpu;
 mod lighting;
 mod noise;
@@ -21,12 +23,14 @@ pub use camera::{Intrinsics, PanTilt, PanTiltSpec, WaistMount, camera_from_optic
 pub use distortion::{Calibration, MountError, RadialDistortion};
 pub use doorsim_msgs::image::INVALID_DEPTH_M;
 pub use exposure::AutoExposure;
+pub use fixtures::{Fixtures, PointLight, Stairs, Window};
 pub use frame::Frame;
+pub use furniture::furnish_office;
 pub use gpu::{Backend, RenderError, Renderer};
 pub use lighting::{Lighting, MAX_POINT_LIGHTS};
 pub use noise::CameraNoise;
 pub use projection::clip_from_optical;
 pub use scene::{
-    Fixtures, Heights, Material, Materials, Mesh, Part, PointLight, ShapeKind, Stairs, Vertex,
-    Window, build_mesh, build_moving_mesh, build_static_mesh, furnish_office,
+    Heights, Material, Materials, Mesh, Part, ShapeKind, Vertex, build_mesh, build_moving_mesh,
+    build_static_mesh,
 };

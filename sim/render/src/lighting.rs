@@ -1,6 +1,6 @@
 //! Lights of a scene: ambient, directional and point lights.
 
-use crate::scene::PointLight;
+use crate::fixtures::PointLight;
 use serde::{Deserialize, Serialize};
 
 /// Most point lights a scene may hold.
