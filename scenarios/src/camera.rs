@@ -2,7 +2,7 @@
 //! rendered by `doorsim-render` from a pinhole camera on a pan-tilt head; image files and
 //! the camera's ground truth (intrinsics, extrinsics, where door features land).
 
-use crate::scenario::Exposure;
+use crate::error::InputError;
 use crate::scene::SceneConfig;
 use doorsim_msgs::{DoorEntry, Point2, Pose2};
 use doorsim_render::{
@@ -36,6 +36,132 @@ pub fn noise_preset(name: &str) -> Result<doorsim_render::CameraNoise, String> {
         other => Err(format!(
             "unknown noise model '{other}' (known: none, kinect_v1)"
         )),
+    }
+}
+
+/// A validated camera: what it sees through and how often.
+#[derive(Debug, Clone)]
+pub struct CameraConfig {
+    /// Intrinsics.
+    pub intrinsics: doorsim_render::Intrinsics,
+    /// Time between frames, seconds.
+    pub period_s: f64,
+    /// Pan and tilt, radians.
+    pub pan_tilt_rad: [f64; 2],
+    /// Noise model.
+    pub noise: doorsim_render::CameraNoise,
+    /// Nominal and actual intrinsics and the lens distortion.
+    pub calibration: doorsim_render::Calibration,
+    /// Exposure control.
+    pub exposure: Exposure,
+    /// The pan-tilt head.
+    pub head: doorsim_render::PanTiltSpec,
+    /// The arm's waist angle, radians (heads on a waist).
+    pub waist_rad: f64,
+}
+
+/// How a camera sets its exposure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exposure {
+    /// A fixed gain.
+    Fixed(f32),
+    /// Automatic exposure (a mean grey level of 0.45), settling over the first frames.
+    Auto,
+}
+
+impl CameraConfig {
+    /// Validates a scenario's `[camera]` section (from file `o`).
+    pub fn from_file(o: &str, c: &crate::schema::CameraFile) -> Result<Self, InputError> {
+        let intrinsics =
+            intrinsics_preset(&c.preset).map_err(|m| InputError::field(o, "camera.preset", m))?;
+        if !(c.rate_hz.is_finite() && c.rate_hz > 0.0 && c.rate_hz <= 100.0) {
+            return Err(InputError::field(
+                o,
+                "camera.rate_hz",
+                format!("must lie in (0, 100] Hz, got {}", c.rate_hz),
+            ));
+        }
+        for (path, v) in [
+            ("camera.pan_deg", c.pan_deg),
+            ("camera.tilt_deg", c.tilt_deg),
+        ] {
+            check_head_angle_deg(v).map_err(|m| InputError::field(o, path, m))?;
+        }
+        let noise = noise_preset(&c.noise).map_err(|m| InputError::field(o, "camera.noise", m))?;
+        for (path, v) in [
+            ("camera.k1", c.k1),
+            ("camera.k2", c.k2),
+            ("camera.focal_error", c.focal_error),
+            ("camera.principal_error_px[0]", c.principal_error_px[0]),
+            ("camera.principal_error_px[1]", c.principal_error_px[1]),
+        ] {
+            if !v.is_finite() {
+                return Err(InputError::field(
+                    o,
+                    path,
+                    format!("must be finite, got {v}"),
+                ));
+            }
+        }
+        if c.k1.abs() > 1.0 || c.k2.abs() > 1.0 || c.focal_error.abs() > 0.5 {
+            return Err(InputError::field(
+                o,
+                "camera",
+                "k1, k2 must lie within ±1 and focal_error within ±0.5",
+            ));
+        }
+        let head = doorsim_render::PanTiltSpec::preset(&c.head)
+            .map_err(|m| InputError::field(o, "camera.head", m))?;
+        for (path, v) in [
+            ("camera.waist_deg", c.waist_deg),
+            ("camera.mount_error_deg[0]", c.mount_error_deg[0]),
+            ("camera.mount_error_deg[1]", c.mount_error_deg[1]),
+            ("camera.mount_error_deg[2]", c.mount_error_deg[2]),
+        ] {
+            check_head_angle_deg(v).map_err(|m| InputError::field(o, path, m))?;
+        }
+        for (i, v) in c.mount_error_m.iter().enumerate() {
+            if !(v.is_finite() && v.abs() <= 1.0) {
+                return Err(InputError::field(
+                    o,
+                    &format!("camera.mount_error_m[{i}]"),
+                    format!("must lie within ±1 m, got {v}"),
+                ));
+            }
+        }
+        let mut calibration = doorsim_render::Calibration::perturbed(
+            intrinsics,
+            c.focal_error,
+            c.principal_error_px,
+            doorsim_render::RadialDistortion { k1: c.k1, k2: c.k2 },
+        );
+        calibration.mount_error = doorsim_render::MountError {
+            translation_m: c.mount_error_m,
+            rotation_rad: c.mount_error_deg.map(f64::to_radians),
+        };
+        let exposure = match c.exposure {
+            crate::schema::ExposureFile::Gain(g) if g.is_finite() && g > 0.0 && g <= 100.0 => {
+                Exposure::Fixed(g)
+            }
+            crate::schema::ExposureFile::Gain(g) => {
+                return Err(InputError::field(
+                    o,
+                    "camera.exposure",
+                    format!("must be a gain in (0, 100] or \"auto\", got {g}"),
+                ));
+            }
+            crate::schema::ExposureFile::Auto => Exposure::Auto,
+        };
+        Ok(CameraConfig {
+            head,
+            waist_rad: c.waist_deg.to_radians(),
+            exposure,
+            calibration,
+            intrinsics,
+            period_s: 1.0 / c.rate_hz,
+            pan_tilt_rad: [c.pan_deg.to_radians(), c.tilt_deg.to_radians()],
+            noise,
+        })
     }
 }
 
