@@ -6,9 +6,11 @@ use doorsim_msgs::LaserScan;
 use doorsim_msgs::image::{DepthImage, INVALID_DEPTH_M};
 
 /// The scan in the camera's body frame (x forward, y left; REP-103) seen by a level camera
-/// (optical axis horizontal): one beam per image column, equally spaced in angle across the
-/// horizontal field of view; each beam takes the nearest valid return of the rows
-/// `rows[0]..=rows[1]` in the column nearest to it, as a horizontal range in metres.
+/// (optical axis horizontal): beams equally spaced in angle across the horizontal field
+/// of view, one centre column apart (`atan(1/fx)`; a pinhole's columns narrow towards the
+/// edges, so no two beams read the same column); each beam takes the nearest valid return
+/// of the rows `rows[0]..=rows[1]` in the column nearest to it, as a horizontal range in
+/// metres.
 /// Returns outside `range_m` are invalid (`+inf` beyond, `-inf` too close).
 pub fn virtual_scan(
     image: &DepthImage,
@@ -24,7 +26,8 @@ pub fn virtual_scan(
     let angle_of = |u: f64| (-(u - k.cx) / k.fx).atan();
     let angle_max = angle_of(0.0);
     let angle_min = angle_of(f64::from(w - 1));
-    let beams = w as usize;
+    let step = (1.0 / k.fx).atan();
+    let beams = ((angle_max - angle_min) / step).floor() as usize + 1;
     let increment = (angle_max - angle_min) / (beams.max(2) - 1) as f64;
     let ranges = (0..beams)
         .map(|i| {
@@ -75,7 +78,16 @@ mod tests {
             depth_m: vec![2.0; (k.width * k.height) as usize],
         };
         let scan = virtual_scan(&image, [230, 250], [0.1, 10.0], 0.0);
-        assert_eq!(scan.ranges.len(), 640);
+        // One centre column (1/525 rad = 0.109°) per beam across the 62.7° view.
+        assert_eq!(scan.ranges.len(), 575);
+        let column = |i: usize| (k.cx - k.fx * scan.angle(i).tan()).round() as i64;
+        for i in 1..scan.ranges.len() {
+            assert!(
+                column(i) < column(i - 1),
+                "beams {} and {i} share a column",
+                i - 1
+            );
+        }
         for (i, r) in scan.ranges.iter().enumerate() {
             let expected = 2.0 / scan.angle(i).cos();
             // Nearest-column sampling: within one column's angle of the exact beam.
@@ -85,6 +97,6 @@ mod tests {
             );
         }
         // Finer than a 0.33° LiDAR, as seed 000 §6 says of depth cameras.
-        assert!(scan.angle_increment.to_degrees() < 0.12);
+        assert!(scan.angle_increment.to_degrees() < 0.115);
     }
 }

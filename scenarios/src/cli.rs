@@ -186,13 +186,14 @@ pub enum EvalCommand {
         /// Output folder for depth_report.json and depth_report.md.
         #[arg(long, default_value = "doorsim-eval-depth")]
         out: PathBuf,
-        /// Samples (default 480: each door type, side and state five times).
-        #[arg(long, default_value_t = 480)]
+        /// Samples (default 576: every door type at each side, state and position once; a
+        /// multiple of 576 keeps the protocol balanced).
+        #[arg(long, default_value_t = 576)]
         samples: usize,
         /// Seed, replacing the suite's.
         #[arg(long)]
         seed: Option<u64>,
-        /// Height of the level depth camera, metres.
+        /// Height of the level depth camera, metres (below the 2.05 m door height).
         #[arg(long, default_value_t = 0.8)]
         camera_height_m: f64,
         /// Depth camera: azure_kinect_wfov (seed 000 §6's, 120°) or kinect_v1 (62°).
@@ -647,6 +648,11 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
                     .into());
                 }
             };
+            if pipeline == Pipeline::Depth {
+                chosen
+                    .check_depth_camera()
+                    .map_err(|m| InputError::new("--pipeline", m))?;
+            }
             if trial >= chosen.trials {
                 return Err(InputError::new(
                     "--trial",
@@ -772,10 +778,12 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             let jobs = validate_jobs(jobs)?;
             let backend = doorsim_render::Backend::parse(&backend)
                 .map_err(|m| InputError::new("--backend", m))?;
-            if !(camera_height_m.is_finite() && (0.1..=2.5).contains(&camera_height_m)) {
+            if !(camera_height_m.is_finite() && (0.1..=2.0).contains(&camera_height_m)) {
                 return Err(InputError::new(
                     "--camera-height-m",
-                    format!("must lie within 0.1..=2.5 m, got {camera_height_m}"),
+                    format!(
+                        "must lie within 0.1..=2.0 m (below the door heads), got {camera_height_m}"
+                    ),
                 )
                 .into());
             }

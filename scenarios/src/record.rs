@@ -184,6 +184,9 @@ pub struct TickView<'a> {
     pub wheels: WheelSpeeds,
     /// Footprint-to-frame clearance, metres.
     pub clearance_m: Option<f64>,
+    /// Where this tick's scan frame sits on the base, when it moves (the depth pipeline's
+    /// camera on its head); `None` for a fixed LiDAR, logged once by `scene`.
+    pub base_from_scan: Option<Pose2>,
 }
 
 /// The recording of one trial, written to a temporary name until it ends.
@@ -243,13 +246,14 @@ impl TrialRecorder {
     }
 
     /// Logs the static scene: world axes, the map's shapes, the door-database prior, and
-    /// the robot's footprint and laser mount.
+    /// the robot's footprint and laser mount (`None` when the scan's frame moves, as the
+    /// depth pipeline's camera does: each tick then logs it, see [`TickView::base_from_scan`]).
     pub fn scene(
         &mut self,
         outlines: &[(Surface, Vec<Point2>)],
         door_db: &DoorEntry,
         footprint_in_base: &[Point2],
-        base_from_laser: Pose2,
+        base_from_laser: Option<Pose2>,
     ) {
         let rec = &self.rec;
         let _ = rec.log_static("world", &rerun::ViewCoordinates::FLU());
@@ -284,7 +288,9 @@ impl TrialRecorder {
                     .with_colors([colour(colour_of)]),
             );
         }
-        let _ = rec.log_static("world/robot/laser", &transform(base_from_laser));
+        if let Some(base_from_laser) = base_from_laser {
+            let _ = rec.log_static("world/robot/laser", &transform(base_from_laser));
+        }
     }
 
     /// Logs one control tick.
@@ -299,6 +305,9 @@ impl TrialRecorder {
             &rerun::LineStrips2D::new([closed(view.leaf_outline.to_vec())])
                 .with_colors([colour(Rgba::ORANGE)]),
         );
+        if let Some(base_from_scan) = view.base_from_scan {
+            let _ = rec.log("world/robot/laser", &transform(base_from_scan));
+        }
         if let Some(scan) = view.scan
             && self.ticks.is_multiple_of(self.decimate)
         {

@@ -271,7 +271,7 @@ impl<'a> Trial<'a> {
             &outlines,
             door,
             &self.footprint_in_base,
-            self.lidar.base_from_laser(),
+            (self.pipeline != Pipeline::Depth).then(|| self.lidar.base_from_laser()),
         );
         self.recorder = Some(recorder);
         if self.camera.is_none() {
@@ -302,6 +302,7 @@ impl<'a> Trial<'a> {
                     recorder.text(now, "camera", &format!("camera not rendered: {e}"));
                 }
                 camera.reported = true;
+                self.camera_failed();
                 return;
             }
         };
@@ -352,11 +353,7 @@ impl<'a> Trial<'a> {
                         intrinsics: nominal,
                         depth_m: image.depth_m.clone(),
                     };
-                    let row = nominal.cy.round() as u32;
-                    let rows = [
-                        row.saturating_sub(setup.band_half_rows),
-                        row + setup.band_half_rows,
-                    ];
+                    let rows = crate::laser_eval::horizon_rows(&nominal, setup.band_half_rows);
                     self.last_scan = Some(virtual_scan(&depth, rows, setup.range_m, now));
                     self.scan_is_new = true;
                     self.base_from_scan = base_from_scan;
@@ -372,7 +369,16 @@ impl<'a> Trial<'a> {
                     recorder.text(now, "camera", &format!("camera frame failed: {e}"));
                 }
                 camera.reported = true;
+                self.camera_failed();
             }
+        }
+    }
+
+    /// A depth-pipeline trial without its camera cannot sense: it ends as a failure
+    /// rather than running on the map prior under the pipeline's name.
+    fn camera_failed(&mut self) {
+        if self.pipeline == Pipeline::Depth {
+            self.end(Outcome::Failure, Some("camera_failed"), None);
         }
     }
 
@@ -487,6 +493,7 @@ impl<'a> Trial<'a> {
             twist,
             wheels,
             clearance_m: self.sim.clearance_to_frame(door_index),
+            base_from_scan: (self.pipeline == Pipeline::Depth).then_some(self.base_from_scan),
         };
         if let Some(recorder) = self.recorder.as_mut() {
             recorder.tick(&view);

@@ -81,8 +81,15 @@ pub fn evaluate_depth(
     let mut suite = suite.clone();
     suite.settings.resolutions_deg = vec![S300_RESOLUTION_DEG];
     let scene = SceneConfig::default();
+    // Few, long jobs: each job's first sample opens a graphics device.
+    let per_job = suite
+        .settings
+        .samples
+        .div_ceil(4 * rayon::current_num_threads())
+        .max(1);
     (0..suite.settings.samples)
         .into_par_iter()
+        .with_min_len(per_job)
         .map_init(
             || {
                 (
@@ -138,11 +145,7 @@ fn depth_sample(
         intrinsics: k,
         depth_m: std::mem::take(&mut frame.depth_m),
     };
-    let centre = k.cy.round() as u32;
-    let rows = [
-        centre.saturating_sub(setup.band_half_rows),
-        centre + setup.band_half_rows,
-    ];
+    let rows = horizon_rows(&k, setup.band_half_rows);
     let scan = virtual_scan(&image, rows, setup.range_m, sample.scan.stamp_s);
     frame.depth_m = image.depth_m;
     Ok(LaserSample {
@@ -152,6 +155,15 @@ fn depth_sample(
         scan,
         ..sample.clone()
     })
+}
+
+/// The rows within `half` pixels of the principal row of a level camera `k`.
+pub fn horizon_rows(k: &Intrinsics, half: u32) -> [u32; 2] {
+    let half = f64::from(half);
+    [
+        (k.cy - half).ceil().max(0.0) as u32,
+        (k.cy + half).floor().max(0.0) as u32,
+    ]
 }
 
 /// One row of the comparison.

@@ -11,7 +11,7 @@ mod suite;
 pub use dataset::{DatasetError, DatasetRecord, write_dataset};
 pub use depth::{
     DepthEvalError, DepthRow, DepthScanSetup, PairedResult, S300_RESOLUTION_DEG, depth_markdown,
-    depth_report, evaluate_depth,
+    depth_report, evaluate_depth, horizon_rows,
 };
 pub use evaluate::{
     GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, SampleResult, Table1Row, evaluate_sample,
