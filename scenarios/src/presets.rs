@@ -146,7 +146,8 @@ impl Presets {
     }
 }
 
-fn find<'a, T>(list: &'a [(String, T)], name: &str) -> Option<&'a T> {
+/// The entry of `list` named `name`.
+pub(crate) fn find<'a, T>(list: &'a [(String, T)], name: &str) -> Option<&'a T> {
     list.iter().find(|(n, _)| n == name).map(|(_, v)| v)
 }
 

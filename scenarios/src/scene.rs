@@ -2,7 +2,7 @@
 //! from the scenario file and the presets under `assets/materials` and `assets/lighting`.
 
 use crate::error::InputError;
-use crate::presets::{Presets, names};
+use crate::presets::{Presets, find, names};
 use crate::schema::ScenarioFile;
 use doorsim_msgs::Pose2;
 use doorsim_render::{Fixtures, Heights, Lighting, Materials, Stairs};
@@ -15,16 +15,13 @@ fn preset<'a, T>(
     list: &'a [(String, T)],
     name: &str,
 ) -> Result<&'a T, InputError> {
-    list.iter()
-        .find(|(n, _)| n == name)
-        .map(|(_, p)| p)
-        .ok_or_else(|| {
-            InputError::field(
-                origin,
-                field,
-                format!("unknown preset '{name}' (known: {})", names(list)),
-            )
-        })
+    find(list, name).ok_or_else(|| {
+        InputError::field(
+            origin,
+            field,
+            format!("unknown preset '{name}' (known: {})", names(list)),
+        )
+    })
 }
 
 /// What a camera sees beyond the 2D world's shapes.

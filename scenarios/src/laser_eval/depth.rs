@@ -265,30 +265,22 @@ mod tests {
         let mut renderer = Renderer::new(Backend::Auto).unwrap();
         let mut detector = HeuristicDoorDetector::new(suite.detector.clone());
         let mut frame = Frame::default();
-        let n = suite.doors.len();
-        for class_door in ["public_01", "private_01", "flush_01"] {
-            let d = suite
-                .doors
-                .iter()
-                .position(|t| t.name == class_door)
-                .unwrap();
-            // Samples 8n..12n are the middle position, both sides, closed and unlatched. An
-            // opened leaf's free end swings out of the camera's 62° view from 1 m away.
-            for rest in 8..12 {
-                let (sample, sim) = generate_with_sim(&suite, rest * n + d).unwrap();
-                assert_eq!(sample.position, RecordingPosition::Middle);
-                renderer.set_mesh(&crate::camera::scene_mesh(&sim, &SceneConfig::default()));
-                let scan = depth_sample(&sample, &setup, &mut renderer, &mut frame, 0).unwrap();
-                let result = evaluate_sample(&scan, &mut detector, 0);
-                let error = result.error_m.unwrap_or(f64::INFINITY);
-                assert!(
-                    error < 0.02,
-                    "{class_door} {:?} {:?}: error {error} m, {:?}",
-                    sample.side,
-                    sample.state,
-                    result.not_found
-                );
-            }
+        // Samples 8n..12n are the middle position, both sides, closed and unlatched. An
+        // opened leaf's free end swings out of the camera's 62° view from 1 m away.
+        for (class_door, index) in crate::laser_eval::middle_samples(&suite, 8..12) {
+            let (sample, sim) = generate_with_sim(&suite, index).unwrap();
+            assert_eq!(sample.position, RecordingPosition::Middle);
+            renderer.set_mesh(&crate::camera::scene_mesh(&sim, &SceneConfig::default()));
+            let scan = depth_sample(&sample, &setup, &mut renderer, &mut frame, 0).unwrap();
+            let result = evaluate_sample(&scan, &mut detector, 0);
+            let error = result.error_m.unwrap_or(f64::INFINITY);
+            assert!(
+                error < 0.02,
+                "{class_door} {:?} {:?}: error {error} m, {:?}",
+                sample.side,
+                sample.state,
+                result.not_found
+            );
         }
     }
 }

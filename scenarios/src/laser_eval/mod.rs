@@ -23,6 +23,23 @@ pub use generate::{
 pub use output::{histogram_csv, markdown, samples_csv, write_all};
 pub use suite::{DoorClass, DoorType, EvalSettings, EvalSuite};
 
+/// Indices of the samples `rests` × (number of door types) of one door per class
+/// (`public_01`, `private_01`, `flush_01`), with that door's name.
+#[cfg(test)]
+pub(crate) fn middle_samples(
+    suite: &EvalSuite,
+    rests: std::ops::Range<usize>,
+) -> Vec<(&'static str, usize)> {
+    let n = suite.doors.len();
+    let mut out = Vec::new();
+    for class_door in ["public_01", "private_01", "flush_01"] {
+        if let Some(d) = suite.doors.iter().position(|t| t.name == class_door) {
+            out.extend(rests.clone().map(|rest| (class_door, rest * n + d)));
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -43,31 +60,23 @@ mod tests {
     #[test]
     fn noise_free_keypoints_lie_within_a_centimetre_for_every_state_and_side() {
         let suite = exact_suite();
-        let n = suite.doors.len();
         let mut detector = HeuristicDoorDetector::new(suite.detector.clone());
         let mut seen = Vec::new();
-        // Samples 8n..16n are the middle recording position; take one door per class.
-        for class_door in ["public_01", "private_01", "flush_01"] {
-            let d = suite
-                .doors
-                .iter()
-                .position(|t| t.name == class_door)
-                .unwrap();
-            for rest in 8..16 {
-                let sample = generate(&suite, rest * n + d).unwrap();
-                assert_eq!(sample.position, RecordingPosition::Middle);
-                let result = evaluate_sample(&sample, &mut detector, 0);
-                let error = result.error_m.unwrap_or(f64::INFINITY);
-                assert!(
-                    error < 0.01,
-                    "{class_door} {:?} {:?}: error {error} m, {:?}",
-                    sample.side,
-                    sample.state,
-                    result.not_found
-                );
-                assert_eq!(result.detected_state, Some(sample.state), "{result:?}");
-                seen.push((sample.side, sample.state));
-            }
+        // Samples 8n..16n are the middle recording position.
+        for (class_door, index) in middle_samples(&suite, 8..16) {
+            let sample = generate(&suite, index).unwrap();
+            assert_eq!(sample.position, RecordingPosition::Middle);
+            let result = evaluate_sample(&sample, &mut detector, 0);
+            let error = result.error_m.unwrap_or(f64::INFINITY);
+            assert!(
+                error < 0.01,
+                "{class_door} {:?} {:?}: error {error} m, {:?}",
+                sample.side,
+                sample.state,
+                result.not_found
+            );
+            assert_eq!(result.detected_state, Some(sample.state), "{result:?}");
+            seen.push((sample.side, sample.state));
         }
         for side in [ViewSide::Inside, ViewSide::Outside] {
             for state in DoorState::ALL {

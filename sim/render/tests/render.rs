@@ -161,15 +161,7 @@ fn a_leaf_at_thirty_degrees_shows_its_edge_where_geometry_says() {
     // The leaf as the physics world has it: a box turned about the hinge.
     let (sin, cos) = angle.sin_cos();
     let g = &door.geometry;
-    let leaf: Vec<Point2> = [
-        (g.hinge_offset, 0.0),
-        (g.leaf_reach(), 0.0),
-        (g.leaf_reach(), -g.leaf_thickness),
-        (g.hinge_offset, -g.leaf_thickness),
-    ]
-    .into_iter()
-    .map(|(u, v)| door.to_map(Point2::new(u * cos - v * sin, u * sin + v * cos)))
-    .collect();
+    let leaf = leaf_at(&door, angle);
     let pose = world_from_optical(DVec3::new(0.0, 0.0, 1.2), 0.0);
     let frame = render(&mut r, &[(ShapeKind::Leaf, leaf)], &[], pose);
     let k = Intrinsics::KINECT_V1;
@@ -242,8 +234,10 @@ fn the_same_inputs_give_the_same_image() {
     );
 }
 
-fn closed_leaf(door: &DoorEntry) -> Vec<Point2> {
+/// The leaf outline in the map as the physics world has it: a box turned about the hinge.
+fn leaf_at(door: &DoorEntry, angle_rad: f64) -> Vec<Point2> {
     let g = &door.geometry;
+    let (sin, cos) = angle_rad.sin_cos();
     [
         (g.hinge_offset, 0.0),
         (g.leaf_reach(), 0.0),
@@ -251,7 +245,7 @@ fn closed_leaf(door: &DoorEntry) -> Vec<Point2> {
         (g.hinge_offset, -g.leaf_thickness),
     ]
     .into_iter()
-    .map(|(u, v)| door.to_map(Point2::new(u, v)))
+    .map(|(u, v)| door.to_map(Point2::new(u * cos - v * sin, u * sin + v * cos)))
     .collect()
 }
 
@@ -269,7 +263,7 @@ fn the_metal_handle_has_depth_when_clean_and_none_under_the_kinect_model() {
     let pose = world_from_optical(DVec3::new(lever.x - 0.7, lever.y, g.handle_height), 0.0);
     let clean = render(
         &mut r,
-        &[(ShapeKind::Leaf, closed_leaf(&door))],
+        &[(ShapeKind::Leaf, leaf_at(&door, 0.0))],
         &[(door.clone(), 0.0)],
         pose,
     );
@@ -436,19 +430,6 @@ fn back_face_culling_keeps_every_inward_face_of_a_closed_room() {
 fn a_moving_mesh_on_a_static_one_renders_as_the_whole_mesh_does() {
     let mut r = renderer();
     let door = door();
-    let g = door.geometry.clone();
-    let leaf_at = |angle: f64| -> Vec<Point2> {
-        let (sin, cos) = angle.sin_cos();
-        [
-            (g.hinge_offset, 0.0),
-            (g.leaf_reach(), 0.0),
-            (g.leaf_reach(), -g.leaf_thickness),
-            (g.hinge_offset, -g.leaf_thickness),
-        ]
-        .into_iter()
-        .map(|(u, v)| door.to_map(Point2::new(u * cos - v * sin, u * sin + v * cos)))
-        .collect()
-    };
     let walls = vec![
         (ShapeKind::Wall, rect(1.95, 2.05, -3.0, -0.5)),
         (ShapeKind::Wall, rect(1.95, 2.05, 0.5, 3.0)),
@@ -462,7 +443,7 @@ fn a_moving_mesh_on_a_static_one_renders_as_the_whole_mesh_does() {
     };
     let fixed = build_static_mesh(&walls, &[&door], &Fixtures::default(), &materials, &heights);
     for angle in [30f64.to_radians(), 75f64.to_radians()] {
-        let leaf = vec![(ShapeKind::Leaf, leaf_at(angle))];
+        let leaf = vec![(ShapeKind::Leaf, leaf_at(&door, angle))];
         let mut all = walls.clone();
         all.extend(leaf.clone());
         let whole = build_mesh(
