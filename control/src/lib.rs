@@ -6,8 +6,11 @@
 
 mod go_to_pose;
 mod kinematics;
-mod traverse;
+mod stages;
 
 pub use go_to_pose::{GoToPose, GoToPoseGains};
 pub use kinematics::{DiffDriveKinematics, WheelRateLimiter};
-pub use traverse::{DoorTraversal, TraversalGains, TraversalInput, TraversalState};
+pub use stages::{
+    DoorView, StageFailure, StageName, StageOutput, StageStatus, StageTimeouts, TraversalGains,
+    TraversalMachine,
+};

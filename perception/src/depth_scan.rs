@@ -2,8 +2,11 @@
 //! scan with finer angular resolution than the LiDAR, and the heuristic detector runs on it
 //! unchanged).
 
-use doorsim_msgs::LaserScan;
-use doorsim_msgs::image::{DepthImage, INVALID_DEPTH_M};
+use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
+use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
+use doorsim_msgs::image::{DepthImage, INVALID_DEPTH_M, Intrinsics};
+use doorsim_msgs::{LaserScan, Pose2};
+use serde::{Deserialize, Serialize};
 
 /// The scan in the camera's body frame (x forward, y left; REP-103) seen by a level camera
 /// (optical axis horizontal): beams equally spaced in angle across the horizontal field
@@ -64,6 +67,106 @@ pub fn virtual_scan(
     }
 }
 
+/// The rows within `half` pixels of the principal row of a level camera `k`.
+pub fn horizon_rows(k: &Intrinsics, half: u32) -> [u32; 2] {
+    let half = f64::from(half);
+    [
+        (k.cy - half).ceil().max(0.0) as u32,
+        (k.cy + half).floor().max(0.0) as u32,
+    ]
+}
+
+/// How a depth image becomes a virtual scan (seed 000 §6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VirtualScanConfig {
+    /// Rows either side of the principal row taken into the scan.
+    pub band_half_rows: u32,
+    /// Returns kept, metres (a Kinect's working range).
+    pub range_m: [f64; 2],
+}
+
+impl Default for VirtualScanConfig {
+    fn default() -> Self {
+        Self {
+            band_half_rows: 1,
+            range_m: [0.5, 4.5],
+        }
+    }
+}
+
+/// Runs a laser estimator on the virtual scan of each new depth image (seed 000 §6),
+/// read with the frame's nominal intrinsics; the scan's `base_from_laser` is the nominal
+/// optical frame flattened onto the floor. Needs a level camera.
+#[derive(Debug, Clone)]
+pub struct DepthScanEstimator<E> {
+    config: VirtualScanConfig,
+    inner: E,
+    /// The latest virtual scan and where on the base it was taken.
+    latest: Option<(LaserScan, Pose2)>,
+}
+
+impl<E: DoorEstimator> DepthScanEstimator<E> {
+    /// Feeds `inner` (a laser estimator) with virtual scans made as `config` says.
+    pub fn new(config: VirtualScanConfig, inner: E) -> Self {
+        Self {
+            config,
+            inner,
+            latest: None,
+        }
+    }
+
+    fn update(&mut self, input: &EstimatorInput<'_>) {
+        let Some(frame) = input.camera else { return };
+        let Some(depth) = frame.depth.as_ref() else {
+            return;
+        };
+        if self
+            .latest
+            .as_ref()
+            .is_some_and(|(scan, _)| scan.stamp_s >= frame.stamp_s)
+        {
+            return;
+        }
+        let rows = horizon_rows(&depth.intrinsics, self.config.band_half_rows);
+        let scan = virtual_scan(depth, rows, self.config.range_m, frame.stamp_s);
+        self.latest = Some((scan, frame.base_from_optical.optical_axis_on_floor()));
+    }
+}
+
+impl<E: DoorEstimator> DoorEstimator for DepthScanEstimator<E> {
+    fn name(&self) -> &'static str {
+        "depth"
+    }
+
+    fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
+        self.update(input);
+        let (scan, base_from_laser) = self.latest.as_ref().ok_or(NotFound::NoDepthImage)?;
+        self.inner.estimate(&EstimatorInput {
+            scan: Some(scan),
+            base_from_laser: *base_from_laser,
+            ..*input
+        })
+    }
+
+    fn draw(&self, canvas: &mut dyn Canvas) {
+        if let Some((scan, base_from_laser)) = &self.latest {
+            let points = scan
+                .points()
+                .map(|(_, p)| base_from_laser.transform_point(p))
+                .collect();
+            let shape = Shape::Points {
+                points,
+                colour: Rgba::GREY,
+                radius_m: 0.01,
+                labels: Vec::new(),
+            };
+            canvas.draw(DrawFrame::Base, "depth/virtual_scan", shape);
+        }
+        self.inner.draw(canvas);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -98,5 +201,12 @@ mod tests {
         }
         // Finer than a 0.33° LiDAR, as seed 000 §6 says of depth cameras.
         assert!(scan.angle_increment.to_degrees() < 0.115);
+    }
+
+    #[test]
+    fn horizon_rows_straddle_the_principal_row() {
+        let k = Intrinsics::KINECT_V1;
+        let [a, b] = horizon_rows(&k, 1);
+        assert!(f64::from(a) <= k.cy && k.cy <= f64::from(b) && b - a <= 2);
     }
 }

@@ -1,17 +1,9 @@
 //! The estimator interface.
 
 use doorsim_msgs::draw::Canvas;
-use doorsim_msgs::{DoorEntry, DoorKeypoints, DoorTruth, LaserScan, Pose2};
+pub use doorsim_msgs::GroundTruth;
+use doorsim_msgs::{CameraFrame, DoorEntry, DoorKeypoints, LaserScan, Pose2};
 use serde::{Deserialize, Serialize};
-
-/// Ground truth, available only in simulation (for the oracle upper bound).
-#[derive(Debug, Clone, PartialEq)]
-pub struct GroundTruth {
-    /// The robot's true `map_from_base`.
-    pub map_from_base: Pose2,
-    /// The door's true state.
-    pub door: DoorTruth,
-}
 
 /// Everything an estimator may look at in one tick.
 #[derive(Debug, Clone, Copy)]
@@ -26,6 +18,8 @@ pub struct EstimatorInput<'a> {
     pub scan: Option<&'a LaserScan>,
     /// The LiDAR mount, `base_from_laser`.
     pub base_from_laser: Pose2,
+    /// The latest camera frame, if any.
+    pub camera: Option<&'a CameraFrame>,
     /// Ground truth, in simulation only.
     pub truth: Option<&'a GroundTruth>,
 }
@@ -54,6 +48,9 @@ pub enum NotFound {
     /// The estimator needs a scan and none has arrived.
     #[error("no scan yet")]
     NoScan,
+    /// The estimator needs a depth image and none has arrived.
+    #[error("no depth image yet")]
+    NoDepthImage,
 }
 
 /// A door estimator: one call per control tick.

@@ -12,5 +12,6 @@ mod oracle;
 
 pub use estimator::{DoorEstimate, DoorEstimator, EstimatorInput, GroundTruth, NotFound};
 pub use laser::{LaserDoorDetection, LaserEstimator, LaserNotFound};
+pub use depth_scan::{DepthScanEstimator, VirtualScanConfig};
 pub use map_prior::MapPriorEstimator;
 pub use oracle::OracleEstimator;

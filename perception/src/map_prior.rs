@@ -75,6 +75,7 @@ mod tests {
             believed_map_from_base: believed,
             scan: None,
             base_from_laser: Pose2::IDENTITY,
+            camera: None,
             truth: None,
         };
         let estimate = MapPriorEstimator::default().estimate(&input).unwrap();

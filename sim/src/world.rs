@@ -27,6 +27,15 @@ pub enum SurfaceKind {
 }
 
 impl SurfaceKind {
+    /// Every kind.
+    pub const ALL: [SurfaceKind; 5] = [
+        SurfaceKind::Wall,
+        SurfaceKind::Frame,
+        SurfaceKind::DoorLeaf,
+        SurfaceKind::Obstacle,
+        SurfaceKind::Robot,
+    ];
+
     /// snake_case name, as in results files: `wall`, `frame`, `door_leaf`, `obstacle`, `robot`.
     pub fn name(self) -> &'static str {
         match self {

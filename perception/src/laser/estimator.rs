@@ -283,6 +283,7 @@ mod tests {
                 believed_map_from_base: believed,
                 scan: Some(&scan),
                 base_from_laser,
+                camera: None,
                 truth: None,
             };
             last = Some(estimator.estimate(&input).unwrap());

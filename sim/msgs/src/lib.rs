@@ -11,7 +11,9 @@ mod command;
 mod door;
 pub mod draw;
 mod geometry;
+pub mod hal;
 pub mod image;
+mod robot;
 mod scan;
 
 pub use command::{Twist2, WheelSpeeds};
@@ -20,4 +22,8 @@ pub use door::{
     OpeningDirection, ViewSide,
 };
 pub use geometry::{Point2, Pose2, normalize_angle};
+pub use robot::{
+    ArmCommand, ArmState, CameraFrame, Commands, GroundTruth, HeadCommand, HeadState, Observations,
+    Pose3,
+};
 pub use scan::{BeamLabel, LaserScan};

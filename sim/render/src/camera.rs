@@ -103,6 +103,8 @@ pub struct PanTilt {
     tilt_rad: f64,
     target: [f64; 2],
     waist_rad: f64,
+    /// Speed asked for with the current target, rad/s (never above the spec's).
+    rate_radps: Option<f64>,
 }
 
 impl PanTilt {
@@ -114,6 +116,7 @@ impl PanTilt {
             tilt_rad: 0.0,
             target: [0.0, 0.0],
             waist_rad: 0.0,
+            rate_radps: None,
         }
     }
 
@@ -128,11 +131,22 @@ impl PanTilt {
         let [p0, p1] = self.spec.pan_limits_rad;
         let [t0, t1] = self.spec.tilt_limits_rad;
         self.target = [pan_rad.clamp(p0, p1), tilt_rad.clamp(t0, t1)];
+        self.rate_radps = None;
+    }
+
+    /// Commands joint angles, radians (clamped to the limits), to be reached at most at
+    /// `rate_radps` (and never above the head's own speed limit).
+    pub fn command_at_rate(&mut self, pan_rad: f64, tilt_rad: f64, rate_radps: Option<f64>) {
+        self.command(pan_rad, tilt_rad);
+        self.rate_radps = rate_radps.filter(|r| r.is_finite() && *r >= 0.0);
     }
 
     /// Moves towards the command at the speed limit for `dt_s` seconds.
     pub fn step(&mut self, dt_s: f64) {
-        let max = self.spec.max_speed_radps * dt_s;
+        let speed = self
+            .rate_radps
+            .map_or(self.spec.max_speed_radps, |r| r.min(self.spec.max_speed_radps));
+        let max = speed * dt_s;
         self.pan_rad += (self.target[0] - self.pan_rad).clamp(-max, max);
         self.tilt_rad += (self.target[1] - self.tilt_rad).clamp(-max, max);
     }

@@ -1,0 +1,130 @@
+//! The door-traversal stack: a door estimator feeding the traversal stage machine.
+
+use crate::pipeline::{Pipeline, SensorNeeds};
+use crate::stack::{RobotStack, StackConfig, StackStatus};
+use doorsim_control::{DoorView, StageTimeouts, TraversalMachine};
+use doorsim_msgs::draw::Canvas;
+use doorsim_msgs::{CameraFrame, Commands, DoorEntry, LaserScan, Observations, Pose2};
+use doorsim_perception::{DoorEstimate, DoorEstimator, EstimatorInput};
+
+/// A door estimator and the stage machine, wired as every registered pipeline is.
+pub struct DoorStack {
+    pipeline: Pipeline,
+    estimator: Box<dyn DoorEstimator>,
+    machine: TraversalMachine,
+    allow_leaf_contact: bool,
+    robot_radius_m: f64,
+    /// The newest scan and camera frame seen, kept between ticks.
+    scan: Option<LaserScan>,
+    camera: Option<CameraFrame>,
+    estimate: Option<DoorEstimate>,
+}
+
+impl DoorStack {
+    /// `estimator` in front of a stage machine set up as `config` says.
+    pub fn new(pipeline: Pipeline, estimator: Box<dyn DoorEstimator>, config: &StackConfig) -> Self {
+        let timeouts: StageTimeouts = config.timeouts;
+        Self {
+            pipeline,
+            estimator,
+            machine: TraversalMachine::new(config.gains, timeouts, config.has_arm),
+            allow_leaf_contact: config.allow_leaf_contact,
+            robot_radius_m: config.robot_radius_m,
+            scan: None,
+            camera: None,
+            estimate: None,
+        }
+    }
+
+    /// The door as the stage machine needs it, from an estimate.
+    fn view(&self, door: &DoorEntry, goal_in_door: doorsim_msgs::Point2, e: &DoorEstimate) -> DoorView {
+        // A leaf the robot may push ends up about fully open: aim for that passage.
+        let passage_angle_rad = if self.allow_leaf_contact {
+            e.opening_angle_rad.max(std::f64::consts::FRAC_PI_2)
+        } else {
+            e.opening_angle_rad
+        };
+        DoorView {
+            door_from_base: e.door_from_base,
+            passage_x_m: door.clear_passage_x(passage_angle_rad),
+            goal_in_door,
+            approach_distance_m: self.approach_distance_m(door, e.opening_angle_rad, e.door_from_base),
+            opening_angle_rad: e.opening_angle_rad,
+            handle_in_base_m: handle_in_base_m(door, e),
+        }
+    }
+
+    /// Distance before the door plane at which the robot must be on the centre line: an
+    /// open leaf on the start side must be passed first (its reach · sin θ plus the
+    /// footprint and a margin), metres.
+    fn approach_distance_m(&self, door: &DoorEntry, opening_angle_rad: f64, door_from_base: Pose2) -> f64 {
+        const MARGIN_M: f64 = 0.15;
+        let robot_side_canonical = door_from_base.y * door.swing_sign();
+        if robot_side_canonical > 0.0 && !self.allow_leaf_contact {
+            let reach = door.geometry.leaf_reach()
+                * opening_angle_rad.min(std::f64::consts::FRAC_PI_2).sin();
+            reach + self.robot_radius_m + MARGIN_M
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The handle in the base frame: `handle_offset` in from the leaf's free corner towards
+/// the hinge, at `handle_height`, metres.
+fn handle_in_base_m(door: &DoorEntry, e: &DoorEstimate) -> [f64; 3] {
+    let k = &e.keypoints_in_base;
+    let along = k.hinge - k.corner;
+    let length = along.norm().max(1e-9);
+    let at = k.corner + along.scale(door.geometry.handle_offset / length);
+    [at.x, at.y, door.geometry.handle_height]
+}
+
+impl RobotStack for DoorStack {
+    fn name(&self) -> &'static str {
+        self.pipeline.name()
+    }
+
+    fn sensors(&self) -> SensorNeeds {
+        self.pipeline.needs()
+    }
+
+    fn tick(&mut self, obs: &Observations) -> Commands {
+        if let Some(scan) = &obs.scan {
+            self.scan = Some(scan.clone());
+        }
+        if let Some(frame) = &obs.camera {
+            self.camera = Some(frame.clone());
+        }
+        let input = EstimatorInput {
+            stamp_s: obs.stamp_s,
+            door: &obs.door,
+            believed_map_from_base: obs.believed_map_from_base(),
+            scan: self.scan.as_ref(),
+            base_from_laser: obs.base_from_laser,
+            camera: self.camera.as_ref(),
+            truth: obs.truth.as_ref(),
+        };
+        self.estimate = self.estimator.estimate(&input).ok();
+        let goal_in_door = obs.door.map_from_door().inverse().transform_point(obs.goal_in_map);
+        let view = self.estimate.map(|e| self.view(&obs.door, goal_in_door, &e));
+        let out = self.machine.tick(obs.stamp_s, view.as_ref(), obs.arm.as_ref());
+        Commands {
+            base: out.twist,
+            head: None,
+            arm: out.arm,
+        }
+    }
+
+    fn status(&self) -> StackStatus {
+        StackStatus {
+            stage: self.machine.stage(),
+            status: self.machine.status(),
+            estimate: self.estimate,
+        }
+    }
+
+    fn draw(&self, canvas: &mut dyn Canvas) {
+        self.estimator.draw(canvas);
+    }
+}

@@ -1,0 +1,18 @@
+//! The robot stack: [`doorsim_msgs::Observations`] in, [`doorsim_msgs::Commands`] (base
+//! twist, head and arm targets) out.
+//!
+//! Each registered [`Pipeline`] builds one [`RobotStack`] from a door estimator and the
+//! traversal stage machine. Nothing here knows the simulator (no rapier, wgpu or rerun):
+//! the same stack runs in a trial, on a robot's drivers and on a replayed observation log
+//! ([`log`], [`replay`]), as copper-rs runs the same tasks everywhere and swaps only
+//! sensing and actuation.
+
+mod door_stack;
+pub mod log;
+mod pipeline;
+pub mod replay;
+mod stack;
+
+pub use door_stack::DoorStack;
+pub use pipeline::{CameraNeeds, Pipeline, SensorNeeds};
+pub use stack::{RobotStack, StackConfig, StackStatus};

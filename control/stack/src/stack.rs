@@ -1,0 +1,56 @@
+//! The robot-stack interface: observations in, commands out.
+
+use crate::pipeline::{Pipeline, SensorNeeds};
+use doorsim_control::{StageName, StageStatus, StageTimeouts, TraversalGains};
+use doorsim_msgs::draw::Canvas;
+use doorsim_msgs::{Commands, Observations};
+use doorsim_perception::DoorEstimate;
+use serde::{Deserialize, Serialize};
+
+/// Everything needed to build a stack, so that a log replays through the same one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StackConfig {
+    /// Which registered pipeline.
+    pub pipeline: Pipeline,
+    /// Seed of the stack's own random stream (RANSAC).
+    pub perception_seed: u64,
+    /// Whether the base may push the leaf (then it aims for a fully open leaf's passage).
+    pub allow_leaf_contact: bool,
+    /// Radius of the circle about the base origin that holds the footprint, metres.
+    pub robot_radius_m: f64,
+    /// Whether the robot has an arm (then closed doors are unlatched and pushed).
+    pub has_arm: bool,
+    /// Traversal gains.
+    pub gains: TraversalGains,
+    /// Per-stage timeouts.
+    pub timeouts: StageTimeouts,
+}
+
+/// Where a stack stands after its latest tick.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StackStatus {
+    /// The traversal stage it is in.
+    pub stage: StageName,
+    /// Running, done or failed.
+    pub status: StageStatus,
+    /// The door estimate it acted on, if any.
+    pub estimate: Option<DoorEstimate>,
+}
+
+/// A robot stack: the same code on the simulator, on a robot and on a replayed log.
+pub trait RobotStack {
+    /// Its pipeline name, as in `--pipeline`.
+    fn name(&self) -> &'static str;
+
+    /// The sensors it reads.
+    fn sensors(&self) -> SensorNeeds;
+
+    /// One control tick: what to do given what is observed now.
+    fn tick(&mut self, observations: &Observations) -> Commands;
+
+    /// Where it stands after the latest tick.
+    fn status(&self) -> StackStatus;
+
+    /// Hands what it wants seen in a recording to `canvas` (after [`Self::tick`]).
+    fn draw(&self, canvas: &mut dyn Canvas);
+}

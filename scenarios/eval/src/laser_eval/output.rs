@@ -1,0 +1,322 @@
+//! Files and tables of `doorsim eval laser`: report.json, report.md, samples.csv, the
+//! histograms of Figs. 5 and 6 as CSV and PNG.
+
+use super::evaluate::{GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, SampleResult, histogram};
+use doorsim_msgs::{DoorState, ViewSide};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Font for plot labels (DejaVu Sans Mono, see assets/fonts/DejaVu-LICENSE.txt).
+const FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSansMono.ttf");
+
+fn cm(value: Option<f64>) -> String {
+    value.map_or("–".into(), |v| format!("{:.2}", v * 100.0))
+}
+
+fn stats_cells(s: &GroupStats) -> String {
+    format!(
+        "{} | {} | {} | {} | {}/{} | {}",
+        cm(s.mean_m),
+        cm(s.median_m),
+        cm(s.mean_misses_as_20cm_m),
+        s.over_20cm
+            .map_or("–".into(), |v| format!("{:.1} %", v * 100.0)),
+        s.samples - s.found,
+        s.samples,
+        s.found
+    )
+}
+
+fn side_name(side: ViewSide) -> &'static str {
+    match side {
+        ViewSide::Inside => "inside",
+        ViewSide::Outside => "outside",
+    }
+}
+
+/// A Markdown table of group statistics under `title`, the rows keyed by `keys`.
+fn group_table<'a>(
+    out: &mut String,
+    title: &str,
+    keys: &[&str],
+    rows: impl Iterator<Item = (Vec<String>, &'a GroupStats)>,
+) {
+    let columns = [
+        "mean",
+        "median",
+        "mean, misses as 20 cm",
+        "> 20 cm",
+        "not found",
+        "found",
+    ];
+    let _ = writeln!(out, "{title}");
+    let _ = writeln!(out, "| {} | {} |", keys.join(" | "), columns.join(" | "));
+    let _ = writeln!(out, "|{}", "---|".repeat(keys.len() + columns.len()));
+    for (values, stats) in rows {
+        let _ = writeln!(out, "| {} | {} |", values.join(" | "), stats_cells(stats));
+    }
+}
+
+/// The report as Markdown tables, the paper's numbers beside ours.
+pub fn markdown(report: &LaserEvalReport) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "LaserDoors-like evaluation: {} samples, seed {} (errors: mean distance of hinge, lock and corner, cm)\n",
+        report.samples, report.seed
+    );
+    let _ = writeln!(out, "Table 1 (seed 000 §5.1.3), heuristic method");
+    let _ = writeln!(
+        out,
+        "| side | states | paper | ours mean | ours median | ours, misses as 20 cm | > 20 cm | not found | found |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
+    for row in &report.table1 {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.2} | {} |",
+            row.side,
+            row.states,
+            row.paper_m * 100.0,
+            stats_cells(&row.ours)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nTable 5, heuristic row: paper {:.1} cm, ours {} cm (DoorPointNet and the 1D-CNNs, 2 cm in the paper, are not implemented here)\n",
+        report.table5_heuristic.0 * 100.0,
+        cm(report.table5_heuristic.1)
+    );
+    group_table(
+        &mut out,
+        "By side and true state",
+        &["side", "state"],
+        report
+            .by_side_state
+            .iter()
+            .map(|(side, state, s)| (vec![side_name(*side).into(), state.name().into()], s)),
+    );
+    group_table(
+        &mut out,
+        "\nBy door class, side and true state",
+        &["class", "side", "state"],
+        report
+            .by_class_side_state
+            .iter()
+            .map(|(class, side, state, s)| {
+                let keys = vec![
+                    class.name().into(),
+                    side_name(*side).into(),
+                    state.name().into(),
+                ];
+                (keys, s)
+            }),
+    );
+    group_table(
+        &mut out,
+        "\nBy angular resolution, side and true state",
+        &["resolution", "side", "state"],
+        report
+            .by_resolution_side_state
+            .iter()
+            .map(|(resolution, side, state, s)| {
+                let keys = vec![
+                    format!("{resolution:.2}°"),
+                    side_name(*side).into(),
+                    state.name().into(),
+                ];
+                (keys, s)
+            }),
+    );
+    let _ = writeln!(out, "\nState confusion (rows: true, columns: detected)");
+    let _ = writeln!(
+        out,
+        "| true \\ detected | closed | unlatched | partly_open | fully_open | not found |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|");
+    for (state, row) in DoorState::ALL.iter().zip(report.confusion.iter()) {
+        let cells: Vec<String> = row.iter().map(usize::to_string).collect();
+        let _ = writeln!(out, "| {} | {} |", state.name(), cells.join(" | "));
+    }
+    let _ = writeln!(
+        out,
+        "\nState accuracy {:.1} % of samples (not found counts as wrong), {:.1} % of detections",
+        report.state_accuracy * 100.0,
+        report.state_accuracy_found * 100.0
+    );
+    let reasons: Vec<String> = report
+        .not_found
+        .iter()
+        .map(|(reason, n)| format!("{n} × {reason}"))
+        .collect();
+    let _ = writeln!(
+        out,
+        "Not found: {}",
+        if reasons.is_empty() {
+            "none".to_string()
+        } else {
+            reasons.join(", ")
+        }
+    );
+    let _ = writeln!(
+        out,
+        "Detector time per scan: mean {:.1} µs, p99 {:.1} µs",
+        report.detect_us.0, report.detect_us.1
+    );
+    out
+}
+
+/// Per-sample CSV.
+pub fn samples_csv(results: &[SampleResult]) -> String {
+    let mut out = String::from(
+        "index,door_type,class,side,position,state,angle_deg,resolution_deg,effective_noise_m,detected_state,detected_angle_deg,error_m,not_found\n",
+    );
+    for r in results {
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{:?},{},{:.3},{:.4},{:.5},{},{},{},{}",
+            r.index,
+            r.door_type,
+            r.class.name(),
+            side_name(r.side),
+            r.position,
+            r.state.name(),
+            r.angle_deg,
+            r.resolution_deg,
+            r.effective_noise_m,
+            r.detected_state.map_or("", DoorState::name),
+            r.detected_angle_deg
+                .map_or(String::new(), |a| format!("{a:.3}")),
+            r.error_m.map_or(String::new(), |e| format!("{e:.5}")),
+            r.not_found.map_or(String::new(), |e| format!("{e:?}")),
+        );
+    }
+    out
+}
+
+/// Histogram CSV: one row per 1 cm bin, counts and percentages per detected state.
+pub fn histogram_csv(counts: &[[usize; HISTOGRAM_MAX_CM + 1]; 4]) -> String {
+    let mut out = String::from("bin_cm");
+    for state in DoorState::ALL {
+        let _ = write!(out, ",{0}_count,{0}_percent", state.name());
+    }
+    out.push('\n');
+    let totals: Vec<usize> = counts.iter().map(|row| row.iter().sum()).collect();
+    for bin in 0..=HISTOGRAM_MAX_CM {
+        let label = if bin == HISTOGRAM_MAX_CM {
+            format!(">{HISTOGRAM_MAX_CM}")
+        } else {
+            format!("{bin}-{}", bin + 1)
+        };
+        out.push_str(&label);
+        for (row, total) in counts.iter().zip(&totals) {
+            let pct = 100.0 * row[bin] as f64 / (*total).max(1) as f64;
+            let _ = write!(out, ",{},{pct:.2}", row[bin]);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Draws the histogram as percentage curves per detected state, like Figs. 5 and 6.
+pub fn histogram_png(
+    path: &Path,
+    title: &str,
+    counts: &[[usize; HISTOGRAM_MAX_CM + 1]; 4],
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| "the embedded plot font is not a valid TrueType font".to_string())?;
+    let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let percent: Vec<Vec<f64>> = counts
+        .iter()
+        .map(|row| {
+            let total = row.iter().sum::<usize>().max(1) as f64;
+            row.iter().map(|c| 100.0 * *c as f64 / total).collect()
+        })
+        .collect();
+    let top = percent
+        .iter()
+        .flatten()
+        .fold(0.0_f64, |a, b| a.max(*b))
+        .max(1.0)
+        * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..(HISTOGRAM_MAX_CM as f64 + 1.0), 0.0..top)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("mean keypoint error [cm] (last bin: > 20 cm)")
+        .y_desc("share of detections in state [%]")
+        .x_labels(11)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    let colours = [BLUE, GREEN, MAGENTA, RED];
+    for ((state, row), colour) in DoorState::ALL.iter().zip(&percent).zip(colours) {
+        let total: usize = counts[DoorState::ALL.iter().position(|s| s == state).unwrap_or(0)]
+            .iter()
+            .sum();
+        chart
+            .draw_series(LineSeries::new(
+                row.iter()
+                    .enumerate()
+                    .map(|(bin, p)| (bin as f64 + 0.5, *p)),
+                colour.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(format!("{} (n = {total})", state.name()))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Writes every output file of an evaluation into `dir`.
+pub fn write_all(
+    dir: &Path,
+    report: &LaserEvalReport,
+    results: &[SampleResult],
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
+    };
+    let json = serde_json::to_string_pretty(report).map_err(|e| e.to_string())?;
+    write("report.json", &json)?;
+    write("report.md", &markdown(report))?;
+    write("samples.csv", &samples_csv(results))?;
+    for (name, side, title) in [
+        (
+            "histogram_both",
+            None,
+            "Fig. 5: errors by detected state, both sides",
+        ),
+        (
+            "histogram_inside",
+            Some(ViewSide::Inside),
+            "Fig. 6: errors by detected state, inside views",
+        ),
+    ] {
+        let counts = histogram(results, side);
+        write(&format!("{name}.csv"), &histogram_csv(&counts))?;
+        histogram_png(&dir.join(format!("{name}.png")), title, &counts)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,540 @@
+//! Rerun recordings of trials: one `.rrd` per trial on a `sim_time` timeline, in a
+//! REP-103 (FLU) world, with a default blueprint (top view, time series, state log).
+//!
+//! The recorder is an observer: it reads the trial's state and never feeds back, so a
+//! recorded trial gives the same result as an unrecorded one. Modules hand over what they
+//! want drawn through [`doorsim_msgs::draw::Canvas`], which the recorder implements.
+
+use doorsim_control::StageName;
+use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
+use doorsim_msgs::{BeamLabel, Point2, Pose2};
+use doorsim_runner::{ObserverError, Outcome, SceneView, TickView, TrialObserver, TrialResult};
+use doorsim_sim::SurfaceKind;
+use doorsim_stack::{Pipeline, RobotStack};
+use std::path::{Path, PathBuf};
+
+/// The timeline every recording uses, seconds of simulated time.
+pub const TIMELINE: &str = "sim_time";
+
+/// Why a recording could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// Logging calls the Rerun SDK refused during the trial (the first one's message).
+    #[error("{path}: {count} log calls failed; the first: {first}")]
+    Logging {
+        /// The recording's file.
+        path: PathBuf,
+        /// How many failed.
+        count: u32,
+        /// The first failure.
+        first: String,
+    },
+    /// The Rerun SDK refused.
+    #[error("{path}: {message}")]
+    Sdk {
+        /// The recording's file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// The file could not be moved to its final name.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+/// Which trials to record, and how densely.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordConfig {
+    /// Folder for the `.rrd` files.
+    pub dir: PathBuf,
+    /// Only these trial indices (every trial when `None`).
+    pub trials: Option<Vec<u64>>,
+    /// Log sensor data (scans, later images) every this many control ticks.
+    pub decimate: u32,
+}
+
+impl RecordConfig {
+    /// Whether trial `trial` is recorded.
+    pub fn wants(&self, trial: u64) -> bool {
+        self.trials.as_ref().is_none_or(|t| t.contains(&trial))
+    }
+}
+
+/// The file name a trial's recording ends up with: scenario, pipeline, trial index, seed
+/// and outcome, so a line of `results.jsonl` leads to its recording.
+pub fn recording_name(result: &TrialResult) -> String {
+    let outcome = match result.outcome {
+        Outcome::Success => "success".to_string(),
+        Outcome::Failure => result
+            .reason
+            .map_or_else(|| "failure".to_string(), |r| r.to_string())
+            .replace(':', "-"),
+    };
+    format!(
+        "{}__{}__trial{:05}__seed{}__{}.rrd",
+        result.scenario,
+        result.pipeline.name(),
+        result.trial,
+        result.seed,
+        outcome
+    )
+}
+
+fn colour(c: Rgba) -> rerun::Color {
+    let [r, g, b, a] = c.0;
+    rerun::Color::from_unmultiplied_rgba(r, g, b, a)
+}
+
+fn surface_colour(kind: SurfaceKind) -> Rgba {
+    match kind {
+        SurfaceKind::Wall => Rgba::GREY,
+        SurfaceKind::Frame => Rgba::BLUE,
+        SurfaceKind::DoorLeaf => Rgba::ORANGE,
+        SurfaceKind::Obstacle => Rgba::RED,
+        SurfaceKind::Robot => Rgba::GREEN,
+    }
+}
+
+fn label_colour(label: BeamLabel) -> Rgba {
+    match label {
+        BeamLabel::Wall => Rgba::GREY,
+        BeamLabel::Frame => Rgba::BLUE,
+        BeamLabel::DoorLeaf => Rgba::ORANGE,
+        BeamLabel::Obstacle => Rgba::RED,
+        BeamLabel::Nothing => Rgba::MAGENTA,
+    }
+}
+
+fn xy(p: Point2) -> [f32; 2] {
+    [p.x as f32, p.y as f32]
+}
+
+fn transform(pose: Pose2) -> rerun::Transform3D {
+    rerun::Transform3D::from_translation_rotation(
+        [pose.x as f32, pose.y as f32, 0.0],
+        rerun::RotationAxisAngle::new(
+            [0.0, 0.0, 1.0],
+            rerun::Angle::from_radians(pose.theta as f32),
+        ),
+    )
+}
+
+fn closed(mut outline: Vec<Point2>) -> Vec<[f32; 2]> {
+    if let Some(first) = outline.first().copied() {
+        outline.push(first);
+    }
+    outline.into_iter().map(xy).collect()
+}
+
+/// The camera entity: below the robot, through the pan and tilt joints.
+pub const CAMERA_ENTITY: &str = "world/robot/pan/tilt/camera";
+
+fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{
+        Blueprint, ContainerLike, Horizontal, Spatial2DView, StateTimelineView, TextLogView,
+        TimeSeriesView, Vertical,
+    };
+    let mut right: Vec<ContainerLike> = Vec::new();
+    if has_camera {
+        right.push(
+            Spatial2DView::new("camera")
+                .with_origin(CAMERA_ENTITY)
+                .into(),
+        );
+    }
+    right.push(TimeSeriesView::new("signals").with_origin("plot").into());
+    right.push(
+        StateTimelineView::new("controller")
+            .with_origin("state")
+            .into(),
+    );
+    right.push(TextLogView::new("log").with_origin("log").into());
+    Blueprint::new(Horizontal::new([
+        Spatial2DView::new("top view").with_origin("world").into(),
+        Vertical::new(right).into(),
+    ]))
+}
+
+fn transform3(a: glam::DAffine3) -> rerun::Transform3D {
+    let (_, rotation, translation) = a.to_scale_rotation_translation();
+    rerun::Transform3D::from_translation_rotation(
+        translation.as_vec3().to_array(),
+        rerun::Quaternion::from_xyzw(rotation.as_quat().to_array()),
+    )
+}
+
+/// The recording of one trial, written to a temporary name until it ends.
+pub struct TrialRecorder {
+    rec: rerun::RecordingStream,
+    partial_path: PathBuf,
+    dir: PathBuf,
+    decimate: u32,
+    ticks: u32,
+    last_stage: Option<StageName>,
+    camera_frames: u32,
+    wants_camera: bool,
+    errors: LogErrors,
+}
+
+/// Logging errors, counted and reported once when the recording closes.
+#[derive(Debug, Default)]
+struct LogErrors {
+    count: u32,
+    first: Option<String>,
+}
+
+impl LogErrors {
+    fn note<T, E: std::fmt::Display>(&mut self, result: Result<T, E>) {
+        if let Err(e) = result {
+            self.count += 1;
+            self.first.get_or_insert_with(|| e.to_string());
+        }
+    }
+}
+
+impl TrialRecorder {
+    /// Starts the recording of one trial in `dir`.
+    pub fn create(
+        dir: &Path,
+        scenario: &str,
+        pipeline: Pipeline,
+        trial: u64,
+        seed: u64,
+        decimate: u32,
+        has_camera: bool,
+    ) -> Result<Self, RecordError> {
+        let partial_path = dir.join(format!(
+            "{scenario}__{}__trial{trial:05}.rrd.partial",
+            pipeline.name()
+        ));
+        let sdk = |e: &dyn std::fmt::Display| RecordError::Sdk {
+            path: partial_path.clone(),
+            message: e.to_string(),
+        };
+        std::fs::create_dir_all(dir).map_err(|source| RecordError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let rec = rerun::RecordingStreamBuilder::new("doorsim")
+            .recording_id(format!(
+                "{scenario}/{}/{trial}/{seed:016x}",
+                pipeline.name()
+            ))
+            .with_default_blueprint(blueprint(has_camera))
+            .save(&partial_path)
+            .map_err(|e| sdk(&e))?;
+        // Reproducible files: simulated time only, no wall-clock or tick timelines.
+        rec.set_log_time_enabled(false);
+        rec.set_log_tick_enabled(false);
+        Ok(Self {
+            rec,
+            partial_path,
+            dir: dir.to_path_buf(),
+            decimate: decimate.max(1),
+            ticks: 0,
+            last_stage: None,
+            camera_frames: 0,
+            wants_camera: has_camera,
+            errors: LogErrors::default(),
+        })
+    }
+
+    /// Logs the static scene: world axes, the map's shapes, the door-database prior, and
+    /// the robot's footprint and laser mount (`None` when the scan's frame moves, as the
+    /// depth pipeline's camera does: each tick then logs it, see [`TickView::base_from_scan`]).
+    fn log_scene(&mut self, scene: &SceneView<'_>) {
+        let (outlines, door_db, footprint_in_base, base_from_laser) = (
+            scene.outlines,
+            scene.door,
+            scene.footprint_in_base,
+            scene.base_from_laser,
+        );
+        let rec = &self.rec;
+        self.errors.note(rec.log_static("world", &rerun::ViewCoordinates::FLU()));
+        for kind in [SurfaceKind::Wall, SurfaceKind::Frame, SurfaceKind::Obstacle] {
+            let strips: Vec<Vec<[f32; 2]>> = outlines
+                .iter()
+                .filter(|(s, _)| s.kind == kind)
+                .map(|(_, o)| closed(o.clone()))
+                .collect();
+            if !strips.is_empty() {
+                self.errors.note(rec.log_static(
+                    format!("world/map/{}", kind.name()),
+                    &rerun::LineStrips2D::new(strips).with_colors([colour(surface_colour(kind))]),
+                ));
+            }
+        }
+        let k = door_db.keypoints_in_map(0.0);
+        self.errors.note(rec.log_static(
+            format!("world/map/door_db/{}", door_db.id),
+            &rerun::LineStrips2D::new([vec![xy(k.hinge), xy(k.lock)]])
+                .with_colors([colour(Rgba::GREEN)])
+                .with_labels([format!("{} (database)", door_db.id)]),
+        ));
+        for (path, colour_of) in [
+            ("world/robot/footprint", Rgba::GREEN),
+            ("world/believed/footprint", Rgba::MAGENTA),
+            ("world/odometry/footprint", Rgba::GREY),
+        ] {
+            self.errors.note(rec.log_static(
+                path,
+                &rerun::LineStrips2D::new([closed(footprint_in_base.to_vec())])
+                    .with_colors([colour(colour_of)]),
+            ));
+        }
+        if let Some(base_from_laser) = base_from_laser {
+            self.errors.note(rec.log_static("world/robot/laser", &transform(base_from_laser)));
+        }
+    }
+
+    /// Logs one control tick.
+    fn log_tick(&mut self, view: &TickView<'_>) {
+        let rec = &self.rec;
+        rec.set_duration_secs(TIMELINE, view.time_s);
+        self.errors.note(rec.log("world/robot", &transform(view.map_from_base)));
+        self.errors.note(rec.log("world/believed", &transform(view.believed_map_from_base)));
+        self.errors.note(rec.log("world/odometry", &transform(view.odometry_map_from_base)));
+        self.errors.note(rec.log(
+            "world/map/door/leaf",
+            &rerun::LineStrips2D::new([closed(view.leaf_outline.to_vec())])
+                .with_colors([colour(Rgba::ORANGE)]),
+        ));
+        if let Some(scan) = view.observations.scan.as_ref()
+            && self.ticks.is_multiple_of(self.decimate)
+        {
+            let (points, colours): (Vec<[f32; 2]>, Vec<rerun::Color>) = scan
+                .points()
+                .map(|(i, p)| {
+                    let label = scan.labels.get(i).copied().unwrap_or(BeamLabel::Nothing);
+                    (xy(p), colour(label_colour(label)))
+                })
+                .unzip();
+            self.errors.note(rec.log(
+                "world/robot/laser/scan",
+                &rerun::Points2D::new(points)
+                    .with_colors(colours)
+                    .with_radii([0.01]),
+            ));
+        }
+        self.ticks += 1;
+        let scalars = [
+            ("plot/door_angle_deg", view.door_angle_rad.to_degrees()),
+            ("plot/cmd/linear_mps", view.commands.base.v_mps),
+            ("plot/cmd/angular_radps", view.commands.base.omega_radps),
+            ("plot/wheels/left_mps", view.wheels.left_mps),
+            ("plot/wheels/right_mps", view.wheels.right_mps),
+            ("plot/stage", f64::from(view.stage as u8)),
+        ];
+        for (path, value) in scalars {
+            self.errors.note(rec.log(path, &rerun::Scalars::single(value)));
+        }
+        if let Some(c) = view.clearance_m {
+            self.errors.note(rec.log("plot/clearance_to_frame_m", &rerun::Scalars::single(c)));
+        }
+        if self.last_stage != Some(view.stage) {
+            let name = view.stage.as_str();
+            self.errors.note(rec.log("state/stage", &rerun::StateChange::single(name)));
+            self.errors.note(rec.log("log/stage", &rerun::TextLog::new(format!("stage → {name}"))));
+            self.last_stage = Some(view.stage);
+        }
+    }
+
+    /// Logs a camera frame with its pan-tilt transforms and pinhole (every `decimate`-th).
+    fn log_camera_frame(
+        &mut self,
+        time_s: f64,
+        frame: &doorsim_render::Frame,
+        k: &doorsim_render::Intrinsics,
+        head: &doorsim_render::PanTilt,
+    ) {
+        let first = self.camera_frames == 0;
+        self.camera_frames += 1;
+        if !(self.camera_frames - 1).is_multiple_of(self.decimate) {
+            return;
+        }
+        let rec = &self.rec;
+        rec.set_duration_secs(TIMELINE, time_s);
+        if first {
+            // Rerun puts pixel corners at integers, so its principal point is ours + ½.
+            self.errors.note(rec.log_static(
+                CAMERA_ENTITY,
+                &rerun::Pinhole::from_focal_length_and_resolution(
+                    [k.fx as f32, k.fy as f32],
+                    [k.width as f32, k.height as f32],
+                )
+                .with_principal_point([(k.cx + 0.5) as f32, (k.cy + 0.5) as f32]),
+            ));
+        }
+        self.errors.note(rec.log("world/robot/pan", &transform3(head.base_from_pan())));
+        self.errors.note(rec.log("world/robot/pan/tilt", &transform3(head.pan_from_tilt())));
+        self.errors.note(rec.log(
+            CAMERA_ENTITY,
+            &transform3(head.tilt_from_camera() * doorsim_render::camera_from_optical()),
+        ));
+        self.errors.note(rec.log(
+            format!("{CAMERA_ENTITY}/grey"),
+            &rerun::Image::from_l8(frame.grey.clone(), [frame.width, frame.height]),
+        ));
+        let mm: Vec<u8> = frame
+            .depth_mm()
+            .into_iter()
+            .flat_map(u16::to_le_bytes)
+            .collect();
+        self.errors.note(rec.log(
+            format!("{CAMERA_ENTITY}/depth"),
+            &rerun::DepthImage::from_gray16(mm, [frame.width, frame.height]).with_meter(1000.0),
+        ));
+    }
+
+    /// Logs a line of text at `path` under `log/`.
+    fn log_text(&mut self, time_s: f64, path: &str, text: &str) {
+        self.rec.set_duration_secs(TIMELINE, time_s);
+        self.errors.note(self.rec.log(
+            format!("log/{path}"),
+            &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::WARN),
+        ));
+    }
+
+    /// Logs a contact that began.
+    fn log_contact(&mut self, time_s: f64, surface: SurfaceKind, point_in_map: Point2) {
+        self.rec.set_duration_secs(TIMELINE, time_s);
+        self.errors.note(self.rec.log(
+            "log/contacts",
+            &rerun::TextLog::new(format!(
+                "contact with {} at ({:.3}, {:.3}) m",
+                surface.name(),
+                point_in_map.x,
+                point_in_map.y
+            ))
+            .with_level(rerun::TextLogLevel::WARN),
+        ));
+        self.errors.note(self.rec.log(
+            "world/map/contacts",
+            &rerun::Points2D::new([xy(point_in_map)])
+                .with_colors([colour(Rgba::RED)])
+                .with_radii([0.03]),
+        ));
+    }
+
+    /// Logs the outcome, closes the file and gives it its final name.
+    fn close(self, result: &TrialResult) -> Result<PathBuf, RecordError> {
+        self.rec.set_duration_secs(TIMELINE, result.time_s);
+        let text = match &result.reason {
+            None => "outcome: success".to_string(),
+            Some(reason) => format!("outcome: failure ({reason})"),
+        };
+        let level = if result.outcome == Outcome::Success {
+            rerun::TextLogLevel::INFO
+        } else {
+            rerun::TextLogLevel::ERROR
+        };
+        self.errors.note(self
+            .rec
+            .log("log/outcome", &rerun::TextLog::new(text).with_level(level)));
+        if let Some(first) = self.errors.first.take() {
+            return Err(RecordError::Logging {
+                path: self.partial_path.clone(),
+                count: self.errors.count,
+                first,
+            });
+        }
+        self.rec.flush_blocking().map_err(|e| RecordError::Sdk {
+            path: self.partial_path.clone(),
+            message: e.to_string(),
+        })?;
+        let Self {
+            rec,
+            partial_path,
+            dir,
+            ..
+        } = self;
+        drop(rec);
+        let path = dir.join(recording_name(result));
+        std::fs::rename(&partial_path, &path).map_err(|source| RecordError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        Ok(path)
+    }
+}
+
+impl TrialObserver for TrialRecorder {
+    fn scene(&mut self, scene: &SceneView<'_>) {
+        self.log_scene(scene);
+    }
+
+    fn tick(&mut self, view: &TickView<'_>, stack: &dyn RobotStack) {
+        self.log_tick(view);
+        stack.draw(self);
+    }
+
+    fn camera_frame(
+        &mut self,
+        time_s: f64,
+        image: &doorsim_render::Frame,
+        nominal: &doorsim_render::Intrinsics,
+        head: &doorsim_render::PanTilt,
+    ) {
+        self.log_camera_frame(time_s, image, nominal, head);
+    }
+
+    fn contact(&mut self, time_s: f64, surface: SurfaceKind, point_in_map: Point2) {
+        self.log_contact(time_s, surface, point_in_map);
+    }
+
+    fn text(&mut self, time_s: f64, path: &str, text: &str) {
+        self.log_text(time_s, path, text);
+    }
+
+    fn wants_camera(&self) -> bool {
+        self.wants_camera
+    }
+
+    fn finish(self: Box<Self>, result: &TrialResult) -> Result<PathBuf, ObserverError> {
+        Ok(self.close(result)?)
+    }
+}
+
+impl Canvas for TrialRecorder {
+    fn draw(&mut self, frame: DrawFrame, path: &str, shape: Shape) {
+        let root = match frame {
+            DrawFrame::Map => "world/map",
+            DrawFrame::Base => "world/robot",
+            DrawFrame::Laser => "world/robot/laser",
+        };
+        let rec = &self.rec;
+        let logged = match shape {
+            Shape::Points {
+                points,
+                colour: c,
+                radius_m,
+                labels,
+            } => {
+                let mut points2d = rerun::Points2D::new(points.into_iter().map(xy))
+                    .with_colors([colour(c)])
+                    .with_radii([radius_m as f32]);
+                if !labels.is_empty() {
+                    points2d = points2d.with_labels(labels);
+                }
+                rec.log(format!("{root}/{path}"), &points2d)
+            }
+            Shape::Lines { strips, colour: c } => rec.log(
+                format!("{root}/{path}"),
+                &rerun::LineStrips2D::new(
+                    strips
+                        .into_iter()
+                        .map(|s| s.into_iter().map(xy).collect::<Vec<_>>()),
+                )
+                .with_colors([colour(c)]),
+            ),
+            Shape::Text(text) => rec.log(format!("log/{path}"), &rerun::TextLog::new(text)),
+            Shape::Scalar(value) => rec.log(format!("plot/{path}"), &rerun::Scalars::single(value)),
+        };
+        self.errors.note(logged);
+    }
+}

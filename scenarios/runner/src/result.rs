@@ -1,0 +1,162 @@
+//! What a trial produced: one line of `results.jsonl`.
+
+use doorsim_control::StageFailure;
+use doorsim_msgs::{Point2, Pose2};
+use doorsim_sim::SurfaceKind;
+use doorsim_stack::Pipeline;
+use serde::{Deserialize, Serialize};
+
+/// Seed 001 §4's safety distance to the frame, metres.
+pub const SAFETY_DISTANCE_M: f64 = 0.06;
+/// Seed 001 §4's centring tolerance at the door plane, metres.
+pub const CENTERING_TOLERANCE_M: f64 = 0.05;
+
+/// How a trial ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Through the door and in the goal region without collision.
+    Success,
+    /// Anything else; see the reason.
+    Failure,
+}
+
+/// Why a trial failed; serialised as `collision:<surface>`, `timeout`, `stuck`,
+/// `goal_missed`, `start_in_collision`, `camera_failed`, `stage_timeout:<stage>`,
+/// `unfinished`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum FailureReason {
+    /// The robot touched something it must not.
+    Collision(SurfaceKind),
+    /// The trial's time limit passed.
+    Timeout,
+    /// The robot stopped moving before the goal.
+    Stuck,
+    /// The stack believed it was done, but the robot is not in the goal region.
+    GoalMissed,
+    /// The sampled start overlaps the world.
+    StartInCollision,
+    /// The camera a camera-only pipeline needs could not render.
+    CameraFailed,
+    /// The stack's traversal failed (a stage timed out).
+    Stage(StageFailure),
+    /// The trial was stopped before its end.
+    Unfinished,
+}
+
+impl std::fmt::Display for FailureReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Collision(kind) => write!(f, "collision:{}", kind.name()),
+            Self::Timeout => f.write_str("timeout"),
+            Self::Stuck => f.write_str("stuck"),
+            Self::GoalMissed => f.write_str("goal_missed"),
+            Self::StartInCollision => f.write_str("start_in_collision"),
+            Self::CameraFailed => f.write_str("camera_failed"),
+            Self::Stage(failure) => write!(f, "{failure}"),
+            Self::Unfinished => f.write_str("unfinished"),
+        }
+    }
+}
+
+impl std::str::FromStr for FailureReason {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let simple = [
+            Self::Timeout,
+            Self::Stuck,
+            Self::GoalMissed,
+            Self::StartInCollision,
+            Self::CameraFailed,
+            Self::Unfinished,
+        ];
+        let surfaces = SurfaceKind::ALL.map(Self::Collision);
+        let stages = doorsim_control::StageName::ALL.map(|s| Self::Stage(StageFailure::Timeout(s)));
+        simple
+            .into_iter()
+            .chain(surfaces)
+            .chain(stages)
+            .find(|r| r.to_string() == text)
+            .ok_or_else(|| format!("unknown failure reason '{text}'"))
+    }
+}
+
+impl Serialize for FailureReason {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for FailureReason {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(d)?;
+        text.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// The collision that ended a trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CollisionReport {
+    /// When, seconds.
+    pub time_s: f64,
+    /// Where on the robot, map frame, metres.
+    pub point_in_map: Point2,
+    /// What was hit: wall, frame, door_leaf, obstacle.
+    pub surface: SurfaceKind,
+    /// Index of that wall, door or obstacle in the scenario.
+    pub index: u32,
+}
+
+/// Time spent in one traversal stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageTime {
+    /// Stage name (`detect`, `align`, `unlatch`, `push`, `pass`, `clear`, `done`).
+    pub stage: String,
+    /// When the stage was entered, seconds.
+    pub entered_s: f64,
+    /// How long it lasted (to the next stage or the trial's end), seconds.
+    pub duration_s: f64,
+}
+
+/// One trial's result: a line of `results.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// Pipeline name.
+    pub pipeline: Pipeline,
+    /// Trial index within the scenario.
+    pub trial: u64,
+    /// Trial seed (derived from the scenario seed and the trial index).
+    pub seed: u64,
+    /// Outcome.
+    pub outcome: Outcome,
+    /// Failure reason.
+    pub reason: Option<FailureReason>,
+    /// Simulated time at the end, seconds.
+    pub time_s: f64,
+    /// Length of the true path, metres.
+    pub path_length_m: f64,
+    /// Smallest footprint-to-frame distance while passing, metres.
+    pub min_clearance_m: Option<f64>,
+    /// |x − x_centre| of the robot centre where it crossed the door plane, metres.
+    pub lateral_deviation_m: Option<f64>,
+    /// Contacts that began during the trial (allowed leaf pushes included).
+    pub contacts: u32,
+    /// The ending collision, if any.
+    pub collision: Option<CollisionReport>,
+    /// True start pose, map.
+    pub start: Pose2,
+    /// Believed start pose, map.
+    pub believed_start: Pose2,
+    /// Initial opening angle of the task door, degrees.
+    pub door_angle_deg: f64,
+    /// The traversal stage the trial ended in.
+    pub stage: String,
+    /// Time in each stage, in the order they ran.
+    #[serde(default)]
+    pub stage_times: Vec<StageTime>,
+    /// Wall-clock time of the trial, seconds (the only non-deterministic field).
+    pub wall_time_s: f64,
+}

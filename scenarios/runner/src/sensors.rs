@@ -1,0 +1,77 @@
+//! The simulated robot's sensors and actuators, behind the `doorsim_msgs::hal` traits.
+
+use doorsim_control::{DiffDriveKinematics, WheelRateLimiter};
+use doorsim_msgs::hal::{BaseDrive, LaserScanner, Localiser, SensorError, WheelOdometer};
+use doorsim_msgs::{LaserScan, Pose2, Twist2, WheelSpeeds};
+use doorsim_sim::{Lidar, Odometry, Sim};
+use rand_chacha::ChaCha8Rng;
+
+/// The LiDAR scanning the live world with its own noise stream.
+pub struct SimLidar<'a> {
+    /// The LiDAR.
+    pub lidar: &'a Lidar,
+    /// The world.
+    pub sim: &'a Sim,
+    /// Its noise stream.
+    pub rng: &'a mut ChaCha8Rng,
+}
+
+impl LaserScanner for SimLidar<'_> {
+    fn base_from_laser(&self) -> Pose2 {
+        self.lidar.base_from_laser()
+    }
+
+    fn scan(&mut self) -> Result<LaserScan, SensorError> {
+        Ok(self.lidar.scan(self.sim, self.rng))
+    }
+}
+
+/// Wheel odometry and the start's localisation.
+pub struct SimOdometry<'a> {
+    /// Integrated wheel odometry.
+    pub odometry: &'a Odometry,
+    /// Localisation at the start, `map_from_odom`.
+    pub map_from_odom: Pose2,
+}
+
+impl WheelOdometer for SimOdometry<'_> {
+    fn odom_from_base(&self) -> Pose2 {
+        self.odometry.odom_from_base()
+    }
+}
+
+impl Localiser for SimOdometry<'_> {
+    fn map_from_odom(&self) -> Pose2 {
+        self.map_from_odom
+    }
+}
+
+/// The base's driver: body twist → saturated wheel speeds → rate-limited → the sim.
+#[derive(Debug, Clone)]
+pub struct DiffDriveBase {
+    /// Kinematics and limits.
+    pub kinematics: DiffDriveKinematics,
+    /// Bounds the change of the wheel commands.
+    pub limiter: WheelRateLimiter,
+    /// Time between commands, seconds.
+    pub period_s: f64,
+    /// The wheel speeds of the latest command.
+    pub wheels: WheelSpeeds,
+}
+
+/// The driver commanding the live sim.
+pub struct SimBase<'a> {
+    /// The driver.
+    pub driver: &'a mut DiffDriveBase,
+    /// The world.
+    pub sim: &'a mut Sim,
+}
+
+impl BaseDrive for SimBase<'_> {
+    fn command(&mut self, twist: Twist2) {
+        let d = &mut *self.driver;
+        let wanted = d.kinematics.saturated_wheels(twist);
+        d.wheels = d.limiter.limit(wanted, &d.kinematics, d.period_s);
+        self.sim.command_wheels(d.wheels);
+    }
+}

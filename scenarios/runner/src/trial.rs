@@ -1,0 +1,514 @@
+//! One trial: the simulated robot's sensors feed a robot stack on an integer-tick
+//! schedule; its commands drive the simulated actuators; the scorer judges each step.
+//!
+//! Per physics step (`dt_s`), in this order: the LiDAR scans when due (if the stack
+//! reads it), the camera renders when due (if the stack or an observer wants it), the
+//! stack ticks when the control period is due (observations in, commands out, applied to
+//! base and head), physics steps, odometry integrates, and the scorer checks contacts,
+//! progress and success.
+
+use crate::observer::{ObserverError, SceneView, TickView, TrialObserver};
+use crate::result::{FailureReason, Outcome, StageTime, TrialResult};
+use crate::schedule::{Every, steps_until};
+use crate::score::{Scorer, Verdict};
+use crate::sensors::{DiffDriveBase, SimBase, SimLidar, SimOdometry};
+use doorsim_camera::{Deliver, LiveCamera, SimCamera};
+use doorsim_control::{DiffDriveKinematics, StageName, StageStatus, WheelRateLimiter};
+use doorsim_msgs::hal::{BaseDrive, Camera, LaserScanner, Localiser, PanTiltHead, WheelOdometer};
+use doorsim_msgs::{CameraFrame, Commands, GroundTruth, LaserScan, Observations, Pose2};
+use doorsim_scenario::{Scenario, Stream};
+use doorsim_sim::{Contact, Lidar, Odometry, Sim, SimError, SurfaceKind};
+use doorsim_stack::{Pipeline, RobotStack, SensorNeeds, StackConfig};
+use rand_chacha::ChaCha8Rng;
+use std::path::PathBuf;
+
+/// The periodic tasks of a trial, on integer physics steps.
+struct Clocks {
+    step: u64,
+    lidar: Every,
+    camera: Option<Every>,
+    control: Every,
+    limit_steps: u64,
+}
+
+/// A trial in progress, exposed so `snapshot` can stop it at a time.
+pub struct Trial<'a> {
+    scenario: &'a Scenario,
+    pipeline: Pipeline,
+    trial: u64,
+    /// The simulation.
+    pub sim: Sim,
+    /// The LiDAR.
+    pub lidar: Lidar,
+    lidar_rng: ChaCha8Rng,
+    odometry: Odometry,
+    odometry_rng: ChaCha8Rng,
+    map_from_odom: Pose2,
+    camera: Option<LiveCamera>,
+    base: DiffDriveBase,
+    stack: Box<dyn RobotStack>,
+    stack_config: StackConfig,
+    needs: SensorNeeds,
+    clocks: Clocks,
+    /// Sensor data that arrived since the last control tick.
+    pending_scan: Option<LaserScan>,
+    pending_frame: Option<CameraFrame>,
+    scorer: Scorer,
+    /// Stages the stack went through, with when each was entered, seconds.
+    stages: Vec<(StageName, f64)>,
+    start: Pose2,
+    believed_start: Pose2,
+    door_angle_deg: f64,
+    observers: Vec<Box<dyn TrialObserver>>,
+    camera_reported: bool,
+    ended: Option<Verdict>,
+}
+
+/// The stack configuration trial `trial` of `scenario` runs `pipeline` with.
+pub fn stack_config(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> StackConfig {
+    StackConfig {
+        pipeline,
+        perception_seed: scenario.stream_seed(trial, Stream::Perception),
+        allow_leaf_contact: scenario.task.allow_leaf_contact,
+        robot_radius_m: scenario.robot.footprint.bounding_radius(),
+        has_arm: false,
+        gains: doorsim_control::TraversalGains::default(),
+        timeouts: scenario.task.stage_timeouts_s,
+    }
+}
+
+impl<'a> Trial<'a> {
+    /// Sets up trial `trial` of `scenario` under `pipeline`. Fails only when the sampled
+    /// start overlaps the world.
+    pub fn new(
+        scenario: &'a Scenario,
+        pipeline: Pipeline,
+        trial: u64,
+    ) -> Result<Self, (SimError, Pose2, Pose2)> {
+        let setup = scenario.sample(trial);
+        let sim = Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s)
+            .map_err(|e| (e, setup.start, setup.believed_start))?;
+        let door = &scenario.doors[scenario.task.door_index].entry;
+        let lidar = Lidar::new(scenario.lidar.clone(), scenario.lidar_mount);
+        let stack_config = stack_config(scenario, pipeline, trial);
+        let stack = pipeline.build(&stack_config);
+        let needs = stack.sensors();
+        let dt = scenario.dt_s;
+        let mut trial = Self {
+            clocks: Clocks {
+                step: 0,
+                lidar: Every::new(lidar.period_s(), dt),
+                camera: None,
+                control: Every::new(scenario.control_period_s, dt),
+                limit_steps: steps_until(scenario.time_limit_s / dt),
+            },
+            scenario,
+            pipeline,
+            trial,
+            lidar_rng: scenario.rng(trial, Stream::Lidar),
+            odometry: Odometry::new(setup.odometry.clone(), scenario.robot.track_m),
+            odometry_rng: scenario.rng(trial, Stream::Odometry),
+            map_from_odom: setup.believed_start,
+            camera: None,
+            base: DiffDriveBase {
+                kinematics: DiffDriveKinematics {
+                    track_m: scenario.robot.track_m,
+                    max_wheel_speed_mps: scenario.robot.max_wheel_speed_mps,
+                    max_wheel_accel_mps2: scenario.robot.max_wheel_accel_mps2,
+                },
+                limiter: WheelRateLimiter::default(),
+                period_s: scenario.control_period_s,
+                wheels: Default::default(),
+            },
+            stack,
+            stack_config,
+            needs,
+            pending_scan: None,
+            pending_frame: None,
+            scorer: Scorer::new(
+                &scenario.task,
+                door,
+                scenario.robot.footprint.outline_in_base(),
+                setup.start,
+            ),
+            stages: vec![(StageName::Detect, 0.0)],
+            start: setup.start,
+            believed_start: setup.believed_start,
+            door_angle_deg: setup.world.doors[scenario.task.door_index]
+                .opening_angle_rad
+                .to_degrees(),
+            observers: Vec::new(),
+            camera_reported: false,
+            ended: None,
+            lidar,
+            sim,
+        };
+        if let Some(cam) = needs.camera {
+            trial.open_camera(Deliver {
+                grey: cam.grey,
+                depth: cam.depth,
+            });
+        }
+        Ok(trial)
+    }
+
+    fn open_camera(&mut self, deliver: Deliver) {
+        let Some(config) = self.scenario.camera.as_ref() else {
+            return;
+        };
+        let rng = self.scenario.rng(self.trial, Stream::Camera);
+        self.camera = Some(LiveCamera::new(config, rng, deliver));
+        self.clocks.camera = Some(Every::new(config.period_s, self.scenario.dt_s));
+    }
+
+    /// Which trial this is: its scenario, pipeline, index and seed.
+    pub fn identity(&self) -> (&'a Scenario, Pipeline, u64, u64) {
+        let s = self.scenario;
+        (s, self.pipeline, self.trial, s.trial_seed(self.trial))
+    }
+
+    /// The stack configuration this trial runs (what an observation log's header holds).
+    pub fn stack_config(&self) -> &StackConfig {
+        &self.stack_config
+    }
+
+    /// Adds an observer: hands it the static scene now, every tick, contact and camera
+    /// frame from now on, and the result at the end.
+    pub fn observe(mut self, mut observer: Box<dyn TrialObserver>) -> Self {
+        let door = &self.scenario.doors[self.scenario.task.door_index].entry;
+        let outlines: Vec<_> = self
+            .sim
+            .outlines_in_map()
+            .into_iter()
+            .filter(|(s, _)| s.kind != SurfaceKind::DoorLeaf)
+            .collect();
+        let footprint = self.scenario.robot.footprint.outline_in_base();
+        observer.scene(&SceneView {
+            outlines: &outlines,
+            door,
+            footprint_in_base: &footprint,
+            base_from_laser: self.needs.lidar.then(|| self.lidar.base_from_laser()),
+        });
+        if observer.wants_camera() && self.camera.is_none() {
+            self.open_camera(Deliver::default());
+        }
+        self.observers.push(observer);
+        self
+    }
+
+    /// Where the robot believes it is, `map_from_base`.
+    pub fn believed_map_from_base(&self) -> Pose2 {
+        self.map_from_odom * self.odometry.odom_from_base()
+    }
+
+    /// Whether the trial has ended.
+    pub fn is_over(&self) -> bool {
+        self.ended.is_some()
+    }
+
+    /// Advances one physics step: sense, tick the stack, act, step, score.
+    pub fn step(&mut self) {
+        if self.ended.is_some() {
+            return;
+        }
+        let now = self.sim.time_s();
+        let step = self.clocks.step;
+        if self.needs.lidar && self.clocks.lidar.due(step) {
+            self.sense_lidar();
+        }
+        if self.clocks.camera.as_mut().is_some_and(|c| c.due(step)) {
+            self.sense_camera(now);
+        }
+        if self.ended.is_none() && self.clocks.control.due(step) {
+            self.control(now);
+        }
+        let before = self.sim.robot_pose();
+        let contacts: Vec<Contact> = self.sim.step().to_vec();
+        let after = self.sim.robot_pose();
+        self.clocks.step += 1;
+        self.odometry.integrate(
+            self.sim.robot_twist(),
+            self.sim.dt_s(),
+            &mut self.odometry_rng,
+        );
+        self.score((before, after), &contacts);
+    }
+
+    fn sense_lidar(&mut self) {
+        let mut lidar = SimLidar {
+            lidar: &self.lidar,
+            sim: &self.sim,
+            rng: &mut self.lidar_rng,
+        };
+        // The simulated LiDAR always returns a scan.
+        if let Ok(scan) = lidar.scan() {
+            self.pending_scan = Some(scan);
+        }
+    }
+
+    fn sense_camera(&mut self, now: f64) {
+        let Some(live) = self.camera.as_mut() else {
+            return;
+        };
+        let mut camera = SimCamera {
+            camera: live,
+            sim: &self.sim,
+            scene: &self.scenario.scene,
+        };
+        match camera.capture(now) {
+            Ok(frame) => {
+                let nominal = frame.intrinsics;
+                for o in &mut self.observers {
+                    o.camera_frame(now, live.last_image(), &nominal, live.head());
+                }
+                if self.needs.camera.is_some() {
+                    self.pending_frame = Some(frame);
+                }
+            }
+            Err(e) => self.camera_failed(now, &e.to_string()),
+        }
+    }
+
+    /// A stack that reads the camera cannot go on without it: the trial ends as a failure
+    /// rather than running blind under the pipeline's name.
+    fn camera_failed(&mut self, now: f64, message: &str) {
+        if !self.camera_reported {
+            for o in &mut self.observers {
+                o.text(now, "camera", &format!("camera not rendered: {message}"));
+            }
+            self.camera_reported = true;
+        }
+        if self.needs.camera.is_some() {
+            self.ended = Some(Verdict::Failure(FailureReason::CameraFailed, None));
+        }
+    }
+
+    fn observations(&mut self, now: f64) -> Observations {
+        let task = &self.scenario.task;
+        let odometry = SimOdometry {
+            odometry: &self.odometry,
+            map_from_odom: self.map_from_odom,
+        };
+        Observations {
+            stamp_s: now,
+            odom_from_base: odometry.odom_from_base(),
+            map_from_odom: odometry.map_from_odom(),
+            scan: self.pending_scan.take(),
+            base_from_laser: self.lidar.base_from_laser(),
+            camera: self.pending_frame.take(),
+            head: self.camera.as_ref().map(|c| c.state()),
+            arm: None,
+            door: self.scenario.doors[task.door_index].entry.clone(),
+            goal_in_map: task.goal,
+            truth: self.sim.door_truth(task.door_index).map(|door| GroundTruth {
+                map_from_base: self.sim.robot_pose(),
+                door,
+            }),
+        }
+    }
+
+    fn control(&mut self, now: f64) {
+        let observations = self.observations(now);
+        let commands = self.stack.tick(&observations);
+        self.act(&commands);
+        let status = self.stack.status();
+        if self.stages.last().is_none_or(|(s, _)| *s != status.stage) {
+            self.stages.push((status.stage, now));
+        }
+        if let StageStatus::Failed(failure) = status.status {
+            self.ended = Some(Verdict::Failure(FailureReason::Stage(failure), None));
+        }
+        if !self.observers.is_empty() {
+            self.notify_tick(now, &observations, &commands, status.stage);
+        }
+    }
+
+    fn act(&mut self, commands: &Commands) {
+        let mut base = SimBase {
+            driver: &mut self.base,
+            sim: &mut self.sim,
+        };
+        base.command(commands.base);
+        if let (Some(head), Some(camera)) = (&commands.head, self.camera.as_mut()) {
+            camera.command(head);
+        }
+    }
+
+    fn notify_tick(&mut self, now: f64, observations: &Observations, commands: &Commands, stage: StageName) {
+        let door_index = self.scenario.task.door_index;
+        let leaf_outline = self
+            .sim
+            .outlines_in_map()
+            .into_iter()
+            .find(|(s, _)| s.kind == SurfaceKind::DoorLeaf && s.index as usize == door_index)
+            .map(|(_, o)| o)
+            .unwrap_or_default();
+        let view = TickView {
+            time_s: now,
+            map_from_base: self.sim.robot_pose(),
+            believed_map_from_base: self.believed_map_from_base(),
+            odometry_map_from_base: self.start * self.odometry.odom_from_base(),
+            observations,
+            commands,
+            stage,
+            door_angle_rad: self
+                .sim
+                .door_truth(door_index)
+                .map_or(0.0, |d| d.opening_angle_rad),
+            leaf_outline: &leaf_outline,
+            wheels: self.base.wheels,
+            clearance_m: self.sim.clearance_to_frame(door_index),
+        };
+        for o in &mut self.observers {
+            o.tick(&view, self.stack.as_ref());
+        }
+    }
+
+    fn score(&mut self, poses: (Pose2, Pose2), contacts: &[Contact]) {
+        for c in contacts {
+            for o in &mut self.observers {
+                o.contact(c.time_s, c.surface.kind, c.point_in_map);
+            }
+        }
+        if self.ended.is_some() {
+            return;
+        }
+        let done = self.stack.status().stage == StageName::Done;
+        if let Some(verdict) = self.scorer.step(&self.sim, poses, contacts, done) {
+            self.ended = Some(verdict);
+        } else if self.clocks.step >= self.clocks.limit_steps {
+            self.ended = Some(Verdict::Failure(FailureReason::Timeout, None));
+        }
+    }
+
+    /// Runs to the end and scores.
+    pub fn run(self) -> TrialResult {
+        self.run_observed().0
+    }
+
+    /// Runs to the end, scores, and closes every observer (the file each wrote, or why it
+    /// could not).
+    pub fn run_observed(mut self) -> (TrialResult, Vec<Result<PathBuf, ObserverError>>) {
+        while self.ended.is_none() {
+            self.step();
+        }
+        let result = self.result();
+        let closed = std::mem::take(&mut self.observers)
+            .into_iter()
+            .map(|o| o.finish(&result))
+            .collect();
+        (result, closed)
+    }
+
+    fn stage_times(&self) -> Vec<StageTime> {
+        let end_s = self.sim.time_s();
+        self.stages
+            .iter()
+            .enumerate()
+            .map(|(i, (stage, entered_s))| {
+                let until = self.stages.get(i + 1).map_or(end_s, |(_, t)| *t);
+                StageTime {
+                    stage: stage.as_str().to_string(),
+                    entered_s: *entered_s,
+                    duration_s: until - entered_s,
+                }
+            })
+            .collect()
+    }
+
+    /// The result so far (final once [`Self::is_over`]).
+    pub fn result(&self) -> TrialResult {
+        let (outcome, reason, collision) = match self.ended.clone() {
+            Some(Verdict::Success) => (Outcome::Success, None, None),
+            Some(Verdict::Failure(reason, collision)) => (Outcome::Failure, Some(reason), collision),
+            None => (Outcome::Failure, Some(FailureReason::Unfinished), None),
+        };
+        TrialResult {
+            scenario: self.scenario.name.clone(),
+            pipeline: self.pipeline,
+            trial: self.trial,
+            seed: self.scenario.trial_seed(self.trial),
+            outcome,
+            reason,
+            time_s: self.sim.time_s(),
+            path_length_m: self.scorer.path_length_m,
+            min_clearance_m: self.scorer.min_clearance_m,
+            lateral_deviation_m: self.scorer.lateral_deviation_m,
+            contacts: self.scorer.contacts,
+            collision,
+            start: self.start,
+            believed_start: self.believed_start,
+            door_angle_deg: self.door_angle_deg,
+            stage: self.stack.status().stage.as_str().to_string(),
+            stage_times: self.stage_times(),
+            wall_time_s: 0.0,
+        }
+    }
+}
+
+/// Builds the observers of one trial (a recorder, an observation log) once it is set up.
+pub type ObserverFactory<'f> =
+    dyn Fn(&Trial<'_>) -> Vec<Result<Box<dyn TrialObserver>, ObserverError>> + Sync + 'f;
+
+/// Runs trial `trial` of `scenario` under `pipeline` to its end.
+pub fn run_trial(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> TrialResult {
+    run_trial_observed(scenario, pipeline, trial, &|_| Vec::new()).0
+}
+
+/// Runs trial `trial` of `scenario` under `pipeline` to its end with the observers
+/// `observers` makes for it; returns the result and, per observer, its file or why it
+/// could not be written. The result does not depend on the observers.
+pub fn run_trial_observed(
+    scenario: &Scenario,
+    pipeline: Pipeline,
+    trial: u64,
+    observers: &ObserverFactory<'_>,
+) -> (TrialResult, Vec<Result<PathBuf, ObserverError>>) {
+    match Trial::new(scenario, pipeline, trial) {
+        Ok(mut t) => {
+            let mut failed = Vec::new();
+            for o in observers(&t) {
+                match o {
+                    Ok(o) => t = t.observe(o),
+                    Err(e) => failed.push(Err(e)),
+                }
+            }
+            let (result, mut closed) = t.run_observed();
+            closed.extend(failed);
+            (result, closed)
+        }
+        Err((_, start, believed_start)) => (
+            start_in_collision(scenario, pipeline, trial, start, believed_start),
+            Vec::new(),
+        ),
+    }
+}
+
+fn start_in_collision(
+    scenario: &Scenario,
+    pipeline: Pipeline,
+    trial: u64,
+    start: Pose2,
+    believed_start: Pose2,
+) -> TrialResult {
+    TrialResult {
+        scenario: scenario.name.clone(),
+        pipeline,
+        trial,
+        seed: scenario.trial_seed(trial),
+        outcome: Outcome::Failure,
+        reason: Some(FailureReason::StartInCollision),
+        time_s: 0.0,
+        path_length_m: 0.0,
+        min_clearance_m: None,
+        lateral_deviation_m: None,
+        contacts: 0,
+        collision: None,
+        start,
+        believed_start,
+        door_angle_deg: 0.0,
+        stage: StageName::Detect.as_str().to_string(),
+        stage_times: Vec::new(),
+        wall_time_s: 0.0,
+    }
+}

@@ -1,0 +1,15 @@
+//! Scenario files: the TOML schema, per-section validation (errors name file:line:column
+//! or the field path), distributions, presets embedded from `assets/`, built-in suites,
+//! the rendered scene and the camera, and per-trial sampling from seeded streams.
+
+pub mod camera;
+pub mod dist;
+pub mod error;
+pub mod presets;
+pub mod scenario;
+pub mod scene;
+pub mod schema;
+pub mod suite;
+
+pub use error::InputError;
+pub use scenario::{DoorTemplate, MAX_TRIALS, Pipeline, Scenario, Stream, Task, TrialSetup};

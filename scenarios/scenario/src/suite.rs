@@ -1,0 +1,199 @@
+//! Finding scenarios: files, folders, suite files and the built-in suites.
+
+use crate::error::{InputError, decode_utf8, parse_toml};
+use crate::presets::Presets;
+use crate::scenario::Scenario;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Embedded scenario files: (file stem, text).
+type Files = &'static [(&'static str, &'static str)];
+
+/// The smoke suite's scenario files.
+const SMOKE: Files = &[
+    (
+        "wide_door_open",
+        include_str!("../../suites/smoke/wide_door_open.toml"),
+    ),
+    (
+        "narrow_door_open",
+        include_str!("../../suites/smoke/narrow_door_open.toml"),
+    ),
+    (
+        "push_unlatched_door",
+        include_str!("../../suites/smoke/push_unlatched_door.toml"),
+    ),
+    (
+        "laser_partly_open",
+        include_str!("../../suites/smoke/laser_partly_open.toml"),
+    ),
+];
+
+/// Trials per scenario of the `regression` suite: enough for the one-sided Fisher test
+/// to see a drop of about 20 points, small enough for CI (`scenarios/baselines/`).
+pub const REGRESSION_TRIALS: u64 = 60;
+
+/// The built-in suites, embedded in the binary: (suite, scenario files, trial override).
+/// `regression` is the smoke scenarios with more trials, compared against the committed
+/// baseline `scenarios/baselines/regression.json` by CI.
+const BUILTIN: &[(&str, Files, Option<u64>)] = &[
+    ("smoke", SMOKE, None),
+    ("regression", SMOKE, Some(REGRESSION_TRIALS)),
+];
+
+/// Names of the built-in suites.
+pub fn builtin_suites() -> impl Iterator<Item = (&'static str, usize)> {
+    BUILTIN.iter().map(|(name, files, _)| (*name, files.len()))
+}
+
+/// A suite file: `[suite] name = "…", scenarios = ["a.toml", …]` (paths relative to it).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SuiteFile {
+    suite: SuiteTable,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SuiteTable {
+    #[allow(dead_code)]
+    name: Option<String>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    description: String,
+    scenarios: Vec<String>,
+}
+
+fn load_builtin(name: &str, presets: &Presets) -> Option<Result<Vec<Scenario>, InputError>> {
+    let (suite, files, trials) = BUILTIN.iter().find(|(n, _, _)| *n == name)?;
+    Some(
+        files
+            .iter()
+            .map(|(stem, text)| {
+                let mut scenario = Scenario::from_text(
+                    &format!("builtin:{suite}/{stem}.toml"),
+                    stem,
+                    text,
+                    presets,
+                )?;
+                if let Some(t) = trials {
+                    scenario.trials = *t;
+                }
+                Ok(scenario)
+            })
+            .collect(),
+    )
+}
+
+fn read_text(path: &Path) -> Result<String, InputError> {
+    let bytes = std::fs::read(path).map_err(|e| InputError::io(path, &e))?;
+    decode_utf8(&path.display().to_string(), bytes)
+}
+
+fn load_file(
+    path: &Path,
+    presets: &Presets,
+    out: &mut Vec<Scenario>,
+    depth: usize,
+) -> Result<(), InputError> {
+    let origin = path.display().to_string();
+    let text = read_text(path)?;
+    let is_suite = text
+        .parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("suite"));
+    if is_suite {
+        if depth > 8 {
+            return Err(InputError::new(
+                origin,
+                "suite files nest more than 8 deep (a cycle?)",
+            ));
+        }
+        let suite: SuiteFile = parse_toml(&origin, &text)?;
+        if suite.suite.scenarios.is_empty() {
+            return Err(InputError::field(
+                &origin,
+                "suite.scenarios",
+                "a suite needs at least one scenario",
+            ));
+        }
+        let base = path.parent().unwrap_or(Path::new("."));
+        for entry in &suite.suite.scenarios {
+            load_path(&base.join(entry), presets, out, depth + 1)?;
+        }
+        return Ok(());
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    out.push(Scenario::from_text(&origin, &stem, &text, presets)?);
+    Ok(())
+}
+
+fn load_path(
+    path: &Path,
+    presets: &Presets,
+    out: &mut Vec<Scenario>,
+    depth: usize,
+) -> Result<(), InputError> {
+    if path.is_dir() {
+        let entries = std::fs::read_dir(path).map_err(|e| InputError::io(path, &e))?;
+        let mut files: Vec<PathBuf> = entries
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        files.sort();
+        if files.is_empty() {
+            return Err(InputError::new(
+                path.display().to_string(),
+                "folder holds no scenario files (*.toml)",
+            ));
+        }
+        for file in files {
+            load_file(&file, presets, out, depth)?;
+        }
+        Ok(())
+    } else {
+        load_file(path, presets, out, depth)
+    }
+}
+
+/// Loads scenarios from paths or built-in suite names; no inputs means the `smoke` suite.
+/// Scenario names must be unique across all inputs.
+pub fn load_inputs(inputs: &[String], presets: &Presets) -> Result<Vec<Scenario>, InputError> {
+    let mut scenarios = Vec::new();
+    if inputs.is_empty() {
+        scenarios = load_builtin("smoke", presets).unwrap_or_else(|| Ok(Vec::new()))?;
+    }
+    for input in inputs {
+        let path = Path::new(input);
+        if path.exists() {
+            load_path(path, presets, &mut scenarios, 0)?;
+        } else if let Some(builtin) = load_builtin(input, presets) {
+            scenarios.extend(builtin?);
+        } else {
+            let known: Vec<_> = builtin_suites().map(|(n, _)| n).collect();
+            return Err(InputError::new(
+                input.clone(),
+                format!(
+                    "no such file or directory, nor a built-in suite (built-in: {})",
+                    known.join(", ")
+                ),
+            ));
+        }
+    }
+    for (i, s) in scenarios.iter().enumerate() {
+        if let Some(first) = scenarios[..i].iter().find(|o| o.name == s.name) {
+            return Err(InputError::field(
+                &s.origin,
+                "name",
+                format!(
+                    "scenario name '{}' is already used by {}",
+                    s.name, first.origin
+                ),
+            ));
+        }
+    }
+    Ok(scenarios)
+}

@@ -1,0 +1,97 @@
+//! One frame: rendered by the actual camera, distorted by its lens, given sensor noise;
+//! the exposure loop between frames.
+
+use crate::config::Exposure;
+use doorsim_msgs::Pose2;
+use doorsim_render::{
+    AutoExposure, Calibration, CameraNoise, Frame, Lighting, RenderError, Renderer,
+};
+use glam::{DAffine3, DVec3};
+
+/// A camera's exposure as it runs: a fixed gain or an automatic-exposure loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ExposureState {
+    /// A fixed gain.
+    Fixed(f32),
+    /// Automatic exposure.
+    Auto(AutoExposure),
+}
+
+impl ExposureState {
+    /// The state a camera with `exposure` starts in.
+    pub fn new(exposure: Exposure) -> Self {
+        match exposure {
+            Exposure::Fixed(g) => Self::Fixed(g),
+            Exposure::Auto => Self::Auto(AutoExposure::default()),
+        }
+    }
+
+    /// The gain of the next frame.
+    pub fn gain(&self) -> f32 {
+        match self {
+            Self::Fixed(g) => *g,
+            Self::Auto(ae) => ae.gain,
+        }
+    }
+}
+
+/// A camera's state between frames: exposure, and the last frame as rendered and as
+/// sensed, whose buffers are reused.
+#[derive(Debug, Clone)]
+pub struct CameraState {
+    /// Exposure.
+    pub exposure: ExposureState,
+    /// The last frame as rendered, before distortion and noise.
+    pub clean: Frame,
+    /// The last image: distorted and with sensor noise.
+    pub image: Frame,
+}
+
+impl CameraState {
+    /// A camera that has taken no frame yet.
+    pub fn new(exposure: Exposure) -> Self {
+        Self {
+            exposure: ExposureState::new(exposure),
+            clean: Frame::default(),
+            image: Frame::default(),
+        }
+    }
+}
+
+/// Takes one image with the mesh `renderer` holds: rendered by the actual camera of
+/// `calibration` (intrinsics and mount) whose nominal pose is `world_from_optical`, at
+/// the current exposure (kept in
+/// `state.clean`), then distorted by its lens and given sensor `noise` drawn from `rng`.
+/// Automatic exposure then adjusts for the next frame.
+pub fn capture<'s, R: rand::Rng + ?Sized>(
+    renderer: &mut Renderer,
+    world_from_optical: DAffine3,
+    calibration: &Calibration,
+    lighting: &Lighting,
+    noise: &CameraNoise,
+    state: &'s mut CameraState,
+    rng: &mut R,
+) -> Result<&'s Frame, RenderError> {
+    renderer.render_into(
+        calibration.actual_world_from_optical(world_from_optical),
+        &calibration.actual,
+        lighting,
+        state.exposure.gain(),
+        &mut state.clean,
+    )?;
+    if let ExposureState::Auto(ae) = &mut state.exposure {
+        ae.update(&state.clean);
+    }
+    calibration
+        .distortion
+        .apply_into(&state.clean, &calibration.actual, &mut state.image);
+    noise.apply(&mut state.image, &calibration.actual, rng);
+    Ok(&state.image)
+}
+
+/// `world_from_base` in 3D (z up) for a planar `map_from_base`.
+pub fn world_from_base(map_from_base: Pose2) -> DAffine3 {
+    DAffine3::from_translation(DVec3::new(map_from_base.x, map_from_base.y, 0.0))
+        * DAffine3::from_rotation_z(map_from_base.theta)
+}
+

@@ -1,0 +1,68 @@
+//! A camera's validated configuration: intrinsics and noise presets by name, rate, head,
+//! calibration error and exposure.
+
+use doorsim_render::Intrinsics;
+
+/// Camera presets by name.
+pub fn intrinsics_preset(name: &str) -> Result<Intrinsics, String> {
+    match name {
+        "kinect_v1" => Ok(Intrinsics::KINECT_V1),
+        "bumblebee" => Ok(Intrinsics::BUMBLEBEE),
+        "lens_6mm" => Ok(Intrinsics::LENS_6MM),
+        "azure_kinect_wfov" => Ok(Intrinsics::AZURE_KINECT_WFOV),
+        other => Err(format!(
+            "unknown camera '{other}' (known: kinect_v1, bumblebee, lens_6mm, azure_kinect_wfov)"
+        )),
+    }
+}
+
+/// Camera noise models by name.
+pub fn noise_preset(name: &str) -> Result<doorsim_render::CameraNoise, String> {
+    match name {
+        "none" => Ok(doorsim_render::CameraNoise::NONE),
+        "kinect_v1" => Ok(doorsim_render::CameraNoise::KINECT_V1),
+        other => Err(format!(
+            "unknown noise model '{other}' (known: none, kinect_v1)"
+        )),
+    }
+}
+
+/// A validated camera: what it sees through and how often.
+#[derive(Debug, Clone)]
+pub struct CameraConfig {
+    /// Intrinsics.
+    pub intrinsics: doorsim_render::Intrinsics,
+    /// Time between frames, seconds.
+    pub period_s: f64,
+    /// Pan and tilt, radians.
+    pub pan_tilt_rad: [f64; 2],
+    /// Noise model.
+    pub noise: doorsim_render::CameraNoise,
+    /// Nominal and actual intrinsics and the lens distortion.
+    pub calibration: doorsim_render::Calibration,
+    /// Exposure control.
+    pub exposure: Exposure,
+    /// The pan-tilt head.
+    pub head: doorsim_render::PanTiltSpec,
+    /// The arm's waist angle, radians (heads on a waist).
+    pub waist_rad: f64,
+}
+
+/// How a camera sets its exposure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exposure {
+    /// A fixed gain.
+    Fixed(f32),
+    /// Automatic exposure (a mean grey level of 0.45), settling over the first frames.
+    Auto,
+}
+
+/// Checks a pan or tilt angle in degrees.
+pub fn check_head_angle_deg(value: f64) -> Result<(), String> {
+    if value.is_finite() && value.abs() <= 360.0 {
+        Ok(())
+    } else {
+        Err(format!("must be a finite angle within ±360°, got {value}"))
+    }
+}
+
