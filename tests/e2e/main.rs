@@ -5,6 +5,7 @@
 mod camera;
 mod laser;
 mod record;
+mod replay;
 mod run;
 mod scale;
 

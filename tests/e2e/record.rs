@@ -87,7 +87,7 @@ fn recordings_hold_the_scene_and_do_not_change_results() {
         "/world/robot/laser/detection/keypoints",
         "/plot/door_angle_deg",
         "/plot/cmd/linear_mps",
-        "/state/controller",
+        "/state/stage",
         "/log/outcome",
     ] {
         assert!(
