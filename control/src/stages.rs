@@ -116,7 +116,19 @@ impl StageTimeouts {
 }
 
 /// Why a traversal failed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, thiserror::Error)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    thiserror::Error,
+)]
 pub enum StageFailure {
     /// A stage ran past its timeout.
     #[error("stage_timeout:{0}")]
@@ -195,11 +207,22 @@ impl Default for TraversalGains {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Stage {
     Detect,
-    Align { side: f64 },
-    Unlatch { side: f64, pressed_since_s: Option<f64> },
-    Push { side: f64 },
-    Pass { side: f64 },
-    Clear { side: f64 },
+    Align {
+        side: f64,
+    },
+    Unlatch {
+        side: f64,
+        pressed_since_s: Option<f64>,
+    },
+    Push {
+        side: f64,
+    },
+    Pass {
+        side: f64,
+    },
+    Clear {
+        side: f64,
+    },
     Done,
 }
 
@@ -321,7 +344,11 @@ impl TraversalMachine {
             return self.check_timeout(stamp_s, stopped(self.status()));
         };
         if self.stage == Stage::Detect {
-            let side = if view.door_from_base.y >= 0.0 { 1.0 } else { -1.0 };
+            let side = if view.door_from_base.y >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
             self.enter(Stage::Align { side }, stamp_s);
         }
         if let Some(next) = self.transition(stamp_s, view, arm) {
@@ -364,10 +391,13 @@ impl TraversalMachine {
             Stage::Detect | Stage::Done => None,
             Stage::Align { side } => {
                 let f = Frame::new(view, side, g);
-                let at_pre_door =
-                    f.pose.translation().distance(f.pre_door(side).translation())
-                        < g.pre_door_tolerance_m;
-                let ready = at_pre_door || f.before_plane < f.approach_distance - g.pre_door_tolerance_m;
+                let at_pre_door = f
+                    .pose
+                    .translation()
+                    .distance(f.pre_door(side).translation())
+                    < g.pre_door_tolerance_m;
+                let ready =
+                    at_pre_door || f.before_plane < f.approach_distance - g.pre_door_tolerance_m;
                 let closed = view.opening_angle_rad < g.closed_below_rad;
                 match (ready, closed && self.has_arm) {
                     (false, _) => None,
@@ -385,10 +415,8 @@ impl TraversalMachine {
             Stage::Push { side } => {
                 (view.opening_angle_rad >= g.pushed_open_rad).then_some(Stage::Pass { side })
             }
-            Stage::Pass { side } => {
-                (-Frame::new(view, side, g).before_plane > g.exit_distance_m)
-                    .then_some(Stage::Clear { side })
-            }
+            Stage::Pass { side } => (-Frame::new(view, side, g).before_plane > g.exit_distance_m)
+                .then_some(Stage::Clear { side }),
             Stage::Clear { side } => {
                 let f = Frame::new(view, side, g);
                 (f.pose.translation().distance(view.goal_in_door) < g.goal_tolerance_m)
@@ -438,12 +466,18 @@ impl TraversalMachine {
             }
             Stage::Pass { side } => {
                 let f = Frame::new(view, side, &g);
-                (follow_line(&g, f.pose, f.center_x, side, g.pass_speed_mps), None)
+                (
+                    follow_line(&g, f.pose, f.center_x, side, g.pass_speed_mps),
+                    None,
+                )
             }
             Stage::Clear { side } => {
                 let f = Frame::new(view, side, &g);
                 let goal = Pose2::from_parts(view.goal_in_door, f.toward_door);
-                (goto(&g, 0.5 * g.goal_tolerance_m, Some(0.0), f.pose, goal), None)
+                (
+                    goto(&g, 0.5 * g.goal_tolerance_m, Some(0.0), f.pose, goal),
+                    None,
+                )
             }
         }
     }
@@ -489,7 +523,13 @@ fn goto(
 }
 
 /// Pure pursuit of the line `x = center_x`, travelling towards `-side · y`.
-fn follow_line(g: &TraversalGains, pose: Pose2, center_x: f64, side: f64, speed_mps: f64) -> Twist2 {
+fn follow_line(
+    g: &TraversalGains,
+    pose: Pose2,
+    center_x: f64,
+    side: f64,
+    speed_mps: f64,
+) -> Twist2 {
     let carrot = Point2::new(center_x, pose.y - side * g.pass_lookahead_m);
     let heading = (carrot - pose.translation()).angle();
     let error = normalize_angle(heading - pose.theta);
@@ -560,14 +600,20 @@ mod tests {
         assert_eq!(m.status(), StageStatus::Done);
         let crossing_x = crossing_x.unwrap_or(f64::NAN);
         assert!((crossing_x - 0.47).abs() < 0.02, "crossed at {crossing_x}");
-        assert!(pose.translation().distance(Point2::new(0.47, 1.5)) < 0.08, "{pose:?}");
+        assert!(
+            pose.translation().distance(Point2::new(0.47, 1.5)) < 0.08,
+            "{pose:?}"
+        );
     }
 
     #[test]
     fn detect_waits_without_an_estimate_and_moves_nothing() {
         let mut m = machine(false, StageTimeouts::default());
         let out = m.tick(0.0, None, None);
-        assert_eq!((m.stage(), out.twist, out.status), (StageName::Detect, Twist2::default(), StageStatus::Running));
+        assert_eq!(
+            (m.stage(), out.twist, out.status),
+            (StageName::Detect, Twist2::default(), StageStatus::Running)
+        );
     }
 
     #[test]
@@ -596,7 +642,10 @@ mod tests {
         m.tick(0.2, Some(&view(Pose2::new(0.47, 0.61, up), 1.5)), None);
         assert_eq!(m.stage(), StageName::Clear);
         let out = m.tick(0.3, Some(&view(Pose2::new(0.47, 1.49, up), 1.5)), None);
-        assert_eq!((m.stage(), out.status), (StageName::Done, StageStatus::Done));
+        assert_eq!(
+            (m.stage(), out.status),
+            (StageName::Done, StageStatus::Done)
+        );
         assert_eq!(out.twist, Twist2::default());
     }
 
@@ -607,7 +656,9 @@ mod tests {
         let at = Pose2::new(0.47, -1.2, up);
         let out = m.tick(0.0, Some(&view(at, 0.0)), None);
         assert_eq!(m.stage(), StageName::Unlatch);
-        assert!(matches!(out.arm, Some(ArmCommand::Contact { push_direction_in_base: [_, _, z], .. }) if z < 0.0));
+        assert!(
+            matches!(out.arm, Some(ArmCommand::Contact { push_direction_in_base: [_, _, z], .. }) if z < 0.0)
+        );
         m.tick(0.1, Some(&view(at, 0.0)), Some(&pressing(30.0)));
         m.tick(0.4, Some(&view(at, 0.0)), Some(&pressing(30.0)));
         assert_eq!(m.stage(), StageName::Unlatch, "held 0.3 s of 0.5 s");
@@ -647,9 +698,18 @@ mod tests {
         let mut m = machine(false, timeouts);
         assert_eq!(m.tick(1.0, None, None).status, StageStatus::Running);
         let out = m.tick(1.1, None, None);
-        assert_eq!(out.status, StageStatus::Failed(StageFailure::Timeout(StageName::Detect)));
+        assert_eq!(
+            out.status,
+            StageStatus::Failed(StageFailure::Timeout(StageName::Detect))
+        );
         let later = m.tick(1.2, Some(&view(Pose2::new(0.2, -2.0, 0.9), 1.5)), None);
-        assert_eq!((later.twist, m.stage()), (Twist2::default(), StageName::Detect));
-        assert_eq!(StageFailure::Timeout(StageName::Detect).to_string(), "stage_timeout:detect");
+        assert_eq!(
+            (later.twist, m.stage()),
+            (Twist2::default(), StageName::Detect)
+        );
+        assert_eq!(
+            StageFailure::Timeout(StageName::Detect).to_string(),
+            "stage_timeout:detect"
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! The estimator interface.
 
-use doorsim_msgs::draw::Canvas;
 pub use doorsim_msgs::GroundTruth;
+use doorsim_msgs::draw::Canvas;
 use doorsim_msgs::{CameraFrame, DoorEntry, DoorKeypoints, LaserScan, Pose2};
 use serde::{Deserialize, Serialize};
 

@@ -10,8 +10,8 @@ pub mod laser;
 mod map_prior;
 mod oracle;
 
+pub use depth_scan::{DepthScanEstimator, VirtualScanConfig};
 pub use estimator::{DoorEstimate, DoorEstimator, EstimatorInput, GroundTruth, NotFound};
 pub use laser::{LaserDoorDetection, LaserEstimator, LaserNotFound};
-pub use depth_scan::{DepthScanEstimator, VirtualScanConfig};
 pub use map_prior::MapPriorEstimator;
 pub use oracle::OracleEstimator;

@@ -1,12 +1,12 @@
 //! The `doorsim` command line: raw arguments parsed by clap, then validated into one
 //! configuration per command in one place, then run.
 
+use clap::{Parser, Subcommand};
 use doorsim_batch::batch::{RunConfig, apply_overrides, report, run_batch};
 use doorsim_scenario::InputError;
 use doorsim_scenario::presets::Presets;
-use doorsim_scenario::{MAX_TRIALS, Pipeline};
 use doorsim_scenario::suite::{builtin_suites, load_inputs};
-use clap::{Parser, Subcommand};
+use doorsim_scenario::{MAX_TRIALS, Pipeline};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -93,7 +93,12 @@ pub struct RunArgs {
     record_decimate: u32,
     /// Also write JUnit XML (one testsuite per scenario × pipeline, one testcase per trial).
     #[arg(long, value_name = "FILE")]
-    junit: Option<PathBuf>,}
+    junit: Option<PathBuf>,
+    /// Write each trial's observations and commands as an observation log (`.obslog`)
+    /// into this folder, for `doorsim replay`.
+    #[arg(long, value_name = "DIR")]
+    log_observations: Option<PathBuf>,
+}
 
 /// Arguments of `doorsim compare`.
 #[derive(Debug, clap::Args)]
@@ -104,7 +109,8 @@ pub struct CompareArgs {
     current: PathBuf,
     /// Significance level of the one-sided tests.
     #[arg(long, default_value_t = 0.05)]
-    alpha: f64,}
+    alpha: f64,
+}
 
 /// Arguments of `doorsim merge`.
 #[derive(Debug, clap::Args)]
@@ -114,14 +120,16 @@ pub struct MergeArgs {
     dirs: Vec<PathBuf>,
     /// Output folder.
     #[arg(long)]
-    out: PathBuf,}
+    out: PathBuf,
+}
 
 /// Arguments of `doorsim validate`.
 #[derive(Debug, clap::Args)]
 pub struct ValidateArgs {
     /// Files, folders or suite files.
     #[arg(required = true)]
-    files: Vec<String>,}
+    files: Vec<String>,
+}
 
 /// Arguments of `doorsim snapshot`.
 #[derive(Debug, clap::Args)]
@@ -164,7 +172,8 @@ pub struct SnapshotArgs {
     camera_noise: Option<String>,
     /// Exposure: a gain (1 = nominal) or `auto` [default: 1 or the scenario's].
     #[arg(long, allow_hyphen_values = true)]
-    exposure: Option<String>,}
+    exposure: Option<String>,
+}
 
 /// Arguments of `doorsim bench`.
 #[derive(Debug, clap::Args)]
@@ -174,7 +183,8 @@ pub struct BenchArgs {
     out: Option<PathBuf>,
     /// Iterations of the LiDAR and physics loops.
     #[arg(long, default_value_t = 20_000)]
-    iterations: u32,}
+    iterations: u32,
+}
 
 /// Arguments of `doorsim replay`.
 #[derive(Debug, clap::Args)]
@@ -219,7 +229,8 @@ pub struct EvalLaserArgs {
     seed: Option<u64>,
     /// Worker threads (default: all cores).
     #[arg(long, short = 'j')]
-    jobs: Option<usize>,}
+    jobs: Option<usize>,
+}
 
 /// Arguments of `doorsim eval depth`.
 #[derive(Debug, clap::Args)]
@@ -247,7 +258,8 @@ pub struct EvalDepthArgs {
     backend: String,
     /// Worker threads (default: all cores).
     #[arg(long, short = 'j')]
-    jobs: Option<usize>,}
+    jobs: Option<usize>,
+}
 
 /// `doorsim dataset` targets.
 #[derive(Debug, Subcommand)]
@@ -273,7 +285,8 @@ pub struct DatasetLaserArgs {
     seed: Option<u64>,
     /// Worker threads (default: all cores).
     #[arg(long, short = 'j')]
-    jobs: Option<usize>,}
+    jobs: Option<usize>,
+}
 
 /// At most this many samples per evaluation or data set.
 const MAX_SAMPLES: usize = 10_000_000;
@@ -419,8 +432,8 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
     let presets = Presets::builtin()?;
     match cli.command {
         Command::Run(args) => run(args, &presets),
-        Command::Compare(args) => compare(args, &presets),
-        Command::Merge(args) => merge(args, &presets),
+        Command::Compare(args) => compare(args),
+        Command::Merge(args) => merge(args),
         Command::Validate(args) => validate(args, &presets),
         Command::List => list(&presets),
         Command::Snapshot(args) => snapshot(args, &presets),
@@ -439,7 +452,21 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
 }
 
 fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
-    let RunArgs { inputs, trials, seed, jobs, out, pipeline, shard, resume, record, record_trials, record_decimate, junit, log_observations } = args;
+    let RunArgs {
+        inputs,
+        trials,
+        seed,
+        jobs,
+        out,
+        pipeline,
+        shard,
+        resume,
+        record,
+        record_trials,
+        record_decimate,
+        junit,
+        log_observations,
+    } = args;
     if let Some(t) = trials
         && (t == 0 || t > MAX_TRIALS)
     {
@@ -502,6 +529,7 @@ fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
             .transpose()?,
         resume: resume.is_some(),
         record,
+        log_observations,
         junit,
         stop: stop_flag(),
     };
@@ -525,12 +553,14 @@ fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
     }
 }
 
-fn compare(args: CompareArgs, presets: &Presets) -> Result<(), CliError> {
-    let CompareArgs { baseline, current, alpha } = args;
+fn compare(args: CompareArgs) -> Result<(), CliError> {
+    let CompareArgs {
+        baseline,
+        current,
+        alpha,
+    } = args;
     if !(alpha > 0.0 && alpha < 1.0) {
-        return Err(
-            InputError::new("--alpha", format!("must lie in (0, 1), got {alpha}")).into(),
-        );
+        return Err(InputError::new("--alpha", format!("must lie in (0, 1), got {alpha}")).into());
     }
     let base = read_summary(&baseline)?;
     let cur = read_summary(&current)?;
@@ -542,7 +572,8 @@ fn compare(args: CompareArgs, presets: &Presets) -> Result<(), CliError> {
             .filter(|r| {
                 matches!(
                     r.verdict,
-                    doorsim_batch::compare::Verdict::Worse | doorsim_batch::compare::Verdict::Missing
+                    doorsim_batch::compare::Verdict::Worse
+                        | doorsim_batch::compare::Verdict::Missing
                 )
             })
             .count();
@@ -555,7 +586,7 @@ fn compare(args: CompareArgs, presets: &Presets) -> Result<(), CliError> {
     }
 }
 
-fn merge(args: MergeArgs, presets: &Presets) -> Result<(), CliError> {
+fn merge(args: MergeArgs) -> Result<(), CliError> {
     let MergeArgs { dirs, out } = args;
     let (summary, timing) = doorsim_batch::merge::merge(&dirs, &out)?;
     print!(
@@ -629,16 +660,27 @@ fn list(presets: &Presets) -> Result<(), CliError> {
 }
 
 fn snapshot(args: SnapshotArgs, presets: &Presets) -> Result<(), CliError> {
-    let SnapshotArgs { scenario, name, out, trial, time, pipeline, camera, pan_deg, tilt_deg, backend, camera_noise, exposure } = args;
+    let SnapshotArgs {
+        scenario,
+        name,
+        out,
+        trial,
+        time,
+        pipeline,
+        camera,
+        pan_deg,
+        tilt_deg,
+        backend,
+        camera_noise,
+        exposure,
+    } = args;
     let noise = camera_noise
         .as_deref()
-        .map(|n| {
-            doorsim_camera::noise_preset(n).map_err(|m| InputError::new("--camera-noise", m))
-        })
+        .map(|n| doorsim_camera::noise_preset(n).map_err(|m| InputError::new("--camera-noise", m)))
         .transpose()?;
     let pipeline = parse_pipeline("--pipeline", &pipeline)?;
-    let backend = doorsim_render::Backend::parse(&backend)
-        .map_err(|m| InputError::new("--backend", m))?;
+    let backend =
+        doorsim_render::Backend::parse(&backend).map_err(|m| InputError::new("--backend", m))?;
     for (flag, v) in [("--pan-deg", pan_deg), ("--tilt-deg", tilt_deg)] {
         if let Some(v) = v {
             doorsim_camera::check_head_angle_deg(v).map_err(|m| InputError::new(flag, m))?;
@@ -662,16 +704,12 @@ fn snapshot(args: SnapshotArgs, presets: &Presets) -> Result<(), CliError> {
     let preset = camera
         .as_deref()
         .filter(|c| *c != "scenario")
-        .map(|c| {
-            doorsim_camera::intrinsics_preset(c).map_err(|m| InputError::new("--camera", m))
-        })
+        .map(|c| doorsim_camera::intrinsics_preset(c).map_err(|m| InputError::new("--camera", m)))
         .transpose()?;
     if !(time.is_finite() && time >= 0.0) {
-        return Err(InputError::new(
-            "--time",
-            format!("must be a finite time ≥ 0 s, got {time}"),
-        )
-        .into());
+        return Err(
+            InputError::new("--time", format!("must be a finite time ≥ 0 s, got {time}")).into(),
+        );
     }
     let scenarios = load_inputs(std::slice::from_ref(&scenario), &presets)?;
     let chosen = match &name {
@@ -774,7 +812,13 @@ fn snapshot(args: SnapshotArgs, presets: &Presets) -> Result<(), CliError> {
 }
 
 fn eval_laser(args: EvalLaserArgs) -> Result<(), CliError> {
-    let EvalLaserArgs { suite, out, samples, seed, jobs } = args;
+    let EvalLaserArgs {
+        suite,
+        out,
+        samples,
+        seed,
+        jobs,
+    } = args;
     let jobs = validate_jobs(jobs)?;
     let mut suite = load_eval_suite(suite.as_deref(), seed)?;
     if let Some(n) = samples {
@@ -787,8 +831,7 @@ fn eval_laser(args: EvalLaserArgs) -> Result<(), CliError> {
         .map_err(|e| InputError::new(suite.origin.clone(), e.to_string()))?;
     bar.finish_and_clear();
     let report = doorsim_eval::laser_eval::report(&results, suite.settings.seed);
-    doorsim_eval::laser_eval::write_all(&out, &report, &results)
-        .map_err(|e| anyhow::anyhow!(e))?;
+    doorsim_eval::laser_eval::write_all(&out, &report, &results).map_err(|e| anyhow::anyhow!(e))?;
     print!("{}", doorsim_eval::laser_eval::markdown(&report));
     println!(
         "wrote report.json, report.md, samples.csv, histogram_{{both,inside}}.{{csv,png}} to {}",
@@ -798,18 +841,25 @@ fn eval_laser(args: EvalLaserArgs) -> Result<(), CliError> {
 }
 
 fn eval_depth(args: EvalDepthArgs) -> Result<(), CliError> {
-    let EvalDepthArgs { suite, out, samples, seed, camera_height_m, camera, backend, jobs } = args;
-    let intrinsics = doorsim_camera::intrinsics_preset(&camera)
-        .map_err(|m| InputError::new("--camera", m))?;
+    let EvalDepthArgs {
+        suite,
+        out,
+        samples,
+        seed,
+        camera_height_m,
+        camera,
+        backend,
+        jobs,
+    } = args;
+    let intrinsics =
+        doorsim_camera::intrinsics_preset(&camera).map_err(|m| InputError::new("--camera", m))?;
     let jobs = validate_jobs(jobs)?;
-    let backend = doorsim_render::Backend::parse(&backend)
-        .map_err(|m| InputError::new("--backend", m))?;
+    let backend =
+        doorsim_render::Backend::parse(&backend).map_err(|m| InputError::new("--backend", m))?;
     if !(camera_height_m.is_finite() && (0.1..=2.0).contains(&camera_height_m)) {
         return Err(InputError::new(
             "--camera-height-m",
-            format!(
-                "must lie within 0.1..=2.0 m (below the door heads), got {camera_height_m}"
-            ),
+            format!("must lie within 0.1..=2.0 m (below the door heads), got {camera_height_m}"),
         )
         .into());
     }
@@ -853,7 +903,13 @@ fn eval_depth(args: EvalDepthArgs) -> Result<(), CliError> {
 }
 
 fn dataset_laser(args: DatasetLaserArgs) -> Result<(), CliError> {
-    let DatasetLaserArgs { suite, out, samples, seed, jobs } = args;
+    let DatasetLaserArgs {
+        suite,
+        out,
+        samples,
+        seed,
+        jobs,
+    } = args;
     let jobs = validate_jobs(jobs)?;
     let samples = validate_samples(samples)?;
     let suite = load_eval_suite(suite.as_deref(), seed)?;

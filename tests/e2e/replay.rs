@@ -91,7 +91,11 @@ fn a_file_that_is_not_an_observation_log_is_refused_with_exit_2() {
     std::fs::write(&bogus, "not a log").unwrap();
     let replay = doorsim(&["replay", bogus.to_str().unwrap()]);
     assert_eq!(replay.status.code(), Some(2));
-    assert!(stderr(&replay).contains("bogus.obslog"), "{}", stderr(&replay));
+    assert!(
+        stderr(&replay).contains("bogus.obslog"),
+        "{}",
+        stderr(&replay)
+    );
 }
 
 #[test]
@@ -109,10 +113,16 @@ fn results_name_the_stage_each_trial_ended_in_and_the_time_in_every_stage() {
     assert!(run.status.success(), "{}", stderr(&run));
     for r in results(&out) {
         let stages = r["stage_times"].as_array().unwrap();
-        let names: Vec<&str> = stages.iter().map(|s| s["stage"].as_str().unwrap()).collect();
+        let names: Vec<&str> = stages
+            .iter()
+            .map(|s| s["stage"].as_str().unwrap())
+            .collect();
         assert_eq!(names.first(), Some(&"detect"), "{names:?}");
         assert_eq!(names.last().copied(), r["stage"].as_str());
-        let total: f64 = stages.iter().map(|s| s["duration_s"].as_f64().unwrap()).sum();
+        let total: f64 = stages
+            .iter()
+            .map(|s| s["duration_s"].as_f64().unwrap())
+            .sum();
         assert!((total - r["time_s"].as_f64().unwrap()).abs() < 1e-9);
         if r["outcome"] == "success" {
             assert!(names.contains(&"pass"), "{names:?}");
@@ -127,9 +137,22 @@ fn a_stage_timeout_fails_the_trial_naming_the_stage() {
     let tmp = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(smoke("wide_door_open.toml")).unwrap();
     let file = tmp.path().join("impatient.toml");
-    std::fs::write(&file, format!("{text}\n[task.stage_timeouts_s]\nalign = 0.5\n")).unwrap();
+    std::fs::write(
+        &file,
+        format!("{text}\n[task.stage_timeouts_s]\nalign = 0.5\n"),
+    )
+    .unwrap();
     let out = tmp.path().join("out");
-    let run = doorsim(&["run", file.to_str().unwrap(), "--trials", "1", "--pipeline", "oracle", "--out", out.to_str().unwrap()]);
+    let run = doorsim(&[
+        "run",
+        file.to_str().unwrap(),
+        "--trials",
+        "1",
+        "--pipeline",
+        "oracle",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(run.status.success(), "{}", stderr(&run));
     let r = &results(&out)[0];
     assert_eq!(r["reason"], "stage_timeout:align");

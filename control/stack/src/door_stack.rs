@@ -22,7 +22,11 @@ pub struct DoorStack {
 
 impl DoorStack {
     /// `estimator` in front of a stage machine set up as `config` says.
-    pub fn new(pipeline: Pipeline, estimator: Box<dyn DoorEstimator>, config: &StackConfig) -> Self {
+    pub fn new(
+        pipeline: Pipeline,
+        estimator: Box<dyn DoorEstimator>,
+        config: &StackConfig,
+    ) -> Self {
         let timeouts: StageTimeouts = config.timeouts;
         Self {
             pipeline,
@@ -37,7 +41,12 @@ impl DoorStack {
     }
 
     /// The door as the stage machine needs it, from an estimate.
-    fn view(&self, door: &DoorEntry, goal_in_door: doorsim_msgs::Point2, e: &DoorEstimate) -> DoorView {
+    fn view(
+        &self,
+        door: &DoorEntry,
+        goal_in_door: doorsim_msgs::Point2,
+        e: &DoorEstimate,
+    ) -> DoorView {
         // A leaf the robot may push ends up about fully open: aim for that passage.
         let passage_angle_rad = if self.allow_leaf_contact {
             e.opening_angle_rad.max(std::f64::consts::FRAC_PI_2)
@@ -48,7 +57,11 @@ impl DoorStack {
             door_from_base: e.door_from_base,
             passage_x_m: door.clear_passage_x(passage_angle_rad),
             goal_in_door,
-            approach_distance_m: self.approach_distance_m(door, e.opening_angle_rad, e.door_from_base),
+            approach_distance_m: self.approach_distance_m(
+                door,
+                e.opening_angle_rad,
+                e.door_from_base,
+            ),
             opening_angle_rad: e.opening_angle_rad,
             handle_in_base_m: handle_in_base_m(door, e),
         }
@@ -57,7 +70,12 @@ impl DoorStack {
     /// Distance before the door plane at which the robot must be on the centre line: an
     /// open leaf on the start side must be passed first (its reach · sin θ plus the
     /// footprint and a margin), metres.
-    fn approach_distance_m(&self, door: &DoorEntry, opening_angle_rad: f64, door_from_base: Pose2) -> f64 {
+    fn approach_distance_m(
+        &self,
+        door: &DoorEntry,
+        opening_angle_rad: f64,
+        door_from_base: Pose2,
+    ) -> f64 {
         const MARGIN_M: f64 = 0.15;
         let robot_side_canonical = door_from_base.y * door.swing_sign();
         if robot_side_canonical > 0.0 && !self.allow_leaf_contact {
@@ -106,9 +124,17 @@ impl RobotStack for DoorStack {
             truth: obs.truth.as_ref(),
         };
         self.estimate = self.estimator.estimate(&input).ok();
-        let goal_in_door = obs.door.map_from_door().inverse().transform_point(obs.goal_in_map);
-        let view = self.estimate.map(|e| self.view(&obs.door, goal_in_door, &e));
-        let out = self.machine.tick(obs.stamp_s, view.as_ref(), obs.arm.as_ref());
+        let goal_in_door = obs
+            .door
+            .map_from_door()
+            .inverse()
+            .transform_point(obs.goal_in_map);
+        let view = self
+            .estimate
+            .map(|e| self.view(&obs.door, goal_in_door, &e));
+        let out = self
+            .machine
+            .tick(obs.stamp_s, view.as_ref(), obs.arm.as_ref());
         Commands {
             base: out.twist,
             head: None,

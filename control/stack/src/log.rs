@@ -155,7 +155,9 @@ impl MsgpackLogReader {
         let mut input = BufReader::new(file);
         let mut magic = vec![0; MAGIC.len()];
         if input.read_exact(&mut magic).is_err() || magic != MAGIC {
-            return Err(format("not a doorsim observation log (bad magic line)".into()));
+            return Err(format(
+                "not a doorsim observation log (bad magic line)".into(),
+            ));
         }
         let header = rmp_serde::decode::from_read(&mut input).map_err(|e| format(e.to_string()))?;
         Ok(Self {

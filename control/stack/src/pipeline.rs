@@ -107,7 +107,9 @@ impl Pipeline {
         match self {
             Pipeline::Oracle => Box::new(OracleEstimator),
             Pipeline::DeadReckoning => Box::new(MapPriorEstimator::default()),
-            Pipeline::Laser => Box::new(LaserEstimator::new(LaserEstimatorConfig::default(), rng())),
+            Pipeline::Laser => {
+                Box::new(LaserEstimator::new(LaserEstimatorConfig::default(), rng()))
+            }
             Pipeline::Depth => Box::new(DepthScanEstimator::new(
                 VirtualScanConfig::default(),
                 LaserEstimator::new(LaserEstimatorConfig::default(), rng()),

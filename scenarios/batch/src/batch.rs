@@ -6,9 +6,11 @@
 //! as a trial and all before it are done, so an interrupted run can resume where the file
 //! ends and still produce the uninterrupted run's file.
 
-use doorsim_record::{RecordConfig, TrialRecorder};
 use crate::report::{RunSummary, RunTiming, Tolerances, summarize, table, timing};
-use doorsim_runner::{ObservationLogger, ObserverError, Trial, TrialObserver, TrialResult, run_trial_observed};
+use doorsim_record::{RecordConfig, TrialRecorder};
+use doorsim_runner::{
+    ObservationLogger, ObserverError, Trial, TrialObserver, TrialResult, run_trial_observed,
+};
 use doorsim_scenario::{Pipeline, Scenario};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
@@ -82,10 +84,12 @@ fn observers_for(
         });
     }
     if let Some(dir) = &config.log_observations {
-        out.push(match ObservationLogger::create(dir, t, &scenario.name, trial, seed) {
-            Ok(l) => Ok(Box::new(l)),
-            Err(e) => Err(Box::new(e)),
-        });
+        out.push(
+            match ObservationLogger::create(dir, t, &scenario.name, trial, seed) {
+                Ok(l) => Ok(Box::new(l)),
+                Err(e) => Err(Box::new(e)),
+            },
+        );
     }
     out
 }
@@ -246,14 +250,12 @@ pub fn apply_overrides(
             s.seed = seed;
         }
         if let Some(p) = config.pipeline {
-            if p == Pipeline::Depth {
-                s.check_depth_camera().map_err(|m| {
-                    doorsim_scenario::InputError::new(
-                        "--pipeline",
-                        format!("scenario {} ({}): {m}", s.name, s.origin),
-                    )
-                })?;
-            }
+            s.check_sensors(p).map_err(|m| {
+                doorsim_scenario::InputError::new(
+                    "--pipeline",
+                    format!("scenario {} ({}): {m}", s.name, s.origin),
+                )
+            })?;
             s.pipelines = vec![p];
         }
     }
@@ -448,7 +450,10 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
                         let (mut result, files) =
                             run_trial_observed(&scenarios[s], pipeline, trial, &observers);
                         result.wall_time_s = started.elapsed().as_secs_f64();
-                        let recording = files.into_iter().map(|r| r.map_err(|e| e.to_string())).collect();
+                        let recording = files
+                            .into_iter()
+                            .map(|r| r.map_err(|e| e.to_string()))
+                            .collect();
                         // The receiver only hangs up after a write error; then results are moot.
                         let _ = sender.send((i, result, recording));
                     },

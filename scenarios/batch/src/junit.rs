@@ -58,7 +58,10 @@ pub fn junit_xml(order: &[(String, Pipeline)], results: &[TrialResult]) -> Strin
             match r.outcome {
                 Outcome::Success => out.push_str("/>\n"),
                 Outcome::Failure => {
-                    let reason = escape(&r.reason.map_or_else(|| "failure".to_string(), |r| r.to_string()));
+                    let reason = escape(
+                        &r.reason
+                            .map_or_else(|| "failure".to_string(), |r| r.to_string()),
+                    );
                     let _ = writeln!(
                         out,
                         ">\n      <failure message=\"{reason}\" type=\"{reason}\">{reason}: scenario {}, pipeline {}, trial {}, seed {} (0x{:016x}), at t = {:.2} s, stage {}</failure>\n    </testcase>",

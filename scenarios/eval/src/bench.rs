@@ -1,9 +1,9 @@
 //! `doorsim bench`: the speed targets, measured (never asserted in tests).
 
-use doorsim_scenario::presets::Presets;
-use doorsim_runner::run_trial;
-use doorsim_scenario::{Pipeline, Scenario};
 use doorsim_msgs::WheelSpeeds;
+use doorsim_runner::run_trial;
+use doorsim_scenario::presets::Presets;
+use doorsim_scenario::{Pipeline, Scenario};
 use doorsim_sim::{Lidar, Sim};
 use rand::SeedableRng;
 use serde::Serialize;
@@ -225,7 +225,9 @@ pub fn default_scenario(presets: &Presets) -> Result<Scenario, doorsim_scenario:
     doorsim_scenario::suite::load_inputs(&["smoke".to_string()], presets)?
         .into_iter()
         .find(|s| s.name == "wide_door_open")
-        .ok_or_else(|| doorsim_scenario::InputError::new("builtin:smoke", "wide_door_open is missing"))
+        .ok_or_else(|| {
+            doorsim_scenario::InputError::new("builtin:smoke", "wide_door_open is missing")
+        })
 }
 
 /// Human-readable lines.

@@ -255,7 +255,8 @@ impl TrialRecorder {
             scene.base_from_laser,
         );
         let rec = &self.rec;
-        self.errors.note(rec.log_static("world", &rerun::ViewCoordinates::FLU()));
+        self.errors
+            .note(rec.log_static("world", &rerun::ViewCoordinates::FLU()));
         for kind in [SurfaceKind::Wall, SurfaceKind::Frame, SurfaceKind::Obstacle] {
             let strips: Vec<Vec<[f32; 2]>> = outlines
                 .iter()
@@ -270,25 +271,30 @@ impl TrialRecorder {
             }
         }
         let k = door_db.keypoints_in_map(0.0);
-        self.errors.note(rec.log_static(
-            format!("world/map/door_db/{}", door_db.id),
-            &rerun::LineStrips2D::new([vec![xy(k.hinge), xy(k.lock)]])
-                .with_colors([colour(Rgba::GREEN)])
-                .with_labels([format!("{} (database)", door_db.id)]),
-        ));
+        self.errors.note(
+            rec.log_static(
+                format!("world/map/door_db/{}", door_db.id),
+                &rerun::LineStrips2D::new([vec![xy(k.hinge), xy(k.lock)]])
+                    .with_colors([colour(Rgba::GREEN)])
+                    .with_labels([format!("{} (database)", door_db.id)]),
+            ),
+        );
         for (path, colour_of) in [
             ("world/robot/footprint", Rgba::GREEN),
             ("world/believed/footprint", Rgba::MAGENTA),
             ("world/odometry/footprint", Rgba::GREY),
         ] {
-            self.errors.note(rec.log_static(
-                path,
-                &rerun::LineStrips2D::new([closed(footprint_in_base.to_vec())])
-                    .with_colors([colour(colour_of)]),
-            ));
+            self.errors.note(
+                rec.log_static(
+                    path,
+                    &rerun::LineStrips2D::new([closed(footprint_in_base.to_vec())])
+                        .with_colors([colour(colour_of)]),
+                ),
+            );
         }
         if let Some(base_from_laser) = base_from_laser {
-            self.errors.note(rec.log_static("world/robot/laser", &transform(base_from_laser)));
+            self.errors
+                .note(rec.log_static("world/robot/laser", &transform(base_from_laser)));
         }
     }
 
@@ -296,14 +302,19 @@ impl TrialRecorder {
     fn log_tick(&mut self, view: &TickView<'_>) {
         let rec = &self.rec;
         rec.set_duration_secs(TIMELINE, view.time_s);
-        self.errors.note(rec.log("world/robot", &transform(view.map_from_base)));
-        self.errors.note(rec.log("world/believed", &transform(view.believed_map_from_base)));
-        self.errors.note(rec.log("world/odometry", &transform(view.odometry_map_from_base)));
-        self.errors.note(rec.log(
-            "world/map/door/leaf",
-            &rerun::LineStrips2D::new([closed(view.leaf_outline.to_vec())])
-                .with_colors([colour(Rgba::ORANGE)]),
-        ));
+        self.errors
+            .note(rec.log("world/robot", &transform(view.map_from_base)));
+        self.errors
+            .note(rec.log("world/believed", &transform(view.believed_map_from_base)));
+        self.errors
+            .note(rec.log("world/odometry", &transform(view.odometry_map_from_base)));
+        self.errors.note(
+            rec.log(
+                "world/map/door/leaf",
+                &rerun::LineStrips2D::new([closed(view.leaf_outline.to_vec())])
+                    .with_colors([colour(Rgba::ORANGE)]),
+            ),
+        );
         if let Some(scan) = view.observations.scan.as_ref()
             && self.ticks.is_multiple_of(self.decimate)
         {
@@ -314,12 +325,14 @@ impl TrialRecorder {
                     (xy(p), colour(label_colour(label)))
                 })
                 .unzip();
-            self.errors.note(rec.log(
-                "world/robot/laser/scan",
-                &rerun::Points2D::new(points)
-                    .with_colors(colours)
-                    .with_radii([0.01]),
-            ));
+            self.errors.note(
+                rec.log(
+                    "world/robot/laser/scan",
+                    &rerun::Points2D::new(points)
+                        .with_colors(colours)
+                        .with_radii([0.01]),
+                ),
+            );
         }
         self.ticks += 1;
         let scalars = [
@@ -331,15 +344,19 @@ impl TrialRecorder {
             ("plot/stage", f64::from(view.stage as u8)),
         ];
         for (path, value) in scalars {
-            self.errors.note(rec.log(path, &rerun::Scalars::single(value)));
+            self.errors
+                .note(rec.log(path, &rerun::Scalars::single(value)));
         }
         if let Some(c) = view.clearance_m {
-            self.errors.note(rec.log("plot/clearance_to_frame_m", &rerun::Scalars::single(c)));
+            self.errors
+                .note(rec.log("plot/clearance_to_frame_m", &rerun::Scalars::single(c)));
         }
         if self.last_stage != Some(view.stage) {
             let name = view.stage.as_str();
-            self.errors.note(rec.log("state/stage", &rerun::StateChange::single(name)));
-            self.errors.note(rec.log("log/stage", &rerun::TextLog::new(format!("stage → {name}"))));
+            self.errors
+                .note(rec.log("state/stage", &rerun::StateChange::single(name)));
+            self.errors
+                .note(rec.log("log/stage", &rerun::TextLog::new(format!("stage → {name}"))));
             self.last_stage = Some(view.stage);
         }
     }
@@ -361,17 +378,21 @@ impl TrialRecorder {
         rec.set_duration_secs(TIMELINE, time_s);
         if first {
             // Rerun puts pixel corners at integers, so its principal point is ours + ½.
-            self.errors.note(rec.log_static(
-                CAMERA_ENTITY,
-                &rerun::Pinhole::from_focal_length_and_resolution(
-                    [k.fx as f32, k.fy as f32],
-                    [k.width as f32, k.height as f32],
-                )
-                .with_principal_point([(k.cx + 0.5) as f32, (k.cy + 0.5) as f32]),
-            ));
+            self.errors.note(
+                rec.log_static(
+                    CAMERA_ENTITY,
+                    &rerun::Pinhole::from_focal_length_and_resolution(
+                        [k.fx as f32, k.fy as f32],
+                        [k.width as f32, k.height as f32],
+                    )
+                    .with_principal_point([(k.cx + 0.5) as f32, (k.cy + 0.5) as f32]),
+                ),
+            );
         }
-        self.errors.note(rec.log("world/robot/pan", &transform3(head.base_from_pan())));
-        self.errors.note(rec.log("world/robot/pan/tilt", &transform3(head.pan_from_tilt())));
+        self.errors
+            .note(rec.log("world/robot/pan", &transform3(head.base_from_pan())));
+        self.errors
+            .note(rec.log("world/robot/pan/tilt", &transform3(head.pan_from_tilt())));
         self.errors.note(rec.log(
             CAMERA_ENTITY,
             &transform3(head.tilt_from_camera() * doorsim_render::camera_from_optical()),
@@ -403,26 +424,30 @@ impl TrialRecorder {
     /// Logs a contact that began.
     fn log_contact(&mut self, time_s: f64, surface: SurfaceKind, point_in_map: Point2) {
         self.rec.set_duration_secs(TIMELINE, time_s);
-        self.errors.note(self.rec.log(
-            "log/contacts",
-            &rerun::TextLog::new(format!(
-                "contact with {} at ({:.3}, {:.3}) m",
-                surface.name(),
-                point_in_map.x,
-                point_in_map.y
-            ))
-            .with_level(rerun::TextLogLevel::WARN),
-        ));
-        self.errors.note(self.rec.log(
-            "world/map/contacts",
-            &rerun::Points2D::new([xy(point_in_map)])
-                .with_colors([colour(Rgba::RED)])
-                .with_radii([0.03]),
-        ));
+        self.errors.note(
+            self.rec.log(
+                "log/contacts",
+                &rerun::TextLog::new(format!(
+                    "contact with {} at ({:.3}, {:.3}) m",
+                    surface.name(),
+                    point_in_map.x,
+                    point_in_map.y
+                ))
+                .with_level(rerun::TextLogLevel::WARN),
+            ),
+        );
+        self.errors.note(
+            self.rec.log(
+                "world/map/contacts",
+                &rerun::Points2D::new([xy(point_in_map)])
+                    .with_colors([colour(Rgba::RED)])
+                    .with_radii([0.03]),
+            ),
+        );
     }
 
     /// Logs the outcome, closes the file and gives it its final name.
-    fn close(self, result: &TrialResult) -> Result<PathBuf, RecordError> {
+    fn close(mut self, result: &TrialResult) -> Result<PathBuf, RecordError> {
         self.rec.set_duration_secs(TIMELINE, result.time_s);
         let text = match &result.reason {
             None => "outcome: success".to_string(),
@@ -433,9 +458,10 @@ impl TrialRecorder {
         } else {
             rerun::TextLogLevel::ERROR
         };
-        self.errors.note(self
-            .rec
-            .log("log/outcome", &rerun::TextLog::new(text).with_level(level)));
+        self.errors.note(
+            self.rec
+                .log("log/outcome", &rerun::TextLog::new(text).with_level(level)),
+        );
         if let Some(first) = self.errors.first.take() {
             return Err(RecordError::Logging {
                 path: self.partial_path.clone(),

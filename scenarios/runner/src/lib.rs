@@ -2,8 +2,8 @@
 //! an integer-tick schedule, scored step by step; observers (recorders, observation
 //! logs) watch without changing anything; snapshots stop a trial at a time.
 
-mod obslog;
 mod observer;
+mod obslog;
 mod result;
 mod schedule;
 mod score;
@@ -11,8 +11,8 @@ mod sensors;
 pub mod snapshot;
 mod trial;
 
-pub use obslog::{ObservationLogger, log_path};
 pub use observer::{ObserverError, SceneView, TickView, TrialObserver};
+pub use obslog::{ObservationLogger, log_path};
 pub use result::{
     CENTERING_TOLERANCE_M, CollisionReport, FailureReason, Outcome, SAFETY_DISTANCE_M, StageTime,
     TrialResult,

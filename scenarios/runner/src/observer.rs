@@ -58,7 +58,14 @@ pub trait TrialObserver {
     /// One control tick; `stack` may draw its overlays.
     fn tick(&mut self, view: &TickView<'_>, stack: &dyn RobotStack);
     /// A camera frame as sensed, with the nominal intrinsics and the head it was taken on.
-    fn camera_frame(&mut self, _time_s: f64, _image: &Frame, _nominal: &Intrinsics, _head: &PanTilt) {}
+    fn camera_frame(
+        &mut self,
+        _time_s: f64,
+        _image: &Frame,
+        _nominal: &Intrinsics,
+        _head: &PanTilt,
+    ) {
+    }
     /// A contact that began.
     fn contact(&mut self, _time_s: f64, _surface: SurfaceKind, _point_in_map: Point2) {}
     /// A warning line.

@@ -22,7 +22,13 @@ pub fn log_path(dir: &Path, scenario: &str, pipeline: &str, trial: u64) -> PathB
 
 impl ObservationLogger {
     /// Starts the log of `trial` in `dir`.
-    pub fn create(dir: &Path, trial: &Trial<'_>, scenario: &str, index: u64, seed: u64) -> Result<Self, LogError> {
+    pub fn create(
+        dir: &Path,
+        trial: &Trial<'_>,
+        scenario: &str,
+        index: u64,
+        seed: u64,
+    ) -> Result<Self, LogError> {
         std::fs::create_dir_all(dir).map_err(|source| LogError::Io {
             path: dir.display().to_string(),
             source,

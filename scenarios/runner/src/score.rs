@@ -40,7 +40,12 @@ pub struct Scorer {
 
 impl Scorer {
     /// Scores `task` through `door` for a robot of `footprint_in_base` starting at `start`.
-    pub fn new(task: &Task, door: &DoorEntry, footprint_in_base: Vec<Point2>, start: Pose2) -> Self {
+    pub fn new(
+        task: &Task,
+        door: &DoorEntry,
+        footprint_in_base: Vec<Point2>,
+        start: Pose2,
+    ) -> Self {
         let door_from_map = door.map_from_door().inverse();
         let goal_in_door = door_from_map.transform_point(task.goal);
         Self {
@@ -90,7 +95,10 @@ impl Scorer {
                 surface: kind,
                 index: contact.surface.index,
             };
-            return Some(Verdict::Failure(FailureReason::Collision(kind), Some(report)));
+            return Some(Verdict::Failure(
+                FailureReason::Collision(kind),
+                Some(report),
+            ));
         }
         None
     }
@@ -118,7 +126,11 @@ impl Scorer {
 
     fn succeeded(&self, after: Pose2) -> bool {
         let past_plane = self.footprint_in_base.iter().all(|p| {
-            self.door_from_map.transform_point(after.transform_point(*p)).y * self.goal_side > 0.0
+            self.door_from_map
+                .transform_point(after.transform_point(*p))
+                .y
+                * self.goal_side
+                > 0.0
         });
         past_plane && after.translation().distance(self.task.goal) <= self.task.goal_radius_m
     }

@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 /// The LiDAR scanning the live world with its own noise stream.
 pub struct SimLidar<'a> {
     /// The LiDAR.
-    pub lidar: &'a Lidar,
+    pub lidar: &'a mut Lidar,
     /// The world.
     pub sim: &'a Sim,
     /// Its noise stream.

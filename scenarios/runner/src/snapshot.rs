@@ -1,8 +1,8 @@
 //! `doorsim snapshot`: one labelled scan and the ground truth at a chosen instant.
 
 use crate::trial::Trial;
-use doorsim_scenario::{Pipeline, Scenario};
 use doorsim_msgs::{DoorKeypoints, DoorState, LaserScan, Pose2};
+use doorsim_scenario::{Pipeline, Scenario};
 use rand::SeedableRng;
 use serde::Serialize;
 

@@ -236,7 +236,7 @@ impl<'a> Trial<'a> {
 
     fn sense_lidar(&mut self) {
         let mut lidar = SimLidar {
-            lidar: &self.lidar,
+            lidar: &mut self.lidar,
             sim: &self.sim,
             rng: &mut self.lidar_rng,
         };
@@ -300,10 +300,13 @@ impl<'a> Trial<'a> {
             arm: None,
             door: self.scenario.doors[task.door_index].entry.clone(),
             goal_in_map: task.goal,
-            truth: self.sim.door_truth(task.door_index).map(|door| GroundTruth {
-                map_from_base: self.sim.robot_pose(),
-                door,
-            }),
+            truth: self
+                .sim
+                .door_truth(task.door_index)
+                .map(|door| GroundTruth {
+                    map_from_base: self.sim.robot_pose(),
+                    door,
+                }),
         }
     }
 
@@ -334,7 +337,13 @@ impl<'a> Trial<'a> {
         }
     }
 
-    fn notify_tick(&mut self, now: f64, observations: &Observations, commands: &Commands, stage: StageName) {
+    fn notify_tick(
+        &mut self,
+        now: f64,
+        observations: &Observations,
+        commands: &Commands,
+        stage: StageName,
+    ) {
         let door_index = self.scenario.task.door_index;
         let leaf_outline = self
             .sim
@@ -420,7 +429,9 @@ impl<'a> Trial<'a> {
     pub fn result(&self) -> TrialResult {
         let (outcome, reason, collision) = match self.ended.clone() {
             Some(Verdict::Success) => (Outcome::Success, None, None),
-            Some(Verdict::Failure(reason, collision)) => (Outcome::Failure, Some(reason), collision),
+            Some(Verdict::Failure(reason, collision)) => {
+                (Outcome::Failure, Some(reason), collision)
+            }
             None => (Outcome::Failure, Some(FailureReason::Unfinished), None),
         };
         TrialResult {

@@ -1,10 +1,15 @@
 //! The `[camera]` section, validated into a [`CameraConfig`].
 
 use crate::error::InputError;
-use doorsim_camera::{CameraConfig, Exposure, check_head_angle_deg, intrinsics_preset, noise_preset};
+use doorsim_camera::{
+    CameraConfig, Exposure, check_head_angle_deg, intrinsics_preset, noise_preset,
+};
 
 /// Validates a scenario's `[camera]` section (from file `o`).
-pub fn camera_from_file(o: &str, c: &crate::schema::CameraFile) -> Result<CameraConfig, InputError> {
+pub fn camera_from_file(
+    o: &str,
+    c: &crate::schema::CameraFile,
+) -> Result<CameraConfig, InputError> {
     let intrinsics =
         intrinsics_preset(&c.preset).map_err(|m| InputError::field(o, "camera.preset", m))?;
     if !(c.rate_hz.is_finite() && c.rate_hz > 0.0 && c.rate_hz <= 100.0) {

@@ -9,10 +9,9 @@ use doorsim_sim::{
     DoorDynamics, DoorSpec, LayoutError, LidarSpec, MountSpec, ObstacleShape, ObstacleSpec,
     OdometrySpec, RobotSpec, Sim, SimError, WallSpec, WorldSpec,
 };
+pub use doorsim_stack::Pipeline;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
-pub use doorsim_stack::Pipeline;
 
 /// More trials than this in one scenario is taken for a typo.
 pub const MAX_TRIALS: u64 = 1_000_000;

@@ -5,7 +5,7 @@ use crate::error::InputError;
 use crate::presets::{Presets, find, names};
 use crate::schema::ScenarioFile;
 use doorsim_msgs::Pose2;
-use doorsim_render::{Fixtures, Heights, Lighting, Materials, Stairs};
+use doorsim_render::{Fixtures, Heights, Stairs};
 use doorsim_sim::{ObstacleShape, ObstacleSpec};
 
 /// The preset `name` of `list`, or an error at `field` naming the known ones.
@@ -140,8 +140,8 @@ pub fn scene_from_file(
             .validate()
             .map_err(|m| InputError::field(origin, &format!("stairs[{i}]"), m))?;
         let length = f64::from(flight.steps) * flight.run_m;
-        let centre = flight.start
-            + doorsim_msgs::Point2::from_angle(flight.heading_rad).scale(0.5 * length);
+        let centre =
+            flight.start + doorsim_msgs::Point2::from_angle(flight.heading_rad).scale(0.5 * length);
         footprints.push(ObstacleSpec {
             map_from_obstacle: Pose2::from_parts(centre, flight.heading_rad),
             shape: ObstacleShape::Box {

@@ -94,4 +94,3 @@ pub fn world_from_base(map_from_base: Pose2) -> DAffine3 {
     DAffine3::from_translation(DVec3::new(map_from_base.x, map_from_base.y, 0.0))
         * DAffine3::from_rotation_z(map_from_base.theta)
 }
-

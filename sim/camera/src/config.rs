@@ -65,4 +65,3 @@ pub fn check_head_angle_deg(value: f64) -> Result<(), String> {
         Err(format!("must be a finite angle within ±360°, got {value}"))
     }
 }
-

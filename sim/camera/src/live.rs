@@ -92,13 +92,21 @@ impl LiveCamera {
     }
 
     /// Uploads the static scene once and the leaves and handles whenever one moved.
-    fn update_meshes(renderer: &mut Renderer, last: &mut Option<Vec<f64>>, sim: &Sim, scene: &SceneConfig) {
+    fn update_meshes(
+        renderer: &mut Renderer,
+        last: &mut Option<Vec<f64>>,
+        sim: &Sim,
+        scene: &SceneConfig,
+    ) {
         let door_angles: Vec<f64> = (0..sim.door_count())
             .filter_map(|i| sim.door_truth(i).map(|d| d.opening_angle_rad))
             .collect();
         let moved = last.as_ref().is_none_or(|old| {
             old.len() != door_angles.len()
-                || old.iter().zip(&door_angles).any(|(a, b)| (a - b).abs() > 1e-6)
+                || old
+                    .iter()
+                    .zip(&door_angles)
+                    .any(|(a, b)| (a - b).abs() > 1e-6)
         });
         if last.is_none() {
             renderer.set_mesh(&static_scene_mesh(sim, scene));
@@ -111,9 +119,17 @@ impl LiveCamera {
 
     /// Steps the head by one frame period, renders the actual camera at the true robot
     /// pose and returns the frame as the stack sees it: nominal intrinsics and mount.
-    pub fn capture_live(&mut self, sim: &Sim, scene: &SceneConfig, stamp_s: f64) -> Result<CameraFrame, SensorError> {
+    pub fn capture_live(
+        &mut self,
+        sim: &Sim,
+        scene: &SceneConfig,
+        stamp_s: f64,
+    ) -> Result<CameraFrame, SensorError> {
         self.head.step(self.config.period_s);
-        let renderer = self.renderer.as_mut().map_err(|e| SensorError::Unavailable(e.clone()))?;
+        let renderer = self
+            .renderer
+            .as_mut()
+            .map_err(|e| SensorError::Unavailable(e.clone()))?;
         Self::update_meshes(renderer, &mut self.door_angles_rad, sim, scene);
         let base_from_optical = self.head.base_from_optical();
         let world_from_optical = world_from_base(sim.robot_pose()) * base_from_optical;

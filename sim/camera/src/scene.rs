@@ -98,4 +98,3 @@ pub fn moving_scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
         .collect();
     build_moving_mesh(&leaves, &doors, &scene.materials, &scene.heights)
 }
-

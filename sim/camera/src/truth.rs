@@ -1,12 +1,13 @@
 //! Snapshots: a camera request, the rendered frame with its ground truth (every
 //! transform of the chain, where door features land), and the image files.
 
-use crate::capture::{CameraState, capture, world_from_base};
+use crate::capture::{CameraState, ExposureState, capture, world_from_base};
 use crate::config::{CameraConfig, Exposure};
 use crate::scene::{SceneConfig, scene_mesh};
-use doorsim_msgs::{Point2, Pose2};
+use doorsim_msgs::Point2;
 use doorsim_render::{
-    Backend, Calibration, CameraNoise, Frame, INVALID_DEPTH_M, PanTilt, PanTiltSpec, Renderer,
+    Backend, Calibration, CameraNoise, Frame, INVALID_DEPTH_M, Intrinsics, PanTilt, PanTiltSpec,
+    RadialDistortion, RenderError, Renderer,
 };
 use doorsim_sim::Sim;
 use glam::{DAffine3, DMat4, DVec3};
@@ -292,4 +293,3 @@ mod tests {
         assert_eq!(bytes.len(), 10 + header_len + 24);
     }
 }
-

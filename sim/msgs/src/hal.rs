@@ -219,7 +219,9 @@ mod tests {
     #[test]
     fn the_fake_scanner_hands_out_its_scans_in_order_then_repeats_the_last() {
         let mut s = FakeLaserScanner::new(Pose2::default(), [scan(0.0), scan(0.1)]);
-        let stamps: Vec<f64> = (0..3).map(|_| s.scan().map_or(-1.0, |x| x.stamp_s)).collect();
+        let stamps: Vec<f64> = (0..3)
+            .map(|_| s.scan().map_or(-1.0, |x| x.stamp_s))
+            .collect();
         assert_eq!(stamps, [0.0, 0.1, 0.1]);
         assert!(FakeLaserScanner::default().scan().is_err());
     }

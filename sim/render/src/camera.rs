@@ -143,9 +143,9 @@ impl PanTilt {
 
     /// Moves towards the command at the speed limit for `dt_s` seconds.
     pub fn step(&mut self, dt_s: f64) {
-        let speed = self
-            .rate_radps
-            .map_or(self.spec.max_speed_radps, |r| r.min(self.spec.max_speed_radps));
+        let speed = self.rate_radps.map_or(self.spec.max_speed_radps, |r| {
+            r.min(self.spec.max_speed_radps)
+        });
         let max = speed * dt_s;
         self.pan_rad += (self.target[0] - self.pan_rad).clamp(-max, max);
         self.tilt_rad += (self.target[1] - self.tilt_rad).clamp(-max, max);

@@ -1,9 +1,9 @@
 //! The LaserDoors-like evaluation suite: door catalogue and augmentation settings
 //! (seed 000 §4), from the embedded catalogue or a user's TOML file.
 
-use doorsim_scenario::error::{InputError, parse_toml};
 use doorsim_msgs::DoorGeometry;
 use doorsim_perception::laser::LaserDoorParams;
+use doorsim_scenario::error::{InputError, parse_toml};
 use serde::{Deserialize, Serialize};
 
 /// The embedded catalogue, `assets/laserdoors.toml`.
