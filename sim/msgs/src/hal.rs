@@ -212,7 +212,12 @@ mod tests {
     fn scan(stamp_s: f64) -> LaserScan {
         LaserScan {
             stamp_s,
-            ..LaserScan::default()
+            angle_min: 0.0,
+            angle_increment: 0.01,
+            range_min: 0.05,
+            range_max: 10.0,
+            ranges: vec![1.0; 3],
+            labels: Vec::new(),
         }
     }
 
