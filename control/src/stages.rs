@@ -354,7 +354,7 @@ impl TraversalMachine {
         if let Some(next) = self.transition(stamp_s, view, arm) {
             self.enter(next, stamp_s);
         }
-        let (twist, arm) = self.command(stamp_s, view);
+        let (twist, arm) = self.command(view);
         let output = StageOutput {
             twist,
             arm,
@@ -385,7 +385,12 @@ impl TraversalMachine {
     }
 
     /// The stage that follows the current one this tick, if it hands over.
-    fn transition(&self, stamp_s: f64, view: &DoorView, arm: Option<&ArmState>) -> Option<Stage> {
+    fn transition(
+        &mut self,
+        stamp_s: f64,
+        view: &DoorView,
+        arm: Option<&ArmState>,
+    ) -> Option<Stage> {
         let g = &self.gains;
         match self.stage {
             Stage::Detect | Stage::Done => None,
@@ -408,10 +413,7 @@ impl TraversalMachine {
                     (true, false) => Some(Stage::Pass { side }),
                 }
             }
-            Stage::Unlatch {
-                side,
-                pressed_since_s,
-            } => self.unlatch_transition(stamp_s, side, pressed_since_s, arm),
+            Stage::Unlatch { side, .. } => self.unlatch_transition(stamp_s, side, arm),
             Stage::Push { side } => {
                 (view.opening_angle_rad >= g.pushed_open_rad).then_some(Stage::Pass { side })
             }
@@ -426,31 +428,34 @@ impl TraversalMachine {
     }
 
     /// Unlatch: the handle counts as pressed once the arm feels half its force limit; after
-    /// holding it for `unlatch_hold_s` the push begins.
+    /// holding it for `unlatch_hold_s` the push begins. Releasing it restarts the hold
+    /// (the stage's own data; its timeout keeps running).
     fn unlatch_transition(
-        &self,
+        &mut self,
         stamp_s: f64,
         side: f64,
-        pressed_since_s: Option<f64>,
         arm: Option<&ArmState>,
     ) -> Option<Stage> {
-        let g = &self.gains;
+        let g = self.gains;
         let pressing = arm.is_some_and(|a| a.force_n >= 0.5 * g.arm_force_n);
-        match (pressing, pressed_since_s) {
-            (false, Some(_)) => Some(Stage::Unlatch {
-                side,
-                pressed_since_s: None,
-            }),
-            (true, None) => Some(Stage::Unlatch {
-                side,
-                pressed_since_s: Some(stamp_s),
-            }),
-            (true, Some(t0)) if stamp_s - t0 >= g.unlatch_hold_s => Some(Stage::Push { side }),
-            _ => None,
+        let Stage::Unlatch {
+            pressed_since_s, ..
+        } = &mut self.stage
+        else {
+            return None;
+        };
+        match (pressing, *pressed_since_s) {
+            (false, _) => *pressed_since_s = None,
+            (true, None) => *pressed_since_s = Some(stamp_s),
+            (true, Some(t0)) if stamp_s - t0 >= g.unlatch_hold_s => {
+                return Some(Stage::Push { side });
+            }
+            (true, Some(_)) => {}
         }
+        None
     }
 
-    fn command(&mut self, stamp_s: f64, view: &DoorView) -> (Twist2, Option<ArmCommand>) {
+    fn command(&self, view: &DoorView) -> (Twist2, Option<ArmCommand>) {
         let g = self.gains;
         match self.stage {
             Stage::Detect | Stage::Done => (Twist2::default(), None),
@@ -462,7 +467,7 @@ impl TraversalMachine {
             Stage::Push { side } => {
                 let f = Frame::new(view, side, &g);
                 let creep = follow_line(&g, f.pose, f.center_x, side, g.push_speed_mps);
-                (creep, Some(self.push_leaf(view, stamp_s)))
+                (creep, Some(self.push_leaf(view)))
             }
             Stage::Pass { side } => {
                 let f = Frame::new(view, side, &g);
@@ -492,7 +497,7 @@ impl TraversalMachine {
     }
 
     /// Push the leaf at the handle along the base's forward axis.
-    fn push_leaf(&self, view: &DoorView, _stamp_s: f64) -> ArmCommand {
+    fn push_leaf(&self, view: &DoorView) -> ArmCommand {
         ArmCommand::Contact {
             point_in_base_m: view.handle_in_base_m,
             push_direction_in_base: [1.0, 0.0, 0.0],

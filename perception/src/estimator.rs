@@ -14,11 +14,12 @@ pub struct EstimatorInput<'a> {
     pub door: &'a DoorEntry,
     /// Where the robot believes it is: localisation composed with odometry, `map_from_base`.
     pub believed_map_from_base: Pose2,
-    /// The latest LiDAR scan, if any.
+    /// The LiDAR scan that arrived since the previous call, if one did (estimators keep
+    /// what they need of older ones).
     pub scan: Option<&'a LaserScan>,
     /// The LiDAR mount, `base_from_laser`.
     pub base_from_laser: Pose2,
-    /// The latest camera frame, if any.
+    /// The camera frame that arrived since the previous call, if one did.
     pub camera: Option<&'a CameraFrame>,
     /// Ground truth, in simulation only.
     pub truth: Option<&'a GroundTruth>,

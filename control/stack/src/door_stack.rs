@@ -2,9 +2,9 @@
 
 use crate::pipeline::{Pipeline, SensorNeeds};
 use crate::stack::{RobotStack, StackConfig, StackStatus};
-use doorsim_control::{DoorView, StageTimeouts, TraversalMachine};
+use doorsim_control::{DoorView, TraversalMachine};
 use doorsim_msgs::draw::Canvas;
-use doorsim_msgs::{CameraFrame, Commands, DoorEntry, LaserScan, Observations, Pose2};
+use doorsim_msgs::{Commands, DoorEntry, Observations, Point2, Pose2};
 use doorsim_perception::{DoorEstimate, DoorEstimator, EstimatorInput};
 
 /// A door estimator and the stage machine, wired as every registered pipeline is.
@@ -14,9 +14,6 @@ pub struct DoorStack {
     machine: TraversalMachine,
     allow_leaf_contact: bool,
     robot_radius_m: f64,
-    /// The newest scan and camera frame seen, kept between ticks.
-    scan: Option<LaserScan>,
-    camera: Option<CameraFrame>,
     estimate: Option<DoorEstimate>,
 }
 
@@ -27,26 +24,18 @@ impl DoorStack {
         estimator: Box<dyn DoorEstimator>,
         config: &StackConfig,
     ) -> Self {
-        let timeouts: StageTimeouts = config.timeouts;
         Self {
             pipeline,
             estimator,
-            machine: TraversalMachine::new(config.gains, timeouts, config.has_arm),
+            machine: TraversalMachine::new(config.gains, config.timeouts, config.has_arm),
             allow_leaf_contact: config.allow_leaf_contact,
             robot_radius_m: config.robot_radius_m,
-            scan: None,
-            camera: None,
             estimate: None,
         }
     }
 
     /// The door as the stage machine needs it, from an estimate.
-    fn view(
-        &self,
-        door: &DoorEntry,
-        goal_in_door: doorsim_msgs::Point2,
-        e: &DoorEstimate,
-    ) -> DoorView {
+    fn view(&self, door: &DoorEntry, goal_in_door: Point2, e: &DoorEstimate) -> DoorView {
         // A leaf the robot may push ends up about fully open: aim for that passage.
         let passage_angle_rad = if self.allow_leaf_contact {
             e.opening_angle_rad.max(std::f64::consts::FRAC_PI_2)
@@ -108,19 +97,13 @@ impl RobotStack for DoorStack {
     }
 
     fn tick(&mut self, obs: &Observations) -> Commands {
-        if let Some(scan) = &obs.scan {
-            self.scan = Some(scan.clone());
-        }
-        if let Some(frame) = &obs.camera {
-            self.camera = Some(frame.clone());
-        }
         let input = EstimatorInput {
             stamp_s: obs.stamp_s,
             door: &obs.door,
             believed_map_from_base: obs.believed_map_from_base(),
-            scan: self.scan.as_ref(),
+            scan: obs.scan.as_ref(),
             base_from_laser: obs.base_from_laser,
-            camera: self.camera.as_ref(),
+            camera: obs.camera.as_ref(),
             truth: obs.truth.as_ref(),
         };
         self.estimate = self.estimator.estimate(&input).ok();

@@ -9,7 +9,7 @@
 use crate::stack::StackConfig;
 use doorsim_msgs::{Commands, Observations};
 use serde::{Deserialize, Serialize};
-use std::io::{BufReader, BufWriter, Read, Write};
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
 const MAGIC: &[u8] = b"doorsim-obslog 1\n";
@@ -85,6 +85,8 @@ pub trait ObservationSource {
 pub struct MsgpackLogWriter {
     path: String,
     out: BufWriter<std::fs::File>,
+    /// Records written, the header included.
+    records: u64,
 }
 
 impl MsgpackLogWriter {
@@ -99,13 +101,16 @@ impl MsgpackLogWriter {
         let mut writer = Self {
             path: name.clone(),
             out: BufWriter::new(file),
+            records: 0,
         };
         writer.out.write_all(MAGIC).map_err(io)?;
-        writer.encode(header, 0)?;
+        writer.encode(header)?;
         Ok(writer)
     }
 
-    fn encode<T: Serialize>(&mut self, value: &T, record: u64) -> Result<(), LogError> {
+    fn encode<T: Serialize>(&mut self, value: &T) -> Result<(), LogError> {
+        let record = self.records;
+        self.records += 1;
         rmp_serde::encode::write_named(&mut self.out, value).map_err(|e| LogError::Format {
             path: self.path.clone(),
             record,
@@ -120,7 +125,7 @@ impl ObservationSink for MsgpackLogWriter {
             observations,
             commands,
         };
-        self.encode(&record, 1)
+        self.encode(&record)
     }
 
     fn finish(&mut self) -> Result<(), LogError> {
@@ -175,7 +180,7 @@ impl ObservationSource for MsgpackLogReader {
     }
 
     fn next_record(&mut self) -> Option<Result<LogRecord, LogError>> {
-        match self.input.fill_buf_is_empty() {
+        match self.input.fill_buf().map(|rest| rest.is_empty()) {
             Ok(true) => return None,
             Ok(false) => {}
             Err(source) => {
@@ -194,18 +199,6 @@ impl ObservationSource for MsgpackLogReader {
                 message: e.to_string(),
             }),
         )
-    }
-}
-
-/// End-of-input test on a buffered reader.
-trait FillBufIsEmpty {
-    fn fill_buf_is_empty(&mut self) -> std::io::Result<bool>;
-}
-
-impl<R: Read> FillBufIsEmpty for BufReader<R> {
-    fn fill_buf_is_empty(&mut self) -> std::io::Result<bool> {
-        use std::io::BufRead;
-        Ok(self.fill_buf()?.is_empty())
     }
 }
 

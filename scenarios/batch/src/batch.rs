@@ -61,6 +61,18 @@ impl Shard {
     }
 }
 
+/// An observer that could be created, as the runner takes it.
+fn boxed<O, E>(made: Result<O, E>) -> Result<Box<dyn TrialObserver>, ObserverError>
+where
+    O: TrialObserver + 'static,
+    E: std::error::Error + Send + Sync + 'static,
+{
+    match made {
+        Ok(o) => Ok(Box::new(o)),
+        Err(e) => Err(Box::new(e)),
+    }
+}
+
 /// The observers `config` asks for on trial `t`: its recording and observation log.
 fn observers_for(
     t: &Trial<'_>,
@@ -78,18 +90,10 @@ fn observers_for(
             record.decimate,
             scenario.camera.is_some(),
         );
-        out.push(match recorder {
-            Ok(r) => Ok(Box::new(r)),
-            Err(e) => Err(Box::new(e)),
-        });
+        out.push(boxed(recorder));
     }
     if let Some(dir) = &config.log_observations {
-        out.push(
-            match ObservationLogger::create(dir, t, &scenario.name, trial, seed) {
-                Ok(l) => Ok(Box::new(l)),
-                Err(e) => Err(Box::new(e)),
-            },
-        );
+        out.push(boxed(ObservationLogger::create(dir, t)));
     }
     out
 }

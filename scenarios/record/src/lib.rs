@@ -148,11 +148,7 @@ fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
         );
     }
     right.push(TimeSeriesView::new("signals").with_origin("plot").into());
-    right.push(
-        StateTimelineView::new("controller")
-            .with_origin("state")
-            .into(),
-    );
+    right.push(StateTimelineView::new("stage").with_origin("state").into());
     right.push(TextLogView::new("log").with_origin("log").into());
     Blueprint::new(Horizontal::new([
         Spatial2DView::new("top view").with_origin("world").into(),
@@ -245,20 +241,14 @@ impl TrialRecorder {
     }
 
     /// Logs the static scene: world axes, the map's shapes, the door-database prior, and
-    /// the robot's footprint and laser mount (`None` when the scan's frame moves, as the
-    /// depth pipeline's camera does: each tick then logs it, see [`TickView::base_from_scan`]).
+    /// the robot's footprint and laser mount (`None` when the stack reads no LiDAR).
     fn log_scene(&mut self, scene: &SceneView<'_>) {
-        let (outlines, door_db, footprint_in_base, base_from_laser) = (
-            scene.outlines,
-            scene.door,
-            scene.footprint_in_base,
-            scene.base_from_laser,
-        );
         let rec = &self.rec;
         self.errors
             .note(rec.log_static("world", &rerun::ViewCoordinates::FLU()));
         for kind in [SurfaceKind::Wall, SurfaceKind::Frame, SurfaceKind::Obstacle] {
-            let strips: Vec<Vec<[f32; 2]>> = outlines
+            let strips: Vec<Vec<[f32; 2]>> = scene
+                .outlines
                 .iter()
                 .filter(|(s, _)| s.kind == kind)
                 .map(|(_, o)| closed(o.clone()))
@@ -270,13 +260,13 @@ impl TrialRecorder {
                 ));
             }
         }
-        let k = door_db.keypoints_in_map(0.0);
+        let k = scene.door.keypoints_in_map(0.0);
         self.errors.note(
             rec.log_static(
-                format!("world/map/door_db/{}", door_db.id),
+                format!("world/map/door_db/{}", scene.door.id),
                 &rerun::LineStrips2D::new([vec![xy(k.hinge), xy(k.lock)]])
                     .with_colors([colour(Rgba::GREEN)])
-                    .with_labels([format!("{} (database)", door_db.id)]),
+                    .with_labels([format!("{} (database)", scene.door.id)]),
             ),
         );
         for (path, colour_of) in [
@@ -287,12 +277,12 @@ impl TrialRecorder {
             self.errors.note(
                 rec.log_static(
                     path,
-                    &rerun::LineStrips2D::new([closed(footprint_in_base.to_vec())])
+                    &rerun::LineStrips2D::new([closed(scene.footprint_in_base.to_vec())])
                         .with_colors([colour(colour_of)]),
                 ),
             );
         }
-        if let Some(base_from_laser) = base_from_laser {
+        if let Some(base_from_laser) = scene.base_from_laser {
             self.errors
                 .note(rec.log_static("world/robot/laser", &transform(base_from_laser)));
         }

@@ -22,21 +22,16 @@ pub fn log_path(dir: &Path, scenario: &str, pipeline: &str, trial: u64) -> PathB
 
 impl ObservationLogger {
     /// Starts the log of `trial` in `dir`.
-    pub fn create(
-        dir: &Path,
-        trial: &Trial<'_>,
-        scenario: &str,
-        index: u64,
-        seed: u64,
-    ) -> Result<Self, LogError> {
+    pub fn create(dir: &Path, trial: &Trial<'_>) -> Result<Self, LogError> {
+        let (scenario, _, index, seed) = trial.identity();
         std::fs::create_dir_all(dir).map_err(|source| LogError::Io {
             path: dir.display().to_string(),
             source,
         })?;
         let config = trial.stack_config().clone();
-        let path = log_path(dir, scenario, config.pipeline.name(), index);
+        let path = log_path(dir, &scenario.name, config.pipeline.name(), index);
         let header = LogHeader {
-            scenario: scenario.to_string(),
+            scenario: scenario.name.clone(),
             trial: index,
             seed,
             stack: config,

@@ -196,6 +196,13 @@ impl<'a> Trial<'a> {
         self
     }
 
+    /// The stage the stack reported at its latest tick.
+    fn stage(&self) -> StageName {
+        self.stages
+            .last()
+            .map_or(StageName::Detect, |(stage, _)| *stage)
+    }
+
     /// Where the robot believes it is, `map_from_base`.
     pub fn believed_map_from_base(&self) -> Pose2 {
         self.map_from_odom * self.odometry.odom_from_base()
@@ -315,7 +322,7 @@ impl<'a> Trial<'a> {
         let commands = self.stack.tick(&observations);
         self.act(&commands);
         let status = self.stack.status();
-        if self.stages.last().is_none_or(|(s, _)| *s != status.stage) {
+        if self.stage() != status.stage {
             self.stages.push((status.stage, now));
         }
         if let StageStatus::Failed(failure) = status.status {
@@ -382,7 +389,7 @@ impl<'a> Trial<'a> {
         if self.ended.is_some() {
             return;
         }
-        let done = self.stack.status().stage == StageName::Done;
+        let done = self.stage() == StageName::Done;
         if let Some(verdict) = self.scorer.step(&self.sim, poses, contacts, done) {
             self.ended = Some(verdict);
         } else if self.clocks.step >= self.clocks.limit_steps {
@@ -450,7 +457,7 @@ impl<'a> Trial<'a> {
             start: self.start,
             believed_start: self.believed_start,
             door_angle_deg: self.door_angle_deg,
-            stage: self.stack.status().stage.as_str().to_string(),
+            stage: self.stage().as_str().to_string(),
             stage_times: self.stage_times(),
             wall_time_s: 0.0,
         }
