@@ -451,7 +451,34 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
     }
 }
 
-fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
+/// The output folder of `doorsim run`: `--resume`'s (holding a run), `--out`, or the default.
+fn out_dir(resume: Option<&PathBuf>, out: Option<PathBuf>) -> Result<PathBuf, InputError> {
+    let dir = match (resume, out) {
+        (Some(r), Some(o)) if r != &o => {
+            return Err(InputError::new(
+                "--resume",
+                format!(
+                    "resumes {} but --out names {}; give one of them",
+                    r.display(),
+                    o.display()
+                ),
+            ));
+        }
+        (Some(r), _) => r.clone(),
+        (None, Some(o)) => o,
+        (None, None) => PathBuf::from("doorsim-out"),
+    };
+    if resume.is_some() && !dir.join("plan.json").is_file() {
+        return Err(InputError::new(
+            "--resume",
+            format!("{} holds no doorsim run (no plan.json)", dir.display()),
+        ));
+    }
+    Ok(dir)
+}
+
+/// `doorsim run`'s flags, validated; returns the inputs and the run configuration.
+fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig), InputError> {
     let RunArgs {
         inputs,
         trials,
@@ -473,35 +500,12 @@ fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
         return Err(InputError::new(
             "--trials",
             format!("must be between 1 and {MAX_TRIALS}, got {t}"),
-        )
-        .into());
+        ));
     }
     let jobs = validate_jobs(jobs)?;
-    let out_dir = match (&resume, out) {
-        (Some(r), Some(o)) if r != &o => {
-            return Err(InputError::new(
-                "--resume",
-                format!(
-                    "resumes {} but --out names {}; give one of them",
-                    r.display(),
-                    o.display()
-                ),
-            )
-            .into());
-        }
-        (Some(r), _) => r.clone(),
-        (None, Some(o)) => o,
-        (None, None) => PathBuf::from("doorsim-out"),
-    };
-    if resume.is_some() && !out_dir.join("plan.json").is_file() {
-        return Err(InputError::new(
-            "--resume",
-            format!("{} holds no doorsim run (no plan.json)", out_dir.display()),
-        )
-        .into());
-    }
+    let out_dir = out_dir(resume.as_ref(), out)?;
     if record_decimate == 0 {
-        return Err(InputError::new("--record-decimate", "must be at least 1").into());
+        return Err(InputError::new("--record-decimate", "must be at least 1"));
     }
     let record = match (record, record_trials) {
         (None, None) => None,
@@ -533,7 +537,12 @@ fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
         junit,
         stop: stop_flag(),
     };
-    let mut scenarios = load_inputs(&inputs, &presets)?;
+    Ok((inputs, config))
+}
+
+fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
+    let (inputs, config) = run_config(args)?;
+    let mut scenarios = load_inputs(&inputs, presets)?;
     apply_overrides(&mut scenarios, &config)?;
     if let Some(p) = scenarios
         .iter()
@@ -605,7 +614,7 @@ fn merge(args: MergeArgs) -> Result<(), CliError> {
 
 fn validate(args: ValidateArgs, presets: &Presets) -> Result<(), CliError> {
     let ValidateArgs { files } = args;
-    let scenarios = load_inputs(&files, &presets)?;
+    let scenarios = load_inputs(&files, presets)?;
     for s in &scenarios {
         println!(
             "ok  {}  ({}; {} trials × {} pipelines)",
@@ -659,139 +668,203 @@ fn list(presets: &Presets) -> Result<(), CliError> {
     Ok(())
 }
 
-fn snapshot(args: SnapshotArgs, presets: &Presets) -> Result<(), CliError> {
-    let SnapshotArgs {
-        scenario,
-        name,
-        out,
-        trial,
-        time,
-        pipeline,
-        camera,
-        pan_deg,
-        tilt_deg,
-        backend,
-        camera_noise,
-        exposure,
-    } = args;
-    let noise = camera_noise
-        .as_deref()
-        .map(|n| doorsim_camera::noise_preset(n).map_err(|m| InputError::new("--camera-noise", m)))
-        .transpose()?;
-    let pipeline = parse_pipeline("--pipeline", &pipeline)?;
-    let backend =
-        doorsim_render::Backend::parse(&backend).map_err(|m| InputError::new("--backend", m))?;
-    for (flag, v) in [("--pan-deg", pan_deg), ("--tilt-deg", tilt_deg)] {
-        if let Some(v) = v {
-            doorsim_camera::check_head_angle_deg(v).map_err(|m| InputError::new(flag, m))?;
-        }
-    }
-    let exposure = exposure
-        .as_deref()
-        .map(|e| match e {
-            "auto" => Ok(doorsim_camera::Exposure::Auto),
-            gain => match gain.parse::<f32>() {
-                Ok(g) if g.is_finite() && g > 0.0 && g <= 100.0 => {
-                    Ok(doorsim_camera::Exposure::Fixed(g))
-                }
-                _ => Err(InputError::new(
+/// `doorsim snapshot`, validated.
+struct SnapshotConfig {
+    scenario: doorsim_scenario::Scenario,
+    pipeline: Pipeline,
+    trial: u64,
+    time_s: f64,
+    camera: Option<doorsim_camera::CameraRequest>,
+    out: PathBuf,
+}
+
+/// `--exposure GAIN|auto`.
+fn parse_exposure(text: &str) -> Result<doorsim_camera::Exposure, InputError> {
+    match text {
+        "auto" => Ok(doorsim_camera::Exposure::Auto),
+        gain => gain
+            .parse::<f32>()
+            .ok()
+            .and_then(doorsim_camera::Exposure::fixed)
+            .ok_or_else(|| {
+                InputError::new(
                     "--exposure",
                     format!("must be a gain in (0, 100] or 'auto', got '{gain}'"),
-                )),
-            },
-        })
-        .transpose()?;
-    let preset = camera
-        .as_deref()
-        .filter(|c| *c != "scenario")
-        .map(|c| doorsim_camera::intrinsics_preset(c).map_err(|m| InputError::new("--camera", m)))
-        .transpose()?;
-    if !(time.is_finite() && time >= 0.0) {
-        return Err(
-            InputError::new("--time", format!("must be a finite time ≥ 0 s, got {time}")).into(),
-        );
-    }
-    let scenarios = load_inputs(std::slice::from_ref(&scenario), &presets)?;
-    let chosen = match &name {
-        Some(n) => scenarios.iter().find(|s| &s.name == n).ok_or_else(|| {
-            InputError::new(
-                "--scenario",
-                format!("no scenario named '{n}' in {scenario}"),
-            )
-        })?,
-        None if scenarios.len() == 1 => &scenarios[0],
-        None => {
-            return Err(InputError::new(
-                scenario.clone(),
-                format!(
-                    "holds {} scenarios; pick one with --scenario NAME",
-                    scenarios.len()
-                ),
-            )
-            .into());
-        }
-    };
-    chosen
-        .check_sensors(pipeline)
-        .map_err(|m| InputError::new("--pipeline", m))?;
-    if trial >= chosen.trials {
-        return Err(InputError::new(
-            "--trial",
-            format!("scenario has trials 0..{}", chosen.trials),
-        )
-        .into());
-    }
-    let camera = match (camera.as_deref(), preset) {
-        (None, _) => None,
-        (Some(_), Some(intrinsics)) => Some(doorsim_camera::CameraRequest {
-            calibration: doorsim_render::Calibration::perturbed(
-                intrinsics,
-                0.0,
-                [0.0, 0.0],
-                doorsim_render::RadialDistortion::default(),
-            ),
-            exposure: doorsim_camera::Exposure::Fixed(1.0),
-            head: doorsim_render::PanTiltSpec::playbot_like(),
-            waist_rad: 0.0,
-            pan_tilt_rad: [0.0, 0.0],
-            backend,
-            noise: doorsim_render::CameraNoise::NONE,
-        }),
-        (Some(_), None) => Some(doorsim_camera::CameraRequest::from_config(
-            chosen.camera.as_ref().ok_or_else(|| {
-                InputError::new(
-                    "--camera",
-                    format!(
-                        "'scenario' needs a [camera] section, and {} has none",
-                        chosen.origin
-                    ),
                 )
-            })?,
-            backend,
+            }),
+    }
+}
+
+/// The one scenario of `input` (or the one named `name` in it).
+fn choose_scenario(
+    input: &str,
+    name: Option<&str>,
+    presets: &Presets,
+) -> Result<doorsim_scenario::Scenario, InputError> {
+    let mut scenarios = load_inputs(&[input.to_string()], presets)?;
+    match name {
+        Some(n) => {
+            let i = scenarios.iter().position(|s| s.name == n).ok_or_else(|| {
+                InputError::new("--scenario", format!("no scenario named '{n}' in {input}"))
+            })?;
+            Ok(scenarios.swap_remove(i))
+        }
+        None if scenarios.len() == 1 => Ok(scenarios.swap_remove(0)),
+        None => Err(InputError::new(
+            input,
+            format!(
+                "holds {} scenarios; pick one with --scenario NAME",
+                scenarios.len()
+            ),
         )),
     }
-    .map(|mut request| {
-        if let Some(p) = pan_deg {
-            request.pan_tilt_rad[0] = p.to_radians();
+}
+
+/// The camera flags of `doorsim snapshot`, validated before any scenario is read.
+struct CameraFlags {
+    /// `--camera`: `None` for none, `Some(None)` for the scenario's, else a preset.
+    camera: Option<Option<doorsim_render::Intrinsics>>,
+    backend: doorsim_render::Backend,
+    pan_tilt_rad: [Option<f64>; 2],
+    noise: Option<doorsim_render::CameraNoise>,
+    exposure: Option<doorsim_camera::Exposure>,
+}
+
+impl CameraFlags {
+    fn parse(args: &SnapshotArgs) -> Result<Self, InputError> {
+        let noise = args
+            .camera_noise
+            .as_deref()
+            .map(|n| {
+                doorsim_camera::noise_preset(n).map_err(|m| InputError::new("--camera-noise", m))
+            })
+            .transpose()?;
+        let backend = doorsim_render::Backend::parse(&args.backend)
+            .map_err(|m| InputError::new("--backend", m))?;
+        let mut pan_tilt_rad = [None; 2];
+        for (i, flag, v) in [
+            (0, "--pan-deg", args.pan_deg),
+            (1, "--tilt-deg", args.tilt_deg),
+        ] {
+            if let Some(v) = v {
+                doorsim_camera::check_head_angle_deg(v).map_err(|m| InputError::new(flag, m))?;
+                pan_tilt_rad[i] = Some(v.to_radians());
+            }
         }
-        if let Some(t) = tilt_deg {
-            request.pan_tilt_rad[1] = t.to_radians();
+        let exposure = args.exposure.as_deref().map(parse_exposure).transpose()?;
+        let camera = args
+            .camera
+            .as_deref()
+            .map(|c| match c {
+                "scenario" => Ok(None),
+                name => doorsim_camera::intrinsics_preset(name)
+                    .map(Some)
+                    .map_err(|m| InputError::new("--camera", m)),
+            })
+            .transpose()?;
+        Ok(Self {
+            camera,
+            backend,
+            pan_tilt_rad,
+            noise,
+            exposure,
+        })
+    }
+
+    /// The camera to render for `scenario`: a preset on a level Playbot head, or the
+    /// scenario's own, with the head, noise and exposure flags applied.
+    fn request(
+        &self,
+        scenario: &doorsim_scenario::Scenario,
+    ) -> Result<Option<doorsim_camera::CameraRequest>, InputError> {
+        let mut request = match self.camera {
+            None => return Ok(None),
+            Some(None) => {
+                let config = scenario.camera.as_ref().ok_or_else(|| {
+                    InputError::new(
+                        "--camera",
+                        format!(
+                            "'scenario' needs a [camera] section, and {} has none",
+                            scenario.origin
+                        ),
+                    )
+                })?;
+                doorsim_camera::CameraRequest::from_config(config, self.backend)
+            }
+            Some(Some(intrinsics)) => doorsim_camera::CameraRequest {
+                calibration: doorsim_render::Calibration::perturbed(
+                    intrinsics,
+                    0.0,
+                    [0.0, 0.0],
+                    doorsim_render::RadialDistortion::default(),
+                ),
+                exposure: doorsim_camera::Exposure::Fixed(1.0),
+                head: doorsim_render::PanTiltSpec::playbot_like(),
+                waist_rad: 0.0,
+                pan_tilt_rad: [0.0, 0.0],
+                backend: self.backend,
+                noise: doorsim_render::CameraNoise::NONE,
+            },
+        };
+        for (i, angle) in self.pan_tilt_rad.iter().enumerate() {
+            if let Some(a) = angle {
+                request.pan_tilt_rad[i] = *a;
+            }
         }
-        if let Some(n) = noise {
+        if let Some(n) = self.noise {
             request.noise = n;
         }
-        if let Some(e) = exposure {
+        if let Some(e) = self.exposure {
             request.exposure = e;
         }
-        request
-    });
-    let (scan, mut truth, frame) =
-        doorsim_runner::snapshot::take(chosen, pipeline, trial, time, camera.as_ref())
-            .map_err(|e| anyhow::anyhow!(e))?;
-    std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+        Ok(Some(request))
+    }
+}
+
+fn snapshot_config(args: SnapshotArgs, presets: &Presets) -> Result<SnapshotConfig, InputError> {
+    let pipeline = parse_pipeline("--pipeline", &args.pipeline)?;
+    let camera = CameraFlags::parse(&args)?;
+    if !(args.time.is_finite() && args.time >= 0.0) {
+        return Err(InputError::new(
+            "--time",
+            format!("must be a finite time ≥ 0 s, got {}", args.time),
+        ));
+    }
+    let scenario = choose_scenario(&args.scenario, args.name.as_deref(), presets)?;
+    scenario
+        .check_sensors(pipeline)
+        .map_err(|m| InputError::new("--pipeline", m))?;
+    if args.trial >= scenario.trials {
+        return Err(InputError::new(
+            "--trial",
+            format!("scenario has trials 0..{}", scenario.trials),
+        ));
+    }
+    Ok(SnapshotConfig {
+        camera: camera.request(&scenario)?,
+        scenario,
+        pipeline,
+        trial: args.trial,
+        time_s: args.time,
+        out: args.out,
+    })
+}
+
+fn snapshot(args: SnapshotArgs, presets: &Presets) -> Result<(), CliError> {
+    let c = snapshot_config(args, presets)?;
+    let (scan, mut truth, frame) = doorsim_runner::snapshot::take(
+        &c.scenario,
+        c.pipeline,
+        c.trial,
+        c.time_s,
+        c.camera.as_ref(),
+    )
+    .map_err(|e| anyhow::anyhow!(e))?;
+    let out = &c.out;
+    std::fs::create_dir_all(out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     write_json(&out.join("scan.json"), &scan)?;
     if let Some((frame, camera_truth)) = frame {
-        doorsim_camera::write_images(&out, &frame).map_err(|e| anyhow::anyhow!(e))?;
+        doorsim_camera::write_images(out, &frame).map_err(|e| anyhow::anyhow!(e))?;
         println!(
             "camera {}×{} on {}: gray.png, depth_mm.png, depth_m.npy",
             frame.width, frame.height, camera_truth.adapter
@@ -801,8 +874,8 @@ fn snapshot(args: SnapshotArgs, presets: &Presets) -> Result<(), CliError> {
     write_json(&out.join("truth.json"), &truth)?;
     println!(
         "snapshot of {} trial {} at t = {:.2} s: {} beams → {}/scan.json, {}/truth.json",
-        chosen.name,
-        trial,
+        c.scenario.name,
+        c.trial,
         truth.time_s,
         scan.ranges.len(),
         out.display(),
@@ -944,7 +1017,7 @@ fn bench(args: BenchArgs, presets: &Presets) -> Result<(), CliError> {
     if iterations == 0 {
         return Err(InputError::new("--iterations", "must be at least 1").into());
     }
-    let scenario = doorsim_eval::bench::default_scenario(&presets)?;
+    let scenario = doorsim_eval::bench::default_scenario(presets)?;
     let report = doorsim_eval::bench::run(&scenario, iterations);
     print!("{}", doorsim_eval::bench::describe(&report));
     if let Some(path) = out {

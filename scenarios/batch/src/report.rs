@@ -244,10 +244,21 @@ fn cm(v: Option<f64>) -> String {
 pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
     let mut out = format!(
         "{:<28} {:<15} {:>7} {:>7} {:>19} {:>8} {:>9} {:>8}  {}\n",
-        "scenario", "pipeline", "trials", "rate", "ci95", "dev cm", "clear cm", "rt×", "failures"
+        "scenario",
+        "pipeline",
+        "trials",
+        "rate",
+        "ci95",
+        "dev cm",
+        "clear cm",
+        "rt×",
+        "failures [in stage]"
     );
+    let counts = |m: &BTreeMap<String, u64>| -> Vec<String> {
+        m.iter().map(|(k, v)| format!("{k}×{v}")).collect()
+    };
     for r in rows {
-        let failures: Vec<String> = r.failures.iter().map(|(k, v)| format!("{k}×{v}")).collect();
+        let failures = counts(&r.failures);
         let realtime = timing
             .and_then(|t| {
                 t.rows
@@ -269,7 +280,11 @@ pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
             if failures.is_empty() {
                 "-".to_string()
             } else {
-                failures.join(" ")
+                format!(
+                    "{} [{}]",
+                    failures.join(" "),
+                    counts(&r.failures_by_stage).join(" ")
+                )
             },
         ));
     }
@@ -290,5 +305,50 @@ mod tests {
         );
         let [lo, hi] = wilson_ci95(0, 20);
         assert!(lo == 0.0 && hi > 0.1 && hi < 0.2);
+    }
+
+    fn trial(stage: &str, reason: Option<doorsim_runner::FailureReason>) -> TrialResult {
+        TrialResult {
+            scenario: "s".into(),
+            pipeline: Pipeline::Oracle,
+            trial: 0,
+            seed: 0,
+            outcome: if reason.is_some() {
+                Outcome::Failure
+            } else {
+                Outcome::Success
+            },
+            reason,
+            time_s: 1.0,
+            path_length_m: 1.0,
+            min_clearance_m: None,
+            lateral_deviation_m: None,
+            contacts: 0,
+            collision: None,
+            start: Default::default(),
+            believed_start: Default::default(),
+            door_angle_deg: 90.0,
+            stage: stage.into(),
+            stage_times: Vec::new(),
+            wall_time_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn failures_are_counted_by_the_stage_they_ended_in_and_shown_in_the_table() {
+        use doorsim_runner::FailureReason::{Stuck, Timeout};
+        let results = [
+            trial("done", None),
+            trial("pass", Some(Stuck)),
+            trial("pass", Some(Timeout)),
+            trial("align", Some(Timeout)),
+        ];
+        let rows = summarize(&[("s".into(), Pipeline::Oracle)], &results);
+        let by_stage: Vec<_> = rows[0].failures_by_stage.iter().collect();
+        assert_eq!(
+            by_stage,
+            [(&"align".to_string(), &1), (&"pass".to_string(), &2)]
+        );
+        assert!(table(&rows, None).contains("stuck×1 timeout×2 [align×1 pass×2]"));
     }
 }

@@ -52,6 +52,17 @@ pub struct TruthSnapshot {
 /// A rendered camera frame and its ground truth.
 pub type CameraShot = (doorsim_render::Frame, doorsim_camera::CameraTruth);
 
+/// Why a snapshot could not be taken.
+#[derive(Debug, thiserror::Error)]
+pub enum SnapshotError {
+    /// The trial's start overlaps the world.
+    #[error(transparent)]
+    Start(doorsim_sim::SimError),
+    /// The camera could not render.
+    #[error(transparent)]
+    Render(doorsim_render::RenderError),
+}
+
 /// Runs trial `trial` under `pipeline` until `time_s` (or its end), takes a fresh scan and,
 /// when asked, renders the camera.
 pub fn take(
@@ -60,8 +71,9 @@ pub fn take(
     trial: u64,
     time_s: f64,
     camera: Option<&doorsim_camera::CameraRequest>,
-) -> Result<(LaserScan, TruthSnapshot, Option<CameraShot>), String> {
-    let mut t = Trial::new(scenario, pipeline, trial).map_err(|(e, _, _)| e.to_string())?;
+) -> Result<(LaserScan, TruthSnapshot, Option<CameraShot>), SnapshotError> {
+    let mut t =
+        Trial::new(scenario, pipeline, trial).map_err(|(e, _, _)| SnapshotError::Start(e))?;
     while t.sim.time_s() + 1e-9 < time_s && !t.is_over() {
         t.step();
     }
@@ -97,7 +109,7 @@ pub fn take(
     let shot = camera
         .map(|request| {
             doorsim_camera::shoot(&t.sim, &scenario.scene, request, &mut rng)
-                .map_err(|e| e.to_string())
+                .map_err(SnapshotError::Render)
         })
         .transpose()?;
     Ok((scan, truth, shot))

@@ -1,5 +1,6 @@
 //! The `[camera]` section, validated into a [`CameraConfig`].
 
+use crate::check;
 use crate::error::InputError;
 use doorsim_camera::{
     CameraConfig, Exposure, check_head_angle_deg, intrinsics_preset, noise_preset,
@@ -12,13 +13,14 @@ pub fn camera_from_file(
 ) -> Result<CameraConfig, InputError> {
     let intrinsics =
         intrinsics_preset(&c.preset).map_err(|m| InputError::field(o, "camera.preset", m))?;
-    if !(c.rate_hz.is_finite() && c.rate_hz > 0.0 && c.rate_hz <= 100.0) {
-        return Err(InputError::field(
-            o,
-            "camera.rate_hz",
-            format!("must lie in (0, 100] Hz, got {}", c.rate_hz),
-        ));
-    }
+    let rate_ok = |r: f64| r > 0.0 && r <= 100.0;
+    check::number(
+        o,
+        "camera.rate_hz",
+        c.rate_hz,
+        rate_ok,
+        "lie in (0, 100] Hz",
+    )?;
     for (path, v) in [
         ("camera.pan_deg", c.pan_deg),
         ("camera.tilt_deg", c.tilt_deg),
@@ -33,13 +35,7 @@ pub fn camera_from_file(
         ("camera.principal_error_px[0]", c.principal_error_px[0]),
         ("camera.principal_error_px[1]", c.principal_error_px[1]),
     ] {
-        if !v.is_finite() {
-            return Err(InputError::field(
-                o,
-                path,
-                format!("must be finite, got {v}"),
-            ));
-        }
+        check::number(o, path, v, |_| true, "be finite")?;
     }
     if c.k1.abs() > 1.0 || c.k2.abs() > 1.0 || c.focal_error.abs() > 0.5 {
         return Err(InputError::field(
@@ -59,13 +55,8 @@ pub fn camera_from_file(
         check_head_angle_deg(v).map_err(|m| InputError::field(o, path, m))?;
     }
     for (i, v) in c.mount_error_m.iter().enumerate() {
-        if !(v.is_finite() && v.abs() <= 1.0) {
-            return Err(InputError::field(
-                o,
-                &format!("camera.mount_error_m[{i}]"),
-                format!("must lie within ±1 m, got {v}"),
-            ));
-        }
+        let path = format!("camera.mount_error_m[{i}]");
+        check::number(o, &path, *v, |v| v.abs() <= 1.0, "lie within ±1 m")?;
     }
     let mut calibration = doorsim_render::Calibration::perturbed(
         intrinsics,
@@ -78,9 +69,7 @@ pub fn camera_from_file(
         rotation_rad: c.mount_error_deg.map(f64::to_radians),
     };
     let exposure = match c.exposure {
-        crate::schema::ExposureFile::Gain(g) if g.is_finite() && g > 0.0 && g <= 100.0 => {
-            Exposure::Fixed(g)
-        }
+        crate::schema::ExposureFile::Gain(g) if Exposure::fixed(g).is_some() => Exposure::Fixed(g),
         crate::schema::ExposureFile::Gain(g) => {
             return Err(InputError::field(
                 o,

@@ -3,12 +3,14 @@
 //! the rendered scene and the camera, and per-trial sampling from seeded streams.
 
 pub mod camera;
+pub mod check;
 pub mod dist;
 pub mod error;
 pub mod presets;
 pub mod scenario;
 pub mod scene;
 pub mod schema;
+mod sections;
 pub mod suite;
 
 pub use error::InputError;

@@ -1,6 +1,7 @@
 //! The rendered scene of a scenario: materials, lights, windows and stairs, validated
 //! from the scenario file and the presets under `assets/materials` and `assets/lighting`.
 
+use crate::check;
 use crate::error::InputError;
 use crate::presets::{Presets, find, names};
 use crate::schema::ScenarioFile;
@@ -38,13 +39,14 @@ pub fn scene_from_file(
     let mut obstacle_heights_m = Vec::with_capacity(file.obstacles.len());
     for (i, ob) in file.obstacles.iter().enumerate() {
         let h = ob.height_m.unwrap_or(f64::from(heights.obstacle_m));
-        if !(h.is_finite() && h > 0.0 && h <= 10.0) {
-            return Err(InputError::field(
-                origin,
-                &format!("obstacles[{i}].height_m"),
-                format!("must lie in (0, 10] m, got {h}"),
-            ));
-        }
+        let path = format!("obstacles[{i}].height_m");
+        check::number(
+            origin,
+            &path,
+            h,
+            |h| h > 0.0 && h <= 10.0,
+            "lie in (0, 10] m",
+        )?;
         obstacle_heights_m.push(h as f32);
     }
     let scene = &file.scene;
@@ -86,13 +88,13 @@ pub fn scene_from_file(
         ),
     ] {
         if let Some(v) = value {
-            if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
-                return Err(InputError::field(
-                    origin,
-                    field,
-                    format!("must lie within 0..=100, got {v}"),
-                ));
-            }
+            check::number(
+                origin,
+                field,
+                v,
+                |v| (0.0..=100.0).contains(&v),
+                "lie within 0..=100",
+            )?;
             *slot = v;
         }
     }

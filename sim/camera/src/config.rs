@@ -57,6 +57,13 @@ pub enum Exposure {
     Auto,
 }
 
+impl Exposure {
+    /// A fixed gain, if it is a valid one: finite, in (0, 100].
+    pub fn fixed(gain: f32) -> Option<Self> {
+        (gain.is_finite() && gain > 0.0 && gain <= 100.0).then_some(Self::Fixed(gain))
+    }
+}
+
 /// Checks a pan or tilt angle in degrees.
 pub fn check_head_angle_deg(value: f64) -> Result<(), String> {
     if value.is_finite() && value.abs() <= 360.0 {

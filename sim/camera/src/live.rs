@@ -25,7 +25,7 @@ pub struct Deliver {
 /// A camera on its pan-tilt head, rendering the live world.
 pub struct LiveCamera {
     config: CameraConfig,
-    renderer: Result<Renderer, String>,
+    renderer: Result<Renderer, doorsim_render::RenderError>,
     head: PanTilt,
     rng: ChaCha8Rng,
     state: CameraState,
@@ -62,7 +62,7 @@ impl LiveCamera {
         head.command(config.pan_tilt_rad[0], config.pan_tilt_rad[1]);
         Self {
             config: config.clone(),
-            renderer: Renderer::new(Backend::Auto).map_err(|e| e.to_string()),
+            renderer: Renderer::new(Backend::Auto),
             head,
             rng,
             state: CameraState::new(config.exposure),
@@ -129,7 +129,7 @@ impl LiveCamera {
         let renderer = self
             .renderer
             .as_mut()
-            .map_err(|e| SensorError::Unavailable(e.clone()))?;
+            .map_err(|e| SensorError::Unavailable(e.to_string()))?;
         Self::update_meshes(renderer, &mut self.door_angles_rad, sim, scene);
         let base_from_optical = self.head.base_from_optical();
         let world_from_optical = world_from_base(sim.robot_pose()) * base_from_optical;

@@ -235,29 +235,52 @@ pub fn shoot<R: rand::Rng + ?Sized>(
     Ok((image, truth))
 }
 
+/// Why the image files could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ImageWriteError {
+    /// The frame's buffers do not match its size.
+    #[error("{0} image has the wrong size")]
+    Size(&'static str),
+    /// A PNG could not be encoded or written.
+    #[error("{path}: {source}")]
+    Png {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        source: image::ImageError,
+    },
+    /// The `.npy` file could not be written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
 /// Writes `gray.png` (8-bit), `depth_mm.png` (16-bit millimetres, 0 invalid) and
 /// `depth_m.npy` (float32 metres, lossless; opens with `numpy.load`).
-pub fn write_images(dir: &Path, frame: &Frame) -> Result<(), String> {
-    let err = |name: &str, e: &dyn std::fmt::Display| format!("{}: {e}", dir.join(name).display());
+pub fn write_images(dir: &Path, frame: &Frame) -> Result<(), ImageWriteError> {
+    let png = |name: &str| {
+        let path = dir.join(name);
+        move |source| ImageWriteError::Png { path, source }
+    };
     let grey = image::GrayImage::from_raw(frame.width, frame.height, frame.grey.clone())
-        .ok_or_else(|| "grey image has the wrong size".to_string())?;
-    grey.save(dir.join("gray.png"))
-        .map_err(|e| err("gray.png", &e))?;
+        .ok_or(ImageWriteError::Size("grey"))?;
+    grey.save(dir.join("gray.png")).map_err(png("gray.png"))?;
     let depth = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(
         frame.width,
         frame.height,
         frame.depth_mm(),
     )
-    .ok_or_else(|| "depth image has the wrong size".to_string())?;
+    .ok_or(ImageWriteError::Size("depth"))?;
     depth
         .save(dir.join("depth_mm.png"))
-        .map_err(|e| err("depth_mm.png", &e))?;
-    std::fs::write(
-        dir.join("depth_m.npy"),
-        npy_f32(frame.height, frame.width, &frame.depth_m),
-    )
-    .map_err(|e| err("depth_m.npy", &e))?;
-    Ok(())
+        .map_err(png("depth_mm.png"))?;
+    let npy = dir.join("depth_m.npy");
+    std::fs::write(&npy, npy_f32(frame.height, frame.width, &frame.depth_m))
+        .map_err(|source| ImageWriteError::Io { path: npy, source })
 }
 
 /// A NumPy `.npy` (format 1.0) file of a row-major float32 `rows × cols` array.

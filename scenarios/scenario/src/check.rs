@@ -1,0 +1,78 @@
+//! The one place a scenario's numbers are range-checked: each failure names the file and
+//! the field path, and says what the value must be.
+
+use crate::error::InputError;
+use doorsim_msgs::Point2;
+
+/// `value` at `path` of file `origin` must be finite and pass `ok`; otherwise the error
+/// reads "must {must}, got {value}".
+pub fn number<T: Copy + Into<f64> + std::fmt::Display>(
+    origin: &str,
+    path: &str,
+    value: T,
+    ok: impl Fn(f64) -> bool,
+    must: &str,
+) -> Result<(), InputError> {
+    let v: f64 = value.into();
+    if v.is_finite() && ok(v) {
+        Ok(())
+    } else {
+        Err(InputError::field(
+            origin,
+            path,
+            format!("must {must}, got {value}"),
+        ))
+    }
+}
+
+/// A finite number > 0.
+pub fn positive(origin: &str, path: &str, value: f64) -> Result<(), InputError> {
+    number(
+        origin,
+        path,
+        value,
+        |v| v > 0.0,
+        "be a finite positive number",
+    )
+}
+
+/// A finite number ≥ 0.
+pub fn non_negative(origin: &str, path: &str, value: f64) -> Result<(), InputError> {
+    number(origin, path, value, |v| v >= 0.0, "be a finite number ≥ 0")
+}
+
+/// A point with finite coordinates.
+pub fn finite_point(origin: &str, path: &str, p: Point2) -> Result<(), InputError> {
+    if p.is_finite() {
+        Ok(())
+    } else {
+        Err(InputError::field(
+            origin,
+            path,
+            format!("coordinates must be finite, got [{}, {}]", p.x, p.y),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_value_out_of_range_names_its_field_and_says_what_it_must_be() {
+        let e = number(
+            "f.toml",
+            "camera.rate_hz",
+            120.0,
+            |v| v <= 100.0,
+            "lie in (0, 100] Hz",
+        );
+        let text = e.map_or_else(|e| e.to_string(), |()| String::new());
+        assert!(
+            text.contains("camera.rate_hz") && text.contains("must lie in (0, 100] Hz, got 120"),
+            "{text}"
+        );
+        assert!(positive("f", "x", f64::NAN).is_err());
+        assert!(non_negative("f", "x", 0.0).is_ok());
+    }
+}

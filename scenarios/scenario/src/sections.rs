@@ -1,0 +1,384 @@
+//! Per-section validation of a scenario file, in the order `Scenario::from_file` runs it:
+//! each section's numbers, names and presets checked, errors naming the field path.
+
+use crate::check::{finite_point, non_negative, positive};
+use crate::error::InputError;
+use crate::presets::{Presets, RobotPreset, names};
+use crate::scenario::{DoorTemplate, MAX_TRIALS, Pipeline, Task};
+use crate::schema::{ObstacleKind, ScenarioFile};
+use doorsim_msgs::{DoorEntry, Point2, Pose2};
+use doorsim_sim::{LidarSpec, ObstacleShape, ObstacleSpec, WallSpec};
+
+/// The header: name, trials, time step, time limit, control rate, pipelines.
+pub(crate) fn header(
+    o: &str,
+    stem: &str,
+    file: &ScenarioFile,
+) -> Result<(String, Vec<Pipeline>), InputError> {
+    let name = file.name.clone().unwrap_or_else(|| stem.to_string());
+    if name.trim().is_empty() {
+        return Err(InputError::field(o, "name", "must not be empty"));
+    }
+    if file.trials == 0 || file.trials > MAX_TRIALS {
+        return Err(InputError::field(
+            o,
+            "trials",
+            format!("must be between 1 and {MAX_TRIALS}, got {}", file.trials),
+        ));
+    }
+    positive(o, "time_limit_s", file.time_limit_s)?;
+    positive(o, "dt_s", file.dt_s)?;
+    if file.dt_s > 0.05 {
+        return Err(InputError::field(
+            o,
+            "dt_s",
+            format!(
+                "{} s is too coarse for contact physics (at most 0.05 s)",
+                file.dt_s
+            ),
+        ));
+    }
+    if file.time_limit_s / file.dt_s > 1e8 {
+        return Err(InputError::field(
+            o,
+            "time_limit_s",
+            "more than 10⁸ physics steps per trial",
+        ));
+    }
+    positive(o, "control_rate_hz", file.control_rate_hz)?;
+    let pipelines = match &file.pipelines {
+        None => vec![Pipeline::Oracle],
+        Some(list) if list.is_empty() => {
+            return Err(InputError::field(
+                o,
+                "pipelines",
+                "must name at least one pipeline",
+            ));
+        }
+        Some(list) => list
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                Pipeline::parse(n).map_err(|m| InputError::field(o, &format!("pipelines[{i}]"), m))
+            })
+            .collect::<Result<Vec<_>, _>>()?,
+    };
+
+    Ok((name, pipelines))
+}
+
+/// `[[rooms]]` expanded into closed walls, then `[[walls]]`.
+pub(crate) fn walls(o: &str, file: &ScenarioFile) -> Result<Vec<WallSpec>, InputError> {
+    let mut walls = Vec::new();
+    for (i, room) in file.rooms.iter().enumerate() {
+        let path = format!("rooms[{i}]");
+        finite_point(o, &format!("{path}.min"), room.min)?;
+        finite_point(o, &format!("{path}.max"), room.max)?;
+        positive(
+            o,
+            &format!("{path}.wall_thickness_m"),
+            room.wall_thickness_m,
+        )?;
+        if room.min.x >= room.max.x || room.min.y >= room.max.y {
+            return Err(InputError::field(
+                o,
+                &path,
+                "min must be below and left of max",
+            ));
+        }
+        walls.push(WallSpec {
+            points: vec![
+                room.min,
+                Point2::new(room.max.x, room.min.y),
+                room.max,
+                Point2::new(room.min.x, room.max.y),
+            ],
+            thickness_m: room.wall_thickness_m,
+            closed: true,
+        });
+    }
+    for (i, wall) in file.walls.iter().enumerate() {
+        let path = format!("walls[{i}]");
+        if wall.points.len() < 2 {
+            return Err(InputError::field(
+                o,
+                &format!("{path}.points"),
+                "a wall needs at least two points",
+            ));
+        }
+        for (k, p) in wall.points.iter().enumerate() {
+            finite_point(o, &format!("{path}.points[{k}]"), *p)?;
+        }
+        positive(o, &format!("{path}.thickness_m"), wall.thickness_m)?;
+        walls.push(WallSpec {
+            points: wall.points.clone(),
+            thickness_m: wall.thickness_m,
+            closed: wall.closed,
+        });
+    }
+
+    Ok(walls)
+}
+
+/// `doors[i]`: preset or geometry and dynamics, hinge/lock, state and angle distributions.
+pub(crate) fn door(
+    o: &str,
+    i: usize,
+    file: &ScenarioFile,
+    presets: &Presets,
+) -> Result<DoorTemplate, InputError> {
+    let door = &file.doors[i];
+    let path = format!("doors[{i}]");
+    if file.doors[..i].iter().any(|d| d.id == door.id) {
+        return Err(InputError::field(
+            o,
+            &format!("{path}.id"),
+            format!("door id '{}' is used twice", door.id),
+        ));
+    }
+    let preset = match &door.preset {
+        Some(p) => Some(presets.door(p).ok_or_else(|| {
+            InputError::field(
+                o,
+                &format!("{path}.preset"),
+                format!(
+                    "unknown door preset '{p}' (known: {})",
+                    names(&presets.doors)
+                ),
+            )
+        })?),
+        None => None,
+    };
+    let geometry = door
+        .geometry
+        .clone()
+        .or_else(|| preset.map(|p| p.geometry.clone()))
+        .ok_or_else(|| InputError::field(o, &path, "needs a preset or a geometry table"))?;
+    let dynamics = door
+        .dynamics
+        .clone()
+        .or_else(|| preset.map(|p| p.dynamics.clone()))
+        .ok_or_else(|| InputError::field(o, &path, "needs a preset or a dynamics table"))?;
+    finite_point(o, &format!("{path}.hinge"), door.hinge)?;
+    finite_point(o, &format!("{path}.lock"), door.lock)?;
+    let entry = DoorEntry {
+        id: door.id.clone(),
+        hinge: door.hinge,
+        lock: door.lock,
+        direction: door.direction,
+        geometry,
+    };
+    if entry.width() < 0.2 {
+        return Err(InputError::field(
+            o,
+            &format!("{path}.lock"),
+            format!("hinge and lock are only {:.3} m apart", entry.width()),
+        ));
+    }
+    entry
+        .geometry
+        .validate(entry.width())
+        .map_err(|e| InputError::field(o, &format!("{path}.geometry"), e.to_string()))?;
+    positive(
+        o,
+        &format!("{path}.dynamics.leaf_mass_kg"),
+        dynamics.leaf_mass_kg,
+    )?;
+    non_negative(
+        o,
+        &format!("{path}.dynamics.hinge_damping_nms_per_rad"),
+        dynamics.hinge_damping_nms_per_rad,
+    )?;
+    non_negative(
+        o,
+        &format!("{path}.dynamics.hinge_friction_nm"),
+        dynamics.hinge_friction_nm,
+    )?;
+    non_negative(
+        o,
+        &format!("{path}.dynamics.closer_stiffness_nm_per_rad"),
+        dynamics.closer_stiffness_nm_per_rad,
+    )?;
+    if !(dynamics.max_opening_deg > 0.0 && dynamics.max_opening_deg < 180.0) {
+        return Err(InputError::field(
+            o,
+            &format!("{path}.dynamics.max_opening_deg"),
+            format!("must be in (0, 180), got {}", dynamics.max_opening_deg),
+        ));
+    }
+    if door.state.values().is_empty() {
+        return Err(InputError::field(
+            o,
+            &format!("{path}.state"),
+            "empty distribution: choice has no values",
+        ));
+    }
+    if let Some(angle) = &door.angle_deg {
+        let angle_path = format!("{path}.angle_deg");
+        angle.validate(o, &angle_path)?;
+        if angle
+            .support_points()
+            .iter()
+            .any(|a| *a < 0.0 || *a > dynamics.max_opening_deg)
+        {
+            return Err(InputError::field(
+                o,
+                &angle_path,
+                format!(
+                    "angles must lie in [0, max_opening_deg = {}]",
+                    dynamics.max_opening_deg
+                ),
+            ));
+        }
+    }
+    Ok(DoorTemplate {
+        entry,
+        dynamics,
+        state: door.state.clone(),
+        angle_deg: door.angle_deg.clone(),
+    })
+}
+
+/// `[[obstacles]]`: boxes and cylinders.
+pub(crate) fn obstacles(o: &str, file: &ScenarioFile) -> Result<Vec<ObstacleSpec>, InputError> {
+    let mut obstacles = Vec::new();
+    for (i, ob) in file.obstacles.iter().enumerate() {
+        let path = format!("obstacles[{i}]");
+        finite_point(o, &format!("{path}.center"), ob.center)?;
+        let shape = match ob.kind {
+            ObstacleKind::Box => {
+                let size = ob
+                    .size_m
+                    .ok_or_else(|| InputError::field(o, &path, "a box needs size_m = [x, y]"))?;
+                positive(o, &format!("{path}.size_m[0]"), size[0])?;
+                positive(o, &format!("{path}.size_m[1]"), size[1])?;
+                ObstacleShape::Box { size_m: size }
+            }
+            ObstacleKind::Cylinder => {
+                let r = ob
+                    .radius_m
+                    .ok_or_else(|| InputError::field(o, &path, "a cylinder needs radius_m"))?;
+                positive(o, &format!("{path}.radius_m"), r)?;
+                ObstacleShape::Cylinder { radius_m: r }
+            }
+        };
+        if !ob.yaw_deg.is_finite() {
+            return Err(InputError::field(
+                o,
+                &format!("{path}.yaw_deg"),
+                "must be finite",
+            ));
+        }
+        obstacles.push(ObstacleSpec {
+            map_from_obstacle: Pose2::from_parts(ob.center, ob.yaw_deg.to_radians()),
+            shape,
+        });
+    }
+
+    Ok(obstacles)
+}
+
+/// `[robot]` and `[lidar]`: the robot preset, start distributions and the LiDAR.
+pub(crate) fn robot_and_lidar<'p>(
+    o: &str,
+    file: &ScenarioFile,
+    presets: &'p Presets,
+) -> Result<(&'p RobotPreset, LidarSpec), InputError> {
+    let robot_preset = presets.robot(&file.robot.preset).ok_or_else(|| {
+        InputError::field(
+            o,
+            "robot.preset",
+            format!(
+                "unknown robot preset '{}' (known: {})",
+                file.robot.preset,
+                names(&presets.robots)
+            ),
+        )
+    })?;
+    file.robot.x_m.validate(o, "robot.x_m")?;
+    file.robot.y_m.validate(o, "robot.y_m")?;
+    file.robot.yaw_deg.validate(o, "robot.yaw_deg")?;
+    let lidar_name = file
+        .lidar
+        .preset
+        .clone()
+        .unwrap_or_else(|| robot_preset.lidar.clone());
+    let mut lidar = presets
+        .lidar(&lidar_name)
+        .ok_or_else(|| {
+            InputError::field(
+                o,
+                "lidar.preset",
+                format!(
+                    "unknown lidar preset '{lidar_name}' (known: {})",
+                    names(&presets.lidars)
+                ),
+            )
+        })?
+        .spec
+        .clone();
+    if let Some(noise) = file.lidar.noise_std_m {
+        non_negative(o, "lidar.noise_std_m", noise)?;
+        lidar.noise_std_m = noise;
+    }
+    if let Some(k) = file.lidar.average_scans {
+        if k == 0 || k > 1000 {
+            return Err(InputError::field(
+                o,
+                "lidar.average_scans",
+                format!("must be between 1 and 1000, got {k}"),
+            ));
+        }
+        lidar.average_scans = k;
+    }
+
+    Ok((robot_preset, lidar))
+}
+
+/// `[localisation]` and `[odometry]` error models.
+pub(crate) fn error_models(o: &str, file: &ScenarioFile) -> Result<(), InputError> {
+    let loc = &file.localisation;
+    loc.x_m.validate(o, "localisation.x_m")?;
+    loc.y_m.validate(o, "localisation.y_m")?;
+    loc.yaw_deg.validate(o, "localisation.yaw_deg")?;
+    loc.door_distance_fraction
+        .validate(o, "localisation.door_distance_fraction")?;
+    file.odometry
+        .scale_error
+        .validate(o, "odometry.scale_error")?;
+    non_negative(o, "odometry.noise_fraction", file.odometry.noise_fraction)?;
+
+    Ok(())
+}
+
+/// `[task]`: the door to pass, the goal, the stuck window and stage timeouts.
+pub(crate) fn task(
+    o: &str,
+    file: &ScenarioFile,
+    doors: &[DoorTemplate],
+) -> Result<Task, InputError> {
+    let task = &file.task;
+    let door_index = doors
+        .iter()
+        .position(|d| d.entry.id == task.door)
+        .ok_or_else(|| {
+            InputError::field(o, "task.door", format!("no door with id '{}'", task.door))
+        })?;
+    finite_point(o, "task.goal", task.goal)?;
+    positive(o, "task.goal_radius_m", task.goal_radius_m)?;
+    positive(o, "task.stuck_time_s", task.stuck_time_s)?;
+    for stage in doorsim_control::StageName::ALL {
+        if let Some(limit) = task.stage_timeouts_s.of(stage) {
+            positive(o, &format!("task.stage_timeouts_s.{stage}"), limit)?;
+        }
+    }
+
+    Ok(Task {
+        door_index,
+        goal: task.goal,
+        goal_radius_m: task.goal_radius_m,
+        allow_leaf_contact: task.allow_leaf_contact,
+        stuck_time_s: task.stuck_time_s,
+        stage_timeouts_s: task.stage_timeouts_s,
+    })
+}
