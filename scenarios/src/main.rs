@@ -2,7 +2,7 @@
 
 mod cli;
 
-use clap::Parser;
+use clap::Parser as _;
 use cli::{Cli, execute};
 
 fn main() {

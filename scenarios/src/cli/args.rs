@@ -1,0 +1,282 @@
+//! The command line as clap sees it: one arguments struct per command.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// doorsim: how often does a robot get through a door, and why does it fail?
+#[derive(Debug, Parser)]
+#[command(name = "doorsim", version, about)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run scenarios (files, folders, suite files or built-in suites; default: the smoke suite).
+    Run(RunArgs),
+    /// Compare a run's success rates with a baseline (one-sided Fisher exact test per
+    /// scenario × pipeline); exit 1 when one is significantly worse or missing.
+    Compare(CompareArgs),
+    /// Join the output folders of the shards of one run into the unsharded run's outputs.
+    Merge(MergeArgs),
+    /// Check scenario files without running them.
+    Validate(ValidateArgs),
+    /// List built-in suites and presets.
+    List,
+    /// Write one labelled scan (scan.json) and the ground truth (truth.json) of a trial.
+    Snapshot(SnapshotArgs),
+    /// Evaluate a perception module on a generated benchmark.
+    Eval {
+        /// What to evaluate.
+        #[command(subcommand)]
+        what: EvalCommand,
+    },
+    /// Write labelled training data.
+    Dataset {
+        /// Which data set.
+        #[command(subcommand)]
+        what: DatasetCommand,
+    },
+    /// Measure LiDAR, physics and whole-trial speed.
+    Bench(BenchArgs),
+    /// Run a robot stack offline on an observation log (from `run --log-observations` or
+    /// a robot): print a summary, write its commands, stages and estimates as JSON Lines.
+    Replay(ReplayArgs),
+}
+
+/// Arguments of `doorsim run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Scenario files, folders, suite files or built-in suite names.
+    pub inputs: Vec<String>,
+    /// Trials per scenario, replacing each file's count.
+    #[arg(long)]
+    pub trials: Option<u64>,
+    /// Seed, replacing each file's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// Output folder for results.jsonl, summary.json, timing.json and plan.json.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only this pipeline: oracle, dead-reckoning, laser or depth (needs a level
+    /// scenario camera).
+    #[arg(long)]
+    pub pipeline: Option<String>,
+    /// Run only shard I of N (0-based) of the trial list; join shards with `doorsim merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Continue the interrupted run in this folder (same inputs and flags).
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// Write a Rerun recording (.rrd) of every trial into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<PathBuf>,
+    /// Record only these trial indices (comma-separated); implies --record DIR/recordings
+    /// when --record is not given.
+    #[arg(long, value_name = "0,5,17", value_delimiter = ',')]
+    pub record_trials: Option<Vec<u64>>,
+    /// Log sensor data into recordings every K-th control tick.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub record_decimate: u32,
+    /// Also write JUnit XML (one testsuite per scenario × pipeline, one testcase per trial).
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Write each trial's observations and commands as an observation log (`.obslog`)
+    /// into this folder, for `doorsim replay`.
+    #[arg(long, value_name = "DIR")]
+    pub log_observations: Option<PathBuf>,
+}
+
+/// Arguments of `doorsim compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// Baseline summary.json, or a run folder holding one.
+    pub baseline: PathBuf,
+    /// Current summary.json, or a run folder holding one.
+    pub current: PathBuf,
+    /// Significance level of the one-sided tests.
+    #[arg(long, default_value_t = 0.05)]
+    pub alpha: f64,
+}
+
+/// Arguments of `doorsim merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The shard folders (every shard of the run, each once).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Arguments of `doorsim validate`.
+#[derive(Debug, clap::Args)]
+pub struct ValidateArgs {
+    /// Files, folders or suite files.
+    #[arg(required = true)]
+    pub files: Vec<String>,
+}
+
+/// Arguments of `doorsim snapshot`.
+#[derive(Debug, clap::Args)]
+pub struct SnapshotArgs {
+    /// One scenario file (or a built-in suite with --scenario).
+    pub scenario: String,
+    /// Pick this scenario by name when the input holds several.
+    #[arg(long = "scenario")]
+    pub name: Option<String>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Trial index.
+    #[arg(long, default_value_t = 0)]
+    pub trial: u64,
+    /// Simulated time to stop at, seconds.
+    #[arg(long, default_value_t = 0.0)]
+    pub time: f64,
+    /// Pipeline driving the robot until then.
+    #[arg(long, default_value = "oracle")]
+    pub pipeline: String,
+    /// Also render a camera on a Playbot-like pan-tilt head: kinect_v1, bumblebee or
+    /// lens_6mm, or `scenario` for the scenario's own `[camera]` with its calibration
+    /// error (writes gray.png, depth_mm.png, depth_m.npy, camera truth).
+    #[arg(long)]
+    pub camera: Option<String>,
+    /// Pan angle of the head, degrees (left positive) [default: 0 or the scenario's].
+    #[arg(long, allow_negative_numbers = true)]
+    pub pan_deg: Option<f64>,
+    /// Tilt angle of the head, degrees (down positive) [default: 0 or the scenario's].
+    #[arg(long, allow_negative_numbers = true)]
+    pub tilt_deg: Option<f64>,
+    /// Graphics backend: auto, gl or vulkan.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+    /// Camera noise model: none or kinect_v1 (grey read and shot noise, depth noise
+    /// growing with z², no return at grazing incidence or on metal, flying pixels at
+    /// edges) [default: none or the scenario's].
+    #[arg(long)]
+    pub camera_noise: Option<String>,
+    /// Exposure: a gain (1 = nominal) or `auto` [default: 1 or the scenario's].
+    #[arg(long, allow_hyphen_values = true)]
+    pub exposure: Option<String>,
+}
+
+/// Arguments of `doorsim bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Also write the figures as JSON here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Iterations of the LiDAR and physics loops.
+    #[arg(long, default_value_t = 20_000)]
+    pub iterations: u32,
+}
+
+/// Arguments of `doorsim replay`.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// The observation log (`.obslog`).
+    pub log: PathBuf,
+    /// Run this pipeline's stack instead of the one that made the log.
+    #[arg(long)]
+    pub pipeline: Option<String>,
+    /// Write each replayed tick (commands, stage, estimate, whether it matches the log)
+    /// as JSON Lines here.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// `doorsim eval` targets.
+#[derive(Debug, Subcommand)]
+pub enum EvalCommand {
+    /// The heuristic laser door detector on seed 000's LaserDoors protocol, rendered in the
+    /// simulator: Table 1, Table 5, Figs. 5 and 6, state confusion.
+    Laser(EvalLaserArgs),
+    /// Seed 000 §6: the detector on a 0.5° LiDAR scan against a virtual scan from a
+    /// Kinect-like depth camera at the same pose, per door family (flush doors with 4 mm
+    /// gaps are the case the LiDAR cannot resolve).
+    Depth(EvalDepthArgs),
+}
+
+/// Arguments of `doorsim eval laser`.
+#[derive(Debug, clap::Args)]
+pub struct EvalLaserArgs {
+    /// Suite file (`[eval]` settings and `[[door]]` types); default: the built-in
+    /// 24-door catalogue.
+    pub suite: Option<PathBuf>,
+    /// Output folder for report.json, report.md, samples.csv, histograms (CSV, PNG).
+    #[arg(long, default_value = "doorsim-eval")]
+    pub out: PathBuf,
+    /// Samples, replacing the suite's count (default 5000).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Seed, replacing the suite's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+}
+
+/// Arguments of `doorsim eval depth`.
+#[derive(Debug, clap::Args)]
+pub struct EvalDepthArgs {
+    /// Suite file; default: the built-in 24-door catalogue.
+    pub suite: Option<PathBuf>,
+    /// Output folder for depth_report.json and depth_report.md.
+    #[arg(long, default_value = "doorsim-eval-depth")]
+    pub out: PathBuf,
+    /// Samples (default 576: every door type at each side, state and position once; a
+    /// multiple of 576 keeps the protocol balanced).
+    #[arg(long, default_value_t = 576)]
+    pub samples: usize,
+    /// Seed, replacing the suite's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Height of the level depth camera, metres (below the 2.05 m door height).
+    #[arg(long, default_value_t = 0.8)]
+    pub camera_height_m: f64,
+    /// Depth camera: azure_kinect_wfov (seed 000 §6's, 120°) or kinect_v1 (62°).
+    #[arg(long, default_value = "azure_kinect_wfov")]
+    pub camera: String,
+    /// Graphics backend: auto, gl or vulkan.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+}
+
+/// `doorsim dataset` targets.
+#[derive(Debug, Subcommand)]
+pub enum DatasetCommand {
+    /// Labelled laser samples (ranges, scanner origin, prior, keypoints, door parameters,
+    /// state, side) as JSON Lines, from the generator of `eval laser`.
+    Laser(DatasetLaserArgs),
+}
+
+/// Arguments of `doorsim dataset laser`.
+#[derive(Debug, clap::Args)]
+pub struct DatasetLaserArgs {
+    /// Suite file; default: the built-in catalogue.
+    pub suite: Option<PathBuf>,
+    /// Output file (JSON Lines).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Samples to write.
+    #[arg(long, default_value_t = 100_000)]
+    pub samples: usize,
+    /// Seed, replacing the suite's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+}
