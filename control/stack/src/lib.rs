@@ -14,5 +14,5 @@ pub mod replay;
 mod stack;
 
 pub use door_stack::DoorStack;
-pub use pipeline::{CameraNeeds, Pipeline, SensorNeeds};
+pub use pipeline::{CameraNeeds, Pipeline, Rate, SensorNeeds};
 pub use stack::{RobotStack, StackConfig, StackStatus};

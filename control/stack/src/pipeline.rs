@@ -61,8 +61,27 @@ impl Pipeline {
     }
 }
 
+/// How often a stack wants a sensor's data.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Rate {
+    /// At the sensor's own rate.
+    Native,
+    /// At most this often, hertz (never faster than the sensor).
+    AtMostHz(f64),
+}
+
+impl Rate {
+    /// The period to sample a sensor of period `native_period_s` at, seconds.
+    pub fn period_s(self, native_period_s: f64) -> f64 {
+        match self {
+            Rate::Native => native_period_s,
+            Rate::AtMostHz(hz) => native_period_s.max(1.0 / hz),
+        }
+    }
+}
+
 /// What a camera must give a pipeline.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CameraNeeds {
     /// Metric depth images.
     pub depth: bool,
@@ -70,14 +89,17 @@ pub struct CameraNeeds {
     pub grey: bool,
     /// The optical axis must be level (tilt 0), as for a virtual scan.
     pub level: bool,
+    /// How often.
+    pub rate: Rate,
 }
 
-/// The sensors a pipeline reads; the runner senses only these (and what a recording wants).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// The sensors a pipeline reads and how often; the runner senses only these (and what a
+/// recording wants).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SensorNeeds {
-    /// The LiDAR, at its own rate.
-    pub lidar: bool,
-    /// The camera, at its own rate.
+    /// The LiDAR, if read.
+    pub lidar: Option<Rate>,
+    /// The camera, if read.
     pub camera: Option<CameraNeeds>,
 }
 
@@ -86,15 +108,16 @@ impl Pipeline {
     pub fn needs(self) -> SensorNeeds {
         match self {
             Pipeline::Oracle | Pipeline::DeadReckoning | Pipeline::Laser => SensorNeeds {
-                lidar: true,
+                lidar: Some(Rate::Native),
                 camera: None,
             },
             Pipeline::Depth => SensorNeeds {
-                lidar: false,
+                lidar: None,
                 camera: Some(CameraNeeds {
                     depth: true,
                     grey: false,
                     level: true,
+                    rate: Rate::Native,
                 }),
             },
         }
@@ -120,5 +143,25 @@ impl Pipeline {
     /// The robot stack of this pipeline.
     pub fn build(self, config: &StackConfig) -> Box<dyn RobotStack> {
         Box::new(DoorStack::new(self, self.estimator(config), config))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stack_may_ask_for_a_sensor_slower_but_never_faster_than_it_runs() {
+        assert_eq!(Rate::Native.period_s(0.08), 0.08);
+        assert_eq!(Rate::AtMostHz(5.0).period_s(0.08), 0.2);
+        assert_eq!(Rate::AtMostHz(100.0).period_s(0.08), 0.08);
+    }
+
+    #[test]
+    fn the_depth_pipeline_reads_a_level_depth_camera_and_no_lidar() {
+        let needs = Pipeline::Depth.needs();
+        assert_eq!(needs.lidar, None);
+        assert!(needs.camera.is_some_and(|c| c.depth && c.level));
+        assert_eq!(Pipeline::Laser.needs().lidar, Some(Rate::Native));
     }
 }

@@ -42,7 +42,7 @@ pub trait RobotStack {
     /// Its pipeline name, as in `--pipeline`.
     fn name(&self) -> &'static str;
 
-    /// The sensors it reads.
+    /// The sensors it reads, and how often.
     fn sensors(&self) -> SensorNeeds;
 
     /// One control tick: what to do given what is observed now.

@@ -18,7 +18,7 @@ use doorsim_msgs::hal::{BaseDrive, Camera, LaserScanner, Localiser, PanTiltHead,
 use doorsim_msgs::{CameraFrame, Commands, GroundTruth, LaserScan, Observations, Pose2};
 use doorsim_scenario::{Scenario, Stream};
 use doorsim_sim::{Contact, Lidar, Odometry, Sim, SimError, SurfaceKind};
-use doorsim_stack::{Pipeline, RobotStack, SensorNeeds, StackConfig};
+use doorsim_stack::{Pipeline, Rate, RobotStack, SensorNeeds, StackConfig};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 
@@ -97,7 +97,12 @@ impl<'a> Trial<'a> {
         let mut trial = Self {
             clocks: Clocks {
                 step: 0,
-                lidar: Every::new(lidar.period_s(), dt),
+                lidar: Every::new(
+                    needs
+                        .lidar
+                        .map_or(lidar.period_s(), |r| r.period_s(lidar.period_s())),
+                    dt,
+                ),
                 camera: None,
                 control: Every::new(scenario.control_period_s, dt),
                 limit_steps: steps_until(scenario.time_limit_s / dt),
@@ -144,21 +149,23 @@ impl<'a> Trial<'a> {
             sim,
         };
         if let Some(cam) = needs.camera {
-            trial.open_camera(Deliver {
+            let deliver = Deliver {
                 grey: cam.grey,
                 depth: cam.depth,
-            });
+            };
+            trial.open_camera(deliver, cam.rate);
         }
         Ok(trial)
     }
 
-    fn open_camera(&mut self, deliver: Deliver) {
+    fn open_camera(&mut self, deliver: Deliver, rate: Rate) {
         let Some(config) = self.scenario.camera.as_ref() else {
             return;
         };
         let rng = self.scenario.rng(self.trial, Stream::Camera);
-        self.camera = Some(LiveCamera::new(config, rng, deliver));
-        self.clocks.camera = Some(Every::new(config.period_s, self.scenario.dt_s));
+        let period_s = rate.period_s(config.period_s);
+        self.camera = Some(LiveCamera::new(config, rng, deliver, period_s));
+        self.clocks.camera = Some(Every::new(period_s, self.scenario.dt_s));
     }
 
     /// Which trial this is: its scenario, pipeline, index and seed.
@@ -187,10 +194,10 @@ impl<'a> Trial<'a> {
             outlines: &outlines,
             door,
             footprint_in_base: &footprint,
-            base_from_laser: self.needs.lidar.then(|| self.lidar.base_from_laser()),
+            base_from_laser: self.needs.lidar.map(|_| self.lidar.base_from_laser()),
         });
         if observer.wants_camera() && self.camera.is_none() {
-            self.open_camera(Deliver::default());
+            self.open_camera(Deliver::default(), Rate::Native);
         }
         self.observers.push(observer);
         self
@@ -220,7 +227,7 @@ impl<'a> Trial<'a> {
         }
         let now = self.sim.time_s();
         let step = self.clocks.step;
-        if self.needs.lidar && self.clocks.lidar.due(step) {
+        if self.needs.lidar.is_some() && self.clocks.lidar.due(step) {
             self.sense_lidar();
         }
         if self.clocks.camera.as_mut().is_some_and(|c| c.due(step)) {

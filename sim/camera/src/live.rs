@@ -30,6 +30,8 @@ pub struct LiveCamera {
     rng: ChaCha8Rng,
     state: CameraState,
     deliver: Deliver,
+    /// Time between the frames taken, seconds (the camera's period or longer).
+    period_s: f64,
     /// Door angles the uploaded scene was built with, radians.
     door_angles_rad: Option<Vec<f64>>,
 }
@@ -54,9 +56,10 @@ pub fn pose3(a_from_b: DAffine3) -> Pose3 {
 }
 
 impl LiveCamera {
-    /// The camera `config` describes, its head at the configured pan, tilt and waist;
-    /// noise draws from `rng`. A renderer that cannot open is reported at the first frame.
-    pub fn new(config: &CameraConfig, rng: ChaCha8Rng, deliver: Deliver) -> Self {
+    /// The camera `config` describes, taking a frame every `period_s` seconds (at least
+    /// its own period), its head at the configured pan, tilt and waist; noise draws from
+    /// `rng`. A renderer that cannot open is reported at the first frame.
+    pub fn new(config: &CameraConfig, rng: ChaCha8Rng, deliver: Deliver, period_s: f64) -> Self {
         let mut head = PanTilt::new(config.head.clone());
         head.set_waist_rad(config.waist_rad);
         head.command(config.pan_tilt_rad[0], config.pan_tilt_rad[1]);
@@ -67,13 +70,14 @@ impl LiveCamera {
             rng,
             state: CameraState::new(config.exposure),
             deliver,
+            period_s: period_s.max(config.period_s),
             door_angles_rad: None,
         }
     }
 
-    /// Time between frames, seconds.
+    /// Time between the frames taken, seconds.
     pub fn period_s(&self) -> f64 {
-        self.config.period_s
+        self.period_s
     }
 
     /// The configuration.
@@ -125,7 +129,7 @@ impl LiveCamera {
         scene: &SceneConfig,
         stamp_s: f64,
     ) -> Result<CameraFrame, SensorError> {
-        self.head.step(self.config.period_s);
+        self.head.step(self.period_s);
         let renderer = self
             .renderer
             .as_mut()
