@@ -137,3 +137,118 @@ impl RobotStack for DoorStack {
         self.estimator.draw(canvas);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use doorsim_control::{StageName, StageStatus, StageTimeouts, TraversalGains};
+    use doorsim_msgs::hal::{FakeOdometry, Localiser, WheelOdometer};
+    use doorsim_msgs::{DoorGeometry, DoorState, DoorTruth, GroundTruth, OpeningDirection, Twist2};
+
+    /// An 0.9 m door in the wall y = 0, hinge at the origin, opening to +y.
+    fn door() -> DoorEntry {
+        DoorEntry {
+            id: "d".into(),
+            hinge: Point2::new(0.0, 0.0),
+            lock: Point2::new(0.9, 0.0),
+            direction: OpeningDirection::Right,
+            geometry: DoorGeometry {
+                width_inside: 0.88,
+                width_outside: 0.84,
+                hinge_offset: 0.01,
+                depth_inside: 0.0,
+                depth_outside: 0.02,
+                leaf_thickness: 0.04,
+                jamb_width: 0.05,
+                casing_width: 0.0,
+                casing_thickness: 0.0,
+                frame_wall_gap: 0.0,
+                handle_offset: 0.06,
+                handle_height: 1.05,
+            },
+        }
+    }
+
+    /// Observations from fake odometry, with ground truth when `truth` is set.
+    fn observations(odometry: &FakeOdometry, truth: bool) -> Observations {
+        let door = door();
+        let angle = std::f64::consts::FRAC_PI_2;
+        let map_from_base = odometry.map_from_odom() * odometry.odom_from_base();
+        Observations {
+            stamp_s: 0.0,
+            odom_from_base: odometry.odom_from_base(),
+            map_from_odom: odometry.map_from_odom(),
+            scan: None,
+            base_from_laser: Pose2::default(),
+            camera: None,
+            head: None,
+            arm: None,
+            goal_in_map: Point2::new(0.45, 1.5),
+            truth: truth.then(|| GroundTruth {
+                map_from_base,
+                door: DoorTruth {
+                    id: door.id.clone(),
+                    opening_angle_rad: angle,
+                    latched: false,
+                    state: DoorState::from_angle(angle, false),
+                    keypoints_in_map: door.keypoints_in_map(angle),
+                },
+            }),
+            door,
+        }
+    }
+
+    fn stack(pipeline: Pipeline) -> Box<dyn RobotStack> {
+        pipeline.build(&StackConfig {
+            pipeline,
+            perception_seed: 1,
+            allow_leaf_contact: false,
+            robot_radius_m: 0.3,
+            has_arm: false,
+            gains: TraversalGains::default(),
+            timeouts: StageTimeouts::default(),
+        })
+    }
+
+    fn two_metres_before_the_door() -> FakeOdometry {
+        FakeOdometry {
+            odom_from_base: Pose2::new(0.45, -2.0, std::f64::consts::FRAC_PI_2),
+            map_from_odom: Pose2::default(),
+        }
+    }
+
+    #[test]
+    fn the_oracle_stack_aligns_on_its_first_tick_with_ground_truth() {
+        let mut oracle = stack(Pipeline::Oracle);
+        let commands = oracle.tick(&observations(&two_metres_before_the_door(), true));
+        let status = oracle.status();
+        assert_eq!(
+            (status.stage, status.status),
+            (StageName::Align, StageStatus::Running)
+        );
+        assert!(commands.base.v_mps > 0.0, "{commands:?}");
+        assert!(status.estimate.is_some());
+    }
+
+    #[test]
+    fn the_oracle_stack_without_ground_truth_stays_in_detect_and_stands_still() {
+        let mut oracle = stack(Pipeline::Oracle);
+        let commands = oracle.tick(&observations(&two_metres_before_the_door(), false));
+        assert_eq!(oracle.status().stage, StageName::Detect);
+        assert_eq!(commands.base, Twist2::default());
+    }
+
+    #[test]
+    fn dead_reckoning_aims_for_the_database_door_through_the_believed_pose() {
+        let mut dead_reckoning = stack(Pipeline::DeadReckoning);
+        let commands = dead_reckoning.tick(&observations(&two_metres_before_the_door(), false));
+        let estimate = dead_reckoning.status().estimate.map(|e| e.door_from_base);
+        // The believed base is 0.45 m along the door and 2 m before its plane, facing it.
+        let at = estimate.map(|p| (p.x, p.y));
+        assert!(
+            at.is_some_and(|(x, y)| (x - 0.45).abs() < 1e-9 && (y + 2.0).abs() < 1e-9),
+            "{at:?}"
+        );
+        assert!(commands.base.v_mps > 0.0);
+    }
+}
