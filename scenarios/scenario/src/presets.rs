@@ -151,6 +151,29 @@ pub(crate) fn find<'a, T>(list: &'a [(String, T)], name: &str) -> Option<&'a T> 
     list.iter().find(|(n, _)| n == name).map(|(_, v)| v)
 }
 
+/// The preset `name` of `list`, or an error at `field` of file `origin` naming the known
+/// ones ("unknown {kind} preset …"; `kind` may be empty).
+pub fn lookup<'a, T>(
+    origin: &str,
+    field: &str,
+    kind: &str,
+    list: &'a [(String, T)],
+    name: &str,
+) -> Result<&'a T, InputError> {
+    find(list, name).ok_or_else(|| {
+        let what = if kind.is_empty() {
+            "preset".to_string()
+        } else {
+            format!("{kind} preset")
+        };
+        InputError::field(
+            origin,
+            field,
+            format!("unknown {what} '{name}' (known: {})", names(list)),
+        )
+    })
+}
+
 /// "a, b, c": the names of a preset list, for error messages.
 pub fn names<T>(list: &[(String, T)]) -> String {
     list.iter()

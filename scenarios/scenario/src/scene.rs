@@ -3,27 +3,11 @@
 
 use crate::check;
 use crate::error::InputError;
-use crate::presets::{Presets, find, names};
+use crate::presets::{Presets, lookup};
 use crate::schema::ScenarioFile;
 use doorsim_msgs::Pose2;
 use doorsim_render::{Fixtures, Heights, Stairs};
 use doorsim_sim::{ObstacleShape, ObstacleSpec};
-
-/// The preset `name` of `list`, or an error at `field` naming the known ones.
-fn preset<'a, T>(
-    origin: &str,
-    field: &str,
-    list: &'a [(String, T)],
-    name: &str,
-) -> Result<&'a T, InputError> {
-    find(list, name).ok_or_else(|| {
-        InputError::field(
-            origin,
-            field,
-            format!("unknown preset '{name}' (known: {})", names(list)),
-        )
-    })
-}
 
 pub use doorsim_camera::SceneConfig;
 
@@ -50,9 +34,10 @@ pub fn scene_from_file(
         obstacle_heights_m.push(h as f32);
     }
     let scene = &file.scene;
-    let mut materials = preset(
+    let mut materials = lookup(
         origin,
         "scene.materials",
+        "",
         &presets.materials,
         &scene.materials,
     )?
@@ -76,9 +61,15 @@ pub fn scene_from_file(
     materials
         .validate()
         .map_err(|m| InputError::field(origin, "scene.material", m))?;
-    let mut lighting = preset(origin, "scene.lighting", &presets.lighting, &scene.lighting)?
-        .lighting
-        .clone();
+    let mut lighting = lookup(
+        origin,
+        "scene.lighting",
+        "",
+        &presets.lighting,
+        &scene.lighting,
+    )?
+    .lighting
+    .clone();
     for (field, value, slot) in [
         ("scene.ambient", scene.ambient, &mut lighting.ambient),
         (

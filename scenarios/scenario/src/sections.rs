@@ -3,7 +3,7 @@
 
 use crate::check::{finite_point, non_negative, positive};
 use crate::error::InputError;
-use crate::presets::{Presets, RobotPreset, names};
+use crate::presets::{Presets, RobotPreset, lookup};
 use crate::scenario::{DoorTemplate, MAX_TRIALS, Pipeline, Task};
 use crate::schema::{ObstacleKind, ScenarioFile};
 use doorsim_msgs::{DoorEntry, Point2, Pose2};
@@ -137,16 +137,13 @@ pub(crate) fn door(
         ));
     }
     let preset = match &door.preset {
-        Some(p) => Some(presets.door(p).ok_or_else(|| {
-            InputError::field(
-                o,
-                &format!("{path}.preset"),
-                format!(
-                    "unknown door preset '{p}' (known: {})",
-                    names(&presets.doors)
-                ),
-            )
-        })?),
+        Some(p) => Some(lookup(
+            o,
+            &format!("{path}.preset"),
+            "door",
+            &presets.doors,
+            p,
+        )?),
         None => None,
     };
     let geometry = door
@@ -284,17 +281,13 @@ pub(crate) fn robot_and_lidar<'p>(
     file: &ScenarioFile,
     presets: &'p Presets,
 ) -> Result<(&'p RobotPreset, LidarSpec), InputError> {
-    let robot_preset = presets.robot(&file.robot.preset).ok_or_else(|| {
-        InputError::field(
-            o,
-            "robot.preset",
-            format!(
-                "unknown robot preset '{}' (known: {})",
-                file.robot.preset,
-                names(&presets.robots)
-            ),
-        )
-    })?;
+    let robot_preset = lookup(
+        o,
+        "robot.preset",
+        "robot",
+        &presets.robots,
+        &file.robot.preset,
+    )?;
     file.robot.x_m.validate(o, "robot.x_m")?;
     file.robot.y_m.validate(o, "robot.y_m")?;
     file.robot.yaw_deg.validate(o, "robot.yaw_deg")?;
@@ -303,18 +296,7 @@ pub(crate) fn robot_and_lidar<'p>(
         .preset
         .clone()
         .unwrap_or_else(|| robot_preset.lidar.clone());
-    let mut lidar = presets
-        .lidar(&lidar_name)
-        .ok_or_else(|| {
-            InputError::field(
-                o,
-                "lidar.preset",
-                format!(
-                    "unknown lidar preset '{lidar_name}' (known: {})",
-                    names(&presets.lidars)
-                ),
-            )
-        })?
+    let mut lidar = lookup(o, "lidar.preset", "lidar", &presets.lidars, &lidar_name)?
         .spec
         .clone();
     if let Some(noise) = file.lidar.noise_std_m {
