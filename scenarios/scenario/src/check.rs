@@ -25,6 +25,16 @@ pub fn number<T: Copy + Into<f64> + std::fmt::Display>(
     }
 }
 
+/// A count within `1..=max`; the message for the caller to place ("must be between 1
+/// and {max}, got {value}").
+pub fn count(value: u64, max: u64) -> Result<(), String> {
+    if (1..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(format!("must be between 1 and {max}, got {value}"))
+    }
+}
+
 /// A finite number > 0.
 pub fn positive(origin: &str, path: &str, value: f64) -> Result<(), InputError> {
     number(

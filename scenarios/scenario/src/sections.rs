@@ -1,7 +1,7 @@
 //! Per-section validation of a scenario file, in the order `Scenario::from_file` runs it:
 //! each section's numbers, names and presets checked, errors naming the field path.
 
-use crate::check::{finite_point, non_negative, positive};
+use crate::check::{count, finite_point, non_negative, positive};
 use crate::error::InputError;
 use crate::presets::{Presets, RobotPreset, lookup};
 use crate::scenario::{DoorTemplate, MAX_TRIALS, Pipeline, Task};
@@ -19,13 +19,7 @@ pub(crate) fn header(
     if name.trim().is_empty() {
         return Err(InputError::field(o, "name", "must not be empty"));
     }
-    if file.trials == 0 || file.trials > MAX_TRIALS {
-        return Err(InputError::field(
-            o,
-            "trials",
-            format!("must be between 1 and {MAX_TRIALS}, got {}", file.trials),
-        ));
-    }
+    count(file.trials, MAX_TRIALS).map_err(|m| InputError::field(o, "trials", m))?;
     positive(o, "time_limit_s", file.time_limit_s)?;
     positive(o, "dt_s", file.dt_s)?;
     if file.dt_s > 0.05 {
@@ -304,13 +298,7 @@ pub(crate) fn robot_and_lidar<'p>(
         lidar.noise_std_m = noise;
     }
     if let Some(k) = file.lidar.average_scans {
-        if k == 0 || k > 1000 {
-            return Err(InputError::field(
-                o,
-                "lidar.average_scans",
-                format!("must be between 1 and 1000, got {k}"),
-            ));
-        }
+        count(u64::from(k), 1000).map_err(|m| InputError::field(o, "lidar.average_scans", m))?;
         lidar.average_scans = k;
     }
 

@@ -32,12 +32,8 @@ pub(crate) fn validate_jobs(jobs: Option<usize>) -> Result<usize, InputError> {
 }
 
 pub(crate) fn validate_samples(samples: usize) -> Result<usize, InputError> {
-    if samples == 0 || samples > MAX_SAMPLES {
-        return Err(InputError::new(
-            "--samples",
-            format!("must be between 1 and {MAX_SAMPLES}, got {samples}"),
-        ));
-    }
+    doorsim_scenario::check::count(samples as u64, MAX_SAMPLES as u64)
+        .map_err(|m| InputError::new("--samples", m))?;
     Ok(samples)
 }
 

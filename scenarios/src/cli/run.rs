@@ -5,7 +5,7 @@ use super::{CliError, parse_pipeline, read_summary, stop_flag, validate_jobs};
 use doorsim_batch::batch::{RunConfig, apply_overrides, report, run_batch};
 use doorsim_scenario::presets::Presets;
 use doorsim_scenario::suite::{builtin_suites, load_inputs};
-use doorsim_scenario::{InputError, MAX_TRIALS, Pipeline};
+use doorsim_scenario::{InputError, MAX_TRIALS, Pipeline, check};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -52,13 +52,8 @@ fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig), InputError> {
         junit,
         log_observations,
     } = args;
-    if let Some(t) = trials
-        && (t == 0 || t > MAX_TRIALS)
-    {
-        return Err(InputError::new(
-            "--trials",
-            format!("must be between 1 and {MAX_TRIALS}, got {t}"),
-        ));
+    if let Some(t) = trials {
+        check::count(t, MAX_TRIALS).map_err(|m| InputError::new("--trials", m))?;
     }
     let jobs = validate_jobs(jobs)?;
     let out_dir = out_dir(resume.as_ref(), out)?;
