@@ -124,14 +124,19 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
     }
 }
 
-/// Renders `frames` Kinect-like frames of the bench room with
-/// [`doorsim_render::furnish_office`]'s furniture from a slowly panning head, as the
-/// runner does: with the leaves and handles rebuilt from the sim and uploaded every frame
+/// Captures `frames` Kinect-like frames of the bench room with
+/// [`doorsim_render::furnish_office`]'s furniture from a slowly panning head, through the
+/// trial's own camera path ([`doorsim_camera::capture`]: render, lens, noise, exposure;
+/// here an ideal lens, no noise, a fixed gain), as the runner does: with the leaves and handles rebuilt from the sim and uploaded every frame
 /// (a leaf moving); with nothing uploaded (no leaf moving); and the latter with three
 /// point lights (a lamp per room and a window's). Returns those three frame rates, the
 /// triangles and the adapter.
 fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
-    use doorsim_render::{Backend, Intrinsics, PanTilt, PanTiltSpec, PointLight, Renderer};
+    use doorsim_camera::{CameraState, Exposure, capture};
+    use doorsim_render::{
+        Backend, Calibration, CameraNoise, Intrinsics, PanTilt, PanTiltSpec, PointLight,
+        RadialDistortion, Renderer,
+    };
     let mut renderer = match Renderer::new(Backend::Auto) {
         Ok(r) => r,
         Err(e) => return ([f64::NAN; 3], 0, e.to_string()),
@@ -146,7 +151,14 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
     let triangles =
         fixed(&scene).triangles() + doorsim_camera::moving_scene_mesh(sim, &scene).triangles();
     let mut fps = [f64::NAN; 3];
-    let mut frame = doorsim_render::Frame::default();
+    let calibration = Calibration::perturbed(
+        Intrinsics::KINECT_V1,
+        0.0,
+        [0.0; 2],
+        RadialDistortion::default(),
+    );
+    let mut state = CameraState::new(Exposure::Fixed(1.0));
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     for (case, fps) in fps.iter_mut().enumerate() {
         let leaf_moving = case == 0;
         if case == 2 {
@@ -172,16 +184,21 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
             }
             head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
             head.step(0.02);
-            if let Err(e) = renderer.render_into(
+            let frame = capture(
+                &mut renderer,
                 world_from_base * head.base_from_optical(),
-                &Intrinsics::KINECT_V1,
+                &calibration,
                 &scene.lighting,
-                1.0,
-                &mut frame,
-            ) {
-                return ([f64::NAN; 3], triangles, e.to_string());
+                &CameraNoise::NONE,
+                &mut state,
+                &mut rng,
+            );
+            match frame {
+                Ok(frame) => {
+                    std::hint::black_box(frame);
+                }
+                Err(e) => return ([f64::NAN; 3], triangles, e.to_string()),
             }
-            std::hint::black_box(&frame);
         }
         *fps = f64::from(frames) / started.elapsed().as_secs_f64();
     }
