@@ -264,6 +264,7 @@ mod tests {
                 hinge_friction_nm: 0.0,
                 closer_stiffness_nm_per_rad: 0.0,
                 max_opening_deg: 100.0,
+                has_latch: true,
             },
             opening_angle_rad: 0.0,
             latched: true,

@@ -17,7 +17,11 @@ pub struct WallSpec {
     pub closed: bool,
 }
 
-/// Hinge dynamics of a door leaf.
+/// Hinge dynamics of a door leaf: the leaf obeys
+/// `I·θ″ + c·θ′ + k·θ + F·sgn θ′ = τ_contact` with stiction (at rest it stays at rest while
+/// `|k·θ + τ_contact| ≤ F`), an inelastic stop at θ = 0 and the limit at `max_opening_deg`.
+/// `I` is the leaf's moment of inertia about the hinge axis, kg·m²
+/// ([`crate::Sim::leaf_inertia_about_hinge_kgm2`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DoorDynamics {
@@ -34,6 +38,14 @@ pub struct DoorDynamics {
     pub closer_stiffness_nm_per_rad: f64,
     /// Upper opening limit of the hinge, degrees.
     pub max_opening_deg: f64,
+    /// Whether the door has a latch: a leaf that swings shut (reaches θ ≤ 0.5°) is then held
+    /// closed until unlatched. Doors without one (a swing door) never hold.
+    #[serde(default = "has_latch_default")]
+    pub has_latch: bool,
+}
+
+fn has_latch_default() -> bool {
+    true
 }
 
 /// One door placed in the world, in its initial state.

@@ -115,12 +115,24 @@ const ROBOT_GROUP: Group = Group::GROUP_1;
 const LEAF_GROUP: Group = Group::GROUP_2;
 const STATIC_GROUP: Group = Group::GROUP_3;
 
+/// Opening angle at or below which a leaf counts as shut for its latch, radians (0.5°).
+const LATCH_ENGAGE_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// Hinge viscous damping per unit of leaf rate is applied as an explicit torque; this bound on
+/// `c·dt/I` keeps the explicit step from reversing the leaf's rate (it is ≪ 1 for any real door).
+const MAX_DAMPING_PER_STEP: f64 = 0.5;
+
 struct DoorBody {
     entry: DoorEntry,
     leaf: RigidBodyHandle,
     latched: bool,
+    has_latch: bool,
+    /// Opening angle after the previous step, radians: the latch engages on reaching shut.
+    last_angle_rad: f64,
     base_angle_rad: f64,
     closer_stiffness: f64,
+    damping: f64,
+    inertia_about_hinge_kgm2: f64,
     frame_colliders: Vec<ColliderHandle>,
 }
 
@@ -273,6 +285,7 @@ impl Sim {
         };
         if door.latched {
             door.latched = false;
+            door.last_angle_rad = 0.0;
             if let Some(body) = self.physics.bodies.get_mut(door.leaf) {
                 body.set_body_type(RigidBodyType::Dynamic, true);
             }
@@ -286,20 +299,76 @@ impl Sim {
             self.drive.actuate(body, self.dt_s);
         }
         for door in &self.doors {
-            if door.latched || door.closer_stiffness <= 0.0 {
-                continue;
-            }
-            if let Some(leaf) = self.physics.bodies.get_mut(door.leaf) {
-                let angle = door_angle(door, leaf);
-                let torque = -door.closer_stiffness * angle * door.entry.swing_sign();
+            if let Some(leaf) = self.physics.bodies.get_mut(door.leaf)
+                && !door.latched
+            {
+                let torque = hinge_torque(door, leaf, self.dt_s);
                 leaf.reset_torques(true);
-                leaf.add_torque(torque as f32, true);
+                leaf.add_torque((torque * door.entry.swing_sign()) as f32, true);
             }
         }
         self.physics.step();
         self.time_s += self.dt_s;
+        self.engage_latches();
         self.update_contacts();
         &self.contacts_this_step
+    }
+
+    /// Latches every door with a latch whose leaf swung shut during the last step: the leaf
+    /// is set exactly closed and held until [`Self::unlatch`].
+    fn engage_latches(&mut self) {
+        for door in &mut self.doors {
+            let Some(leaf) = self.physics.bodies.get_mut(door.leaf) else {
+                continue;
+            };
+            let angle = door_angle(door, leaf);
+            let reached_shut = angle <= LATCH_ENGAGE_RAD && door.last_angle_rad > LATCH_ENGAGE_RAD;
+            door.last_angle_rad = angle;
+            if door.latched || !door.has_latch || !reached_shut {
+                continue;
+            }
+            door.latched = true;
+            leaf.set_body_type(RigidBodyType::Fixed, true);
+            leaf.set_position(
+                to_pose(Pose2::from_parts(door.entry.hinge, door.base_angle_rad)),
+                true,
+            );
+            door.last_angle_rad = 0.0;
+        }
+    }
+
+    /// Sets door `index`'s leaf turning at `opening_rate_radps` (positive opens), as a push by
+    /// someone outside the robot would. Does nothing to a latched leaf. Returns whether the
+    /// door exists and is free to swing.
+    pub fn set_leaf_rate(&mut self, index: usize, opening_rate_radps: f64) -> bool {
+        let Some(door) = self.doors.get(index) else {
+            return false;
+        };
+        let Some(leaf) = self.physics.bodies.get_mut(door.leaf) else {
+            return false;
+        };
+        if door.latched {
+            return false;
+        }
+        let omega = (opening_rate_radps * door.entry.swing_sign()) as f32;
+        // The centre of mass moves on its circle about the hinge: v = ω × (com − hinge).
+        let arm = leaf.center_of_mass() - leaf.translation();
+        leaf.set_angvel(omega, true);
+        leaf.set_linvel(Vector::new(-omega * arm.y, omega * arm.x), true);
+        true
+    }
+
+    /// Door `index`'s leaf moment of inertia about its hinge axis, kg·m² (the `I` of
+    /// [`crate::DoorDynamics`]).
+    pub fn leaf_inertia_about_hinge_kgm2(&self, index: usize) -> Option<f64> {
+        self.doors.get(index).map(|d| d.inertia_about_hinge_kgm2)
+    }
+
+    /// Door `index`'s opening rate θ′, rad/s (positive opens).
+    pub fn leaf_rate_radps(&self, index: usize) -> Option<f64> {
+        let door = self.doors.get(index)?;
+        let leaf = self.physics.bodies.get(door.leaf)?;
+        Some(f64::from(leaf.angvel()) * door.entry.swing_sign())
     }
 
     fn update_contacts(&mut self) {
@@ -463,6 +532,15 @@ fn door_angle(door: &DoorBody, leaf: &RigidBody) -> f64 {
     relative * door.entry.swing_sign()
 }
 
+/// The closer's spring and the hinge's viscous damping, `−k·θ − c·θ′`, N·m in the opening
+/// sense. Coulomb friction with stiction is the joint's velocity motor (see [`insert_door`]).
+fn hinge_torque(door: &DoorBody, leaf: &RigidBody, dt_s: f64) -> f64 {
+    let angle = door_angle(door, leaf);
+    let rate = f64::from(leaf.angvel()) * door.entry.swing_sign();
+    let damping_bound = MAX_DAMPING_PER_STEP * door.inertia_about_hinge_kgm2 / dt_s;
+    -door.closer_stiffness * angle - door.damping.min(damping_bound) * rate
+}
+
 fn static_collider(shape: &StaticShape) -> Collider {
     let groups = InteractionGroups::new(STATIC_GROUP, ROBOT_GROUP, InteractionTestMode::And);
     match shape {
@@ -485,6 +563,18 @@ fn static_collider(shape: &StaticShape) -> Collider {
     }
 }
 
+/// Motor damping that makes the friction motor's velocity constraint rigid (its softness
+/// `1/(dt·damping)` vanishes).
+const RIGID_MOTOR_DAMPING: f32 = 1.0e12;
+
+/// A body's moment of inertia about its own origin (the hinge, for a leaf), kg·m².
+fn inertia_about_hinge(leaf: &RigidBody) -> f64 {
+    let props = leaf.mass_properties().local_mprops;
+    let mass = f64::from(props.mass());
+    let com = from_vector(props.local_com);
+    f64::from(props.principal_inertia()) + mass * com.dot(com)
+}
+
 fn insert_door(
     physics: &mut PhysicsWorld,
     index: usize,
@@ -502,7 +592,6 @@ fn insert_door(
             .pose(to_pose(Pose2::from_parts(entry.hinge, base_angle_rad)))
             .build(),
     );
-    let inertia_about_hinge = dynamics.leaf_mass_kg * g.leaf_reach().powi(2) / 3.0;
     let leaf_builder = if latched {
         RigidBodyBuilder::fixed()
     } else {
@@ -514,9 +603,6 @@ fn insert_door(
                 entry.hinge,
                 base_angle_rad + s * opening_angle_rad,
             )))
-            .angular_damping(
-                (dynamics.hinge_damping_nms_per_rad / inertia_about_hinge.max(1e-6)) as f32,
-            )
             .can_sleep(false)
             .build(),
     );
@@ -553,9 +639,12 @@ fn insert_door(
         .local_anchor2(Vector::ZERO)
         .limits(limits);
     if dynamics.hinge_friction_nm > 0.0 {
+        // Coulomb friction with stiction: a rigid (infinitely damped) velocity constraint to
+        // rest whose torque is capped at F. It holds the leaf still while the other torques
+        // stay within F and otherwise opposes the motion with exactly F.
         joint = joint
             .motor_model(MotorModel::ForceBased)
-            .motor_velocity(0.0, (dynamics.hinge_friction_nm / 0.01) as f32)
+            .motor_velocity(0.0, RIGID_MOTOR_DAMPING)
             .motor_max_force(dynamics.hinge_friction_nm as f32);
     }
     physics
@@ -565,8 +654,12 @@ fn insert_door(
         entry: entry.clone(),
         leaf,
         latched,
+        has_latch: dynamics.has_latch,
+        last_angle_rad: opening_angle_rad,
         base_angle_rad,
         closer_stiffness: dynamics.closer_stiffness_nm_per_rad,
+        damping: dynamics.hinge_damping_nms_per_rad,
+        inertia_about_hinge_kgm2: inertia_about_hinge(&physics.bodies[leaf]),
         frame_colliders,
     }
 }
