@@ -4,13 +4,23 @@
 //! origin at the database hinge, +x along the database hinge→lock baseline, +y into the
 //! swing side. Results are returned in the laser frame.
 
-use super::line::{Line2, Run, RunningStats, longest_run};
+use super::line::{Line2, Run, RunningStats, longest_run_in_scan};
 use doorsim_msgs::{DoorEntry, DoorKeypoints, DoorState, LaserScan, Point2, Pose2, ViewSide};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// Leaf angles this far below the baseline still count as closed (noise), radians.
 const NEGATIVE_ANGLE_SLACK_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+/// Door lines tried per scan before the detector gives up.
+const LINE_ATTEMPTS: usize = 4;
+/// Returns seen through a located door's frame that refute it.
+const SEE_THROUGH_RAYS: usize = 2;
+/// How far beyond the baseline a return must end to have passed through it, metres (more
+/// than a frame's depth and a leaf's thickness together).
+const SEE_THROUGH_DEPTH_M: f64 = 0.15;
+/// Margin kept from each end of a jamb, for rays grazing its corners and for the located
+/// hinge's own error, metres.
+const SEE_THROUGH_EDGE_M: f64 = 0.015;
 
 /// Parameters of the heuristic detector. Defaults are seed 000's values where it states
 /// them (§5.1.1 crop, §5.1.2 μ ± 3σ) and tuned choices elsewhere.
@@ -149,6 +159,10 @@ pub enum LaserNotFound {
     /// the detector allows.
     #[error("door found too far from the database prior")]
     FarFromPrior,
+    /// The only doors found would need returns seen through a solid jamb (or a closed
+    /// leaf): a wall beside the opening posing as a door.
+    #[error("the door found would have the scan see through its frame")]
+    SeenThroughFrame,
 }
 
 /// The crop polygon of §5.1.1 in the prior's canonical door frame.
@@ -229,6 +243,10 @@ pub struct HeuristicDoorDetector {
     layout: (f64, f64, usize),
     /// Scratch: residuals.
     residuals: Vec<f64>,
+    /// Every valid return in the canonical frame, scan order, for the see-through test.
+    all_points: Vec<Point2>,
+    /// The door line the last [`Self::locate`] fitted, to drop when it gives no door.
+    last_line: Option<(Line2, Run, f64)>,
 }
 
 impl HeuristicDoorDetector {
@@ -260,6 +278,7 @@ impl HeuristicDoorDetector {
         self.beams.clear();
         self.ranges.clear();
         self.wall_points.clear();
+        self.all_points.clear();
         self.cache_directions(scan);
         // laser → canonical door frame is affine (a reflection for DIN-left doors).
         let to_door = |p: Point2| door.from_map(map_from_laser.transform_point(p));
@@ -274,6 +293,7 @@ impl HeuristicDoorDetector {
             }
             let r = f64::from(range);
             let p = origin + ex.scale(r * direction.x) + ey.scale(r * direction.y);
+            self.all_points.push(p);
             if crop.contains(p) {
                 self.points.push(p);
                 self.beams.push(beam);
@@ -298,24 +318,7 @@ impl HeuristicDoorDetector {
             ViewSide::Outside
         };
 
-        let mut located = self.locate(door, laser_in_door, side, &crop, rng);
-        if let Ok(first) = &located
-            && first.hinge.norm() > self.params.max_prior_offset_m
-        {
-            // A wall beside the opening can outscore a leaf seen at grazing incidence, and
-            // then its end poses as a leaf edge far from the prior: drop it and look again.
-            let (line, run, tolerance) = (first.line, first.run, first.tolerance);
-            self.drop_inliers(&line, &run, tolerance);
-            located = if self.points.len() < self.params.min_points {
-                Err(LaserNotFound::FarFromPrior)
-            } else {
-                self.locate(door, laser_in_door, side, &crop, rng)
-            };
-        }
-        let located = located?;
-        if located.hinge.norm() > self.params.max_prior_offset_m {
-            return Err(LaserNotFound::FarFromPrior);
-        }
+        let located = self.locate_among_lines(door, laser_in_door, side, &crop, rng)?;
         let laser_from_map = map_from_laser.inverse();
         let to_laser = |p: Point2| laser_from_map.transform_point(door.to_map(p));
         Ok(LaserDoorDetection {
@@ -334,6 +337,95 @@ impl HeuristicDoorDetector {
         })
     }
 
+    /// [`Self::locate`] on the best line, and while that gives no plausible door, again with
+    /// its inliers dropped (up to [`LINE_ATTEMPTS`] lines). A wall beside the opening can
+    /// outscore a leaf seen at grazing incidence: its end then poses as a leaf edge, or it
+    /// poses as a closed leaf whose jamb the scan sees through. The first failure is the
+    /// one reported.
+    fn locate_among_lines<R: Rng + ?Sized>(
+        &mut self,
+        door: &DoorEntry,
+        laser_in_door: Point2,
+        side: ViewSide,
+        crop: &CropRegion,
+        rng: &mut R,
+    ) -> Result<Located, LaserNotFound> {
+        let mut first_failure = None;
+        for _ in 0..LINE_ATTEMPTS {
+            self.last_line = None;
+            let (located, line) = match self.locate(door, laser_in_door, side, crop, rng) {
+                Ok(l) => {
+                    let line = (l.line, l.run, l.tolerance);
+                    (self.plausible(door, laser_in_door, l), Some(line))
+                }
+                Err(e) => (Err(e), self.last_line.take()),
+            };
+            match located {
+                Ok(l) => return Ok(l),
+                Err(e) => {
+                    first_failure.get_or_insert(e);
+                }
+            }
+            let Some((line, run, tolerance)) = line else {
+                break;
+            };
+            self.drop_inliers(&line, &run, tolerance);
+            if self.points.len() < self.params.min_points {
+                break;
+            }
+        }
+        Err(first_failure.unwrap_or(LaserNotFound::NoDoorLine))
+    }
+
+    /// Refuses a door too far from the prior, or one the scan sees through.
+    fn plausible(
+        &self,
+        door: &DoorEntry,
+        laser_in_door: Point2,
+        located: Located,
+    ) -> Result<Located, LaserNotFound> {
+        if located.hinge.norm() > self.params.max_prior_offset_m {
+            return Err(LaserNotFound::FarFromPrior);
+        }
+        if self.rays_through_frame(door, laser_in_door, &located) >= SEE_THROUGH_RAYS {
+            return Err(LaserNotFound::SeenThroughFrame);
+        }
+        Ok(located)
+    }
+
+    /// Returns whose rays cross the located door's baseline where something solid must
+    /// stand — the jambs beside the opening, and the leaf's middle when it is closed — and end well
+    /// beyond it. A door cannot be seen through; a gap in a wall can.
+    fn rays_through_frame(&self, door: &DoorEntry, laser: Point2, located: &Located) -> usize {
+        let g = &door.geometry;
+        let Some(along) = (located.lock - located.hinge).normalized() else {
+            return 0;
+        };
+        let mut normal = along.perp();
+        if (laser - located.hinge).dot(normal) > 0.0 {
+            normal = normal.scale(-1.0);
+        }
+        let (w, m) = (door.width(), SEE_THROUGH_EDGE_M);
+        let mut solid = vec![[-g.jamb_width + m, -m], [w + m, w + g.jamb_width - m]];
+        if located.opening < self.params.closed_max_rad {
+            solid.push([g.leaf_reach().min(w) * 0.1, w * 0.9]);
+        }
+        let laser_depth = (laser - located.hinge).dot(normal);
+        self.all_points
+            .iter()
+            .filter(|&&q| {
+                let depth = (q - located.hinge).dot(normal);
+                if depth < SEE_THROUGH_DEPTH_M {
+                    return false;
+                }
+                // Where the ray laser → q crosses the baseline (depth 0).
+                let t = laser_depth / (laser_depth - depth);
+                let u = (laser + (q - laser).scale(t) - located.hinge).dot(along);
+                solid.iter().any(|[lo, hi]| (*lo..=*hi).contains(&u))
+            })
+            .count()
+    }
+
     /// Door line, baseline, leaf edges and keypoints in the canonical frame (§5.1.2).
     fn locate<R: Rng + ?Sized>(
         &mut self,
@@ -344,6 +436,7 @@ impl HeuristicDoorDetector {
         rng: &mut R,
     ) -> Result<Located, LaserNotFound> {
         let (line, run, tolerance) = self.door_line(door, rng)?;
+        self.last_line = Some((line, run, tolerance));
         let (baseline_dir, baseline) = self.baseline(&line, &run, tolerance, rng);
         let angle = doorsim_msgs::normalize_angle(
             baseline_dir
@@ -485,8 +578,13 @@ impl HeuristicDoorDetector {
             if line.offset(Point2::ZERO).abs() > p.max_prior_offset_m {
                 continue;
             }
-            let Some(run) = longest_run(points, &line, hypothesis_tolerance, p.max_run_gap_m)
-            else {
+            let Some(run) = longest_run_in_scan(
+                points,
+                Some(&self.beams),
+                &line,
+                hypothesis_tolerance,
+                p.max_run_gap_m,
+            ) else {
                 continue;
             };
             let score = msac_score(&points[run.first..=run.last], &line, hypothesis_tolerance);
@@ -510,7 +608,7 @@ impl HeuristicDoorDetector {
             );
             let sigma = 1.4826 * median(&mut self.residuals);
             tolerance = (3.0 * sigma).clamp(p.min_line_tolerance_m, p.line_tolerance_m);
-            run = longest_run(points, &line, tolerance, p.max_run_gap_m)
+            run = longest_run_in_scan(points, Some(&self.beams), &line, tolerance, p.max_run_gap_m)
                 .ok_or(LaserNotFound::NoDoorLine)?;
         }
         if run.length_m < p.min_leaf_fraction * door.geometry.width_inside
@@ -655,17 +753,24 @@ impl HeuristicDoorDetector {
         let (s_a, s_b) = (s(run.first), s(run.last));
         let middle = 0.5 * (s_a + s_b);
         let half = 0.15 * (s_b - s_a).abs();
+        // The seed: inliers within the middle 30 % of the run, or at least the three nearest
+        // its middle (a leaf seen at grazing incidence has few returns).
+        let mut seed: Vec<(f64, usize)> = (run.first..=run.last)
+            .filter(|&k| line.offset(points[k]).abs() <= 3.0 * tolerance)
+            .map(|k| ((line.along(points[k]) - middle).abs(), k))
+            .collect();
+        seed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let within = seed.iter().filter(|(d, _)| *d <= half).count().max(3);
+        if seed.len() < 3 {
+            return (None, None);
+        }
+        seed.truncate(within);
         let mut stats = RunningStats::default();
         let (mut lo, mut hi) = (usize::MAX, 0);
-        for (k, &q) in points.iter().enumerate().take(run.last + 1).skip(run.first) {
-            if (line.along(q) - middle).abs() <= half && line.offset(q).abs() <= 3.0 * tolerance {
-                stats.push(line.offset(q));
-                lo = lo.min(k);
-                hi = hi.max(k);
-            }
-        }
-        if stats.count() < 3 {
-            return (None, None);
+        for &(_, k) in &seed {
+            stats.push(line.offset(points[k]));
+            lo = lo.min(k);
+            hi = hi.max(k);
         }
         // Scan order runs along +s when the run's last point lies further along.
         let ascending = s_b >= s_a;
@@ -864,6 +969,54 @@ mod tests {
         assert_eq!(
             detector.detect(&wall, &door, map_from_laser, &mut rng),
             Err(LaserNotFound::NoLeafEdge)
+        );
+    }
+}
+
+#[cfg(test)]
+mod swing_away_tests {
+    use super::*;
+    use crate::laser::test_support::{closed_door_world, door, scan_of_boxes};
+    use rand::SeedableRng;
+
+    /// `door()` fully open (90°) and swung away from a laser 1.8 m in front of it, the room
+    /// beyond closed by a far wall.
+    fn fully_open_away_world() -> Vec<[f64; 4]> {
+        let mut world = closed_door_world();
+        world.pop(); // the closed leaf
+        world.push([0.0, 0.04, 0.0, 0.89]); // the leaf, standing beyond the opening
+        world.push([-3.0, 4.0, 2.5, 2.6]);
+        world
+    }
+
+    #[test]
+    fn regression_wall_beside_a_fully_open_leaf_swung_away_is_not_taken_for_the_door() {
+        let door = door();
+        let mut detector =
+            HeuristicDoorDetector::new(crate::laser::LaserEstimatorConfig::default().detector);
+        let truth = Pose2::new(0.5, -1.8, 90f64.to_radians());
+        let scan = scan_of_boxes(&fully_open_away_world(), truth);
+        let (mut found, mut tried) = (0, 0);
+        for yaw_deg in [-10.0f64, -6.0, -3.0, 0.0, 3.0, 6.0, 10.0] {
+            for dx in [-0.1, 0.0, 0.1] {
+                tried += 1;
+                let believed = truth * Pose2::new(0.0, dx, yaw_deg.to_radians());
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+                if let Ok(d) = detector.detect(&scan, &door, believed, &mut rng) {
+                    found += 1;
+                    let hinge_in_map = truth.transform_point(d.keypoints_in_laser.hinge);
+                    let error = hinge_in_map.distance(door.hinge);
+                    assert!(
+                        error < 0.2,
+                        "yaw {yaw_deg}°, dx {dx} m: hinge {error:.2} m off (a gross misfix)"
+                    );
+                    assert!(d.opening_angle_rad > 80f64.to_radians(), "{d:?}");
+                }
+            }
+        }
+        assert!(
+            2 * found >= tried,
+            "found the door in only {found} of {tried} scans"
         );
     }
 }

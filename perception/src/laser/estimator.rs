@@ -37,7 +37,7 @@ impl Default for LaserEstimatorConfig {
                 // pose's heading error moves the door further: allow more, and steady the
                 // baseline with a metre of wall each side.
                 max_prior_offset_m: 0.45,
-                crop_margin_along_m: 0.3,
+                crop_margin_along_m: 0.5,
                 baseline_margin_m: 1.0,
                 ..LaserDoorParams::default()
             },

@@ -105,9 +105,23 @@ pub fn longest_run(
     tolerance_m: f64,
     max_gap_m: f64,
 ) -> Option<Run> {
+    longest_run_in_scan(points, None, line, tolerance_m, max_gap_m)
+}
+
+/// [`longest_run`], where `beams` (each point's beam index) also joins inliers from
+/// neighbouring beams however far apart: two adjacent rays that both end on the line saw
+/// one unbroken surface, which at grazing incidence spaces its returns wider than
+/// `max_gap_m` (a leaf seen nearly edge-on through its opening).
+pub fn longest_run_in_scan(
+    points: &[Point2],
+    beams: Option<&[usize]>,
+    line: &Line2,
+    tolerance_m: f64,
+    max_gap_m: f64,
+) -> Option<Run> {
     let mut best: Option<Run> = None;
     let mut current: Option<Run> = None;
-    let mut last_point = Point2::ZERO;
+    let mut last = 0usize;
     let close = |run: Option<Run>, best: &mut Option<Run>| {
         if let Some(run) = run
             && best.is_none_or(|b| run.length_m > b.length_m)
@@ -115,12 +129,18 @@ pub fn longest_run(
             *best = Some(run);
         }
     };
+    let adjacent = |a: usize, b: usize| {
+        beams.is_some_and(|beams| match (beams.get(a), beams.get(b)) {
+            (Some(x), Some(y)) => x.abs_diff(*y) == 1 && b == a + 1,
+            _ => false,
+        })
+    };
     for (k, &p) in points.iter().enumerate() {
         if line.offset(p).abs() > tolerance_m {
             continue;
         }
         current = match current {
-            Some(mut run) if p.distance(last_point) <= max_gap_m => {
+            Some(mut run) if p.distance(points[last]) <= max_gap_m || adjacent(last, k) => {
                 run.last = k;
                 run.count += 1;
                 run.length_m = p.distance(points[run.first]);
@@ -136,7 +156,7 @@ pub fn longest_run(
                 })
             }
         };
-        last_point = p;
+        last = k;
     }
     close(current, &mut best);
     best

@@ -15,4 +15,4 @@ pub use detector::{
 };
 pub use estimator::{LaserEstimator, LaserEstimatorConfig, LaserEstimatorStats};
 pub use filter::{GeometricMedianFilter, geometric_median};
-pub use line::{Line2, Run, RunningStats, longest_run};
+pub use line::{Line2, Run, RunningStats, longest_run, longest_run_in_scan};

@@ -11,7 +11,7 @@ use doorsim_record::{RecordConfig, TrialRecorder};
 use doorsim_runner::{
     ObservationLogger, ObserverError, Trial, TrialObserver, TrialResult, run_trial_observed,
 };
-use doorsim_scenario::{Pipeline, Scenario};
+use doorsim_scenario::{InputError, Pipeline, Scenario};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -434,9 +434,13 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
             jobs: config.jobs,
             message: e.to_string(),
         })?;
-    type Sent = (usize, TrialResult, Vec<Result<PathBuf, String>>);
+    type Sent = (
+        usize,
+        Result<(TrialResult, Vec<Result<PathBuf, String>>), InputError>,
+    );
     let (sender, receiver) = std::sync::mpsc::channel::<Sent>();
     let mut write_error = None;
+    let mut sampling_error: Option<InputError> = None;
     let mut recordings = Vec::new();
     let mut recording_errors = Vec::new();
     std::thread::scope(|scope| {
@@ -451,23 +455,35 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
                             return;
                         }
                         let started = Instant::now();
-                        let (mut result, files) =
-                            run_trial_observed(&scenarios[s], pipeline, trial, &observers);
-                        result.wall_time_s = started.elapsed().as_secs_f64();
-                        let recording = files
-                            .into_iter()
-                            .map(|r| r.map_err(|e| e.to_string()))
-                            .collect();
+                        let sent = run_trial_observed(&scenarios[s], pipeline, trial, &observers)
+                            .map(|(mut result, files)| {
+                                result.wall_time_s = started.elapsed().as_secs_f64();
+                                let recording = files
+                                    .into_iter()
+                                    .map(|r| r.map_err(|e| e.to_string()))
+                                    .collect();
+                                (result, recording)
+                            });
+                        if sent.is_err() {
+                            stop.store(true, Ordering::Relaxed);
+                        }
                         // The receiver only hangs up after a write error; then results are moot.
-                        let _ = sender.send((i, result, recording));
+                        let _ = sender.send((i, sent));
                     },
                 );
             });
         });
         let mut pending = BTreeMap::new();
         let mut next = 0usize;
-        for (i, result, recording) in receiver {
+        for (i, sent) in receiver {
             progress.inc(1);
+            let (result, recording) = match sent {
+                Ok(done) => done,
+                Err(e) => {
+                    sampling_error.get_or_insert(e);
+                    continue;
+                }
+            };
             for file in recording {
                 match file {
                     Ok(path) => recordings.push(path),
@@ -491,6 +507,12 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
         }
     });
     progress.finish_and_clear();
+    if let Some(e) = sampling_error {
+        return Err(BatchError::Input {
+            place: e.place,
+            message: e.message,
+        });
+    }
     if let Some(e) = write_error {
         return Err(BatchError::Io {
             path: results_path,

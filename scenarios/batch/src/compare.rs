@@ -69,9 +69,11 @@ fn metric_regressions(
         && cm > bm + t.lateral_deviation_mean_m
     {
         out.push(format!(
-            "lateral deviation mean {:.1} cm > baseline {:.1} cm + {:.1} cm",
+            "lateral deviation mean {:.1} cm (n = {}) > baseline {:.1} cm (n = {}) + {:.1} cm",
             cm * 100.0,
+            cur.lateral_deviation_m.count,
             bm * 100.0,
+            base.lateral_deviation_m.count,
             t.lateral_deviation_mean_m * 100.0
         ));
     }
@@ -79,9 +81,11 @@ fn metric_regressions(
         && cm < bm - t.min_clearance_mean_m
     {
         out.push(format!(
-            "min clearance mean {:.1} cm < baseline {:.1} cm − {:.1} cm",
+            "min clearance mean {:.1} cm (n = {}) < baseline {:.1} cm (n = {}) − {:.1} cm",
             cm * 100.0,
+            cur.min_clearance_m.count,
             bm * 100.0,
+            base.min_clearance_m.count,
             t.min_clearance_mean_m * 100.0
         ));
     }

@@ -33,6 +33,9 @@ pub struct Stats {
     pub min: Option<f64>,
     /// Maximum.
     pub max: Option<f64>,
+    /// Sample standard deviation (n − 1), with two values or more.
+    #[serde(default)]
+    pub std: Option<f64>,
 }
 
 impl Stats {
@@ -42,11 +45,14 @@ impl Stats {
             return Self::default();
         }
         let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let squares: f64 = values.iter().map(|v| (v - mean).powi(2)).sum();
         Self {
             count: values.len() as u64,
-            mean: Some(values.iter().sum::<f64>() / n),
+            mean: Some(mean),
             min: values.iter().copied().reduce(f64::min),
             max: values.iter().copied().reduce(f64::max),
+            std: (values.len() > 1).then(|| (squares / (n - 1.0)).sqrt()),
         }
     }
 }
@@ -77,11 +83,16 @@ pub struct ScenarioSummary {
     pub time_to_goal_s: Stats,
     /// Path length, metres (successful trials).
     pub path_length_m: Stats,
-    /// Minimum clearance to the frame while passing, metres (all trials that passed near it).
+    /// Trials whose robot passed through the door (its centre crossed the door plane inside
+    /// the opening): the ones the clearance and deviation figures are over.
+    #[serde(default)]
+    pub passed_door: u64,
+    /// Minimum clearance to the frame while passing, metres (trials that passed the door).
     pub min_clearance_m: Stats,
-    /// Fraction of trials with a clearance measured that came closer than seed 001's 6 cm.
+    /// Fraction of those trials that came closer than seed 001's 6 cm.
     pub below_safety_distance_fraction: Option<f64>,
-    /// Lateral deviation from the door centre at the door plane, metres.
+    /// Lateral deviation from the door centre at the door plane, metres (trials that
+    /// passed the door).
     pub lateral_deviation_m: Stats,
     /// Fraction of crossings within seed 001's 5 cm of the centre (the paper: 85 %).
     pub centred_within_5cm_fraction: Option<f64>,
@@ -203,8 +214,11 @@ pub fn summarize(order: &[(String, Pipeline)], results: &[TrialResult]) -> Vec<S
             }
             let sim_time_s: f64 = rows.iter().map(|r| r.time_s).sum();
             let ok = || rows.iter().filter(|r| r.outcome == Outcome::Success);
-            let clearances: Vec<f64> = rows.iter().filter_map(|r| r.min_clearance_m).collect();
-            let deviations: Vec<f64> = rows.iter().filter_map(|r| r.lateral_deviation_m).collect();
+            // A trial that never reached the door has no passing clearance or deviation: its
+            // figures are wherever it stopped, and would flatter a stack that fails early.
+            let passed = || rows.iter().filter(|r| r.passed_door);
+            let clearances: Vec<f64> = passed().filter_map(|r| r.min_clearance_m).collect();
+            let deviations: Vec<f64> = passed().filter_map(|r| r.lateral_deviation_m).collect();
             let fraction = |values: &[f64], pass: &dyn Fn(f64) -> bool| {
                 (!values.is_empty()).then(|| {
                     values.iter().filter(|v| pass(**v)).count() as f64 / values.len() as f64
@@ -226,6 +240,7 @@ pub fn summarize(order: &[(String, Pipeline)], results: &[TrialResult]) -> Vec<S
                 sim_time_s,
                 time_to_goal_s: Stats::of(ok().map(|r| r.time_s)),
                 path_length_m: Stats::of(ok().map(|r| r.path_length_m)),
+                passed_door: passed().count() as u64,
                 below_safety_distance_fraction: fraction(&clearances, &|c| c < SAFETY_DISTANCE_M),
                 min_clearance_m: Stats::of(clearances.into_iter()),
                 centred_within_5cm_fraction: fraction(&deviations, &|d| d <= CENTERING_TOLERANCE_M),
@@ -240,25 +255,30 @@ fn cm(v: Option<f64>) -> String {
     v.map_or_else(|| "-".into(), |v| format!("{:.1}", 100.0 * v))
 }
 
-/// A readable table of the summaries, with real-time factors from `timing` when given.
+/// A readable table of the summaries, with real-time factors from `timing` when given. The
+/// scenario column is as wide as the longest name; `passed` counts the trials that passed
+/// the door, which the deviation and clearance columns are over.
 pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
+    let width = rows
+        .iter()
+        .map(|r| r.name.chars().count())
+        .chain([28])
+        .max()
+        .unwrap_or(28);
     let mut out = format!(
-        "{:<28} {:<15} {:>7} {:>7} {:>19} {:>8} {:>9} {:>8}  {}\n",
+        "{:<width$} {:<15} {:>7} {:>7} {:>19} {:>7} {:>8} {:>9} {:>8}  {}\n",
         "scenario",
         "pipeline",
         "trials",
         "rate",
         "ci95",
+        "passed",
         "dev cm",
         "clear cm",
         "rt×",
         "failures [in stage]"
     );
-    let counts = |m: &BTreeMap<String, u64>| -> Vec<String> {
-        m.iter().map(|(k, v)| format!("{k}×{v}")).collect()
-    };
     for r in rows {
-        let failures = counts(&r.failures);
         let realtime = timing
             .and_then(|t| {
                 t.rows
@@ -267,28 +287,36 @@ pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
             })
             .map_or(f64::NAN, |t| t.realtime_factor);
         out.push_str(&format!(
-            "{:<28} {:<15} {:>7} {:>6.1}% {:>8.1}%–{:>6.1}%  {:>8} {:>9} {:>8.0}  {}\n",
+            "{:<width$} {:<15} {:>7} {:>6.1}% {:>8.1}%–{:>6.1}%  {:>7} {:>8} {:>9} {:>8.0}  {}\n",
             r.name,
             r.pipeline.name(),
             r.trials,
             100.0 * r.success_rate,
             100.0 * r.ci95[0],
             100.0 * r.ci95[1],
+            r.passed_door,
             cm(r.lateral_deviation_m.mean),
             cm(r.min_clearance_m.min),
             realtime,
-            if failures.is_empty() {
-                "-".to_string()
-            } else {
-                format!(
-                    "{} [{}]",
-                    failures.join(" "),
-                    counts(&r.failures_by_stage).join(" ")
-                )
-            },
+            failure_cell(r),
         ));
     }
     out
+}
+
+fn failure_cell(r: &ScenarioSummary) -> String {
+    let counts = |m: &BTreeMap<String, u64>| -> Vec<String> {
+        m.iter().map(|(k, v)| format!("{k}×{v}")).collect()
+    };
+    let failures = counts(&r.failures);
+    if failures.is_empty() {
+        return "-".to_string();
+    }
+    format!(
+        "{} [{}]",
+        failures.join(" "),
+        counts(&r.failures_by_stage).join(" ")
+    )
 }
 
 #[cfg(test)]
@@ -321,6 +349,7 @@ mod tests {
             reason,
             time_s: 1.0,
             path_length_m: 1.0,
+            passed_door: false,
             min_clearance_m: None,
             lateral_deviation_m: None,
             contacts: 0,
@@ -350,5 +379,39 @@ mod tests {
             [(&"align".to_string(), &1), (&"pass".to_string(), &2)]
         );
         assert!(table(&rows, None).contains("stuck×1 timeout×2 [align×1 pass×2]"));
+    }
+
+    #[test]
+    fn regression_clearance_and_deviation_count_only_trials_that_passed_the_door() {
+        use doorsim_runner::FailureReason::Stuck;
+        let mut through = trial("done", None);
+        (through.passed_door, through.min_clearance_m) = (true, Some(0.10));
+        through.lateral_deviation_m = Some(0.02);
+        // Stopped far from the frame before the door: 1 m of "clearance", no crossing.
+        let mut early = trial("align", Some(Stuck));
+        early.min_clearance_m = Some(1.0);
+        let rows = summarize(&[("s".into(), Pipeline::Oracle)], &[through, early]);
+        let r = &rows[0];
+        assert_eq!(r.passed_door, 1);
+        assert_eq!(r.min_clearance_m.count, 1);
+        assert_eq!(r.min_clearance_m.mean, Some(0.10));
+        assert_eq!(r.lateral_deviation_m.mean, Some(0.02));
+    }
+
+    #[test]
+    fn regression_table_keeps_its_columns_for_long_scenario_names() {
+        let mut a = trial("done", None);
+        a.scenario = "a_scenario_name_much_longer_than_the_default_column".into();
+        let mut b = trial("done", None);
+        b.scenario = "short".into();
+        let order = [
+            (a.scenario.clone(), Pipeline::Oracle),
+            (b.scenario.clone(), Pipeline::Oracle),
+        ];
+        let text = table(&summarize(&order, &[a, b]), None);
+        let column = |line: &str| line.find("oracle");
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(column(lines[1]), column(lines[2]), "{text}");
+        assert_eq!(lines[0].find("pipeline"), column(lines[1]), "{text}");
     }
 }

@@ -3,7 +3,7 @@
 use doorsim_msgs::WheelSpeeds;
 use doorsim_runner::run_trial;
 use doorsim_scenario::presets::Presets;
-use doorsim_scenario::{Pipeline, Scenario};
+use doorsim_scenario::{InputError, Pipeline, Scenario};
 use doorsim_sim::{Lidar, Sim};
 use rand::SeedableRng;
 use serde::Serialize;
@@ -45,28 +45,13 @@ pub struct BenchReport {
     pub render_adapter: String,
 }
 
-/// Runs the benchmarks on `scenario` (a LiDAR-only one-door room).
-pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
-    let setup = scenario.sample(0);
+/// Runs the benchmarks on `scenario` (a LiDAR-only one-door room). Fails (bad input) when
+/// its start distribution leaves the robot no room.
+pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputError> {
+    let setup = scenario.sample(0)?;
     let build = || Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s);
-    let Ok(mut sim) = build() else {
-        return BenchReport {
-            scenario: scenario.name.clone(),
-            beams: 0,
-            lidar_us_per_scan: f64::NAN,
-            lidar_rays_per_s: f64::NAN,
-            physics_us_per_step: f64::NAN,
-            trial_realtime_factor: f64::NAN,
-            trials_timed: 0,
-            detector_us_per_scan: f64::NAN,
-            detector_samples: 0,
-            render_fps: f64::NAN,
-            render_fps_static: f64::NAN,
-            render_fps_point_lights: f64::NAN,
-            render_triangles: 0,
-            render_adapter: String::new(),
-        };
-    };
+    let mut sim =
+        build().map_err(|e| InputError::field(&scenario.origin, "robot", e.to_string()))?;
     let mut lidar = Lidar::new(scenario.lidar.clone(), scenario.lidar_mount);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut checksum = 0.0f64;
@@ -92,8 +77,8 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
     let trials = 20u64;
     let started = Instant::now();
     let sim_time: f64 = (0..trials)
-        .map(|t| run_trial(scenario, Pipeline::Oracle, t).time_s)
-        .sum();
+        .map(|t| run_trial(scenario, Pipeline::Oracle, t).map(|r| r.time_s))
+        .sum::<Result<f64, _>>()?;
     let wall = started.elapsed().as_secs_f64();
     let (detector_us_per_scan, detector_samples) = detector_bench(iterations);
     // The camera looks from the start pose (the physics bench has driven the robot off).
@@ -106,7 +91,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
         Err(e) => ([f64::NAN; 3], 0, e.to_string()),
     };
     std::hint::black_box(checksum);
-    BenchReport {
+    Ok(BenchReport {
         scenario: scenario.name.clone(),
         beams,
         lidar_us_per_scan: lidar_s * 1e6,
@@ -121,7 +106,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> BenchReport {
         render_fps_point_lights,
         render_triangles,
         render_adapter,
-    }
+    })
 }
 
 /// Captures `frames` Kinect-like frames of the bench room with

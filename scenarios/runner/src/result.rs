@@ -22,7 +22,7 @@ pub enum Outcome {
 }
 
 /// Why a trial failed; serialised as `collision:<surface>`, `timeout`, `stuck`,
-/// `goal_missed`, `start_in_collision`, `camera_failed`, `stage_timeout:<stage>`,
+/// `goal_missed`, `camera_failed`, `stage_timeout:<stage>`,
 /// `unfinished`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum FailureReason {
@@ -34,8 +34,6 @@ pub enum FailureReason {
     Stuck,
     /// The stack believed it was done, but the robot is not in the goal region.
     GoalMissed,
-    /// The sampled start overlaps the world.
-    StartInCollision,
     /// The camera a camera-only pipeline needs could not render.
     CameraFailed,
     /// The stack's traversal failed (a stage timed out).
@@ -51,7 +49,6 @@ impl std::fmt::Display for FailureReason {
             Self::Timeout => f.write_str("timeout"),
             Self::Stuck => f.write_str("stuck"),
             Self::GoalMissed => f.write_str("goal_missed"),
-            Self::StartInCollision => f.write_str("start_in_collision"),
             Self::CameraFailed => f.write_str("camera_failed"),
             Self::Stage(failure) => write!(f, "{failure}"),
             Self::Unfinished => f.write_str("unfinished"),
@@ -67,7 +64,6 @@ impl std::str::FromStr for FailureReason {
             Self::Timeout,
             Self::Stuck,
             Self::GoalMissed,
-            Self::StartInCollision,
             Self::CameraFailed,
             Self::Unfinished,
         ];
@@ -138,9 +134,14 @@ pub struct TrialResult {
     pub time_s: f64,
     /// Length of the true path, metres.
     pub path_length_m: f64,
-    /// Smallest footprint-to-frame distance while passing, metres.
+    /// Whether the robot centre crossed the door plane inside the opening, away from its
+    /// start: the trials whose clearance and deviation the summary aggregates.
+    #[serde(default)]
+    pub passed_door: bool,
+    /// Smallest footprint-to-frame distance while within 1 m of the door plane, metres
+    /// (measured for every trial; meaningful as a passing clearance when `passed_door`).
     pub min_clearance_m: Option<f64>,
-    /// |x − x_centre| of the robot centre where it crossed the door plane, metres.
+    /// |x − x_centre| of the robot centre where it first crossed the door plane, metres.
     pub lateral_deviation_m: Option<f64>,
     /// Contacts that began during the trial (allowed leaf pushes included).
     pub contacts: u32,

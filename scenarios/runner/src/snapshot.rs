@@ -55,9 +55,9 @@ pub type CameraShot = (doorsim_render::Frame, doorsim_camera::CameraTruth);
 /// Why a snapshot could not be taken.
 #[derive(Debug, thiserror::Error)]
 pub enum SnapshotError {
-    /// The trial's start overlaps the world.
+    /// The trial cannot be set up: its start distribution leaves the robot no room.
     #[error(transparent)]
-    Start(doorsim_sim::SimError),
+    Start(doorsim_scenario::InputError),
     /// The camera could not render.
     #[error(transparent)]
     Render(doorsim_render::RenderError),
@@ -72,8 +72,7 @@ pub fn take(
     time_s: f64,
     camera: Option<&doorsim_camera::CameraRequest>,
 ) -> Result<(LaserScan, TruthSnapshot, Option<CameraShot>), SnapshotError> {
-    let mut t =
-        Trial::new(scenario, pipeline, trial).map_err(|(e, _, _)| SnapshotError::Start(e))?;
+    let mut t = Trial::new(scenario, pipeline, trial).map_err(SnapshotError::Start)?;
     while t.sim.time_s() + 1e-9 < time_s && !t.is_over() {
         t.step();
     }

@@ -16,8 +16,8 @@ use doorsim_camera::{Deliver, LiveCamera, SimCamera};
 use doorsim_control::{DiffDriveKinematics, StageName, StageStatus, WheelRateLimiter};
 use doorsim_msgs::hal::{BaseDrive, Camera, LaserScanner, Localiser, PanTiltHead, WheelOdometer};
 use doorsim_msgs::{CameraFrame, Commands, GroundTruth, LaserScan, Observations, Pose2};
-use doorsim_scenario::{Scenario, Stream};
-use doorsim_sim::{Contact, Lidar, Odometry, Sim, SimError, SurfaceKind};
+use doorsim_scenario::{InputError, Scenario, Stream};
+use doorsim_sim::{Contact, Lidar, Odometry, Sim, SurfaceKind};
 use doorsim_stack::{Pipeline, Rate, RobotStack, SensorNeeds, StackConfig};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
@@ -78,16 +78,12 @@ pub fn stack_config(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> Stac
 }
 
 impl<'a> Trial<'a> {
-    /// Sets up trial `trial` of `scenario` under `pipeline`. Fails only when the sampled
-    /// start overlaps the world.
-    pub fn new(
-        scenario: &'a Scenario,
-        pipeline: Pipeline,
-        trial: u64,
-    ) -> Result<Self, (SimError, Pose2, Pose2)> {
-        let setup = scenario.sample(trial);
+    /// Sets up trial `trial` of `scenario` under `pipeline`. Fails (bad input, never the
+    /// stack's fault) only when the start distribution leaves the robot no room.
+    pub fn new(scenario: &'a Scenario, pipeline: Pipeline, trial: u64) -> Result<Self, InputError> {
+        let setup = scenario.sample(trial)?;
         let sim = Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s)
-            .map_err(|e| (e, setup.start, setup.believed_start))?;
+            .map_err(|e| InputError::field(&scenario.origin, "robot", e.to_string()))?;
         let door = &scenario.doors[scenario.task.door_index].entry;
         let lidar = Lidar::new(scenario.lidar.clone(), scenario.lidar_mount);
         let stack_config = stack_config(scenario, pipeline, trial);
@@ -457,6 +453,7 @@ impl<'a> Trial<'a> {
             reason,
             time_s: self.sim.time_s(),
             path_length_m: self.scorer.path_length_m,
+            passed_door: self.scorer.passed_door,
             min_clearance_m: self.scorer.min_clearance_m,
             lateral_deviation_m: self.scorer.lateral_deviation_m,
             contacts: self.scorer.contacts,
@@ -476,64 +473,35 @@ pub type ObserverFactory<'f> =
     dyn Fn(&Trial<'_>) -> Vec<Result<Box<dyn TrialObserver>, ObserverError>> + Sync + 'f;
 
 /// Runs trial `trial` of `scenario` under `pipeline` to its end.
-pub fn run_trial(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> TrialResult {
-    run_trial_observed(scenario, pipeline, trial, &|_| Vec::new()).0
+pub fn run_trial(
+    scenario: &Scenario,
+    pipeline: Pipeline,
+    trial: u64,
+) -> Result<TrialResult, InputError> {
+    Ok(run_trial_observed(scenario, pipeline, trial, &|_| Vec::new())?.0)
 }
 
+/// A finished trial's result and, per observer, its file or why it could not be written.
+pub type ObservedTrial = (TrialResult, Vec<Result<PathBuf, ObserverError>>);
+
 /// Runs trial `trial` of `scenario` under `pipeline` to its end with the observers
-/// `observers` makes for it; returns the result and, per observer, its file or why it
-/// could not be written. The result does not depend on the observers.
+/// `observers` makes for it. The result does not depend on the observers. Fails only as
+/// [`Trial::new`] does.
 pub fn run_trial_observed(
     scenario: &Scenario,
     pipeline: Pipeline,
     trial: u64,
     observers: &ObserverFactory<'_>,
-) -> (TrialResult, Vec<Result<PathBuf, ObserverError>>) {
-    match Trial::new(scenario, pipeline, trial) {
-        Ok(mut t) => {
-            let mut failed = Vec::new();
-            for o in observers(&t) {
-                match o {
-                    Ok(o) => t = t.observe(o),
-                    Err(e) => failed.push(Err(e)),
-                }
-            }
-            let (result, mut closed) = t.run_observed();
-            closed.extend(failed);
-            (result, closed)
+) -> Result<ObservedTrial, InputError> {
+    let mut t = Trial::new(scenario, pipeline, trial)?;
+    let mut failed = Vec::new();
+    for o in observers(&t) {
+        match o {
+            Ok(o) => t = t.observe(o),
+            Err(e) => failed.push(Err(e)),
         }
-        Err((_, start, believed_start)) => (
-            start_in_collision(scenario, pipeline, trial, start, believed_start),
-            Vec::new(),
-        ),
     }
-}
-
-fn start_in_collision(
-    scenario: &Scenario,
-    pipeline: Pipeline,
-    trial: u64,
-    start: Pose2,
-    believed_start: Pose2,
-) -> TrialResult {
-    TrialResult {
-        scenario: scenario.name.clone(),
-        pipeline,
-        trial,
-        seed: scenario.trial_seed(trial),
-        outcome: Outcome::Failure,
-        reason: Some(FailureReason::StartInCollision),
-        time_s: 0.0,
-        path_length_m: 0.0,
-        min_clearance_m: None,
-        lateral_deviation_m: None,
-        contacts: 0,
-        collision: None,
-        start,
-        believed_start,
-        door_angle_deg: 0.0,
-        stage: StageName::Detect.as_str().to_string(),
-        stage_times: Vec::new(),
-        wall_time_s: 0.0,
-    }
+    let (result, mut closed) = t.run_observed();
+    closed.extend(failed);
+    Ok((result, closed))
 }

@@ -130,6 +130,11 @@ pub enum Stream {
     Camera = 7,
 }
 
+/// Draws of a trial's start before its distribution is declared to leave no room.
+pub const START_DRAWS: u32 = 100;
+/// Trials whose starts validation draws.
+const START_CHECK_TRIALS: u64 = 16;
+
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -249,57 +254,61 @@ impl Scenario {
         }
     }
 
-    /// Builds the world at the corners of the start distribution and refuses starts in walls.
+    /// Draws the starts of the first trials as runs will (redrawing colliding ones) and
+    /// refuses a start distribution that leaves the robot no room, or a door not in a wall.
     fn check_start_poses(&self) -> Result<(), InputError> {
-        let world = self.world_with(|door| {
-            let state = door
-                .state
-                .values()
-                .first()
-                .copied()
-                .unwrap_or(DoorState::Closed);
-            let angle = door
-                .angle_deg
-                .clone()
-                .unwrap_or_else(|| default_angle_deg(state));
-            let support = angle.support_points();
-            (state, support[support.len() / 2])
-        });
-        for x in self.start[0].support_points() {
-            for y in self.start[1].support_points() {
-                for yaw in self.start[2].support_points() {
-                    let start = Pose2::new(x, y, yaw.to_radians());
-                    match Sim::new(&world, &self.robot, start, self.dt_s) {
-                        Ok(_) => {}
-                        Err(SimError::Layout(e)) => {
-                            let LayoutError::DoorNotInWall { id } = &e;
-                            let index = self
-                                .doors
-                                .iter()
-                                .position(|d| &d.entry.id == id)
-                                .unwrap_or(0);
-                            return Err(InputError::field(
-                                &self.origin,
-                                &format!("doors[{index}]"),
-                                e.to_string(),
-                            ));
-                        }
-                        Err(SimError::StartInCollision { surface, .. }) => {
-                            return Err(InputError::field(
-                                &self.origin,
-                                "robot",
-                                format!(
-                                    "start pose ({x:.3} m, {y:.3} m, {yaw:.1}°) puts the robot inside a {} (index {}): move the start distribution",
-                                    surface.kind.name().replace('_', " "),
-                                    surface.index
-                                ),
-                            ));
-                        }
-                    }
-                }
-            }
+        for trial in 0..self.trials.min(START_CHECK_TRIALS) {
+            self.sample(trial)?;
         }
         Ok(())
+    }
+
+    /// Draws trial `trial`'s true start pose from its own stream, redrawing one whose
+    /// footprint overlaps anything in `world` (up to [`START_DRAWS`] draws), so a start
+    /// distribution that clips a pillar is never charged to the stack.
+    fn draw_start(&self, trial: u64, world: &WorldSpec) -> Result<Pose2, InputError> {
+        let mut rng = self.rng(trial, Stream::Start);
+        let mut last_hit = None;
+        for _ in 0..START_DRAWS {
+            let start = Pose2::new(
+                self.start[0].sample(&mut rng),
+                self.start[1].sample(&mut rng),
+                self.start[2].sample(&mut rng).to_radians(),
+            );
+            match Sim::new(world, &self.robot, start, self.dt_s) {
+                Ok(_) => return Ok(start),
+                Err(SimError::StartInCollision { surface, .. }) => {
+                    last_hit = Some((start, surface))
+                }
+                Err(SimError::Layout(e)) => return Err(self.layout_error(&e)),
+            }
+        }
+        let (p, surface) = last_hit.map_or((Pose2::default(), String::new()), |(p, s)| {
+            (
+                p,
+                format!("a {} (index {})", s.kind.name().replace('_', " "), s.index),
+            )
+        });
+        Err(InputError::field(
+            &self.origin,
+            "robot",
+            format!(
+                "the start distribution (robot.x_m, robot.y_m, robot.yaw_deg) put the robot inside something in all {START_DRAWS} draws of trial {trial} (the last inside {surface} at ({:.3} m, {:.3} m, {:.1}°)): move it clear of walls, frames and obstacles",
+                p.x,
+                p.y,
+                p.theta.to_degrees()
+            ),
+        ))
+    }
+
+    fn layout_error(&self, e: &LayoutError) -> InputError {
+        let LayoutError::DoorNotInWall { id } = e;
+        let index = self
+            .doors
+            .iter()
+            .position(|d| &d.entry.id == id)
+            .unwrap_or(0);
+        InputError::field(&self.origin, &format!("doors[{index}]"), e.to_string())
     }
 
     fn world_with(
@@ -345,8 +354,9 @@ impl Scenario {
         splitmix64(self.seed ^ splitmix64(fnv1a(&self.name)) ^ trial)
     }
 
-    /// Draws trial `trial`'s world, start and errors.
-    pub fn sample(&self, trial: u64) -> TrialSetup {
+    /// Draws trial `trial`'s world, start and errors. Fails (bad input) only when the start
+    /// distribution leaves no room for the robot.
+    pub fn sample(&self, trial: u64) -> Result<TrialSetup, InputError> {
         let mut world_rng = self.rng(trial, Stream::World);
         let world = self.world_with(|d| {
             let state = d.state.sample(&mut world_rng).unwrap_or(DoorState::Closed);
@@ -356,12 +366,7 @@ impl Scenario {
                 .unwrap_or_else(|| default_angle_deg(state));
             (state, angle.sample(&mut world_rng))
         });
-        let mut start_rng = self.rng(trial, Stream::Start);
-        let start = Pose2::new(
-            self.start[0].sample(&mut start_rng),
-            self.start[1].sample(&mut start_rng),
-            self.start[2].sample(&mut start_rng).to_radians(),
-        );
+        let start = self.draw_start(trial, &world)?;
         let mut loc_rng = self.rng(trial, Stream::Localisation);
         let loc = &self.localisation;
         let door = &self.doors[self.task.door_index].entry;
@@ -381,11 +386,11 @@ impl Scenario {
             right_scale_error: self.odometry.scale_error.sample(&mut odo_rng),
             noise_fraction: self.odometry.noise_fraction,
         };
-        TrialSetup {
+        Ok(TrialSetup {
             world,
             start,
             believed_start,
             odometry,
-        }
+        })
     }
 }

@@ -343,6 +343,7 @@ pub(crate) fn task(
         }
     }
 
+    goal_beyond_door(o, file, &doors[door_index].entry)?;
     Ok(Task {
         door_index,
         goal: task.goal,
@@ -351,4 +352,34 @@ pub(crate) fn task(
         stuck_time_s: task.stuck_time_s,
         stage_timeouts_s: task.stage_timeouts_s,
     })
+}
+
+/// Refuses a goal that is not beyond the door from every start the robot can draw: success
+/// means passing through the door, so the goal must lie across its plane.
+fn goal_beyond_door(o: &str, file: &ScenarioFile, door: &DoorEntry) -> Result<(), InputError> {
+    let door_from_map = door.map_from_door().inverse();
+    let side = |p: Point2| door_from_map.transform_point(p).y;
+    let goal_side = side(file.task.goal);
+    let robot = &file.robot;
+    let starts = robot.x_m.support_points().into_iter().flat_map(|x| {
+        robot
+            .y_m
+            .support_points()
+            .into_iter()
+            .map(move |y| Point2::new(x, y))
+    });
+    for start in starts {
+        if side(start) * goal_side >= 0.0 {
+            let [gx, gy] = [file.task.goal.x, file.task.goal.y];
+            return Err(InputError::field(
+                o,
+                "task.goal",
+                format!(
+                    "goal ({gx:.3} m, {gy:.3} m) is not beyond door '{}' from the start ({:.3} m, {:.3} m): put it across the door's plane from every start",
+                    door.id, start.x, start.y
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

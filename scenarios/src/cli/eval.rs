@@ -142,7 +142,7 @@ pub(crate) fn bench(args: BenchArgs, presets: &Presets) -> Result<(), CliError> 
         return Err(InputError::new("--iterations", "must be at least 1").into());
     }
     let scenario = doorsim_eval::bench::default_scenario(presets)?;
-    let report = doorsim_eval::bench::run(&scenario, iterations);
+    let report = doorsim_eval::bench::run(&scenario, iterations)?;
     print!("{}", doorsim_eval::bench::describe(&report));
     if let Some(path) = out {
         write_json(&path, &report)?;
