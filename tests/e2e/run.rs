@@ -64,8 +64,8 @@ fn same_seed_and_any_jobs_give_identical_results() {
     let first = results_without_wall_time(dirs[0].path());
     assert_eq!(
         first.len(),
-        10 * 4,
-        "smoke suite: 10 scenario × pipeline rows of 4 trials"
+        16 * 4,
+        "smoke suite: 16 scenario × pipeline rows of 4 trials"
     );
     assert_eq!(
         first,
@@ -240,12 +240,20 @@ fn bad_inputs_exit_2_and_name_the_place() {
             "leaf wider than its opening",
         ),
         (
-            "robot inside a wall",
-            good.replace(
-                "x_m = { uniform = [-0.3, 0.3] }",
-                "x_m = { uniform = [-0.3, 2.95] }",
-            ),
+            "robot always inside a wall",
+            good.replace("x_m = { uniform = [-0.3, 0.3] }", "x_m = 2.0")
+                .replace("y_m = { uniform = [-2.1, -1.9] }", "y_m = -0.05"),
             "inside a wall",
+        ),
+        (
+            "goal on the start side",
+            good.replace("goal = [0.0, 1.5]", "goal = [0.0, -1.0]"),
+            "task.goal",
+        ),
+        (
+            "point with three coordinates",
+            good.replace("goal = [0.0, 1.5]", "goal = [0.0, 1.5, 2.0]"),
+            "two numbers",
         ),
         (
             "empty distribution",

@@ -108,6 +108,16 @@ fn resume_after_a_kill_equals_the_uninterrupted_run() {
 
 #[test]
 fn ctrl_c_writes_the_summary_of_what_finished() {
+    interrupt_writes_the_summary_of_what_finished("-INT", 130);
+}
+
+#[test]
+fn regression_sigterm_from_a_batch_scheduler_writes_the_summary_of_what_finished() {
+    // Slurm, Kubernetes and systemd stop jobs with SIGTERM.
+    interrupt_writes_the_summary_of_what_finished("-TERM", 143);
+}
+
+fn interrupt_writes_the_summary_of_what_finished(signal: &str, exit_code: i32) {
     let dir = tempfile::tempdir().unwrap();
     let child = Command::new(env!("CARGO_BIN_EXE_doorsim"))
         .args([
@@ -135,18 +145,52 @@ fn ctrl_c_writes_the_summary_of_what_finished() {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
     let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit_code), "{}", stderr(&o));
     let s = summary(dir.path());
     assert_eq!(s["complete"], false);
     let done = results_without_wall_time(dir.path()).len() as u64;
     assert_eq!(s["total_trials"].as_u64().unwrap(), done);
     assert!(done > 0 && done < 1_000_000);
     assert!(String::from_utf8_lossy(&o.stdout).contains("--resume"));
+}
+
+#[test]
+fn regression_out_on_a_folder_holding_a_run_is_refused_unless_resumed_or_forced() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = fixture("open_door.toml");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            scenario.to_str().unwrap(),
+            "--trials",
+            "1",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        doorsim(&args)
+    };
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = std::fs::read(dir.path().join("results.jsonl")).unwrap();
+    let o = run(&["--seed", "3"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--resume") && stderr(&o).contains("--force"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read(dir.path().join("results.jsonl")).unwrap(),
+        before
+    );
+    let o = run(&["--seed", "3", "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 #[test]
@@ -223,6 +267,44 @@ fn regression_suite_matches_the_committed_baseline() {
         o.status.success(),
         "regression against {}:\n{}",
         baseline.display(),
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+#[test]
+fn regression_compare_does_not_flag_a_reseed_of_the_same_stack() {
+    // Dead reckoning fails early in many trials; before clearance and deviation were taken
+    // over trials that passed the door only, a reseed moved their means past tolerance.
+    let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/smoke");
+    let runs: Vec<_> = ["1", "2"]
+        .iter()
+        .map(|seed| {
+            let dir = tempfile::tempdir().unwrap();
+            let o = doorsim(&[
+                "run",
+                smoke.join("wide_door_open.toml").to_str().unwrap(),
+                smoke.join("laser_partly_open.toml").to_str().unwrap(),
+                "--pipeline",
+                "dead-reckoning",
+                "--trials",
+                "60",
+                "--seed",
+                seed,
+                "--out",
+                dir.path().to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            dir
+        })
+        .collect();
+    let o = doorsim(&[
+        "compare",
+        runs[0].path().join("summary.json").to_str().unwrap(),
+        runs[1].path().to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "a reseed was called a regression:\n{}",
         String::from_utf8_lossy(&o.stdout)
     );
 }

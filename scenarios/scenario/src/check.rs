@@ -51,16 +51,29 @@ pub fn non_negative(origin: &str, path: &str, value: f64) -> Result<(), InputErr
     number(origin, path, value, |v| v >= 0.0, "be a finite number ≥ 0")
 }
 
-/// A point with finite coordinates.
-pub fn finite_point(origin: &str, path: &str, p: Point2) -> Result<(), InputError> {
-    if p.is_finite() {
-        Ok(())
-    } else {
-        Err(InputError::field(
-            origin,
-            path,
-            format!("coordinates must be finite, got [{}, {}]", p.x, p.y),
+/// How far from the map origin a coordinate may lie, metres. Physics runs in single
+/// precision: at 1 km its resolution is 0.06 mm, at 16 km already 1 mm, which would blur a
+/// door's 4 mm gaps and a robot's contacts.
+pub const MAX_COORDINATE_M: f64 = 1000.0;
+
+/// Why a coordinate is unusable: not finite, or further than [`MAX_COORDINATE_M`] out.
+pub fn coordinate_problem(v: f64) -> Option<String> {
+    if !v.is_finite() {
+        Some(format!("coordinates must be finite, got {v}"))
+    } else if v.abs() > MAX_COORDINATE_M {
+        Some(format!(
+            "coordinates must lie within ±{MAX_COORDINATE_M} m of the origin (physics runs in single precision, which resolves a millimetre only that close; shift the map), got {v}"
         ))
+    } else {
+        None
+    }
+}
+
+/// A point with finite coordinates within ±[`MAX_COORDINATE_M`] of the origin.
+pub fn finite_point(origin: &str, path: &str, p: Point2) -> Result<(), InputError> {
+    match coordinate_problem(p.x).or_else(|| coordinate_problem(p.y)) {
+        None => Ok(()),
+        Some(message) => Err(InputError::field(origin, path, message)),
     }
 }
 

@@ -74,7 +74,7 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(
     text: &str,
 ) -> Result<T, InputError> {
     toml::from_str(text).map_err(|err| {
-        let message = err.message().trim().to_string();
+        let message = explain(err.message().trim());
         match err.span() {
             Some(span) => InputError::at_offset(origin, text, span.start, message),
             None => InputError::new(origin, message),
@@ -82,9 +82,48 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(
     })
 }
 
+/// The valid forms, for serde's opaque message about an untagged enum (`Dist`, `OneOf`);
+/// TOML's duplicate-table message with the table named; other messages as they are.
+fn explain(message: &str) -> String {
+    if message.contains("untagged enum Dist") {
+        "expected a number or a distribution: `x`, `{ uniform = [lo, hi] }`, `{ normal = [mean, std_dev] }` or `{ choice = [a, b, …] }`".into()
+    } else if message.contains("untagged enum OneOf") {
+        "expected one value or `{ choice = [a, b, …] }` (check the spelling of each value)".into()
+    } else {
+        message.to_string()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn untagged_enum_errors_list_the_valid_forms() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct F {
+            x: crate::dist::Dist,
+        }
+        let err = parse_toml::<F>("f.toml", "x = { uniform = 3 }\n").unwrap_err();
+        assert!(
+            err.message.contains("{ normal = [mean, std_dev] }"),
+            "{err}"
+        );
+        assert_eq!(err.place, "f.toml:1:5");
+    }
+
+    #[test]
+    fn a_duplicate_table_names_the_table() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct F {
+            robot: toml::Table,
+        }
+        let err = parse_toml::<F>("f.toml", "[robot]\na = 1\n[robot]\nb = 2\n").unwrap_err();
+        assert!(err.message.contains("robot"), "{err}");
+        assert!(err.place.starts_with("f.toml:3"), "{err}");
+    }
 
     #[test]
     fn offsets_map_to_one_based_lines_and_columns() {

@@ -12,6 +12,7 @@ pub mod scene;
 pub mod schema;
 mod sections;
 pub mod suite;
+mod world_checks;
 
 pub use error::InputError;
 pub use scenario::{DoorTemplate, MAX_TRIALS, Pipeline, Scenario, Stream, Task, TrialSetup};

@@ -52,6 +52,8 @@ pub struct Task {
 pub struct Scenario {
     /// Name, unique within a run.
     pub name: String,
+    /// What validates but cannot work as it seems to ask (printed, never fatal).
+    pub warnings: Vec<InputError>,
     /// Description.
     pub description: String,
     /// Where it came from (a path, or `builtin:…`).
@@ -196,7 +198,10 @@ impl Scenario {
         let (robot_preset, lidar) = robot_and_lidar(o, &file, presets)?;
         error_models(o, &file)?;
         let task = task(o, &file, &doors)?;
+        crate::world_checks::check_world(o, &file, &doors, &walls)?;
+        let warnings = crate::world_checks::warnings(o, &file, &doors[task.door_index]);
         let scenario = Scenario {
+            warnings,
             name,
             description: file.description.clone(),
             origin: origin.to_string(),

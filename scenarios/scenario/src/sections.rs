@@ -282,8 +282,15 @@ pub(crate) fn robot_and_lidar<'p>(
         &presets.robots,
         &file.robot.preset,
     )?;
-    file.robot.x_m.validate(o, "robot.x_m")?;
-    file.robot.y_m.validate(o, "robot.y_m")?;
+    for (path, dist) in [
+        ("robot.x_m", &file.robot.x_m),
+        ("robot.y_m", &file.robot.y_m),
+    ] {
+        dist.validate(o, path)?;
+        if let Some(m) = crate::check::coordinate_problem(dist.max_abs()) {
+            return Err(InputError::field(o, path, m));
+        }
+    }
     file.robot.yaw_deg.validate(o, "robot.yaw_deg")?;
     let lidar_name = file
         .lidar

@@ -27,6 +27,14 @@ const SMOKE: Files = &[
         "laser_partly_open",
         include_str!("../../suites/smoke/laser_partly_open.toml"),
     ),
+    (
+        "laser_fully_open_away",
+        include_str!("../../suites/smoke/laser_fully_open_away.toml"),
+    ),
+    (
+        "laser_fully_open_towards",
+        include_str!("../../suites/smoke/laser_fully_open_towards.toml"),
+    ),
 ];
 
 /// Trials per scenario of the `regression` suite: enough for the one-sided Fisher test
@@ -117,8 +125,19 @@ fn load_file(
             ));
         }
         let base = path.parent().unwrap_or(Path::new("."));
-        for entry in &suite.suite.scenarios {
-            load_path(&base.join(entry), presets, out, depth + 1)?;
+        for (i, entry) in suite.suite.scenarios.iter().enumerate() {
+            let entry_path = base.join(entry);
+            if !entry_path.exists() {
+                return Err(InputError::field(
+                    &origin,
+                    &format!("suite.scenarios[{i}]"),
+                    format!(
+                        "no such file: {} (paths are relative to the suite file)",
+                        entry_path.display()
+                    ),
+                ));
+            }
+            load_path(&entry_path, presets, out, depth + 1)?;
         }
         return Ok(());
     }

@@ -91,6 +91,9 @@ pub struct RunArgs {
     /// into this folder, for `doorsim replay`.
     #[arg(long, value_name = "DIR")]
     pub log_observations: Option<PathBuf>,
+    /// Overwrite the run already in the --out folder (without it, doorsim refuses)
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Arguments of `doorsim compare`.

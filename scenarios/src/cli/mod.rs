@@ -78,7 +78,7 @@ pub enum CliError {
     /// `doorsim compare` found a regression.
     #[error("{0}")]
     Regression(String),
-    /// The run was interrupted (Ctrl-C); its summary covers what finished.
+    /// The run was interrupted (SIGINT or SIGTERM); its summary covers what finished.
     #[error("interrupted")]
     Interrupted,
     /// Anything else.
@@ -92,7 +92,7 @@ impl CliError {
         match self {
             CliError::Input(_) => 2,
             CliError::Regression(_) | CliError::Other(_) => 1,
-            CliError::Interrupted => 130,
+            CliError::Interrupted => interrupted_exit_code(),
         }
     }
 }
@@ -108,22 +108,40 @@ impl From<doorsim_batch::batch::BatchError> for CliError {
     }
 }
 
-/// Set by Ctrl-C: the run stops starting trials, writes what finished, exits 130.
+/// The signal that asked the run to stop (SIGINT from Ctrl-C, or SIGTERM from Slurm,
+/// Kubernetes or systemd), 0 while none has: the run stops starting trials, writes what
+/// finished with `"complete": false`, and exits 128 + the signal (130 or 143).
+static STOP_SIGNAL: std::sync::OnceLock<std::sync::Arc<std::sync::atomic::AtomicUsize>> =
+    std::sync::OnceLock::new();
 static STOP: std::sync::OnceLock<std::sync::Arc<std::sync::atomic::AtomicBool>> =
     std::sync::OnceLock::new();
 
 pub(crate) fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
     STOP.get_or_init(|| {
         let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-        let handler_flag = flag.clone();
-        // Without a handler (e.g. one already installed), Ctrl-C just ends the process;
-        // results written so far stay valid for --resume.
-        let _ = ctrlc::set_handler(move || {
-            handler_flag.store(true, std::sync::atomic::Ordering::SeqCst);
-        });
+        let signal = STOP_SIGNAL
+            .get_or_init(|| std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0)))
+            .clone();
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            // Without a handler the signal just ends the process; results written so far
+            // stay valid for --resume.
+            let _ = signal_hook::flag::register(sig, flag.clone());
+            let _ = signal_hook::flag::register_usize(sig, signal.clone(), sig as usize);
+        }
         flag
     })
     .clone()
+}
+
+/// Exit status of a run stopped by a signal: 128 + the signal's number.
+fn interrupted_exit_code() -> i32 {
+    let signal = STOP_SIGNAL
+        .get()
+        .map_or(0, |s| s.load(std::sync::atomic::Ordering::SeqCst));
+    match signal {
+        0 => 128 + signal_hook::consts::SIGINT,
+        s => 128 + s as i32,
+    }
 }
 
 pub(crate) fn read_summary(path: &Path) -> Result<doorsim_batch::report::RunSummary, InputError> {

@@ -10,7 +10,14 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// The output folder of `doorsim run`: `--resume`'s (holding a run), `--out`, or the default.
-fn out_dir(resume: Option<&PathBuf>, out: Option<PathBuf>) -> Result<PathBuf, InputError> {
+/// Also says whether it already holds a run that neither `--resume` nor `--force` allows
+/// touching: refused once every flag is checked, so a requeued job or a typo never
+/// destroys results.
+fn out_dir(
+    resume: Option<&PathBuf>,
+    out: Option<PathBuf>,
+    force: bool,
+) -> Result<(PathBuf, bool), InputError> {
     let dir = match (resume, out) {
         (Some(r), Some(o)) if r != &o => {
             return Err(InputError::new(
@@ -26,17 +33,19 @@ fn out_dir(resume: Option<&PathBuf>, out: Option<PathBuf>) -> Result<PathBuf, In
         (None, Some(o)) => o,
         (None, None) => PathBuf::from("doorsim-out"),
     };
-    if resume.is_some() && !dir.join("plan.json").is_file() {
+    let holds_run = dir.join("plan.json").is_file();
+    if resume.is_some() && !holds_run {
         return Err(InputError::new(
             "--resume",
             format!("{} holds no doorsim run (no plan.json)", dir.display()),
         ));
     }
-    Ok(dir)
+    Ok((dir, holds_run && resume.is_none() && !force))
 }
 
-/// `doorsim run`'s flags, validated; returns the inputs and the run configuration.
-fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig), InputError> {
+/// `doorsim run`'s flags, validated; returns the inputs, the run configuration and whether
+/// `--out` already holds a run that may not be touched.
+fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig, bool), InputError> {
     let RunArgs {
         inputs,
         trials,
@@ -51,12 +60,13 @@ fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig), InputError> {
         record_decimate,
         junit,
         log_observations,
+        force,
     } = args;
     if let Some(t) = trials {
         check::count(t, MAX_TRIALS).map_err(|m| InputError::new("--trials", m))?;
     }
     let jobs = validate_jobs(jobs)?;
-    let out_dir = out_dir(resume.as_ref(), out)?;
+    let (out_dir, occupied) = out_dir(resume.as_ref(), out, force)?;
     if record_decimate == 0 {
         return Err(InputError::new("--record-decimate", "must be at least 1"));
     }
@@ -90,13 +100,24 @@ fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig), InputError> {
         junit,
         stop: stop_flag(),
     };
-    Ok((inputs, config))
+    Ok((inputs, config, occupied))
 }
 
 pub(crate) fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
-    let (inputs, config) = run_config(args)?;
+    let (inputs, config, occupied) = run_config(args)?;
     let mut scenarios = load_inputs(&inputs, presets)?;
+    print_warnings(&scenarios);
     apply_overrides(&mut scenarios, &config)?;
+    if occupied {
+        let dir = config.out_dir.display();
+        return Err(InputError::new(
+            "--out",
+            format!(
+                "{dir} already holds a run: continue it with `--resume {dir}`, or overwrite it with `--force`"
+            ),
+        )
+        .into());
+    }
     if let Some(p) = scenarios
         .iter()
         .flat_map(|s| s.pipelines.iter())
@@ -168,6 +189,7 @@ pub(crate) fn merge(args: MergeArgs) -> Result<(), CliError> {
 pub(crate) fn validate(args: ValidateArgs, presets: &Presets) -> Result<(), CliError> {
     let ValidateArgs { files } = args;
     let scenarios = load_inputs(&files, presets)?;
+    print_warnings(&scenarios);
     for s in &scenarios {
         println!(
             "ok  {}  ({}; {} trials × {} pipelines)",
@@ -178,6 +200,12 @@ pub(crate) fn validate(args: ValidateArgs, presets: &Presets) -> Result<(), CliE
         );
     }
     Ok(())
+}
+
+fn print_warnings(scenarios: &[doorsim_scenario::Scenario]) {
+    for w in scenarios.iter().flat_map(|s| &s.warnings) {
+        eprintln!("warning: {w}");
+    }
 }
 
 pub(crate) fn list(presets: &Presets) -> Result<(), CliError> {

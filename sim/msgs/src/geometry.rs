@@ -14,14 +14,49 @@ pub fn normalize_angle(angle_rad: f64) -> f64 {
     }
 }
 
-/// A point or vector in the plane, metres. Serialised as `[x, y]`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(from = "[f64; 2]", into = "[f64; 2]")]
+/// A point or vector in the plane, metres. Serialised as `[x, y]`; reading refuses any
+/// other number of coordinates (a third is an error, never silently dropped).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[serde(into = "[f64; 2]")]
 pub struct Point2 {
     /// x, metres.
     pub x: f64,
     /// y, metres.
     pub y: f64,
+}
+
+impl<'de> Deserialize<'de> for Point2 {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer.deserialize_seq(Point2Visitor)
+    }
+}
+
+struct Point2Visitor;
+
+impl<'de> serde::de::Visitor<'de> for Point2Visitor {
+    type Value = Point2;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a point [x, y] of two numbers, metres")
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Point2, A::Error> {
+        use serde::de::Error;
+        let x = seq
+            .next_element()?
+            .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+        let y = seq
+            .next_element()?
+            .ok_or_else(|| A::Error::invalid_length(1, &self))?;
+        let mut len = 2;
+        while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+            len += 1;
+        }
+        if len != 2 {
+            return Err(A::Error::invalid_length(len, &self));
+        }
+        Ok(Point2 { x, y })
+    }
 }
 
 impl From<[f64; 2]> for Point2 {
