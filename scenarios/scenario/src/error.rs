@@ -74,9 +74,20 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(
     text: &str,
 ) -> Result<T, InputError> {
     toml::from_str(text).map_err(|err| {
-        let message = explain(err.message().trim());
+        let mut message = explain(err.message().trim());
         match err.span() {
-            Some(span) => InputError::at_offset(origin, text, span.start, message),
+            Some(span) => {
+                if message == "duplicate key"
+                    && let Some(key) = text.get(span.clone())
+                {
+                    message = format!(
+                        "duplicate key or table `{}`: it may appear once (a list of tables is written [[{}]])",
+                        key.trim(),
+                        key.trim()
+                    );
+                }
+                InputError::at_offset(origin, text, span.start, message)
+            }
             None => InputError::new(origin, message),
         }
     })
