@@ -211,9 +211,6 @@ struct Located {
     confidence: f64,
     ends: [Point2; 2],
     baseline: BaselineSource,
-    line: Line2,
-    run: Run,
-    tolerance: f64,
 }
 
 /// One end of the leaf located on the door line.
@@ -353,20 +350,16 @@ impl HeuristicDoorDetector {
         let mut first_failure = None;
         for _ in 0..LINE_ATTEMPTS {
             self.last_line = None;
-            let (located, line) = match self.locate(door, laser_in_door, side, crop, rng) {
-                Ok(l) => {
-                    let line = (l.line, l.run, l.tolerance);
-                    (self.plausible(door, laser_in_door, l), Some(line))
-                }
-                Err(e) => (Err(e), self.last_line.take()),
-            };
+            let located = self
+                .locate(door, laser_in_door, side, crop, rng)
+                .and_then(|l| self.plausible(door, laser_in_door, l));
             match located {
                 Ok(l) => return Ok(l),
                 Err(e) => {
                     first_failure.get_or_insert(e);
                 }
             }
-            let Some((line, run, tolerance)) = line else {
+            let Some((line, run, tolerance)) = self.last_line.take() else {
                 break;
             };
             self.drop_inliers(&line, &run, tolerance);
@@ -520,9 +513,6 @@ impl HeuristicDoorDetector {
                 line.at(line.along(self.points[run.last])),
             ],
             baseline,
-            line,
-            run,
-            tolerance,
         })
     }
 

@@ -367,14 +367,7 @@ fn goal_beyond_door(o: &str, file: &ScenarioFile, door: &DoorEntry) -> Result<()
     let door_from_map = door.map_from_door().inverse();
     let side = |p: Point2| door_from_map.transform_point(p).y;
     let goal_side = side(file.task.goal);
-    let robot = &file.robot;
-    let starts = robot.x_m.support_points().into_iter().flat_map(|x| {
-        robot
-            .y_m
-            .support_points()
-            .into_iter()
-            .map(move |y| Point2::new(x, y))
-    });
+    let starts = crate::world_checks::start_corners(file);
     for start in starts {
         if side(start) * goal_side >= 0.0 {
             let [gx, gy] = [file.task.goal.x, file.task.goal.y];

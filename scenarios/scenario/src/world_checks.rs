@@ -63,7 +63,7 @@ pub(crate) fn warnings(o: &str, file: &ScenarioFile, door: &DoorTemplate) -> Vec
 }
 
 /// The corners of the start distribution's (x, y) support.
-fn start_corners(file: &ScenarioFile) -> impl Iterator<Item = Point2> + '_ {
+pub(crate) fn start_corners(file: &ScenarioFile) -> impl Iterator<Item = Point2> + '_ {
     let ys = file.robot.y_m.support_points();
     file.robot
         .x_m
