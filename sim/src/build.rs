@@ -3,7 +3,7 @@
 
 use crate::spec::{ObstacleShape, WorldSpec};
 use crate::world::{Surface, SurfaceKind};
-use doorsim_msgs::{DoorEntry, Point2};
+use doorsim_msgs::{DoorEntry, MIN_FRAME_PIECE_M, Point2};
 
 /// An oriented box in the map.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,14 +32,13 @@ pub(crate) enum StaticShape {
 }
 
 /// Gaps below this are not modelled as separate stop/casing pieces, metres.
-const MIN_PIECE_M: f64 = 1e-3;
+const MIN_PIECE_M: f64 = MIN_FRAME_PIECE_M;
 /// Clearance kept between the swinging leaf and the casing edge, metres.
 const CASING_REVEAL_M: f64 = 0.01;
-/// Air gap between the closed leaf and its stops, metres.
-const STOP_GAP_M: f64 = 0.002;
 
 /// A wall piece between two points, with the ends extended by half the thickness where
-/// they meet another wall (so corners close) and flush where they meet a door jamb.
+/// they meet another wall piece at a shared vertex (so corners close), and flush at a free
+/// end and where they meet a door jamb.
 struct WallPiece {
     a: Point2,
     b: Point2,
@@ -68,11 +67,12 @@ pub(crate) fn static_shapes(spec: &WorldSpec) -> Result<Vec<StaticShape>, Layout
         let n = wall.points.len();
         let segment_count = if wall.closed { n } else { n.saturating_sub(1) };
         for s in 0..segment_count {
+            let (a, b) = (wall.points[s], wall.points[(s + 1) % n]);
             let piece = WallPiece {
-                a: wall.points[s],
-                b: wall.points[(s + 1) % n],
-                extend_a: true,
-                extend_b: true,
+                a,
+                b,
+                extend_a: wall.closed || s > 0 || meets_other_wall(spec, wall_index, a),
+                extend_b: wall.closed || s + 2 < n || meets_other_wall(spec, wall_index, b),
             };
             let mut pieces = vec![piece];
             for (door_index, door) in spec.doors.iter().enumerate() {
@@ -132,6 +132,20 @@ pub(crate) fn static_shapes(spec: &WorldSpec) -> Result<Vec<StaticShape>, Layout
 
 /// Splits a wall piece around a door's frame when the door sits in it.
 /// Returns the remaining pieces and whether the door's opening overlapped this piece.
+/// Closeness under which two wall vertices count as one corner, metres.
+const SHARED_VERTEX_M: f64 = 1e-6;
+
+/// Whether `vertex`, an end of wall `wall_index`, is also a vertex of another wall (two
+/// open polylines meeting in a corner): there both pieces extend so the corner closes.
+fn meets_other_wall(spec: &WorldSpec, wall_index: usize, vertex: Point2) -> bool {
+    spec.walls
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != wall_index)
+        .flat_map(|(_, w)| w.points.iter())
+        .any(|p| p.distance(vertex) < SHARED_VERTEX_M)
+}
+
 fn cut_for_door(piece: WallPiece, thickness_m: f64, door: &DoorEntry) -> (Vec<WallPiece>, bool) {
     let Some(dir) = (piece.b - piece.a).normalized() else {
         return (vec![piece], false);
@@ -199,8 +213,8 @@ pub(crate) fn frame_boxes(door: &DoorEntry, door_index: usize) -> Vec<MapBox> {
     ];
     // Stops on the outside: the leaf closes against them, so from outside only
     // `width_outside` of the board shows (seed 000 §5.1.2).
-    let stop_top = -g.leaf_thickness - STOP_GAP_M;
-    if stop_top - y_out > MIN_PIECE_M {
+    let stop_top = g.stop_face_y();
+    if g.has_stops() {
         let a = g.hinge_offset + 0.5 * (g.width_inside - g.width_outside);
         if a > MIN_PIECE_M {
             rects.push([0.0, a, y_out, stop_top]);
@@ -291,13 +305,77 @@ mod tests {
             })
             .collect();
         assert_eq!(walls.len(), 2);
-        // Left piece runs from -3.05 (extended corner) to the hinge jamb's outer edge -0.51.
+        // Left piece runs from the free end -3.0 to the hinge jamb's outer edge -0.51.
         let left = walls[0];
         assert!(
-            (left.center.x - 0.5 * (-3.05 - 0.51)).abs() < 1e-9,
+            (left.center.x - 0.5 * (-3.0 - 0.51)).abs() < 1e-9,
             "{left:?}"
         );
-        assert!((left.half_extents[0] - 0.5 * (3.05 - 0.51)).abs() < 1e-9);
+        assert!((left.half_extents[0] - 0.5 * (3.0 - 0.51)).abs() < 1e-9);
+    }
+
+    fn wall_boxes(spec: &WorldSpec) -> Vec<MapBox> {
+        static_shapes(spec)
+            .unwrap_or_default()
+            .into_iter()
+            .filter_map(|s| match s {
+                StaticShape::Box(b) if b.surface.kind == SurfaceKind::Wall => Some(b),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn x_range(b: &MapBox) -> (f64, f64) {
+        let (c, s) = (b.angle_rad.cos().abs(), b.angle_rad.sin().abs());
+        let half_x = b.half_extents[0] * c + b.half_extents[1] * s;
+        (b.center.x - half_x, b.center.x + half_x)
+    }
+
+    #[test]
+    fn regression_free_wall_end_stopped_half_a_thickness_beyond_its_vertex() {
+        let spec = WorldSpec {
+            walls: vec![WallSpec {
+                points: vec![
+                    Point2::new(0.0, 0.0),
+                    Point2::new(2.0, 0.0),
+                    Point2::new(2.0, 2.0),
+                ],
+                thickness_m: 0.2,
+                closed: false,
+            }],
+            doors: vec![],
+            obstacles: vec![],
+        };
+        let walls = wall_boxes(&spec);
+        assert_eq!(walls.len(), 2);
+        // Free end at x = 0 stops at the vertex; the inner corner at x = 2 closes (+0.1).
+        let (x0, x1) = x_range(&walls[0]);
+        assert!(x0.abs() < 1e-9 && (x1 - 2.1).abs() < 1e-9, "{x0} {x1}");
+        // The second piece's free end at y = 2 stops there too.
+        let top = walls[1].center.y + walls[1].half_extents[0];
+        assert!((top - 2.0).abs() < 1e-9, "{top}");
+    }
+
+    #[test]
+    fn two_open_walls_sharing_a_vertex_close_their_corner() {
+        let wall = |points: Vec<Point2>| WallSpec {
+            points,
+            thickness_m: 0.2,
+            closed: false,
+        };
+        let spec = WorldSpec {
+            walls: vec![
+                wall(vec![Point2::new(0.0, 0.0), Point2::new(2.0, 0.0)]),
+                wall(vec![Point2::new(2.0, 0.0), Point2::new(2.0, 2.0)]),
+            ],
+            doors: vec![],
+            obstacles: vec![],
+        };
+        let walls = wall_boxes(&spec);
+        let (x0, x1) = x_range(&walls[0]);
+        assert!(x0.abs() < 1e-9 && (x1 - 2.1).abs() < 1e-9, "{x0} {x1}");
+        let bottom = walls[1].center.y - walls[1].half_extents[0];
+        assert!((bottom + 0.1).abs() < 1e-9, "{bottom}");
     }
 
     #[test]

@@ -34,7 +34,7 @@ fn snapshot_renders_grey_and_depth_images_with_the_camera_truth() {
     assert_eq!(camera["world_from_optical"].as_array().unwrap().len(), 4);
     // The robot starts facing the door: its outside handle is in view and not hidden.
     let features = camera["door_features"].as_array().unwrap();
-    assert_eq!(features.len(), 10);
+    assert_eq!(features.len(), 14);
     let handle = features
         .iter()
         .find(|f| f["name"] == "D1/handle/outside")

@@ -14,4 +14,6 @@ pub use capture::{CameraState, ExposureState, capture, world_from_base};
 pub use config::{CameraConfig, Exposure, check_head_angle_deg, intrinsics_preset, noise_preset};
 pub use live::{Deliver, LiveCamera, SimCamera, pose3};
 pub use scene::{SceneConfig, moving_scene_mesh, scene_mesh, static_scene_mesh};
-pub use truth::{CameraRequest, CameraTruth, ImagePoint, ImageWriteError, shoot, write_images};
+pub use truth::{
+    CameraRequest, CameraTruth, ImagePoint, ImageWriteError, frame_corners, shoot, write_images,
+};

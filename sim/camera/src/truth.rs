@@ -4,7 +4,7 @@
 use crate::capture::{CameraState, ExposureState, capture, world_from_base};
 use crate::config::{CameraConfig, Exposure};
 use crate::scene::{SceneConfig, scene_mesh};
-use doorsim_msgs::Point2;
+use doorsim_msgs::{DoorEntry, Point2};
 use doorsim_render::{
     Backend, Calibration, CameraNoise, Frame, INVALID_DEPTH_M, Intrinsics, PanTilt, PanTiltSpec,
     RadialDistortion, RenderError, Renderer,
@@ -17,6 +17,30 @@ use std::path::Path;
 fn rows(a: DAffine3) -> [[f64; 4]; 4] {
     let m = DMat4::from(a).transpose();
     m.to_cols_array_2d()
+}
+
+/// The vertical edges of a door's frame, named `{jamb}_{side}`, in the map (metres).
+///
+/// `hinge_inside`/`lock_inside` are the jambs' inside corners. From outside the stops
+/// cover the jambs' corners, so `hinge_outside`/`lock_outside` are the corners a sensor
+/// there sees — the stops' inner corners, or the jambs' where the frame has no stops —
+/// and `hinge_outside_jamb`/`lock_outside_jamb` are the covered jamb corners.
+pub fn frame_corners(door: &DoorEntry) -> Vec<(String, Point2)> {
+    let g = &door.geometry;
+    let (y_in, y_out) = (g.frame_inside_y(), g.frame_outside_y());
+    let w = door.width();
+    let [hinge_edge, lock_edge] = door.outside_edges_x();
+    [
+        ("hinge_inside", 0.0, y_in),
+        ("lock_inside", w, y_in),
+        ("hinge_outside", hinge_edge, y_out),
+        ("lock_outside", lock_edge, y_out),
+        ("hinge_outside_jamb", 0.0, y_out),
+        ("lock_outside_jamb", w, y_out),
+    ]
+    .into_iter()
+    .map(|(name, x, y)| (name.to_string(), door.to_map(Point2::new(x, y))))
+    .collect()
 }
 
 /// A named 3D point and where the camera sees it.
@@ -65,7 +89,8 @@ pub struct CameraTruth {
     pub actual_world_from_optical: [[f64; 4]; 4],
     /// The mount error behind it.
     pub mount_error: doorsim_render::MountError,
-    /// Door frame corners (floor and head on both jambs) and handles, in the image.
+    /// Door frame corners (floor and head of each edge [`frame_corners`] names) and
+    /// handles, in the image.
     pub door_features: Vec<ImagePoint>,
     /// Depth value meaning "no measurement", metres.
     pub invalid_depth_m: f32,
@@ -166,18 +191,12 @@ pub fn shoot<R: rand::Rng + ?Sized>(
         };
         let g = &door.geometry;
         let mut points: Vec<(String, DVec3)> = Vec::new();
-        for (side, y) in [
-            ("inside", g.frame_inside_y()),
-            ("outside", g.frame_outside_y()),
-        ] {
-            for (jamb, x) in [("hinge", 0.0), ("lock", door.width())] {
-                let p = door.to_map(Point2::new(x, y));
-                for (level, z) in [("floor", 0.0), ("head", head_z)] {
-                    points.push((
-                        format!("{}/frame/{jamb}_{side}_{level}", door.id),
-                        DVec3::new(p.x, p.y, z),
-                    ));
-                }
+        for (name, p) in frame_corners(door) {
+            for (level, z) in [("floor", 0.0), ("head", head_z)] {
+                points.push((
+                    format!("{}/frame/{name}_{level}", door.id),
+                    DVec3::new(p.x, p.y, z),
+                ));
             }
         }
         let (sin, cos) = truth.opening_angle_rad.sin_cos();

@@ -13,6 +13,11 @@
 use crate::{Point2, Pose2};
 use serde::{Deserialize, Serialize};
 
+/// Air gap between the closed leaf and its stops, metres.
+pub const STOP_GAP_M: f64 = 0.002;
+/// Frame pieces (stops, casings) thinner than this are not modelled, metres.
+pub const MIN_FRAME_PIECE_M: f64 = 1e-3;
+
 /// Which way a door opens, DIN 107: seen from the side the leaf swings towards,
 /// the hinges are on the left (`Left`) or on the right (`Right`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -224,6 +229,18 @@ impl DoorGeometry {
         -(self.leaf_thickness + self.depth_outside)
     }
 
+    /// Canonical y of the stops' face towards the closed leaf, metres: the leaf's outside
+    /// face less an air gap of [`STOP_GAP_M`].
+    pub fn stop_face_y(&self) -> f64 {
+        -self.leaf_thickness - STOP_GAP_M
+    }
+
+    /// Whether the frame is deep enough outside the leaf to carry stops (more than
+    /// [`MIN_FRAME_PIECE_M`] beyond the air gap).
+    pub fn has_stops(&self) -> bool {
+        self.stop_face_y() - self.frame_outside_y() > MIN_FRAME_PIECE_M
+    }
+
     /// Distance from the hinge pivot to the leaf's lock-side corner, metres.
     pub fn leaf_reach(&self) -> f64 {
         self.hinge_offset + self.width_inside
@@ -363,6 +380,19 @@ impl DoorEntry {
         [stop.max(leaf_x).min(w), (w - lock_stop.max(0.0)).max(0.0)]
     }
 
+    /// Canonical x of the opening's two vertical edges that a sensor outside sees,
+    /// `[hinge side, lock side]`, metres: the stops' inner corners where the frame has
+    /// stops (they cover the jambs' corners from outside), else the jambs' faces.
+    pub fn outside_edges_x(&self) -> [f64; 2] {
+        let g = &self.geometry;
+        let w = self.width();
+        if !g.has_stops() {
+            return [0.0, w];
+        }
+        let stop = g.hinge_offset + 0.5 * (g.width_inside - g.width_outside);
+        [stop.clamp(0.0, w), (stop + g.width_outside).clamp(0.0, w)]
+    }
+
     /// From which side a map point sees the door.
     pub fn side_of(&self, p_in_map: Point2) -> ViewSide {
         if self.from_map(p_in_map).y >= 0.0 {
@@ -435,6 +465,20 @@ mod tests {
         assert!((hi - 0.87).abs() < 1e-9, "hi {hi}");
         let [lo_half, _] = door.clear_passage_x(std::f64::consts::FRAC_PI_4);
         assert!(lo_half > 0.6);
+    }
+
+    #[test]
+    fn outside_edges_are_the_stops_inner_corners_or_the_jambs_without_stops() {
+        let mut door = entry(OpeningDirection::Left);
+        // Stops reach from the jambs to 0.01 + 0.02 = 0.03 and 0.03 + 0.84 = 0.87.
+        let [h, l] = door.outside_edges_x();
+        assert!(
+            (h - 0.03).abs() < 1e-12 && (l - 0.87).abs() < 1e-12,
+            "{h} {l}"
+        );
+        door.geometry.depth_outside = 0.0;
+        assert!(!door.geometry.has_stops());
+        assert_eq!(door.outside_edges_x(), [0.0, door.width()]);
     }
 
     #[test]

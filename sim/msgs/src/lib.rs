@@ -19,7 +19,7 @@ mod scan;
 pub use command::{Twist2, WheelSpeeds};
 pub use door::{
     DoorEntry, DoorGeometry, DoorGeometryError, DoorKeypoints, DoorState, DoorTruth,
-    OpeningDirection, ViewSide,
+    MIN_FRAME_PIECE_M, OpeningDirection, STOP_GAP_M, ViewSide,
 };
 pub use geometry::{Point2, Pose2, normalize_angle};
 pub use robot::{
