@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
 mod camera;
+mod fuzz;
 mod laser;
 mod record;
 mod replay;
