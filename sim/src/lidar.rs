@@ -238,6 +238,6 @@ fn beam_label(surface: Surface) -> BeamLabel {
         SurfaceKind::Wall => BeamLabel::Wall,
         SurfaceKind::Frame => BeamLabel::Frame,
         SurfaceKind::DoorLeaf => BeamLabel::DoorLeaf,
-        SurfaceKind::Obstacle | SurfaceKind::Robot => BeamLabel::Obstacle,
+        SurfaceKind::Obstacle | SurfaceKind::Robot | SurfaceKind::Person => BeamLabel::Obstacle,
     }
 }

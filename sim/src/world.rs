@@ -24,19 +24,23 @@ pub enum SurfaceKind {
     Obstacle,
     /// The robot itself.
     Robot,
+    /// A person walking in the world (fault injection).
+    Person,
 }
 
 impl SurfaceKind {
     /// Every kind.
-    pub const ALL: [SurfaceKind; 5] = [
+    pub const ALL: [SurfaceKind; 6] = [
         SurfaceKind::Wall,
         SurfaceKind::Frame,
         SurfaceKind::DoorLeaf,
         SurfaceKind::Obstacle,
         SurfaceKind::Robot,
+        SurfaceKind::Person,
     ];
 
-    /// snake_case name, as in results files: `wall`, `frame`, `door_leaf`, `obstacle`, `robot`.
+    /// snake_case name, as in results files: `wall`, `frame`, `door_leaf`, `obstacle`,
+    /// `robot`, `person`.
     pub fn name(self) -> &'static str {
         match self {
             SurfaceKind::Wall => "wall",
@@ -44,6 +48,7 @@ impl SurfaceKind {
             SurfaceKind::DoorLeaf => "door_leaf",
             SurfaceKind::Obstacle => "obstacle",
             SurfaceKind::Robot => "robot",
+            SurfaceKind::Person => "person",
         }
     }
 }
@@ -65,6 +70,7 @@ impl Surface {
             SurfaceKind::DoorLeaf => 2,
             SurfaceKind::Obstacle => 3,
             SurfaceKind::Robot => 4,
+            SurfaceKind::Person => 5,
         };
         (kind << 32) | u128::from(self.index)
     }
@@ -75,6 +81,7 @@ impl Surface {
             1 => SurfaceKind::Frame,
             2 => SurfaceKind::DoorLeaf,
             3 => SurfaceKind::Obstacle,
+            5 => SurfaceKind::Person,
             _ => SurfaceKind::Robot,
         };
         Surface {
@@ -114,6 +121,7 @@ pub enum SimError {
 const ROBOT_GROUP: Group = Group::GROUP_1;
 const LEAF_GROUP: Group = Group::GROUP_2;
 const STATIC_GROUP: Group = Group::GROUP_3;
+const PERSON_GROUP: Group = Group::GROUP_4;
 
 /// Opening angle at or below which a leaf counts as shut for its latch, radians (0.5°).
 const LATCH_ENGAGE_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
@@ -147,6 +155,7 @@ pub struct Sim {
     time_s: f64,
     touching: Vec<ColliderHandle>,
     contacts_this_step: Vec<Contact>,
+    persons: Vec<RigidBodyHandle>,
 }
 
 impl Sim {
@@ -229,6 +238,7 @@ impl Sim {
             time_s: 0.0,
             touching: Vec::new(),
             contacts_this_step: Vec::new(),
+            persons: Vec::new(),
         };
         if let Some(surface) = sim.overlap_at_start() {
             return Err(SimError::StartInCollision {
@@ -290,6 +300,51 @@ impl Sim {
                 body.set_body_type(RigidBodyType::Dynamic, true);
             }
         }
+        true
+    }
+
+    /// Adds a person: an upright cylinder of `radius_m` at `center_in_map` (metres) that
+    /// moves only where [`Self::move_person`] puts it, pushing the robot and leaves aside.
+    /// Sensors see it; touching it is a contact with [`SurfaceKind::Person`]. Returns its
+    /// index.
+    pub fn add_person(&mut self, center_in_map: Point2, radius_m: f64) -> usize {
+        let index = self.persons.len();
+        let body = RigidBodyBuilder::kinematic_position_based()
+            .translation(to_vector(center_in_map))
+            .build();
+        let handle = self.physics.bodies.insert(body);
+        let collider = ColliderBuilder::ball(radius_m as f32)
+            .collision_groups(InteractionGroups::new(
+                PERSON_GROUP,
+                ROBOT_GROUP | LEAF_GROUP,
+                InteractionTestMode::And,
+            ))
+            .user_data(
+                Surface {
+                    kind: SurfaceKind::Person,
+                    index: index as u32,
+                }
+                .to_user_data(),
+            )
+            .build();
+        self.physics
+            .colliders
+            .insert_with_parent(collider, handle, &mut self.physics.bodies);
+        self.persons.push(handle);
+        index
+    }
+
+    /// Moves person `index` to `center_in_map` (metres) over the next step. Returns whether
+    /// the person exists.
+    pub fn move_person(&mut self, index: usize, center_in_map: Point2) -> bool {
+        let Some(body) = self
+            .persons
+            .get(index)
+            .and_then(|h| self.physics.bodies.get_mut(*h))
+        else {
+            return false;
+        };
+        body.set_next_kinematic_translation(to_vector(center_in_map));
         true
     }
 
@@ -618,7 +673,7 @@ fn insert_door(
     .friction(0.2)
     .collision_groups(InteractionGroups::new(
         LEAF_GROUP,
-        ROBOT_GROUP,
+        ROBOT_GROUP | PERSON_GROUP,
         InteractionTestMode::And,
     ))
     .user_data(

@@ -299,3 +299,28 @@ fn regression_robot_starting_inside_a_wall_is_refused() {
         "{err:?}"
     );
 }
+
+#[test]
+fn a_walking_person_is_seen_where_it_is_moved_and_touching_it_is_a_person_contact() {
+    let world = WorldSpec::default();
+    let mut sim = Sim::new(&world, &robot(), Pose2::new(0.0, 0.0, 0.0), 0.01).unwrap();
+    let person = sim.add_person(Point2::new(3.0, 0.0), 0.25);
+    let mut lidar = Lidar::new(s300(), MountSpec::default());
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let ahead = |scan: &doorsim_msgs::LaserScan| f64::from(scan.ranges[270]);
+    assert!((ahead(&lidar.scan(&sim, &mut rng)) - 2.75).abs() < 1e-4);
+    // Walk the person towards the standing robot at 1 m/s until they touch.
+    let mut touched = None;
+    for step in 1..=300 {
+        let x = 3.0 - 0.01 * f64::from(step);
+        assert!(sim.move_person(person, Point2::new(x, 0.0)));
+        if let Some(c) = sim.step().first() {
+            touched = Some((x, c.surface.kind));
+            break;
+        }
+    }
+    let (x, kind) = touched.unwrap();
+    assert_eq!(kind, SurfaceKind::Person);
+    assert!((x - 0.575).abs() < 0.03, "touched at x = {x}");
+    assert!(!sim.move_person(person + 1, Point2::new(0.0, 0.0)));
+}

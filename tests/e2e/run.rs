@@ -380,3 +380,42 @@ fn a_suite_file_groups_scenarios_by_relative_path() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("e2e_open_door"));
 }
+
+#[test]
+fn every_injected_fault_fires_and_ends_in_an_attributed_outcome() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "run",
+        "faults",
+        "--trials",
+        "6",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let results = std::fs::read_to_string(out.path().join("results.jsonl")).unwrap();
+    let mut fired = std::collections::BTreeSet::new();
+    for line in results.lines() {
+        let r: serde_json::Value = serde_json::from_str(line).unwrap();
+        for key in ["time_s", "path_length_m"] {
+            assert!(r[key].as_f64().is_some_and(f64::is_finite), "{key}: {line}");
+        }
+        match r["outcome"].as_str() {
+            Some("success") => {}
+            Some("failure") => assert!(r["reason"].is_string(), "{line}"),
+            _ => panic!("no outcome: {line}"),
+        }
+        for f in r["faults"].as_array().into_iter().flatten() {
+            fired.insert(f["kind"].as_str().unwrap().to_string());
+        }
+    }
+    for kind in [
+        "lidar_scan_lost",
+        "lidar_sector_lost",
+        "localisation_jump",
+        "wheel_slip",
+        "person_in_doorway",
+    ] {
+        assert!(fired.contains(kind), "{kind} never fired: {fired:?}");
+    }
+}

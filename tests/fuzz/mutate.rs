@@ -50,6 +50,22 @@ pub const SEEDS: &[(&str, &str)] = &[
     ),
     ("camera_door", include_str!("../fixtures/camera_door.toml")),
     ("open_door", include_str!("../fixtures/open_door.toml")),
+    (
+        "faults_lidar_dropout",
+        include_str!("../../scenarios/suites/faults/faults_lidar_dropout.toml"),
+    ),
+    (
+        "faults_localisation_jump",
+        include_str!("../../scenarios/suites/faults/faults_localisation_jump.toml"),
+    ),
+    (
+        "faults_wheel_slip",
+        include_str!("../../scenarios/suites/faults/faults_wheel_slip.toml"),
+    ),
+    (
+        "faults_person_in_doorway",
+        include_str!("../../scenarios/suites/faults/faults_person_in_doorway.toml"),
+    ),
 ];
 
 /// One edit. Paths are child indices taken modulo the number of children at each level,

@@ -359,6 +359,7 @@ mod tests {
             door_angle_deg: 90.0,
             stage: stage.into(),
             stage_times: Vec::new(),
+            faults: Vec::new(),
             wall_time_s: 0.0,
         }
     }

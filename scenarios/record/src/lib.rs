@@ -97,6 +97,7 @@ fn surface_colour(kind: SurfaceKind) -> Rgba {
         SurfaceKind::DoorLeaf => Rgba::ORANGE,
         SurfaceKind::Obstacle => Rgba::RED,
         SurfaceKind::Robot => Rgba::GREEN,
+        SurfaceKind::Person => Rgba::CYAN,
     }
 }
 

@@ -2,6 +2,7 @@
 //! an integer-tick schedule, scored step by step; observers (recorders, observation
 //! logs) watch without changing anything; snapshots stop a trial at a time.
 
+mod faults;
 mod observer;
 mod obslog;
 mod result;
@@ -11,6 +12,7 @@ mod sensors;
 pub mod snapshot;
 mod trial;
 
+pub use faults::FaultEvent;
 pub use observer::{ObserverError, SceneView, TickView, TrialObserver};
 pub use obslog::{ObservationLogger, log_path};
 pub use result::{

@@ -158,6 +158,9 @@ pub struct TrialResult {
     /// Time in each stage, in the order they ran.
     #[serde(default)]
     pub stage_times: Vec<StageTime>,
+    /// The injected faults that fired, in the order they first did (absent when none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<crate::faults::FaultEvent>,
     /// Wall-clock time of the trial, seconds (the only non-deterministic field).
     pub wall_time_s: f64,
 }

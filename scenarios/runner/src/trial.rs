@@ -7,6 +7,7 @@
 //! base and head), physics steps, odometry integrates, and the scorer checks contacts,
 //! progress and success.
 
+use crate::faults::FaultInjector;
 use crate::observer::{ObserverError, SceneView, TickView, TrialObserver};
 use crate::result::{FailureReason, Outcome, StageTime, TrialResult};
 use crate::schedule::{Every, steps_until};
@@ -61,6 +62,7 @@ pub struct Trial<'a> {
     door_angle_deg: f64,
     observers: Vec<Box<dyn TrialObserver>>,
     camera_reported: bool,
+    faults: FaultInjector,
     ended: Option<Verdict>,
 }
 
@@ -82,8 +84,13 @@ impl<'a> Trial<'a> {
     /// stack's fault) only when the start distribution leaves the robot no room.
     pub fn new(scenario: &'a Scenario, pipeline: Pipeline, trial: u64) -> Result<Self, InputError> {
         let setup = scenario.sample(trial)?;
-        let sim = Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s)
+        let mut sim = Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s)
             .map_err(|e| InputError::field(&scenario.origin, "robot", e.to_string()))?;
+        let faults = FaultInjector::new(
+            setup.faults.clone(),
+            scenario.rng(trial, Stream::FaultEvents),
+            &mut sim,
+        );
         let door = &scenario.doors[scenario.task.door_index].entry;
         let lidar = Lidar::new(scenario.lidar.clone(), scenario.lidar_mount);
         let stack_config = stack_config(scenario, pipeline, trial);
@@ -140,6 +147,7 @@ impl<'a> Trial<'a> {
                 .to_degrees(),
             observers: Vec::new(),
             camera_reported: false,
+            faults,
             ended: None,
             lidar,
             sim,
@@ -232,15 +240,21 @@ impl<'a> Trial<'a> {
         if self.ended.is_none() && self.clocks.control.due(step) {
             self.control(now);
         }
+        self.faults.move_person(now, &mut self.sim);
+        let ground = self.faults.ground_wheels(now, self.base.wheels);
+        self.sim.command_wheels(ground);
         let before = self.sim.robot_pose();
         let contacts: Vec<Contact> = self.sim.step().to_vec();
         let after = self.sim.robot_pose();
         self.clocks.step += 1;
-        self.odometry.integrate(
+        let encoder_twist = self.faults.encoder_twist(
+            now,
             self.sim.robot_twist(),
-            self.sim.dt_s(),
-            &mut self.odometry_rng,
+            self.sim.wheel_speeds(),
+            &self.base.kinematics,
         );
+        self.odometry
+            .integrate(encoder_twist, self.sim.dt_s(), &mut self.odometry_rng);
         self.score((before, after), &contacts);
     }
 
@@ -250,9 +264,9 @@ impl<'a> Trial<'a> {
             sim: &self.sim,
             rng: &mut self.lidar_rng,
         };
-        // The simulated LiDAR always returns a scan.
+        // The simulated LiDAR always returns a scan; faults may lose it on the way.
         if let Ok(scan) = lidar.scan() {
-            self.pending_scan = Some(scan);
+            self.pending_scan = self.faults.scan(self.sim.time_s(), scan);
         }
     }
 
@@ -321,6 +335,9 @@ impl<'a> Trial<'a> {
     }
 
     fn control(&mut self, now: f64) {
+        self.map_from_odom =
+            self.faults
+                .localisation(now, self.map_from_odom, self.odometry.odom_from_base());
         let observations = self.observations(now);
         let commands = self.stack.tick(&observations);
         self.act(&commands);
@@ -463,6 +480,7 @@ impl<'a> Trial<'a> {
             door_angle_deg: self.door_angle_deg,
             stage: self.stage().as_str().to_string(),
             stage_times: self.stage_times(),
+            faults: self.faults.events().to_vec(),
             wall_time_s: 0.0,
         }
     }

@@ -6,6 +6,7 @@ pub mod camera;
 pub mod check;
 pub mod dist;
 pub mod error;
+pub mod faults;
 pub mod presets;
 pub mod scenario;
 pub mod scene;

@@ -2,6 +2,7 @@
 
 use crate::dist::{Dist, OneOf};
 use crate::error::{InputError, parse_toml};
+use crate::faults::{FaultPlan, Faults, faults_from_file};
 use crate::presets::Presets;
 use crate::schema::{LocalisationFile, OdometryFile, ScenarioFile};
 use crate::sections::{door, error_models, header, obstacles, robot_and_lidar, task, walls};
@@ -96,6 +97,8 @@ pub struct Scenario {
     pub camera: Option<CameraConfig>,
     /// What cameras see: materials, lights, windows, stairs.
     pub scene: crate::scene::SceneConfig,
+    /// Injected faults.
+    pub faults: Faults,
 }
 
 pub use doorsim_camera::{CameraConfig, Exposure};
@@ -111,6 +114,8 @@ pub struct TrialSetup {
     pub believed_start: Pose2,
     /// Odometry error of this trial.
     pub odometry: OdometrySpec,
+    /// Faults of this trial.
+    pub faults: FaultPlan,
 }
 
 /// Independent random streams of a trial, so adding draws to one leaves the others alone.
@@ -130,6 +135,10 @@ pub enum Stream {
     Perception = 6,
     /// Camera noise.
     Camera = 7,
+    /// The faults of a trial: when and how large.
+    FaultPlan = 8,
+    /// Run-time fault draws: which scans drop, where sectors fall.
+    FaultEvents = 9,
 }
 
 /// Draws of a trial's start before its distribution is declared to leave no room.
@@ -199,6 +208,14 @@ impl Scenario {
         error_models(o, &file)?;
         let task = task(o, &file, &doors)?;
         crate::world_checks::check_world(o, &file, &doors, &walls)?;
+        let faults = faults_from_file(o, &file.faults)?;
+        crate::world_checks::check_person(
+            o,
+            &file,
+            &walls,
+            &faults,
+            &doors[task.door_index].entry,
+        )?;
         let warnings = crate::world_checks::warnings(o, &file, &doors[task.door_index]);
         let scenario = Scenario {
             warnings,
@@ -232,6 +249,7 @@ impl Scenario {
                 .map(|c| crate::camera::camera_from_file(o, c))
                 .transpose()?,
             scene,
+            faults,
         };
         for pipeline in &scenario.pipelines {
             scenario
@@ -391,11 +409,15 @@ impl Scenario {
             right_scale_error: self.odometry.scale_error.sample(&mut odo_rng),
             noise_fraction: self.odometry.noise_fraction,
         };
+        let faults = self
+            .faults
+            .plan(&mut self.rng(trial, Stream::FaultPlan), door, start);
         Ok(TrialSetup {
             world,
             start,
             believed_start,
             odometry,
+            faults,
         })
     }
 }

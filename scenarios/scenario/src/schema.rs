@@ -66,6 +66,9 @@ pub struct ScenarioFile {
     /// Flights of stairs: an obstacle footprint to the 2D world, steps to the camera.
     #[serde(default)]
     pub stairs: Vec<StairsFile>,
+    /// Injected faults.
+    #[serde(default)]
+    pub faults: crate::faults::FaultsFile,
 }
 
 /// Materials and lights of the rendered scene.

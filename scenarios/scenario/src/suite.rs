@@ -37,16 +37,40 @@ const SMOKE: Files = &[
     ),
 ];
 
+/// The faults suite: seed 000's wide open door under each injected fault.
+const FAULTS: Files = &[
+    (
+        "faults_lidar_dropout",
+        include_str!("../../suites/faults/faults_lidar_dropout.toml"),
+    ),
+    (
+        "faults_localisation_jump",
+        include_str!("../../suites/faults/faults_localisation_jump.toml"),
+    ),
+    (
+        "faults_wheel_slip",
+        include_str!("../../suites/faults/faults_wheel_slip.toml"),
+    ),
+    (
+        "faults_person_in_doorway",
+        include_str!("../../suites/faults/faults_person_in_doorway.toml"),
+    ),
+];
+
+/// Trials per scenario of the `faults` suite.
+pub const FAULTS_TRIALS: u64 = 100;
+
 /// Trials per scenario of the `regression` suite: enough for the one-sided Fisher test
 /// to see a drop of about 20 points, small enough for CI (`scenarios/baselines/`).
 pub const REGRESSION_TRIALS: u64 = 60;
 
 /// The built-in suites, embedded in the binary: (suite, scenario files, trial override).
 /// `regression` is the smoke scenarios with more trials, compared against the committed
-/// baseline `scenarios/baselines/regression.json` by CI.
+/// baseline `scenarios/baselines/regression.json` by CI; `faults` runs each injected fault.
 const BUILTIN: &[(&str, Files, Option<u64>)] = &[
     ("smoke", SMOKE, None),
     ("regression", SMOKE, Some(REGRESSION_TRIALS)),
+    ("faults", FAULTS, Some(FAULTS_TRIALS)),
 ];
 
 /// Names of the built-in suites.

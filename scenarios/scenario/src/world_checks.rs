@@ -3,9 +3,10 @@
 //! towards the robot. Each refusal names the field; the last is a warning.
 
 use crate::error::InputError;
+use crate::faults::Faults;
 use crate::scenario::DoorTemplate;
 use crate::schema::ScenarioFile;
-use doorsim_msgs::Point2;
+use doorsim_msgs::{DoorEntry, Point2, Pose2};
 use doorsim_sim::WallSpec;
 
 /// Depth of a door's frame footprint either side of its baseline for the overlap test,
@@ -40,6 +41,29 @@ pub(crate) fn check_world(
     for start in start_corners(file) {
         if let Some(message) = outside_rooms(file, start) {
             return Err(InputError::field(o, "robot", format!("start {message}")));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a person whose walk (for any start) leaves every room or ends in a wall.
+pub(crate) fn check_person(
+    o: &str,
+    file: &ScenarioFile,
+    walls: &[WallSpec],
+    faults: &Faults,
+    door: &DoorEntry,
+) -> Result<(), InputError> {
+    for start in start_corners(file) {
+        let start = Pose2::from_parts(start, 0.0);
+        for p in faults.person_path_points(door, start) {
+            if let Some(message) = outside_rooms(file, p).or_else(|| inside_wall(walls, p)) {
+                return Err(InputError::field(
+                    o,
+                    "faults.person",
+                    format!("the person's path at {message}: lower wait_m or depth_m"),
+                ));
+            }
         }
     }
     Ok(())

@@ -46,6 +46,9 @@ pub fn scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
     mesh
 }
 
+/// Height of a person, metres.
+const PERSON_HEIGHT_M: f32 = 1.75;
+
 /// The part of [`scene_mesh`] that does not move during a trial: all but the leaves and
 /// their handles.
 pub fn static_scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
@@ -63,7 +66,7 @@ pub fn static_scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
                     .obstacle_heights_m
                     .get(surface.index as usize)
                     .map_or(ShapeKind::Obstacle, |h| ShapeKind::ObstacleOfHeight(*h)),
-                SurfaceKind::DoorLeaf | SurfaceKind::Robot => return None,
+                SurfaceKind::DoorLeaf | SurfaceKind::Robot | SurfaceKind::Person => return None,
             };
             Some((kind, outline))
         })
@@ -80,13 +83,16 @@ pub fn static_scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
     )
 }
 
-/// The leaves at their current angles and their handles.
+/// The leaves at their current angles, their handles, and any person where it stands.
 pub fn moving_scene_mesh(sim: &Sim, scene: &SceneConfig) -> Mesh {
     let leaves: Vec<(ShapeKind, Vec<Point2>)> = sim
         .outlines_in_map()
         .into_iter()
-        .filter(|(surface, _)| surface.kind == SurfaceKind::DoorLeaf)
-        .map(|(_, outline)| (ShapeKind::Leaf, outline))
+        .filter_map(|(surface, outline)| match surface.kind {
+            SurfaceKind::DoorLeaf => Some((ShapeKind::Leaf, outline)),
+            SurfaceKind::Person => Some((ShapeKind::ObstacleOfHeight(PERSON_HEIGHT_M), outline)),
+            _ => None,
+        })
         .collect();
     let doors: Vec<(DoorEntry, f64)> = (0..sim.door_count())
         .filter_map(|i| {

@@ -33,6 +33,8 @@ impl Rgba {
     pub const GREY: Rgba = Rgba([150, 150, 150, 255]);
     /// Opaque magenta.
     pub const MAGENTA: Rgba = Rgba([200, 60, 200, 255]);
+    /// Opaque cyan.
+    pub const CYAN: Rgba = Rgba([40, 190, 210, 255]);
 }
 
 /// A shape to draw.
