@@ -13,14 +13,13 @@ use doorsim_runner::{
 };
 use doorsim_scenario::{InputError, Pipeline, Scenario};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// One of `count` deterministic parts of a run: trial `g` of the full list belongs to shard
@@ -443,34 +442,50 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
     let mut sampling_error: Option<InputError> = None;
     let mut recordings = Vec::new();
     let mut recording_errors = Vec::new();
+    let next_task = AtomicUsize::new(0);
     std::thread::scope(|scope| {
         let stop = &config.stop;
         let observers = |t: &Trial<'_>| observers_for(t, config);
+        let next_task = &next_task;
+        let run_one = move |i: usize, (s, pipeline, trial): (usize, Pipeline, u64)| {
+            let started = Instant::now();
+            let sent = run_trial_observed(&scenarios[s], pipeline, trial, &observers).map(
+                |(mut result, files)| {
+                    result.wall_time_s = started.elapsed().as_secs_f64();
+                    let recording = files
+                        .into_iter()
+                        .map(|r| r.map_err(|e| e.to_string()))
+                        .collect();
+                    (result, recording)
+                },
+            );
+            if sent.is_err() {
+                stop.store(true, Ordering::Relaxed);
+            }
+            (i, sent)
+        };
+        // Workers take trials in plan order from one counter, so finished trials reach the
+        // ordered writer at most `jobs` out of order: each is on disk moments after it ends
+        // (a split of the list per thread would hold half the run back until the other
+        // half is done, and lose it to a kill).
         scope.spawn(move || {
-            pool.install(|| {
-                remaining.par_iter().enumerate().for_each_with(
-                    sender,
-                    |sender, (i, &(s, pipeline, trial))| {
-                        if stop.load(Ordering::Relaxed) {
-                            return;
+            pool.scope(|workers| {
+                for _ in 0..config.jobs {
+                    let sender = sender.clone();
+                    workers.spawn(move |_| {
+                        while !stop.load(Ordering::Relaxed) {
+                            let i = next_task.fetch_add(1, Ordering::Relaxed);
+                            let Some(&task) = remaining.get(i) else {
+                                break;
+                            };
+                            // The receiver only hangs up after a write error; then results
+                            // are moot.
+                            if sender.send(run_one(i, task)).is_err() {
+                                break;
+                            }
                         }
-                        let started = Instant::now();
-                        let sent = run_trial_observed(&scenarios[s], pipeline, trial, &observers)
-                            .map(|(mut result, files)| {
-                                result.wall_time_s = started.elapsed().as_secs_f64();
-                                let recording = files
-                                    .into_iter()
-                                    .map(|r| r.map_err(|e| e.to_string()))
-                                    .collect();
-                                (result, recording)
-                            });
-                        if sent.is_err() {
-                            stop.store(true, Ordering::Relaxed);
-                        }
-                        // The receiver only hangs up after a write error; then results are moot.
-                        let _ = sender.send((i, sent));
-                    },
-                );
+                    });
+                }
             });
         });
         let mut pending = BTreeMap::new();

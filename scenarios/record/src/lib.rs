@@ -54,6 +54,8 @@ pub struct RecordConfig {
     pub dir: PathBuf,
     /// Only these trial indices (every trial when `None`).
     pub trials: Option<Vec<u64>>,
+    /// Only trial indices divisible by this (1: every trial).
+    pub every: u64,
     /// Log sensor data (scans, later images) every this many control ticks.
     pub decimate: u32,
 }
@@ -62,6 +64,7 @@ impl RecordConfig {
     /// Whether trial `trial` is recorded.
     pub fn wants(&self, trial: u64) -> bool {
         self.trials.as_ref().is_none_or(|t| t.contains(&trial))
+            && trial.is_multiple_of(self.every.max(1))
     }
 }
 

@@ -81,6 +81,10 @@ pub struct RunArgs {
     /// when --record is not given.
     #[arg(long, value_name = "0,5,17", value_delimiter = ',')]
     pub record_trials: Option<Vec<u64>>,
+    /// Record only every N-th trial (trial indices divisible by N); implies --record
+    /// DIR/recordings when --record is not given.
+    #[arg(long, value_name = "N")]
+    pub record_every: Option<u64>,
     /// Log sensor data into recordings every K-th control tick.
     #[arg(long, value_name = "K", default_value_t = 1)]
     pub record_decimate: u32,

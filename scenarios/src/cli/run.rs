@@ -57,6 +57,7 @@ fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig, bool), InputErro
         resume,
         record,
         record_trials,
+        record_every,
         record_decimate,
         junit,
         log_observations,
@@ -70,11 +71,15 @@ fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig, bool), InputErro
     if record_decimate == 0 {
         return Err(InputError::new("--record-decimate", "must be at least 1"));
     }
-    let record = match (record, record_trials) {
-        (None, None) => None,
-        (dir, trials) => Some(doorsim_record::RecordConfig {
+    if record_every == Some(0) {
+        return Err(InputError::new("--record-every", "must be at least 1"));
+    }
+    let record = match (record, record_trials, record_every) {
+        (None, None, None) => None,
+        (dir, trials, every) => Some(doorsim_record::RecordConfig {
             dir: dir.unwrap_or_else(|| out_dir.join("recordings")),
             trials,
+            every: every.unwrap_or(1),
             decimate: record_decimate,
         }),
     };
