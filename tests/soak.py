@@ -5,9 +5,9 @@ resident memory and open file descriptors are sampled from /proc once a second.
     python3 tests/soak.py [--doorsim target/release/doorsim] [--trials 10000]
 
 Writes soak.csv (elapsed s, trials done, RSS MiB, open fds) into the run folder and exits
-1 when memory grows over the run (last-quarter median above 1.2 × the second-quarter
-median plus 16 MiB), file descriptors leak (more open at the end than ever in the first
-quarter, plus 2), the run fails, or a recording is missing.
+1 when memory grows over the run (last-quarter median above 1.05 × the second-quarter
+median plus 4 MiB), file descriptors or threads leak (more at the end than ever in the
+first quarter, plus 2), the run fails, or a recording is missing.
 """
 
 import argparse
@@ -26,7 +26,8 @@ def sample(pid):
     with open(f"/proc/{pid}/status") as f:
         rss_kib = next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
     fds = len(os.listdir(f"/proc/{pid}/fd"))
-    return rss_kib / 1024.0, fds
+    threads = len(os.listdir(f"/proc/{pid}/task"))
+    return rss_kib / 1024.0, fds, threads
 
 
 def lines_in(path):
@@ -61,17 +62,17 @@ def main():
     results = os.path.join(run_dir, "results.jsonl")
     while proc.poll() is None:
         try:
-            rss, fds = sample(proc.pid)
+            rss, fds, threads = sample(proc.pid)
         except (FileNotFoundError, ProcessLookupError, StopIteration):
             break
-        rows.append((time.monotonic() - start, lines_in(results), rss, fds))
+        rows.append((time.monotonic() - start, lines_in(results), rss, fds, threads))
         time.sleep(1.0)
     _, err = proc.communicate()
     elapsed = time.monotonic() - start
     with open(os.path.join(out, "soak.csv"), "w") as f:
-        f.write("elapsed_s,trials_done,rss_mib,open_fds\n")
+        f.write("elapsed_s,trials_done,rss_mib,open_fds,threads\n")
         for r in rows:
-            f.write(f"{r[0]:.1f},{r[1]},{r[2]:.1f},{r[3]}\n")
+            f.write(f"{r[0]:.1f},{r[1]},{r[2]:.1f},{r[3]},{r[4]}\n")
     problems = []
     if proc.returncode != 0:
         problems.append(f"doorsim exited {proc.returncode}: {err.strip()[-2000:]}")
@@ -88,13 +89,18 @@ def main():
         rss_q4 = statistics.median(r[2] for r in quarter(rows, 3))
         fds_early = max(r[3] for r in quarter(rows, 0))
         fds_end = rows[-1][3]
+        threads_early = max(r[4] for r in quarter(rows, 0))
+        threads_end = rows[-1][4]
         print(f"{done} trials in {elapsed:.0f} s; {len(rrds)} recordings; "
               f"RSS median {rss_q2:.1f} MiB (2nd quarter) → {rss_q4:.1f} MiB (last quarter), "
-              f"max {max(r[2] for r in rows):.1f} MiB; open fds {fds_early} (first quarter, max) → {fds_end} (end)")
-        if rss_q4 > 1.2 * rss_q2 + 16.0:
+              f"max {max(r[2] for r in rows):.1f} MiB; open fds {fds_early} (first quarter, max) → {fds_end} (end); "
+              f"threads {threads_early} → {threads_end}")
+        if rss_q4 > 1.05 * rss_q2 + 4.0:
             problems.append(f"resident memory grew: {rss_q2:.1f} → {rss_q4:.1f} MiB")
         if fds_end > fds_early + 2:
             problems.append(f"file descriptors leak: {fds_early} → {fds_end}")
+        if threads_end > threads_early + 2:
+            problems.append(f"threads leak: {threads_early} → {threads_end}")
     else:
         problems.append(f"only {len(rows)} samples: run more trials to judge memory")
     print(f"samples in {os.path.join(out, 'soak.csv')}")

@@ -96,3 +96,45 @@ fn recordings_hold_the_scene_and_do_not_change_results() {
         );
     }
 }
+
+#[test]
+fn record_every_n_records_the_trials_whose_index_n_divides() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "run",
+        fixture("open_door.toml").to_str().unwrap(),
+        "--trials",
+        "5",
+        "--record-every",
+        "2",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut trials: Vec<String> = std::fs::read_dir(out.path().join("recordings"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter_map(|n| n.split("__trial").nth(1).map(|t| t[..5].to_string()))
+        .collect();
+    trials.sort();
+    let pipelines = trials.len() / 3;
+    assert!(
+        pipelines >= 1 && trials.len() == 3 * pipelines,
+        "{trials:?}"
+    );
+    assert!(
+        trials
+            .iter()
+            .all(|t| ["00000", "00002", "00004"].contains(&t.as_str()))
+    );
+    let o = doorsim(&[
+        "run",
+        fixture("open_door.toml").to_str().unwrap(),
+        "--record-every",
+        "0",
+        "--out",
+        out.path().join("zero").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--record-every"), "{}", stderr(&o));
+}

@@ -6,7 +6,7 @@
 //! as a trial and all before it are done, so an interrupted run can resume where the file
 //! ends and still produce the uninterrupted run's file.
 
-use crate::report::{RunSummary, RunTiming, Tolerances, summarize, table, timing};
+use crate::report::{RunSummary, RunTiming, Summarizer, Tolerances, table};
 use doorsim_record::{RecordConfig, TrialRecorder};
 use doorsim_runner::{
     ObservationLogger, ObserverError, Trial, TrialObserver, TrialResult, run_trial_observed,
@@ -342,24 +342,23 @@ fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), BatchError> {
     std::fs::write(path, json + "\n").map_err(io_err(path))
 }
 
-/// Writes `summary.json` and `timing.json` for `results` of `plan` into `dir`.
+/// Writes `summary.json` and `timing.json` for the results `summarizer` holds into `dir`.
 pub fn write_summary(
     dir: &Path,
-    plan: &RunPlan,
-    results: &[TrialResult],
+    summarizer: &Summarizer,
     planned: u64,
     jobs: usize,
 ) -> Result<(RunSummary, RunTiming), BatchError> {
-    let order = plan.order();
+    let total = summarizer.total();
     let summary = RunSummary {
         doorsim_version: env!("CARGO_PKG_VERSION").to_string(),
-        total_trials: results.len() as u64,
+        total_trials: total,
         planned_trials: planned,
-        complete: results.len() as u64 == planned,
-        scenarios: summarize(&order, results),
+        complete: total == planned,
+        scenarios: summarizer.summaries(),
         tolerances: Tolerances::default(),
     };
-    let timing = timing(&order, results, jobs);
+    let timing = summarizer.timing(jobs);
     write_json(&dir.join("summary.json"), &summary)?;
     write_json(&dir.join("timing.json"), &timing)?;
     Ok((summary, timing))
@@ -393,7 +392,10 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
         .map(|&(s, p, t)| (scenarios[s].name.clone(), p, t))
         .collect();
 
-    let mut results: Vec<TrialResult> = Vec::with_capacity(tasks.len());
+    // Results go to disk and into the summary's running aggregates as they come; the run
+    // holds no list of them, so memory stays flat however many trials it has.
+    let mut summarizer = Summarizer::new(&plan.order());
+    let mut done = 0usize;
     if config.resume {
         let previous = RunPlan::read(&config.out_dir)?;
         if previous.rows != plan.rows || previous.shard != plan.shard {
@@ -402,18 +404,20 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
                 message: "the run in this folder has other scenarios, trials, seeds, pipelines or shard than this command; resume it with the same inputs and flags".into(),
             });
         }
-        results = read_done(&results_path, &expected, true)?;
+        let previous = read_done(&results_path, &expected, true)?;
+        previous.iter().for_each(|r| summarizer.add(r));
+        done = previous.len();
     } else {
         write_json(&plan_path, &plan)?;
         File::create(&results_path).map_err(io_err(&results_path))?;
     }
-    let resumed_trials = results.len() as u64;
+    let resumed_trials = done as u64;
     let file = OpenOptions::new()
         .append(true)
         .open(&results_path)
         .map_err(io_err(&results_path))?;
     let mut writer = BufWriter::new(file);
-    let remaining = &tasks[results.len()..];
+    let remaining = &tasks[done..];
 
     let progress = if config.progress {
         ProgressBar::with_draw_target(Some(tasks.len() as u64), ProgressDrawTarget::stderr())
@@ -516,7 +520,7 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
                         write_error = Some(e);
                     }
                 }
-                results.push(result);
+                summarizer.add(&result);
                 next += 1;
             }
         }
@@ -537,12 +541,13 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
     recordings.sort();
     let (summary, timing) = write_summary(
         &config.out_dir,
-        &plan,
-        &results,
+        &summarizer,
         tasks.len() as u64,
         config.jobs,
     )?;
     if let Some(path) = &config.junit {
+        // JUnit needs every trial: read them back from the file just written.
+        let results = read_done(&results_path, &expected, false)?;
         let xml = crate::junit::junit_xml(&plan.order(), &results);
         std::fs::write(path, xml).map_err(io_err(path))?;
     }

@@ -2,7 +2,7 @@
 //! unsharded run would have written (same `results.jsonl`, same `summary.json`).
 
 use crate::batch::{BatchError, RunPlan, read_done, write_summary};
-use crate::report::{RunSummary, RunTiming};
+use crate::report::{RunSummary, RunTiming, Summarizer};
 use doorsim_runner::TrialResult;
 use doorsim_stack::Pipeline;
 use std::io::Write;
@@ -140,5 +140,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(RunSummary, RunTiming), Ba
         path: out.join("plan.json"),
         source,
     })?;
-    write_summary(out, &plan, &merged, all.len() as u64, jobs)
+    let mut summarizer = Summarizer::new(&plan.order());
+    merged.iter().for_each(|r| summarizer.add(r));
+    write_summary(out, &summarizer, all.len() as u64, jobs)
 }

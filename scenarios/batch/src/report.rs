@@ -38,21 +38,226 @@ pub struct Stats {
     pub std: Option<f64>,
 }
 
-impl Stats {
-    fn of(values: impl Iterator<Item = f64>) -> Self {
-        let values: Vec<f64> = values.filter(|v| v.is_finite()).collect();
-        if values.is_empty() {
-            return Self::default();
+/// Count, mean, sample variance (Welford's update), min and max of the finite values
+/// added, in O(1) memory: a run's summary never holds its trials.
+#[derive(Debug, Clone, Copy, Default)]
+struct StatsAcc {
+    count: u64,
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+}
+
+impl StatsAcc {
+    fn add(&mut self, v: f64) {
+        if !v.is_finite() {
+            return;
         }
-        let n = values.len() as f64;
-        let mean = values.iter().sum::<f64>() / n;
-        let squares: f64 = values.iter().map(|v| (v - mean).powi(2)).sum();
+        self.count += 1;
+        if self.count == 1 {
+            (self.min, self.max) = (v, v);
+        } else {
+            (self.min, self.max) = (self.min.min(v), self.max.max(v));
+        }
+        let delta = v - self.mean;
+        self.mean += delta / self.count as f64;
+        self.m2 += delta * (v - self.mean);
+    }
+
+    fn stats(&self) -> Stats {
+        if self.count == 0 {
+            return Stats::default();
+        }
+        Stats {
+            count: self.count,
+            mean: Some(self.mean),
+            min: Some(self.min),
+            max: Some(self.max),
+            std: (self.count > 1).then(|| (self.m2 / (self.count - 1) as f64).sqrt()),
+        }
+    }
+}
+
+/// The fraction of values that pass a test, counted as they come.
+#[derive(Debug, Clone, Copy, Default)]
+struct FractionAcc {
+    values: u64,
+    passing: u64,
+}
+
+impl FractionAcc {
+    fn add(&mut self, passes: bool) {
+        self.values += 1;
+        self.passing += u64::from(passes);
+    }
+
+    fn fraction(&self) -> Option<f64> {
+        (self.values > 0).then(|| self.passing as f64 / self.values as f64)
+    }
+}
+
+/// One (scenario, pipeline) row's aggregates, updated trial by trial.
+#[derive(Debug, Clone)]
+struct RowAcc {
+    name: String,
+    pipeline: Pipeline,
+    trials: u64,
+    successes: u64,
+    failures: BTreeMap<String, u64>,
+    failures_by_stage: BTreeMap<String, u64>,
+    sim_time_s: f64,
+    wall_time_s: f64,
+    time_to_goal_s: StatsAcc,
+    path_length_m: StatsAcc,
+    passed_door: u64,
+    min_clearance_m: StatsAcc,
+    below_safety: FractionAcc,
+    lateral_deviation_m: StatsAcc,
+    centred: FractionAcc,
+    contacts: StatsAcc,
+}
+
+impl RowAcc {
+    fn new(name: &str, pipeline: Pipeline) -> Self {
         Self {
-            count: values.len() as u64,
-            mean: Some(mean),
-            min: values.iter().copied().reduce(f64::min),
-            max: values.iter().copied().reduce(f64::max),
-            std: (values.len() > 1).then(|| (squares / (n - 1.0)).sqrt()),
+            name: name.to_string(),
+            pipeline,
+            trials: 0,
+            successes: 0,
+            failures: BTreeMap::new(),
+            failures_by_stage: BTreeMap::new(),
+            sim_time_s: 0.0,
+            wall_time_s: 0.0,
+            time_to_goal_s: StatsAcc::default(),
+            path_length_m: StatsAcc::default(),
+            passed_door: 0,
+            min_clearance_m: StatsAcc::default(),
+            below_safety: FractionAcc::default(),
+            lateral_deviation_m: StatsAcc::default(),
+            centred: FractionAcc::default(),
+            contacts: StatsAcc::default(),
+        }
+    }
+
+    fn add(&mut self, r: &TrialResult) {
+        self.trials += 1;
+        self.sim_time_s += r.time_s;
+        self.wall_time_s += r.wall_time_s;
+        self.contacts.add(f64::from(r.contacts));
+        if r.outcome == Outcome::Success {
+            self.successes += 1;
+            self.time_to_goal_s.add(r.time_s);
+            self.path_length_m.add(r.path_length_m);
+        }
+        if let Some(reason) = &r.reason {
+            *self.failures.entry(reason.to_string()).or_insert(0) += 1;
+            *self.failures_by_stage.entry(r.stage.clone()).or_insert(0) += 1;
+        }
+        // A trial that never reached the door has no passing clearance or deviation: its
+        // figures are wherever it stopped, and would flatter a stack that fails early.
+        if r.passed_door {
+            self.passed_door += 1;
+            if let Some(c) = r.min_clearance_m {
+                self.min_clearance_m.add(c);
+                self.below_safety.add(c < SAFETY_DISTANCE_M);
+            }
+            if let Some(d) = r.lateral_deviation_m {
+                self.lateral_deviation_m.add(d);
+                self.centred.add(d <= CENTERING_TOLERANCE_M);
+            }
+        }
+    }
+
+    fn summary(&self) -> ScenarioSummary {
+        let trials = self.trials;
+        ScenarioSummary {
+            name: self.name.clone(),
+            pipeline: self.pipeline,
+            trials,
+            successes: self.successes,
+            success_rate: if trials == 0 {
+                0.0
+            } else {
+                self.successes as f64 / trials as f64
+            },
+            ci95: wilson_ci95(self.successes, trials),
+            failures: self.failures.clone(),
+            failures_by_stage: self.failures_by_stage.clone(),
+            sim_time_s: self.sim_time_s,
+            time_to_goal_s: self.time_to_goal_s.stats(),
+            path_length_m: self.path_length_m.stats(),
+            passed_door: self.passed_door,
+            min_clearance_m: self.min_clearance_m.stats(),
+            below_safety_distance_fraction: self.below_safety.fraction(),
+            lateral_deviation_m: self.lateral_deviation_m.stats(),
+            centred_within_5cm_fraction: self.centred.fraction(),
+            contacts: self.contacts.stats(),
+        }
+    }
+
+    fn timing(&self) -> RowTiming {
+        let wall = self.wall_time_s;
+        RowTiming {
+            name: self.name.clone(),
+            pipeline: self.pipeline,
+            wall_time_s: wall,
+            realtime_factor: if wall > 0.0 {
+                self.sim_time_s / wall
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// Aggregates trial results, one at a time, into the summary rows of a run's order.
+/// Memory does not grow with the trials; results must come in plan order for the sums to
+/// come out bit for bit as in any other run of the same plan (merged, resumed).
+#[derive(Debug, Clone)]
+pub struct Summarizer {
+    rows: Vec<RowAcc>,
+    index: BTreeMap<(String, Pipeline), usize>,
+    total: u64,
+}
+
+impl Summarizer {
+    /// Empty rows for each (scenario, pipeline) of `order`.
+    pub fn new(order: &[(String, Pipeline)]) -> Self {
+        Self {
+            rows: order.iter().map(|(n, p)| RowAcc::new(n, *p)).collect(),
+            index: order
+                .iter()
+                .enumerate()
+                .map(|(i, (n, p))| ((n.clone(), *p), i))
+                .collect(),
+            total: 0,
+        }
+    }
+
+    /// Adds one trial's result (ignored when its row is not in the order).
+    pub fn add(&mut self, r: &TrialResult) {
+        if let Some(&i) = self.index.get(&(r.scenario.clone(), r.pipeline)) {
+            self.rows[i].add(r);
+            self.total += 1;
+        }
+    }
+
+    /// Trials added.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// The summary rows, in order.
+    pub fn summaries(&self) -> Vec<ScenarioSummary> {
+        self.rows.iter().map(RowAcc::summary).collect()
+    }
+
+    /// Wall-clock time and real-time factor per row, for `jobs` workers.
+    pub fn timing(&self, jobs: usize) -> RunTiming {
+        RunTiming {
+            jobs,
+            rows: self.rows.iter().map(RowAcc::timing).collect(),
         }
     }
 }
@@ -167,88 +372,11 @@ pub struct RowTiming {
     pub realtime_factor: f64,
 }
 
-/// Wall-clock figures of `results`, one row per (scenario, pipeline) in `order`.
-pub fn timing(order: &[(String, Pipeline)], results: &[TrialResult], jobs: usize) -> RunTiming {
-    RunTiming {
-        jobs,
-        rows: order
-            .iter()
-            .map(|(name, pipeline)| {
-                let rows = results
-                    .iter()
-                    .filter(|r| &r.scenario == name && r.pipeline == *pipeline);
-                let (sim, wall) =
-                    rows.fold((0.0, 0.0), |(s, w), r| (s + r.time_s, w + r.wall_time_s));
-                RowTiming {
-                    name: name.clone(),
-                    pipeline: *pipeline,
-                    wall_time_s: wall,
-                    realtime_factor: if wall > 0.0 { sim / wall } else { 0.0 },
-                }
-            })
-            .collect(),
-    }
-}
-
-/// Summarises results (any order) into one row per (scenario, pipeline), in `order`.
+/// Summarises `results` (plan order) into one row per (scenario, pipeline), in `order`.
 pub fn summarize(order: &[(String, Pipeline)], results: &[TrialResult]) -> Vec<ScenarioSummary> {
-    order
-        .iter()
-        .map(|(name, pipeline)| {
-            let rows: Vec<&TrialResult> = results
-                .iter()
-                .filter(|r| &r.scenario == name && r.pipeline == *pipeline)
-                .collect();
-            let trials = rows.len() as u64;
-            let successes = rows
-                .iter()
-                .filter(|r| r.outcome == Outcome::Success)
-                .count() as u64;
-            let mut failures = BTreeMap::new();
-            let mut failures_by_stage = BTreeMap::new();
-            for r in &rows {
-                if let Some(reason) = &r.reason {
-                    *failures.entry(reason.to_string()).or_insert(0) += 1;
-                    *failures_by_stage.entry(r.stage.clone()).or_insert(0) += 1;
-                }
-            }
-            let sim_time_s: f64 = rows.iter().map(|r| r.time_s).sum();
-            let ok = || rows.iter().filter(|r| r.outcome == Outcome::Success);
-            // A trial that never reached the door has no passing clearance or deviation: its
-            // figures are wherever it stopped, and would flatter a stack that fails early.
-            let passed = || rows.iter().filter(|r| r.passed_door);
-            let clearances: Vec<f64> = passed().filter_map(|r| r.min_clearance_m).collect();
-            let deviations: Vec<f64> = passed().filter_map(|r| r.lateral_deviation_m).collect();
-            let fraction = |values: &[f64], pass: &dyn Fn(f64) -> bool| {
-                (!values.is_empty()).then(|| {
-                    values.iter().filter(|v| pass(**v)).count() as f64 / values.len() as f64
-                })
-            };
-            ScenarioSummary {
-                name: name.clone(),
-                pipeline: *pipeline,
-                trials,
-                successes,
-                success_rate: if trials == 0 {
-                    0.0
-                } else {
-                    successes as f64 / trials as f64
-                },
-                ci95: wilson_ci95(successes, trials),
-                failures,
-                failures_by_stage,
-                sim_time_s,
-                time_to_goal_s: Stats::of(ok().map(|r| r.time_s)),
-                path_length_m: Stats::of(ok().map(|r| r.path_length_m)),
-                passed_door: passed().count() as u64,
-                below_safety_distance_fraction: fraction(&clearances, &|c| c < SAFETY_DISTANCE_M),
-                min_clearance_m: Stats::of(clearances.into_iter()),
-                centred_within_5cm_fraction: fraction(&deviations, &|d| d <= CENTERING_TOLERANCE_M),
-                lateral_deviation_m: Stats::of(deviations.into_iter()),
-                contacts: Stats::of(rows.iter().map(|r| f64::from(r.contacts))),
-            }
-        })
-        .collect()
+    let mut summarizer = Summarizer::new(order);
+    results.iter().for_each(|r| summarizer.add(r));
+    summarizer.summaries()
 }
 
 fn cm(v: Option<f64>) -> String {
@@ -322,6 +450,23 @@ fn failure_cell(r: &ScenarioSummary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn streaming_stats_match_the_two_pass_formulas() {
+        let values = [0.31, 0.12, 0.5, 0.07, 0.29, 0.33, f64::NAN, 0.18];
+        let mut acc = StatsAcc::default();
+        values.iter().for_each(|v| acc.add(*v));
+        let finite: Vec<f64> = values.into_iter().filter(|v| v.is_finite()).collect();
+        let n = finite.len() as f64;
+        let mean = finite.iter().sum::<f64>() / n;
+        let var = finite.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        let s = acc.stats();
+        assert_eq!(s.count, 7);
+        assert!((s.mean.unwrap_or(0.0) - mean).abs() < 1e-15);
+        assert!((s.std.unwrap_or(0.0) - var.sqrt()).abs() < 1e-15);
+        assert_eq!((s.min, s.max), (Some(0.07), Some(0.5)));
+        assert_eq!(StatsAcc::default().stats(), Stats::default());
+    }
 
     #[test]
     fn wilson_interval_matches_a_textbook_value() {

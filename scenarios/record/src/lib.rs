@@ -12,6 +12,7 @@ use doorsim_runner::{ObserverError, Outcome, SceneView, TickView, TrialObserver,
 use doorsim_sim::SurfaceKind;
 use doorsim_stack::{Pipeline, RobotStack};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 /// The timeline every recording uses, seconds of simulated time.
 pub const TIMELINE: &str = "sim_time";
@@ -168,6 +169,39 @@ fn transform3(a: glam::DAffine3) -> rerun::Transform3D {
     )
 }
 
+/// The layout's blueprint as log messages, built once per layout and process.
+///
+/// rerun 0.36.3 builds a blueprint's messages in an in-memory recording stream whose sink
+/// storage holds the stream itself (`MemorySinkStorage::rec`), so the stream and its two
+/// threads (`ChunkBatcher`, `RecordingStream`) never end: `with_default_blueprint` on every
+/// recording leaked two threads per recorded trial. Built once, the leak is bounded (two
+/// layouts), and each recording gets a copy of the messages.
+fn blueprint_msgs(has_camera: bool) -> Result<Vec<rerun::log::LogMsg>, String> {
+    static LAYOUTS: [OnceLock<Result<Vec<rerun::log::LogMsg>, String>>; 2] =
+        [OnceLock::new(), OnceLock::new()];
+    LAYOUTS[usize::from(has_camera)]
+        .get_or_init(|| {
+            let (memory, storage) = rerun::RecordingStreamBuilder::new("doorsim")
+                .memory()
+                .map_err(|e| e.to_string())?;
+            let activation = rerun::blueprint::BlueprintActivation {
+                make_active: false,
+                make_default: true,
+            };
+            blueprint(has_camera)
+                .send(&memory, activation)
+                .map_err(|e| e.to_string())?;
+            memory.flush_blocking().map_err(|e| e.to_string())?;
+            // Only the blueprint's store and its activation, not the memory stream's own.
+            Ok(storage
+                .take()
+                .into_iter()
+                .filter(|msg| msg.store_id().kind() == rerun::StoreKind::Blueprint)
+                .collect())
+        })
+        .clone()
+}
+
 /// The recording of one trial, written to a temporary name until it ends.
 pub struct TrialRecorder {
     rec: rerun::RecordingStream,
@@ -225,9 +259,11 @@ impl TrialRecorder {
                 "{scenario}/{}/{trial}/{seed:016x}",
                 pipeline.name()
             ))
-            .with_default_blueprint(blueprint(has_camera))
             .save(&partial_path)
             .map_err(|e| sdk(&e))?;
+        for msg in blueprint_msgs(has_camera).map_err(|e| sdk(&e))? {
+            rec.record_msg(msg);
+        }
         // Reproducible files: simulated time only, no wall-clock or tick timelines.
         rec.set_log_time_enabled(false);
         rec.set_log_tick_enabled(false);
