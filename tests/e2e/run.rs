@@ -419,3 +419,123 @@ fn every_injected_fault_fires_and_ends_in_an_attributed_outcome() {
         assert!(fired.contains(kind), "{kind} never fired: {fired:?}");
     }
 }
+
+/// `results.jsonl`'s lines without the wall-clock field.
+fn trial_lines(dir: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.join("results.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            v.as_object_mut().unwrap().remove("wall_time_s");
+            v
+        })
+        .collect()
+}
+
+#[test]
+fn the_report_names_a_command_that_reruns_a_failed_trial_alone_exactly() {
+    let out = tempfile::tempdir().unwrap();
+    let run = out.path().join("run");
+    let o = doorsim(&[
+        "run",
+        "smoke",
+        "--scenario",
+        "narrow_door_open",
+        "--pipeline",
+        "laser",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+    let command = stdout
+        .lines()
+        .find_map(|l| l.split_once("): doorsim ").map(|(_, c)| c.to_string()))
+        .unwrap_or_else(|| panic!("no reproduce command in:\n{stdout}"));
+    let mut args: Vec<String> = command.split(' ').map(str::to_string).collect();
+    let at = args.iter().position(|a| a == "--out").unwrap();
+    args[at + 1] = out.path().join("repro").to_str().unwrap().to_string();
+    let trial: u64 = args[args.iter().position(|a| a == "--trial").unwrap() + 1]
+        .parse()
+        .unwrap();
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = doorsim(&refs);
+    assert!(o.status.success(), "{command}: {}", stderr(&o));
+    let again = trial_lines(&out.path().join("repro"));
+    let original: Vec<_> = trial_lines(&run)
+        .into_iter()
+        .filter(|v| v["trial"] == trial)
+        .collect();
+    assert_eq!(again, original, "{command}");
+    assert_eq!(
+        std::fs::read_dir(out.path().join("repro/recordings"))
+            .unwrap()
+            .count(),
+        1
+    );
+}
+
+#[test]
+fn record_failures_records_exactly_the_failed_trials() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "run",
+        "smoke",
+        "--scenario",
+        "narrow_door_open,wide_door_open",
+        "--pipeline",
+        "laser,dead-reckoning",
+        "--trials",
+        "6",
+        "--record-failures",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let failed: Vec<String> = trial_lines(out.path())
+        .iter()
+        .filter(|v| v["outcome"] == "failure")
+        .map(|v| {
+            format!(
+                "{}__{}__trial{:05}",
+                v["scenario"].as_str().unwrap(),
+                v["pipeline"].as_str().unwrap(),
+                v["trial"].as_u64().unwrap()
+            )
+        })
+        .collect();
+    assert!(!failed.is_empty());
+    let mut recorded: Vec<String> = std::fs::read_dir(out.path().join("recordings"))
+        .unwrap()
+        .map(|e| {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            name.split("__seed").next().unwrap().to_string()
+        })
+        .collect();
+    recorded.sort();
+    let mut expected = failed.clone();
+    expected.sort();
+    assert_eq!(recorded, expected);
+}
+
+#[test]
+fn trial_selections_beyond_the_trial_count_or_unknown_scenarios_are_refused() {
+    let out = tempfile::tempdir().unwrap();
+    for (flag, value, place) in [
+        ("--record-trials", "25", "--record-trials"),
+        ("--trial", "25", "--trials-only"),
+        ("--scenario", "nope", "--scenario"),
+    ] {
+        let o = doorsim(&[
+            "run",
+            "smoke",
+            flag,
+            value,
+            "--out",
+            out.path().join("x").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{flag}");
+        assert!(stderr(&o).contains(place), "{}", stderr(&o));
+    }
+}

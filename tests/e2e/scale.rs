@@ -156,7 +156,12 @@ fn interrupt_writes_the_summary_of_what_finished(signal: &str, exit_code: i32) {
     let done = results_without_wall_time(dir.path()).len() as u64;
     assert_eq!(s["total_trials"].as_u64().unwrap(), done);
     assert!(done > 0 && done < 1_000_000);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("--resume"));
+    let expected = format!(
+        "continue with: doorsim run --trials 100000 --jobs 1 --resume {}",
+        dir.path().display()
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains(&expected), "{stdout}");
 }
 
 #[test]

@@ -9,7 +9,8 @@
 use crate::report::{RunSummary, RunTiming, Summarizer, Tolerances, table};
 use doorsim_record::{RecordConfig, TrialRecorder};
 use doorsim_runner::{
-    ObservationLogger, ObserverError, Trial, TrialObserver, TrialResult, run_trial_observed,
+    ObservationLogger, ObserverError, ObserverFactory, Trial, TrialObserver, TrialResult,
+    run_trial_observed,
 };
 use doorsim_scenario::{InputError, Pipeline, Scenario};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -97,6 +98,64 @@ fn observers_for(
     out
 }
 
+/// How a run shows its progress on stderr.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress {
+    /// A live bar (stderr is a terminal).
+    Bar,
+    /// A line every [`PROGRESS_LINE_S`] seconds or tenth of the run (CI logs).
+    Lines,
+    /// Nothing.
+    Silent,
+}
+
+/// Seconds between progress lines when stderr is not a terminal.
+pub const PROGRESS_LINE_S: f64 = 10.0;
+
+/// Progress lines for logs: `done/total trials (p %), rate, eta`, at most every
+/// [`PROGRESS_LINE_S`] seconds, and at each tenth of the run.
+struct ProgressLines {
+    total: u64,
+    done: u64,
+    started: Instant,
+    last_line: Instant,
+    last_tenth: u64,
+}
+
+impl ProgressLines {
+    fn new(total: u64, done: u64) -> Self {
+        let now = Instant::now();
+        Self {
+            total,
+            done,
+            started: now,
+            last_line: now,
+            last_tenth: done * 10 / total.max(1),
+        }
+    }
+
+    fn inc(&mut self, resumed: u64) {
+        self.done += 1;
+        let tenth = self.done * 10 / self.total.max(1);
+        let now = Instant::now();
+        if tenth == self.last_tenth
+            && now.duration_since(self.last_line).as_secs_f64() < PROGRESS_LINE_S
+        {
+            return;
+        }
+        (self.last_tenth, self.last_line) = (tenth, now);
+        let elapsed = now.duration_since(self.started).as_secs_f64();
+        let rate = (self.done - resumed) as f64 / elapsed.max(1e-9);
+        let eta = (self.total - self.done) as f64 / rate.max(1e-9);
+        eprintln!(
+            "doorsim: {}/{} trials ({:.0} %), {rate:.1} trials/s, eta {eta:.0} s",
+            self.done,
+            self.total,
+            100.0 * self.done as f64 / self.total.max(1) as f64
+        );
+    }
+}
+
 /// A validated run configuration.
 #[derive(Debug, Clone)]
 pub struct RunConfig {
@@ -108,10 +167,14 @@ pub struct RunConfig {
     pub trials: Option<u64>,
     /// Replaces every scenario's seed.
     pub seed: Option<u64>,
-    /// Runs only this pipeline.
-    pub pipeline: Option<Pipeline>,
-    /// Show a progress bar (on a terminal).
-    pub progress: bool,
+    /// Runs only these pipelines, in this order.
+    pub pipelines: Option<Vec<Pipeline>>,
+    /// Runs only the scenarios of these names.
+    pub scenarios: Option<Vec<String>>,
+    /// Runs only these trial indices of each scenario (original seeds), ascending.
+    pub trials_only: Option<Vec<u64>>,
+    /// How progress shows on stderr.
+    pub progress: Progress,
     /// Run only this shard of the trial list.
     pub shard: Option<Shard>,
     /// Continue the run already in `out_dir`.
@@ -151,11 +214,25 @@ pub struct PlanRow {
     pub trials: u64,
     /// Scenario seed.
     pub seed: u64,
+    /// Only these trial indices of the `trials` (`--trials-only`), ascending.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub only: Option<Vec<u64>>,
+}
+
+impl PlanRow {
+    /// The trial indices this row runs, ascending.
+    pub fn indices(&self) -> Vec<u64> {
+        match &self.only {
+            Some(only) => only.clone(),
+            None => (0..self.trials).collect(),
+        }
+    }
 }
 
 impl RunPlan {
-    /// The plan of `scenarios` (after overrides), for `shard`.
-    pub fn of(scenarios: &[Scenario], shard: Option<Shard>) -> Self {
+    /// The plan of `scenarios` (after overrides), for `shard`; `only` restricts every row
+    /// to those trial indices (each below every scenario's trial count).
+    pub fn of(scenarios: &[Scenario], shard: Option<Shard>, only: Option<&[u64]>) -> Self {
         let rows: Vec<PlanRow> = scenarios
             .iter()
             .flat_map(|s| {
@@ -164,12 +241,13 @@ impl RunPlan {
                     pipeline,
                     trials: s.trials,
                     seed: s.seed,
+                    only: only.map(<[u64]>::to_vec),
                 })
             })
             .collect();
         Self {
             doorsim_version: env!("CARGO_PKG_VERSION").to_string(),
-            total_trials: rows.iter().map(|r| r.trials).sum(),
+            total_trials: rows.iter().map(|r| r.indices().len() as u64).sum(),
             rows,
             shard,
         }
@@ -180,7 +258,7 @@ impl RunPlan {
         self.rows
             .iter()
             .enumerate()
-            .flat_map(|(row, r)| (0..r.trials).map(move |t| (row, t)))
+            .flat_map(|(row, r)| r.indices().into_iter().map(move |t| (row, t)))
             .collect()
     }
 
@@ -242,24 +320,56 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> BatchError + '_ {
 /// Applies the run-wide overrides to the scenarios; a `--pipeline depth` on a scenario
 /// without a level camera is refused, naming the scenario.
 pub fn apply_overrides(
-    scenarios: &mut [Scenario],
+    scenarios: &mut Vec<Scenario>,
     config: &RunConfig,
 ) -> Result<(), doorsim_scenario::InputError> {
-    for s in scenarios {
+    if let Some(names) = &config.scenarios {
+        if let Some(unknown) = names
+            .iter()
+            .find(|n| !scenarios.iter().any(|s| &s.name == *n))
+        {
+            let known: Vec<&str> = scenarios.iter().map(|s| s.name.as_str()).collect();
+            return Err(InputError::new(
+                "--scenario",
+                format!(
+                    "no scenario '{unknown}' in the inputs (they have: {})",
+                    known.join(", ")
+                ),
+            ));
+        }
+        scenarios.retain(|s| names.contains(&s.name));
+    }
+    for s in scenarios.iter_mut() {
         if let Some(t) = config.trials {
             s.trials = t;
         }
         if let Some(seed) = config.seed {
             s.seed = seed;
         }
-        if let Some(p) = config.pipeline {
-            s.check_sensors(p).map_err(|m| {
-                doorsim_scenario::InputError::new(
-                    "--pipeline",
-                    format!("scenario {} ({}): {m}", s.name, s.origin),
-                )
-            })?;
-            s.pipelines = vec![p];
+        if let Some(pipelines) = &config.pipelines {
+            for &p in pipelines {
+                s.check_sensors(p).map_err(|m| {
+                    InputError::new(
+                        "--pipeline",
+                        format!("scenario {} ({}): {m}", s.name, s.origin),
+                    )
+                })?;
+            }
+            s.pipelines = pipelines.clone();
+        }
+        if let Some(&beyond) = config
+            .trials_only
+            .iter()
+            .flatten()
+            .find(|t| **t >= s.trials)
+        {
+            return Err(InputError::new(
+                "--trials-only",
+                format!(
+                    "trial {beyond} is beyond scenario {}'s {} trials (indices start at 0; raise the count with --trials)",
+                    s.name, s.trials
+                ),
+            ));
         }
     }
     Ok(())
@@ -278,6 +388,28 @@ pub struct BatchOutcome {
     pub recordings: Vec<PathBuf>,
     /// Recordings that could not be written (the trials' results are kept).
     pub recording_errors: Vec<String>,
+    /// The first [`LISTED_FAILURES`] failed trials of this run, in plan order.
+    pub failed: Vec<FailedTrial>,
+    /// Failed trials in all (this run's part; resumed trials included).
+    pub failed_count: u64,
+}
+
+/// Failed trials a run's report lists by name (the rest are in `results.jsonl`).
+pub const LISTED_FAILURES: usize = 10;
+
+/// A failed trial, enough to rerun it alone.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FailedTrial {
+    /// Scenario name.
+    pub scenario: String,
+    /// Where the scenario came from (a path, or `builtin:SUITE/NAME.toml`).
+    pub origin: String,
+    /// Pipeline.
+    pub pipeline: Pipeline,
+    /// Trial index.
+    pub trial: u64,
+    /// Why it failed (`collision:frame`, ...).
+    pub reason: String,
 }
 
 /// Reads the complete lines of an existing `results.jsonl` that match the start of
@@ -369,7 +501,7 @@ pub fn write_summary(
 /// `timing.json`, and the JUnit file and recordings when asked. Prints nothing.
 pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutcome, BatchError> {
     std::fs::create_dir_all(&config.out_dir).map_err(io_err(&config.out_dir))?;
-    let plan = RunPlan::of(scenarios, config.shard);
+    let plan = RunPlan::of(scenarios, config.shard, config.trials_only.as_deref());
     let plan_path = config.out_dir.join("plan.json");
     let results_path = config.out_dir.join("results.jsonl");
 
@@ -395,6 +527,7 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
     // Results go to disk and into the summary's running aggregates as they come; the run
     // holds no list of them, so memory stays flat however many trials it has.
     let mut summarizer = Summarizer::new(&plan.order());
+    let mut failures = Failures::default();
     let mut done = 0usize;
     if config.resume {
         let previous = RunPlan::read(&config.out_dir)?;
@@ -405,7 +538,10 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
             });
         }
         let previous = read_done(&results_path, &expected, true)?;
-        previous.iter().for_each(|r| summarizer.add(r));
+        for r in &previous {
+            summarizer.add(r);
+            failures.note(r, scenarios);
+        }
         done = previous.len();
     } else {
         write_json(&plan_path, &plan)?;
@@ -419,11 +555,13 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
     let mut writer = BufWriter::new(file);
     let remaining = &tasks[done..];
 
-    let progress = if config.progress {
+    let progress = if config.progress == Progress::Bar {
         ProgressBar::with_draw_target(Some(tasks.len() as u64), ProgressDrawTarget::stderr())
     } else {
         ProgressBar::hidden()
     };
+    let mut lines = (config.progress == Progress::Lines)
+        .then(|| ProgressLines::new(tasks.len() as u64, resumed_trials));
     progress.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {per_sec}, eta {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -496,6 +634,9 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
         let mut next = 0usize;
         for (i, sent) in receiver {
             progress.inc(1);
+            if let Some(lines) = lines.as_mut() {
+                lines.inc(resumed_trials);
+            }
             let (result, recording) = match sent {
                 Ok(done) => done,
                 Err(e) => {
@@ -521,6 +662,7 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
                     }
                 }
                 summarizer.add(&result);
+                failures.note(&result, scenarios);
                 next += 1;
             }
         }
@@ -557,29 +699,176 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
         resumed_trials,
         recordings,
         recording_errors,
+        failed: failures.listed,
+        failed_count: failures.count,
     })
+}
+
+/// The failed trials seen so far: the first few by name, all by count.
+#[derive(Debug, Default)]
+struct Failures {
+    listed: Vec<FailedTrial>,
+    count: u64,
+}
+
+impl Failures {
+    fn note(&mut self, r: &TrialResult, scenarios: &[Scenario]) {
+        if r.outcome != doorsim_runner::Outcome::Failure {
+            return;
+        }
+        self.count += 1;
+        if self.listed.len() < LISTED_FAILURES {
+            let origin = scenarios
+                .iter()
+                .find(|s| s.name == r.scenario)
+                .map_or_else(String::new, |s| s.origin.clone());
+            self.listed.push(FailedTrial {
+                scenario: r.scenario.clone(),
+                origin,
+                pipeline: r.pipeline,
+                trial: r.trial,
+                reason: r
+                    .reason
+                    .as_ref()
+                    .map_or_else(|| "failure".to_string(), ToString::to_string),
+            });
+        }
+    }
+}
+
+/// Reruns every failed trial of the run in `config.out_dir` with a recording into
+/// `record.dir` (trials are deterministic, so each rerun is the trial that failed), and
+/// checks that each ends as it did. Returns the recordings written.
+pub fn record_failures(
+    scenarios: &[Scenario],
+    config: &RunConfig,
+    record: RecordConfig,
+) -> Result<Vec<PathBuf>, BatchError> {
+    let results_path = config.out_dir.join("results.jsonl");
+    let file = File::open(&results_path).map_err(io_err(&results_path))?;
+    let mut failed = Vec::new();
+    for (k, line) in std::io::BufRead::lines(std::io::BufReader::new(file)).enumerate() {
+        let line = line.map_err(io_err(&results_path))?;
+        let r: TrialResult = serde_json::from_str(&line).map_err(|e| BatchError::Input {
+            place: format!("{}:{}", results_path.display(), k + 1),
+            message: format!("not a trial result: {e}"),
+        })?;
+        if r.outcome == doorsim_runner::Outcome::Failure {
+            failed.push(r);
+        }
+    }
+    let config = RunConfig {
+        record: Some(RecordConfig {
+            trials: None,
+            every: 1,
+            ..record
+        }),
+        log_observations: None,
+        ..config.clone()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.jobs)
+        .build()
+        .map_err(|e| BatchError::Pool {
+            jobs: config.jobs,
+            message: e.to_string(),
+        })?;
+    let observers = |t: &Trial<'_>| observers_for(t, &config);
+    let reruns: Vec<Result<Vec<PathBuf>, BatchError>> = pool.install(|| {
+        use rayon::prelude::*;
+        failed
+            .par_iter()
+            .map(|r| rerun_recorded(scenarios, r, &observers))
+            .collect()
+    });
+    let mut paths = Vec::new();
+    for rerun in reruns {
+        paths.extend(rerun?);
+    }
+    paths.sort();
+    Ok(paths)
+}
+
+/// Reruns the trial behind `original` with `observers`; a different ending is a
+/// determinism failure, reported as an error.
+fn rerun_recorded(
+    scenarios: &[Scenario],
+    original: &TrialResult,
+    observers: &ObserverFactory<'_>,
+) -> Result<Vec<PathBuf>, BatchError> {
+    let place = format!(
+        "{} {} trial {}",
+        original.scenario,
+        original.pipeline.name(),
+        original.trial
+    );
+    let scenario = scenarios
+        .iter()
+        .find(|s| s.name == original.scenario)
+        .ok_or_else(|| BatchError::Input {
+            place: place.clone(),
+            message: "is not among the inputs".into(),
+        })?;
+    let (again, files) = run_trial_observed(scenario, original.pipeline, original.trial, observers)
+        .map_err(|e| BatchError::Input {
+            place: e.place,
+            message: e.message,
+        })?;
+    if again.reason != original.reason || again.time_s != original.time_s {
+        return Err(BatchError::Input {
+            place,
+            message: format!(
+                "rerun ended as {:?} at {} s, not {:?} at {} s as in results.jsonl: were the inputs or flags changed?",
+                again.reason, again.time_s, original.reason, original.time_s
+            ),
+        });
+    }
+    files
+        .into_iter()
+        .map(|f| {
+            f.map_err(|e| BatchError::Io {
+                path: PathBuf::from(&place),
+                source: std::io::Error::other(e.to_string()),
+            })
+        })
+        .collect()
 }
 
 /// The stdout report of a run.
 pub fn report(outcome: &BatchOutcome, out_dir: &Path) -> String {
     let s = &outcome.summary;
     let mut text = format!(
-        "{}\n{} trials; results in {}/results.jsonl, summary in {}/summary.json\n",
+        "{}\n{} {}; results in {}/results.jsonl, summary in {}/summary.json\n",
         table(&s.scenarios, Some(&outcome.timing)),
         s.total_trials,
+        if s.total_trials == 1 {
+            "trial"
+        } else {
+            "trials"
+        },
         out_dir.display(),
         out_dir.display()
     );
     if outcome.resumed_trials > 0 {
         text.push_str(&format!(
-            "resumed: {} trials were already done\n",
-            outcome.resumed_trials
+            "resumed: {} {} already done\n",
+            outcome.resumed_trials,
+            if outcome.resumed_trials == 1 {
+                "trial was"
+            } else {
+                "trials were"
+            }
         ));
     }
     if !outcome.recordings.is_empty() {
         text.push_str(&format!(
-            "{} recordings (open with `rerun FILE.rrd`), e.g. {}\n",
+            "{} {} (open with `rerun FILE.rrd`), e.g. {}\n",
             outcome.recordings.len(),
+            if outcome.recordings.len() == 1 {
+                "recording"
+            } else {
+                "recordings"
+            },
             outcome.recordings[0].display()
         ));
     }
@@ -588,10 +877,8 @@ pub fn report(outcome: &BatchOutcome, out_dir: &Path) -> String {
     }
     if !s.complete {
         text.push_str(&format!(
-            "interrupted: {} of {} trials done; continue with `doorsim run ... --resume {}`\n",
-            s.total_trials,
-            s.planned_trials,
-            out_dir.display()
+            "interrupted: {} of {} trials done\n",
+            s.total_trials, s.planned_trials
         ));
     }
     text

@@ -187,7 +187,7 @@ pub fn table(rows: &[Comparison], alpha: f64) -> String {
             Verdict::Worse if r.metric_regressions.is_empty() => "WORSE".to_string(),
             Verdict::Worse => format!("WORSE: {}", r.metric_regressions.join("; ")),
             Verdict::Better => "better: raise the baseline".to_string(),
-            Verdict::Missing => "MISSING from current".to_string(),
+            Verdict::Missing => "MISSING from the current run".to_string(),
             Verdict::New => "new (not in baseline)".to_string(),
         };
         out.push_str(&format!(

@@ -255,8 +255,9 @@ impl TrialRecorder {
             source,
         })?;
         let rec = rerun::RecordingStreamBuilder::new("doorsim")
+            // No "/" in the id: the viewer takes one for a path and asks to migrate it.
             .recording_id(format!(
-                "{scenario}/{}/{trial}/{seed:016x}",
+                "{scenario}__{}__trial{trial:05}__seed{seed:016x}",
                 pipeline.name()
             ))
             .save(&partial_path)

@@ -64,10 +64,26 @@ pub struct RunArgs {
     /// Output folder for results.jsonl, summary.json, timing.json and plan.json.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Run only this pipeline: oracle, dead-reckoning, laser or depth (needs a level
-    /// scenario camera).
+    /// Run only these pipelines (comma-separated): oracle, dead-reckoning, laser or depth
+    /// (needs a level scenario camera).
+    #[arg(long, value_name = "P,Q", value_delimiter = ',')]
+    pub pipeline: Option<Vec<String>>,
+    /// Run only the scenarios of these names (comma-separated), e.g. one of a suite.
+    #[arg(long, value_name = "NAME,NAME", value_delimiter = ',')]
+    pub scenario: Option<Vec<String>>,
+    /// Run only these trial indices of each scenario (comma-separated), with their original
+    /// seeds: `--trial 417` reruns trial 417 exactly.
+    #[arg(
+        long,
+        visible_alias = "trial",
+        value_name = "3,17",
+        value_delimiter = ','
+    )]
+    pub trials_only: Option<Vec<u64>>,
+    /// After the run, rerun every failed trial with a recording (into --record DIR, or
+    /// OUT/recordings): trials are deterministic, so each recording is the failure.
     #[arg(long)]
-    pub pipeline: Option<String>,
+    pub record_failures: bool,
     /// Run only shard I of N (0-based) of the trial list; join shards with `doorsim merge`.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,

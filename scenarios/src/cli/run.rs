@@ -2,7 +2,10 @@
 
 use super::args::{CompareArgs, MergeArgs, ReplayArgs, RunArgs, ValidateArgs};
 use super::{CliError, parse_pipeline, read_summary, stop_flag, validate_jobs};
-use doorsim_batch::batch::{RunConfig, apply_overrides, report, run_batch};
+use doorsim_batch::batch::{
+    BatchOutcome, FailedTrial, Progress, RunConfig, apply_overrides,
+    record_failures as record_failures_of, report, run_batch,
+};
 use doorsim_scenario::presets::Presets;
 use doorsim_scenario::suite::{builtin_suites, load_inputs};
 use doorsim_scenario::{InputError, MAX_TRIALS, Pipeline, check};
@@ -43,9 +46,20 @@ fn out_dir(
     Ok((dir, holds_run && resume.is_none() && !force))
 }
 
-/// `doorsim run`'s flags, validated; returns the inputs, the run configuration and whether
-/// `--out` already holds a run that may not be touched.
-fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig, bool), InputError> {
+/// `doorsim run` as its flags ask, validated.
+struct RunRequest {
+    inputs: Vec<String>,
+    config: RunConfig,
+    /// `--out` already holds a run that may not be touched.
+    occupied: bool,
+    /// Where `--record-failures` records the failed trials' reruns.
+    record_failures: Option<doorsim_record::RecordConfig>,
+    /// `--record-trials`, to check against the scenarios' trial counts.
+    record_trials: Option<Vec<u64>>,
+}
+
+/// `doorsim run`'s flags, validated.
+fn run_config(args: RunArgs) -> Result<RunRequest, InputError> {
     let RunArgs {
         inputs,
         trials,
@@ -53,6 +67,9 @@ fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig, bool), InputErro
         jobs,
         out,
         pipeline,
+        scenario,
+        trials_only,
+        record_failures,
         shard,
         resume,
         record,
@@ -74,25 +91,48 @@ fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig, bool), InputErro
     if record_every == Some(0) {
         return Err(InputError::new("--record-every", "must be at least 1"));
     }
+    let record_dir = record.clone().unwrap_or_else(|| out_dir.join("recordings"));
+    let record_failures = record_failures.then(|| doorsim_record::RecordConfig {
+        dir: record_dir.clone(),
+        trials: None,
+        every: 1,
+        decimate: record_decimate,
+    });
+    let checked_record_trials = record_trials.clone();
     let record = match (record, record_trials, record_every) {
         (None, None, None) => None,
-        (dir, trials, every) => Some(doorsim_record::RecordConfig {
-            dir: dir.unwrap_or_else(|| out_dir.join("recordings")),
+        (_, trials, every) => Some(doorsim_record::RecordConfig {
+            dir: record_dir,
             trials,
             every: every.unwrap_or(1),
             decimate: record_decimate,
         }),
     };
+    let trials_only = trials_only.map(|mut t| {
+        t.sort_unstable();
+        t.dedup();
+        t
+    });
     let config = RunConfig {
         jobs,
         out_dir,
         trials,
         seed,
-        pipeline: pipeline
-            .as_deref()
-            .map(|p| parse_pipeline("--pipeline", p))
+        pipelines: pipeline
+            .map(|names| {
+                names
+                    .iter()
+                    .map(|p| parse_pipeline("--pipeline", p))
+                    .collect::<Result<Vec<_>, _>>()
+            })
             .transpose()?,
-        progress: std::io::stderr().is_terminal(),
+        scenarios: scenario,
+        trials_only,
+        progress: if std::io::stderr().is_terminal() {
+            Progress::Bar
+        } else {
+            Progress::Lines
+        },
         shard: shard
             .as_deref()
             .map(|s| {
@@ -105,14 +145,42 @@ fn run_config(args: RunArgs) -> Result<(Vec<String>, RunConfig, bool), InputErro
         junit,
         stop: stop_flag(),
     };
-    Ok((inputs, config, occupied))
+    Ok(RunRequest {
+        inputs,
+        config,
+        occupied,
+        record_failures,
+        record_trials: checked_record_trials,
+    })
+}
+
+/// Refuses `--record-trials` indices that no scenario has, which would record nothing.
+fn check_record_trials(
+    record_trials: Option<&[u64]>,
+    scenarios: &[doorsim_scenario::Scenario],
+) -> Result<(), InputError> {
+    let most = scenarios.iter().map(|s| s.trials).max().unwrap_or(0);
+    match record_trials.into_iter().flatten().find(|t| **t >= most) {
+        Some(t) => Err(InputError::new(
+            "--record-trials",
+            format!("trial {t} is beyond every scenario's trials (at most {most}, indices from 0)"),
+        )),
+        None => Ok(()),
+    }
 }
 
 pub(crate) fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
-    let (inputs, config, occupied) = run_config(args)?;
+    let RunRequest {
+        inputs,
+        config,
+        occupied,
+        record_failures,
+        record_trials,
+    } = run_config(args)?;
     let mut scenarios = load_inputs(&inputs, presets)?;
     print_warnings(&scenarios);
     apply_overrides(&mut scenarios, &config)?;
+    check_record_trials(record_trials.as_deref(), &scenarios)?;
     if occupied {
         let dir = config.out_dir.display();
         return Err(InputError::new(
@@ -134,11 +202,118 @@ pub(crate) fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
     }
     let outcome = run_batch(&scenarios, &config)?;
     print!("{}", report(&outcome, &config.out_dir));
+    print!("{}", reproduce(&outcome, &inputs, &config));
+    if let Some(record) = record_failures.filter(|_| outcome.summary.complete) {
+        let dir = record.dir.clone();
+        let files = record_failures_of(&scenarios, &config, record)?;
+        println!(
+            "{} failed {} rerun and recorded into {}",
+            files.len(),
+            plural(files.len(), "trial", "trials"),
+            dir.display()
+        );
+    }
     if outcome.summary.complete {
         Ok(())
     } else {
+        println!(
+            "continue with: {}",
+            resume_command(std::env::args().skip(1), &config.out_dir)
+        );
         Err(CliError::Interrupted)
     }
+}
+
+/// The command line that continues an interrupted run: this one's arguments with `--out`,
+/// `--force` and any `--resume` replaced by `--resume DIR`.
+fn resume_command(args: impl Iterator<Item = String>, out_dir: &std::path::Path) -> String {
+    let mut kept = vec!["doorsim".to_string()];
+    let mut args = args.peekable();
+    while let Some(arg) = args.next() {
+        match arg.as_str() {
+            "--out" | "--resume" => {
+                args.next();
+            }
+            "--force" => {}
+            a if a.starts_with("--out=") || a.starts_with("--resume=") => {}
+            _ => kept.push(shell_word(&arg)),
+        }
+    }
+    kept.push("--resume".into());
+    kept.push(shell_word(&out_dir.display().to_string()));
+    kept.join(" ")
+}
+
+/// `word` quoted for a POSIX shell when it holds anything but safe characters.
+fn shell_word(word: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "-_./,:=@%+".contains(c);
+    if !word.is_empty() && word.chars().all(safe) {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', "'\\''"))
+    }
+}
+
+/// `n` with the singular or plural noun.
+fn plural<'a>(n: usize, one: &'a str, many: &'a str) -> &'a str {
+    if n == 1 { one } else { many }
+}
+
+/// The command line that reruns and records one failed trial alone, from `inputs` as given.
+fn reproduce_command(f: &FailedTrial, inputs: &[String], config: &RunConfig) -> String {
+    let source = match f.origin.strip_prefix("builtin:") {
+        // builtin:SUITE/NAME.toml: the suite, narrowed to the scenario.
+        Some(rest) => format!(
+            "{} --scenario {}",
+            rest.split('/').next().unwrap_or("smoke"),
+            f.scenario
+        ),
+        None if inputs.len() == 1 && inputs[0] == f.origin => f.origin.clone(),
+        None => format!("{} --scenario {}", f.origin, f.scenario),
+    };
+    let mut cmd = format!(
+        "doorsim run {source} --pipeline {} --trial {}",
+        f.pipeline.name(),
+        f.trial
+    );
+    if let Some(t) = config.trials {
+        cmd.push_str(&format!(" --trials {t}"));
+    }
+    if let Some(seed) = config.seed {
+        cmd.push_str(&format!(" --seed {seed}"));
+    }
+    cmd.push_str(&format!(
+        " --record-trials {} --out repro-{}-{}-{}",
+        f.trial,
+        f.scenario,
+        f.pipeline.name(),
+        f.trial
+    ));
+    cmd
+}
+
+/// The failure table's commands: each listed failed trial and how to rerun and record it.
+fn reproduce(outcome: &BatchOutcome, inputs: &[String], config: &RunConfig) -> String {
+    if outcome.failed.is_empty() {
+        return String::new();
+    }
+    let total = outcome.failed_count;
+    let mut text = format!(
+        "\nfailed trials ({} of {total} listed; all in {}/results.jsonl), each rerun and recorded by:\n",
+        outcome.failed.len(),
+        config.out_dir.display()
+    );
+    for f in &outcome.failed {
+        text.push_str(&format!(
+            "  {} {} trial {} ({}): {}\n",
+            f.scenario,
+            f.pipeline.name(),
+            f.trial,
+            f.reason,
+            reproduce_command(f, inputs, config)
+        ));
+    }
+    text
 }
 
 pub(crate) fn compare(args: CompareArgs) -> Result<(), CliError> {
@@ -166,7 +341,8 @@ pub(crate) fn compare(args: CompareArgs) -> Result<(), CliError> {
             })
             .count();
         Err(CliError::Regression(format!(
-            "{n} scenario × pipeline rows are significantly worse than or missing from {}",
+            "{n} scenario × pipeline {} significantly worse than {} or missing from the current run",
+            if n == 1 { "row is" } else { "rows are" },
             baseline.display()
         )))
     } else {
@@ -300,4 +476,21 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<(), CliError> {
             .map_or(String::new(), |t| format!(" (first at t = {t:.2} s)"))
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_resume_command_replaces_out_and_force_and_quotes_odd_words() {
+        let args = [
+            "run", "smoke", "--out", "my runs", "--force", "--trials", "5",
+        ];
+        let cmd = resume_command(
+            args.iter().map(|s| s.to_string()),
+            std::path::Path::new("my runs"),
+        );
+        assert_eq!(cmd, "doorsim run smoke --trials 5 --resume 'my runs'");
+    }
 }
