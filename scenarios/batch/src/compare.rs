@@ -2,9 +2,9 @@
 //! one-sided Fisher exact tests per scenario × pipeline, and metric means against the
 //! tolerances the baseline names.
 
-use crate::report::{RunSummary, ScenarioSummary};
+use crate::report::{RunSummary, ScenarioSummary, Stats};
 use serde::Serialize;
-use statrs::distribution::{DiscreteCDF, Hypergeometric};
+use statrs::distribution::{ContinuousCDF, DiscreteCDF, Hypergeometric, StudentsT};
 
 /// What a row's comparison found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -58,34 +58,72 @@ pub fn fisher_one_sided(baseline: (u64, u64), current: (u64, u64)) -> (f64, f64)
     (worse.clamp(0.0, 1.0), better.clamp(0.0, 1.0))
 }
 
+/// One-sided Welch test that the current mean exceeds the baseline's by more than
+/// `margin` (H0: μ_cur − μ_base ≤ margin): the p value, or `None` when either side has
+/// fewer than two values (no spread to test with).
+fn welch_p_exceeds(base: &Stats, cur: &Stats, margin: f64) -> Option<f64> {
+    let (Some(mb), Some(sb), Some(mc), Some(sc)) = (base.mean, base.std, cur.mean, cur.std) else {
+        return None;
+    };
+    let (nb, nc) = (base.count as f64, cur.count as f64);
+    let (vb, vc) = (sb * sb / nb, sc * sc / nc);
+    let se = (vb + vc).sqrt();
+    let excess = mc - mb - margin;
+    if se <= 0.0 {
+        return Some(if excess > 0.0 { 0.0 } else { 1.0 });
+    }
+    // Welch–Satterthwaite degrees of freedom.
+    let df = (vb + vc).powi(2) / (vb * vb / (nb - 1.0) + vc * vc / (nc - 1.0));
+    let t = StudentsT::new(0.0, 1.0, df).ok()?;
+    Some(1.0 - t.cdf(excess / se))
+}
+
+/// Whether `cur`'s mean exceeds `base`'s by more than `margin`: significantly at `alpha`
+/// when both have a spread, else plainly (a single value on either side).
+fn exceeds(base: &Stats, cur: &Stats, margin: f64, alpha: f64) -> bool {
+    match (base.mean, cur.mean) {
+        (Some(bm), Some(cm)) => match welch_p_exceeds(base, cur, margin) {
+            Some(p) => p < alpha,
+            None => cm > bm + margin,
+        },
+        _ => false,
+    }
+}
+
+/// The metric means that moved past the baseline's tolerance, significantly at `alpha`
+/// (one-sided Welch tests), so a reseed of the same stack is not a regression.
 fn metric_regressions(
     base: &ScenarioSummary,
     cur: &ScenarioSummary,
     b: &RunSummary,
+    alpha: f64,
 ) -> Vec<String> {
     let mut out = Vec::new();
     let t = b.tolerances;
-    if let (Some(bm), Some(cm)) = (base.lateral_deviation_m.mean, cur.lateral_deviation_m.mean)
-        && cm > bm + t.lateral_deviation_mean_m
-    {
+    let (bd, cd) = (&base.lateral_deviation_m, &cur.lateral_deviation_m);
+    if exceeds(bd, cd, t.lateral_deviation_mean_m, alpha) {
         out.push(format!(
             "lateral deviation mean {:.1} cm (n = {}) > baseline {:.1} cm (n = {}) + {:.1} cm",
-            cm * 100.0,
-            cur.lateral_deviation_m.count,
-            bm * 100.0,
-            base.lateral_deviation_m.count,
+            cd.mean.unwrap_or(0.0) * 100.0,
+            cd.count,
+            bd.mean.unwrap_or(0.0) * 100.0,
+            bd.count,
             t.lateral_deviation_mean_m * 100.0
         ));
     }
-    if let (Some(bm), Some(cm)) = (base.min_clearance_m.mean, cur.min_clearance_m.mean)
-        && cm < bm - t.min_clearance_mean_m
-    {
+    // Clearance falling is the negated clearance rising.
+    let negated = |s: &Stats| Stats {
+        mean: s.mean.map(|m| -m),
+        ..*s
+    };
+    let (bc, cc) = (&base.min_clearance_m, &cur.min_clearance_m);
+    if exceeds(&negated(bc), &negated(cc), t.min_clearance_mean_m, alpha) {
         out.push(format!(
             "min clearance mean {:.1} cm (n = {}) < baseline {:.1} cm (n = {}) − {:.1} cm",
-            cm * 100.0,
-            cur.min_clearance_m.count,
-            bm * 100.0,
-            base.min_clearance_m.count,
+            cc.mean.unwrap_or(0.0) * 100.0,
+            cc.count,
+            bc.mean.unwrap_or(0.0) * 100.0,
+            bc.count,
             t.min_clearance_mean_m * 100.0
         ));
     }
@@ -118,7 +156,7 @@ pub fn compare(baseline: &RunSummary, current: &RunSummary, alpha: f64) -> Vec<C
             };
             let (p_worse, p_better) =
                 fisher_one_sided((b.successes, b.trials), (c.successes, c.trials));
-            let metric_regressions = metric_regressions(b, c, baseline);
+            let metric_regressions = metric_regressions(b, c, baseline, alpha);
             let verdict = if c.trials == 0 {
                 Verdict::Missing
             } else if p_worse < alpha || !metric_regressions.is_empty() {
@@ -208,6 +246,34 @@ pub fn table(rows: &[Comparison], alpha: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn stats(mean: f64, std: f64, count: u64) -> Stats {
+        Stats {
+            count,
+            mean: Some(mean),
+            min: None,
+            max: None,
+            std: Some(std),
+        }
+    }
+
+    #[test]
+    fn welch_test_matches_scipy() {
+        // scipy.stats.t.sf(0.5 / sqrt(2 / 30), 58) = 0.028842382130237713
+        let p = welch_p_exceeds(&stats(0.0, 1.0, 30), &stats(0.5, 1.0, 30), 0.0);
+        assert!((p.unwrap_or(1.0) - 0.028_842_382_130_237_713).abs() < 1e-9, "{p:?}");
+        // Unequal spreads and sizes, a 2 cm margin (df 45.65): 0.38032679048785817
+        let p = welch_p_exceeds(&stats(0.25, 0.2, 12), &stats(0.30, 0.5, 40), 0.02);
+        assert!((p.unwrap_or(1.0) - 0.380_326_790_487_858_17).abs() < 1e-9, "{p:?}");
+    }
+
+    #[test]
+    fn regression_a_noisy_metric_moving_past_its_tolerance_by_chance_is_not_a_regression() {
+        // 4 cm up on a metric spread over ±18 cm with 50 trials: not significant.
+        assert!(!exceeds(&stats(0.265, 0.18, 53), &stats(0.306, 0.18, 50), 0.02, 0.05));
+        // 10 cm up on a tight metric is.
+        assert!(exceeds(&stats(0.01, 0.01, 60), &stats(0.11, 0.01, 60), 0.02, 0.05));
+    }
 
     #[test]
     fn fisher_matches_a_hand_computed_table() {

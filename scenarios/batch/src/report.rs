@@ -385,7 +385,8 @@ fn cm(v: Option<f64>) -> String {
 
 /// A readable table of the summaries, with real-time factors from `timing` when given. The
 /// scenario column is as wide as the longest name; `passed` counts the trials that passed
-/// the door, which the deviation and clearance columns are over.
+/// the door, which the deviation (mean) and clearance (minimum) columns are over; a row
+/// with no trials (an interrupted run) says so.
 pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
     let width = rows
         .iter()
@@ -394,28 +395,37 @@ pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
         .max()
         .unwrap_or(28);
     let mut out = format!(
-        "{:<width$} {:<15} {:>7} {:>7} {:>19} {:>7} {:>8} {:>9} {:>8}  {}\n",
+        "{:<width$} {:<15} {:>7} {:>7} {:>19} {:>7} {:>12} {:>13} {:>8}  {}\n",
         "scenario",
         "pipeline",
         "trials",
-        "rate",
-        "ci95",
+        "success",
+        "Wilson 95 %",
         "passed",
-        "dev cm",
-        "clear cm",
-        "rt×",
+        "mean dev cm",
+        "min clear cm",
+        "sim/wall",
         "failures [in stage]"
     );
     for r in rows {
+        if r.trials == 0 {
+            out.push_str(&format!(
+                "{:<width$} {:<15} {:>7}  not run (the run was interrupted first)\n",
+                r.name,
+                r.pipeline.name(),
+                0
+            ));
+            continue;
+        }
         let realtime = timing
             .and_then(|t| {
                 t.rows
                     .iter()
                     .find(|t| t.name == r.name && t.pipeline == r.pipeline)
             })
-            .map_or(f64::NAN, |t| t.realtime_factor);
+            .map_or_else(|| "-".to_string(), |t| format!("{:.0}×", t.realtime_factor));
         out.push_str(&format!(
-            "{:<width$} {:<15} {:>7} {:>6.1}% {:>8.1}%–{:>6.1}%  {:>7} {:>8} {:>9} {:>8.0}  {}\n",
+            "{:<width$} {:<15} {:>7} {:>6.1}% {:>8.1}%–{:>6.1}%  {:>7} {:>12} {:>13} {:>8}  {}\n",
             r.name,
             r.pipeline.name(),
             r.trials,
@@ -429,6 +439,9 @@ pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
             failure_cell(r),
         ));
     }
+    out.push_str(
+        "passed: trials through the door, over which dev (from the clear passage's middle) and clear (to the frame) are taken; sim/wall: simulated over wall-clock time per worker\n",
+    );
     out
 }
 

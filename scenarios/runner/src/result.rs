@@ -141,7 +141,8 @@ pub struct TrialResult {
     /// Smallest footprint-to-frame distance while within 1 m of the door plane, metres
     /// (measured for every trial; meaningful as a passing clearance when `passed_door`).
     pub min_clearance_m: Option<f64>,
-    /// |x − x_centre| of the robot centre where it first crossed the door plane, metres.
+    /// |x − x_centre| of the robot centre where it first crossed the door plane, metres;
+    /// `x_centre` is the middle of the clear passage then (see `Scorer`).
     pub lateral_deviation_m: Option<f64>,
     /// Contacts that began during the trial (allowed leaf pushes included).
     pub contacts: u32,

@@ -35,7 +35,9 @@ pub struct Scorer {
     pub path_length_m: f64,
     /// Smallest footprint-to-frame distance while passing, metres.
     pub min_clearance_m: Option<f64>,
-    /// |x − x_centre| where the centre crossed the door plane, metres.
+    /// |x − x_centre| where the centre first crossed the door plane, metres: `x_centre` is
+    /// the middle of the clear passage at that moment (jambs or stops to the opened leaf),
+    /// not the door's centre, which a partly open leaf narrows to one side.
     pub lateral_deviation_m: Option<f64>,
     /// Contacts that began.
     pub contacts: u32,
@@ -111,6 +113,26 @@ impl Scorer {
         None
     }
 
+    /// Canonical x of the middle of the clear passage now (between the jambs or stops and
+    /// the opened leaf), metres; the opening's middle when nothing is clear. A robot that
+    /// may push the leaf moves it as it passes, so there the frame's opening (stop to
+    /// stop) is the passage.
+    fn passage_centre_x(&self, sim: &Sim) -> f64 {
+        let [lo, hi] = if self.task.allow_leaf_contact {
+            self.door.outside_edges_x()
+        } else {
+            let angle = sim
+                .door_truth(self.task.door_index)
+                .map_or(0.0, |d| d.opening_angle_rad);
+            self.door.clear_passage_x(angle)
+        };
+        if hi > lo {
+            0.5 * (lo + hi)
+        } else {
+            0.5 * self.door.width()
+        }
+    }
+
     /// Clearance near the door plane, the lateral deviation where the centre crosses it and
     /// whether that crossing went through the opening.
     fn passage(&mut self, sim: &Sim, before: Pose2, after: Pose2) {
@@ -132,7 +154,7 @@ impl Scorer {
         self.crossed_inside = side(after_in_door) && (0.0..=self.door.width()).contains(&x);
         self.passed_door |= self.crossed_inside;
         if self.lateral_deviation_m.is_none() {
-            self.lateral_deviation_m = Some((x - 0.5 * self.door.width()).abs());
+            self.lateral_deviation_m = Some((x - self.passage_centre_x(sim)).abs());
         }
     }
 
@@ -273,7 +295,26 @@ mod tests {
         let (verdict, scorer) = score(Point2::new(0.45, -2.0), &path);
         assert_eq!(verdict, Some(Verdict::Success));
         assert!(scorer.passed_door);
-        assert!(scorer.lateral_deviation_m.unwrap() < 1e-9);
+    }
+
+    #[test]
+    fn regression_deviation_was_measured_from_the_door_centre_not_the_clear_passage() {
+        // The leaf open at 90° takes its thickness off the hinge side of the passage.
+        let [lo, hi] = door().clear_passage_x(90f64.to_radians());
+        let middle = 0.5 * (lo + hi);
+        let x_in_map = |x: f64| door().to_map(Point2::new(x, 0.0)).x;
+        let through = |x: f64| {
+            let p = line(
+                Point2::new(x_in_map(x), 2.0),
+                Point2::new(x_in_map(x), -2.0),
+                400,
+            );
+            score(Point2::new(x_in_map(x), -2.0), &p).1
+        };
+        assert!(through(middle).lateral_deviation_m.unwrap() < 1e-6);
+        let at_door_centre = through(0.5 * door().width()).lateral_deviation_m.unwrap();
+        assert!((at_door_centre - (middle - 0.5 * door().width()).abs()).abs() < 1e-6);
+        assert!(at_door_centre > 0.005, "{at_door_centre}");
     }
 
     #[test]
