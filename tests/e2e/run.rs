@@ -178,6 +178,10 @@ fn list_and_validate() {
         "tim571",
         "public_wide",
         "private_home",
+        "faults_person_in_doorway",
+        "laser_fully_open_away",
+        "azure_kinect_wfov",
+        "lens_6mm",
     ] {
         assert!(text.contains(name), "list lacks {name}");
     }

@@ -45,6 +45,17 @@ pub struct Comparison {
     pub verdict: Verdict,
 }
 
+/// The smallest drop from the baseline rate that `n_c` current trials can show as
+/// significantly worse at `alpha` (the baseline rate minus the highest current rate the
+/// Fisher test flags), or `None` when no current count would be flagged.
+pub fn smallest_detectable_drop(baseline: (u64, u64), n_c: u64, alpha: f64) -> Option<f64> {
+    let (s_b, n_b) = baseline;
+    let flagged = (0..=n_c)
+        .rev()
+        .find(|&s_c| fisher_one_sided(baseline, (s_c, n_c)).0 < alpha)?;
+    Some(s_b as f64 / n_b.max(1) as f64 - flagged as f64 / n_c.max(1) as f64)
+}
+
 /// One-sided Fisher exact p-values (worse, better) for `current` successes out of `n_c`
 /// against `baseline` successes out of `n_b`: under equal rates, the current successes are
 /// hypergeometric given the total.
@@ -215,9 +226,14 @@ pub fn table(rows: &[Comparison], alpha: f64) -> String {
         })
     };
     let p = |v: Option<f64>| v.map_or("-".to_string(), |p| format!("{p:.4}"));
+    let detectable = |r: &Comparison| match (r.baseline, r.current) {
+        (Some(b), Some((_, n_c))) => smallest_detectable_drop(b, n_c, alpha)
+            .map_or("none".to_string(), |d| format!("{:.1}%", 100.0 * d)),
+        _ => "-".to_string(),
+    };
     let mut out = format!(
-        "{:<28} {:<15} {:>18} {:>18} {:>8} {:>9} {:>9}  verdict (α = {alpha})\n",
-        "scenario", "pipeline", "baseline", "current", "diff", "p worse", "p better"
+        "{:<28} {:<15} {:>18} {:>18} {:>8} {:>9} {:>9} {:>10}  verdict (α = {alpha})\n",
+        "scenario", "pipeline", "baseline", "current", "diff", "p worse", "p better", "min drop"
     );
     for r in rows {
         let verdict = match r.verdict {
@@ -229,7 +245,7 @@ pub fn table(rows: &[Comparison], alpha: f64) -> String {
             Verdict::New => "new (not in baseline)".to_string(),
         };
         out.push_str(&format!(
-            "{:<28} {:<15} {:>18} {:>18} {:>8} {:>9} {:>9}  {verdict}\n",
+            "{:<28} {:<15} {:>18} {:>18} {:>8} {:>9} {:>9} {:>10}  {verdict}\n",
             r.name,
             r.pipeline,
             rate(r.baseline),
@@ -238,8 +254,12 @@ pub fn table(rows: &[Comparison], alpha: f64) -> String {
                 .map_or("-".to_string(), |d| format!("{:+.1}%", 100.0 * d)),
             p(r.p_worse),
             p(r.p_better),
+            detectable(r),
         ));
     }
+    out.push_str(
+        "min drop: the smallest fall from the baseline rate that this many current trials can show at α (fewer trials see only larger drops)\n",
+    );
     out
 }
 
@@ -258,21 +278,47 @@ mod tests {
     }
 
     #[test]
+    fn sixty_trials_see_a_drop_from_100_to_90_percent_but_not_to_95() {
+        let d = smallest_detectable_drop((60, 60), 60, 0.05).unwrap_or(0.0);
+        // The highest flagged current count is the largest s with p_worse < 0.05.
+        let s = (60.0 * (1.0 - d)).round() as u64;
+        assert!(fisher_one_sided((60, 60), (s, 60)).0 < 0.05);
+        assert!(fisher_one_sided((60, 60), (s + 1, 60)).0 >= 0.05);
+        assert!(d > 0.05 && d <= 0.1, "{d}");
+    }
+
+    #[test]
     fn welch_test_matches_scipy() {
         // scipy.stats.t.sf(0.5 / sqrt(2 / 30), 58) = 0.028842382130237713
         let p = welch_p_exceeds(&stats(0.0, 1.0, 30), &stats(0.5, 1.0, 30), 0.0);
-        assert!((p.unwrap_or(1.0) - 0.028_842_382_130_237_713).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p.unwrap_or(1.0) - 0.028_842_382_130_237_713).abs() < 1e-9,
+            "{p:?}"
+        );
         // Unequal spreads and sizes, a 2 cm margin (df 45.65): 0.38032679048785817
         let p = welch_p_exceeds(&stats(0.25, 0.2, 12), &stats(0.30, 0.5, 40), 0.02);
-        assert!((p.unwrap_or(1.0) - 0.380_326_790_487_858_17).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p.unwrap_or(1.0) - 0.380_326_790_487_858_17).abs() < 1e-9,
+            "{p:?}"
+        );
     }
 
     #[test]
     fn regression_a_noisy_metric_moving_past_its_tolerance_by_chance_is_not_a_regression() {
         // 4 cm up on a metric spread over ±18 cm with 50 trials: not significant.
-        assert!(!exceeds(&stats(0.265, 0.18, 53), &stats(0.306, 0.18, 50), 0.02, 0.05));
+        assert!(!exceeds(
+            &stats(0.265, 0.18, 53),
+            &stats(0.306, 0.18, 50),
+            0.02,
+            0.05
+        ));
         // 10 cm up on a tight metric is.
-        assert!(exceeds(&stats(0.01, 0.01, 60), &stats(0.11, 0.01, 60), 0.02, 0.05));
+        assert!(exceeds(
+            &stats(0.01, 0.01, 60),
+            &stats(0.11, 0.01, 60),
+            0.02,
+            0.05
+        ));
     }
 
     #[test]

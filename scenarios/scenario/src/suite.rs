@@ -78,6 +78,19 @@ pub fn builtin_suites() -> impl Iterator<Item = (&'static str, usize)> {
     BUILTIN.iter().map(|(name, files, _)| (*name, files.len()))
 }
 
+/// The built-in suites with their scenarios' names and the trial count each runs with
+/// (`None`: the file's own).
+pub fn builtin_suite_contents()
+-> impl Iterator<Item = (&'static str, Vec<&'static str>, Option<u64>)> {
+    BUILTIN.iter().map(|(name, files, trials)| {
+        (
+            *name,
+            files.iter().map(|(stem, _)| *stem).collect(),
+            *trials,
+        )
+    })
+}
+
 /// A suite file: `[suite] name = "…", scenarios = ["a.toml", …]` (paths relative to it).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

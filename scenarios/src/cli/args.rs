@@ -167,9 +167,10 @@ pub struct SnapshotArgs {
     /// Pipeline driving the robot until then.
     #[arg(long, default_value = "oracle")]
     pub pipeline: String,
-    /// Also render a camera on a Playbot-like pan-tilt head: kinect_v1, bumblebee or
-    /// lens_6mm, or `scenario` for the scenario's own `[camera]` with its calibration
-    /// error (writes gray.png, depth_mm.png, depth_m.npy, camera truth).
+    /// Also render a camera on a Playbot-like pan-tilt head: kinect_v1, bumblebee,
+    /// lens_6mm or azure_kinect_wfov (`doorsim list` describes each), or `scenario` for the
+    /// scenario's own `[camera]` with its calibration error (writes gray.png,
+    /// depth_mm.png, depth_m.npy, camera truth).
     #[arg(long)]
     pub camera: Option<String>,
     /// Pan angle of the head, degrees (left positive) [default: 0 or the scenario's].
@@ -302,4 +303,22 @@ pub struct DatasetLaserArgs {
     /// Worker threads (default: all cores).
     #[arg(long, short = 'j')]
     pub jobs: Option<usize>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn snapshot_help_names_every_camera_preset() {
+        let mut cli = Cli::command();
+        let help = cli
+            .find_subcommand_mut("snapshot")
+            .map(|c| c.render_long_help().to_string())
+            .unwrap_or_default();
+        for (name, _, _) in doorsim_camera::CAMERA_PRESETS {
+            assert!(help.contains(name), "snapshot --help does not name {name}");
+        }
+    }
 }

@@ -7,7 +7,7 @@ use doorsim_batch::batch::{
     record_failures as record_failures_of, report, run_batch,
 };
 use doorsim_scenario::presets::Presets;
-use doorsim_scenario::suite::{builtin_suites, load_inputs};
+use doorsim_scenario::suite::{builtin_suite_contents, load_inputs};
 use doorsim_scenario::{InputError, MAX_TRIALS, Pipeline, check};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -391,8 +391,15 @@ fn print_warnings(scenarios: &[doorsim_scenario::Scenario]) {
 
 pub(crate) fn list(presets: &Presets) -> Result<(), CliError> {
     println!("built-in suites:");
-    for (name, n) in builtin_suites() {
-        println!("  {name:<16} {n} scenarios");
+    for (name, scenarios, trials) in builtin_suite_contents() {
+        let each = trials.map_or_else(
+            || "each file's own trial count".to_string(),
+            |t| format!("{t} trials each"),
+        );
+        println!("  {name:<16} {} scenarios, {each}:", scenarios.len());
+        for s in scenarios {
+            println!("    {s}");
+        }
     }
     println!("pipelines:");
     for p in Pipeline::ALL {
@@ -417,6 +424,10 @@ pub(crate) fn list(presets: &Presets) -> Result<(), CliError> {
     println!("lighting (scene.lighting):");
     for (name, l) in &presets.lighting {
         println!("  {name:<16} {}", l.description);
+    }
+    println!("cameras (camera.preset, snapshot --camera):");
+    for (name, _, description) in doorsim_camera::CAMERA_PRESETS {
+        println!("  {name:<18} {description}");
     }
     println!("camera heads (camera.head):");
     println!(

@@ -5,16 +5,39 @@ use doorsim_render::Intrinsics;
 
 /// Camera presets by name.
 pub fn intrinsics_preset(name: &str) -> Result<Intrinsics, String> {
-    match name {
-        "kinect_v1" => Ok(Intrinsics::KINECT_V1),
-        "bumblebee" => Ok(Intrinsics::BUMBLEBEE),
-        "lens_6mm" => Ok(Intrinsics::LENS_6MM),
-        "azure_kinect_wfov" => Ok(Intrinsics::AZURE_KINECT_WFOV),
-        other => Err(format!(
-            "unknown camera '{other}' (known: kinect_v1, bumblebee, lens_6mm, azure_kinect_wfov)"
-        )),
-    }
+    CAMERA_PRESETS
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map(|(_, k, _)| *k)
+        .ok_or_else(|| {
+            let known: Vec<&str> = CAMERA_PRESETS.iter().map(|(n, _, _)| *n).collect();
+            format!("unknown camera '{name}' (known: {})", known.join(", "))
+        })
 }
+
+/// Every camera preset: name, intrinsics, what it is.
+pub const CAMERA_PRESETS: &[(&str, Intrinsics, &str)] = &[
+    (
+        "kinect_v1",
+        Intrinsics::KINECT_V1,
+        "Kinect-v1-like RGB-D camera, 640×480, about 62° × 48° (seed 003)",
+    ),
+    (
+        "bumblebee",
+        Intrinsics::BUMBLEBEE,
+        "Bumblebee-like 640×480 camera, 3.8 mm lens, 66° wide (seed 002)",
+    ),
+    (
+        "lens_6mm",
+        Intrinsics::LENS_6MM,
+        "640×480 camera with seed 001's 6 mm lens on 7.4 µm pixels (f = 811 px)",
+    ),
+    (
+        "azure_kinect_wfov",
+        Intrinsics::AZURE_KINECT_WFOV,
+        "Azure Kinect wide depth mode as a pinhole, 1024×1024, 120° × 120° (seed 000 §6)",
+    ),
+];
 
 /// Camera noise models by name.
 pub fn noise_preset(name: &str) -> Result<doorsim_render::CameraNoise, String> {

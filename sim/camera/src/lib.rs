@@ -11,7 +11,9 @@ mod scene;
 mod truth;
 
 pub use capture::{CameraState, ExposureState, capture, world_from_base};
-pub use config::{CameraConfig, Exposure, check_head_angle_deg, intrinsics_preset, noise_preset};
+pub use config::{
+    CAMERA_PRESETS, CameraConfig, Exposure, check_head_angle_deg, intrinsics_preset, noise_preset,
+};
 pub use live::{Deliver, LiveCamera, SimCamera, pose3};
 pub use scene::{SceneConfig, moving_scene_mesh, scene_mesh, static_scene_mesh};
 pub use truth::{
