@@ -9,101 +9,216 @@ use rand::SeedableRng;
 use serde::Serialize;
 use std::time::Instant;
 
+/// Repeats of every measurement: each figure is the median of this many samples.
+pub const REPEATS: usize = 7;
+
+/// A speed target.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Target {
+    /// The figure must not exceed this.
+    AtMost(f64),
+    /// The figure must reach this.
+    AtLeast(f64),
+}
+
+/// One figure over repeated samples: median, min, max, against its target.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Figure {
+    /// What is measured, with its unit.
+    pub what: String,
+    /// Unit of the numbers.
+    pub unit: &'static str,
+    /// Median over the samples.
+    pub median: f64,
+    /// Smallest sample.
+    pub min: f64,
+    /// Largest sample.
+    pub max: f64,
+    /// The samples, in the order taken.
+    pub samples: Vec<f64>,
+    /// The target, if any.
+    pub target: Option<Target>,
+    /// Whether the median meets the target (true without one; false when not measured).
+    pub met: bool,
+}
+
+impl Figure {
+    fn of(
+        what: impl Into<String>,
+        unit: &'static str,
+        samples: Vec<f64>,
+        target: Option<Target>,
+    ) -> Self {
+        let mut sorted: Vec<f64> = samples.iter().copied().filter(|v| v.is_finite()).collect();
+        sorted.sort_by(f64::total_cmp);
+        let median = if sorted.is_empty() {
+            f64::NAN
+        } else {
+            let n = sorted.len();
+            if n % 2 == 1 {
+                sorted[n / 2]
+            } else {
+                0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+            }
+        };
+        let met = match target {
+            _ if median.is_nan() => false,
+            None => true,
+            Some(Target::AtMost(t)) => median <= t,
+            Some(Target::AtLeast(t)) => median >= t,
+        };
+        Self {
+            what: what.into(),
+            unit,
+            median,
+            min: sorted.first().copied().unwrap_or(f64::NAN),
+            max: sorted.last().copied().unwrap_or(f64::NAN),
+            samples,
+            target,
+            met,
+        }
+    }
+}
+
 /// Measured figures and their targets.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchReport {
     /// Scenario used.
     pub scenario: String,
-    /// Beams per scan.
-    pub beams: usize,
-    /// Mean LiDAR cost per scan, microseconds (target ≤ 30).
-    pub lidar_us_per_scan: f64,
-    /// Rays per second.
-    pub lidar_rays_per_s: f64,
-    /// Mean physics step cost, microseconds (target ≤ 10).
-    pub physics_us_per_step: f64,
-    /// Whole-trial real-time factor on one core (target ≥ 500, aim 1000).
-    pub trial_realtime_factor: f64,
-    /// Trials timed.
-    pub trials_timed: u64,
-    /// Mean heuristic laser door detector cost per 541-beam scan, microseconds, over the
-    /// LaserDoors-like samples (target ≤ 100).
-    pub detector_us_per_scan: f64,
-    /// Samples the detector was timed on.
+    /// The figures, each over [`REPEATS`] samples.
+    pub figures: Vec<Figure>,
+    /// Samples of the LaserDoors mix the detector was timed on per repeat.
     pub detector_samples: usize,
-    /// Camera frames per second, 640×480 grey + metric depth, both targets read back,
-    /// office light, leaves and handles rebuilt and uploaded every frame; NaN when no
-    /// graphics adapter exists.
-    pub render_fps: f64,
-    /// The same with no leaf moving (nothing uploaded).
-    pub render_fps_static: f64,
-    /// The static scene with three point lights.
-    pub render_fps_point_lights: f64,
     /// Triangles in the rendered room.
     pub render_triangles: usize,
     /// The adapter, or why there is none.
     pub render_adapter: String,
 }
 
-/// Runs the benchmarks on `scenario` (a LiDAR-only one-door room). Fails (bad input) when
-/// its start distribution leaves the robot no room.
+impl BenchReport {
+    /// The figures that miss their targets.
+    pub fn missed(&self) -> Vec<&Figure> {
+        self.figures.iter().filter(|f| !f.met).collect()
+    }
+}
+
+/// `f` timed `REPEATS` times: seconds per call of each repeat.
+fn repeat(mut f: impl FnMut() -> f64) -> Vec<f64> {
+    (0..REPEATS).map(|_| f()).collect()
+}
+
+/// Runs the benchmarks on `scenario` (a LiDAR-only one-door room), each figure the median
+/// of [`REPEATS`] samples. Fails (bad input) when its start distribution leaves the robot
+/// no room.
 pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputError> {
     let setup = scenario.sample(0)?;
     let build = || Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s);
-    let mut sim =
-        build().map_err(|e| InputError::field(&scenario.origin, "robot", e.to_string()))?;
+    let sim = build().map_err(|e| InputError::field(&scenario.origin, "robot", e.to_string()))?;
     let mut lidar = Lidar::new(scenario.lidar.clone(), scenario.lidar_mount);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut checksum = 0.0f64;
-    let started = Instant::now();
-    for _ in 0..iterations {
-        let scan = lidar.scan(&sim, &mut rng);
-        checksum += f64::from(scan.ranges[scan.ranges.len() / 2]);
-    }
-    let lidar_s = started.elapsed().as_secs_f64() / f64::from(iterations);
+    let n = f64::from(iterations.max(1));
     let beams = scenario.lidar.beam_count();
-
-    sim.command_wheels(WheelSpeeds {
-        left_mps: 0.2,
-        right_mps: 0.25,
+    let lidar_us = repeat(|| {
+        let started = Instant::now();
+        for _ in 0..iterations {
+            let scan = lidar.scan(&sim, &mut rng);
+            checksum += f64::from(scan.ranges[scan.ranges.len() / 2]);
+        }
+        started.elapsed().as_secs_f64() * 1e6 / n
     });
-    let started = Instant::now();
-    for _ in 0..iterations {
-        sim.step();
+    let physics_us = repeat(|| {
+        // A fresh world each repeat, so every sample steps the same motion.
+        let Ok(mut sim) = build() else {
+            return f64::NAN;
+        };
+        sim.command_wheels(WheelSpeeds {
+            left_mps: 0.2,
+            right_mps: 0.25,
+        });
+        let started = Instant::now();
+        for _ in 0..iterations {
+            sim.step();
+        }
+        checksum += sim.robot_pose().x;
+        started.elapsed().as_secs_f64() * 1e6 / n
+    });
+    let trials = 10u64;
+    let mut trial_error = None;
+    let realtime = repeat(|| {
+        let started = Instant::now();
+        let sim_time: Result<f64, _> = (0..trials)
+            .map(|t| run_trial(scenario, Pipeline::Oracle, t).map(|r| r.time_s))
+            .sum();
+        match sim_time {
+            Ok(t) => t / started.elapsed().as_secs_f64(),
+            Err(e) => {
+                trial_error.get_or_insert(e);
+                f64::NAN
+            }
+        }
+    });
+    if let Some(e) = trial_error {
+        return Err(e);
     }
-    let physics_s = started.elapsed().as_secs_f64() / f64::from(iterations);
-    checksum += sim.robot_pose().x;
-
-    let trials = 20u64;
-    let started = Instant::now();
-    let sim_time: f64 = (0..trials)
-        .map(|t| run_trial(scenario, Pipeline::Oracle, t).map(|r| r.time_s))
-        .sum::<Result<f64, _>>()?;
-    let wall = started.elapsed().as_secs_f64();
-    let (detector_us_per_scan, detector_samples) = detector_bench(iterations);
-    // The camera looks from the start pose (the physics bench has driven the robot off).
-    let (
-        [render_fps, render_fps_static, render_fps_point_lights],
-        render_triangles,
-        render_adapter,
-    ) = match build() {
-        Ok(fresh) => render_bench(&fresh, 400),
-        Err(e) => ([f64::NAN; 3], 0, e.to_string()),
+    let detector = detector_bench();
+    let (render, render_triangles, render_adapter) = match build() {
+        // The camera looks from the start pose.
+        Ok(fresh) => render_bench(&fresh, 200),
+        Err(e) => (
+            [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]],
+            0,
+            e.to_string(),
+        ),
     };
     std::hint::black_box(checksum);
+    let [render_moving, render_static, render_points] = render;
+    let mut figures = vec![
+        Figure::of(
+            format!("LiDAR, {beams}-beam scan with noise"),
+            "µs",
+            lidar_us,
+            Some(Target::AtMost(30.0)),
+        ),
+        Figure::of(
+            "physics step, one-door room",
+            "µs",
+            physics_us,
+            Some(Target::AtMost(10.0)),
+        ),
+        Figure::of(
+            format!("whole LiDAR-only trial (oracle, {trials} trials), per core"),
+            "× real time",
+            realtime,
+            Some(Target::AtLeast(500.0)),
+        ),
+    ];
+    figures.extend(detector.figures);
+    figures.extend([
+        Figure::of(
+            "camera 640×480 grey + depth read back, a leaf moving",
+            "frames/s",
+            render_moving,
+            Some(Target::AtLeast(400.0)),
+        ),
+        Figure::of(
+            "the same, no leaf moving",
+            "frames/s",
+            render_static,
+            Some(Target::AtLeast(400.0)),
+        ),
+        Figure::of(
+            "the same with three point lights",
+            "frames/s",
+            render_points,
+            None,
+        ),
+    ]);
     Ok(BenchReport {
         scenario: scenario.name.clone(),
-        beams,
-        lidar_us_per_scan: lidar_s * 1e6,
-        lidar_rays_per_s: beams as f64 / lidar_s,
-        physics_us_per_step: physics_s * 1e6,
-        trial_realtime_factor: sim_time / wall,
-        trials_timed: trials,
-        detector_us_per_scan,
-        detector_samples,
-        render_fps,
-        render_fps_static,
-        render_fps_point_lights,
+        figures,
+        detector_samples: detector.samples,
         render_triangles,
         render_adapter,
     })
@@ -116,7 +231,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
 /// (a leaf moving); with nothing uploaded (no leaf moving); and the latter with three
 /// point lights (a lamp per room and a window's). Returns those three frame rates, the
 /// triangles and the adapter.
-fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
+fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
     use doorsim_camera::{CameraState, Exposure, capture};
     use doorsim_render::{
         Backend, Calibration, CameraNoise, Intrinsics, PanTilt, PanTiltSpec, PointLight,
@@ -124,7 +239,7 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
     };
     let mut renderer = match Renderer::new(Backend::Auto) {
         Ok(r) => r,
-        Err(e) => return ([f64::NAN; 3], 0, e.to_string()),
+        Err(e) => return (nan3(), 0, e.to_string()),
     };
     let mut scene = doorsim_camera::SceneConfig::default();
     let world_from_base = doorsim_camera::world_from_base(sim.robot_pose());
@@ -135,7 +250,7 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
     };
     let triangles =
         fixed(&scene).triangles() + doorsim_camera::moving_scene_mesh(sim, &scene).triangles();
-    let mut fps = [f64::NAN; 3];
+    let mut fps: [Vec<f64>; 3] = Default::default();
     let calibration = Calibration::perturbed(
         Intrinsics::KINECT_V1,
         0.0,
@@ -159,67 +274,107 @@ fn render_bench(sim: &Sim, frames: u32) -> ([f64; 3], usize, String) {
         let mut head = PanTilt::new(PanTiltSpec::playbot_like());
         // The first frames compile the shaders (llvmpipe JIT): untimed.
         let warm_up = 10;
-        let mut started = Instant::now();
-        for f in 0..frames + warm_up {
-            if f == warm_up {
-                started = Instant::now();
-            }
-            if leaf_moving {
-                renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene));
-            }
-            head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
-            head.step(0.02);
-            let frame = capture(
-                &mut renderer,
-                world_from_base * head.base_from_optical(),
-                &calibration,
-                &scene.lighting,
-                &CameraNoise::NONE,
-                &mut state,
-                &mut rng,
-            );
-            match frame {
-                Ok(frame) => {
-                    std::hint::black_box(frame);
+        for repeat in 0..=REPEATS {
+            let count = if repeat == 0 { warm_up } else { frames };
+            let started = Instant::now();
+            for f in 0..count {
+                if leaf_moving {
+                    renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene));
                 }
-                Err(e) => return ([f64::NAN; 3], triangles, e.to_string()),
+                head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
+                head.step(0.02);
+                let frame = capture(
+                    &mut renderer,
+                    world_from_base * head.base_from_optical(),
+                    &calibration,
+                    &scene.lighting,
+                    &CameraNoise::NONE,
+                    &mut state,
+                    &mut rng,
+                );
+                match frame {
+                    Ok(frame) => {
+                        std::hint::black_box(frame);
+                    }
+                    Err(e) => return (nan3(), triangles, e.to_string()),
+                }
+            }
+            if repeat > 0 {
+                fps.push(f64::from(frames) / started.elapsed().as_secs_f64());
             }
         }
-        *fps = f64::from(frames) / started.elapsed().as_secs_f64();
     }
     (fps, triangles, renderer.adapter_name().to_string())
 }
 
-/// Times the seed 000 detector on 96 LaserDoors-like samples at 0.5° (541 beams): every
-/// door class, side, position and state. Returns (µs per scan, samples).
-fn detector_bench(iterations: u32) -> (f64, usize) {
+fn nan3() -> [Vec<f64>; 3] {
+    [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]]
+}
+
+/// The detector's figures and how many samples each repeat timed.
+struct DetectorBench {
+    figures: Vec<Figure>,
+    samples: usize,
+}
+
+/// Times the seed 000 detector on the whole mix `doorsim eval laser` evaluates (the
+/// built-in LaserDoors-like suite: every resolution, door class, side, position and state,
+/// each sample with its evaluation RNG), [`REPEATS`] times: per repeat the mean, the 99th
+/// percentile and the largest per-scan time.
+fn detector_bench() -> DetectorBench {
     use crate::laser_eval::{EvalSuite, detector_rng, generate};
     use doorsim_perception::laser::HeuristicDoorDetector;
-    let Ok(mut suite) = EvalSuite::builtin() else {
-        return (f64::NAN, 0);
+    let none = || DetectorBench {
+        figures: Vec::new(),
+        samples: 0,
     };
-    suite.settings.resolutions_deg = vec![0.5];
-    let samples: Vec<_> = (0..96).filter_map(|i| generate(&suite, i).ok()).collect();
+    let Ok(suite) = EvalSuite::builtin() else {
+        return none();
+    };
+    let samples: Vec<_> = (0..suite.settings.samples)
+        .filter_map(|i| generate(&suite, i).ok())
+        .collect();
     if samples.is_empty() {
-        return (f64::NAN, 0);
+        return none();
     }
     let mut detector = HeuristicDoorDetector::new(suite.detector.clone());
-    let mut rng = detector_rng(0, 0);
-    let mut found = 0usize;
-    let started = Instant::now();
-    for k in 0..iterations as usize {
-        let s = &samples[k % samples.len()];
-        found += usize::from(
-            detector
-                .detect(&s.scan, &s.prior, s.map_from_laser, &mut rng)
-                .is_ok(),
-        );
+    let (mut mean, mut p99, mut max) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..REPEATS {
+        let mut times: Vec<f64> = samples
+            .iter()
+            .map(|s| {
+                let mut rng = detector_rng(suite.settings.seed, s.index);
+                let started = Instant::now();
+                let found = detector.detect(&s.scan, &s.prior, s.map_from_laser, &mut rng);
+                let us = started.elapsed().as_secs_f64() * 1e6;
+                std::hint::black_box(found.is_ok());
+                us
+            })
+            .collect();
+        mean.push(times.iter().sum::<f64>() / times.len() as f64);
+        times.sort_by(f64::total_cmp);
+        p99.push(times[(times.len() * 99 / 100).min(times.len() - 1)]);
+        max.push(times[times.len() - 1]);
     }
-    std::hint::black_box(found);
-    (
-        started.elapsed().as_secs_f64() * 1e6 / f64::from(iterations.max(1)),
-        samples.len(),
-    )
+    let n = samples.len();
+    DetectorBench {
+        figures: vec![
+            Figure::of(
+                format!("seed 000 laser door detector, mean over the {n}-sample eval mix"),
+                "µs",
+                mean,
+                Some(Target::AtMost(100.0)),
+            ),
+            Figure::of(
+                "the same, 99th percentile scan",
+                "µs",
+                p99,
+                Some(Target::AtMost(1000.0)),
+            ),
+            Figure::of("the same, slowest scan", "µs", max, None),
+        ],
+        samples: n,
+    }
 }
 
 /// The default bench scenario: the smoke suite's wide open door.
@@ -232,23 +387,36 @@ pub fn default_scenario(presets: &Presets) -> Result<Scenario, doorsim_scenario:
         })
 }
 
-/// Human-readable lines.
+/// Human-readable lines: each figure's median [min–max] over the repeats and its target,
+/// a missed target flagged.
 pub fn describe(r: &BenchReport) -> String {
-    format!(
-        "bench on '{}' (one core)\n  lidar   {:>9.2} µs per {}-beam scan  ({:.1} M rays/s; target ≤ 30 µs)\n  physics {:>9.2} µs per step                ( target ≤ 10 µs)\n  trial   {:>9.0} × real time over {} trials   (target ≥ 500×, aim 1000×)\n  laser door detector {:>6.1} µs per 541-beam scan over {} LaserDoors-like samples (target ≤ 100 µs)\n  camera  {:>9.0} frames/s, 640×480 grey + depth read back, {} triangles, leaves and handles rebuilt and uploaded each frame (a leaf moving), on {} (target ≥ 400)\n          {:>9.0} frames/s with no leaf moving (nothing uploaded)\n          {:>9.0} frames/s with no leaf moving and three point lights\n",
-        r.scenario,
-        r.lidar_us_per_scan,
-        r.beams,
-        r.lidar_rays_per_s / 1e6,
-        r.physics_us_per_step,
-        r.trial_realtime_factor,
-        r.trials_timed,
-        r.detector_us_per_scan,
-        r.detector_samples,
-        r.render_fps,
-        r.render_triangles,
-        r.render_adapter,
-        r.render_fps_static,
-        r.render_fps_point_lights
-    )
+    let mut out = format!(
+        "bench on '{}' (one core; median [min–max] of {REPEATS} samples each)\n",
+        r.scenario
+    );
+    for f in &r.figures {
+        let target = match f.target {
+            Some(Target::AtMost(t)) => format!("target ≤ {t}"),
+            Some(Target::AtLeast(t)) => format!("target ≥ {t}"),
+            None => String::new(),
+        };
+        let flag = if f.met { "" } else { "  MISSED" };
+        out.push_str(&format!(
+            "  {:<68} {:>9.1} [{:.1}–{:.1}] {:<12} {target}{flag}\n",
+            f.what, f.median, f.min, f.max, f.unit
+        ));
+    }
+    out.push_str(&format!(
+        "  camera: {} triangles on {}\n",
+        r.render_triangles, r.render_adapter
+    ));
+    let missed = r.missed();
+    if !missed.is_empty() {
+        out.push_str(&format!(
+            "{} of {} targets missed\n",
+            missed.len(),
+            r.figures.iter().filter(|f| f.target.is_some()).count()
+        ));
+    }
+    out
 }
