@@ -84,11 +84,13 @@ fn recordings_hold_the_scene_and_do_not_change_results() {
         "/world/believed",
         "/world/odometry",
         "/world/robot/laser/scan",
-        "/world/robot/laser/detection/keypoints",
+        "/world/map/estimate/detection/keypoints",
         "/plot/door_angle_deg",
         "/plot/cmd/linear_mps",
         "/state/stage",
         "/log/outcome",
+        // The trial's parameters and outcome as recording properties.
+        "/__properties/trial",
     ] {
         assert!(
             paths.contains(expected),

@@ -6,7 +6,7 @@ use super::filter::GeometricMedianFilter;
 use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
 use crate::map_prior::MapPriorEstimator;
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
-use doorsim_msgs::{DoorKeypoints, Pose2};
+use doorsim_msgs::{DoorKeypoints, Point2, Pose2};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -75,9 +75,18 @@ pub struct LaserEstimator<R> {
     last_detection: Option<Result<LaserDoorDetection, LaserNotFound>>,
     stats: LaserEstimatorStats,
     near_plane: bool,
-    /// The last filtered keypoints in the base frame, for drawing.
+    /// The last filtered keypoints in the base frame.
     last_in_base: Option<DoorKeypoints>,
+    /// The latest scan's detection in the believed map frame (keypoints, door line), when
+    /// that scan found a door, and the scan's time, seconds: drawn while fresh.
+    detection_in_map: Option<(DoorKeypoints, [Point2; 2], f64)>,
+    /// Time of the latest observations, seconds.
+    now_s: f64,
 }
+
+/// A detection older than this is not drawn: the overlay shows what the latest scans see,
+/// not what one saw before the door was passed, seconds.
+const DRAW_FRESH_S: f64 = 0.3;
 
 impl<R: Rng> LaserEstimator<R> {
     /// An estimator with `config`, drawing RANSAC samples from `rng`.
@@ -93,6 +102,8 @@ impl<R: Rng> LaserEstimator<R> {
             stats: LaserEstimatorStats::default(),
             near_plane: false,
             last_in_base: None,
+            detection_in_map: None,
+            now_s: 0.0,
         }
     }
 
@@ -126,6 +137,14 @@ impl<R: Rng> LaserEstimator<R> {
                 Err(_) => break,
             }
         }
+        self.detection_in_map = result.as_ref().ok().map(|d| {
+            (
+                d.keypoints_in_laser.transformed(&map_from_laser),
+                d.door_line_in_laser
+                    .map(|p| map_from_laser.transform_point(p)),
+                scan.stamp_s,
+            )
+        });
         match &result {
             Ok(detection) => {
                 let in_map = detection.keypoints_in_laser.transformed(&map_from_laser);
@@ -152,58 +171,27 @@ impl<R: Rng> DoorEstimator for LaserEstimator<R> {
         "laser"
     }
 
+    /// Draws the latest scan's detection in the map while it is fresh (cleared once scans
+    /// stop finding the door, e.g. after it is passed), why the latest scan found none, and
+    /// the filtered estimate in the map.
     fn draw(&self, canvas: &mut dyn Canvas) {
-        match &self.last_detection {
-            Some(Ok(d)) => {
-                let k = d.keypoints_in_laser;
-                canvas.draw(
-                    DrawFrame::Laser,
-                    "detection/keypoints",
-                    Shape::Points {
-                        points: vec![k.hinge, k.lock, k.corner],
-                        colour: Rgba::ORANGE,
-                        radius_m: 0.025,
-                        labels: vec!["hinge".into(), "lock".into(), "corner".into()],
-                    },
-                );
-                canvas.draw(
-                    DrawFrame::Laser,
-                    "detection/door_line",
-                    Shape::Lines {
-                        strips: vec![d.door_line_in_laser.to_vec()],
-                        colour: Rgba::MAGENTA,
-                    },
-                );
-                canvas.draw(
-                    DrawFrame::Laser,
-                    "detection/leaf",
-                    Shape::Lines {
-                        strips: vec![vec![k.hinge, k.corner], vec![k.hinge, k.lock]],
-                        colour: Rgba::ORANGE,
-                    },
-                );
-                canvas.draw(
-                    DrawFrame::Laser,
-                    "detection/opening_angle_deg",
-                    Shape::Scalar(d.opening_angle_rad.to_degrees()),
-                );
-                canvas.draw(
-                    DrawFrame::Laser,
-                    "detection/confidence",
-                    Shape::Scalar(d.confidence),
-                );
-            }
-            Some(Err(e)) => canvas.draw(
-                DrawFrame::Laser,
-                "detection",
-                Shape::Text(format!("not found: {e}")),
-            ),
-            None => {}
+        let fresh = self
+            .detection_in_map
+            .filter(|(_, _, stamp_s)| self.now_s - stamp_s <= DRAW_FRESH_S);
+        if let (Some((k, line, _)), Some(Ok(d))) = (fresh, &self.last_detection) {
+            draw_detection(canvas, &k, line, d);
         }
-        if let Some(k) = self.last_in_base {
+        if let Some(Err(e)) = &self.last_detection {
             canvas.draw(
-                DrawFrame::Base,
-                "filtered/keypoints",
+                DrawFrame::Map,
+                "estimate/detection",
+                Shape::Text(format!("not found: {e}")),
+            );
+        }
+        if let Some((k, _)) = self.filtered {
+            canvas.draw(
+                DrawFrame::Map,
+                "estimate/filtered/keypoints",
                 Shape::Points {
                     points: vec![k.hinge, k.lock, k.corner],
                     colour: Rgba::GREEN,
@@ -215,6 +203,7 @@ impl<R: Rng> DoorEstimator for LaserEstimator<R> {
     }
 
     fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
+        self.now_s = input.stamp_s;
         let map_from_laser = input.believed_map_from_base * input.base_from_laser;
         // Distance of the laser from the door plane: the line through the filtered (or the
         // database) hinge and lock.
@@ -253,11 +242,105 @@ impl<R: Rng> DoorEstimator for LaserEstimator<R> {
     }
 }
 
+/// One detection in the believed map frame: keypoints, door line, leaf, and its opening
+/// angle and confidence as plots.
+fn draw_detection(
+    canvas: &mut dyn Canvas,
+    k: &DoorKeypoints,
+    door_line: [Point2; 2],
+    d: &LaserDoorDetection,
+) {
+    canvas.draw(
+        DrawFrame::Map,
+        "estimate/detection/keypoints",
+        Shape::Points {
+            points: vec![k.hinge, k.lock, k.corner],
+            colour: Rgba::ORANGE,
+            radius_m: 0.025,
+            labels: vec!["hinge".into(), "lock".into(), "corner".into()],
+        },
+    );
+    canvas.draw(
+        DrawFrame::Map,
+        "estimate/detection/door_line",
+        Shape::Lines {
+            strips: vec![door_line.to_vec()],
+            colour: Rgba::MAGENTA,
+        },
+    );
+    canvas.draw(
+        DrawFrame::Map,
+        "estimate/detection/leaf",
+        Shape::Lines {
+            strips: vec![vec![k.hinge, k.corner], vec![k.hinge, k.lock]],
+            colour: Rgba::ORANGE,
+        },
+    );
+    canvas.draw(
+        DrawFrame::Map,
+        "detection/opening_angle_deg",
+        Shape::Scalar(d.opening_angle_rad.to_degrees()),
+    );
+    canvas.draw(
+        DrawFrame::Map,
+        "detection/confidence",
+        Shape::Scalar(d.confidence),
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::laser::test_support::{closed_door_world, door, scan_of_boxes};
     use rand::SeedableRng;
+
+    #[test]
+    fn regression_the_last_detection_was_drawn_riding_with_the_robot_after_the_door() {
+        use doorsim_msgs::draw::CollectingCanvas;
+        let door = door();
+        let map_from_base = Pose2::new(0.45, -1.2, 90f64.to_radians());
+        let base_from_laser = Pose2::new(0.2, 0.0, 0.0);
+        let mut estimator = LaserEstimator::new(
+            LaserEstimatorConfig::default(),
+            rand_chacha::ChaCha8Rng::seed_from_u64(1),
+        );
+        let scan = scan_of_boxes(&closed_door_world(), map_from_base * base_from_laser);
+        let input = |stamp_s: f64, with_scan: bool| EstimatorInput {
+            stamp_s,
+            door: &door,
+            believed_map_from_base: map_from_base,
+            scan: with_scan.then_some(&scan),
+            base_from_laser,
+            camera: None,
+            truth: None,
+        };
+        let drawn = |e: &LaserEstimator<_>| {
+            let mut canvas = CollectingCanvas::default();
+            e.draw(&mut canvas);
+            canvas.drawn
+        };
+        assert!(estimator.estimate(&input(0.0, true)).is_ok());
+        let now = drawn(&estimator);
+        let keypoints = now
+            .iter()
+            .find(|(_, p, _)| p == "estimate/detection/keypoints")
+            .map(|(frame, _, _)| *frame);
+        // Drawn in the map, where the door is, not in the moving laser frame.
+        assert_eq!(keypoints, Some(DrawFrame::Map));
+        // A second later with no new scan the detection is stale: not drawn.
+        assert!(estimator.estimate(&input(1.0, false)).is_ok());
+        let later = drawn(&estimator);
+        assert!(
+            later
+                .iter()
+                .all(|(_, p, _)| !p.starts_with("estimate/detection/"))
+        );
+        assert!(
+            later
+                .iter()
+                .any(|(_, p, _)| p == "estimate/filtered/keypoints")
+        );
+    }
 
     #[test]
     fn scans_correct_a_mislocalised_door_estimate_and_the_filter_keeps_it() {

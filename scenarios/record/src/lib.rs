@@ -11,6 +11,7 @@ use doorsim_msgs::{BeamLabel, Point2, Pose2};
 use doorsim_runner::{ObserverError, Outcome, SceneView, TickView, TrialObserver, TrialResult};
 use doorsim_sim::SurfaceKind;
 use doorsim_stack::{Pipeline, RobotStack};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -202,6 +203,48 @@ fn blueprint_msgs(has_camera: bool) -> Result<Vec<rerun::log::LogMsg>, String> {
         .clone()
 }
 
+/// The trial's identity, sampled parameters and outcome as recording properties, which the
+/// viewer's selection panel shows for the recording: what an engineer needs to know
+/// before looking at the trial, and to rerun it (`doorsim run ... --trial K`).
+fn trial_properties(r: &TrialResult) -> rerun::AnyValues {
+    use rerun::components::{Scalar, Text};
+    let text = |v: &str| [Text::from(v)];
+    let reason = r
+        .reason
+        .as_ref()
+        .map_or_else(|| "-".to_string(), ToString::to_string);
+    // Localisation error at the start: believed minus true, in the map.
+    let (b, t) = (r.believed_start, r.start);
+    let error = Pose2::new(
+        b.x - t.x,
+        b.y - t.y,
+        doorsim_msgs::normalize_angle(b.theta - t.theta),
+    );
+    rerun::AnyValues::default()
+        .with_component::<Text>("scenario", text(&r.scenario))
+        .with_component::<Text>("pipeline", text(r.pipeline.name()))
+        .with_component::<Scalar>("trial", [r.trial as f64])
+        .with_component::<Text>("seed", text(&r.seed.to_string()))
+        .with_component::<Text>(
+            "outcome",
+            text(if r.outcome == Outcome::Success {
+                "success"
+            } else {
+                "failure"
+            }),
+        )
+        .with_component::<Text>("reason", text(&reason))
+        .with_component::<Text>("ended_in_stage", text(&r.stage))
+        .with_component::<Scalar>("time_s", [r.time_s])
+        .with_component::<Scalar>("door_angle_deg", [r.door_angle_deg])
+        .with_component::<Scalar>("start_x_m", [r.start.x])
+        .with_component::<Scalar>("start_y_m", [r.start.y])
+        .with_component::<Scalar>("start_yaw_deg", [r.start.theta.to_degrees()])
+        .with_component::<Scalar>("start_error_x_m", [error.x])
+        .with_component::<Scalar>("start_error_y_m", [error.y])
+        .with_component::<Scalar>("start_error_yaw_deg", [error.theta.to_degrees()])
+}
+
 /// The recording of one trial, written to a temporary name until it ends.
 pub struct TrialRecorder {
     rec: rerun::RecordingStream,
@@ -213,6 +256,10 @@ pub struct TrialRecorder {
     camera_frames: u32,
     wants_camera: bool,
     errors: LogErrors,
+    /// Entities the stack drew at the previous tick, and at this one: what it stops
+    /// drawing is cleared, so no overlay outlives what it shows.
+    drawn_before: BTreeSet<String>,
+    drawn_now: BTreeSet<String>,
 }
 
 /// Logging errors, counted and reported once when the recording closes.
@@ -278,6 +325,8 @@ impl TrialRecorder {
             camera_frames: 0,
             wants_camera: has_camera,
             errors: LogErrors::default(),
+            drawn_before: BTreeSet::new(),
+            drawn_now: BTreeSet::new(),
         })
     }
 
@@ -480,6 +529,14 @@ impl TrialRecorder {
     /// Logs the outcome, closes the file and gives it its final name.
     fn close(mut self, result: &TrialResult) -> Result<PathBuf, RecordError> {
         self.rec.set_duration_secs(TIMELINE, result.time_s);
+        self.errors.note(self.rec.send_recording_name(format!(
+            "{} {} trial {}",
+            result.scenario,
+            result.pipeline.name(),
+            result.trial
+        )));
+        self.errors
+            .note(self.rec.send_property("trial", &trial_properties(result)));
         let text = match &result.reason {
             None => "outcome: success".to_string(),
             Some(reason) => format!("outcome: failure ({reason})"),
@@ -528,6 +585,15 @@ impl TrialObserver for TrialRecorder {
     fn tick(&mut self, view: &TickView<'_>, stack: &dyn RobotStack) {
         self.log_tick(view);
         stack.draw(self);
+        let stale: Vec<String> = self
+            .drawn_before
+            .difference(&self.drawn_now)
+            .cloned()
+            .collect();
+        for path in stale {
+            self.errors.note(self.rec.log(path, &rerun::Clear::flat()));
+        }
+        self.drawn_before = std::mem::take(&mut self.drawn_now);
     }
 
     fn camera_frame(
@@ -564,6 +630,16 @@ impl Canvas for TrialRecorder {
             DrawFrame::Base => "world/robot",
             DrawFrame::Laser => "world/robot/laser",
         };
+        // Text goes to the log, which keeps its history; everything else is an overlay.
+        match &shape {
+            Shape::Text(_) => {}
+            Shape::Scalar(_) => {
+                self.drawn_now.insert(format!("plot/{path}"));
+            }
+            _ => {
+                self.drawn_now.insert(format!("{root}/{path}"));
+            }
+        }
         let rec = &self.rec;
         let logged = match shape {
             Shape::Points {
