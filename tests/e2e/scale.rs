@@ -315,24 +315,82 @@ fn regression_compare_does_not_flag_a_reseed_of_the_same_stack() {
 }
 
 #[test]
-fn junit_lists_every_trial_with_failures_carrying_reason_and_seed() {
+fn junit_has_a_testcase_per_row_failing_on_a_regression_or_below_its_minimum_rate() {
     let dir = tempfile::tempdir().unwrap();
     let junit = dir.path().join("junit.xml");
+    // Dead reckoning fails some trials; with no baseline and no minimum rate that is not a
+    // failing row: a stack may fail trials.
+    let run = |out: &str, trials: &str, extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "smoke",
+            "--scenario",
+            "wide_door_open",
+            "--trials",
+            trials,
+            "--out",
+            out,
+            "--junit",
+            junit.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        doorsim(&args)
+    };
+    let base = dir.path().join("base");
+    let o = run(base.to_str().unwrap(), "4", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(xml.matches("<testcase ").count(), 3, "{xml}");
+    assert_eq!(xml.matches("<failure ").count(), 0, "{xml}");
+    assert!(xml.contains("name=\"trial 3\""), "{xml}");
+    // Against a baseline where every row succeeded 40 times out of 40, dead reckoning's
+    // row is significantly worse: it fails, and the run exits 1.
+    let mut summary: serde_json::Value = summary(&base);
+    for row in summary["scenarios"].as_array_mut().unwrap() {
+        row["trials"] = serde_json::json!(40);
+        row["successes"] = serde_json::json!(40);
+        row["success_rate"] = serde_json::json!(1.0);
+    }
+    let baseline = dir.path().join("baseline.json");
+    std::fs::write(&baseline, summary.to_string()).unwrap();
+    let o = run(
+        dir.path().join("cur").to_str().unwrap(),
+        "12",
+        &["--baseline", baseline.to_str().unwrap()],
+    );
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        xml.contains("significantly worse than the baseline"),
+        "{xml}"
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("WORSE"));
+}
+
+#[test]
+fn min_success_rate_fails_a_row_in_junit_and_is_validated() {
+    let dir = tempfile::tempdir().unwrap();
+    let junit = dir.path().join("junit.xml");
+    let text = std::fs::read_to_string(fixture("blocked_doorway.toml")).unwrap();
+    let scenario = dir.path().join("blocked.toml");
+    std::fs::write(&scenario, format!("min_success_rate = 0.5\n{text}")).unwrap();
     let o = doorsim(&[
         "run",
-        fixture("blocked_doorway.toml").to_str().unwrap(),
+        scenario.to_str().unwrap(),
         "--out",
-        dir.path().to_str().unwrap(),
+        dir.path().join("run").to_str().unwrap(),
         "--junit",
         junit.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let xml = std::fs::read_to_string(&junit).unwrap();
-    assert_eq!(xml.matches("<testsuite ").count(), 1);
-    assert_eq!(xml.matches("<testcase ").count(), 6);
-    assert_eq!(xml.matches("<failure ").count(), 6);
+    assert!(xml.contains("below the minimum 50.0 %"), "{xml}");
     assert!(
         xml.contains("collision:obstacle") && xml.contains("seed "),
         "{xml}"
     );
+    std::fs::write(&scenario, format!("min_success_rate = 1.5\n{text}")).unwrap();
+    let o = doorsim(&["validate", scenario.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("min_success_rate"), "{}", stderr(&o));
 }

@@ -185,6 +185,8 @@ pub struct RunConfig {
     pub log_observations: Option<PathBuf>,
     /// Also write JUnit XML here.
     pub junit: Option<PathBuf>,
+    /// The baseline summary JUnit rows (and the run's verdict) are compared with.
+    pub baseline: Option<RunSummary>,
     /// Set from outside (Ctrl-C) to stop starting new trials.
     pub stop: Arc<AtomicBool>,
 }
@@ -393,6 +395,9 @@ pub struct BatchOutcome {
     /// Failed trials in all (this run's part; resumed trials included).
     pub failed_count: u64,
 }
+
+/// Significance level of the baseline comparison behind JUnit rows (as `compare`'s default).
+pub const JUNIT_ALPHA: f64 = 0.05;
 
 /// Failed trials a run's report lists by name (the rest are in `results.jsonl`).
 pub const LISTED_FAILURES: usize = 10;
@@ -690,7 +695,24 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
     if let Some(path) = &config.junit {
         // JUnit needs every trial: read them back from the file just written.
         let results = read_done(&results_path, &expected, false)?;
-        let xml = crate::junit::junit_xml(&plan.order(), &results);
+        let comparison = config
+            .baseline
+            .as_ref()
+            .map(|b| crate::compare::compare(b, &summary, JUNIT_ALPHA));
+        let checks = crate::junit::RowChecks {
+            comparison: comparison.as_deref(),
+            alpha: JUNIT_ALPHA,
+            min_success_rate: scenarios
+                .iter()
+                .filter_map(|s| s.min_success_rate.map(|m| (s, m)))
+                .flat_map(|(s, m)| {
+                    s.pipelines
+                        .iter()
+                        .map(move |p| ((s.name.clone(), p.name().to_string()), m))
+                })
+                .collect(),
+        };
+        let xml = crate::junit::junit_xml(&summary, &timing, &results, &checks);
         std::fs::write(path, xml).map_err(io_err(path))?;
     }
     Ok(BatchOutcome {

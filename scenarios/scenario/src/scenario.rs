@@ -67,6 +67,8 @@ pub struct Scenario {
     pub pipelines: Vec<Pipeline>,
     /// Time limit of a trial, seconds.
     pub time_limit_s: f64,
+    /// The success rate below which the scenario fails in JUnit (CI), in [0, 1].
+    pub min_success_rate: Option<f64>,
     /// Physics step, seconds.
     pub dt_s: f64,
     /// Controller period, seconds.
@@ -226,6 +228,7 @@ impl Scenario {
             seed: file.seed,
             pipelines,
             time_limit_s: file.time_limit_s,
+            min_success_rate: file.min_success_rate,
             dt_s: file.dt_s,
             control_period_s: 1.0 / file.control_rate_hz,
             walls,

@@ -23,6 +23,8 @@ pub struct ScenarioFile {
     pub pipelines: Option<Vec<String>>,
     /// Simulated time after which a trial times out, seconds.
     pub time_limit_s: f64,
+    /// The success rate below which the scenario fails in JUnit (CI), in [0, 1].
+    pub min_success_rate: Option<f64>,
     /// Physics time step, seconds.
     #[serde(default = "default_dt")]
     pub dt_s: f64,

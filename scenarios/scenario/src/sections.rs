@@ -40,6 +40,13 @@ pub(crate) fn header(
         ));
     }
     positive(o, "control_rate_hz", file.control_rate_hz)?;
+    if let Some(r) = file.min_success_rate.filter(|r| !(0.0..=1.0).contains(r)) {
+        return Err(InputError::field(
+            o,
+            "min_success_rate",
+            format!("must be a rate in [0, 1], got {r}"),
+        ));
+    }
     let pipelines = match &file.pipelines {
         None => vec![Pipeline::Oracle],
         Some(list) if list.is_empty() => {

@@ -107,6 +107,8 @@ struct SuiteTable {
     #[allow(dead_code)]
     description: String,
     scenarios: Vec<String>,
+    /// The success rate below which a scenario of the suite without its own fails in JUnit.
+    min_success_rate: Option<f64>,
 }
 
 fn load_builtin(name: &str, presets: &Presets) -> Option<Result<Vec<Scenario>, InputError>> {
@@ -161,7 +163,19 @@ fn load_file(
                 "a suite needs at least one scenario",
             ));
         }
+        if let Some(r) = suite
+            .suite
+            .min_success_rate
+            .filter(|r| !(0.0..=1.0).contains(r))
+        {
+            return Err(InputError::field(
+                &origin,
+                "suite.min_success_rate",
+                format!("must be a rate in [0, 1], got {r}"),
+            ));
+        }
         let base = path.parent().unwrap_or(Path::new("."));
+        let first = out.len();
         for (i, entry) in suite.suite.scenarios.iter().enumerate() {
             let entry_path = base.join(entry);
             if !entry_path.exists() {
@@ -175,6 +189,9 @@ fn load_file(
                 ));
             }
             load_path(&entry_path, presets, out, depth + 1)?;
+        }
+        for s in &mut out[first..] {
+            s.min_success_rate = s.min_success_rate.or(suite.suite.min_success_rate);
         }
         return Ok(());
     }

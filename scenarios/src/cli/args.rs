@@ -104,9 +104,15 @@ pub struct RunArgs {
     /// Log sensor data into recordings every K-th control tick.
     #[arg(long, value_name = "K", default_value_t = 1)]
     pub record_decimate: u32,
-    /// Also write JUnit XML (one testsuite per scenario × pipeline, one testcase per trial).
+    /// Also write JUnit XML: one testcase per scenario × pipeline, failing when the row is
+    /// significantly worse than --baseline or below its min_success_rate; trials as
+    /// properties.
     #[arg(long, value_name = "FILE")]
     pub junit: Option<PathBuf>,
+    /// Compare the run with this baseline summary.json (as `doorsim compare` does at α =
+    /// 0.05) after it ends: print the comparison, mark JUnit rows, exit 1 on a regression.
+    #[arg(long, value_name = "SUMMARY")]
+    pub baseline: Option<PathBuf>,
     /// Write each trial's observations and commands as an observation log (`.obslog`)
     /// into this folder, for `doorsim replay`.
     #[arg(long, value_name = "DIR")]

@@ -77,6 +77,7 @@ fn run_config(args: RunArgs) -> Result<RunRequest, InputError> {
         record_every,
         record_decimate,
         junit,
+        baseline,
         log_observations,
         force,
     } = args;
@@ -143,6 +144,7 @@ fn run_config(args: RunArgs) -> Result<RunRequest, InputError> {
         record,
         log_observations,
         junit,
+        baseline: baseline.as_deref().map(read_summary).transpose()?,
         stop: stop_flag(),
     };
     Ok(RunRequest {
@@ -212,6 +214,24 @@ pub(crate) fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
             plural(files.len(), "trial", "trials"),
             dir.display()
         );
+    }
+    if let Some(base) = &config.baseline
+        && outcome.summary.complete
+    {
+        let rows = doorsim_batch::compare::compare(
+            base,
+            &outcome.summary,
+            doorsim_batch::batch::JUNIT_ALPHA,
+        );
+        print!(
+            "\n{}",
+            doorsim_batch::compare::table(&rows, doorsim_batch::batch::JUNIT_ALPHA)
+        );
+        if doorsim_batch::compare::is_regression(&rows) {
+            return Err(CliError::Regression(
+                "the run is significantly worse than --baseline or misses one of its rows".into(),
+            ));
+        }
     }
     if outcome.summary.complete {
         Ok(())
