@@ -29,9 +29,9 @@ pub(crate) fn eval_laser(args: EvalLaserArgs) -> Result<(), CliError> {
     bar.finish_and_clear();
     let report = doorsim_eval::laser_eval::report(&results, suite.settings.seed);
     doorsim_eval::laser_eval::write_all(&out, &report, &results).map_err(|e| anyhow::anyhow!(e))?;
-    print!("{}", doorsim_eval::laser_eval::markdown(&report));
+    print!("{}", doorsim_eval::laser_eval::summary_text(&report));
     println!(
-        "wrote report.json, report.md, samples.csv, histogram_{{both,inside}}.{{csv,png}} to {}",
+        "full report (every group table, the confusion matrix) in {0}/report.md; also report.json, samples.csv, histogram_{{both,inside}}.csv and .png, histogram_{{both,inside}}_log.png in {0}",
         out.display()
     );
     Ok(())

@@ -305,6 +305,21 @@ pub fn report(results: &[SampleResult], seed: u64) -> LaserEvalReport {
     }
 }
 
+/// Per true state (in [`DoorState::ALL`] order): (samples the detector missed, samples),
+/// over `side` (both sides when `None`).
+pub fn misses_by_state(results: &[SampleResult], side: Option<ViewSide>) -> [(usize, usize); 4] {
+    let mut out = [(0usize, 0usize); 4];
+    for r in results.iter().filter(|r| side.is_none_or(|s| r.side == s)) {
+        let row = DoorState::ALL
+            .iter()
+            .position(|x| *x == r.state)
+            .unwrap_or(0);
+        out[row].1 += 1;
+        out[row].0 += usize::from(r.detected_state.is_none());
+    }
+    out
+}
+
 /// Error histogram by *detected* state (Figs. 5 and 6): `counts[state][bin]`, bins of
 /// 1 cm from 0 to 20 cm and one overflow bin. Not-found samples have no detected state and
 /// are counted in the report's confusion matrix instead.

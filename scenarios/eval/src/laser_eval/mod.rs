@@ -15,12 +15,12 @@ pub use depth::{
 };
 pub use evaluate::{
     GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, SampleResult, Table1Row, evaluate_sample,
-    evaluate_suite, histogram, report,
+    evaluate_suite, histogram, misses_by_state, report,
 };
 pub use generate::{
     LaserSample, RecordingPosition, SampleError, detector_rng, generate, generate_with_sim,
 };
-pub use output::{histogram_csv, markdown, samples_csv, write_all};
+pub use output::{histogram_csv, markdown, samples_csv, summary_text, write_all};
 pub use suite::{DoorClass, DoorType, EvalSettings, EvalSuite};
 
 /// Indices of the samples `rests` × (number of door types) of one door per class

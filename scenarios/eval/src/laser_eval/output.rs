@@ -1,7 +1,9 @@
 //! Files and tables of `doorsim eval laser`: report.json, report.md, samples.csv, the
 //! histograms of Figs. 5 and 6 as CSV and PNG.
 
-use super::evaluate::{GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, SampleResult, histogram};
+use super::evaluate::{
+    GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, SampleResult, histogram, misses_by_state,
+};
 use doorsim_msgs::{DoorState, ViewSide};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -218,17 +220,25 @@ pub fn histogram_csv(counts: &[[usize; HISTOGRAM_MAX_CM + 1]; 4]) -> String {
     out
 }
 
-/// Draws the histogram as percentage curves per detected state, like Figs. 5 and 6.
+/// Floor of the log-scale plots, percent: a zero share is drawn here.
+const LOG_FLOOR_PERCENT: f64 = 0.01;
+
+/// Draws the histogram as percentage curves per detected state, like Figs. 5 and 6, each
+/// state with its own colour and marker so overlapping curves stay visible, and beside it
+/// a bar per true state for the samples the detector missed (which have no detected state
+/// and no error). `log` draws the percentages on a log scale.
 pub fn histogram_png(
     path: &Path,
     title: &str,
     counts: &[[usize; HISTOGRAM_MAX_CM + 1]; 4],
+    misses: &[(usize, usize); 4],
+    log: bool,
 ) -> Result<(), String> {
     use plotters::prelude::*;
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| "the embedded plot font is not a valid TrueType font".to_string())?;
     let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let percent: Vec<Vec<f64>> = counts
         .iter()
@@ -237,54 +247,121 @@ pub fn histogram_png(
             row.iter().map(|c| 100.0 * *c as f64 / total).collect()
         })
         .collect();
+    let missed: Vec<f64> = misses
+        .iter()
+        .map(|(m, n)| 100.0 * *m as f64 / (*n).max(1) as f64)
+        .collect();
     let top = percent
         .iter()
         .flatten()
+        .chain(&missed)
         .fold(0.0_f64, |a, b| a.max(*b))
         .max(1.0)
-        * 1.1;
-    let mut chart = ChartBuilder::on(&root)
+        * 1.2;
+    let x_end = HISTOGRAM_MAX_CM as f64 + 4.0;
+    let floor = |p: f64| if log { p.max(LOG_FLOOR_PERCENT) } else { p };
+    let y_desc = "share of detections in state [%]; misses: share of samples in true state";
+    let x_desc = "mean keypoint error [cm] (bin 20: > 20 cm; right: not found)";
+    let colours = [BLUE, GREEN, MAGENTA, RED];
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .y_desc(y_desc)
+                .x_labels(12)
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(err)?;
+            for (k, ((state, row), colour)) in
+                DoorState::ALL.iter().zip(&percent).zip(colours).enumerate()
+            {
+                let total: usize = counts[k].iter().sum();
+                let points: Vec<(f64, f64)> = row
+                    .iter()
+                    .enumerate()
+                    .map(|(bin, p)| (bin as f64 + 0.5, floor(*p)))
+                    .collect();
+                let width = 4 - k as u32; // wider lines under narrower ones
+                chart
+                    .draw_series(LineSeries::new(points.clone(), colour.stroke_width(width)))
+                    .map_err(err)?
+                    .label(format!(
+                        "{} (n = {total}; missed {} of {})",
+                        state.name(),
+                        misses[k].0,
+                        misses[k].1
+                    ))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(width))
+                    });
+                chart
+                    .draw_series(points.iter().map(|&(x, y)| match k {
+                        0 => Circle::new((x, y), 4, colour.filled()).into_dyn(),
+                        1 => TriangleMarker::new((x, y), 5, colour.filled()).into_dyn(),
+                        2 => Cross::new((x, y), 4, colour.stroke_width(2)).into_dyn(),
+                        _ => Circle::new((x, y), 5, colour.stroke_width(2)).into_dyn(),
+                    }))
+                    .map_err(err)?;
+                // The misses of this true state as a bar right of the error axis.
+                let x0 = HISTOGRAM_MAX_CM as f64 + 1.5 + 0.6 * k as f64;
+                chart
+                    .draw_series([Rectangle::new(
+                        [(x0, floor(0.0)), (x0 + 0.5, floor(missed[k]))],
+                        colour.mix(0.6).filled(),
+                    )])
+                    .map_err(err)?;
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperMiddle)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(err)?;
+        }};
+    }
+    let mut builder = ChartBuilder::on(&root);
+    builder
         .caption(title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(44)
-        .y_label_area_size(56)
-        .build_cartesian_2d(0.0..(HISTOGRAM_MAX_CM as f64 + 1.0), 0.0..top)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("mean keypoint error [cm] (last bin: > 20 cm)")
-        .y_desc("share of detections in state [%]")
-        .x_labels(11)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(err)?;
-    let colours = [BLUE, GREEN, MAGENTA, RED];
-    for ((state, row), colour) in DoorState::ALL.iter().zip(&percent).zip(colours) {
-        let total: usize = counts[DoorState::ALL.iter().position(|s| s == state).unwrap_or(0)]
-            .iter()
-            .sum();
-        chart
-            .draw_series(LineSeries::new(
-                row.iter()
-                    .enumerate()
-                    .map(|(bin, p)| (bin as f64 + 0.5, *p)),
-                colour.stroke_width(2),
-            ))
-            .map_err(err)?
-            .label(format!("{} (n = {total})", state.name()))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
+        .y_label_area_size(64);
+    if log {
+        draw!(
+            builder
+                .build_cartesian_2d(0.0..x_end, (LOG_FLOOR_PERCENT..top).log_scale())
+                .map_err(err)?
+        );
+    } else {
+        draw!(
+            builder
+                .build_cartesian_2d(0.0..x_end, 0.0..top)
+                .map_err(err)?
+        );
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
+}
+
+/// A short summary for stdout: Table 1, the state accuracy and where the full report is.
+pub fn summary_text(report: &LaserEvalReport) -> String {
+    let full = markdown(report);
+    // Table 1 and the Table 5 line are the report's head, up to the first group table.
+    let head = full.split("By side and true state").next().unwrap_or(&full);
+    let mut out = head.trim_end().to_string();
+    out.push('\n');
+    for line in full.lines().filter(|l| {
+        l.starts_with("State accuracy")
+            || l.starts_with("Not found:")
+            || l.starts_with("Detector time")
+    }) {
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
 }
 
 /// Writes every output file of an evaluation into `dir`.
@@ -315,8 +392,23 @@ pub fn write_all(
         ),
     ] {
         let counts = histogram(results, side);
+        let misses = misses_by_state(results, side);
         write(&format!("{name}.csv"), &histogram_csv(&counts))?;
-        histogram_png(&dir.join(format!("{name}.png")), title, &counts)?;
+        histogram_png(
+            &dir.join(format!("{name}.png")),
+            title,
+            &counts,
+            &misses,
+            false,
+        )?;
+        let log_title = format!("{title} (log scale)");
+        histogram_png(
+            &dir.join(format!("{name}_log.png")),
+            &log_title,
+            &counts,
+            &misses,
+            true,
+        )?;
     }
     Ok(())
 }
