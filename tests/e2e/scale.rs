@@ -104,6 +104,13 @@ fn resume_after_a_kill_equals_the_uninterrupted_run() {
         killed.path().to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // ... naming the field that differs.
+    assert!(
+        stderr(&o)
+            .contains("rows[0].trials (wide_door_open oracle): 3 in plan.json, 4 in this command"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -272,6 +272,54 @@ impl RunPlan {
             .collect()
     }
 
+    /// The first difference between this plan (a folder's `plan.json`) and `other` (this
+    /// command's), as `field: this in plan.json, that in this command`; `None` when the
+    /// plans match.
+    pub fn difference(&self, other: &RunPlan) -> Option<String> {
+        let show = |v: &dyn std::fmt::Debug| format!("{v:?}");
+        if self.shard != other.shard {
+            return Some(format!(
+                "shard: {} in plan.json, {} in this command",
+                show(&self.shard),
+                show(&other.shard)
+            ));
+        }
+        if self.rows.len() != other.rows.len() {
+            return Some(format!(
+                "rows: {} scenario × pipeline rows in plan.json, {} in this command",
+                self.rows.len(),
+                other.rows.len()
+            ));
+        }
+        self.rows
+            .iter()
+            .zip(&other.rows)
+            .enumerate()
+            .find_map(|(i, (a, b))| {
+                let fields: [(&str, String, String); 5] = [
+                    ("name", a.name.clone(), b.name.clone()),
+                    (
+                        "pipeline",
+                        a.pipeline.name().into(),
+                        b.pipeline.name().into(),
+                    ),
+                    ("trials", a.trials.to_string(), b.trials.to_string()),
+                    ("seed", a.seed.to_string(), b.seed.to_string()),
+                    ("only", show(&a.only), show(&b.only)),
+                ];
+                fields
+                    .into_iter()
+                    .find(|(_, x, y)| x != y)
+                    .map(|(field, x, y)| {
+                        format!(
+                            "rows[{i}].{field} ({} {}): {x} in plan.json, {y} in this command",
+                            a.name,
+                            a.pipeline.name()
+                        )
+                    })
+            })
+    }
+
     /// Reads `plan.json` from a run folder.
     pub fn read(dir: &Path) -> Result<Self, BatchError> {
         let path = dir.join("plan.json");
@@ -536,10 +584,12 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
     let mut done = 0usize;
     if config.resume {
         let previous = RunPlan::read(&config.out_dir)?;
-        if previous.rows != plan.rows || previous.shard != plan.shard {
+        if let Some(difference) = previous.difference(&plan) {
             return Err(BatchError::Input {
                 place: plan_path.display().to_string(),
-                message: "the run in this folder has other scenarios, trials, seeds, pipelines or shard than this command; resume it with the same inputs and flags".into(),
+                message: format!(
+                    "{difference}: resume a run with the inputs and flags that started it"
+                ),
             });
         }
         let previous = read_done(&results_path, &expected, true)?;

@@ -28,10 +28,19 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(RunSummary, RunTiming), Ba
     let mut by_index: Vec<Option<usize>> = vec![None; count as usize];
     for (k, (plan, dir)) in plans.iter().zip(dirs).enumerate() {
         if plan.rows != plans[0].rows {
+            let same_shard = RunPlan {
+                shard: plans[0].shard,
+                ..plan.clone()
+            };
+            let difference = plans[0]
+                .difference(&same_shard)
+                .unwrap_or_else(|| "its rows differ".into())
+                .replace("in this command", "here")
+                .replace("in plan.json", &format!("in {}", first_dir.display()));
             return Err(input(
                 dir,
                 format!(
-                    "holds another run than {} (other scenarios, trials or seeds)",
+                    "holds another run than {}: {difference}",
                     first_dir.display()
                 ),
             ));
