@@ -1,4 +1,4 @@
-//! One frame: rendered by the actual camera, distorted by its lens, given sensor noise;
+//! One frame: rendered by the actual camera, given sensor noise, distorted by its lens;
 //! the exposure loop between frames.
 
 use crate::config::Exposure;
@@ -43,6 +43,8 @@ pub struct CameraState {
     pub exposure: ExposureState,
     /// The last frame as rendered, before distortion and noise.
     pub clean: Frame,
+    /// The last frame with sensor noise, before the lens remap.
+    noisy: Frame,
     /// The last image: distorted and with sensor noise.
     pub image: Frame,
 }
@@ -53,6 +55,7 @@ impl CameraState {
         Self {
             exposure: ExposureState::new(exposure),
             clean: Frame::default(),
+            noisy: Frame::default(),
             image: Frame::default(),
         }
     }
@@ -61,7 +64,7 @@ impl CameraState {
 /// Takes one image with the mesh `renderer` holds: rendered by the actual camera of
 /// `calibration` (intrinsics and mount) whose nominal pose is `world_from_optical`, at
 /// the current exposure (kept in
-/// `state.clean`), then distorted by its lens and given sensor `noise` drawn from `rng`.
+/// `state.clean`), given sensor `noise` drawn from `rng`, then distorted by its lens.
 /// Automatic exposure then adjusts for the next frame.
 pub fn capture<'s, R: rand::Rng + ?Sized>(
     renderer: &mut Renderer,
@@ -82,10 +85,14 @@ pub fn capture<'s, R: rand::Rng + ?Sized>(
     if let ExposureState::Auto(ae) = &mut state.exposure {
         ae.update(&state.clean);
     }
+    // Noise first, on the frame as rendered: its depth model (grazing incidence, mixed
+    // pixels) reads each pixel's neighbours along the pinhole rays, which the lens remap
+    // no longer keeps (a remap that skips a source row made dropout arcs across floors).
+    state.noisy.clone_from(&state.clean);
+    noise.apply(&mut state.noisy, &calibration.actual, rng);
     calibration
         .distortion
-        .apply_into(&state.clean, &calibration.actual, &mut state.image);
-    noise.apply(&mut state.image, &calibration.actual, rng);
+        .apply_into(&state.noisy, &calibration.actual, &mut state.image);
     Ok(&state.image)
 }
 
