@@ -111,9 +111,12 @@ pub enum Progress {
 
 /// Seconds between progress lines when stderr is not a terminal.
 pub const PROGRESS_LINE_S: f64 = 10.0;
+/// Fewest seconds between two progress lines.
+pub const PROGRESS_MIN_GAP_S: f64 = 2.0;
 
-/// Progress lines for logs: `done/total trials (p %), rate, eta`, at most every
-/// [`PROGRESS_LINE_S`] seconds, and at each tenth of the run.
+/// Progress lines for logs: `done/total trials (p %), rate, eta`, every
+/// [`PROGRESS_LINE_S`] seconds and at each tenth of the run, never closer than
+/// [`PROGRESS_MIN_GAP_S`].
 struct ProgressLines {
     total: u64,
     done: u64,
@@ -138,9 +141,12 @@ impl ProgressLines {
         self.done += 1;
         let tenth = self.done * 10 / self.total.max(1);
         let now = Instant::now();
-        if tenth == self.last_tenth
-            && now.duration_since(self.last_line).as_secs_f64() < PROGRESS_LINE_S
-        {
+        let since = now.duration_since(self.last_line).as_secs_f64();
+        // A line per tenth of the run (never closer than PROGRESS_MIN_GAP_S, so a short
+        // run stays quiet), and one every PROGRESS_LINE_S regardless.
+        let due =
+            (tenth != self.last_tenth && since >= PROGRESS_MIN_GAP_S) || since >= PROGRESS_LINE_S;
+        if !due {
             return;
         }
         (self.last_tenth, self.last_line) = (tenth, now);
