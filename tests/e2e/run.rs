@@ -543,3 +543,51 @@ fn trial_selections_beyond_the_trial_count_or_unknown_scenarios_are_refused() {
         assert!(stderr(&o).contains(place), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn report_writes_a_page_with_plots_and_links_to_the_recorded_failures() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "run",
+        "smoke",
+        "--scenario",
+        "wide_door_open",
+        "--trials",
+        "8",
+        "--record-failures",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = doorsim(&["report", out.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(out.path().join("report.html")).unwrap();
+    for expected in ["Wilson 95 %", "by reason", "by stage", "Failed trials"] {
+        assert!(html.contains(expected), "{expected} missing");
+    }
+    let plots: Vec<&str> = html
+        .split("<img src=\"")
+        .skip(1)
+        .filter_map(|s| s.split('"').next())
+        .collect();
+    assert!(
+        plots.iter().any(|p| p.contains("success_by_door_angle")),
+        "{plots:?}"
+    );
+    for p in &plots {
+        let bytes = std::fs::read(out.path().join(p)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{p}");
+    }
+    // Dead reckoning fails some of its trials: each links to its recording.
+    let links = html.matches("<a href=\"recordings/").count();
+    let failed = trial_lines(out.path())
+        .iter()
+        .filter(|v| v["outcome"] == "failure")
+        .count();
+    assert!(
+        failed > 0 && links == failed,
+        "{links} links for {failed} failures"
+    );
+    let o = doorsim(&["report", out.path().join("nothing").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+}

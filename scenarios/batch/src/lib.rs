@@ -4,6 +4,7 @@
 
 pub mod batch;
 pub mod compare;
+pub mod html_report;
 pub mod junit;
 pub mod merge;
 pub mod report;

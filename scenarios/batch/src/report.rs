@@ -461,7 +461,7 @@ fn failure_cell(r: &ScenarioSummary) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -493,7 +493,8 @@ mod tests {
         assert!(lo == 0.0 && hi > 0.1 && hi < 0.2);
     }
 
-    fn trial(stage: &str, reason: Option<doorsim_runner::FailureReason>) -> TrialResult {
+    /// A trial result for tests: scenario `s`, oracle, ending in `stage`.
+    pub(crate) fn trial(stage: &str, reason: Option<doorsim_runner::FailureReason>) -> TrialResult {
         TrialResult {
             scenario: "s".into(),
             pipeline: Pipeline::Oracle,
@@ -517,6 +518,8 @@ mod tests {
             door_angle_deg: 90.0,
             stage: stage.into(),
             stage_times: Vec::new(),
+            door_width_m: None,
+            start_distance_m: None,
             faults: Vec::new(),
             wall_time_s: 0.0,
         }

@@ -159,6 +159,12 @@ pub struct TrialResult {
     /// Time in each stage, in the order they ran.
     #[serde(default)]
     pub stage_times: Vec<StageTime>,
+    /// The task door's opening width (hinge to lock), metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub door_width_m: Option<f64>,
+    /// Distance from the true start to the task door's centre, metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_distance_m: Option<f64>,
     /// The injected faults that fired, in the order they first did (absent when none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<crate::faults::FaultEvent>,

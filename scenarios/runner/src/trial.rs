@@ -207,6 +207,11 @@ impl<'a> Trial<'a> {
         self
     }
 
+    /// The door the task passes, as the door database has it.
+    fn task_door(&self) -> &doorsim_msgs::DoorEntry {
+        &self.scenario.doors[self.scenario.task.door_index].entry
+    }
+
     /// The stage the stack reported at its latest tick.
     fn stage(&self) -> StageName {
         self.stages
@@ -480,6 +485,8 @@ impl<'a> Trial<'a> {
             door_angle_deg: self.door_angle_deg,
             stage: self.stage().as_str().to_string(),
             stage_times: self.stage_times(),
+            door_width_m: Some(self.task_door().width()),
+            start_distance_m: Some(self.start.translation().distance(self.task_door().center())),
             faults: self.faults.events().to_vec(),
             wall_time_s: 0.0,
         }

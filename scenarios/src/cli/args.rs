@@ -22,6 +22,10 @@ pub enum Command {
     Compare(CompareArgs),
     /// Join the output folders of the shards of one run into the unsharded run's outputs.
     Merge(MergeArgs),
+    /// Write a run's HTML report (report.html and report/*.png in the run folder): success
+    /// with Wilson intervals, failures by reason and stage, success against each sampled
+    /// parameter, clearance and deviation distributions, links to recordings.
+    Report(ReportArgs),
     /// Check scenario files without running them.
     Validate(ValidateArgs),
     /// List built-in suites and presets.
@@ -207,6 +211,13 @@ pub struct BenchArgs {
     /// Iterations of the LiDAR and physics loops.
     #[arg(long, default_value_t = 20_000)]
     pub iterations: u32,
+}
+
+/// Arguments of `doorsim report`.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// The run folder (holding results.jsonl and summary.json).
+    pub dir: PathBuf,
 }
 
 /// Arguments of `doorsim replay`.

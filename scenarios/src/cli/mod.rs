@@ -176,6 +176,7 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
         Command::Run(args) => run::run(args, &presets),
         Command::Compare(args) => run::compare(args),
         Command::Merge(args) => run::merge(args),
+        Command::Report(args) => run::report_html(args),
         Command::Validate(args) => run::validate(args, &presets),
         Command::List => run::list(&presets),
         Command::Snapshot(args) => snapshot::snapshot(args, &presets),

@@ -1,6 +1,6 @@
 //! `run`, `compare`, `merge`, `validate`, `list` and `replay`.
 
-use super::args::{CompareArgs, MergeArgs, ReplayArgs, RunArgs, ValidateArgs};
+use super::args::{CompareArgs, MergeArgs, ReplayArgs, ReportArgs, RunArgs, ValidateArgs};
 use super::{CliError, parse_pipeline, read_summary, stop_flag, validate_jobs};
 use doorsim_batch::batch::{
     BatchOutcome, FailedTrial, Progress, RunConfig, apply_overrides,
@@ -368,6 +368,24 @@ pub(crate) fn compare(args: CompareArgs) -> Result<(), CliError> {
     } else {
         Ok(())
     }
+}
+
+pub(crate) fn report_html(args: ReportArgs) -> Result<(), CliError> {
+    let ReportArgs { dir } = args;
+    if !dir.join("summary.json").is_file() {
+        return Err(InputError::new(
+            dir.display().to_string(),
+            "holds no doorsim run (no summary.json)",
+        )
+        .into());
+    }
+    let page = doorsim_batch::html_report::write_report(&dir)?;
+    println!(
+        "wrote {} (plots in {})",
+        page.display(),
+        dir.join("report").display()
+    );
+    Ok(())
 }
 
 pub(crate) fn merge(args: MergeArgs) -> Result<(), CliError> {
