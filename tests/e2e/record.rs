@@ -19,6 +19,25 @@ pub fn entity_paths(path: &Path) -> std::collections::BTreeSet<String> {
     paths
 }
 
+/// Component identifiers logged on `entity` in an .rrd file (e.g. `Transform3D:scale`).
+pub fn components_of(path: &Path, entity: &str) -> std::collections::BTreeSet<String> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::external::re_log_types::LogMsg;
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut out = std::collections::BTreeSet::new();
+    for msg in DecoderApp::decode_lazy(file) {
+        if let LogMsg::ArrowMsg(_, arrow) = msg.unwrap() {
+            let chunk =
+                rerun::external::re_chunk_store::external::re_chunk::Chunk::from_arrow_msg(&arrow)
+                    .unwrap();
+            if chunk.entity_path().to_string() == entity {
+                out.extend(chunk.components_identifiers().map(|c| c.to_string()));
+            }
+        }
+    }
+    out
+}
+
 #[test]
 fn recordings_hold_the_scene_and_do_not_change_results() {
     let plain = tempfile::tempdir().unwrap();
@@ -91,12 +110,22 @@ fn recordings_hold_the_scene_and_do_not_change_results() {
         "/log/outcome",
         // The trial's parameters and outcome as recording properties.
         "/__properties/trial",
+        // Goal region, headings and the three paths.
+        "/world/map/goal",
+        "/world/robot/heading",
+        "/world/believed/heading",
+        "/world/map/trail/true",
+        "/world/map/trail/believed",
+        "/world/map/trail/odometry",
     ] {
         assert!(
             paths.contains(expected),
             "{expected} missing from {paths:?}"
         );
     }
+    // The top view (2D, y down) sees the REP-103 world through a y mirror: x right, y up.
+    let world = components_of(&files[0], "/world");
+    assert!(world.contains("Transform3D:scale"), "{world:?}");
 }
 
 #[test]

@@ -140,6 +140,10 @@ fn closed(mut outline: Vec<Point2>) -> Vec<[f32; 2]> {
 /// The camera entity: below the robot, through the pan and tilt joints.
 pub const CAMERA_ENTITY: &str = "world/robot/pan/tilt/camera";
 
+/// Scale of `world` under the root: the mirror y → −y through which the top view (a 2D
+/// view, y down) shows the REP-103 map with x right and y up.
+pub const WORLD_IN_TOP_VIEW_SCALE: [f32; 3] = [1.0, -1.0, 1.0];
+
 fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
     use rerun::blueprint::{
         Blueprint, ContainerLike, Horizontal, Spatial2DView, StateTimelineView, TextLogView,
@@ -147,17 +151,53 @@ fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
     };
     let mut right: Vec<ContainerLike> = Vec::new();
     if has_camera {
+        // Grey and depth side by side, each alone in its view (not painted over each
+        // other), looking through the camera's Pinhole.
         right.push(
-            Spatial2DView::new("camera")
-                .with_origin(CAMERA_ENTITY)
-                .into(),
+            Horizontal::new([
+                Spatial2DView::new("camera grey")
+                    .with_origin(CAMERA_ENTITY)
+                    .with_contents([format!("+ /{CAMERA_ENTITY}/grey")])
+                    .into(),
+                Spatial2DView::new("camera depth")
+                    .with_origin(CAMERA_ENTITY)
+                    .with_contents([format!("+ /{CAMERA_ENTITY}/depth")])
+                    .into(),
+            ])
+            .into(),
         );
     }
-    right.push(TimeSeriesView::new("signals").with_origin("plot").into());
+    // One plot per unit: angles, speeds and commands, clearance, the estimator's own.
+    let plot = |name: &str, contents: &[&str]| -> ContainerLike {
+        TimeSeriesView::new(name)
+            .with_origin("plot")
+            .with_contents(contents.iter().map(|c| format!("+ /plot/{c}")))
+            .into()
+    };
+    right.push(
+        Vertical::new([
+            plot(
+                "door angle [deg]: true and detected",
+                &["door_angle_deg", "detection/opening_angle_deg"],
+            ),
+            plot(
+                "speeds [m/s, rad/s]: commands and wheels",
+                &["cmd/**", "wheels/**"],
+            ),
+            plot("clearance to the frame [m]", &["clearance_to_frame_m"]),
+            plot("detection confidence", &["detection/confidence"]),
+        ])
+        .into(),
+    );
     right.push(StateTimelineView::new("stage").with_origin("state").into());
     right.push(TextLogView::new("log").with_origin("log").into());
     Blueprint::new(Horizontal::new([
-        Spatial2DView::new("top view").with_origin("world").into(),
+        // From the root, through `world`'s mirror: x right, y up. The camera's subtree
+        // (a Pinhole and its images) belongs to the camera views, not the map.
+        Spatial2DView::new("top view (x right, y up)")
+            .with_origin("/")
+            .with_contents(["+ /world/**", "- /world/robot/pan/**"])
+            .into(),
         Vertical::new(right).into(),
     ]))
 }
@@ -260,7 +300,18 @@ pub struct TrialRecorder {
     /// drawing is cleared, so no overlay outlives what it shows.
     drawn_before: BTreeSet<String>,
     drawn_now: BTreeSet<String>,
+    /// The true, believed and odometry paths so far, map frame, metres.
+    trails: [Vec<[f32; 2]>; 3],
 }
+
+/// Control ticks between two logs of the growing trails (each log holds the whole path).
+const TRAIL_EVERY_TICKS: u32 = 10;
+/// The trails' entities, in the order of `TrialRecorder::trails`, and their colours.
+const TRAILS: [(&str, Rgba); 3] = [
+    ("world/map/trail/true", Rgba::GREEN),
+    ("world/map/trail/believed", Rgba::MAGENTA),
+    ("world/map/trail/odometry", Rgba::GREY),
+];
 
 /// Logging errors, counted and reported once when the recording closes.
 #[derive(Debug, Default)]
@@ -327,6 +378,7 @@ impl TrialRecorder {
             errors: LogErrors::default(),
             drawn_before: BTreeSet::new(),
             drawn_now: BTreeSet::new(),
+            trails: Default::default(),
         })
     }
 
@@ -336,6 +388,39 @@ impl TrialRecorder {
         let rec = &self.rec;
         self.errors
             .note(rec.log_static("world", &rerun::ViewCoordinates::FLU()));
+        let goal = scene.goal_in_map;
+        let circle: Vec<[f32; 2]> = (0..=48)
+            .map(|k| {
+                let a = f64::from(k) * std::f64::consts::TAU / 48.0;
+                xy(goal + Point2::from_angle(a).scale(scene.goal_radius_m))
+            })
+            .collect();
+        self.errors.note(
+            rec.log_static(
+                "world/map/goal",
+                &rerun::LineStrips2D::new([circle])
+                    .with_colors([colour(Rgba::GREEN)])
+                    .with_labels(["goal"]),
+            ),
+        );
+        // Headings: an arrow along each pose's x axis, carried by its transform.
+        for (path, c) in [
+            ("world/robot/heading", Rgba::GREEN),
+            ("world/believed/heading", Rgba::MAGENTA),
+            ("world/odometry/heading", Rgba::GREY),
+        ] {
+            self.errors.note(rec.log_static(
+                path,
+                &rerun::Arrows2D::from_vectors([[0.5, 0.0]]).with_colors([colour(c)]),
+            ));
+        }
+        // Rerun's 2D views draw y down; the map is REP-103 (y left of x, so up on a page).
+        // The top view looks at `world` from the root through this mirror, so the map
+        // shows x right and y up, and left- and right-hinged doors as they are.
+        self.errors.note(rec.log_static(
+            "world",
+            &rerun::Transform3D::from_scale(WORLD_IN_TOP_VIEW_SCALE),
+        ));
         for kind in [SurfaceKind::Wall, SurfaceKind::Frame, SurfaceKind::Obstacle] {
             let strips: Vec<Vec<[f32; 2]>> = scene
                 .outlines
@@ -379,6 +464,20 @@ impl TrialRecorder {
     }
 
     /// Logs one control tick.
+    /// The true, believed and odometry paths so far, as line strips in the map.
+    fn log_trails(&mut self) {
+        for ((path, c), trail) in TRAILS.iter().zip(&self.trails) {
+            self.errors.note(
+                self.rec.log(
+                    *path,
+                    &rerun::LineStrips2D::new([trail.clone()])
+                        .with_colors([colour(*c)])
+                        .with_radii([0.01]),
+                ),
+            );
+        }
+    }
+
     fn log_tick(&mut self, view: &TickView<'_>) {
         let rec = &self.rec;
         rec.set_duration_secs(TIMELINE, view.time_s);
@@ -388,6 +487,18 @@ impl TrialRecorder {
             .note(rec.log("world/believed", &transform(view.believed_map_from_base)));
         self.errors
             .note(rec.log("world/odometry", &transform(view.odometry_map_from_base)));
+        let poses = [
+            view.map_from_base,
+            view.believed_map_from_base,
+            view.odometry_map_from_base,
+        ];
+        for (trail, pose) in self.trails.iter_mut().zip(poses) {
+            trail.push(xy(pose.translation()));
+        }
+        if self.ticks.is_multiple_of(TRAIL_EVERY_TICKS) {
+            self.log_trails();
+        }
+        let rec = &self.rec;
         self.errors.note(
             rec.log(
                 "world/map/door/leaf",
@@ -410,7 +521,7 @@ impl TrialRecorder {
                     "world/robot/laser/scan",
                     &rerun::Points2D::new(points)
                         .with_colors(colours)
-                        .with_radii([0.01]),
+                        .with_radii([0.025]),
                 ),
             );
         }
@@ -529,6 +640,23 @@ impl TrialRecorder {
     /// Logs the outcome, closes the file and gives it its final name.
     fn close(mut self, result: &TrialResult) -> Result<PathBuf, RecordError> {
         self.rec.set_duration_secs(TIMELINE, result.time_s);
+        self.log_trails();
+        if let Some(c) = &result.collision {
+            // The collision that ended the trial, large and labelled.
+            self.errors.note(
+                self.rec.log(
+                    "world/map/ending_collision",
+                    &rerun::Points2D::new([xy(c.point_in_map)])
+                        .with_colors([colour(Rgba::RED)])
+                        .with_radii([0.12])
+                        .with_labels([format!(
+                            "collision: {} at {:.2} s",
+                            c.surface.name(),
+                            c.time_s
+                        )]),
+                ),
+            );
+        }
         self.errors.note(self.rec.send_recording_name(format!(
             "{} {} trial {}",
             result.scenario,
@@ -669,5 +797,29 @@ impl Canvas for TrialRecorder {
             Shape::Scalar(value) => rec.log(format!("plot/{path}"), &rerun::Scalars::single(value)),
         };
         self.errors.note(logged);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Where the 2D top view draws a map point: the world's scale, then the view's own
+    /// convention (x right, y down on screen), as (screen right, screen up).
+    fn on_screen(p_in_map: [f32; 2]) -> [f32; 2] {
+        let [sx, sy, _] = WORLD_IN_TOP_VIEW_SCALE;
+        let view = [sx * p_in_map[0], sy * p_in_map[1]];
+        [view[0], -view[1]]
+    }
+
+    #[test]
+    fn regression_the_top_view_showed_the_rep103_map_upside_down() {
+        // REP-103: +y is left of +x, i.e. up on a page whose x points right.
+        assert_eq!(on_screen([1.0, 0.0]), [1.0, 0.0]);
+        assert_eq!(on_screen([0.0, 1.0]), [0.0, 1.0]);
+        // A counter-clockwise turn in the map stays counter-clockwise on screen, so a
+        // left-hinged door does not look right-hinged.
+        let (a, b) = (on_screen([1.0, 0.0]), on_screen([0.0, 1.0]));
+        assert!(a[0] * b[1] - a[1] * b[0] > 0.0);
     }
 }

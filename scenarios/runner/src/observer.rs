@@ -19,6 +19,10 @@ pub struct SceneView<'a> {
     pub footprint_in_base: &'a [Point2],
     /// The LiDAR mount, when the trial's stack reads the LiDAR.
     pub base_from_laser: Option<Pose2>,
+    /// The goal in the map, metres.
+    pub goal_in_map: Point2,
+    /// The goal region's radius, metres.
+    pub goal_radius_m: f64,
 }
 
 /// Everything an observer reads at one control tick.

@@ -199,6 +199,8 @@ impl<'a> Trial<'a> {
             door,
             footprint_in_base: &footprint,
             base_from_laser: self.needs.lidar.map(|_| self.lidar.base_from_laser()),
+            goal_in_map: self.scenario.task.goal,
+            goal_radius_m: self.scenario.task.goal_radius_m,
         });
         if observer.wants_camera() && self.camera.is_none() {
             self.open_camera(Deliver::default(), Rate::Native);
