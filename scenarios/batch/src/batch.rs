@@ -366,6 +366,17 @@ pub enum BatchError {
     },
 }
 
+/// A pool of `jobs` worker threads.
+fn worker_pool(jobs: usize) -> Result<rayon::ThreadPool, BatchError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| BatchError::Pool {
+            jobs,
+            message: e.to_string(),
+        })
+}
+
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> BatchError + '_ {
     move |source| BatchError::Io {
         path: path.to_path_buf(),
@@ -629,13 +640,7 @@ pub fn run_batch(scenarios: &[Scenario], config: &RunConfig) -> Result<BatchOutc
     );
     progress.set_position(resumed_trials);
 
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.jobs)
-        .build()
-        .map_err(|e| BatchError::Pool {
-            jobs: config.jobs,
-            message: e.to_string(),
-        })?;
+    let pool = worker_pool(config.jobs)?;
     type Sent = (
         usize,
         Result<(TrialResult, Vec<Result<PathBuf, String>>), InputError>,
@@ -844,13 +849,7 @@ pub fn record_failures(
         log_observations: None,
         ..config.clone()
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.jobs)
-        .build()
-        .map_err(|e| BatchError::Pool {
-            jobs: config.jobs,
-            message: e.to_string(),
-        })?;
+    let pool = worker_pool(config.jobs)?;
     let observers = |t: &Trial<'_>| observers_for(t, &config);
     let reruns: Vec<Result<Vec<PathBuf>, BatchError>> = pool.install(|| {
         use rayon::prelude::*;

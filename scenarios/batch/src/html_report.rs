@@ -439,6 +439,13 @@ const COLOURS: [plotters::style::RGBColor; 6] = [
     plotters::style::RGBColor(90, 90, 90),
 ];
 
+/// The smallest and largest of `values` (infinite bounds when there are none).
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    })
+}
+
 fn register_font() -> PlotResult {
     plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT)
         .map_err(|_| "the embedded plot font is not a valid TrueType font".to_string())
@@ -456,10 +463,7 @@ fn success_plot(
     let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
     let root = BitMapBackend::new(path, (720, 420)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let xs = series.iter().flat_map(|(_, b)| b.iter().map(|b| b.centre));
-    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-        (a.min(x), b.max(x))
-    });
+    let (lo, hi) = range(series.iter().flat_map(|(_, b)| b.iter().map(|b| b.centre)));
     let pad = ((hi - lo) * 0.08).max(1e-3);
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 16))
@@ -524,10 +528,7 @@ fn histogram_plot(
     let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
     let root = BitMapBackend::new(path, (720, 420)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let all = series.iter().flat_map(|(_, v)| v.iter().copied());
-    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-        (a.min(x), b.max(x))
-    });
+    let (lo, hi) = range(series.iter().flat_map(|(_, v)| v.iter().copied()));
     let (lo, hi) = (lo.min(0.0), hi.max(lo + 1.0));
     let width = (hi - lo) / HIST_BINS as f64;
     let shares: Vec<Vec<f64>> = series
