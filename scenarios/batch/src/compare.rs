@@ -141,6 +141,17 @@ fn metric_regressions(
     out
 }
 
+/// What the comparison can fail on beyond the success rates: the baseline's metric
+/// tolerances, one line.
+pub fn tolerance_line(baseline: &RunSummary, alpha: f64) -> String {
+    let t = baseline.tolerances;
+    format!(
+        "metrics checked per row (means over trials that passed the door; one-sided Welch tests at α = {alpha}): lateral deviation up by more than {:.1} cm, minimum clearance down by more than {:.1} cm (the baseline's `tolerances`)\n",
+        100.0 * t.lateral_deviation_mean_m,
+        100.0 * t.min_clearance_mean_m
+    )
+}
+
 /// Compares every baseline row with the current run's row of the same scenario and
 /// pipeline at significance `alpha`.
 pub fn compare(baseline: &RunSummary, current: &RunSummary, alpha: f64) -> Vec<Comparison> {

@@ -227,6 +227,10 @@ pub(crate) fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
             "\n{}",
             doorsim_batch::compare::table(&rows, doorsim_batch::batch::JUNIT_ALPHA)
         );
+        print!(
+            "{}",
+            doorsim_batch::compare::tolerance_line(base, doorsim_batch::batch::JUNIT_ALPHA)
+        );
         if doorsim_batch::compare::is_regression(&rows) {
             return Err(CliError::Regression(
                 "the run is significantly worse than --baseline or misses one of its rows".into(),
@@ -349,6 +353,7 @@ pub(crate) fn compare(args: CompareArgs) -> Result<(), CliError> {
     let cur = read_summary(&current)?;
     let rows = doorsim_batch::compare::compare(&base, &cur, alpha);
     print!("{}", doorsim_batch::compare::table(&rows, alpha));
+    print!("{}", doorsim_batch::compare::tolerance_line(&base, alpha));
     if doorsim_batch::compare::is_regression(&rows) {
         let n = rows
             .iter()
