@@ -11,6 +11,6 @@ mod stages;
 pub use go_to_pose::{GoToPose, GoToPoseGains};
 pub use kinematics::{DiffDriveKinematics, WheelRateLimiter};
 pub use stages::{
-    DoorView, StageFailure, StageName, StageOutput, StageStatus, StageTimeouts, TraversalGains,
-    TraversalMachine,
+    DoorView, StageFailure, StageName, StageOutput, StageStatus, StageTimeouts, TrackedTargets,
+    TraversalGains, TraversalMachine,
 };

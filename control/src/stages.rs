@@ -260,6 +260,22 @@ pub struct TraversalMachine {
     stage: Stage,
     entered_s: f64,
     failure: Option<StageFailure>,
+    /// The approach side, fixed when the door is first seen, and the latest door view.
+    side: Option<f64>,
+    last_view: Option<DoorView>,
+}
+
+/// Where the machine steers, in the door frame (origin at the hinge, +x to the lock):
+/// the pre-door pose it aligns to and the centre line it then tracks, for drawing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackedTargets {
+    /// The estimated `door_from_base` the targets were computed with.
+    pub door_from_base: Pose2,
+    /// The pre-door pose on the centre line, facing the door, door frame.
+    pub pre_door_in_door: Pose2,
+    /// The centre line `x = center_x_m` (door frame, metres) from the pre-door pose to the
+    /// goal's side, as its two ends.
+    pub line_in_door: [Point2; 2],
 }
 
 /// Geometry of one tick in the door frame.
@@ -307,7 +323,24 @@ impl TraversalMachine {
             stage: Stage::Detect,
             entered_s: 0.0,
             failure: None,
+            side: None,
+            last_view: None,
         }
+    }
+
+    /// The pre-door pose and tracked line of the latest tick with a door view.
+    pub fn targets(&self) -> Option<TrackedTargets> {
+        let (view, side) = (self.last_view?, self.side?);
+        let frame = Frame::new(&view, side, &self.gains);
+        let pre_door = frame.pre_door(side);
+        Some(TrackedTargets {
+            door_from_base: view.door_from_base,
+            pre_door_in_door: pre_door,
+            line_in_door: [
+                Point2::new(frame.center_x, pre_door.y),
+                Point2::new(frame.center_x, view.goal_in_door.y),
+            ],
+        })
     }
 
     /// The current stage.
@@ -349,8 +382,10 @@ impl TraversalMachine {
             } else {
                 -1.0
             };
+            self.side = Some(side);
             self.enter(Stage::Align { side }, stamp_s);
         }
+        self.last_view = Some(*view);
         if let Some(next) = self.transition(stamp_s, view, arm) {
             self.enter(next, stamp_s);
         }
@@ -553,6 +588,24 @@ fn follow_line(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_targets_are_the_pre_door_pose_and_the_passage_centre_line() {
+        let mut m = TraversalMachine::new(
+            TraversalGains::default(),
+            StageTimeouts::default(),
+            false,
+        );
+        assert!(m.targets().is_none());
+        // Seen from y < 0 (side −1): the pre-door pose is 1.2 m before the plane, facing +y.
+        m.tick(0.0, Some(&view(Pose2::new(0.3, -2.0, 1.0), 1.5)), None);
+        let t = m.targets().unwrap_or_else(|| panic!("targets after a view"));
+        let centre = 0.5 * (0.04 + 0.9);
+        assert!((t.pre_door_in_door.x - centre).abs() < 1e-12);
+        assert!((t.pre_door_in_door.y + 1.2).abs() < 1e-12);
+        assert!((t.pre_door_in_door.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(t.line_in_door[1], Point2::new(centre, 1.5));
+    }
 
     fn view(pose: Pose2, opening_angle_rad: f64) -> DoorView {
         DoorView {

@@ -117,6 +117,9 @@ fn recordings_hold_the_scene_and_do_not_change_results() {
         "/world/map/trail/true",
         "/world/map/trail/believed",
         "/world/map/trail/odometry",
+        // Where the stage machine steers.
+        "/world/robot/control/pre_door_pose",
+        "/world/robot/control/tracked_line",
     ] {
         assert!(
             paths.contains(expected),

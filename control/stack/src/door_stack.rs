@@ -3,7 +3,7 @@
 use crate::pipeline::{Pipeline, SensorNeeds};
 use crate::stack::{RobotStack, StackConfig, StackStatus};
 use doorsim_control::{DoorView, TraversalMachine};
-use doorsim_msgs::draw::Canvas;
+use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
 use doorsim_msgs::{Commands, DoorEntry, Observations, Point2, Pose2};
 use doorsim_perception::{DoorEstimate, DoorEstimator, EstimatorInput};
 
@@ -135,7 +135,45 @@ impl RobotStack for DoorStack {
 
     fn draw(&self, canvas: &mut dyn Canvas) {
         self.estimator.draw(canvas);
+        if let Some(t) = self.machine.targets() {
+            draw_targets(canvas, &t);
+        }
     }
+}
+
+/// The pre-door pose (a point and a 0.3 m heading line) and the tracked centre line, in
+/// the base frame through the estimate they were computed with.
+fn draw_targets(canvas: &mut dyn Canvas, t: &doorsim_control::TrackedTargets) {
+    let base_from_door = t.door_from_base.inverse();
+    let to_base = |p: Point2| base_from_door.transform_point(p);
+    let pre = t.pre_door_in_door;
+    let ahead = pre.transform_point(Point2::new(0.3, 0.0));
+    canvas.draw(
+        DrawFrame::Base,
+        "control/pre_door_pose",
+        Shape::Points {
+            points: vec![to_base(pre.translation())],
+            colour: Rgba::BLUE,
+            radius_m: 0.04,
+            labels: vec!["pre-door".into()],
+        },
+    );
+    canvas.draw(
+        DrawFrame::Base,
+        "control/pre_door_heading",
+        Shape::Lines {
+            strips: vec![vec![to_base(pre.translation()), to_base(ahead)]],
+            colour: Rgba::BLUE,
+        },
+    );
+    canvas.draw(
+        DrawFrame::Base,
+        "control/tracked_line",
+        Shape::Lines {
+            strips: vec![t.line_in_door.iter().map(|p| to_base(*p)).collect()],
+            colour: Rgba::BLUE,
+        },
+    );
 }
 
 #[cfg(test)]
