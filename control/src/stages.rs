@@ -591,15 +591,14 @@ mod tests {
 
     #[test]
     fn the_targets_are_the_pre_door_pose_and_the_passage_centre_line() {
-        let mut m = TraversalMachine::new(
-            TraversalGains::default(),
-            StageTimeouts::default(),
-            false,
-        );
+        let mut m =
+            TraversalMachine::new(TraversalGains::default(), StageTimeouts::default(), false);
         assert!(m.targets().is_none());
         // Seen from y < 0 (side −1): the pre-door pose is 1.2 m before the plane, facing +y.
         m.tick(0.0, Some(&view(Pose2::new(0.3, -2.0, 1.0), 1.5)), None);
-        let t = m.targets().unwrap_or_else(|| panic!("targets after a view"));
+        let t = m
+            .targets()
+            .unwrap_or_else(|| panic!("targets after a view"));
         let centre = 0.5 * (0.04 + 0.9);
         assert!((t.pre_door_in_door.x - centre).abs() < 1e-12);
         assert!((t.pre_door_in_door.y + 1.2).abs() < 1e-12);

@@ -117,6 +117,9 @@ fn recordings_hold_the_scene_and_do_not_change_results() {
         "/world/map/trail/true",
         "/world/map/trail/believed",
         "/world/map/trail/odometry",
+        // The estimate against the truth over the trial.
+        "/plot/estimate_error/keypoints_m",
+        "/plot/estimate_error/opening_angle_deg",
         // Where the stage machine steers.
         "/world/robot/control/pre_door_pose",
         "/world/robot/control/tracked_line",

@@ -185,6 +185,7 @@ fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
                 &["cmd/**", "wheels/**"],
             ),
             plot("clearance to the frame [m]", &["clearance_to_frame_m"]),
+            plot("estimate error vs truth [m, deg]", &["estimate_error/**"]),
             plot("detection confidence", &["detection/confidence"]),
         ])
         .into(),
@@ -464,6 +465,31 @@ impl TrialRecorder {
     }
 
     /// Logs one control tick.
+    /// The stack's door estimate against the truth, both relative to the robot: the mean
+    /// hinge/lock/corner distance (metres) and the opening-angle error (degrees).
+    fn log_estimate_error(&mut self, view: &TickView<'_>, stack: &dyn RobotStack) {
+        let (Some(estimate), Some(truth)) =
+            (stack.status().estimate, view.observations.truth.as_ref())
+        else {
+            return;
+        };
+        let true_in_base = view
+            .observations
+            .door
+            .keypoints_in_map(truth.door.opening_angle_rad)
+            .transformed(&truth.map_from_base.inverse());
+        let error_m = estimate.keypoints_in_base.mean_distance(&true_in_base);
+        let angle_error_deg =
+            (estimate.opening_angle_rad - truth.door.opening_angle_rad).to_degrees();
+        for (path, value) in [
+            ("plot/estimate_error/keypoints_m", error_m),
+            ("plot/estimate_error/opening_angle_deg", angle_error_deg),
+        ] {
+            self.errors
+                .note(self.rec.log(path, &rerun::Scalars::single(value)));
+        }
+    }
+
     /// The true, believed and odometry paths so far, as line strips in the map.
     fn log_trails(&mut self) {
         for ((path, c), trail) in TRAILS.iter().zip(&self.trails) {
@@ -712,6 +738,7 @@ impl TrialObserver for TrialRecorder {
 
     fn tick(&mut self, view: &TickView<'_>, stack: &dyn RobotStack) {
         self.log_tick(view);
+        self.log_estimate_error(view, stack);
         stack.draw(self);
         let stale: Vec<String> = self
             .drawn_before
