@@ -146,8 +146,8 @@ pub const WORLD_IN_TOP_VIEW_SCALE: [f32; 3] = [1.0, -1.0, 1.0];
 
 fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
     use rerun::blueprint::{
-        Blueprint, ContainerLike, Horizontal, Spatial2DView, StateTimelineView, TextLogView,
-        TimeSeriesView, Vertical,
+        Blueprint, ContainerLike, Horizontal, Spatial2DView, Spatial3DView, StateTimelineView,
+        TextLogView, TimeSeriesView, Vertical,
     };
     let mut right: Vec<ContainerLike> = Vec::new();
     if has_camera {
@@ -194,11 +194,30 @@ fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
     right.push(TextLogView::new("log").with_origin("log").into());
     Blueprint::new(Horizontal::new([
         // From the root, through `world`'s mirror: x right, y up. The camera's subtree
-        // (a Pinhole and its images) belongs to the camera views, not the map.
-        Spatial2DView::new("top view (x right, y up)")
-            .with_origin("/")
-            .with_contents(["+ /world/**", "- /world/robot/pan/**"])
-            .into(),
+        // (a Pinhole and its images) belongs to the camera views, the 3D prisms to the 3D
+        // view (a view showing what it cannot draw raises an error badge).
+        Vertical::new([
+            Spatial2DView::new("top view (x right, y up)")
+                .with_origin("/")
+                .with_contents([
+                    "+ /world/**",
+                    "- /world/robot/pan/**",
+                    "- /world/3d/**",
+                    "- /world/robot/body3d/**",
+                ])
+                .into(),
+            // The world's prisms, the robot, the leaf at its angle and the camera's
+            // frustum under the head's transforms, in the unmirrored REP-103 world.
+            Spatial3DView::new("3D")
+                .with_origin("world")
+                .with_contents([
+                    "+ /world/3d/**",
+                    "+ /world/robot/body3d/**",
+                    "+ /world/robot/pan/**",
+                ])
+                .into(),
+        ])
+        .into(),
         Vertical::new(right).into(),
     ]))
 }
@@ -208,6 +227,52 @@ fn transform3(a: glam::DAffine3) -> rerun::Transform3D {
     rerun::Transform3D::from_translation_rotation(
         translation.as_vec3().to_array(),
         rerun::Quaternion::from_xyzw(rotation.as_quat().to_array()),
+    )
+}
+
+/// Heights of the 3D view's prisms, metres: walls, frames, obstacles, leaves, the robot.
+const WALL_HEIGHT_M: f32 = 2.5;
+const FRAME_HEIGHT_M: f32 = 2.1;
+const OBSTACLE_HEIGHT_M: f32 = 0.8;
+const LEAF_HEIGHT_M: f32 = 2.05;
+const ROBOT_HEIGHT_M: f32 = 0.5;
+
+/// Upright prisms of 2D outlines for the 3D view: a four-corner outline as an oriented box,
+/// any other (a circle's 24 points) as a cylinder, `height_m` tall from the floor.
+fn prisms(outlines: &[&[Point2]], height_m: f32) -> (rerun::Boxes3D, rerun::Cylinders3D) {
+    let (mut centres, mut halves, mut turns) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut c_centres, mut radii) = (Vec::new(), Vec::new());
+    for o in outlines {
+        let n = o.len().max(1) as f64;
+        let c = o
+            .iter()
+            .fold(Point2::new(0.0, 0.0), |a, p| a + *p)
+            .scale(1.0 / n);
+        let centre = [c.x as f32, c.y as f32, 0.5 * height_m];
+        if let [a, b, d, ..] = o[..]
+            && o.len() == 4
+        {
+            centres.push(centre);
+            halves.push([
+                (0.5 * a.distance(b)) as f32,
+                (0.5 * b.distance(d)) as f32,
+                0.5 * height_m,
+            ]);
+            turns.push(rerun::RotationAxisAngle::new(
+                [0.0, 0.0, 1.0],
+                rerun::Angle::from_radians((b - a).angle() as f32),
+            ));
+        } else {
+            c_centres.push(centre);
+            radii.push((o.iter().map(|p| p.distance(c)).sum::<f64>() / n) as f32);
+        }
+    }
+    (
+        rerun::Boxes3D::from_centers_and_half_sizes(centres, halves)
+            .with_rotation_axis_angles(turns)
+            .with_fill_mode(rerun::FillMode::Solid),
+        rerun::Cylinders3D::from_lengths_and_radii(vec![height_m; radii.len()], radii)
+            .with_centers(c_centres),
     )
 }
 
@@ -386,6 +451,7 @@ impl TrialRecorder {
     /// Logs the static scene: world axes, the map's shapes, the door-database prior, and
     /// the robot's footprint and laser mount (`None` when the stack reads no LiDAR).
     fn log_scene(&mut self, scene: &SceneView<'_>) {
+        self.log_scene_3d(scene);
         let rec = &self.rec;
         self.errors
             .note(rec.log_static("world", &rerun::ViewCoordinates::FLU()));
@@ -490,6 +556,43 @@ impl TrialRecorder {
         }
     }
 
+    /// The 3D view's static world and robot body: walls, frames and obstacles as prisms in
+    /// `world/3d`, the footprint as a prism under `world/robot`.
+    fn log_scene_3d(&mut self, scene: &SceneView<'_>) {
+        for (kind, height, c) in [
+            (SurfaceKind::Wall, WALL_HEIGHT_M, Rgba::GREY),
+            (SurfaceKind::Frame, FRAME_HEIGHT_M, Rgba::BLUE),
+            (SurfaceKind::Obstacle, OBSTACLE_HEIGHT_M, Rgba::RED),
+        ] {
+            let outlines: Vec<&[Point2]> = scene
+                .outlines
+                .iter()
+                .filter(|(s, _)| s.kind == kind)
+                .map(|(_, o)| o.as_slice())
+                .collect();
+            let (boxes, cylinders) = prisms(&outlines, height);
+            let path = format!("world/3d/{}", kind.name());
+            self.errors.note(
+                self.rec
+                    .log_static(format!("{path}/boxes"), &boxes.with_colors([colour(c)])),
+            );
+            self.errors.note(self.rec.log_static(
+                format!("{path}/cylinders"),
+                &cylinders.with_colors([colour(c)]),
+            ));
+        }
+        let (boxes, cylinders) = prisms(&[scene.footprint_in_base], ROBOT_HEIGHT_M);
+        let green = [colour(Rgba::GREEN)];
+        self.errors.note(
+            self.rec
+                .log_static("world/robot/body3d/box", &boxes.with_colors(green)),
+        );
+        self.errors.note(
+            self.rec
+                .log_static("world/robot/body3d/cylinder", &cylinders.with_colors(green)),
+        );
+    }
+
     /// The true, believed and odometry paths so far, as line strips in the map.
     fn log_trails(&mut self) {
         for ((path, c), trail) in TRAILS.iter().zip(&self.trails) {
@@ -524,6 +627,11 @@ impl TrialRecorder {
         if self.ticks.is_multiple_of(TRAIL_EVERY_TICKS) {
             self.log_trails();
         }
+        let (leaf3d, _) = prisms(&[view.leaf_outline], LEAF_HEIGHT_M);
+        self.errors.note(self.rec.log(
+            "world/3d/door/leaf",
+            &leaf3d.with_colors([colour(Rgba::ORANGE)]),
+        ));
         let rec = &self.rec;
         self.errors.note(
             rec.log(
