@@ -15,7 +15,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Backend {
-    /// Whatever wgpu finds (a real GPU first); `WGPU_BACKEND` may narrow it.
+    /// A real GPU first, else the CPU rasteriser on GL before Vulkan's; `WGPU_BACKEND`
+    /// may narrow it.
     Auto,
     /// OpenGL ES through EGL: Mesa llvmpipe on a machine without a GPU.
     Gl,
@@ -128,6 +129,49 @@ pub struct Renderer {
     adapter_name: String,
 }
 
+/// Rank of an adapter for `Backend::Auto`: a real GPU first (discrete, integrated,
+/// virtual), then a CPU rasteriser on GL (Mesa llvmpipe) before one on Vulkan (lavapipe),
+/// so a CPU-only machine renders the same way whether or not `mesa-vulkan-drivers` (which
+/// the Rerun viewer needs) is installed.
+fn auto_rank(info: &wgpu::AdapterInfo) -> u8 {
+    use wgpu::DeviceType::{Cpu, DiscreteGpu, IntegratedGpu, VirtualGpu};
+    match (info.device_type, info.backend) {
+        (DiscreteGpu, _) => 0,
+        (IntegratedGpu, _) => 1,
+        (VirtualGpu, _) => 2,
+        (Cpu, wgpu::Backend::Gl) => 3,
+        (Cpu, _) => 4,
+        _ => 5,
+    }
+}
+
+/// The adapter to render with: for `Backend::Auto` (and no `WGPU_BACKEND`), the best by
+/// [`auto_rank`]; otherwise what wgpu picks on `backends`.
+fn choose_adapter(
+    instance: &wgpu::Instance,
+    backends: wgpu::Backends,
+    backend: Backend,
+) -> Result<wgpu::Adapter, RenderError> {
+    if backend == Backend::Auto && wgpu::Backends::from_env().is_none() {
+        let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        if let Some(best) = adapters
+            .into_iter()
+            .min_by_key(|a| auto_rank(&a.get_info()))
+        {
+            return Ok(best);
+        }
+    }
+    pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        force_fallback_adapter: false,
+        compatible_surface: None,
+    }))
+    .map_err(|e| RenderError::NoAdapter {
+        backend,
+        message: e.to_string(),
+    })
+}
+
 impl Renderer {
     /// Opens an adapter on `backend` and prepares the pipeline.
     pub fn new(backend: Backend) -> Result<Self, RenderError> {
@@ -138,15 +182,7 @@ impl Renderer {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         desc.backends = backends;
         let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-        }))
-        .map_err(|e| RenderError::NoAdapter {
-            backend,
-            message: e.to_string(),
-        })?;
+        let adapter = choose_adapter(&instance, backends, backend)?;
         let info = adapter.get_info();
         let adapter_name = format!("{} ({:?})", info.name, info.backend);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
