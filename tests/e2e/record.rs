@@ -110,6 +110,9 @@ fn recordings_hold_the_scene_and_do_not_change_results() {
         "/log/outcome",
         // The trial's parameters and outcome as recording properties.
         "/__properties/trial",
+        // The 3D view's scene mesh and the leaf at its angle.
+        "/world/3d/scene",
+        "/world/3d/door/leaf",
         // Goal region, headings and the three paths.
         "/world/map/goal",
         "/world/robot/heading",

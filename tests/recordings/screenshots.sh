@@ -32,7 +32,10 @@ trap 'rm -rf "$work"; [ -n "${xvfb:-}" ] && kill "$xvfb" 2>/dev/null || true' EX
 Xvfb :97 -screen 0 1600x1000x24 >/dev/null 2>&1 &
 xvfb=$!
 sleep 2
-export DISPLAY=:97 WGPU_BACKEND=vulkan XDG_RUNTIME_DIR="$work"
+# A fresh viewer state: a blueprint the viewer stored from an earlier session for the
+# "doorsim" application would replace the recording's own.
+export DISPLAY=:97 WGPU_BACKEND=vulkan XDG_RUNTIME_DIR="$work" XDG_DATA_HOME="$work/data" \
+  XDG_CONFIG_HOME="$work/config"
 chmod 700 "$work"
 shoot() {
   # The viewer exits once the screenshot is written (with a status of its own).

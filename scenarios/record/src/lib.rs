@@ -230,12 +230,35 @@ fn transform3(a: glam::DAffine3) -> rerun::Transform3D {
     )
 }
 
-/// Heights of the 3D view's prisms, metres: walls, frames, obstacles, leaves, the robot.
-const WALL_HEIGHT_M: f32 = 2.5;
-const FRAME_HEIGHT_M: f32 = 2.1;
-const OBSTACLE_HEIGHT_M: f32 = 0.8;
+/// Heights of the 3D view's prisms, metres: the leaves and the robot's body.
 const LEAF_HEIGHT_M: f32 = 2.05;
 const ROBOT_HEIGHT_M: f32 = 0.5;
+
+/// The renderer's mesh for the 3D view, each vertex in its material's grey (albedo),
+/// without the faces that look down (the ceiling, the undersides of door heads), which
+/// would hide the rooms from a view from above.
+fn mesh3d(mesh: &doorsim_render::Mesh) -> rerun::Mesh3D {
+    let grey = |v: &doorsim_render::Vertex| {
+        let g = (255.0 * v.material[0].clamp(0.0, 1.0)) as u8;
+        rerun::Color::from_rgb(g, g, g)
+    };
+    let faces_down = |t: &[u32]| {
+        t.iter().all(|&i| {
+            mesh.vertices
+                .get(i as usize)
+                .is_some_and(|v| v.normal[2] < -0.9)
+        })
+    };
+    rerun::Mesh3D::new(mesh.vertices.iter().map(|v| v.position))
+        .with_vertex_normals(mesh.vertices.iter().map(|v| v.normal))
+        .with_vertex_colors(mesh.vertices.iter().map(grey))
+        .with_triangle_indices(
+            mesh.indices
+                .chunks_exact(3)
+                .filter(|t| !faces_down(t))
+                .map(|t| rerun::datatypes::UVec3D::new(t[0], t[1], t[2])),
+        )
+}
 
 /// Upright prisms of 2D outlines for the 3D view: a four-corner outline as an oriented box,
 /// any other (a circle's 24 points) as a cylinder, `height_m` tall from the floor.
@@ -556,31 +579,13 @@ impl TrialRecorder {
         }
     }
 
-    /// The 3D view's static world and robot body: walls, frames and obstacles as prisms in
-    /// `world/3d`, the footprint as a prism under `world/robot`.
+    /// The 3D view's static world and robot body: the renderer's scene mesh (what the
+    /// camera sees) in `world/3d/scene`, the footprint as a prism under `world/robot`.
     fn log_scene_3d(&mut self, scene: &SceneView<'_>) {
-        for (kind, height, c) in [
-            (SurfaceKind::Wall, WALL_HEIGHT_M, Rgba::GREY),
-            (SurfaceKind::Frame, FRAME_HEIGHT_M, Rgba::BLUE),
-            (SurfaceKind::Obstacle, OBSTACLE_HEIGHT_M, Rgba::RED),
-        ] {
-            let outlines: Vec<&[Point2]> = scene
-                .outlines
-                .iter()
-                .filter(|(s, _)| s.kind == kind)
-                .map(|(_, o)| o.as_slice())
-                .collect();
-            let (boxes, cylinders) = prisms(&outlines, height);
-            let path = format!("world/3d/{}", kind.name());
-            self.errors.note(
-                self.rec
-                    .log_static(format!("{path}/boxes"), &boxes.with_colors([colour(c)])),
-            );
-            self.errors.note(self.rec.log_static(
-                format!("{path}/cylinders"),
-                &cylinders.with_colors([colour(c)]),
-            ));
-        }
+        self.errors.note(
+            self.rec
+                .log_static("world/3d/scene", &mesh3d(scene.static_mesh)),
+        );
         let (boxes, cylinders) = prisms(&[scene.footprint_in_base], ROBOT_HEIGHT_M);
         let green = [colour(Rgba::GREEN)];
         self.errors.note(

@@ -19,6 +19,9 @@ pub struct SceneView<'a> {
     pub footprint_in_base: &'a [Point2],
     /// The LiDAR mount, when the trial's stack reads the LiDAR.
     pub base_from_laser: Option<Pose2>,
+    /// The renderer's static scene (walls, frames with heads, obstacles, stairs, windows)
+    /// as a triangle mesh in the map, metres (z up): what the camera sees.
+    pub static_mesh: &'a doorsim_render::Mesh,
     /// The goal in the map, metres.
     pub goal_in_map: Point2,
     /// The goal region's radius, metres.

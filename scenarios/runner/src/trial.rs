@@ -194,7 +194,9 @@ impl<'a> Trial<'a> {
             .filter(|(s, _)| s.kind != SurfaceKind::DoorLeaf)
             .collect();
         let footprint = self.scenario.robot.footprint.outline_in_base();
+        let static_mesh = doorsim_camera::static_scene_mesh(&self.sim, &self.scenario.scene);
         observer.scene(&SceneView {
+            static_mesh: &static_mesh,
             outlines: &outlines,
             door,
             footprint_in_base: &footprint,
