@@ -736,6 +736,30 @@ fn read_back(
 
 #[cfg(test)]
 mod tests {
+    fn adapter(device_type: wgpu::DeviceType, backend: wgpu::Backend) -> wgpu::AdapterInfo {
+        wgpu::AdapterInfo {
+            name: String::new(),
+            vendor: 0,
+            device: 0,
+            device_type,
+            device_pci_bus_id: String::new(),
+            driver: String::new(),
+            driver_info: String::new(),
+            backend,
+            subgroup_min_size: 0,
+            subgroup_max_size: 0,
+            transient_saves_memory: false,
+        }
+    }
+
+    #[test]
+    fn regression_auto_took_lavapipe_over_llvmpipe_once_vulkan_was_installed() {
+        use wgpu::{Backend::Gl, Backend::Vulkan, DeviceType::Cpu, DeviceType::DiscreteGpu};
+        let rank = |t, b| auto_rank(&adapter(t, b));
+        assert!(rank(Cpu, Gl) < rank(Cpu, Vulkan));
+        assert!(rank(DiscreteGpu, Vulkan) < rank(Cpu, Gl));
+    }
+
     use super::*;
 
     #[test]
