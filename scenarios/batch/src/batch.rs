@@ -439,6 +439,15 @@ pub fn apply_overrides(
             ));
         }
     }
+    // `--record-trials` indices that no scenario has would record nothing.
+    let most = scenarios.iter().map(|s| s.trials).max().unwrap_or(0);
+    let record_trials = config.record.as_ref().and_then(|r| r.trials.as_deref());
+    if let Some(t) = record_trials.into_iter().flatten().find(|t| **t >= most) {
+        return Err(InputError::new(
+            "--record-trials",
+            format!("trial {t} is beyond every scenario's trials (at most {most}, indices from 0)"),
+        ));
+    }
     Ok(())
 }
 
@@ -480,6 +489,22 @@ pub struct FailedTrial {
     pub trial: u64,
     /// Why it failed (`collision:frame`, ...).
     pub reason: String,
+}
+
+/// Every trial result in a `results.jsonl` (blank lines skipped); a line that is not one
+/// is bad input, named by `file:line`.
+pub(crate) fn read_results(path: &Path) -> Result<Vec<TrialResult>, BatchError> {
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(k, l)| {
+            serde_json::from_str(l).map_err(|e| BatchError::Input {
+                place: format!("{}:{}", path.display(), k + 1),
+                message: format!("not a trial result: {e}"),
+            })
+        })
+        .collect()
 }
 
 /// Reads the complete lines of an existing `results.jsonl` that match the start of
@@ -827,19 +852,10 @@ pub fn record_failures(
     config: &RunConfig,
     record: RecordConfig,
 ) -> Result<Vec<PathBuf>, BatchError> {
-    let results_path = config.out_dir.join("results.jsonl");
-    let file = File::open(&results_path).map_err(io_err(&results_path))?;
-    let mut failed = Vec::new();
-    for (k, line) in std::io::BufRead::lines(std::io::BufReader::new(file)).enumerate() {
-        let line = line.map_err(io_err(&results_path))?;
-        let r: TrialResult = serde_json::from_str(&line).map_err(|e| BatchError::Input {
-            place: format!("{}:{}", results_path.display(), k + 1),
-            message: format!("not a trial result: {e}"),
-        })?;
-        if r.outcome == doorsim_runner::Outcome::Failure {
-            failed.push(r);
-        }
-    }
+    let failed: Vec<TrialResult> = read_results(&config.out_dir.join("results.jsonl"))?
+        .into_iter()
+        .filter(|r| r.outcome == doorsim_runner::Outcome::Failure)
+        .collect();
     let config = RunConfig {
         record: Some(RecordConfig {
             trials: None,

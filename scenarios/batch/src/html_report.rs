@@ -122,41 +122,10 @@ pub fn success_by(
         .collect()
 }
 
-fn read_results(dir: &Path) -> Result<Vec<TrialResult>, BatchError> {
-    let path = dir.join("results.jsonl");
-    let text = std::fs::read_to_string(&path).map_err(|source| BatchError::Io {
-        path: path.clone(),
-        source,
-    })?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(k, l)| {
-            serde_json::from_str(l).map_err(|e| BatchError::Input {
-                place: format!("{}:{}", path.display(), k + 1),
-                message: format!("not a trial result: {e}"),
-            })
-        })
-        .collect()
-}
-
-fn read_summary(dir: &Path) -> Result<RunSummary, BatchError> {
-    let path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&path).map_err(|source| BatchError::Io {
-        path: path.clone(),
-        source,
-    })?;
-    serde_json::from_str(&text).map_err(|e| BatchError::Input {
-        place: path.display().to_string(),
-        message: format!("not a doorsim summary: {e}"),
-    })
-}
-
-/// Writes `report.html` and its plots (`report/*.png`) for the run in `dir`; returns the
-/// page's path.
-pub fn write_report(dir: &Path) -> Result<PathBuf, BatchError> {
-    let summary = read_summary(dir)?;
-    let results = read_results(dir)?;
+/// Writes `report.html` and its plots (`report/*.png`) for the run in `dir`, whose
+/// `summary.json` is `summary`; returns the page's path.
+pub fn write_report(dir: &Path, summary: &RunSummary) -> Result<PathBuf, BatchError> {
+    let results = crate::batch::read_results(&dir.join("results.jsonl"))?;
     let plots = dir.join("report");
     std::fs::create_dir_all(&plots).map_err(|source| BatchError::Io {
         path: plots.clone(),
@@ -175,9 +144,9 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, BatchError> {
         })
         .collect();
     let recordings = recordings_by_trial(dir);
-    let mut html = head(&summary);
-    html.push_str(&success_table(&summary));
-    html.push_str(&failure_tables(&summary));
+    let mut html = head(summary);
+    html.push_str(&success_table(summary));
+    html.push_str(&failure_tables(summary));
     let scenarios: Vec<&str> = dedup(rows.iter().map(|r| r.name));
     for scenario in scenarios {
         let of: Vec<&Row<'_>> = rows.iter().filter(|r| r.name == scenario).collect();

@@ -217,7 +217,6 @@ impl RowAcc {
 #[derive(Debug, Clone)]
 pub struct Summarizer {
     rows: Vec<RowAcc>,
-    index: BTreeMap<(String, Pipeline), usize>,
     total: u64,
 }
 
@@ -226,19 +225,18 @@ impl Summarizer {
     pub fn new(order: &[(String, Pipeline)]) -> Self {
         Self {
             rows: order.iter().map(|(n, p)| RowAcc::new(n, *p)).collect(),
-            index: order
-                .iter()
-                .enumerate()
-                .map(|(i, (n, p))| ((n.clone(), *p), i))
-                .collect(),
             total: 0,
         }
     }
 
     /// Adds one trial's result (ignored when its row is not in the order).
     pub fn add(&mut self, r: &TrialResult) {
-        if let Some(&i) = self.index.get(&(r.scenario.clone(), r.pipeline)) {
-            self.rows[i].add(r);
+        if let Some(row) = self
+            .rows
+            .iter_mut()
+            .find(|row| row.pipeline == r.pipeline && row.name == r.scenario)
+        {
+            row.add(r);
             self.total += 1;
         }
     }

@@ -122,17 +122,19 @@ impl FaultInjector {
             .map(|s| s.fraction)
     }
 
-    /// The wheel speeds the ground sees for commanded `wheels`: slipping wheels lose
-    /// their fraction (the encoders still count the commanded rotation).
-    pub(crate) fn ground_wheels(&mut self, now_s: f64, wheels: WheelSpeeds) -> WheelSpeeds {
+    /// The wheel speeds the ground sees for commanded `wheels` in a trial with wheel slip
+    /// (`None` without: the commanded speeds stand): slipping wheels lose their fraction
+    /// (the encoders still count the commanded rotation).
+    pub(crate) fn ground_wheels(&mut self, now_s: f64, wheels: WheelSpeeds) -> Option<WheelSpeeds> {
+        self.plan.wheel_slip?;
         let Some([left, right]) = self.slip(now_s) else {
-            return wheels;
+            return Some(wheels);
         };
         self.fired("wheel_slip", now_s);
-        WheelSpeeds {
+        Some(WheelSpeeds {
             left_mps: wheels.left_mps * (1.0 - left),
             right_mps: wheels.right_mps * (1.0 - right),
-        }
+        })
     }
 
     /// The twist the wheel encoders report at `now_s`: the true twist, or under slip the

@@ -250,8 +250,9 @@ impl<'a> Trial<'a> {
             self.control(now);
         }
         self.faults.move_person(now, &mut self.sim);
-        let ground = self.faults.ground_wheels(now, self.base.wheels);
-        self.sim.command_wheels(ground);
+        if let Some(ground) = self.faults.ground_wheels(now, self.base.wheels) {
+            self.sim.command_wheels(ground);
+        }
         let before = self.sim.robot_pose();
         let contacts: Vec<Contact> = self.sim.step().to_vec();
         let after = self.sim.robot_pose();

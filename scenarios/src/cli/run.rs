@@ -54,8 +54,6 @@ struct RunRequest {
     occupied: bool,
     /// Where `--record-failures` records the failed trials' reruns.
     record_failures: Option<doorsim_record::RecordConfig>,
-    /// `--record-trials`, to check against the scenarios' trial counts.
-    record_trials: Option<Vec<u64>>,
 }
 
 /// `doorsim run`'s flags, validated.
@@ -99,7 +97,6 @@ fn run_config(args: RunArgs) -> Result<RunRequest, InputError> {
         every: 1,
         decimate: record_decimate,
     });
-    let checked_record_trials = record_trials.clone();
     let record = match (record, record_trials, record_every) {
         (None, None, None) => None,
         (_, trials, every) => Some(doorsim_record::RecordConfig {
@@ -152,23 +149,7 @@ fn run_config(args: RunArgs) -> Result<RunRequest, InputError> {
         config,
         occupied,
         record_failures,
-        record_trials: checked_record_trials,
     })
-}
-
-/// Refuses `--record-trials` indices that no scenario has, which would record nothing.
-fn check_record_trials(
-    record_trials: Option<&[u64]>,
-    scenarios: &[doorsim_scenario::Scenario],
-) -> Result<(), InputError> {
-    let most = scenarios.iter().map(|s| s.trials).max().unwrap_or(0);
-    match record_trials.into_iter().flatten().find(|t| **t >= most) {
-        Some(t) => Err(InputError::new(
-            "--record-trials",
-            format!("trial {t} is beyond every scenario's trials (at most {most}, indices from 0)"),
-        )),
-        None => Ok(()),
-    }
 }
 
 pub(crate) fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
@@ -177,12 +158,10 @@ pub(crate) fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
         config,
         occupied,
         record_failures,
-        record_trials,
     } = run_config(args)?;
     let mut scenarios = load_inputs(&inputs, presets)?;
     print_warnings(&scenarios);
     apply_overrides(&mut scenarios, &config)?;
-    check_record_trials(record_trials.as_deref(), &scenarios)?;
     if occupied {
         let dir = config.out_dir.display();
         return Err(InputError::new(
@@ -384,7 +363,8 @@ pub(crate) fn report_html(args: ReportArgs) -> Result<(), CliError> {
         )
         .into());
     }
-    let page = doorsim_batch::html_report::write_report(&dir)?;
+    let summary = read_summary(&dir)?;
+    let page = doorsim_batch::html_report::write_report(&dir, &summary)?;
     println!(
         "wrote {} (plots in {})",
         page.display(),
