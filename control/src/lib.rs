@@ -6,11 +6,15 @@
 
 mod go_to_pose;
 mod kinematics;
+mod sonar_traverser;
 mod stages;
+mod vdt;
 
 pub use go_to_pose::{GoToPose, GoToPoseGains};
 pub use kinematics::{DiffDriveKinematics, WheelRateLimiter};
+pub use sonar_traverser::{SonarAdvice, SonarDoorTraverser, SonarTraverserGains, near_door_weight};
 pub use stages::{
     DoorView, StageFailure, StageName, StageOutput, StageStatus, StageTimeouts, TrackedTargets,
     TraversalGains, TraversalMachine,
 };
+pub use vdt::{VDT_TIMEOUTS, VdtBehaviour, VdtGains, VdtInput, VdtOutput};

@@ -48,11 +48,21 @@ pub enum StageName {
     Clear,
     /// At the goal; commands are zero.
     Done,
+    /// Seed 001 §3.1 state 1: the VDT takes the head, stops, reads the localiser once.
+    Initialize,
+    /// Seed 001 §3.1 state 2: looks straight, clockwise and counter-clockwise at the door.
+    InitialSearch,
+    /// Seed 001 §3.1 state 3: drives to the traverse point, the camera on the door.
+    Servo,
+    /// Seed 001 §3.1 state 4: at the traverse point, a last estimate and correction.
+    FinalCorrection,
+    /// Seed 001 §3.1 state 5 / §3.7: through the door on dead reckoning alone.
+    BlindTraversal,
 }
 
 impl StageName {
     /// Every stage, in traversal order.
-    pub const ALL: [StageName; 7] = [
+    pub const ALL: [StageName; 12] = [
         StageName::Detect,
         StageName::Align,
         StageName::Unlatch,
@@ -60,6 +70,11 @@ impl StageName {
         StageName::Pass,
         StageName::Clear,
         StageName::Done,
+        StageName::Initialize,
+        StageName::InitialSearch,
+        StageName::Servo,
+        StageName::FinalCorrection,
+        StageName::BlindTraversal,
     ];
 
     /// The snake-case name, as in `results.jsonl`.
@@ -72,6 +87,11 @@ impl StageName {
             StageName::Pass => "pass",
             StageName::Clear => "clear",
             StageName::Done => "done",
+            StageName::Initialize => "initialize",
+            StageName::InitialSearch => "initial_search",
+            StageName::Servo => "servo",
+            StageName::FinalCorrection => "final_correction",
+            StageName::BlindTraversal => "blind_traversal",
         }
     }
 }
@@ -98,6 +118,16 @@ pub struct StageTimeouts {
     pub pass: Option<f64>,
     /// Clear.
     pub clear: Option<f64>,
+    /// VDT initialisation.
+    pub initialize: Option<f64>,
+    /// VDT initial search.
+    pub initial_search: Option<f64>,
+    /// VDT servo to the traverse point.
+    pub servo: Option<f64>,
+    /// VDT final pose correction.
+    pub final_correction: Option<f64>,
+    /// VDT blind traversal.
+    pub blind_traversal: Option<f64>,
 }
 
 impl StageTimeouts {
@@ -111,6 +141,11 @@ impl StageTimeouts {
             StageName::Pass => self.pass,
             StageName::Clear => self.clear,
             StageName::Done => None,
+            StageName::Initialize => self.initialize,
+            StageName::InitialSearch => self.initial_search,
+            StageName::Servo => self.servo,
+            StageName::FinalCorrection => self.final_correction,
+            StageName::BlindTraversal => self.blind_traversal,
         }
     }
 }
@@ -542,7 +577,7 @@ impl TraversalMachine {
 }
 
 /// Go-to-pose with the traversal's speed limits.
-fn goto(
+pub(crate) fn goto(
     g: &TraversalGains,
     tolerance_m: f64,
     k_beta: Option<f64>,
@@ -563,7 +598,7 @@ fn goto(
 }
 
 /// Pure pursuit of the line `x = center_x`, travelling towards `-side · y`.
-fn follow_line(
+pub(crate) fn follow_line(
     g: &TraversalGains,
     pose: Pose2,
     center_x: f64,

@@ -14,6 +14,10 @@ pub struct EstimatorInput<'a> {
     pub door: &'a DoorEntry,
     /// Where the robot believes it is: localisation composed with odometry, `map_from_base`.
     pub believed_map_from_base: Pose2,
+    /// Wheel odometry since the start, `odom_from_base` (metres, radians).
+    pub odom_from_base: Pose2,
+    /// Localisation, `map_from_odom` (`believed_map_from_base = map_from_odom · odom_from_base`).
+    pub map_from_odom: Pose2,
     /// The LiDAR scan that arrived since the previous call, if one did (estimators keep
     /// what they need of older ones).
     pub scan: Option<&'a LaserScan>,

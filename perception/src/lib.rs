@@ -9,9 +9,11 @@ mod estimator;
 pub mod laser;
 mod map_prior;
 mod oracle;
+pub mod vdt;
 
 pub use depth_scan::{DepthScanEstimator, VirtualScanConfig};
 pub use estimator::{DoorEstimate, DoorEstimator, EstimatorInput, GroundTruth, NotFound};
 pub use laser::{LaserDoorDetection, LaserEstimator, LaserNotFound};
 pub use map_prior::MapPriorEstimator;
 pub use oracle::OracleEstimator;
+pub use vdt::{VdtConfig, VdtEstimator};

@@ -73,6 +73,8 @@ mod tests {
             stamp_s: 0.0,
             door: &door,
             believed_map_from_base: believed,
+            odom_from_base: believed,
+            map_from_odom: Pose2::IDENTITY,
             scan: None,
             base_from_laser: Pose2::IDENTITY,
             camera: None,

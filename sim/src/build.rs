@@ -33,8 +33,6 @@ pub(crate) enum StaticShape {
 
 /// Gaps below this are not modelled as separate stop/casing pieces, metres.
 const MIN_PIECE_M: f64 = MIN_FRAME_PIECE_M;
-/// Clearance kept between the swinging leaf and the casing edge, metres.
-const CASING_REVEAL_M: f64 = 0.01;
 
 /// A wall piece between two points, with the ends extended by half the thickness where
 /// they meet another wall piece at a shared vertex (so corners close), and flush at a free
@@ -204,32 +202,7 @@ fn wall_box(piece: &WallPiece, thickness_m: f64, wall_index: usize) -> Option<Ma
 
 /// The frame of a door: jambs, stops and casings (canonical rectangles placed in the map).
 pub(crate) fn frame_boxes(door: &DoorEntry, door_index: usize) -> Vec<MapBox> {
-    let g = &door.geometry;
-    let w = door.width();
-    let (y_in, y_out) = (g.frame_inside_y(), g.frame_outside_y());
-    let mut rects: Vec<[f64; 4]> = vec![
-        [-g.jamb_width, 0.0, y_out, y_in],
-        [w, w + g.jamb_width, y_out, y_in],
-    ];
-    // Stops on the outside: the leaf closes against them, so from outside only
-    // `width_outside` of the board shows (seed 000 §5.1.2).
-    let stop_top = g.stop_face_y();
-    if g.has_stops() {
-        let a = g.hinge_offset + 0.5 * (g.width_inside - g.width_outside);
-        if a > MIN_PIECE_M {
-            rects.push([0.0, a, y_out, stop_top]);
-        }
-        if w - (a + g.width_outside) > MIN_PIECE_M {
-            rects.push([a + g.width_outside, w, y_out, stop_top]);
-        }
-    }
-    if g.casing_width > MIN_PIECE_M && g.casing_thickness > MIN_PIECE_M {
-        let (cw, ct, jw) = (g.casing_width, g.casing_thickness, g.jamb_width);
-        for (y0, y1) in [(y_in, y_in + ct), (y_out - ct, y_out)] {
-            rects.push([-jw - cw, -CASING_REVEAL_M, y0, y1]);
-            rects.push([w + CASING_REVEAL_M, w + jw + cw, y0, y1]);
-        }
-    }
+    let rects = door.frame_rects();
     rects
         .into_iter()
         .map(|[x0, x1, y0, y1]| MapBox {

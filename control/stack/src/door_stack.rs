@@ -12,8 +12,7 @@ pub struct DoorStack {
     pipeline: Pipeline,
     estimator: Box<dyn DoorEstimator>,
     machine: TraversalMachine,
-    allow_leaf_contact: bool,
-    robot_radius_m: f64,
+    aim: Aim,
     estimate: Option<DoorEstimate>,
 }
 
@@ -28,14 +27,35 @@ impl DoorStack {
             pipeline,
             estimator,
             machine: TraversalMachine::new(config.gains, config.timeouts, config.has_arm),
-            allow_leaf_contact: config.allow_leaf_contact,
-            robot_radius_m: config.robot_radius_m,
+            aim: Aim::of(config),
             estimate: None,
         }
     }
+}
 
-    /// The door as the stage machine needs it, from an estimate.
-    fn view(&self, door: &DoorEntry, goal_in_door: Point2, e: &DoorEstimate) -> DoorView {
+/// How a stack aims through a door: whether the base may push the leaf, and the radius
+/// of the circle about the base origin that holds its footprint, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Aim {
+    pub allow_leaf_contact: bool,
+    pub robot_radius_m: f64,
+}
+
+impl Aim {
+    pub(crate) fn of(config: &StackConfig) -> Self {
+        Self {
+            allow_leaf_contact: config.allow_leaf_contact,
+            robot_radius_m: config.robot_radius_m,
+        }
+    }
+
+    /// The door as the stage machines need it, from an estimate.
+    pub(crate) fn view(
+        &self,
+        door: &DoorEntry,
+        goal_in_door: Point2,
+        e: &DoorEstimate,
+    ) -> DoorView {
         // A leaf the robot may push ends up about fully open: aim for that passage.
         let passage_angle_rad = if self.allow_leaf_contact {
             e.opening_angle_rad.max(std::f64::consts::FRAC_PI_2)
@@ -77,6 +97,14 @@ impl DoorStack {
     }
 }
 
+/// The goal in the door frame of the database entry, metres.
+pub(crate) fn goal_in_door(obs: &Observations) -> Point2 {
+    obs.door
+        .map_from_door()
+        .inverse()
+        .transform_point(obs.goal_in_map)
+}
+
 /// The handle in the base frame: `handle_offset` in from the leaf's free corner towards
 /// the hinge, at `handle_height`, metres.
 fn handle_in_base_m(door: &DoorEntry, e: &DoorEstimate) -> [f64; 3] {
@@ -97,24 +125,11 @@ impl RobotStack for DoorStack {
     }
 
     fn tick(&mut self, obs: &Observations) -> Commands {
-        let input = EstimatorInput {
-            stamp_s: obs.stamp_s,
-            door: &obs.door,
-            believed_map_from_base: obs.believed_map_from_base(),
-            scan: obs.scan.as_ref(),
-            base_from_laser: obs.base_from_laser,
-            camera: obs.camera.as_ref(),
-            truth: obs.truth.as_ref(),
-        };
-        self.estimate = self.estimator.estimate(&input).ok();
-        let goal_in_door = obs
-            .door
-            .map_from_door()
-            .inverse()
-            .transform_point(obs.goal_in_map);
+        self.estimate = self.estimator.estimate(&estimator_input(obs)).ok();
+        let goal_in_door = goal_in_door(obs);
         let view = self
             .estimate
-            .map(|e| self.view(&obs.door, goal_in_door, &e));
+            .map(|e| self.aim.view(&obs.door, goal_in_door, &e));
         let out = self
             .machine
             .tick(obs.stamp_s, view.as_ref(), obs.arm.as_ref());
@@ -138,6 +153,21 @@ impl RobotStack for DoorStack {
         if let Some(t) = self.machine.targets() {
             draw_targets(canvas, &t);
         }
+    }
+}
+
+/// What an estimator reads of one tick's observations.
+pub(crate) fn estimator_input(obs: &Observations) -> EstimatorInput<'_> {
+    EstimatorInput {
+        stamp_s: obs.stamp_s,
+        door: &obs.door,
+        believed_map_from_base: obs.believed_map_from_base(),
+        odom_from_base: obs.odom_from_base,
+        map_from_odom: obs.map_from_odom,
+        scan: obs.scan.as_ref(),
+        base_from_laser: obs.base_from_laser,
+        camera: obs.camera.as_ref(),
+        truth: obs.truth.as_ref(),
     }
 }
 

@@ -12,7 +12,9 @@ pub mod log;
 mod pipeline;
 pub mod replay;
 mod stack;
+mod vdt_stack;
 
 pub use door_stack::DoorStack;
 pub use pipeline::{CameraNeeds, Pipeline, Rate, SensorNeeds};
 pub use stack::{RobotStack, StackConfig, StackStatus};
+pub use vdt_stack::VdtStack;

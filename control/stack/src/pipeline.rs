@@ -3,6 +3,7 @@
 
 use crate::door_stack::DoorStack;
 use crate::stack::{RobotStack, StackConfig};
+use crate::vdt_stack::VdtStack;
 use doorsim_perception::laser::{LaserEstimator, LaserEstimatorConfig};
 use doorsim_perception::{
     DepthScanEstimator, DoorEstimator, MapPriorEstimator, OracleEstimator, VirtualScanConfig,
@@ -28,15 +29,20 @@ pub enum Pipeline {
     /// (seed 000 §6): the horizon rows of its depth image, at the camera's rate.
     #[serde(rename = "depth")]
     Depth,
+    /// Seed 001's vision-based door traversal: line segments of the pan-tilt camera's
+    /// grey images, indexing, consistency over time and the five-state behaviour.
+    #[serde(rename = "vdt")]
+    Vdt,
 }
 
 impl Pipeline {
     /// All pipelines.
-    pub const ALL: [Pipeline; 4] = [
+    pub const ALL: [Pipeline; 5] = [
         Pipeline::Oracle,
         Pipeline::DeadReckoning,
         Pipeline::Laser,
         Pipeline::Depth,
+        Pipeline::Vdt,
     ];
 
     /// Name as on the command line.
@@ -46,6 +52,7 @@ impl Pipeline {
             Pipeline::DeadReckoning => "dead-reckoning",
             Pipeline::Laser => "laser",
             Pipeline::Depth => "depth",
+            Pipeline::Vdt => "vdt",
         }
     }
 
@@ -120,14 +127,24 @@ impl Pipeline {
                     rate: Rate::Native,
                 }),
             },
+            Pipeline::Vdt => SensorNeeds {
+                lidar: None,
+                camera: Some(CameraNeeds {
+                    depth: false,
+                    grey: true,
+                    level: false,
+                    rate: Rate::Native,
+                }),
+            },
         }
     }
 
     /// The door estimator of this pipeline; randomised ones draw from a stream seeded by
-    /// `config.perception_seed`.
-    fn estimator(self, config: &StackConfig) -> Box<dyn DoorEstimator> {
+    /// `config.perception_seed`. `None` for stacks that are more than an estimator in
+    /// front of the stage machine.
+    fn estimator(self, config: &StackConfig) -> Option<Box<dyn DoorEstimator>> {
         let rng = || ChaCha8Rng::seed_from_u64(config.perception_seed);
-        match self {
+        Some(match self {
             Pipeline::Oracle => Box::new(OracleEstimator),
             Pipeline::DeadReckoning => Box::new(MapPriorEstimator::default()),
             Pipeline::Laser => {
@@ -137,12 +154,16 @@ impl Pipeline {
                 VirtualScanConfig::default(),
                 LaserEstimator::new(LaserEstimatorConfig::default(), rng()),
             )),
-        }
+            Pipeline::Vdt => return None,
+        })
     }
 
     /// The robot stack of this pipeline.
     pub fn build(self, config: &StackConfig) -> Box<dyn RobotStack> {
-        Box::new(DoorStack::new(self, self.estimator(config), config))
+        match self.estimator(config) {
+            Some(estimator) => Box::new(DoorStack::new(self, estimator, config)),
+            None => Box::new(VdtStack::new(config)),
+        }
     }
 }
 

@@ -157,7 +157,7 @@ fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
             Horizontal::new([
                 Spatial2DView::new("camera grey")
                     .with_origin(CAMERA_ENTITY)
-                    .with_contents([format!("+ /{CAMERA_ENTITY}/grey")])
+                    .with_contents([format!("+ /{CAMERA_ENTITY}/grey/**")])
                     .into(),
                 Spatial2DView::new("camera depth")
                     .with_origin(CAMERA_ENTITY)
@@ -891,12 +891,16 @@ impl TrialObserver for TrialRecorder {
     }
 }
 
+/// Where overlays drawn in image coordinates go: over the grey camera image.
+const CAMERA_IMAGE_OVERLAYS: &str = "world/robot/pan/tilt/camera/grey";
+
 impl Canvas for TrialRecorder {
     fn draw(&mut self, frame: DrawFrame, path: &str, shape: Shape) {
         let root = match frame {
             DrawFrame::Map => "world/map",
             DrawFrame::Base => "world/robot",
             DrawFrame::Laser => "world/robot/laser",
+            DrawFrame::Image => CAMERA_IMAGE_OVERLAYS,
         };
         // Text goes to the log, which keeps its history; everything else is an overlay.
         match &shape {

@@ -17,6 +17,8 @@ use serde::{Deserialize, Serialize};
 pub const STOP_GAP_M: f64 = 0.002;
 /// Frame pieces (stops, casings) thinner than this are not modelled, metres.
 pub const MIN_FRAME_PIECE_M: f64 = 1e-3;
+/// Clearance kept between the swinging leaf and the casing edge, metres.
+pub const CASING_REVEAL_M: f64 = 0.01;
 
 /// Which way a door opens, DIN 107: seen from the side the leaf swings towards,
 /// the hinges are on the left (`Left`) or on the right (`Right`).
@@ -378,6 +380,40 @@ impl DoorEntry {
             .fold(0.0_f64, f64::max);
         let lock_stop = w - (stop + g.width_outside);
         [stop.max(leaf_x).min(w), (w - lock_stop.max(0.0)).max(0.0)]
+    }
+
+    /// The frame's pieces as canonical rectangles `[x0, x1, y0, y1]`, metres: the two
+    /// jambs, the outside stops the closed leaf rests on (where the frame is deep enough),
+    /// and the casings on both faces (where the geometry has them). The simulator builds
+    /// its colliders from these; perception builds its wire-frame model from them.
+    pub fn frame_rects(&self) -> Vec<[f64; 4]> {
+        let g = &self.geometry;
+        let w = self.width();
+        let (y_in, y_out) = (g.frame_inside_y(), g.frame_outside_y());
+        let mut rects = vec![
+            [-g.jamb_width, 0.0, y_out, y_in],
+            [w, w + g.jamb_width, y_out, y_in],
+        ];
+        // Stops on the outside: the leaf closes against them, so from outside only
+        // `width_outside` of the board shows (seed 000 §5.1.2).
+        if g.has_stops() {
+            let stop_top = g.stop_face_y();
+            let a = g.hinge_offset + 0.5 * (g.width_inside - g.width_outside);
+            if a > MIN_FRAME_PIECE_M {
+                rects.push([0.0, a, y_out, stop_top]);
+            }
+            if w - (a + g.width_outside) > MIN_FRAME_PIECE_M {
+                rects.push([a + g.width_outside, w, y_out, stop_top]);
+            }
+        }
+        if g.casing_width > MIN_FRAME_PIECE_M && g.casing_thickness > MIN_FRAME_PIECE_M {
+            let (cw, ct, jw) = (g.casing_width, g.casing_thickness, g.jamb_width);
+            for (y0, y1) in [(y_in, y_in + ct), (y_out - ct, y_out)] {
+                rects.push([-jw - cw, -CASING_REVEAL_M, y0, y1]);
+                rects.push([w + CASING_REVEAL_M, w + jw + cw, y0, y1]);
+            }
+        }
+        rects
     }
 
     /// Canonical x of the opening's two vertical edges that a sensor outside sees,

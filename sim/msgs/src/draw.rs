@@ -14,6 +14,8 @@ pub enum DrawFrame {
     Base,
     /// The LiDAR at its true pose, metres.
     Laser,
+    /// The latest camera image, pixels (u right, v down).
+    Image,
 }
 
 /// An RGBA colour, 8 bits per channel.

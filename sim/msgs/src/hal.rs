@@ -5,7 +5,7 @@
 //! controllers are tested without the simulator. Units are in each method's docs.
 
 use crate::robot::{ArmCommand, ArmState, CameraFrame, HeadCommand, HeadState};
-use crate::{LaserScan, Pose2, Twist2};
+use crate::{LaserScan, Pose2, SonarReading, SonarSpec, Twist2};
 use std::collections::VecDeque;
 
 /// Why a sensor gave no data.
@@ -22,6 +22,16 @@ pub trait LaserScanner {
     fn base_from_laser(&self) -> Pose2;
     /// Takes one scan now.
     fn scan(&mut self) -> Result<LaserScan, SensorError>;
+}
+
+/// A ring of ultrasonic range sensors (seed 001 §4).
+pub trait SonarRing {
+    /// The ring's parameters: mounts (`base_from_sonar`, metres and radians), beam cone
+    /// (radians), ranges (metres), firing groups and period (seconds).
+    fn spec(&self) -> &SonarSpec;
+    /// Fires the next group now and returns the latest range of every transducer
+    /// (metres along each beam, `+inf` for no echo; see [`SonarReading`]).
+    fn read(&mut self) -> Result<SonarReading, SensorError>;
 }
 
 /// Wheel odometry.
@@ -98,6 +108,43 @@ impl LaserScanner for FakeLaserScanner {
         self.last
             .clone()
             .ok_or_else(|| SensorError::Unavailable("no scripted scan".into()))
+    }
+}
+
+/// Scripted sonar readings: hands them out in order, then repeats the last; errors when
+/// empty.
+#[derive(Debug, Clone)]
+pub struct FakeSonarRing {
+    /// Returned by [`SonarRing::spec`].
+    pub spec: SonarSpec,
+    /// Readings still to hand out.
+    pub readings: VecDeque<SonarReading>,
+    last: Option<SonarReading>,
+}
+
+impl FakeSonarRing {
+    /// A ring of `spec` that will return `readings` in order.
+    pub fn new(spec: SonarSpec, readings: impl IntoIterator<Item = SonarReading>) -> Self {
+        Self {
+            spec,
+            readings: readings.into_iter().collect(),
+            last: None,
+        }
+    }
+}
+
+impl SonarRing for FakeSonarRing {
+    fn spec(&self) -> &SonarSpec {
+        &self.spec
+    }
+
+    fn read(&mut self) -> Result<SonarReading, SensorError> {
+        if let Some(next) = self.readings.pop_front() {
+            self.last = Some(next);
+        }
+        self.last
+            .clone()
+            .ok_or_else(|| SensorError::Unavailable("no scripted sonar reading".into()))
     }
 }
 
@@ -246,5 +293,26 @@ mod tests {
             omega_radps: 0.0,
         });
         assert_eq!(base.twists.len(), 1);
+    }
+
+    #[test]
+    fn the_fake_sonar_ring_hands_out_its_readings_in_order_then_repeats_the_last() {
+        let spec = SonarSpec::nomad200();
+        let reading = |stamp_s: f64, range_m: f64| {
+            let mut r = SonarReading::unfired(&spec);
+            r.stamp_s = stamp_s;
+            r.ranges_m[0] = range_m;
+            r
+        };
+        let mut ring = FakeSonarRing::new(spec.clone(), [reading(0.0, 1.0), reading(0.04, 2.0)]);
+        let got: Vec<(f64, f64)> = (0..3)
+            .map(|_| {
+                ring.read()
+                    .map_or((-1.0, -1.0), |r| (r.stamp_s, r.ranges_m[0]))
+            })
+            .collect();
+        assert_eq!(got, [(0.0, 1.0), (0.04, 2.0), (0.04, 2.0)]);
+        assert_eq!(ring.spec().transducer_count, 16);
+        assert!(FakeSonarRing::new(spec, []).read().is_err());
     }
 }

@@ -15,6 +15,7 @@ pub mod hal;
 pub mod image;
 mod robot;
 mod scan;
+mod sonar;
 
 pub use command::{Twist2, WheelSpeeds};
 pub use door::{
@@ -27,3 +28,4 @@ pub use robot::{
     Pose3,
 };
 pub use scan::{BeamLabel, LaserScan};
+pub use sonar::{SonarReading, SonarSpec, SonarSpecError};

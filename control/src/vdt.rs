@@ -1,0 +1,419 @@
+//! Seed 001's door-traversal behaviour (§3.1) as five stages — initialisation, initial
+//! search, servo to the traverse point, final pose correction, blind traversal — and
+//! the pan-tilt servo of §3.6.
+//!
+//! Everything is in the door frame of the current estimate (origin at the hinge, +x to
+//! the lock, +y the baseline's left normal) and the base frame; the perception side
+//! (`doorsim_perception::vdt`) keeps that estimate in local (odometry) coordinates.
+
+use crate::stages::{
+    DoorView, StageFailure, StageName, StageStatus, StageTimeouts, TraversalGains,
+};
+use crate::stages::{follow_line, goto};
+use doorsim_msgs::{HeadCommand, HeadState, Point2, Pose2, Twist2};
+
+/// Distances, speeds and head settings of the behaviour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VdtGains {
+    /// Shared traversal gains (speeds in the doorway, look-ahead, goal tolerance).
+    pub traversal: TraversalGains,
+    /// Distance of the traverse point before the door plane, metres (§3.1 state 3: far
+    /// enough that both jambs still fit the 6 mm lens's 43° field of view).
+    pub traverse_distance_m: f64,
+    /// Largest speed while servoing, m/s; it falls off linearly within
+    /// `slow_down_m` of the traverse point (§3.6: speed by stage and distance).
+    pub servo_speed_mps: f64,
+    /// Distance to the traverse point below which the servo slows down, metres.
+    pub slow_down_m: f64,
+    /// The traverse point counts as reached this close, metres.
+    pub traverse_tolerance_m: f64,
+    /// The cw/ccw search offset is this over the distance to the door, rad·m …
+    pub search_offset_rad_m: f64,
+    /// … clamped to this range, radians (§3.1 state 2: larger closer to the door).
+    pub search_offset_limits_rad: [f64; 2],
+    /// Frames taken per search look, and in the final correction, once the head settled.
+    pub frames_per_look: u32,
+    /// The head counts as settled when its pan is this close to the target, radians.
+    pub head_settled_rad: f64,
+    /// Pan joint limits the servo keeps to, radians (left positive).
+    pub pan_limits_rad: [f64; 2],
+    /// Largest pan rate the servo asks for, rad/s (the head never exceeds its own).
+    pub head_rate_radps: f64,
+    /// Heading error at the traverse point that the final correction turns away,
+    /// radians.
+    pub final_heading_tolerance_rad: f64,
+}
+
+impl Default for VdtGains {
+    fn default() -> Self {
+        Self {
+            traversal: TraversalGains {
+                pass_speed_mps: 0.3,
+                ..TraversalGains::default()
+            },
+            traverse_distance_m: 1.4,
+            servo_speed_mps: 0.4,
+            slow_down_m: 0.8,
+            traverse_tolerance_m: 0.05,
+            search_offset_rad_m: 0.5,
+            search_offset_limits_rad: [6f64.to_radians(), 25f64.to_radians()],
+            frames_per_look: 3,
+            head_settled_rad: 1.5f64.to_radians(),
+            pan_limits_rad: [-150f64.to_radians(), 150f64.to_radians()],
+            head_rate_radps: 1.5,
+            final_heading_tolerance_rad: 2f64.to_radians(),
+        }
+    }
+}
+
+/// Default per-stage limits, seconds, where a scenario sets none.
+pub const VDT_TIMEOUTS: StageTimeouts = StageTimeouts {
+    detect: None,
+    align: None,
+    unlatch: None,
+    push: None,
+    pass: None,
+    clear: None,
+    initialize: Some(1.0),
+    initial_search: Some(20.0),
+    servo: Some(60.0),
+    final_correction: Some(10.0),
+    blind_traversal: Some(30.0),
+};
+
+/// The three looks of the initial search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Look {
+    Straight,
+    Clockwise,
+    CounterClockwise,
+}
+
+/// A stage and its own data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stage {
+    Initialize,
+    InitialSearch { look: Look, frames: u32 },
+    Servo,
+    FinalCorrection { frames: u32 },
+    BlindTraversal { beyond_plane: bool },
+    Done,
+}
+
+impl Stage {
+    fn name(&self) -> StageName {
+        match self {
+            Stage::Initialize => StageName::Initialize,
+            Stage::InitialSearch { .. } => StageName::InitialSearch,
+            Stage::Servo => StageName::Servo,
+            Stage::FinalCorrection { .. } => StageName::FinalCorrection,
+            Stage::BlindTraversal { .. } => StageName::BlindTraversal,
+            Stage::Done => StageName::Done,
+        }
+    }
+}
+
+/// What the behaviour reads each tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VdtInput {
+    /// Time, seconds.
+    pub stamp_s: f64,
+    /// The door as the current estimate has it.
+    pub view: DoorView,
+    /// The head's measured joints.
+    pub head: Option<HeadState>,
+    /// Whether a new camera frame was processed this tick.
+    pub new_frame: bool,
+    /// The camera's position in the base frame (its pan origin is close enough), metres.
+    pub camera_in_base: Point2,
+}
+
+/// What the behaviour asks for in one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VdtOutput {
+    /// Base twist.
+    pub twist: Twist2,
+    /// Head target.
+    pub head: Option<HeadCommand>,
+    /// Whether vision must stop updating the estimate (blind traversal).
+    pub freeze_vision: bool,
+    /// Where the behaviour stands.
+    pub status: StageStatus,
+}
+
+/// Seed 001's five-state door-traversal behaviour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VdtBehaviour {
+    gains: VdtGains,
+    timeouts: StageTimeouts,
+    stage: Stage,
+    entered_s: f64,
+    failure: Option<StageFailure>,
+    side: Option<f64>,
+}
+
+impl VdtBehaviour {
+    /// A behaviour in its initialisation stage; `timeouts` given by a scenario replace
+    /// [`VDT_TIMEOUTS`] stage by stage.
+    pub fn new(gains: VdtGains, timeouts: StageTimeouts) -> Self {
+        let pick = |stage: StageName| timeouts.of(stage).or(VDT_TIMEOUTS.of(stage));
+        Self {
+            gains,
+            timeouts: StageTimeouts {
+                initialize: pick(StageName::Initialize),
+                initial_search: pick(StageName::InitialSearch),
+                servo: pick(StageName::Servo),
+                final_correction: pick(StageName::FinalCorrection),
+                blind_traversal: pick(StageName::BlindTraversal),
+                ..timeouts
+            },
+            stage: Stage::Initialize,
+            entered_s: 0.0,
+            failure: None,
+            side: None,
+        }
+    }
+
+    /// The current stage.
+    pub fn stage(&self) -> StageName {
+        self.stage.name()
+    }
+
+    /// Where the traversal stands.
+    pub fn status(&self) -> StageStatus {
+        match (self.failure, self.stage) {
+            (Some(f), _) => StageStatus::Failed(f),
+            (None, Stage::Done) => StageStatus::Done,
+            (None, _) => StageStatus::Running,
+        }
+    }
+
+    /// One tick.
+    pub fn tick(&mut self, input: &VdtInput) -> VdtOutput {
+        if self.failure.is_some() {
+            return self.stopped(false);
+        }
+        let side = *self
+            .side
+            .get_or_insert(if input.view.door_from_base.y >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            });
+        let geometry = Geometry::new(&input.view, side, &self.gains);
+        if let Some(next) = self.transition(input, &geometry) {
+            // A stage's own data changes every tick; its clock runs from its entry.
+            if next.name() != self.stage.name() {
+                self.entered_s = input.stamp_s;
+            }
+            self.stage = next;
+        }
+        let output = self.command(input, &geometry);
+        self.check_timeout(input.stamp_s, output)
+    }
+
+    fn stopped(&self, freeze_vision: bool) -> VdtOutput {
+        VdtOutput {
+            twist: Twist2::default(),
+            head: None,
+            freeze_vision,
+            status: self.status(),
+        }
+    }
+
+    fn check_timeout(&mut self, stamp_s: f64, output: VdtOutput) -> VdtOutput {
+        let name = self.stage.name();
+        match self.timeouts.of(name) {
+            Some(limit) if stamp_s - self.entered_s > limit => {
+                self.failure = Some(StageFailure::Timeout(name));
+                self.stopped(output.freeze_vision)
+            }
+            _ => output,
+        }
+    }
+
+    /// The stage that follows this tick, if the current one hands over.
+    fn transition(&self, input: &VdtInput, g: &Geometry) -> Option<Stage> {
+        let counted = |frames: u32| frames + u32::from(input.new_frame && self.settled(input, g));
+        let enough = |frames: u32| frames >= self.gains.frames_per_look;
+        match self.stage {
+            Stage::Initialize => Some(Stage::InitialSearch {
+                look: Look::Straight,
+                frames: 0,
+            }),
+            Stage::InitialSearch { look, frames } => {
+                let frames = counted(frames);
+                Some(match (enough(frames), look) {
+                    (false, _) => Stage::InitialSearch { look, frames },
+                    (true, Look::Straight) => Stage::InitialSearch {
+                        look: Look::Clockwise,
+                        frames: 0,
+                    },
+                    (true, Look::Clockwise) => Stage::InitialSearch {
+                        look: Look::CounterClockwise,
+                        frames: 0,
+                    },
+                    (true, Look::CounterClockwise) => Stage::Servo,
+                })
+            }
+            Stage::Servo => (g.to_traverse_point_m() < self.gains.traverse_tolerance_m)
+                .then_some(Stage::FinalCorrection { frames: 0 }),
+            Stage::FinalCorrection { frames } => {
+                let frames = counted(frames);
+                let aligned = g.heading_error_rad().abs() < self.gains.final_heading_tolerance_rad;
+                Some(if enough(frames) && aligned {
+                    Stage::BlindTraversal {
+                        beyond_plane: false,
+                    }
+                } else {
+                    Stage::FinalCorrection { frames }
+                })
+            }
+            Stage::BlindTraversal { beyond_plane } => {
+                let exit = self.gains.traversal.exit_distance_m;
+                let beyond = beyond_plane || -g.before_plane > exit;
+                let at_goal = g.pose.translation().distance(input.view.goal_in_door)
+                    < self.gains.traversal.goal_tolerance_m;
+                Some(if beyond && at_goal {
+                    Stage::Done
+                } else {
+                    Stage::BlindTraversal {
+                        beyond_plane: beyond,
+                    }
+                })
+            }
+            Stage::Done => None,
+        }
+    }
+
+    /// Whether the head is on its target for this stage.
+    fn settled(&self, input: &VdtInput, g: &Geometry) -> bool {
+        let target = self.pan_target(input, g);
+        input
+            .head
+            .is_none_or(|h| (h.pan_rad - target).abs() < self.gains.head_settled_rad)
+    }
+
+    /// §3.6: the pan that puts the estimated door centre on the optical axis, with the
+    /// search offset in the cw/ccw looks, and straight ahead in the blind traversal.
+    fn pan_target(&self, input: &VdtInput, g: &Geometry) -> f64 {
+        let [lo, hi] = self.gains.pan_limits_rad;
+        let towards = (g.centre_in_base - input.camera_in_base).angle();
+        let offset = self.search_offset_rad(g);
+        let pan = match self.stage {
+            Stage::InitialSearch {
+                look: Look::Clockwise,
+                ..
+            } => towards - offset,
+            Stage::InitialSearch {
+                look: Look::CounterClockwise,
+                ..
+            } => towards + offset,
+            Stage::BlindTraversal { .. } | Stage::Done => 0.0,
+            _ => towards,
+        };
+        pan.clamp(lo, hi)
+    }
+
+    /// The cw/ccw offset: larger the closer the door (§3.1 state 2), radians.
+    fn search_offset_rad(&self, g: &Geometry) -> f64 {
+        let [lo, hi] = self.gains.search_offset_limits_rad;
+        (self.gains.search_offset_rad_m / g.centre_in_base.norm().max(0.1)).clamp(lo, hi)
+    }
+
+    fn command(&self, input: &VdtInput, g: &Geometry) -> VdtOutput {
+        let head = Some(HeadCommand {
+            pan_rad: self.pan_target(input, g),
+            tilt_rad: 0.0,
+            max_rate_radps: Some(self.gains.head_rate_radps),
+        });
+        let t = &self.gains.traversal;
+        let twist = match self.stage {
+            Stage::Initialize | Stage::InitialSearch { .. } | Stage::Done => Twist2::default(),
+            Stage::Servo => self.servo_twist(g),
+            Stage::FinalCorrection { .. } => turn_towards(t, g.heading_error_rad()),
+            Stage::BlindTraversal { beyond_plane } => {
+                if beyond_plane {
+                    let goal = Pose2::from_parts(input.view.goal_in_door, g.toward_door);
+                    goto(t, 0.5 * t.goal_tolerance_m, Some(0.0), g.pose, goal)
+                } else {
+                    follow_line(t, g.pose, g.center_x, g.side, t.pass_speed_mps)
+                }
+            }
+        };
+        VdtOutput {
+            twist,
+            head,
+            freeze_vision: matches!(self.stage, Stage::BlindTraversal { .. } | Stage::Done),
+            status: self.status(),
+        }
+    }
+
+    /// To the traverse point, slowing down within `slow_down_m` of it.
+    fn servo_twist(&self, g: &Geometry) -> Twist2 {
+        let gains = &self.gains;
+        let distance = g.to_traverse_point_m();
+        let speed = gains.servo_speed_mps * (distance / gains.slow_down_m).clamp(0.15, 1.0);
+        let limited = TraversalGains {
+            approach_speed_mps: speed,
+            ..gains.traversal
+        };
+        goto(&limited, 0.0, None, g.pose, g.traverse_point())
+    }
+}
+
+/// Turn on the spot by a heading error, radians.
+fn turn_towards(t: &TraversalGains, error_rad: f64) -> Twist2 {
+    Twist2 {
+        v_mps: 0.0,
+        omega_radps: (t.k_heading * error_rad).clamp(-t.max_yaw_rate_radps, t.max_yaw_rate_radps),
+    }
+}
+
+/// One tick's geometry in the door frame of the estimate.
+struct Geometry {
+    pose: Pose2,
+    side: f64,
+    before_plane: f64,
+    center_x: f64,
+    toward_door: f64,
+    traverse_distance_m: f64,
+    centre_in_base: Point2,
+}
+
+impl Geometry {
+    fn new(view: &DoorView, side: f64, gains: &VdtGains) -> Self {
+        let pose = view.door_from_base;
+        let center_x = 0.5 * (view.passage_x_m[0] + view.passage_x_m[1]);
+        Self {
+            pose,
+            side,
+            before_plane: side * pose.y,
+            center_x,
+            toward_door: -side * std::f64::consts::FRAC_PI_2,
+            traverse_distance_m: gains.traverse_distance_m.max(view.approach_distance_m),
+            centre_in_base: pose.inverse().transform_point(Point2::new(center_x, 0.0)),
+        }
+    }
+
+    fn traverse_point(&self) -> Pose2 {
+        Pose2::new(
+            self.center_x,
+            self.side * self.traverse_distance_m,
+            self.toward_door,
+        )
+    }
+
+    fn to_traverse_point_m(&self) -> f64 {
+        self.pose
+            .translation()
+            .distance(self.traverse_point().translation())
+    }
+
+    fn heading_error_rad(&self) -> f64 {
+        doorsim_msgs::normalize_angle(self.toward_door - self.pose.theta)
+    }
+}
+
+#[cfg(test)]
+mod tests;

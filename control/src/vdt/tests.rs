@@ -1,0 +1,162 @@
+use super::*;
+
+/// An 0.86 m door at x ∈ [0, 0.86] of the door frame, goal 1.6 m beyond.
+fn view(door_from_base: Pose2) -> DoorView {
+    DoorView {
+        door_from_base,
+        passage_x_m: [0.03, 0.83],
+        goal_in_door: Point2::new(0.43, 1.6),
+        approach_distance_m: 0.0,
+        opening_angle_rad: std::f64::consts::FRAC_PI_2,
+        handle_in_base_m: [0.0; 3],
+    }
+}
+
+fn input(stamp_s: f64, at: Pose2, pan_rad: f64, new_frame: bool) -> VdtInput {
+    VdtInput {
+        stamp_s,
+        view: view(at),
+        head: Some(HeadState {
+            pan_rad,
+            tilt_rad: 0.0,
+        }),
+        new_frame,
+        camera_in_base: Point2::new(0.15, 0.0),
+    }
+}
+
+const FACING: f64 = std::f64::consts::FRAC_PI_2;
+
+/// Ticks with the head always on its last target, one frame per tick.
+fn run_search(b: &mut VdtBehaviour, at: Pose2) -> Vec<(StageName, f64)> {
+    let mut pan = 0.0;
+    let mut seen = Vec::new();
+    for i in 0..20 {
+        let out = b.tick(&input(0.1 * i as f64, at, pan, true));
+        pan = out.head.map_or(pan, |h| h.pan_rad);
+        seen.push((b.stage(), pan));
+    }
+    seen
+}
+
+#[test]
+fn the_initial_search_looks_straight_then_clockwise_then_counter_clockwise_then_servos() {
+    let mut b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    assert_eq!(b.stage(), StageName::Initialize);
+    // 3 m before the door, facing it, on its centre line: the door is straight ahead.
+    let at = Pose2::new(0.43, -3.0, FACING);
+    let seen = run_search(&mut b, at);
+    let pans: Vec<f64> = seen
+        .iter()
+        .filter(|(s, _)| *s == StageName::InitialSearch)
+        .map(|(_, p)| *p)
+        .collect();
+    // Straight (0), then cw (negative), then ccw (positive); offset 0.5 / 3 rad.
+    let offset = 0.5 / (3.0 - 0.15f64);
+    assert!(pans.iter().any(|p| p.abs() < 1e-3));
+    assert!(pans.iter().any(|p| (p + offset).abs() < 0.01), "{pans:?}");
+    assert!(pans.iter().any(|p| (p - offset).abs() < 0.01), "{pans:?}");
+    assert_eq!(b.stage(), StageName::Servo);
+    assert_eq!(b.status(), StageStatus::Running);
+}
+
+#[test]
+fn the_search_offset_grows_as_the_door_gets_closer() {
+    let b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    let far = Geometry::new(&view(Pose2::new(0.43, -4.5, FACING)), -1.0, &b.gains);
+    let near = Geometry::new(&view(Pose2::new(0.43, -1.3, FACING)), -1.0, &b.gains);
+    assert!(b.search_offset_rad(&near) > b.search_offset_rad(&far));
+}
+
+#[test]
+fn a_frame_taken_while_the_head_still_turns_does_not_count() {
+    let mut b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    let at = Pose2::new(0.43, -3.0, FACING);
+    for i in 0..10 {
+        // The head is stuck 10° off the straight look.
+        b.tick(&input(0.1 * i as f64, at, 0.17, true));
+    }
+    assert_eq!(b.stage(), StageName::InitialSearch);
+}
+
+#[test]
+fn servo_reaches_the_traverse_point_then_corrects_then_drives_blind_to_the_goal() {
+    let mut b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    run_search(&mut b, Pose2::new(0.43, -3.0, FACING));
+    assert_eq!(b.stage(), StageName::Servo);
+    // At the traverse point, 1.4 m before the plane, facing the door.
+    let at_point = Pose2::new(0.43, -1.4, FACING);
+    let out = b.tick(&input(3.0, at_point, 0.0, false));
+    assert_eq!(b.stage(), StageName::FinalCorrection);
+    assert!(!out.freeze_vision);
+    for i in 0..4 {
+        b.tick(&input(3.1 + 0.1 * i as f64, at_point, 0.0, true));
+    }
+    assert_eq!(b.stage(), StageName::BlindTraversal);
+    let out = b.tick(&input(4.0, Pose2::new(0.43, -0.5, FACING), 0.0, false));
+    assert!(out.freeze_vision && out.twist.v_mps > 0.0, "{out:?}");
+    assert_eq!(out.head.map(|h| h.pan_rad), Some(0.0));
+    b.tick(&input(8.0, Pose2::new(0.43, 0.9, FACING), 0.0, false));
+    b.tick(&input(9.0, Pose2::new(0.43, 1.6, FACING), 0.0, false));
+    assert_eq!(b.status(), StageStatus::Done);
+}
+
+#[test]
+fn the_final_correction_turns_to_face_the_passage_before_driving_blind() {
+    let mut b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    run_search(&mut b, Pose2::new(0.43, -3.0, FACING));
+    let skewed = Pose2::new(0.43, -1.4, FACING + 0.2);
+    b.tick(&input(3.0, skewed, 0.0, false));
+    let mut out = b.tick(&input(3.1, skewed, 0.0, false));
+    for i in 0..5 {
+        out = b.tick(&input(
+            3.2 + 0.1 * i as f64,
+            skewed,
+            out.head.map_or(0.0, |h| h.pan_rad),
+            true,
+        ));
+    }
+    assert_eq!(b.stage(), StageName::FinalCorrection);
+    assert!(
+        out.twist.omega_radps < 0.0 && out.twist.v_mps == 0.0,
+        "{out:?}"
+    );
+}
+
+#[test]
+fn a_stage_past_its_timeout_fails_naming_itself() {
+    let timeouts = StageTimeouts {
+        initial_search: Some(1.0),
+        ..StageTimeouts::default()
+    };
+    let mut b = VdtBehaviour::new(VdtGains::default(), timeouts);
+    let at = Pose2::new(0.43, -3.0, FACING);
+    for i in 0..30 {
+        // No frames arrive: the search cannot finish.
+        b.tick(&input(0.1 * i as f64, at, 0.0, false));
+    }
+    assert_eq!(
+        b.status(),
+        StageStatus::Failed(StageFailure::Timeout(StageName::InitialSearch))
+    );
+    let out = b.tick(&input(3.1, at, 0.0, false));
+    assert_eq!(out.twist, Twist2::default());
+}
+
+#[test]
+fn the_pan_servo_keeps_to_the_joint_and_rate_limits() {
+    let gains = VdtGains {
+        pan_limits_rad: [-1.0, 1.0],
+        head_rate_radps: 0.7,
+        ..VdtGains::default()
+    };
+    let mut b = VdtBehaviour::new(gains, StageTimeouts::default());
+    // The door is behind the robot: the pan saturates at the limit.
+    let at = Pose2::new(0.43, -3.0, -FACING);
+    for i in 0..40 {
+        let out = b.tick(&input(0.1 * i as f64, at, 1.0, true));
+        let head = out.head.unwrap();
+        assert!(head.pan_rad.abs() <= 1.0 + 1e-12, "{head:?}");
+        assert!(head.max_rate_radps.unwrap() <= 0.7);
+    }
+}

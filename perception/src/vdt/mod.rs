@@ -1,0 +1,545 @@
+//! Seed 001's vision-based door traversal (VDT), perception side: the door localised in a
+//! monocular grey image with a minimalistic model, by indexing on pairs of upright line
+//! segments and consistency over time.
+//!
+//! One frame runs, in order: line segments ([`segments`], LSD), scene prediction from
+//! the current estimate ([`model`], §3.2), preselection, the indexing table and the
+//! hypotheses in image coordinates ([`indexing`], §3.3–3.4, eqs. 4–8), the door position
+//! with the orientation frozen ([`pose`], eqs. 9–10), and fusion over time in the
+//! odometry frame ([`temporal`], §3.5). Only the nominal intrinsics and the head's
+//! measured joints are used: the lens's calibration error stays uncorrected, as seed 001
+//! §2.3 runs uncalibrated.
+//!
+//! All work is in local (odometry) coordinates after the one request to the localiser at
+//! initialisation (§3.1 state 1): later corrections of the global pose never move the
+//! door estimate.
+
+pub mod indexing;
+pub mod model;
+pub mod pose;
+pub mod segments;
+pub mod temporal;
+pub mod triangulate;
+
+use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
+use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
+use doorsim_msgs::image::Intrinsics;
+use doorsim_msgs::{CameraFrame, DoorEntry, Point2, Pose2};
+use indexing::{ImageHypothesis, IndexTable, IndexingConfig, ViewGeometry};
+use model::{FrameModel, Prediction, isometry, isometry_planar, predict};
+use nalgebra::{Isometry3, Point3};
+use segments::ImageSegment;
+use temporal::{TemporalConfig, Tracker};
+
+/// Everything the VDT's perception can be tuned by.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VdtConfig {
+    /// Height of the door frame's upright edges in the model, metres.
+    pub model_height_m: f64,
+    /// Position uncertainty the sensor cone is widened by, metres (§3.2: the margin in
+    /// pixels grows as the door gets closer).
+    pub cone_widening_m: f64,
+    /// Pieces of one edge are joined when their tilts differ by less than this, radians …
+    pub join_tilt_rad: f64,
+    /// … their lines by less than this, pixels …
+    pub join_offset_px: f64,
+    /// … and the gap between them is at most this, pixels.
+    pub join_gap_px: f64,
+    /// §3.3–3.4.
+    pub indexing: IndexingConfig,
+    /// §3.5.
+    pub temporal: TemporalConfig,
+    /// The tracked hypothesis replaces the prior once its probability reaches this.
+    pub accept_p: f64,
+    /// Whether the orientation is estimated from the motion ([`triangulate`]; beyond
+    /// seed 001, which freezes it).
+    pub estimate_orientation: bool,
+    /// Rays each edge needs before its intersection is used.
+    pub min_rays: usize,
+    /// Angle the rays of each edge must span, radians.
+    pub min_ray_spread_rad: f64,
+    /// Largest orientation correction taken, radians (the tolerated initial error).
+    pub max_orientation_correction_rad: f64,
+}
+
+impl Default for VdtConfig {
+    fn default() -> Self {
+        Self {
+            model_height_m: 2.05,
+            cone_widening_m: 0.4,
+            join_tilt_rad: 2f64.to_radians(),
+            join_offset_px: 2.5,
+            join_gap_px: 25.0,
+            indexing: IndexingConfig::default(),
+            temporal: TemporalConfig::default(),
+            accept_p: 1.5,
+            estimate_orientation: true,
+            min_rays: 8,
+            min_ray_spread_rad: 4f64.to_radians(),
+            max_orientation_correction_rad: 25f64.to_radians(),
+        }
+    }
+}
+
+/// What one frame gave, kept for drawing and tests.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameReport {
+    /// When the frame was exposed, seconds.
+    pub stamp_s: f64,
+    /// All extracted segments (joined), pixels.
+    pub extracted: Vec<ImageSegment>,
+    /// The preselected ones, pixels.
+    pub preselected: Vec<ImageSegment>,
+    /// The predicted upright edges, pixels.
+    pub predicted: Vec<ImageSegment>,
+    /// Entries in the indexing table.
+    pub table_entries: usize,
+    /// Fused image hypotheses that passed the rejection, most probable first.
+    pub hypotheses: Vec<ImageHypothesis>,
+    /// Their door centres, odometry frame, metres.
+    pub centres_in_odom: Vec<Point2>,
+}
+
+/// Seed 001's VDT perception as a door estimator.
+#[derive(Debug, Clone)]
+pub struct VdtEstimator {
+    cfg: VdtConfig,
+    state: Option<Local>,
+    report: FrameReport,
+    frozen: bool,
+}
+
+/// The local frame fixed at initialisation.
+#[derive(Debug, Clone)]
+struct Local {
+    door_id: String,
+    model: FrameModel,
+    /// The prior: the door through the one localiser reading, odometry frame.
+    odom_from_door_prior: Pose2,
+    /// The current estimate: the prior's orientation, corrected position.
+    odom_from_door: Pose2,
+    tracker: Tracker,
+    /// Bearing rays to the opening's two edges, `[hinge side, lock side]` of the model.
+    rays: [triangulate::EdgeRays; 2],
+    /// The base at the latest call, for drawing in the base frame.
+    base_from_odom: Pose2,
+}
+
+impl VdtEstimator {
+    /// An estimator that initialises on its first call.
+    pub fn new(cfg: VdtConfig) -> Self {
+        Self {
+            cfg,
+            state: None,
+            report: FrameReport::default(),
+            frozen: false,
+        }
+    }
+
+    /// Stops (`true`) or resumes vision updates: the blind traversal of §3.7 drives on
+    /// dead reckoning alone.
+    pub fn freeze(&mut self, frozen: bool) {
+        self.frozen = frozen;
+    }
+
+    /// The current door estimate in the odometry frame, if initialised.
+    pub fn odom_from_door(&self) -> Option<Pose2> {
+        self.state.as_ref().map(|s| s.odom_from_door)
+    }
+
+    /// The stored hypotheses over time, most probable first.
+    pub fn tracked(&self) -> &[temporal::TrackedHypothesis] {
+        self.state.as_ref().map_or(&[], |s| s.tracker.hypotheses())
+    }
+
+    /// Whether vision has replaced the prior.
+    pub fn converged(&self) -> bool {
+        self.tracked()
+            .first()
+            .is_some_and(|h| h.p >= self.cfg.accept_p)
+    }
+
+    /// The latest frame's report.
+    pub fn report(&self) -> &FrameReport {
+        &self.report
+    }
+
+    /// §3.1 state 1: the one localiser request; the door is fixed in the odometry frame
+    /// (again only for a new door).
+    fn initialise(&mut self, input: &EstimatorInput<'_>) -> &mut Local {
+        if self
+            .state
+            .as_ref()
+            .is_some_and(|s| s.door_id != input.door.id)
+        {
+            self.state = None;
+        }
+        let height_m = self.cfg.model_height_m;
+        self.state
+            .get_or_insert_with(|| Local::new(input, height_m))
+    }
+
+    /// Runs one frame (§3.2–3.5) with the base at `odom_from_base`.
+    fn process(&mut self, frame: &CameraFrame, odom_from_base: Pose2, door: &DoorEntry) {
+        let cfg = self.cfg;
+        let Some(local) = self.state.as_mut() else {
+            return;
+        };
+        let Some(grey) = frame.grey.as_ref() else {
+            return;
+        };
+        let k = frame.intrinsics;
+        let odom_from_optical =
+            isometry_planar(odom_from_base) * isometry(&frame.base_from_optical);
+        let door_from_optical = isometry_planar(local.odom_from_door).inverse() * odom_from_optical;
+        let cam = odom_from_optical.translation.vector;
+        let distance = local
+            .odom_from_door
+            .transform_point(door_centre(door))
+            .distance(Point2::new(cam.x, cam.y))
+            .max(0.3);
+        let margin = k.fx * cfg.cone_widening_m / distance;
+        let mut report = FrameReport {
+            stamp_s: frame.stamp_s,
+            ..FrameReport::default()
+        };
+        let extracted = segments::extract(grey);
+        report.extracted = segments::join_collinear(
+            &extracted,
+            cfg.join_tilt_rad,
+            cfg.join_offset_px,
+            cfg.join_gap_px,
+        );
+        if let Some(prediction) = predict(&local.model, &door_from_optical, &k, margin) {
+            let found = image_hypotheses(&prediction, &report.extracted, k.cy, &cfg.indexing);
+            report.predicted = prediction.edges.iter().map(|e| e.segment).collect();
+            report.preselected = found.preselected;
+            report.table_entries = found.table_entries;
+            let [a, b] = local.model.opening_facing(prediction.camera_in_door);
+            let width_m = a.distance(b);
+            report.centres_in_odom = found
+                .hypotheses
+                .iter()
+                .map(|h| {
+                    let c = pose::object_centre_in_door(h, width_m, &door_from_optical, &k);
+                    local.odom_from_door.transform_point(c)
+                })
+                .collect();
+            report.hypotheses = found.hypotheses;
+        }
+        let new: Vec<(Point2, f64)> = report
+            .centres_in_odom
+            .iter()
+            .zip(&report.hypotheses)
+            .map(|(c, h)| (*c, h.p))
+            .collect();
+        let in_view = |c: Point2| in_image(&odom_from_optical, &k, c);
+        local
+            .tracker
+            .update(&new, Point2::new(cam.x, cam.y), in_view, &cfg.temporal);
+        let camera_in_odom = Point2::new(cam.x, cam.y);
+        let confirmed = match (local.tracker.best(), report.centres_in_odom.first()) {
+            (Some(best), Some(c)) => best.centre_in_odom.distance(*c) < cfg.temporal.gate_m,
+            _ => false,
+        };
+        if let (true, Some(h)) = (confirmed, report.hypotheses.first()) {
+            local.add_rays(h, &odom_from_optical, &k);
+        }
+        local.correct(camera_in_odom, &cfg);
+        self.report = report;
+    }
+}
+
+impl Local {
+    /// Adds the bearing rays of a confirmed hypothesis's two opening edges (the columns
+    /// of the segments the verification matched to them), odometry frame.
+    fn add_rays(
+        &mut self,
+        h: &ImageHypothesis,
+        odom_from_optical: &Isometry3<f64>,
+        k: &Intrinsics,
+    ) {
+        let cam = odom_from_optical.translation.vector;
+        let origin = Point2::new(cam.x, cam.y);
+        let axis = self.odom_from_door.transform_vector(Point2::new(1.0, 0.0));
+        let Some(columns) = h.edges_u_px else {
+            return;
+        };
+        let mut edges: Vec<triangulate::Ray> = columns
+            .iter()
+            .filter_map(|&u| {
+                let d = odom_from_optical.rotation
+                    * nalgebra::Vector3::new((u - k.cx) / k.fx, 0.0, 1.0);
+                Point2::new(d.x, d.y)
+                    .normalized()
+                    .map(|direction| triangulate::Ray {
+                        origin,
+                        direction,
+                        weight: h.p,
+                    })
+            })
+            .collect();
+        // The hinge-side edge is the one further towards −x of the door.
+        edges.sort_by(|a, b| a.direction.dot(axis).total_cmp(&b.direction.dot(axis)));
+        if let [a, b] = edges[..] {
+            self.rays[0].push(a);
+            self.rays[1].push(b);
+        }
+    }
+
+    /// The estimate from the tracked hypothesis: its centre, and the orientation from the
+    /// edges' rays once they are well conditioned (else the frozen prior's).
+    fn correct(&mut self, camera_in_odom: Point2, cfg: &VdtConfig) {
+        let Some(best) = self.tracker.best().filter(|h| h.p >= cfg.accept_p) else {
+            return;
+        };
+        let centre_in_odom = best.centre_in_odom;
+        let theta = self
+            .triangulated_theta(cfg)
+            .unwrap_or(self.odom_from_door_prior.theta);
+        let viewer = self
+            .odom_from_door
+            .inverse()
+            .transform_point(camera_in_odom);
+        let facing = self.model.opening_facing(viewer);
+        let centre_in_door = (facing[0] + facing[1]).scale(0.5);
+        let rotated = Pose2::new(0.0, 0.0, theta).transform_vector(centre_in_door);
+        self.odom_from_door = Pose2::from_parts(centre_in_odom - rotated, theta);
+    }
+
+    /// The door's heading in the odometry frame from the two edges' intersections.
+    fn triangulated_theta(&self, cfg: &VdtConfig) -> Option<f64> {
+        let ready = |r: &triangulate::EdgeRays| {
+            r.len() >= cfg.min_rays && r.spread_rad() >= cfg.min_ray_spread_rad
+        };
+        if std::env::var_os("VDT_DEBUG").is_some() {
+            eprintln!(
+                "RAYS {} {} spread {:.1} {:.1}",
+                self.rays[0].len(),
+                self.rays[1].len(),
+                self.rays[0].spread_rad().to_degrees(),
+                self.rays[1].spread_rad().to_degrees()
+            );
+        }
+        if !cfg.estimate_orientation || !self.rays.iter().all(ready) {
+            return None;
+        }
+        let (a, b) = (self.rays[0].intersection()?, self.rays[1].intersection()?);
+        let theta = (b - a).angle();
+        if std::env::var_os("VDT_DEBUG").is_some() {
+            eprintln!(
+                "TRI a={a:?} b={b:?} w={:.3} theta={:.1} prior={:.1}",
+                (b - a).norm(),
+                theta.to_degrees(),
+                self.odom_from_door_prior.theta.to_degrees()
+            );
+        }
+        let correction = doorsim_msgs::normalize_angle(theta - self.odom_from_door_prior.theta);
+        let [ma, mb] = self.model.opening_minus_y;
+        let width_ok = ((b - a).norm() - ma.distance(mb)).abs() < 0.15;
+        (correction.abs() <= cfg.max_orientation_correction_rad && width_ok).then_some(theta)
+    }
+
+    fn new(input: &EstimatorInput<'_>, height_m: f64) -> Self {
+        let odom_from_door = input.map_from_odom.inverse() * input.door.map_from_door();
+        Self {
+            door_id: input.door.id.clone(),
+            model: FrameModel::new(input.door, height_m),
+            odom_from_door_prior: odom_from_door,
+            odom_from_door,
+            tracker: Tracker::default(),
+            rays: Default::default(),
+            base_from_odom: input.odom_from_base.inverse(),
+        }
+    }
+}
+
+/// The opening's centre on the baseline, door frame, metres.
+fn door_centre(door: &DoorEntry) -> Point2 {
+    Point2::new(0.5 * door.width(), 0.0)
+}
+
+/// Whether a floor point at camera height images inside the frame.
+fn in_image(odom_from_optical: &Isometry3<f64>, k: &Intrinsics, p: Point2) -> bool {
+    let cam_z = odom_from_optical.translation.vector.z;
+    let q = odom_from_optical.inverse() * Point3::new(p.x, p.y, cam_z);
+    q.z > 0.1 && {
+        let u = k.fx * q.x / q.z + k.cx;
+        u >= 0.0 && u < k.width as f64
+    }
+}
+
+/// The image-side outcome of one frame.
+struct Found {
+    preselected: Vec<ImageSegment>,
+    table_entries: usize,
+    hypotheses: Vec<ImageHypothesis>,
+}
+
+/// §3.3–3.4 on one frame: preselection, table, assignments, fusion and rejection.
+fn image_hypotheses(
+    prediction: &Prediction,
+    extracted: &[ImageSegment],
+    cy: f64,
+    cfg: &IndexingConfig,
+) -> Found {
+    let preselected = indexing::preselect(extracted, prediction, cy, cfg);
+    let table = IndexTable::build(prediction, cy, cfg);
+    let view = view_geometry(prediction);
+    let mut hypotheses = Vec::new();
+    for pair in indexing::extracted_pairs(&preselected, cy, cfg) {
+        table.hypotheses(&pair, view, cfg, &mut hypotheses);
+    }
+    let fused = indexing::fuse_image_hypotheses(&hypotheses, cfg);
+    Found {
+        hypotheses: verified(&fused, prediction, &preselected, cy, cfg),
+        preselected,
+        table_entries: table.len(),
+    }
+}
+
+/// The fused hypotheses that the verification confirms: refitted on every matched edge,
+/// at least [`IndexingConfig::min_verified_edges`] of them and within one edge of the
+/// best-supported hypothesis; duplicates the refit made are fused again.
+fn verified(
+    fused: &[ImageHypothesis],
+    prediction: &Prediction,
+    preselected: &[ImageSegment],
+    cy: f64,
+    cfg: &IndexingConfig,
+) -> Vec<ImageHypothesis> {
+    let checked: Vec<indexing::Verified> = fused
+        .iter()
+        .take(cfg.max_verified)
+        .map(|h| {
+            let tolerance = cfg.verify_tolerance_px + cfg.verify_tolerance_fraction * h.w_px;
+            indexing::verify(h, prediction, preselected, cy, tolerance)
+        })
+        .collect();
+    let best = checked.iter().map(|v| v.matched).max().unwrap_or(0);
+    let kept: Vec<ImageHypothesis> = checked
+        .iter()
+        .filter(|v| v.matched >= cfg.min_verified_edges && v.matched + 1 >= best)
+        .map(|v| v.hypothesis)
+        .collect();
+    indexing::fuse_image_hypotheses(
+        &kept,
+        &IndexingConfig {
+            min_p_fin: 0.0,
+            ..*cfg
+        },
+    )
+}
+
+/// Eq. 4's view geometry from the prediction: distance from the door plane and the angle
+/// of the line of sight to the opening's centre against the plane.
+fn view_geometry(prediction: &Prediction) -> ViewGeometry {
+    let c = prediction.camera_in_door;
+    let d_par_m = c.y.abs();
+    ViewGeometry {
+        d_par_m,
+        phi_rad: d_par_m.atan2(c.x.abs().min(1e3)).max(1e-3),
+    }
+}
+
+impl DoorEstimator for VdtEstimator {
+    fn name(&self) -> &'static str {
+        "vdt"
+    }
+
+    fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
+        self.initialise(input).base_from_odom = input.odom_from_base.inverse();
+        if let (Some(frame), false) = (input.camera, self.frozen) {
+            self.process(frame, input.odom_from_base, input.door);
+        }
+        let odom_from_door = self.initialise(input).odom_from_door;
+        // The door as the estimate places it: its database entry moved rigidly.
+        let map_from_door = input.door.map_from_door();
+        let door_from_base = odom_from_door.inverse() * input.odom_from_base;
+        let angle = std::f64::consts::FRAC_PI_2;
+        let base_from_map = (map_from_door * door_from_base).inverse();
+        Ok(DoorEstimate {
+            stamp_s: input.stamp_s,
+            door_from_base,
+            opening_angle_rad: angle,
+            keypoints_in_base: input
+                .door
+                .keypoints_in_map(angle)
+                .transformed(&base_from_map),
+        })
+    }
+
+    fn draw(&self, canvas: &mut dyn Canvas) {
+        let Some(local) = self.state.as_ref() else {
+            return;
+        };
+        let to_base = |p: Point2| local.base_from_odom.transform_point(p);
+        let points: Vec<Point2> = self
+            .tracked()
+            .iter()
+            .map(|h| to_base(h.centre_in_odom))
+            .collect();
+        let labels = self
+            .tracked()
+            .iter()
+            .map(|h| format!("P={:.1}", h.p))
+            .collect();
+        canvas.draw(
+            DrawFrame::Base,
+            "perception/vdt/hypotheses",
+            Shape::Points {
+                points,
+                colour: Rgba::ORANGE,
+                radius_m: 0.03,
+                labels,
+            },
+        );
+        let base_from_door = local.base_from_odom * local.odom_from_door;
+        let ends = [local.model.opening_minus_y, local.model.opening_plus_y].map(|[a, b]| {
+            vec![
+                base_from_door.transform_point(a),
+                base_from_door.transform_point(b),
+            ]
+        });
+        canvas.draw(
+            DrawFrame::Base,
+            "perception/vdt/estimate",
+            Shape::Lines {
+                strips: ends.to_vec(),
+                colour: Rgba::GREEN,
+            },
+        );
+        draw_image(canvas, &self.report);
+    }
+}
+
+/// Extracted (grey), preselected (cyan) and predicted (magenta) segments over the image.
+fn draw_image(canvas: &mut dyn Canvas, r: &FrameReport) {
+    let strips = |s: &[ImageSegment]| -> Vec<Vec<Point2>> {
+        s.iter()
+            .map(|s| {
+                vec![
+                    Point2::new(s.top[0], s.top[1]),
+                    Point2::new(s.bottom[0], s.bottom[1]),
+                ]
+            })
+            .collect()
+    };
+    for (name, segments, colour) in [
+        ("perception/vdt/extracted", &r.extracted, Rgba::GREY),
+        ("perception/vdt/preselected", &r.preselected, Rgba::CYAN),
+        ("perception/vdt/predicted", &r.predicted, Rgba::MAGENTA),
+    ] {
+        canvas.draw(
+            DrawFrame::Image,
+            name,
+            Shape::Lines {
+                strips: strips(segments),
+                colour,
+            },
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests;

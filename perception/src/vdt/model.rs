@@ -1,0 +1,312 @@
+//! Seed 001 §3.2, scene prediction: the door frame as a wire-frame model of upright
+//! edges with visibility ranges, projected into the image through the current pose
+//! estimate and the nominal intrinsics.
+
+use super::segments::ImageSegment;
+use doorsim_msgs::image::Intrinsics;
+use doorsim_msgs::{DoorEntry, Point2, Pose2, Pose3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+/// One upright edge of the door frame in the door frame (origin at the hinge, +x to the
+/// lock, +y the baseline's left normal), with its visibility range: it shows from a
+/// viewpoint on the outer side of at least one of its two faces (seed 001 §3.2 after
+/// its ref. [6]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelEdge {
+    /// Floor position of the edge, door frame, metres.
+    pub at_in_door: Point2,
+    /// Outward normals of its two faces, door frame (unit).
+    pub face_normals: [Point2; 2],
+}
+
+impl ModelEdge {
+    /// Whether the edge shows from `viewer_in_door` (metres): self-occlusion only.
+    pub fn visible_from(&self, viewer_in_door: Point2) -> bool {
+        let to_viewer = viewer_in_door - self.at_in_door;
+        self.face_normals.iter().any(|n| n.dot(to_viewer) > 0.0)
+    }
+}
+
+/// The wire-frame model of one door: its frame's upright edges and the two edges of the
+/// opening on each face (the "object" whose image width and centre the hypotheses give).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameModel {
+    /// Upright edges of the frame pieces (jambs, stops, casings), door frame.
+    pub edges: Vec<ModelEdge>,
+    /// Height of the edges, metres.
+    pub height_m: f64,
+    /// The opening's edges on the face towards −y of the door frame, `[hinge, lock]`,
+    /// metres.
+    pub opening_minus_y: [Point2; 2],
+    /// The opening's edges on the face towards +y.
+    pub opening_plus_y: [Point2; 2],
+}
+
+impl FrameModel {
+    /// The model of `door` (from its database geometry), edges `height_m` tall.
+    pub fn new(door: &DoorEntry, height_m: f64) -> Self {
+        let door_from_map = door.map_from_door().inverse();
+        let to_door = |p: Point2| door_from_map.transform_point(door.to_map(p));
+        let rects = door.frame_rects();
+        let mut edges = Vec::new();
+        for (i, r) in rects.iter().enumerate() {
+            for (x, nx) in [(r[0], -1.0), (r[1], 1.0)] {
+                for (y, ny) in [(r[2], -1.0), (r[3], 1.0)] {
+                    let covered = rects
+                        .iter()
+                        .enumerate()
+                        .any(|(j, o)| j != i && inside(o, x, y));
+                    if covered {
+                        continue;
+                    }
+                    let at = Point2::new(x, y);
+                    let normal = |d: Point2| to_door(at + d) - to_door(at);
+                    edges.push(ModelEdge {
+                        at_in_door: to_door(at),
+                        face_normals: [normal(Point2::new(nx, 0.0)), normal(Point2::new(0.0, ny))],
+                    });
+                }
+            }
+        }
+        let g = &door.geometry;
+        let [out_l, out_r] = door.outside_edges_x();
+        let inside_face = [
+            to_door(Point2::new(0.0, g.frame_inside_y())),
+            to_door(Point2::new(door.width(), g.frame_inside_y())),
+        ];
+        let outside_face = [
+            to_door(Point2::new(out_l, g.frame_outside_y())),
+            to_door(Point2::new(out_r, g.frame_outside_y())),
+        ];
+        let (opening_minus_y, opening_plus_y) = if inside_face[0].y > outside_face[0].y {
+            (outside_face, inside_face)
+        } else {
+            (inside_face, outside_face)
+        };
+        Self {
+            edges,
+            height_m,
+            opening_minus_y,
+            opening_plus_y,
+        }
+    }
+
+    /// The opening's two edges on the face a viewer at `viewer_in_door` looks at, metres.
+    pub fn opening_facing(&self, viewer_in_door: Point2) -> [Point2; 2] {
+        if viewer_in_door.y < 0.0 {
+            self.opening_minus_y
+        } else {
+            self.opening_plus_y
+        }
+    }
+}
+
+/// Whether canonical point (x, y) lies in the closed rectangle `[x0, x1, y0, y1]`.
+fn inside(r: &[f64; 4], x: f64, y: f64) -> bool {
+    const EPS: f64 = 1e-9;
+    x >= r[0] - EPS && x <= r[1] + EPS && y >= r[2] - EPS && y <= r[3] + EPS
+}
+
+/// Rigid 3D transform from a message pose.
+pub fn isometry(p: &Pose3) -> Isometry3<f64> {
+    let r = &p.rotation;
+    let m = nalgebra::Matrix3::new(
+        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+    );
+    let rotation = UnitQuaternion::from_matrix(&m);
+    Isometry3::from_parts(Translation3::from(Vector3::from(p.translation_m)), rotation)
+}
+
+/// A planar pose as a rigid 3D transform about +z.
+pub fn isometry_planar(p: Pose2) -> Isometry3<f64> {
+    Isometry3::new(Vector3::new(p.x, p.y, 0.0), Vector3::new(0.0, 0.0, p.theta))
+}
+
+/// A predicted upright edge in the image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredictedEdge {
+    /// Its image, clipped to the part in front of the camera, pixels.
+    pub segment: ImageSegment,
+    /// Its column at the principal row, pixels.
+    pub u_px: f64,
+}
+
+/// The predicted view of the door (seed 001 §3.2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// Visible, in-cone upright edges.
+    pub edges: Vec<PredictedEdge>,
+    /// The object (the opening on the facing side): its image centre and width at the
+    /// principal row, pixels (`x_obj^pred`, `w_obj^pred`).
+    pub object_u_px: f64,
+    /// `w_obj^pred`, pixels.
+    pub object_w_px: f64,
+    /// Which of `edges` are the object's two edges (the opening on the facing side),
+    /// left and right in the image, when predicted.
+    pub object_edges: [Option<usize>; 2],
+    /// The viewer in the door frame, metres.
+    pub camera_in_door: Point2,
+    /// Heading of the optical axis in the door frame, radians.
+    pub camera_heading_in_door_rad: f64,
+}
+
+/// Nearest depth a predicted edge is kept to, metres.
+const NEAR_M: f64 = 0.1;
+
+/// Predicts the view of `model` from a camera at `door_from_optical`, with the sensor
+/// cone widened by `cone_margin_px` on both sides (seed 001 §3.2: wider closer to the
+/// door, where a pose error moves the image more). `None` when the object is behind the
+/// camera.
+pub fn predict(
+    model: &FrameModel,
+    door_from_optical: &Isometry3<f64>,
+    k: &Intrinsics,
+    cone_margin_px: f64,
+) -> Option<Prediction> {
+    let optical_from_door = door_from_optical.inverse();
+    let cam = door_from_optical.translation.vector;
+    let camera_in_door = Point2::new(cam.x, cam.y);
+    let axis = door_from_optical.rotation * Vector3::z();
+    let row_z = cam.z;
+    let project_u = |p: Point2| {
+        let q = optical_from_door * Point3::new(p.x, p.y, row_z);
+        (q.z > NEAR_M).then(|| k.fx * q.x / q.z + k.cx)
+    };
+    let [a, b] = model.opening_facing(camera_in_door);
+    let (ua, ub) = (project_u(a)?, project_u(b)?);
+    let in_cone = |u: f64| u > -cone_margin_px && u < k.width as f64 + cone_margin_px;
+    let mut object_edges = [None, None];
+    let mut edges = Vec::new();
+    for e in model
+        .edges
+        .iter()
+        .filter(|e| e.visible_from(camera_in_door))
+    {
+        let Some(p) =
+            project_edge(e, model.height_m, &optical_from_door, k).filter(|p| in_cone(p.u_px))
+        else {
+            continue;
+        };
+        for (slot, end) in [a, b].into_iter().enumerate() {
+            if e.at_in_door.distance(end) < 1e-6 {
+                object_edges[slot] = Some(edges.len());
+            }
+        }
+        edges.push(p);
+    }
+    if ua > ub {
+        object_edges.swap(0, 1);
+    }
+    Some(Prediction {
+        edges,
+        object_edges,
+        object_u_px: 0.5 * (ua + ub),
+        object_w_px: (ub - ua).abs(),
+        camera_in_door,
+        camera_heading_in_door_rad: axis.y.atan2(axis.x),
+    })
+}
+
+/// The image of one upright edge, clipped to depths beyond [`NEAR_M`].
+fn project_edge(
+    e: &ModelEdge,
+    height_m: f64,
+    optical_from_door: &Isometry3<f64>,
+    k: &Intrinsics,
+) -> Option<PredictedEdge> {
+    let lo = optical_from_door * Point3::new(e.at_in_door.x, e.at_in_door.y, 0.0);
+    let hi = optical_from_door * Point3::new(e.at_in_door.x, e.at_in_door.y, height_m);
+    let clip = |p: Point3<f64>, q: Point3<f64>| {
+        if p.z >= NEAR_M {
+            Some(p)
+        } else if q.z > NEAR_M {
+            let t = (NEAR_M - p.z) / (q.z - p.z);
+            Some(p + (q - p) * t)
+        } else {
+            None
+        }
+    };
+    let (p, q) = (clip(lo, hi)?, clip(hi, lo)?);
+    let uv = |p: Point3<f64>| [k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy];
+    let segment = ImageSegment::new(uv(p), uv(q));
+    Some(PredictedEdge {
+        segment,
+        u_px: segment.u_at(k.cy),
+    })
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use doorsim_msgs::{DoorGeometry, OpeningDirection};
+
+    pub(crate) fn door() -> DoorEntry {
+        DoorEntry {
+            id: "d".into(),
+            hinge: Point2::new(-0.43, 0.0),
+            lock: Point2::new(0.43, 0.0),
+            direction: OpeningDirection::Right,
+            geometry: DoorGeometry {
+                width_inside: 0.845,
+                width_outside: 0.805,
+                hinge_offset: 0.008,
+                depth_inside: 0.005,
+                depth_outside: 0.025,
+                leaf_thickness: 0.04,
+                jamb_width: 0.045,
+                casing_width: 0.07,
+                casing_thickness: 0.015,
+                frame_wall_gap: 0.0,
+                handle_offset: 0.06,
+                handle_height: 1.05,
+            },
+        }
+    }
+
+    /// A level camera 1.2 m up at `at` (door frame) looking along `heading`.
+    pub(crate) fn door_from_optical(at: Point2, heading: f64) -> Isometry3<f64> {
+        // Optical z forward, x right, y down from base x forward, y left, z up.
+        let base_from_optical = Pose3 {
+            rotation: [[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+            translation_m: [0.0, 0.0, 1.2],
+        };
+        isometry_planar(Pose2::new(at.x, at.y, heading)) * isometry(&base_from_optical)
+    }
+
+    #[test]
+    fn a_camera_on_the_door_axis_sees_the_opening_centred_and_as_wide_as_the_pinhole_says() {
+        let door = door();
+        let model = FrameModel::new(&door, 2.05);
+        let k = Intrinsics::LENS_6MM;
+        // Door frame: hinge at the origin, lock at x = 0.86. The outside face is at
+        // y = -0.065; the stops narrow the opening to 0.805 m. The camera stands 3 m
+        // before the opening's centre, facing +y.
+        let [a, b] = model.opening_minus_y;
+        let centre_x = 0.5 * (a.x + b.x);
+        let cam = door_from_optical(Point2::new(centre_x, -3.0), std::f64::consts::FRAC_PI_2);
+        let p = predict(&model, &cam, &k, 0.0).unwrap();
+        assert!((b.x - a.x - 0.805).abs() < 1e-9, "{a:?} {b:?}");
+        let depth = 3.0 - 0.065;
+        assert!(
+            (p.object_w_px - k.fx * 0.805 / depth).abs() < 1e-6,
+            "{}",
+            p.object_w_px
+        );
+        assert!((p.object_u_px - k.cx).abs() < 1e-6);
+        assert!(p.edges.len() >= 6, "{:?}", p.edges);
+        assert!(p.edges.iter().all(|e| e.segment.tilt_rad().abs() < 1e-9));
+    }
+
+    #[test]
+    fn the_inner_faces_of_the_jambs_hide_from_a_viewer_straight_in_front() {
+        let model = FrameModel::new(&door(), 2.05);
+        // The hinge jamb's far corner, seen through the opening from its own side, hides.
+        let far_hinge = model
+            .edges
+            .iter()
+            .find(|e| (e.at_in_door.x - 0.0).abs() < 1e-9 && e.at_in_door.y > 0.0)
+            .unwrap();
+        assert!(!far_hinge.visible_from(Point2::new(-1.0, -3.0)));
+        assert!(far_hinge.visible_from(Point2::new(1.0, -3.0)));
+    }
+}

@@ -1,0 +1,165 @@
+//! Image line segments: extraction with LSD and the small geometry the matching needs.
+//!
+//! Seed 001 extracts line segments from the grey image (§3.1 state 2, §3.3); here the
+//! `lsdetect` crate's LSD (Grompone von Gioi et al., IPOL 2012) finds them, and pieces
+//! of one edge that LSD broke apart (noise, an occluder, a texture seam) are joined again
+//! so that the length filter of §3.3 judges whole edges.
+
+use doorsim_msgs::image::GreyImage;
+
+/// A line segment in image coordinates (pixels; u right, v down), ends ordered top to
+/// bottom (`top[1] <= bottom[1]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImageSegment {
+    /// Upper end, pixels.
+    pub top: [f64; 2],
+    /// Lower end, pixels.
+    pub bottom: [f64; 2],
+}
+
+impl ImageSegment {
+    /// The segment between two ends in any order, pixels.
+    pub fn new(a: [f64; 2], b: [f64; 2]) -> Self {
+        if a[1] <= b[1] {
+            Self { top: a, bottom: b }
+        } else {
+            Self { top: b, bottom: a }
+        }
+    }
+
+    /// Length, pixels.
+    pub fn length(&self) -> f64 {
+        (self.bottom[0] - self.top[0]).hypot(self.bottom[1] - self.top[1])
+    }
+
+    /// Angle from the image's vertical, radians in (−π/2, π/2] (positive leans right
+    /// going down).
+    pub fn tilt_rad(&self) -> f64 {
+        (self.bottom[0] - self.top[0]).atan2(self.bottom[1] - self.top[1])
+    }
+
+    /// Mean horizontal position of the two ends, pixels (seed 001 §3.3's
+    /// `0.5·(x₀ + x₁)`).
+    pub fn mid_u(&self) -> f64 {
+        0.5 * (self.top[0] + self.bottom[0])
+    }
+
+    /// Horizontal position at image row `v`, on the segment's line, pixels.
+    pub fn u_at(&self, v: f64) -> f64 {
+        let dv = self.bottom[1] - self.top[1];
+        if dv.abs() < 1e-9 {
+            return self.mid_u();
+        }
+        self.top[0] + (v - self.top[1]) * (self.bottom[0] - self.top[0]) / dv
+    }
+
+    /// Length of the overlap of the two segments' row ranges, pixels (≤ 0: none).
+    pub fn row_overlap(&self, other: &Self) -> f64 {
+        self.bottom[1].min(other.bottom[1]) - self.top[1].max(other.top[1])
+    }
+}
+
+/// LSD's working scale: it first shrinks the image by this factor against noise.
+const LSD_SCALE: f64 = 0.8;
+
+/// The line segments of a grey image, pixels, in LSD's order (by decreasing gradient).
+pub fn extract(image: &GreyImage) -> Vec<ImageSegment> {
+    let (w, h) = (
+        image.intrinsics.width as usize,
+        image.intrinsics.height as usize,
+    );
+    // The only failure is a buffer of the wrong size: then there is nothing to extract.
+    let found = lsdetect::detect(&image.grey, w, h, LSD_SCALE).unwrap_or_default();
+    found
+        .iter()
+        .map(|s| ImageSegment::new([s.x1, s.y1], [s.x2, s.y2]))
+        .collect()
+}
+
+/// Joins near-vertical pieces of one edge: same tilt within `max_tilt_diff_rad`, the lower
+/// piece's top within `max_offset_px` of the upper piece's line, and a vertical gap of at
+/// most `max_gap_px`. Keeps the input order of the first piece of each chain.
+pub fn join_collinear(
+    segments: &[ImageSegment],
+    max_tilt_diff_rad: f64,
+    max_offset_px: f64,
+    max_gap_px: f64,
+) -> Vec<ImageSegment> {
+    let mut order: Vec<usize> = (0..segments.len()).collect();
+    order.sort_by(|&a, &b| segments[a].top[1].total_cmp(&segments[b].top[1]));
+    let mut chains: Vec<ImageSegment> = Vec::with_capacity(segments.len());
+    for &i in &order {
+        let s = segments[i];
+        let joins = |c: &ImageSegment| {
+            (c.tilt_rad() - s.tilt_rad()).abs() < max_tilt_diff_rad
+                && (c.u_at(s.top[1]) - s.top[0]).abs() < max_offset_px
+                && s.top[1] - c.bottom[1] < max_gap_px
+                && s.bottom[1] > c.bottom[1]
+        };
+        match chains.iter_mut().find(|c| joins(c)) {
+            Some(c) => c.bottom = s.bottom,
+            None => chains.push(s),
+        }
+    }
+    chains
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use doorsim_msgs::image::Intrinsics;
+
+    fn image_with_vertical_bars(bars: &[(usize, usize, u8)], background: u8) -> GreyImage {
+        let k = Intrinsics::LENS_6MM;
+        let (w, h) = (k.width as usize, k.height as usize);
+        let mut grey = vec![background; w * h];
+        for v in 40..h - 40 {
+            for &(u0, u1, level) in bars {
+                grey[v * w + u0..v * w + u1].fill(level);
+            }
+        }
+        GreyImage {
+            stamp_s: 0.0,
+            intrinsics: k,
+            grey,
+        }
+    }
+
+    #[test]
+    fn lsd_finds_both_long_vertical_edges_of_a_dark_bar() {
+        let image = image_with_vertical_bars(&[(300, 340, 60)], 160);
+        let long: Vec<_> = extract(&image)
+            .into_iter()
+            .filter(|s| s.length() > 300.0 && s.tilt_rad().abs() < 0.02)
+            .collect();
+        let mut us: Vec<f64> = long.iter().map(|s| s.mid_u()).collect();
+        us.sort_by(f64::total_cmp);
+        assert_eq!(us.len(), 2, "{long:?}");
+        assert!(
+            (us[0] - 300.0).abs() < 1.5 && (us[1] - 340.0).abs() < 1.5,
+            "{us:?}"
+        );
+    }
+
+    #[test]
+    fn pieces_of_one_edge_are_joined_and_a_parallel_edge_is_not() {
+        let pieces = [
+            ImageSegment::new([100.0, 10.0], [100.5, 100.0]),
+            ImageSegment::new([100.6, 110.0], [101.0, 200.0]),
+            ImageSegment::new([140.0, 10.0], [140.0, 200.0]),
+        ];
+        let joined = join_collinear(&pieces, 0.05, 2.0, 20.0);
+        assert_eq!(joined.len(), 2, "{joined:?}");
+        assert_eq!(joined[0].top, [100.0, 10.0]);
+        assert_eq!(joined[0].bottom, [101.0, 200.0]);
+    }
+
+    #[test]
+    fn row_overlap_and_u_at_follow_the_segment_line() {
+        let a = ImageSegment::new([0.0, 100.0], [10.0, 0.0]);
+        assert_eq!(a.top, [10.0, 0.0]);
+        assert!((a.u_at(50.0) - 5.0).abs() < 1e-12);
+        let b = ImageSegment::new([20.0, 80.0], [20.0, 300.0]);
+        assert!((a.row_overlap(&b) - 20.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,1 @@
+//! Unit tests of the VDT estimator on synthetic images.
