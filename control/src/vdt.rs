@@ -27,10 +27,14 @@ pub struct VdtGains {
     pub slow_down_m: f64,
     /// The traverse point counts as reached this close, metres.
     pub traverse_tolerance_m: f64,
-    /// The cw/ccw search offset is this over the distance to the door, rad·m …
+    /// The cw/ccw search offset is this angle, radians (the tolerated orientation error
+    /// of the initial estimate) …
+    pub search_offset_rad: f64,
+    /// … plus this over the distance to the door, rad·m (a position error subtends a
+    /// larger angle closer to the door: §3.1 state 2) …
     pub search_offset_rad_m: f64,
-    /// … clamped to this range, radians (§3.1 state 2: larger closer to the door).
-    pub search_offset_limits_rad: [f64; 2],
+    /// … at most this, radians.
+    pub max_search_offset_rad: f64,
     /// Frames taken per search look, and in the final correction, once the head settled.
     pub frames_per_look: u32,
     /// The head counts as settled when its pan is this close to the target, radians.
@@ -55,8 +59,9 @@ impl Default for VdtGains {
             servo_speed_mps: 0.4,
             slow_down_m: 0.8,
             traverse_tolerance_m: 0.05,
-            search_offset_rad_m: 0.5,
-            search_offset_limits_rad: [6f64.to_radians(), 25f64.to_radians()],
+            search_offset_rad: 15f64.to_radians(),
+            search_offset_rad_m: 0.3,
+            max_search_offset_rad: 30f64.to_radians(),
             frames_per_look: 3,
             head_settled_rad: 1.5f64.to_radians(),
             pan_limits_rad: [-150f64.to_radians(), 150f64.to_radians()],
@@ -124,6 +129,8 @@ pub struct VdtInput {
     pub head: Option<HeadState>,
     /// Whether a new camera frame was processed this tick.
     pub new_frame: bool,
+    /// Whether vision has corrected the prior estimate (the search repeats until it has).
+    pub converged: bool,
     /// The camera's position in the base frame (its pan origin is close enough), metres.
     pub camera_in_base: Point2,
 }
@@ -253,7 +260,11 @@ impl VdtBehaviour {
                         look: Look::CounterClockwise,
                         frames: 0,
                     },
-                    (true, Look::CounterClockwise) => Stage::Servo,
+                    (true, Look::CounterClockwise) if input.converged => Stage::Servo,
+                    (true, Look::CounterClockwise) => Stage::InitialSearch {
+                        look: Look::Straight,
+                        frames: 0,
+                    },
                 })
             }
             Stage::Servo => (g.to_traverse_point_m() < self.gains.traverse_tolerance_m)
@@ -317,8 +328,9 @@ impl VdtBehaviour {
 
     /// The cw/ccw offset: larger the closer the door (§3.1 state 2), radians.
     fn search_offset_rad(&self, g: &Geometry) -> f64 {
-        let [lo, hi] = self.gains.search_offset_limits_rad;
-        (self.gains.search_offset_rad_m / g.centre_in_base.norm().max(0.1)).clamp(lo, hi)
+        let g_ = &self.gains;
+        (g_.search_offset_rad + g_.search_offset_rad_m / g.centre_in_base.norm().max(0.1))
+            .min(g_.max_search_offset_rad)
     }
 
     fn command(&self, input: &VdtInput, g: &Geometry) -> VdtOutput {

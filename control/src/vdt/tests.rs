@@ -21,6 +21,7 @@ fn input(stamp_s: f64, at: Pose2, pan_rad: f64, new_frame: bool) -> VdtInput {
             tilt_rad: 0.0,
         }),
         new_frame,
+        converged: true,
         camera_in_base: Point2::new(0.15, 0.0),
     }
 }
@@ -51,8 +52,8 @@ fn the_initial_search_looks_straight_then_clockwise_then_counter_clockwise_then_
         .filter(|(s, _)| *s == StageName::InitialSearch)
         .map(|(_, p)| *p)
         .collect();
-    // Straight (0), then cw (negative), then ccw (positive); offset 0.5 / 3 rad.
-    let offset = 0.5 / (3.0 - 0.15f64);
+    // Straight (0), then cw (negative), then ccw (positive); offset 15° + 0.3 / 2.85 rad.
+    let offset = 15f64.to_radians() + 0.3 / (3.0 - 0.15f64);
     assert!(pans.iter().any(|p| p.abs() < 1e-3));
     assert!(pans.iter().any(|p| (p + offset).abs() < 0.01), "{pans:?}");
     assert!(pans.iter().any(|p| (p - offset).abs() < 0.01), "{pans:?}");

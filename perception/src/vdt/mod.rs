@@ -49,8 +49,20 @@ pub struct VdtConfig {
     pub indexing: IndexingConfig,
     /// §3.5.
     pub temporal: TemporalConfig,
-    /// The tracked hypothesis replaces the prior once its probability reaches this.
+    /// The tracked hypothesis replaces the prior once its probability reaches this …
     pub accept_p: f64,
+    /// … and this many frames confirmed it (consistency over time, §3.5).
+    pub accept_confirmations: u32,
+    /// Hypotheses further from the prior than this fraction of the distance to the door
+    /// (plus [`Self::prior_error_m`]) are outside the tolerated initial error (seed 001
+    /// §4: up to 25 % of the distance) and are not accepted.
+    pub prior_error_fraction: f64,
+    /// Absolute part of the tolerated prior error, metres.
+    pub prior_error_m: f64,
+    /// `ε_par` of eq. 4 (fraction of the distance) once vision has corrected the prior.
+    pub converged_eps_par_fraction: f64,
+    /// `ε_φ` of eq. 4 once vision has corrected the prior, radians.
+    pub converged_eps_phi_rad: f64,
     /// Whether the orientation is estimated from the motion ([`triangulate`]; beyond
     /// seed 001, which freezes it).
     pub estimate_orientation: bool,
@@ -72,7 +84,12 @@ impl Default for VdtConfig {
             join_gap_px: 25.0,
             indexing: IndexingConfig::default(),
             temporal: TemporalConfig::default(),
-            accept_p: 1.5,
+            accept_p: 6.0,
+            accept_confirmations: 3,
+            prior_error_fraction: 0.3,
+            prior_error_m: 0.3,
+            converged_eps_par_fraction: 0.08,
+            converged_eps_phi_rad: 6f64.to_radians(),
             estimate_orientation: true,
             min_rays: 8,
             min_ray_spread_rad: 4f64.to_radians(),
@@ -119,6 +136,8 @@ struct Local {
     /// The current estimate: the prior's orientation, corrected position.
     odom_from_door: Pose2,
     tracker: Tracker,
+    /// Whether vision has corrected the prior.
+    corrected: bool,
     /// Bearing rays to the opening's two edges, `[hinge side, lock side]` of the model.
     rays: [triangulate::EdgeRays; 2],
     /// The base at the latest call, for drawing in the base frame.
@@ -198,7 +217,16 @@ impl VdtEstimator {
             .transform_point(door_centre(door))
             .distance(Point2::new(cam.x, cam.y))
             .max(0.3);
-        let margin = k.fx * cfg.cone_widening_m / distance;
+        // Until vision has corrected the prior, the door may be anywhere within the
+        // tolerated initial error: the cone and the gates widen by its image offset.
+        let search_px = if local.corrected {
+            0.0
+        } else {
+            k.fx * (cfg.indexing.eps_phi_rad.tan()
+                + cfg.prior_error_fraction
+                + cfg.prior_error_m / distance)
+        };
+        let margin = k.fx * cfg.cone_widening_m / distance + search_px;
         let mut report = FrameReport {
             stamp_s: frame.stamp_s,
             ..FrameReport::default()
@@ -211,7 +239,26 @@ impl VdtEstimator {
             cfg.join_gap_px,
         );
         if let Some(prediction) = predict(&local.model, &door_from_optical, &k, margin) {
-            let found = image_hypotheses(&prediction, &report.extracted, k.cy, &cfg.indexing);
+            let w_obj = prediction.object_w_px.max(1.0);
+            // Once vision has corrected the prior, the tolerated pose error of eq. 4 is
+            // that of the estimate, not of the localiser (§4: the processed region shrinks
+            // as the hypothesis becomes reliable).
+            let (eps_par_fraction, eps_phi_rad) = if local.corrected {
+                (cfg.converged_eps_par_fraction, cfg.converged_eps_phi_rad)
+            } else {
+                (cfg.indexing.eps_par_fraction, cfg.indexing.eps_phi_rad)
+            };
+            let gates = IndexingConfig {
+                eps_par_fraction,
+                eps_phi_rad,
+                roi_margin_fraction: cfg.indexing.roi_margin_fraction.max(search_px / w_obj),
+                max_center_shift_fraction: cfg
+                    .indexing
+                    .max_center_shift_fraction
+                    .max(search_px / w_obj),
+                ..cfg.indexing
+            };
+            let found = image_hypotheses(&prediction, &report.extracted, k.cy, &gates);
             report.predicted = prediction.edges.iter().map(|e| e.segment).collect();
             report.preselected = found.preselected;
             report.table_entries = found.table_entries;
@@ -290,7 +337,16 @@ impl Local {
     /// The estimate from the tracked hypothesis: its centre, and the orientation from the
     /// edges' rays once they are well conditioned (else the frozen prior's).
     fn correct(&mut self, camera_in_odom: Point2, cfg: &VdtConfig) {
-        let Some(best) = self.tracker.best().filter(|h| h.p >= cfg.accept_p) else {
+        let prior_centre = self
+            .odom_from_door_prior
+            .transform_point(self.model_centre(camera_in_odom));
+        let tolerated =
+            cfg.prior_error_m + cfg.prior_error_fraction * prior_centre.distance(camera_in_odom);
+        let Some(best) = self.tracker.hypotheses().iter().find(|h| {
+            h.p >= cfg.accept_p
+                && h.confirmations >= cfg.accept_confirmations
+                && h.centre_in_odom.distance(prior_centre) <= tolerated
+        }) else {
             return;
         };
         let centre_in_odom = best.centre_in_odom;
@@ -305,6 +361,17 @@ impl Local {
         let centre_in_door = (facing[0] + facing[1]).scale(0.5);
         let rotated = Pose2::new(0.0, 0.0, theta).transform_vector(centre_in_door);
         self.odom_from_door = Pose2::from_parts(centre_in_odom - rotated, theta);
+        self.corrected = true;
+    }
+
+    /// The centre of the opening the camera at `camera_in_odom` faces, door frame.
+    fn model_centre(&self, camera_in_odom: Point2) -> Point2 {
+        let viewer = self
+            .odom_from_door
+            .inverse()
+            .transform_point(camera_in_odom);
+        let [a, b] = self.model.opening_facing(viewer);
+        (a + b).scale(0.5)
     }
 
     /// The door's heading in the odometry frame from the two edges' intersections.
@@ -349,6 +416,7 @@ impl Local {
             odom_from_door,
             tracker: Tracker::default(),
             rays: Default::default(),
+            corrected: false,
             base_from_odom: input.odom_from_base.inverse(),
         }
     }

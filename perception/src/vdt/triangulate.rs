@@ -60,13 +60,30 @@ impl EdgeRays {
         (hi - lo).max(0.0)
     }
 
-    /// The weighted least-squares intersection: the point minimising
-    /// `Σ wᵢ·(nᵢ·(X − Cᵢ))²` over the rays' normals `nᵢ`, metres; `None` when the rays are
-    /// (nearly) parallel.
+    /// The robust intersection: the least-squares one of all rays, then again of the rays
+    /// that pass within three times the median miss distance (at least
+    /// [`MIN_INLIER_MISS_M`]) of it, metres; `None` when the rays are (nearly) parallel.
     pub fn intersection(&self) -> Option<Point2> {
+        let first = least_squares(self.rays.iter())?;
+        let miss = |r: &Ray| (first - r.origin).cross(r.direction).abs();
+        let mut misses: Vec<f64> = self.rays.iter().map(miss).collect();
+        misses.sort_by(f64::total_cmp);
+        let median = misses.get(misses.len() / 2).copied().unwrap_or(0.0);
+        let limit = (3.0 * median).max(MIN_INLIER_MISS_M);
+        least_squares(self.rays.iter().filter(|r| miss(r) <= limit))
+    }
+}
+
+/// Rays missing the first intersection by less than this always count as inliers, metres.
+pub const MIN_INLIER_MISS_M: f64 = 0.01;
+
+/// The weighted least-squares intersection: the point minimising `Σ wᵢ·(nᵢ·(X − Cᵢ))²`
+/// over the rays' normals `nᵢ`, metres.
+fn least_squares<'a>(rays: impl Iterator<Item = &'a Ray>) -> Option<Point2> {
+    {
         let mut a = Matrix2::zeros();
         let mut b = Vector2::zeros();
-        for r in &self.rays {
+        for r in rays {
             let d = Vector2::new(r.direction.x, r.direction.y);
             let projector = Matrix2::identity() - d * d.transpose();
             let c = Vector2::new(r.origin.x, r.origin.y);
