@@ -111,7 +111,7 @@ fn debug_print(stack: &VdtStack, obs: &Observations, estimate: &DoorEstimate) {
                     .map(|p| (p.object_u_px.round(), p.object_w_px.round()));
                 let pe = predict(&model, &d_est, &frame.intrinsics, 0.0)
                     .map(|p| (p.object_u_px.round(), p.object_w_px.round()));
-                let hs: Vec<_> = self
+                let hs: Vec<_> = stack
                     .estimator
                     .report()
                     .hypotheses
