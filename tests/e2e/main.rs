@@ -9,6 +9,7 @@ mod record;
 mod replay;
 mod run;
 mod scale;
+mod seed001;
 
 pub use std::path::{Path, PathBuf};
 pub use std::process::{Command, Output};

@@ -179,6 +179,7 @@ fn list_and_validate() {
         "public_wide",
         "private_home",
         "faults_person_in_doorway",
+        "seed001_occluded_right",
         "laser_fully_open_away",
         "azure_kinect_wfov",
         "lens_6mm",

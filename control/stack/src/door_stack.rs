@@ -249,6 +249,7 @@ mod tests {
             scan: None,
             base_from_laser: Pose2::default(),
             camera: None,
+            sonar: None,
             head: None,
             arm: None,
             goal_in_map: Point2::new(0.45, 1.5),
@@ -273,6 +274,7 @@ mod tests {
             allow_leaf_contact: false,
             robot_radius_m: 0.3,
             has_arm: false,
+            has_sonar: false,
             gains: TraversalGains::default(),
             timeouts: StageTimeouts::default(),
         })

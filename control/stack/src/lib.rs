@@ -11,6 +11,7 @@ mod door_stack;
 pub mod log;
 mod pipeline;
 pub mod replay;
+mod sonar_fusion;
 mod stack;
 mod vdt_stack;
 

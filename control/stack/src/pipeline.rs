@@ -108,6 +108,9 @@ pub struct SensorNeeds {
     pub lidar: Option<Rate>,
     /// The camera, if read.
     pub camera: Option<CameraNeeds>,
+    /// The sonar ring, if read (and the robot has one: the runner senses only what
+    /// exists).
+    pub sonar: Option<Rate>,
 }
 
 impl Pipeline {
@@ -117,6 +120,7 @@ impl Pipeline {
             Pipeline::Oracle | Pipeline::DeadReckoning | Pipeline::Laser => SensorNeeds {
                 lidar: Some(Rate::Native),
                 camera: None,
+                sonar: None,
             },
             Pipeline::Depth => SensorNeeds {
                 lidar: None,
@@ -126,6 +130,7 @@ impl Pipeline {
                     level: true,
                     rate: Rate::Native,
                 }),
+                sonar: None,
             },
             Pipeline::Vdt => SensorNeeds {
                 lidar: None,
@@ -135,6 +140,7 @@ impl Pipeline {
                     level: false,
                     rate: Rate::Native,
                 }),
+                sonar: Some(Rate::Native),
             },
         }
     }
@@ -184,5 +190,13 @@ mod tests {
         assert_eq!(needs.lidar, None);
         assert!(needs.camera.is_some_and(|c| c.depth && c.level));
         assert_eq!(Pipeline::Laser.needs().lidar, Some(Rate::Native));
+    }
+
+    #[test]
+    fn only_the_vdt_pipeline_reads_the_sonar_ring() {
+        for pipeline in Pipeline::ALL {
+            let reads = pipeline.needs().sonar.is_some();
+            assert_eq!(reads, pipeline == Pipeline::Vdt, "{}", pipeline.name());
+        }
     }
 }

@@ -20,6 +20,10 @@ pub struct StackConfig {
     pub robot_radius_m: f64,
     /// Whether the robot has an arm (then closed doors are unlatched and pushed).
     pub has_arm: bool,
+    /// Whether the robot has a sonar ring (then the VDT stack fuses the sonar door
+    /// traverser in near the door, seed 001 §4). Absent in older log headers: none.
+    #[serde(default)]
+    pub has_sonar: bool,
     /// Traversal gains.
     pub gains: TraversalGains,
     /// Per-stage timeouts.

@@ -4,8 +4,9 @@
 
 use crate::door_stack::{Aim, estimator_input, goal_in_door};
 use crate::pipeline::{Pipeline, SensorNeeds};
+use crate::sonar_fusion::SonarFusion;
 use crate::stack::{RobotStack, StackConfig, StackStatus};
-use doorsim_control::{VdtBehaviour, VdtGains, VdtInput};
+use doorsim_control::{StageStatus, VdtBehaviour, VdtGains, VdtInput};
 use doorsim_msgs::draw::{Canvas, DrawFrame, Shape};
 use doorsim_msgs::{Commands, Observations, Point2};
 use doorsim_perception::{DoorEstimate, DoorEstimator, VdtConfig, VdtEstimator};
@@ -19,6 +20,8 @@ pub struct VdtStack {
     /// Where the camera sat on the base in the latest frame, metres.
     camera_in_base: Point2,
     freeze_vision: bool,
+    /// The sonar door traverser fused in near the door, when the robot has a ring.
+    sonar: Option<SonarFusion>,
 }
 
 impl VdtStack {
@@ -31,6 +34,9 @@ impl VdtStack {
             estimate: None,
             camera_in_base: Point2::new(0.15, 0.0),
             freeze_vision: false,
+            sonar: config
+                .has_sonar
+                .then(|| SonarFusion::new(config.robot_radius_m)),
         }
     }
 }
@@ -47,6 +53,9 @@ impl RobotStack for VdtStack {
     fn tick(&mut self, obs: &Observations) -> Commands {
         self.estimator.freeze(self.freeze_vision);
         self.estimate = self.estimator.estimate(&estimator_input(obs)).ok();
+        if let Some(sonar) = &mut self.sonar {
+            sonar.observe(obs.sonar.as_ref());
+        }
         if let Some(frame) = &obs.camera {
             let [x, y, _] = frame.base_from_optical.translation_m;
             self.camera_in_base = Point2::new(x, y);
@@ -62,7 +71,12 @@ impl RobotStack for VdtStack {
             converged: self.estimator.converged(),
             camera_in_base: self.camera_in_base,
         };
-        let out = self.behaviour.tick(&input);
+        let mut out = self.behaviour.tick(&input);
+        if let Some(sonar) = &mut self.sonar
+            && out.status == StageStatus::Running
+        {
+            out.twist = sonar.fuse(self.behaviour.stage(), &input.view, out.twist);
+        }
         debug_print(self, obs, &estimate);
         self.freeze_vision = out.freeze_vision;
         Commands {

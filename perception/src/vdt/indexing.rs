@@ -136,9 +136,6 @@ pub struct ImageHypothesis {
     pub p: f64,
     /// Accuracy A (eq. 6; for a fused hypothesis their sum).
     pub a: f64,
-    /// The image columns of the object's two edges (left, right) that the verification
-    /// matched to extracted segments, pixels.
-    pub edges_u_px: Option<[f64; 2]>,
 }
 
 /// Eq. 4: the tolerance on `w_key` for a predicted key of `w_key_pred_px`.
@@ -245,7 +242,6 @@ impl IndexTable {
                 w_px: scale * w_obj,
                 p,
                 a,
-                edges_u_px: None,
             });
         }
     }
@@ -373,7 +369,7 @@ pub fn fuse_image_hypotheses(
 /// the nearest preselected segment within a tolerance, and the hypothesis is refitted to
 /// the matches by least squares (nalgebra), so that every edge of the door, not only one
 /// pair, sets its centre and width.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Verified {
     /// The refitted hypothesis; its `p` is `P(fin)` times the fraction of predicted edges
     /// matched.
@@ -382,6 +378,9 @@ pub struct Verified {
     pub matched: usize,
     /// Root-mean-square distance of the matches after the refit, pixels.
     pub rms_px: f64,
+    /// The matches: index into the prediction's edges and the matched segment's column
+    /// at the principal row, pixels.
+    pub matches: Vec<(usize, f64)>,
 }
 
 /// Verifies and refits one hypothesis; `tolerance_px` is the largest edge-to-segment
@@ -397,7 +396,7 @@ pub fn verify(
     let scale = h.w_px / prediction.object_w_px.max(1.0);
     let us: Vec<f64> = preselected.iter().map(|s| u_of(s, cy)).collect();
     let mut pairs: Vec<(f64, f64)> = Vec::new();
-    let mut object_edges = [None, None];
+    let mut matches = Vec::new();
     for (i, e) in prediction.edges.iter().enumerate() {
         let mapped = h.x_px + scale * (e.u_px - x_obj);
         let nearest = us
@@ -411,11 +410,7 @@ pub fn verify(
                 .min_by(|a, b| (a - mapped).abs().total_cmp(&(b - mapped).abs()))
                 .unwrap_or(mapped);
             pairs.push((e.u_px - x_obj, u));
-            for (slot, which) in prediction.object_edges.iter().enumerate() {
-                if *which == Some(i) {
-                    object_edges[slot] = Some(u);
-                }
-            }
+            matches.push((i, u));
         }
     }
     let (x_px, scale) = refit(&pairs).unwrap_or((h.x_px, scale));
@@ -436,13 +431,10 @@ pub fn verify(
             w_px: scale * prediction.object_w_px,
             p: h.p * pairs.len() as f64 / n as f64,
             a: h.a,
-            edges_u_px: match object_edges {
-                [Some(l), Some(r)] => Some([l, r]),
-                _ => None,
-            },
         },
         matched: pairs.len(),
         rms_px,
+        matches,
     }
 }
 
@@ -477,11 +469,11 @@ mod tests {
                 .map(|&u| PredictedEdge {
                     segment: upright(u),
                     u_px: u,
+                    model_point_in_door: doorsim_msgs::Point2::new(0.0, 0.0),
                 })
                 .collect(),
             object_u_px: 0.5 * (object[0] + object[1]),
             object_w_px: object[1] - object[0],
-            object_edges: [None, None],
             camera_in_door: doorsim_msgs::Point2::new(0.0, -3.0),
             camera_heading_in_door_rad: std::f64::consts::FRAC_PI_2,
         }
@@ -541,7 +533,6 @@ mod tests {
             w_px: 1.1 * 190.0 + 2.0,
             p: 1.0,
             a: 1.0,
-            edges_u_px: None,
         };
         // A wrong scale that puts the two outer edges on outer segments only.
         let wrong = ImageHypothesis {
@@ -549,7 +540,6 @@ mod tests {
             w_px: 190.0 * 1.1 * 210.0 / 200.0,
             p: 1.0,
             a: 1.0,
-            edges_u_px: None,
         };
         let v_right = verify(&right, &pred, &seen, 240.0, 4.0);
         let v_wrong = verify(&wrong, &pred, &seen, 240.0, 4.0);

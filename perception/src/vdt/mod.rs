@@ -19,7 +19,7 @@ pub mod model;
 pub mod pose;
 pub mod segments;
 pub mod temporal;
-pub mod triangulate;
+pub mod refine;
 
 use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
@@ -63,15 +63,17 @@ pub struct VdtConfig {
     pub converged_eps_par_fraction: f64,
     /// `ε_φ` of eq. 4 once vision has corrected the prior, radians.
     pub converged_eps_phi_rad: f64,
-    /// Whether the orientation is estimated from the motion ([`triangulate`]; beyond
-    /// seed 001, which freezes it).
+    /// Whether the whole pose is refined from the bearings of the approach ([`refine`];
+    /// beyond seed 001, which freezes the orientation).
     pub estimate_orientation: bool,
-    /// Rays each edge needs before its intersection is used.
-    pub min_rays: usize,
-    /// Angle the rays of each edge must span, radians.
-    pub min_ray_spread_rad: f64,
+    /// Bearings needed before the refined pose is used.
+    pub min_bearings: usize,
+    /// Largest standard error of the refined orientation that is used, radians.
+    pub max_theta_std_rad: f64,
     /// Largest orientation correction taken, radians (the tolerated initial error).
     pub max_orientation_correction_rad: f64,
+    /// Largest distance between the refined and the tracked door centre, metres.
+    pub max_refined_shift_m: f64,
 }
 
 impl Default for VdtConfig {
@@ -91,9 +93,10 @@ impl Default for VdtConfig {
             converged_eps_par_fraction: 0.08,
             converged_eps_phi_rad: 6f64.to_radians(),
             estimate_orientation: true,
-            min_rays: 8,
-            min_ray_spread_rad: 4f64.to_radians(),
+            min_bearings: 40,
+            max_theta_std_rad: 2.5f64.to_radians(),
             max_orientation_correction_rad: 25f64.to_radians(),
+            max_refined_shift_m: 0.25,
         }
     }
 }
@@ -138,8 +141,8 @@ struct Local {
     tracker: Tracker,
     /// Whether vision has corrected the prior.
     corrected: bool,
-    /// Bearing rays to the opening's two edges, `[hinge side, lock side]` of the model.
-    rays: [triangulate::EdgeRays; 2],
+    /// The bearings of the matched edges over the approach.
+    refiner: refine::PoseRefiner,
     /// The base at the latest call, for drawing in the base frame.
     base_from_odom: Pose2,
 }
@@ -173,9 +176,7 @@ impl VdtEstimator {
 
     /// Whether vision has replaced the prior.
     pub fn converged(&self) -> bool {
-        self.tracked()
-            .first()
-            .is_some_and(|h| h.p >= self.cfg.accept_p)
+        self.state.as_ref().is_some_and(|s| s.corrected)
     }
 
     /// The latest frame's report.
@@ -231,6 +232,7 @@ impl VdtEstimator {
             stamp_s: frame.stamp_s,
             ..FrameReport::default()
         };
+        let mut bearings = Vec::new();
         let extracted = segments::extract(grey);
         report.extracted = segments::join_collinear(
             &extracted,
@@ -272,6 +274,9 @@ impl VdtEstimator {
                     local.odom_from_door.transform_point(c)
                 })
                 .collect();
+            if let Some(top) = found.hypotheses.first() {
+                bearings = edge_bearings(top, &prediction, &report.preselected, &odom_from_optical, &k, &cfg.indexing);
+            }
             report.hypotheses = found.hypotheses;
         }
         let new: Vec<(Point2, f64)> = report
@@ -286,11 +291,14 @@ impl VdtEstimator {
             .update(&new, Point2::new(cam.x, cam.y), in_view, &cfg.temporal);
         let camera_in_odom = Point2::new(cam.x, cam.y);
         let confirmed = match (local.tracker.best(), report.centres_in_odom.first()) {
-            (Some(best), Some(c)) => best.centre_in_odom.distance(*c) < cfg.temporal.gate_m,
+            (Some(best), Some(c)) => {
+                let gate = cfg.temporal.gate_m + cfg.temporal.gate_fraction * c.distance(camera_in_odom);
+                best.centre_in_odom.distance(*c) < gate
+            }
             _ => false,
         };
-        if let (true, Some(h)) = (confirmed, report.hypotheses.first()) {
-            local.add_rays(h, &odom_from_optical, &k);
+        if confirmed {
+            local.refiner.extend(bearings);
         }
         local.correct(camera_in_odom, &cfg);
         self.report = report;
@@ -298,44 +306,9 @@ impl VdtEstimator {
 }
 
 impl Local {
-    /// Adds the bearing rays of a confirmed hypothesis's two opening edges (the columns
-    /// of the segments the verification matched to them), odometry frame.
-    fn add_rays(
-        &mut self,
-        h: &ImageHypothesis,
-        odom_from_optical: &Isometry3<f64>,
-        k: &Intrinsics,
-    ) {
-        let cam = odom_from_optical.translation.vector;
-        let origin = Point2::new(cam.x, cam.y);
-        let axis = self.odom_from_door.transform_vector(Point2::new(1.0, 0.0));
-        let Some(columns) = h.edges_u_px else {
-            return;
-        };
-        let mut edges: Vec<triangulate::Ray> = columns
-            .iter()
-            .filter_map(|&u| {
-                let d = odom_from_optical.rotation
-                    * nalgebra::Vector3::new((u - k.cx) / k.fx, 0.0, 1.0);
-                Point2::new(d.x, d.y)
-                    .normalized()
-                    .map(|direction| triangulate::Ray {
-                        origin,
-                        direction,
-                        weight: h.p,
-                    })
-            })
-            .collect();
-        // The hinge-side edge is the one further towards −x of the door.
-        edges.sort_by(|a, b| a.direction.dot(axis).total_cmp(&b.direction.dot(axis)));
-        if let [a, b] = edges[..] {
-            self.rays[0].push(a);
-            self.rays[1].push(b);
-        }
-    }
-
-    /// The estimate from the tracked hypothesis: its centre, and the orientation from the
-    /// edges' rays once they are well conditioned (else the frozen prior's).
+    /// The estimate from the tracked hypothesis (its centre, the prior's frozen
+    /// orientation: §3.4), or from the refined pose once the approach has fixed the
+    /// orientation ([`refine`]).
     fn correct(&mut self, camera_in_odom: Point2, cfg: &VdtConfig) {
         let prior_centre = self
             .odom_from_door_prior
@@ -349,19 +322,38 @@ impl Local {
         }) else {
             return;
         };
-        let centre_in_odom = best.centre_in_odom;
-        let theta = self
-            .triangulated_theta(cfg)
-            .unwrap_or(self.odom_from_door_prior.theta);
-        let viewer = self
-            .odom_from_door
-            .inverse()
-            .transform_point(camera_in_odom);
-        let facing = self.model.opening_facing(viewer);
-        let centre_in_door = (facing[0] + facing[1]).scale(0.5);
+        let centre_in_door = self.model_centre(camera_in_odom);
+        // The latest well-determined orientation (the prior's until one is).
+        let theta = self.odom_from_door.theta;
         let rotated = Pose2::new(0.0, 0.0, theta).transform_vector(centre_in_door);
-        self.odom_from_door = Pose2::from_parts(centre_in_odom - rotated, theta);
+        let tracked = Pose2::from_parts(best.centre_in_odom - rotated, theta);
+        self.odom_from_door = self.refined(tracked, centre_in_door, cfg).unwrap_or(tracked);
         self.corrected = true;
+    }
+
+    /// The refined pose, if well determined, within the tolerated orientation error of
+    /// the prior and near the tracked hypothesis.
+    fn refined(&self, tracked: Pose2, centre_in_door: Point2, cfg: &VdtConfig) -> Option<Pose2> {
+        if std::env::var_os("VDT_DEBUG").is_some() {
+            eprintln!("REFINER n={}", self.refiner.len());
+        }
+        if !cfg.estimate_orientation || self.refiner.len() < cfg.min_bearings {
+            return None;
+        }
+        let r = self.refiner.refine(self.odom_from_door)?;
+        let correction =
+            doorsim_msgs::normalize_angle(r.odom_from_door.theta - self.odom_from_door_prior.theta);
+        let moved = r
+            .odom_from_door
+            .transform_point(centre_in_door)
+            .distance(tracked.transform_point(centre_in_door));
+        if std::env::var_os("VDT_DEBUG").is_some() {
+            eprintln!("REFINE n={} std={:.2}deg rms={:.2}deg corr={:.1}deg moved={:.3} theta={:.1}", self.refiner.len(), r.theta_std_rad.to_degrees(), r.rms_rad.to_degrees(), correction.to_degrees(), moved, r.odom_from_door.theta.to_degrees());
+        }
+        let ok = r.theta_std_rad <= cfg.max_theta_std_rad
+            && correction.abs() <= cfg.max_orientation_correction_rad
+            && moved <= cfg.max_refined_shift_m;
+        ok.then_some(r.odom_from_door)
     }
 
     /// The centre of the opening the camera at `camera_in_odom` faces, door frame.
@@ -374,39 +366,6 @@ impl Local {
         (a + b).scale(0.5)
     }
 
-    /// The door's heading in the odometry frame from the two edges' intersections.
-    fn triangulated_theta(&self, cfg: &VdtConfig) -> Option<f64> {
-        let ready = |r: &triangulate::EdgeRays| {
-            r.len() >= cfg.min_rays && r.spread_rad() >= cfg.min_ray_spread_rad
-        };
-        if std::env::var_os("VDT_DEBUG").is_some() {
-            eprintln!(
-                "RAYS {} {} spread {:.1} {:.1}",
-                self.rays[0].len(),
-                self.rays[1].len(),
-                self.rays[0].spread_rad().to_degrees(),
-                self.rays[1].spread_rad().to_degrees()
-            );
-        }
-        if !cfg.estimate_orientation || !self.rays.iter().all(ready) {
-            return None;
-        }
-        let (a, b) = (self.rays[0].intersection()?, self.rays[1].intersection()?);
-        let theta = (b - a).angle();
-        if std::env::var_os("VDT_DEBUG").is_some() {
-            eprintln!(
-                "TRI a={a:?} b={b:?} w={:.3} theta={:.1} prior={:.1}",
-                (b - a).norm(),
-                theta.to_degrees(),
-                self.odom_from_door_prior.theta.to_degrees()
-            );
-        }
-        let correction = doorsim_msgs::normalize_angle(theta - self.odom_from_door_prior.theta);
-        let [ma, mb] = self.model.opening_minus_y;
-        let width_ok = ((b - a).norm() - ma.distance(mb)).abs() < 0.15;
-        (correction.abs() <= cfg.max_orientation_correction_rad && width_ok).then_some(theta)
-    }
-
     fn new(input: &EstimatorInput<'_>, height_m: f64) -> Self {
         let odom_from_door = input.map_from_odom.inverse() * input.door.map_from_door();
         Self {
@@ -415,7 +374,7 @@ impl Local {
             odom_from_door_prior: odom_from_door,
             odom_from_door,
             tracker: Tracker::default(),
-            rays: Default::default(),
+            refiner: refine::PoseRefiner::default(),
             corrected: false,
             base_from_odom: input.odom_from_base.inverse(),
         }
@@ -425,6 +384,35 @@ impl Local {
 /// The opening's centre on the baseline, door frame, metres.
 fn door_centre(door: &DoorEntry) -> Point2 {
     Point2::new(0.5 * door.width(), 0.0)
+}
+
+/// The bearing rays (odometry frame) of the model edges the verification matches to the
+/// top hypothesis.
+fn edge_bearings(
+    top: &ImageHypothesis,
+    prediction: &Prediction,
+    preselected: &[ImageSegment],
+    odom_from_optical: &Isometry3<f64>,
+    k: &Intrinsics,
+    cfg: &IndexingConfig,
+) -> Vec<refine::EdgeBearing> {
+    let tolerance = cfg.verify_tolerance_px + cfg.verify_tolerance_fraction * top.w_px;
+    let v = indexing::verify(top, prediction, preselected, k.cy, tolerance);
+    let cam = odom_from_optical.translation.vector;
+    let origin = Point2::new(cam.x, cam.y);
+    v.matches
+        .iter()
+        .filter_map(|&(i, u)| {
+            let edge = prediction.edges.get(i)?;
+            let d = odom_from_optical.rotation * nalgebra::Vector3::new((u - k.cx) / k.fx, 0.0, 1.0);
+            let direction = Point2::new(d.x, d.y).normalized()?;
+            Some(refine::EdgeBearing {
+                point_in_door: edge.model_point_in_door,
+                origin,
+                direction,
+            })
+        })
+        .collect()
 }
 
 /// Whether a floor point at camera height images inside the frame.

@@ -17,6 +17,8 @@ pub struct ModelEdge {
     pub at_in_door: Point2,
     /// Outward normals of its two faces, door frame (unit).
     pub face_normals: [Point2; 2],
+    /// The frame piece it is a corner of (index into [`FrameModel::pieces`]).
+    pub piece: usize,
 }
 
 impl ModelEdge {
@@ -33,6 +35,9 @@ impl ModelEdge {
 pub struct FrameModel {
     /// Upright edges of the frame pieces (jambs, stops, casings), door frame.
     pub edges: Vec<ModelEdge>,
+    /// The frame pieces' outlines (four corners each), door frame, metres: they hide
+    /// each other's edges.
+    pub pieces: Vec<[Point2; 4]>,
     /// Height of the edges, metres.
     pub height_m: f64,
     /// The opening's edges on the face towards −y of the door frame, `[hinge, lock]`,
@@ -62,12 +67,20 @@ impl FrameModel {
                     let at = Point2::new(x, y);
                     let normal = |d: Point2| to_door(at + d) - to_door(at);
                     edges.push(ModelEdge {
+                        piece: i,
                         at_in_door: to_door(at),
                         face_normals: [normal(Point2::new(nx, 0.0)), normal(Point2::new(0.0, ny))],
                     });
                 }
             }
         }
+        let pieces = rects
+            .iter()
+            .map(|r| {
+                [(r[0], r[2]), (r[1], r[2]), (r[1], r[3]), (r[0], r[3])]
+                    .map(|(x, y)| to_door(Point2::new(x, y)))
+            })
+            .collect();
         let g = &door.geometry;
         let [out_l, out_r] = door.outside_edges_x();
         let inside_face = [
@@ -85,10 +98,20 @@ impl FrameModel {
         };
         Self {
             edges,
+            pieces,
             height_m,
             opening_minus_y,
             opening_plus_y,
         }
+    }
+
+    /// Whether another frame piece stands between `viewer_in_door` and the edge.
+    pub fn hidden(&self, edge: &ModelEdge, viewer_in_door: Point2) -> bool {
+        self.pieces
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != edge.piece)
+            .any(|(_, outline)| crosses(viewer_in_door, edge.at_in_door, outline))
     }
 
     /// The opening's two edges on the face a viewer at `viewer_in_door` looks at, metres.
@@ -99,6 +122,40 @@ impl FrameModel {
             self.opening_plus_y
         }
     }
+}
+
+/// Whether the open segment `a`–`b` passes through the inside of the convex `outline`
+/// (touching its boundary at `b`, the edge itself, does not count).
+fn crosses(a: Point2, b: Point2, outline: &[Point2; 4]) -> bool {
+    // Liang–Barsky against each side's inward half-plane, shrunk by a millimetre.
+    const SHRINK_M: f64 = 1e-3;
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+    for k in 0..4 {
+        let (p, q) = (outline[k], outline[(k + 1) % 4]);
+        let side = q - p;
+        let inward = Point2::new(-side.y, side.x).normalized().unwrap_or(Point2::new(0.0, 0.0));
+        let orient = if (outline[(k + 2) % 4] - p).dot(inward) < 0.0 { -1.0 } else { 1.0 };
+        let n = inward.scale(orient);
+        let num = (a - p).dot(n) - SHRINK_M;
+        let den = d.dot(n);
+        if den.abs() < 1e-15 {
+            if num < 0.0 {
+                return false;
+            }
+            continue;
+        }
+        let t = -num / den;
+        if den > 0.0 {
+            t0 = t0.max(t);
+        } else {
+            t1 = t1.min(t);
+        }
+        if t0 >= t1 {
+            return false;
+        }
+    }
+    t1 > t0 && t0 < 1.0 - 1e-9
 }
 
 /// Whether canonical point (x, y) lies in the closed rectangle `[x0, x1, y0, y1]`.
@@ -129,6 +186,8 @@ pub struct PredictedEdge {
     pub segment: ImageSegment,
     /// Its column at the principal row, pixels.
     pub u_px: f64,
+    /// The model edge's floor point, door frame, metres.
+    pub model_point_in_door: Point2,
 }
 
 /// The predicted view of the door (seed 001 §3.2).
@@ -141,9 +200,6 @@ pub struct Prediction {
     pub object_u_px: f64,
     /// `w_obj^pred`, pixels.
     pub object_w_px: f64,
-    /// Which of `edges` are the object's two edges (the opening on the facing side),
-    /// left and right in the image, when predicted.
-    pub object_edges: [Option<usize>; 2],
     /// The viewer in the door frame, metres.
     pub camera_in_door: Point2,
     /// Heading of the optical axis in the door frame, radians.
@@ -175,31 +231,21 @@ pub fn predict(
     let [a, b] = model.opening_facing(camera_in_door);
     let (ua, ub) = (project_u(a)?, project_u(b)?);
     let in_cone = |u: f64| u > -cone_margin_px && u < k.width as f64 + cone_margin_px;
-    let mut object_edges = [None, None];
     let mut edges = Vec::new();
     for e in model
         .edges
         .iter()
-        .filter(|e| e.visible_from(camera_in_door))
+        .filter(|e| e.visible_from(camera_in_door) && !model.hidden(e, camera_in_door))
     {
         let Some(p) =
             project_edge(e, model.height_m, &optical_from_door, k).filter(|p| in_cone(p.u_px))
         else {
             continue;
         };
-        for (slot, end) in [a, b].into_iter().enumerate() {
-            if e.at_in_door.distance(end) < 1e-6 {
-                object_edges[slot] = Some(edges.len());
-            }
-        }
         edges.push(p);
-    }
-    if ua > ub {
-        object_edges.swap(0, 1);
     }
     Some(Prediction {
         edges,
-        object_edges,
         object_u_px: 0.5 * (ua + ub),
         object_w_px: (ub - ua).abs(),
         camera_in_door,
@@ -232,6 +278,7 @@ fn project_edge(
     Some(PredictedEdge {
         segment,
         u_px: segment.u_at(k.cy),
+        model_point_in_door: e.at_in_door,
     })
 }
 
@@ -308,5 +355,19 @@ pub(crate) mod tests {
             .unwrap();
         assert!(!far_hinge.visible_from(Point2::new(-1.0, -3.0)));
         assert!(far_hinge.visible_from(Point2::new(1.0, -3.0)));
+    }
+
+    #[test]
+    fn the_stop_hides_the_far_corner_of_its_jamb_unless_seen_across_the_opening() {
+        let model = FrameModel::new(&door(), 2.05);
+        let far_hinge = model
+            .edges
+            .iter()
+            .find(|e| e.at_in_door.x.abs() < 1e-9 && e.at_in_door.y > 0.0)
+            .unwrap();
+        // From 3 m straight ahead the stop (2.8 cm into the opening) is in the way; from
+        // a metre away on the lock side the line of sight passes beside it.
+        assert!(model.hidden(far_hinge, Point2::new(0.43, -3.0)));
+        assert!(!model.hidden(far_hinge, Point2::new(1.0, -1.0)));
     }
 }

@@ -78,7 +78,6 @@ mod tests {
                 w_px: p.object_w_px,
                 p: 1.0,
                 a: 1.0,
-                edges_u_px: None,
             };
             let [a, b] = model.opening_minus_y;
             let c = object_centre_in_door(&h, b.x - a.x, &cam, &k);

@@ -493,7 +493,7 @@ pub struct FailedTrial {
 
 /// Every trial result in a `results.jsonl` (blank lines skipped); a line that is not one
 /// is bad input, named by `file:line`.
-pub(crate) fn read_results(path: &Path) -> Result<Vec<TrialResult>, BatchError> {
+pub fn read_results(path: &Path) -> Result<Vec<TrialResult>, BatchError> {
     let text = std::fs::read_to_string(path).map_err(io_err(path))?;
     text.lines()
         .enumerate()

@@ -172,8 +172,13 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
             e.to_string(),
         ),
     };
+    let vdt = match build() {
+        Ok(fresh) => vdt_bench(&fresh, &scenario.doors[scenario.task.door_index].entry, 40),
+        Err(_) => [vec![f64::NAN], vec![f64::NAN]],
+    };
     std::hint::black_box(checksum);
     let [render_moving, render_static, render_points] = render;
+    let [vdt_fps, lsd_fps] = vdt;
     let mut figures = vec![
         Figure::of(
             format!("LiDAR, {beams}-beam scan with noise"),
@@ -212,6 +217,18 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
             "the same with three point lights",
             "frames/s",
             render_points,
+            None,
+        ),
+        Figure::of(
+            "seed 001 VDT on a 640×480 grey frame, one core, rendering excluded",
+            "frames/s",
+            vdt_fps,
+            Some(Target::AtLeast(50.0)),
+        ),
+        Figure::of(
+            "its line-segment extraction alone (LSD)",
+            "frames/s",
+            lsd_fps,
             None,
         ),
     ]);
@@ -305,6 +322,112 @@ fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
         }
     }
     (fps, triangles, renderer.adapter_name().to_string())
+}
+
+/// Renders `frames` grey frames of seed 001's 6 mm camera walking towards the door of
+/// the bench room (untimed), then times the VDT estimator (segments, prediction,
+/// indexing, verification, fusion) and LSD alone on them, on the calling thread.
+/// Returns both frame rates.
+fn vdt_bench(sim: &Sim, door: &doorsim_msgs::DoorEntry, frames: u32) -> [Vec<f64>; 2] {
+    use doorsim_camera::{CameraState, Exposure, capture};
+    use doorsim_msgs::Pose2;
+    use doorsim_msgs::image::GreyImage;
+    use doorsim_render::{
+        Backend, Calibration, CameraNoise, Intrinsics, PanTilt, PanTiltSpec, RadialDistortion,
+        Renderer,
+    };
+    let nan = || [vec![f64::NAN], vec![f64::NAN]];
+    let Ok(mut renderer) = Renderer::new(Backend::Auto) else {
+        return nan();
+    };
+    let scene = doorsim_camera::SceneConfig::default();
+    renderer.set_mesh(&doorsim_camera::static_scene_mesh(sim, &scene));
+    renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene));
+    let k = Intrinsics::LENS_6MM;
+    let calibration = Calibration::perturbed(k, 0.0, [0.0; 2], RadialDistortion::default());
+    let mut state = CameraState::new(Exposure::Fixed(1.0));
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let head = PanTilt::new(PanTiltSpec::playbot_like());
+    let start = sim.robot_pose();
+    let mut taken = Vec::new();
+    for f in 0..frames {
+        // Walk 1 cm per frame along the start heading.
+        let along = 0.01 * f64::from(f);
+        let map_from_base = Pose2::new(
+            start.x + along * start.theta.cos(),
+            start.y + along * start.theta.sin(),
+            start.theta,
+        );
+        let world_from_base = doorsim_camera::world_from_base(map_from_base);
+        let Ok(frame) = capture(
+            &mut renderer,
+            world_from_base * head.base_from_optical(),
+            &calibration,
+            &scene.lighting,
+            &CameraNoise::KINECT_V1,
+            &mut state,
+            &mut rng,
+        ) else {
+            return nan();
+        };
+        let grey = GreyImage {
+            stamp_s: f64::from(f) * 0.2,
+            intrinsics: k,
+            grey: frame.grey.clone(),
+        };
+        taken.push((map_from_base, grey));
+    }
+    let base_from_optical = doorsim_camera::pose3(head.base_from_optical());
+    // One core: LSD's row loops run on rayon, so time them in a one-thread pool.
+    let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(1).build() else {
+        return nan();
+    };
+    pool.install(|| time_vdt(&taken, door, k, base_from_optical))
+}
+
+/// [`REPEATS`] passes of the VDT estimator and of LSD alone over `taken` frames, frames/s.
+fn time_vdt(
+    taken: &[(doorsim_msgs::Pose2, doorsim_msgs::image::GreyImage)],
+    door: &doorsim_msgs::DoorEntry,
+    k: doorsim_msgs::image::Intrinsics,
+    base_from_optical: doorsim_msgs::Pose3,
+) -> [Vec<f64>; 2] {
+    use doorsim_msgs::{CameraFrame, Pose2};
+    use doorsim_perception::{DoorEstimator, EstimatorInput, VdtConfig, VdtEstimator};
+    let mut vdt = Vec::new();
+    let mut lsd = Vec::new();
+    for _ in 0..REPEATS {
+        let mut estimator = VdtEstimator::new(VdtConfig::default());
+        let started = Instant::now();
+        for (map_from_base, grey) in taken {
+            let frame = CameraFrame {
+                stamp_s: grey.stamp_s,
+                intrinsics: k,
+                base_from_optical,
+                grey: Some(grey.clone()),
+                depth: None,
+            };
+            let input = EstimatorInput {
+                stamp_s: grey.stamp_s,
+                door,
+                believed_map_from_base: *map_from_base,
+                odom_from_base: *map_from_base,
+                map_from_odom: Pose2::IDENTITY,
+                scan: None,
+                base_from_laser: Pose2::IDENTITY,
+                camera: Some(&frame),
+                truth: None,
+            };
+            std::hint::black_box(estimator.estimate(&input).ok());
+        }
+        vdt.push(taken.len() as f64 / started.elapsed().as_secs_f64());
+        let started = Instant::now();
+        for (_, grey) in taken {
+            std::hint::black_box(doorsim_perception::vdt::segments::extract(grey));
+        }
+        lsd.push(taken.len() as f64 / started.elapsed().as_secs_f64());
+    }
+    [vdt, lsd]
 }
 
 fn nan3() -> [Vec<f64>; 3] {

@@ -7,7 +7,7 @@
 
 use doorsim_control::StageName;
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
-use doorsim_msgs::{BeamLabel, Point2, Pose2};
+use doorsim_msgs::{BeamLabel, Point2, Pose2, SonarReading};
 use doorsim_runner::{ObserverError, Outcome, SceneView, TickView, TrialObserver, TrialResult};
 use doorsim_sim::SurfaceKind;
 use doorsim_stack::{Pipeline, RobotStack};
@@ -128,6 +128,36 @@ fn transform(pose: Pose2) -> rerun::Transform3D {
             rerun::Angle::from_radians(pose.theta as f32),
         ),
     )
+}
+
+/// Points along a cone's arc between its edges, beyond the two edges themselves.
+const SONAR_ARC_POINTS: usize = 3;
+
+/// Each transducer's beam as a closed wedge in the base frame (metres): from its mount out
+/// to its range between the cone's edges, or to the maximum range dimmed when it heard no
+/// echo (or has not fired yet). Transducers in index order, with their colours.
+fn sonar_cones(reading: &SonarReading) -> (Vec<Vec<[f32; 2]>>, Vec<rerun::Color>) {
+    let half = 0.5 * reading.beam_cone_rad;
+    let dimmed = Rgba([Rgba::GREY.0[0], Rgba::GREY.0[1], Rgba::GREY.0[2], 70]);
+    reading
+        .base_from_sonar
+        .iter()
+        .zip(&reading.ranges_m)
+        .map(|(mount, &range)| {
+            let (reach, c) = if reading.is_echo(range) {
+                (range, Rgba::CYAN)
+            } else {
+                (reading.range_max_m, dimmed)
+            };
+            let steps = SONAR_ARC_POINTS + 1;
+            let mut wedge = vec![mount.translation()];
+            wedge.extend((0..=steps).map(|k| {
+                let angle = -half + 2.0 * half * k as f64 / steps as f64;
+                mount.transform_point(Point2::from_angle(angle).scale(reach))
+            }));
+            (closed(wedge), colour(c))
+        })
+        .unzip()
 }
 
 fn closed(mut outline: Vec<Point2>) -> Vec<[f32; 2]> {
@@ -664,6 +694,15 @@ impl TrialRecorder {
                 ),
             );
         }
+        if let Some(reading) = view.observations.sonar.as_ref()
+            && self.ticks.is_multiple_of(self.decimate)
+        {
+            let (cones, colours) = sonar_cones(reading);
+            self.errors.note(rec.log(
+                "world/robot/sonar/cones",
+                &rerun::LineStrips2D::new(cones).with_colors(colours),
+            ));
+        }
         self.ticks += 1;
         let scalars = [
             ("plot/door_angle_deg", view.door_angle_rad.to_degrees()),
@@ -954,6 +993,25 @@ mod tests {
         let [sx, sy, _] = WORLD_IN_TOP_VIEW_SCALE;
         let view = [sx * p_in_map[0], sy * p_in_map[1]];
         [view[0], -view[1]]
+    }
+
+    #[test]
+    fn sonar_cones_reach_an_echo_or_the_maximum_range() {
+        let spec = doorsim_msgs::SonarSpec::nomad200();
+        let mut reading = SonarReading::unfired(&spec);
+        reading.ranges_m[0] = 1.0;
+        let (cones, colours) = sonar_cones(&reading);
+        assert_eq!((cones.len(), colours.len()), (16, 16));
+        let far = |cone: &Vec<[f32; 2]>| {
+            cone.iter()
+                .map(|p| f64::from(p[0]).hypot(f64::from(p[1])))
+                .fold(0.0, f64::max)
+        };
+        // Transducer 0 looks along +x from 0.23 m: its wedge ends 1 m further out.
+        assert!((far(&cones[0]) - 1.23).abs() < 1e-3, "{}", far(&cones[0]));
+        assert!(far(&cones[1]) > 6.0, "no echo: drawn to the maximum range");
+        assert_eq!(cones[0].first(), cones[0].last(), "closed");
+        assert_ne!(colours[0], colours[1]);
     }
 
     #[test]

@@ -1,9 +1,11 @@
 //! The simulated robot's sensors and actuators, behind the `doorsim_msgs::hal` traits.
 
 use doorsim_control::{DiffDriveKinematics, WheelRateLimiter};
-use doorsim_msgs::hal::{BaseDrive, LaserScanner, Localiser, SensorError, WheelOdometer};
-use doorsim_msgs::{LaserScan, Pose2, Twist2, WheelSpeeds};
-use doorsim_sim::{Lidar, Odometry, Sim};
+use doorsim_msgs::hal::{
+    BaseDrive, LaserScanner, Localiser, SensorError, SonarRing, WheelOdometer,
+};
+use doorsim_msgs::{LaserScan, Pose2, SonarReading, SonarSpec, Twist2, WheelSpeeds};
+use doorsim_sim::{Lidar, Odometry, Sim, SimSonar};
 use rand_chacha::ChaCha8Rng;
 
 /// The LiDAR scanning the live world with its own noise stream.
@@ -23,6 +25,26 @@ impl LaserScanner for SimLidar<'_> {
 
     fn scan(&mut self) -> Result<LaserScan, SensorError> {
         Ok(self.lidar.scan(self.sim, self.rng))
+    }
+}
+
+/// The sonar ring firing into the live world with its own noise stream.
+pub struct SimSonarRing<'a> {
+    /// The ring.
+    pub sonar: &'a mut SimSonar,
+    /// The world.
+    pub sim: &'a Sim,
+    /// Its noise stream.
+    pub rng: &'a mut ChaCha8Rng,
+}
+
+impl SonarRing for SimSonarRing<'_> {
+    fn spec(&self) -> &SonarSpec {
+        self.sonar.spec()
+    }
+
+    fn read(&mut self) -> Result<SonarReading, SensorError> {
+        Ok(self.sonar.fire(self.sim, self.rng))
     }
 }
 

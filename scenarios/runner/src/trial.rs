@@ -2,7 +2,8 @@
 //! schedule; its commands drive the simulated actuators; the scorer judges each step.
 //!
 //! Per physics step (`dt_s`), in this order: the LiDAR scans when due (if the stack
-//! reads it), the camera renders when due (if the stack or an observer wants it), the
+//! reads it), the sonar ring fires its next group when due (if the robot has one and the
+//! stack reads it), the camera renders when due (if the stack or an observer wants it), the
 //! stack ticks when the control period is due (observations in, commands out, applied to
 //! base and head), physics steps, odometry integrates, and the scorer checks contacts,
 //! progress and success.
@@ -12,13 +13,17 @@ use crate::observer::{ObserverError, SceneView, TickView, TrialObserver};
 use crate::result::{FailureReason, Outcome, StageTime, TrialResult};
 use crate::schedule::{Every, steps_until};
 use crate::score::{Scorer, Verdict};
-use crate::sensors::{DiffDriveBase, SimBase, SimLidar, SimOdometry};
+use crate::sensors::{DiffDriveBase, SimBase, SimLidar, SimOdometry, SimSonarRing};
 use doorsim_camera::{Deliver, LiveCamera, SimCamera};
 use doorsim_control::{DiffDriveKinematics, StageName, StageStatus, WheelRateLimiter};
-use doorsim_msgs::hal::{BaseDrive, Camera, LaserScanner, Localiser, PanTiltHead, WheelOdometer};
-use doorsim_msgs::{CameraFrame, Commands, GroundTruth, LaserScan, Observations, Pose2};
+use doorsim_msgs::hal::{
+    BaseDrive, Camera, LaserScanner, Localiser, PanTiltHead, SonarRing, WheelOdometer,
+};
+use doorsim_msgs::{
+    CameraFrame, Commands, GroundTruth, LaserScan, Observations, Pose2, SonarReading,
+};
 use doorsim_scenario::{InputError, Scenario, Stream};
-use doorsim_sim::{Contact, Lidar, Odometry, Sim, SurfaceKind};
+use doorsim_sim::{Contact, Lidar, Odometry, Sim, SimSonar, SurfaceKind};
 use doorsim_stack::{Pipeline, Rate, RobotStack, SensorNeeds, StackConfig};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
@@ -27,6 +32,7 @@ use std::path::PathBuf;
 struct Clocks {
     step: u64,
     lidar: Every,
+    sonar: Option<Every>,
     camera: Option<Every>,
     control: Every,
     limit_steps: u64,
@@ -42,6 +48,8 @@ pub struct Trial<'a> {
     /// The LiDAR.
     pub lidar: Lidar,
     lidar_rng: ChaCha8Rng,
+    /// The sonar ring and its noise stream, when the robot has one and the stack reads it.
+    sonar: Option<(SimSonar, ChaCha8Rng)>,
     odometry: Odometry,
     odometry_rng: ChaCha8Rng,
     map_from_odom: Pose2,
@@ -54,6 +62,7 @@ pub struct Trial<'a> {
     /// Sensor data that arrived since the last control tick.
     pending_scan: Option<LaserScan>,
     pending_frame: Option<CameraFrame>,
+    pending_sonar: Option<SonarReading>,
     scorer: Scorer,
     /// Stages the stack went through, with when each was entered, seconds.
     stages: Vec<(StageName, f64)>,
@@ -74,6 +83,7 @@ pub fn stack_config(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> Stac
         allow_leaf_contact: scenario.task.allow_leaf_contact,
         robot_radius_m: scenario.robot.footprint.bounding_radius(),
         has_arm: false,
+        has_sonar: scenario.sonar.is_some(),
         gains: doorsim_control::TraversalGains::default(),
         timeouts: scenario.task.stage_timeouts_s,
     }
@@ -106,6 +116,7 @@ impl<'a> Trial<'a> {
                         .map_or(lidar.period_s(), |r| r.period_s(lidar.period_s())),
                     dt,
                 ),
+                sonar: None,
                 camera: None,
                 control: Every::new(scenario.control_period_s, dt),
                 limit_steps: steps_until(scenario.time_limit_s / dt),
@@ -114,6 +125,7 @@ impl<'a> Trial<'a> {
             pipeline,
             trial,
             lidar_rng: scenario.rng(trial, Stream::Lidar),
+            sonar: None,
             odometry: Odometry::new(setup.odometry.clone(), scenario.robot.track_m),
             odometry_rng: scenario.rng(trial, Stream::Odometry),
             map_from_odom: setup.believed_start,
@@ -133,6 +145,7 @@ impl<'a> Trial<'a> {
             needs,
             pending_scan: None,
             pending_frame: None,
+            pending_sonar: None,
             scorer: Scorer::new(
                 &scenario.task,
                 door,
@@ -159,7 +172,24 @@ impl<'a> Trial<'a> {
             };
             trial.open_camera(deliver, cam.rate);
         }
+        if let Some(rate) = needs.sonar {
+            trial.open_sonar(rate)?;
+        }
         Ok(trial)
+    }
+
+    /// Fits the scenario's sonar ring, if the robot has one, firing a group every group
+    /// period (or the slower period `rate` asks for) from its own noise stream.
+    fn open_sonar(&mut self, rate: Rate) -> Result<(), InputError> {
+        let Some(config) = self.scenario.sonar.as_ref() else {
+            return Ok(());
+        };
+        let sonar = SimSonar::new(config.spec.clone(), config.model.clone())
+            .map_err(|e| InputError::field(&self.scenario.origin, "sonar", e.to_string()))?;
+        let period_s = rate.period_s(sonar.period_s());
+        self.clocks.sonar = Some(Every::new(period_s, self.scenario.dt_s));
+        self.sonar = Some((sonar, self.scenario.rng(self.trial, Stream::Sonar)));
+        Ok(())
     }
 
     fn open_camera(&mut self, deliver: Deliver, rate: Rate) {
@@ -243,6 +273,9 @@ impl<'a> Trial<'a> {
         if self.needs.lidar.is_some() && self.clocks.lidar.due(step) {
             self.sense_lidar();
         }
+        if self.clocks.sonar.as_mut().is_some_and(|c| c.due(step)) {
+            self.sense_sonar();
+        }
         if self.clocks.camera.as_mut().is_some_and(|c| c.due(step)) {
             self.sense_camera(now);
         }
@@ -277,6 +310,21 @@ impl<'a> Trial<'a> {
         // The simulated LiDAR always returns a scan; faults may lose it on the way.
         if let Ok(scan) = lidar.scan() {
             self.pending_scan = self.faults.scan(self.sim.time_s(), scan);
+        }
+    }
+
+    fn sense_sonar(&mut self) {
+        let Some((sonar, rng)) = self.sonar.as_mut() else {
+            return;
+        };
+        let mut ring = SimSonarRing {
+            sonar,
+            sim: &self.sim,
+            rng,
+        };
+        // The simulated ring always answers.
+        if let Ok(reading) = ring.read() {
+            self.pending_sonar = Some(reading);
         }
     }
 
@@ -330,6 +378,7 @@ impl<'a> Trial<'a> {
             scan: self.pending_scan.take(),
             base_from_laser: self.lidar.base_from_laser(),
             camera: self.pending_frame.take(),
+            sonar: self.pending_sonar.take(),
             head: self.camera.as_ref().map(|c| c.state()),
             arm: None,
             door: self.scenario.doors[task.door_index].entry.clone(),
@@ -534,4 +583,104 @@ pub fn run_trial_observed(
     let (result, mut closed) = t.run_observed();
     closed.extend(failed);
     Ok((result, closed))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observer::SceneView;
+    use doorsim_scenario::presets::Presets;
+    use std::sync::{Arc, Mutex};
+
+    const PERSON: &str = include_str!("../../suites/faults/faults_person_in_doorway.toml");
+
+    /// The sonar reading of every tick.
+    type Seen = Arc<Mutex<Vec<Option<SonarReading>>>>;
+
+    struct SonarWatch(Seen);
+
+    impl TrialObserver for SonarWatch {
+        fn scene(&mut self, _scene: &SceneView<'_>) {}
+        fn tick(&mut self, view: &TickView<'_>, _stack: &dyn RobotStack) {
+            self.0.lock().unwrap().push(view.observations.sonar.clone());
+        }
+        fn finish(self: Box<Self>, _result: &TrialResult) -> Result<PathBuf, ObserverError> {
+            Ok(PathBuf::new())
+        }
+    }
+
+    fn scenario(extra: &str) -> Scenario {
+        let presets = Presets::builtin().unwrap();
+        Scenario::from_text("t.toml", "t", &format!("{PERSON}\n{extra}"), &presets).unwrap()
+    }
+
+    /// Runs `steps` physics steps of trial 0 under the oracle, made to read the sonar when
+    /// `read_sonar`; returns what each tick saw and the result so far.
+    fn run(
+        scenario: &Scenario,
+        read_sonar: bool,
+        steps: usize,
+    ) -> (Vec<Option<SonarReading>>, TrialResult) {
+        let seen = Seen::default();
+        let mut t = Trial::new(scenario, Pipeline::Oracle, 0).unwrap();
+        if read_sonar {
+            t.needs.sonar = Some(Rate::Native);
+            t.open_sonar(Rate::Native).unwrap();
+        }
+        let mut t = t.observe(Box::new(SonarWatch(seen.clone())));
+        for _ in 0..steps {
+            t.step();
+        }
+        let result = t.result();
+        let seen = seen.lock().unwrap().clone();
+        (seen, result)
+    }
+
+    #[test]
+    fn a_robot_with_a_sonar_ring_gets_a_reading_each_tick_fired_at_the_group_period() {
+        let s = scenario("");
+        let spec = &s.sonar.as_ref().unwrap().spec;
+        assert!(s.control_period_s > spec.group_period_s);
+        let (seen, _) = run(&s, true, 100);
+        assert!(seen.len() >= 9, "{} ticks", seen.len());
+        assert!(seen.iter().all(Option::is_some), "a tick without a reading");
+        let last = seen.last().cloned().flatten().unwrap();
+        // Each group last fired on a multiple of the group period; the four groups one
+        // period apart, the newest at the reading's stamp.
+        let mut stamps: Vec<f64> = last.stamps_s.iter().map(|s| s.unwrap()).collect();
+        stamps.sort_by(f64::total_cmp);
+        stamps.dedup();
+        assert_eq!(stamps.len(), spec.firing_groups.len(), "{stamps:?}");
+        for pair in stamps.windows(2) {
+            assert!(
+                (pair[1] - pair[0] - spec.group_period_s).abs() < 1e-9,
+                "{stamps:?}"
+            );
+        }
+        assert_eq!(stamps.last().copied(), Some(last.stamp_s));
+        for s in &stamps {
+            let k = s / spec.group_period_s;
+            assert!(
+                (k - k.round()).abs() < 1e-6,
+                "fired off the schedule at {s}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_robot_without_a_ring_or_a_stack_not_reading_it_gets_no_readings() {
+        let off = scenario("[sonar]\nenabled = false");
+        assert!(off.sonar.is_none());
+        let (seen, _) = run(&off, true, 50);
+        assert!(!seen.is_empty() && seen.iter().all(Option::is_none));
+        let (seen, _) = run(&scenario(""), false, 50);
+        assert!(!seen.is_empty() && seen.iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn firing_the_ring_leaves_every_other_stream_alone() {
+        let (_, with) = run(&scenario(""), true, 300);
+        let (_, without) = run(&scenario("[sonar]\nenabled = false"), false, 300);
+        assert_eq!(with, without);
+    }
 }

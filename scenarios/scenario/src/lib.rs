@@ -16,4 +16,6 @@ pub mod suite;
 mod world_checks;
 
 pub use error::InputError;
-pub use scenario::{DoorTemplate, MAX_TRIALS, Pipeline, Scenario, Stream, Task, TrialSetup};
+pub use scenario::{
+    DoorTemplate, MAX_TRIALS, Pipeline, Scenario, SonarConfig, Stream, Task, TrialSetup,
+};

@@ -1,8 +1,8 @@
 //! Presets shipped as data files under `assets/`, embedded in the binary.
 
 use crate::error::{InputError, parse_toml};
-use doorsim_msgs::DoorGeometry;
-use doorsim_sim::{DoorDynamics, LidarSpec, MountSpec, RobotSpec};
+use doorsim_msgs::{DoorGeometry, SonarSpec};
+use doorsim_sim::{DoorDynamics, LidarSpec, MountSpec, RobotSpec, SonarModel};
 use serde::Deserialize;
 
 /// A robot preset file (`assets/robots/*.toml`).
@@ -13,6 +13,9 @@ pub struct RobotPreset {
     pub description: String,
     /// Name of the LiDAR preset it carries.
     pub lidar: String,
+    /// Name of the sonar-ring preset it carries (`assets/sonars/`), if it has a ring.
+    #[serde(default)]
+    pub sonar: Option<String>,
     /// The body.
     pub body: RobotSpec,
     /// `base_from_laser`.
@@ -28,6 +31,21 @@ pub struct LidarPreset {
     /// The sensor.
     #[serde(flatten)]
     pub spec: LidarSpec,
+}
+
+/// A sonar-ring preset file (`assets/sonars/*.toml`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SonarPreset {
+    /// One line for `doorsim list`.
+    pub description: String,
+    /// The ring: mounts about the base origin (metres), beam cone and specular threshold
+    /// (radians), ranges (metres), firing groups and group period (seconds).
+    pub ring: SonarSpec,
+    /// How the simulated ring departs from it: range noise (metres), rays per beam,
+    /// corner echoes.
+    #[serde(default)]
+    pub model: SonarModel,
 }
 
 /// A door preset file (`assets/doors/*.toml`).
@@ -72,6 +90,7 @@ macro_rules! embedded {
 
 const ROBOTS: &[(&str, &str)] = embedded!("robots", ["nomad200", "scitos_g5", "tiago_base"]);
 const LIDARS: &[(&str, &str)] = embedded!("sensors", ["sick_s300", "tim571"]);
+const SONARS: &[(&str, &str)] = embedded!("sonars", ["nomad200"]);
 const DOORS: &[(&str, &str)] = embedded!("doors", ["flush_office", "private_home", "public_wide"]);
 const MATERIALS: &[(&str, &str)] = embedded!("materials", ["low_contrast", "office"]);
 const LIGHTING: &[(&str, &str)] = embedded!("lighting", ["evening", "office", "sunlit"]);
@@ -83,6 +102,8 @@ pub struct Presets {
     pub robots: Vec<(String, RobotPreset)>,
     /// LiDARs by name, sorted.
     pub lidars: Vec<(String, LidarPreset)>,
+    /// Sonar rings by name, sorted.
+    pub sonars: Vec<(String, SonarPreset)>,
     /// Doors by name, sorted.
     pub doors: Vec<(String, DoorPreset)>,
     /// Materials by name, sorted.
@@ -112,6 +133,7 @@ impl Presets {
         Ok(Self {
             robots: parse_all("robots", ROBOTS)?,
             lidars: parse_all("sensors", LIDARS)?,
+            sonars: parse_all("sonars", SONARS)?,
             doors: parse_all("doors", DOORS)?,
             materials: parse_all("materials", MATERIALS)?,
             lighting: parse_all("lighting", LIGHTING)?,
@@ -126,6 +148,11 @@ impl Presets {
     /// A LiDAR preset by name.
     pub fn lidar(&self, name: &str) -> Option<&LidarPreset> {
         find(&self.lidars, name)
+    }
+
+    /// A sonar-ring preset by name.
+    pub fn sonar(&self, name: &str) -> Option<&SonarPreset> {
+        find(&self.sonars, name)
     }
 
     /// A door preset by name.
@@ -217,6 +244,23 @@ mod tests {
                 presets.lidar(&robot.lidar).is_some(),
                 "{name} carries an unknown lidar"
             );
+            if let Some(sonar) = &robot.sonar {
+                let ring = presets.sonar(sonar).map(|s| s.ring.check());
+                assert_eq!(ring, Some(Ok(())), "{name}'s sonar ring {sonar}");
+            }
         }
+        // The Nomad 200 file is the ring the code describes.
+        assert_eq!(
+            presets.sonar("nomad200").unwrap().ring,
+            SonarSpec::nomad200()
+        );
+        assert_eq!(
+            presets.sonar("nomad200").unwrap().model,
+            SonarModel::default()
+        );
+        assert_eq!(
+            presets.robot("nomad200").unwrap().sonar.as_deref(),
+            Some("nomad200")
+        );
     }
 }

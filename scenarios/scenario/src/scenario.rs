@@ -5,7 +5,7 @@ use crate::error::{InputError, parse_toml};
 use crate::faults::{FaultPlan, Faults, faults_from_file};
 use crate::presets::Presets;
 use crate::schema::{LocalisationFile, OdometryFile, ScenarioFile};
-use crate::sections::{door, error_models, header, obstacles, robot_and_lidar, task, walls};
+use crate::sections::{door, error_models, header, obstacles, robot_and_lidar, sonar, task, walls};
 use doorsim_msgs::{DoorEntry, DoorState, Point2, Pose2};
 use doorsim_sim::{
     DoorDynamics, DoorSpec, LayoutError, LidarSpec, MountSpec, ObstacleSpec, OdometrySpec,
@@ -89,6 +89,8 @@ pub struct Scenario {
     pub lidar: LidarSpec,
     /// LiDAR mount.
     pub lidar_mount: MountSpec,
+    /// The sonar ring, if the robot has one (and the scenario leaves it on).
+    pub sonar: Option<SonarConfig>,
     /// Believed-pose error model.
     pub localisation: LocalisationFile,
     /// Odometry error model.
@@ -104,6 +106,16 @@ pub struct Scenario {
 }
 
 pub use doorsim_camera::{CameraConfig, Exposure};
+
+/// A robot's sonar ring in a scenario (seed 001 §4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SonarConfig {
+    /// The ring: mounts on the base (metres, radians), beams, ranges (metres), firing
+    /// groups and group period (seconds).
+    pub spec: doorsim_msgs::SonarSpec,
+    /// How the simulated ring departs from the spec (range noise in metres, rays per beam).
+    pub model: doorsim_sim::SonarModel,
+}
 
 /// One trial's sampled world and errors.
 #[derive(Debug, Clone)]
@@ -141,6 +153,8 @@ pub enum Stream {
     FaultPlan = 8,
     /// Run-time fault draws: which scans drop, where sectors fall.
     FaultEvents = 9,
+    /// Sonar range noise.
+    Sonar = 10,
 }
 
 /// Draws of a trial's start before its distribution is declared to leave no room.
@@ -207,6 +221,7 @@ impl Scenario {
         let (scene, stairs_footprints) = crate::scene::scene_from_file(o, &file, presets)?;
         obstacles.extend(stairs_footprints);
         let (robot_preset, lidar) = robot_and_lidar(o, &file, presets)?;
+        let sonar = sonar(o, &file, robot_preset, presets)?;
         error_models(o, &file)?;
         let task = task(o, &file, &doors)?;
         crate::world_checks::check_world(o, &file, &doors, &walls)?;
@@ -243,6 +258,7 @@ impl Scenario {
             ],
             lidar,
             lidar_mount: robot_preset.lidar_mount,
+            sonar,
             localisation: file.localisation.clone(),
             odometry: file.odometry.clone(),
             task,

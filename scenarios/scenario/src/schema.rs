@@ -48,6 +48,9 @@ pub struct ScenarioFile {
     /// LiDAR overrides.
     #[serde(default)]
     pub lidar: LidarFile,
+    /// Sonar-ring overrides: another ring, or none.
+    #[serde(default)]
+    pub sonar: SonarFile,
     /// Error of the robot's believed start pose.
     #[serde(default)]
     pub localisation: LocalisationFile,
@@ -390,6 +393,18 @@ pub struct LidarFile {
     pub noise_std_m: Option<f64>,
     /// Scans averaged per message.
     pub average_scans: Option<u32>,
+}
+
+/// Sonar-ring overrides of the robot's preset (seed 001 §4).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SonarFile {
+    /// `false` takes the robot's ring off; `true` requires one (the robot's or `preset`).
+    pub enabled: Option<bool>,
+    /// Another sonar-ring preset (`assets/sonars/`).
+    pub preset: Option<String>,
+    /// Range noise, metres.
+    pub noise_std_m: Option<f64>,
 }
 
 /// Error of the believed start pose, added in the map frame.

@@ -4,7 +4,7 @@
 use crate::check::{count, finite_point, non_negative, positive};
 use crate::error::InputError;
 use crate::presets::{Presets, RobotPreset, lookup};
-use crate::scenario::{DoorTemplate, MAX_TRIALS, Pipeline, Task};
+use crate::scenario::{DoorTemplate, MAX_TRIALS, Pipeline, SonarConfig, Task};
 use crate::schema::{ObstacleKind, ScenarioFile};
 use doorsim_msgs::{DoorEntry, Point2, Pose2};
 use doorsim_sim::{LidarSpec, ObstacleShape, ObstacleSpec, WallSpec};
@@ -276,6 +276,54 @@ pub(crate) fn obstacles(o: &str, file: &ScenarioFile) -> Result<Vec<ObstacleSpec
     Ok(obstacles)
 }
 
+/// `[sonar]`: the robot preset's sonar ring, another one, or none (`enabled = false`).
+pub(crate) fn sonar(
+    o: &str,
+    file: &ScenarioFile,
+    robot_preset: &RobotPreset,
+    presets: &Presets,
+) -> Result<Option<SonarConfig>, InputError> {
+    let s = &file.sonar;
+    if s.enabled == Some(false) {
+        if s.preset.is_some() || s.noise_std_m.is_some() {
+            return Err(InputError::field(
+                o,
+                "sonar.enabled",
+                "the sonar is off: drop sonar.preset and sonar.noise_std_m, or enable it",
+            ));
+        }
+        return Ok(None);
+    }
+    let Some(name) = s.preset.clone().or_else(|| robot_preset.sonar.clone()) else {
+        return match (s.enabled, s.noise_std_m) {
+            (None, None) => Ok(None),
+            _ => Err(InputError::field(
+                o,
+                "sonar.preset",
+                format!(
+                    "robot '{}' has no sonar ring; name one (known: {})",
+                    file.robot.preset,
+                    crate::presets::names(&presets.sonars)
+                ),
+            )),
+        };
+    };
+    let preset = lookup(o, "sonar.preset", "sonar", &presets.sonars, &name)?;
+    preset
+        .ring
+        .check()
+        .map_err(|e| InputError::field(o, "sonar.preset", e.to_string()))?;
+    let mut model = preset.model.clone();
+    if let Some(noise) = s.noise_std_m {
+        non_negative(o, "sonar.noise_std_m", noise)?;
+        model.noise_std_m = noise;
+    }
+    Ok(Some(SonarConfig {
+        spec: preset.ring.clone(),
+        model,
+    }))
+}
+
 /// `[robot]` and `[lidar]`: the robot preset, start distributions and the LiDAR.
 pub(crate) fn robot_and_lidar<'p>(
     o: &str,
@@ -389,4 +437,58 @@ fn goal_beyond_door(o: &str, file: &ScenarioFile, door: &DoorEntry) -> Result<()
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::presets::Presets;
+    use crate::scenario::Scenario;
+
+    const BASE: &str = include_str!("../../suites/faults/faults_person_in_doorway.toml");
+
+    fn load(extra: &str) -> Result<Scenario, crate::InputError> {
+        let presets = Presets::builtin().unwrap();
+        Scenario::from_text("s.toml", "s", &format!("{BASE}\n{extra}"), &presets)
+    }
+
+    #[test]
+    fn the_robot_presets_ring_is_on_unless_the_scenario_turns_it_off() {
+        let on = load("").unwrap();
+        let ring = on.sonar.unwrap();
+        assert_eq!(ring.spec, doorsim_msgs::SonarSpec::nomad200());
+        assert!(load("[sonar]\nenabled = false").unwrap().sonar.is_none());
+        let quiet = load("[sonar]\nnoise_std_m = 0.0").unwrap();
+        assert_eq!(quiet.sonar.unwrap().model.noise_std_m, 0.0);
+    }
+
+    #[test]
+    fn sonar_errors_name_their_field() {
+        let place = |extra: &str| load(extra).err().map(|e| e.place);
+        assert_eq!(
+            place("[sonar]\npreset = \"nope\"").as_deref(),
+            Some("s.toml: sonar.preset")
+        );
+        assert_eq!(
+            place("[sonar]\nnoise_std_m = -1.0").as_deref(),
+            Some("s.toml: sonar.noise_std_m")
+        );
+        assert_eq!(
+            place("[sonar]\nenabled = false\npreset = \"nomad200\"").as_deref(),
+            Some("s.toml: sonar.enabled")
+        );
+        let text = BASE.replace("preset = \"nomad200\"", "preset = \"tiago_base\"");
+        let presets = Presets::builtin().unwrap();
+        let bare = Scenario::from_text("s.toml", "s", &text, &presets).unwrap();
+        assert!(bare.sonar.is_none(), "a robot without a ring has none");
+        let wanted = Scenario::from_text(
+            "s.toml",
+            "s",
+            &format!("{text}\n[sonar]\nenabled = true"),
+            &presets,
+        );
+        assert_eq!(
+            wanted.err().map(|e| e.place).as_deref(),
+            Some("s.toml: sonar.preset")
+        );
+    }
 }

@@ -57,6 +57,37 @@ const FAULTS: Files = &[
     ),
 ];
 
+/// Seed 001 §4's 150 traversals of 0.86–0.90 m doors by a Nomad 200-like base with the
+/// uncalibrated 6 mm camera: long and short range, window light, persons walking through
+/// the view, and a frame side occluded on either side (40 + 35 + 25 + 30 + 10 + 10 trials,
+/// each file's own count).
+const SEED001: Files = &[
+    (
+        "seed001_long_range",
+        include_str!("../../suites/seed001/seed001_long_range.toml"),
+    ),
+    (
+        "seed001_short_range",
+        include_str!("../../suites/seed001/seed001_short_range.toml"),
+    ),
+    (
+        "seed001_window_light",
+        include_str!("../../suites/seed001/seed001_window_light.toml"),
+    ),
+    (
+        "seed001_persons",
+        include_str!("../../suites/seed001/seed001_persons.toml"),
+    ),
+    (
+        "seed001_occluded_left",
+        include_str!("../../suites/seed001/seed001_occluded_left.toml"),
+    ),
+    (
+        "seed001_occluded_right",
+        include_str!("../../suites/seed001/seed001_occluded_right.toml"),
+    ),
+];
+
 /// Trials per scenario of the `faults` suite.
 pub const FAULTS_TRIALS: u64 = 100;
 
@@ -66,11 +97,13 @@ pub const REGRESSION_TRIALS: u64 = 60;
 
 /// The built-in suites, embedded in the binary: (suite, scenario files, trial override).
 /// `regression` is the smoke scenarios with more trials, compared against the committed
-/// baseline `scenarios/baselines/regression.json` by CI; `faults` runs each injected fault.
+/// baseline `scenarios/baselines/regression.json` by CI; `faults` runs each injected fault;
+/// `seed001` is seed 001 §4's experiment (`doorsim eval seed001`).
 const BUILTIN: &[(&str, Files, Option<u64>)] = &[
     ("smoke", SMOKE, None),
     ("regression", SMOKE, Some(REGRESSION_TRIALS)),
     ("faults", FAULTS, Some(FAULTS_TRIALS)),
+    ("seed001", SEED001, None),
 ];
 
 /// Names of the built-in suites.
@@ -269,4 +302,34 @@ pub fn load_inputs(inputs: &[String], presets: &Presets) -> Result<Vec<Scenario>
         }
     }
     Ok(scenarios)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_seed001_suite_holds_seed_001s_150_trials_of_both_pipelines() {
+        let presets = Presets::builtin().unwrap();
+        let scenarios = load_inputs(&["seed001".to_string()], &presets).unwrap();
+        assert_eq!(scenarios.len(), 6);
+        assert_eq!(scenarios.iter().map(|s| s.trials).sum::<u64>(), 150);
+        let mut seeds: Vec<u64> = scenarios.iter().map(|s| s.seed).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        assert_eq!(seeds.len(), 6, "each file has its own seed");
+        for s in &scenarios {
+            let names: Vec<&str> = s.pipelines.iter().map(|p| p.name()).collect();
+            assert_eq!(names, ["vdt", "dead-reckoning"], "{}", s.name);
+        }
+    }
+
+    #[test]
+    fn every_builtin_suite_loads() {
+        let presets = Presets::builtin().unwrap();
+        for (name, files) in builtin_suites() {
+            let scenarios = load_inputs(&[name.to_string()], &presets).unwrap();
+            assert_eq!(scenarios.len(), files, "{name}");
+        }
+    }
 }

@@ -244,6 +244,37 @@ pub enum EvalCommand {
     /// Kinect-like depth camera at the same pose, per door family (flush doors with 4 mm
     /// gaps are the case the LiDAR cannot resolve).
     Depth(EvalDepthArgs),
+    /// Seed 001 §4's 150 traversals: run the built-in `seed001` suite (or read a run of
+    /// it with --from) and tally safe passages, trials closer than the 6 cm safety
+    /// distance, passes within 5 cm of the centre, success with Wilson 95 % intervals and
+    /// failures per stage, per pipeline and scenario, beside the paper's figures
+    /// (seed001_report.md and .json in --out).
+    Seed001(EvalSeed001Args),
+}
+
+/// Arguments of `doorsim eval seed001`.
+#[derive(Debug, clap::Args)]
+pub struct EvalSeed001Args {
+    /// Read the trial results of this run folder (its results.jsonl) instead of running
+    /// the suite.
+    #[arg(long, value_name = "DIR")]
+    pub from: Option<PathBuf>,
+    /// Output folder: the run's files and the report [default: doorsim-eval-seed001, or
+    /// the --from folder].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Trials per scenario, replacing each file's count (40, 35, 25, 30, 10, 10).
+    #[arg(long)]
+    pub trials: Option<u64>,
+    /// Only these scenarios of the suite (comma-separated), e.g. seed001_short_range.
+    #[arg(long, value_name = "NAME,NAME", value_delimiter = ',')]
+    pub scenario: Option<Vec<String>>,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// Overwrite a run already in the --out folder.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Arguments of `doorsim eval laser`.

@@ -1,12 +1,17 @@
-//! `eval laser`, `eval depth`, `dataset laser` and `bench`.
+//! `eval laser`, `eval depth`, `eval seed001`, `dataset laser` and `bench`.
 
-use super::args::{BenchArgs, DatasetLaserArgs, EvalDepthArgs, EvalLaserArgs};
+use super::args::{BenchArgs, DatasetLaserArgs, EvalDepthArgs, EvalLaserArgs, EvalSeed001Args};
 use super::{
-    CliError, load_eval_suite, progress_bar, thread_pool, validate_jobs, validate_samples,
-    write_json,
+    CliError, load_eval_suite, progress_bar, stop_flag, thread_pool, validate_jobs,
+    validate_samples, write_json,
 };
-use doorsim_scenario::InputError;
+use doorsim_batch::batch::{Progress, RunConfig, apply_overrides, run_batch};
+use doorsim_eval::seed001;
+use doorsim_runner::TrialResult;
 use doorsim_scenario::presets::Presets;
+use doorsim_scenario::{InputError, MAX_TRIALS, check};
+use std::io::IsTerminal;
+use std::path::PathBuf;
 
 pub(crate) fn eval_laser(args: EvalLaserArgs) -> Result<(), CliError> {
     let EvalLaserArgs {
@@ -148,4 +153,140 @@ pub(crate) fn bench(args: BenchArgs, presets: &Presets) -> Result<(), CliError> 
         write_json(&path, &report)?;
     }
     Ok(())
+}
+
+/// `eval seed001`: the suite run (or a run read back), its report written and printed.
+pub(crate) fn eval_seed001(args: EvalSeed001Args, presets: &Presets) -> Result<(), CliError> {
+    let EvalSeed001Args {
+        from,
+        out,
+        trials,
+        scenario,
+        jobs,
+        force,
+    } = args;
+    let (out_dir, results, complete) = match from {
+        Some(dir) => {
+            let running_only = [
+                ("--trials", trials.is_some()),
+                ("--jobs", jobs.is_some()),
+                ("--force", force),
+            ];
+            if let Some((flag, _)) = running_only.iter().find(|(_, given)| *given) {
+                return Err(InputError::new(
+                    *flag,
+                    "applies to running the suite, not to reading a run with --from",
+                )
+                .into());
+            }
+            let results = only_scenarios(seed001::read_run(&dir)?, scenario.as_deref(), &dir)?;
+            (out.unwrap_or(dir), results, true)
+        }
+        None => run_seed001(out, trials, scenario, jobs, force, presets)?,
+    };
+    let report = seed001::evaluate(&results);
+    let [md, json] = seed001::write_report(&out_dir, &report)?;
+    print!("{}", seed001::table(&report));
+    println!("wrote {} and {}", md.display(), json.display());
+    if complete {
+        Ok(())
+    } else {
+        Err(CliError::Interrupted)
+    }
+}
+
+/// The results of the scenarios `names` (all without it); a name no result has is bad input.
+fn only_scenarios(
+    results: Vec<TrialResult>,
+    names: Option<&[String]>,
+    dir: &std::path::Path,
+) -> Result<Vec<TrialResult>, InputError> {
+    let Some(names) = names else {
+        return Ok(results);
+    };
+    if let Some(unknown) = names
+        .iter()
+        .find(|n| !results.iter().any(|r| &r.scenario == *n))
+    {
+        let mut known: Vec<&str> = Vec::new();
+        for r in &results {
+            if !known.contains(&r.scenario.as_str()) {
+                known.push(&r.scenario);
+            }
+        }
+        return Err(InputError::new(
+            "--scenario",
+            format!(
+                "no scenario '{unknown}' in {}/results.jsonl (it has: {})",
+                dir.display(),
+                known.join(", ")
+            ),
+        ));
+    }
+    Ok(results
+        .into_iter()
+        .filter(|r| names.contains(&r.scenario))
+        .collect())
+}
+
+/// Runs the `seed001` suite as `doorsim run seed001` would; returns the output folder, the
+/// results it wrote, and whether the run completed.
+fn run_seed001(
+    out: Option<PathBuf>,
+    trials: Option<u64>,
+    scenario: Option<Vec<String>>,
+    jobs: Option<usize>,
+    force: bool,
+    presets: &Presets,
+) -> Result<(PathBuf, Vec<TrialResult>, bool), CliError> {
+    if let Some(t) = trials {
+        check::count(t, MAX_TRIALS).map_err(|m| InputError::new("--trials", m))?;
+    }
+    let config = RunConfig {
+        jobs: validate_jobs(jobs)?,
+        out_dir: out.unwrap_or_else(|| PathBuf::from("doorsim-eval-seed001")),
+        trials,
+        seed: None,
+        pipelines: None,
+        scenarios: scenario,
+        trials_only: None,
+        progress: if std::io::stderr().is_terminal() {
+            Progress::Bar
+        } else {
+            Progress::Lines
+        },
+        shard: None,
+        resume: false,
+        record: None,
+        log_observations: None,
+        junit: None,
+        baseline: None,
+        stop: stop_flag(),
+    };
+    let mut scenarios =
+        doorsim_scenario::suite::load_inputs(&[seed001::SUITE.to_string()], presets)?;
+    super::run::print_warnings(&scenarios);
+    apply_overrides(&mut scenarios, &config)?;
+    let dir = config.out_dir.display();
+    if config.out_dir.join("plan.json").is_file() && !force {
+        return Err(InputError::new(
+            "--out",
+            format!(
+                "{dir} already holds a run: report it with `doorsim eval seed001 --from {dir}`, or overwrite it with --force"
+            ),
+        )
+        .into());
+    }
+    if let Some(p) = scenarios
+        .iter()
+        .flat_map(|s| s.pipelines.iter())
+        .find(|p| p.needs().camera.is_some())
+    {
+        // The vdt pipeline cannot run without its camera: say so before any trial.
+        doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
+            .map_err(|e| anyhow::anyhow!("the {} pipeline renders its camera: {e}", p.name()))?;
+    }
+    let outcome = run_batch(&scenarios, &config)?;
+    let results = seed001::read_run(&config.out_dir)?;
+    Ok((config.out_dir, results, outcome.summary.complete))
 }

@@ -186,6 +186,9 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
         Command::Eval {
             what: EvalCommand::Depth(args),
         } => eval::eval_depth(args),
+        Command::Eval {
+            what: EvalCommand::Seed001(args),
+        } => eval::eval_seed001(args, &presets),
         Command::Dataset {
             what: DatasetCommand::Laser(args),
         } => eval::dataset_laser(args),

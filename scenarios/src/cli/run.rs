@@ -406,7 +406,7 @@ pub(crate) fn validate(args: ValidateArgs, presets: &Presets) -> Result<(), CliE
     Ok(())
 }
 
-fn print_warnings(scenarios: &[doorsim_scenario::Scenario]) {
+pub(crate) fn print_warnings(scenarios: &[doorsim_scenario::Scenario]) {
     for w in scenarios.iter().flat_map(|s| &s.warnings) {
         eprintln!("warning: {w}");
     }
@@ -435,6 +435,10 @@ pub(crate) fn list(presets: &Presets) -> Result<(), CliError> {
     println!("lidars:");
     for (name, l) in &presets.lidars {
         println!("  {name:<16} {}", l.description);
+    }
+    println!("sonar rings (sonar.preset):");
+    for (name, s) in &presets.sonars {
+        println!("  {name:<16} {}", s.description);
     }
     println!("doors:");
     for (name, d) in &presets.doors {

@@ -8,7 +8,7 @@
 //! same on the simulator, on a real robot and on a replayed log.
 
 use crate::image::{DepthImage, GreyImage, Intrinsics};
-use crate::{DoorEntry, DoorTruth, LaserScan, Point2, Pose2, Twist2};
+use crate::{DoorEntry, DoorTruth, LaserScan, Point2, Pose2, SonarReading, Twist2};
 use serde::{Deserialize, Serialize};
 
 /// A rigid 3D transform `a_from_b`: `a_from_b.transform_point(p_in_b) = p_in_a`.
@@ -148,6 +148,12 @@ pub struct Observations {
     pub base_from_laser: Pose2,
     /// The camera frame that arrived since the previous tick, if one did.
     pub camera: Option<CameraFrame>,
+    /// The sonar ring's reading that arrived since the previous tick, if one did: every
+    /// transducer's latest range (metres along its beam, mounts in the base frame; see
+    /// [`SonarReading`]). `None` also when the robot has no ring or the stack reads none.
+    /// Absent in logs written before the ring existed.
+    #[serde(default)]
+    pub sonar: Option<SonarReading>,
     /// The head's measured joints, when the robot has a head.
     pub head: Option<HeadState>,
     /// The arm's measured state, when the robot has an arm.
