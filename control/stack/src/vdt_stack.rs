@@ -77,7 +77,6 @@ impl RobotStack for VdtStack {
         {
             out.twist = sonar.fuse(self.behaviour.stage(), &input.view, out.twist);
         }
-        debug_print(self, obs, &estimate);
         self.freeze_vision = out.freeze_vision;
         Commands {
             base: out.twist,
@@ -102,67 +101,5 @@ impl RobotStack for VdtStack {
             "perception/vdt/best_p",
             Shape::Scalar(best),
         );
-    }
-}
-
-/// Temporary tuning aid: estimate against ground truth on stderr when `VDT_DEBUG` is set.
-fn debug_print(stack: &VdtStack, obs: &Observations, estimate: &DoorEstimate) {
-    if std::env::var_os("VDT_DEBUG").is_some() && obs.camera.is_some() {
-        if let Some(t) = &obs.truth {
-            let truth = obs.door.map_from_door().inverse() * t.map_from_base;
-            let e = estimate.door_from_base;
-            let c = Point2::new(0.5 * obs.door.width(), 0.0);
-            let ce = e.inverse().transform_point(c);
-            let ct = truth.inverse().transform_point(c);
-            if let Some(frame) = &obs.camera {
-                use doorsim_perception::vdt::model::{
-                    FrameModel, isometry, isometry_planar, predict,
-                };
-                let model = FrameModel::new(&obs.door, 2.05);
-                let d_true = isometry_planar(truth) * isometry(&frame.base_from_optical);
-                let d_est = isometry_planar(e) * isometry(&frame.base_from_optical);
-                let pt = predict(&model, &d_true, &frame.intrinsics, 0.0)
-                    .map(|p| (p.object_u_px.round(), p.object_w_px.round()));
-                let pe = predict(&model, &d_est, &frame.intrinsics, 0.0)
-                    .map(|p| (p.object_u_px.round(), p.object_w_px.round()));
-                let hs: Vec<_> = stack
-                    .estimator
-                    .report()
-                    .hypotheses
-                    .iter()
-                    .map(|h| (h.x_px.round(), h.w_px.round(), (h.p * 10.0).round() / 10.0))
-                    .collect();
-                eprintln!("OBJ true={pt:?} pred={pe:?} hyps={hs:?}");
-            }
-            eprint!(
-                "centre_in_base est=({:.3},{:.3}) true=({:.3},{:.3}) ",
-                ce.x, ce.y, ct.x, ct.y
-            );
-            let r = stack.estimator.report();
-            eprintln!(
-                "t={:.2} {:?} est=({:.3},{:.3},{:.1}) true=({:.3},{:.3},{:.1}) err=({:+.3},{:+.3}) segs={} pre={} pred={} tab={} hyps={} best={:?} pan={:?}",
-                obs.stamp_s,
-                stack.behaviour.stage(),
-                e.x,
-                e.y,
-                e.theta.to_degrees(),
-                truth.x,
-                truth.y,
-                truth.theta.to_degrees(),
-                e.x - truth.x,
-                e.y - truth.y,
-                r.extracted.len(),
-                r.preselected.len(),
-                r.predicted.len(),
-                r.table_entries,
-                r.hypotheses.len(),
-                stack
-                    .estimator
-                    .tracked()
-                    .first()
-                    .map(|h| (h.p * 10.0).round() / 10.0),
-                obs.head.map(|h| h.pan_rad.to_degrees().round()),
-            );
-        }
     }
 }

@@ -17,9 +17,9 @@
 pub mod indexing;
 pub mod model;
 pub mod pose;
+pub mod refine;
 pub mod segments;
 pub mod temporal;
-pub mod refine;
 
 use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
@@ -275,7 +275,14 @@ impl VdtEstimator {
                 })
                 .collect();
             if let Some(top) = found.hypotheses.first() {
-                bearings = edge_bearings(top, &prediction, &report.preselected, &odom_from_optical, &k, &cfg.indexing);
+                bearings = edge_bearings(
+                    top,
+                    &prediction,
+                    &report.preselected,
+                    &odom_from_optical,
+                    &k,
+                    &cfg.indexing,
+                );
             }
             report.hypotheses = found.hypotheses;
         }
@@ -292,7 +299,8 @@ impl VdtEstimator {
         let camera_in_odom = Point2::new(cam.x, cam.y);
         let confirmed = match (local.tracker.best(), report.centres_in_odom.first()) {
             (Some(best), Some(c)) => {
-                let gate = cfg.temporal.gate_m + cfg.temporal.gate_fraction * c.distance(camera_in_odom);
+                let gate =
+                    cfg.temporal.gate_m + cfg.temporal.gate_fraction * c.distance(camera_in_odom);
                 best.centre_in_odom.distance(*c) < gate
             }
             _ => false,
@@ -327,16 +335,15 @@ impl Local {
         let theta = self.odom_from_door.theta;
         let rotated = Pose2::new(0.0, 0.0, theta).transform_vector(centre_in_door);
         let tracked = Pose2::from_parts(best.centre_in_odom - rotated, theta);
-        self.odom_from_door = self.refined(tracked, centre_in_door, cfg).unwrap_or(tracked);
+        self.odom_from_door = self
+            .refined(tracked, centre_in_door, cfg)
+            .unwrap_or(tracked);
         self.corrected = true;
     }
 
     /// The refined pose, if well determined, within the tolerated orientation error of
     /// the prior and near the tracked hypothesis.
     fn refined(&self, tracked: Pose2, centre_in_door: Point2, cfg: &VdtConfig) -> Option<Pose2> {
-        if std::env::var_os("VDT_DEBUG").is_some() {
-            eprintln!("REFINER n={}", self.refiner.len());
-        }
         if !cfg.estimate_orientation || self.refiner.len() < cfg.min_bearings {
             return None;
         }
@@ -347,9 +354,6 @@ impl Local {
             .odom_from_door
             .transform_point(centre_in_door)
             .distance(tracked.transform_point(centre_in_door));
-        if std::env::var_os("VDT_DEBUG").is_some() {
-            eprintln!("REFINE n={} std={:.2}deg rms={:.2}deg corr={:.1}deg moved={:.3} theta={:.1}", self.refiner.len(), r.theta_std_rad.to_degrees(), r.rms_rad.to_degrees(), correction.to_degrees(), moved, r.odom_from_door.theta.to_degrees());
-        }
         let ok = r.theta_std_rad <= cfg.max_theta_std_rad
             && correction.abs() <= cfg.max_orientation_correction_rad
             && moved <= cfg.max_refined_shift_m;
@@ -404,7 +408,8 @@ fn edge_bearings(
         .iter()
         .filter_map(|&(i, u)| {
             let edge = prediction.edges.get(i)?;
-            let d = odom_from_optical.rotation * nalgebra::Vector3::new((u - k.cx) / k.fx, 0.0, 1.0);
+            let d =
+                odom_from_optical.rotation * nalgebra::Vector3::new((u - k.cx) / k.fx, 0.0, 1.0);
             let direction = Point2::new(d.x, d.y).normalized()?;
             Some(refine::EdgeBearing {
                 point_in_door: edge.model_point_in_door,

@@ -134,8 +134,14 @@ fn crosses(a: Point2, b: Point2, outline: &[Point2; 4]) -> bool {
     for k in 0..4 {
         let (p, q) = (outline[k], outline[(k + 1) % 4]);
         let side = q - p;
-        let inward = Point2::new(-side.y, side.x).normalized().unwrap_or(Point2::new(0.0, 0.0));
-        let orient = if (outline[(k + 2) % 4] - p).dot(inward) < 0.0 { -1.0 } else { 1.0 };
+        let inward = Point2::new(-side.y, side.x)
+            .normalized()
+            .unwrap_or(Point2::new(0.0, 0.0));
+        let orient = if (outline[(k + 2) % 4] - p).dot(inward) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         let n = inward.scale(orient);
         let num = (a - p).dot(n) - SHRINK_M;
         let den = d.dot(n);

@@ -82,8 +82,16 @@ impl PoseRefiner {
     /// equations are singular.
     pub fn refine(&self, initial: Pose2) -> Option<Refined> {
         let first = solve(&self.bearings, initial)?;
-        let p = Vector3::new(first.odom_from_door.x, first.odom_from_door.y, first.odom_from_door.theta);
-        let mut residuals: Vec<f64> = self.bearings.iter().map(|b| residual(b, &p).abs()).collect();
+        let p = Vector3::new(
+            first.odom_from_door.x,
+            first.odom_from_door.y,
+            first.odom_from_door.theta,
+        );
+        let mut residuals: Vec<f64> = self
+            .bearings
+            .iter()
+            .map(|b| residual(b, &p).abs())
+            .collect();
         residuals.sort_by(f64::total_cmp);
         let median = residuals.get(residuals.len() / 2).copied().unwrap_or(0.0);
         let limit = (3.0 * median).max(MIN_INLIER_RAD);
@@ -201,7 +209,10 @@ mod tests {
         let prior = Pose2::new(-0.2, -0.2, 0.0);
         let r = refiner.refine(prior).unwrap();
         let p = r.odom_from_door;
-        assert!((p.x - truth.x).abs() < 1e-6 && (p.y - truth.y).abs() < 1e-6, "{r:?}");
+        assert!(
+            (p.x - truth.x).abs() < 1e-6 && (p.y - truth.y).abs() < 1e-6,
+            "{r:?}"
+        );
         assert!((p.theta - truth.theta).abs() < 1e-6);
         assert!(r.rms_rad < 1e-6);
     }
@@ -226,7 +237,10 @@ mod tests {
         }));
         let r = refiner.refine(truth).unwrap();
         let p = r.odom_from_door;
-        assert!(p.translation().distance(truth.translation()) < 0.01, "{r:?}");
+        assert!(
+            p.translation().distance(truth.translation()) < 0.01,
+            "{r:?}"
+        );
         assert!((p.theta - truth.theta).abs() < 1f64.to_radians());
     }
 }

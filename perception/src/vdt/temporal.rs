@@ -31,8 +31,8 @@ pub struct TemporalConfig {
 impl Default for TemporalConfig {
     fn default() -> Self {
         Self {
-            gate_m: 0.05,
-            gate_fraction: 0.015,
+            gate_m: 0.08,
+            gate_fraction: 0.04,
             decay_fused: 0.85,
             decay_unfused: 0.5,
             min_p: 0.2,

@@ -22,7 +22,8 @@ fn base_from_optical() -> Pose3 {
 /// successive lines alternate between two grey levels, with pixel noise.
 fn image(map_from_base: Pose2, lines_in_map: &[Point2], seed: u64) -> GreyImage {
     let k = Intrinsics::LENS_6MM;
-    let optical_from_map = (isometry_planar(map_from_base) * isometry(&base_from_optical())).inverse();
+    let optical_from_map =
+        (isometry_planar(map_from_base) * isometry(&base_from_optical())).inverse();
     let mut columns: Vec<(f64, f64, f64)> = lines_in_map
         .iter()
         .filter_map(|p| {
@@ -148,7 +149,11 @@ fn a_shelf_of_upright_lines_beside_the_door_does_not_pull_the_estimate_once_the_
     let mut e = None;
     let mut at = Pose2::new(0.0, -3.5, FACING);
     for seed in 0..14 {
-        at = Pose2::new(0.1 * (seed as f64 * 0.3).sin(), -3.5 + 0.12 * seed as f64, FACING);
+        at = Pose2::new(
+            0.1 * (seed as f64 * 0.3).sin(),
+            -3.5 + 0.12 * seed as f64,
+            FACING,
+        );
         e = Some(run.frame(at, &lines, 100 + seed));
     }
     let error = e.map(|e| run.centre_error_m(&e, at));
