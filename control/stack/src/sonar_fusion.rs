@@ -135,10 +135,10 @@ mod tests {
         r
     }
 
-    /// Jambs 0.5 m left and 0.3 m right of the base origin (transducers 4 and 12): the
+    /// Jambs 0.4 m left and 0.6 m right of the base origin (transducers 4 and 12): the
     /// passage centre is 0.1 m to the right, so the sonar steers right.
     fn off_centre() -> SonarReading {
-        reading(&[(4, 0.5 - RING_M), (12, 0.3 - RING_M)])
+        reading(&[(4, 0.4 - RING_M), (12, 0.6 - RING_M)])
     }
 
     fn vision() -> Twist2 {
@@ -189,7 +189,7 @@ mod tests {
 
     #[test]
     fn something_blocking_the_doorway_stops_the_robot_at_any_distance() {
-        let person = reading(&[(0, 0.4), (4, 0.5 - RING_M), (12, 0.3 - RING_M)]);
+        let person = reading(&[(0, 0.4), (4, 0.4 - RING_M), (12, 0.6 - RING_M)]);
         for distance_m in [0.3, 1.5, 4.0] {
             let fused = fuse_with_sonar(&traverser(), Some(&person), vision(), distance_m, 0.0);
             assert_eq!(fused.v_mps, 0.0, "at {distance_m} m");

@@ -1,6 +1,6 @@
 //! Seed 001's VDT on rendered frames: the estimate it drives blind on, against the truth.
 //!
-//! The `vdt_short_range` regression scenario (an 0.86 m low-contrast door, the uncalibrated
+//! The `seed001_short_range` scenario (an 0.86 m low-contrast door, the uncalibrated
 //! 6 mm camera, a pose estimate up to 15° and 25 % of the distance off) runs with the real
 //! renderer; an observer compares the stack's door estimate with ground truth when the
 //! final pose correction hands over to the blind traversal.
@@ -58,10 +58,10 @@ impl TrialObserver for AtBlindStart {
             drive was 0.88, 0.41 m off (trial 1 never got there); run with --ignored to measure"]
 fn the_rendered_door_is_localised_within_a_few_centimetres_and_degrees_before_the_blind_drive() {
     let presets = Presets::builtin().unwrap();
-    let scenario = load_inputs(&["smoke".to_string()], &presets)
+    let scenario = load_inputs(&["seed001".to_string()], &presets)
         .unwrap()
         .into_iter()
-        .find(|s| s.name == "vdt_short_range")
+        .find(|s| s.name == "seed001_short_range")
         .unwrap();
     let mut centres = Vec::new();
     let mut headings = Vec::new();

@@ -35,10 +35,6 @@ const SMOKE: Files = &[
         "laser_fully_open_towards",
         include_str!("../../suites/smoke/laser_fully_open_towards.toml"),
     ),
-    (
-        "vdt_short_range",
-        include_str!("../../suites/smoke/vdt_short_range.toml"),
-    ),
 ];
 
 /// The faults suite: seed 000's wide open door under each injected fault.

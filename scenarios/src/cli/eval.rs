@@ -277,15 +277,7 @@ fn run_seed001(
         )
         .into());
     }
-    if let Some(p) = scenarios
-        .iter()
-        .flat_map(|s| s.pipelines.iter())
-        .find(|p| p.needs().camera.is_some())
-    {
-        // The vdt pipeline cannot run without its camera: say so before any trial.
-        doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
-            .map_err(|e| anyhow::anyhow!("the {} pipeline renders its camera: {e}", p.name()))?;
-    }
+    super::run::check_camera_renders(&scenarios)?;
     let outcome = run_batch(&scenarios, &config)?;
     let results = seed001::read_run(&config.out_dir)?;
     Ok((config.out_dir, results, outcome.summary.complete))

@@ -172,15 +172,7 @@ pub(crate) fn run(args: RunArgs, presets: &Presets) -> Result<(), CliError> {
         )
         .into());
     }
-    if let Some(p) = scenarios
-        .iter()
-        .flat_map(|s| s.pipelines.iter())
-        .find(|p| p.needs().camera.is_some())
-    {
-        // A pipeline that reads the camera cannot run without it: say so before any trial.
-        doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
-            .map_err(|e| anyhow::anyhow!("the {} pipeline renders its camera: {e}", p.name()))?;
-    }
+    check_camera_renders(&scenarios)?;
     let outcome = run_batch(&scenarios, &config)?;
     print!("{}", report(&outcome, &config.out_dir));
     print!("{}", reproduce(&outcome, &inputs, &config));
@@ -531,4 +523,17 @@ mod tests {
         );
         assert_eq!(cmd, "doorsim run smoke --trials 5 --resume 'my runs'");
     }
+}
+
+/// A pipeline that reads the camera cannot run without it: says so before any trial.
+pub(crate) fn check_camera_renders(scenarios: &[doorsim_scenario::Scenario]) -> anyhow::Result<()> {
+    if let Some(p) = scenarios
+        .iter()
+        .flat_map(|s| s.pipelines.iter())
+        .find(|p| p.needs().camera.is_some())
+    {
+        doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
+            .map_err(|e| anyhow::anyhow!("the {} pipeline renders its camera: {e}", p.name()))?;
+    }
+    Ok(())
 }
