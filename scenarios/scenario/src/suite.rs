@@ -88,6 +88,13 @@ const SEED001: Files = &[
     ),
 ];
 
+/// Seed 001 §4's integrated door traversal: the VDT fused with the sonar ring's door
+/// traverser, a person standing in the doorway for a while (30 trials).
+const SEED001_INTEGRATED: Files = &[(
+    "seed001_integrated",
+    include_str!("../../suites/seed001_integrated/seed001_integrated.toml"),
+)];
+
 /// Trials per scenario of the `faults` suite.
 pub const FAULTS_TRIALS: u64 = 100;
 
@@ -104,6 +111,7 @@ const BUILTIN: &[(&str, Files, Option<u64>)] = &[
     ("regression", SMOKE, Some(REGRESSION_TRIALS)),
     ("faults", FAULTS, Some(FAULTS_TRIALS)),
     ("seed001", SEED001, None),
+    ("seed001_integrated", SEED001_INTEGRATED, None),
 ];
 
 /// Names of the built-in suites.

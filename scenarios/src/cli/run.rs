@@ -508,6 +508,19 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// A pipeline that reads the camera cannot run without it: says so before any trial.
+pub(crate) fn check_camera_renders(scenarios: &[doorsim_scenario::Scenario]) -> anyhow::Result<()> {
+    if let Some(p) = scenarios
+        .iter()
+        .flat_map(|s| s.pipelines.iter())
+        .find(|p| p.needs().camera.is_some())
+    {
+        doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
+            .map_err(|e| anyhow::anyhow!("the {} pipeline renders its camera: {e}", p.name()))?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -523,17 +536,4 @@ mod tests {
         );
         assert_eq!(cmd, "doorsim run smoke --trials 5 --resume 'my runs'");
     }
-}
-
-/// A pipeline that reads the camera cannot run without it: says so before any trial.
-pub(crate) fn check_camera_renders(scenarios: &[doorsim_scenario::Scenario]) -> anyhow::Result<()> {
-    if let Some(p) = scenarios
-        .iter()
-        .flat_map(|s| s.pipelines.iter())
-        .find(|p| p.needs().camera.is_some())
-    {
-        doorsim_render::Renderer::new(doorsim_render::Backend::Auto)
-            .map_err(|e| anyhow::anyhow!("the {} pipeline renders its camera: {e}", p.name()))?;
-    }
-    Ok(())
 }
