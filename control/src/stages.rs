@@ -131,6 +131,14 @@ pub struct StageTimeouts {
 }
 
 impl StageTimeouts {
+    /// The failure of `stage`, entered at `entered_s`, if at `stamp_s` (seconds) it has
+    /// run past its limit.
+    pub fn expired(&self, stage: StageName, entered_s: f64, stamp_s: f64) -> Option<StageFailure> {
+        self.of(stage)
+            .filter(|limit| stamp_s - entered_s > *limit)
+            .map(|_| StageFailure::Timeout(stage))
+    }
+
     /// The limit of `stage`, seconds.
     pub fn of(&self, stage: StageName) -> Option<f64> {
         match stage {
@@ -439,18 +447,17 @@ impl TraversalMachine {
     }
 
     fn check_timeout(&mut self, stamp_s: f64, output: StageOutput) -> StageOutput {
-        let name = self.stage.name();
-        match self.timeouts.of(name) {
-            Some(limit) if stamp_s - self.entered_s > limit => {
-                let failure = StageFailure::Timeout(name);
-                self.failure = Some(failure);
-                StageOutput {
-                    twist: Twist2::default(),
-                    arm: None,
-                    status: StageStatus::Failed(failure),
-                }
-            }
-            _ => output,
+        let Some(failure) = self
+            .timeouts
+            .expired(self.stage.name(), self.entered_s, stamp_s)
+        else {
+            return output;
+        };
+        self.failure = Some(failure);
+        StageOutput {
+            twist: Twist2::default(),
+            arm: None,
+            status: StageStatus::Failed(failure),
         }
     }
 

@@ -229,14 +229,14 @@ impl VdtBehaviour {
     }
 
     fn check_timeout(&mut self, stamp_s: f64, output: VdtOutput) -> VdtOutput {
-        let name = self.stage.name();
-        match self.timeouts.of(name) {
-            Some(limit) if stamp_s - self.entered_s > limit => {
-                self.failure = Some(StageFailure::Timeout(name));
-                self.stopped(output.freeze_vision)
-            }
-            _ => output,
-        }
+        let Some(failure) = self
+            .timeouts
+            .expired(self.stage.name(), self.entered_s, stamp_s)
+        else {
+            return output;
+        };
+        self.failure = Some(failure);
+        self.stopped(output.freeze_vision)
     }
 
     /// The stage that follows this tick, if the current one hands over.
