@@ -10,7 +10,7 @@
 //! frame turned to the desired heading through the door (x along it, y left of it, same
 //! origin). Echoes are taken as points on their beam axes.
 
-use doorsim_msgs::{Point2, SonarReading, Twist2, normalize_angle};
+use doorsim_msgs::{Point2, Pose2, SonarReading, Twist2, normalize_angle};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
@@ -210,7 +210,7 @@ impl SonarDoorTraverser {
                 continue;
             };
             let bearing = normalize_angle(mount.theta - heading_rad);
-            let q = rotate(p, -heading_rad);
+            let q = Pose2::new(0.0, 0.0, -heading_rad).transform_vector(p);
             if !self.in_window(q) {
                 continue;
             }
@@ -240,12 +240,6 @@ impl SonarDoorTraverser {
     }
 }
 
-/// `p` rotated by `angle_rad` counter-clockwise, metres.
-fn rotate(p: Point2, angle_rad: f64) -> Point2 {
-    let (s, c) = angle_rad.sin_cos();
-    Point2::new(c * p.x - s * p.y, s * p.x + c * p.y)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -255,12 +249,7 @@ mod tests {
 
     /// A Nomad 200 reading with ranges (metres from each transducer) only where given.
     fn reading(ranges: &[(usize, f64)]) -> SonarReading {
-        let mut r = SonarReading::unfired(&SonarSpec::nomad200());
-        for &(i, range) in ranges {
-            r.ranges_m[i] = range;
-            r.stamps_s[i] = Some(0.0);
-        }
-        r
+        SonarReading::with_echoes(&SonarSpec::nomad200(), ranges)
     }
 
     /// The side transducers' ranges with the jambs `left_m` and `right_m` (metres, base y)

@@ -189,6 +189,17 @@ pub enum StageStatus {
     Failed(StageFailure),
 }
 
+impl StageStatus {
+    /// The status of a machine that failed (`failure`) or reached its done stage (`done`).
+    pub fn of(failure: Option<StageFailure>, done: bool) -> Self {
+        match (failure, done) {
+            (Some(f), _) => StageStatus::Failed(f),
+            (None, true) => StageStatus::Done,
+            (None, false) => StageStatus::Running,
+        }
+    }
+}
+
 /// Gains and distances of the traversal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TraversalGains {
@@ -393,11 +404,7 @@ impl TraversalMachine {
 
     /// Where the traversal stands.
     pub fn status(&self) -> StageStatus {
-        match (self.failure, self.stage) {
-            (Some(f), _) => StageStatus::Failed(f),
-            (None, Stage::Done) => StageStatus::Done,
-            (None, _) => StageStatus::Running,
-        }
+        StageStatus::of(self.failure, self.stage == Stage::Done)
     }
 
     /// Advances the machine at time `stamp_s` (seconds) on this tick's door view (`None`

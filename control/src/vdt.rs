@@ -186,13 +186,15 @@ impl VdtBehaviour {
         self.stage.name()
     }
 
+    /// Sign of the door-frame y the robot started at (it travels towards −side·y), once
+    /// it has seen the door.
+    pub fn side(&self) -> Option<f64> {
+        self.side
+    }
+
     /// Where the traversal stands.
     pub fn status(&self) -> StageStatus {
-        match (self.failure, self.stage) {
-            (Some(f), _) => StageStatus::Failed(f),
-            (None, Stage::Done) => StageStatus::Done,
-            (None, _) => StageStatus::Running,
-        }
+        StageStatus::of(self.failure, self.stage == Stage::Done)
     }
 
     /// One tick.

@@ -55,14 +55,11 @@ pub(crate) fn fuse_with_sonar(
     }
 }
 
-/// The sonar side of a VDT stack: the traverser, the ring's latest reading and the side of
-/// the door the robot started on.
+/// The sonar side of a VDT stack: the traverser and the ring's latest reading.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct SonarFusion {
     traverser: SonarDoorTraverser,
     latest: Option<SonarReading>,
-    /// Sign of the door-frame y the robot started at (it travels towards −side·y).
-    side: Option<f64>,
 }
 
 impl SonarFusion {
@@ -82,7 +79,6 @@ impl SonarFusion {
                 ..gains
             }),
             latest: None,
-            side: None,
         }
     }
 
@@ -95,12 +91,16 @@ impl SonarFusion {
 
     /// `vision` (m/s, rad/s) fused with the latest reading in the stages that drive
     /// towards and through the door (servo, final correction, blind traversal); `vision`
-    /// unchanged in the others.
-    pub(crate) fn fuse(&mut self, stage: StageName, view: &DoorView, vision: Twist2) -> Twist2 {
+    /// unchanged in the others. `side` is the sign of the door-frame y the robot started
+    /// at (it travels towards −side·y).
+    pub(crate) fn fuse(
+        &self,
+        stage: StageName,
+        view: &DoorView,
+        side: f64,
+        vision: Twist2,
+    ) -> Twist2 {
         let pose = view.door_from_base;
-        let side = *self
-            .side
-            .get_or_insert(if pose.y >= 0.0 { 1.0 } else { -1.0 });
         if !matches!(
             stage,
             StageName::Servo | StageName::FinalCorrection | StageName::BlindTraversal
@@ -127,12 +127,7 @@ mod tests {
 
     /// A Nomad 200 reading with ranges (metres from each transducer) only where given.
     fn reading(ranges: &[(usize, f64)]) -> SonarReading {
-        let mut r = SonarReading::unfired(&SonarSpec::nomad200());
-        for &(i, range) in ranges {
-            r.ranges_m[i] = range;
-            r.stamps_s[i] = Some(0.0);
-        }
-        r
+        SonarReading::with_echoes(&SonarSpec::nomad200(), ranges)
     }
 
     /// Jambs 0.4 m left and 0.6 m right of the base origin (transducers 4 and 12): the
@@ -230,13 +225,13 @@ mod tests {
         fusion.observe(None);
         // 0.5 m before the plane (y < 0), facing through the door (+y).
         let before = view(Pose2::new(0.0, -0.5, FRAC_PI_2));
-        let search = fusion.fuse(StageName::InitialSearch, &before, vision());
+        let search = fusion.fuse(StageName::InitialSearch, &before, -1.0, vision());
         assert_eq!(search, vision());
-        let servo = fusion.fuse(StageName::Servo, &before, vision());
+        let servo = fusion.fuse(StageName::Servo, &before, -1.0, vision());
         assert!(servo.omega_radps < 0.0, "{servo:?}");
-        // Beyond the plane the side stays the start's: the heading is still +y.
+        // Beyond the plane the start's side keeps the heading +y.
         let beyond = view(Pose2::new(0.0, 0.3, FRAC_PI_2));
-        let blind = fusion.fuse(StageName::BlindTraversal, &beyond, vision());
+        let blind = fusion.fuse(StageName::BlindTraversal, &beyond, -1.0, vision());
         assert_eq!(blind, servo);
     }
 }

@@ -72,10 +72,10 @@ impl RobotStack for VdtStack {
             camera_in_base: self.camera_in_base,
         };
         let mut out = self.behaviour.tick(&input);
-        if let Some(sonar) = &mut self.sonar
+        if let (Some(sonar), Some(side)) = (&self.sonar, self.behaviour.side())
             && out.status == StageStatus::Running
         {
-            out.twist = sonar.fuse(self.behaviour.stage(), &input.view, out.twist);
+            out.twist = sonar.fuse(self.behaviour.stage(), &input.view, side, out.twist);
         }
         self.freeze_vision = out.freeze_vision;
         Commands {

@@ -245,6 +245,19 @@ impl SonarReading {
         }
     }
 
+    /// A reading of `spec`'s ring with these `(transducer, range in metres)` echoes, all
+    /// stamped at 0 s, and the other transducers unfired: a scripted reading for fakes.
+    pub fn with_echoes(spec: &SonarSpec, echoes: &[(usize, f64)]) -> Self {
+        let mut r = Self::unfired(spec);
+        for &(i, range_m) in echoes {
+            if let (Some(range), Some(stamp)) = (r.ranges_m.get_mut(i), r.stamps_s.get_mut(i)) {
+                *range = range_m;
+                *stamp = Some(0.0);
+            }
+        }
+        r
+    }
+
     /// Whether `range_m` is an echo (finite and within the measurable ranges).
     pub fn is_echo(&self, range_m: f64) -> bool {
         range_m.is_finite() && range_m >= self.range_min_m && range_m <= self.range_max_m
