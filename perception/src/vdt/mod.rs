@@ -101,6 +101,36 @@ impl Default for VdtConfig {
     }
 }
 
+impl VdtConfig {
+    /// §3.3's gates for this frame. Until vision has corrected the prior the region of
+    /// interest and the centre-shift gate widen by the tolerated initial error
+    /// (`search_fraction` of the predicted object's width); once it has, the tolerated pose
+    /// error of eq. 4 is the estimate's, not the localiser's (§4: the processed region
+    /// shrinks as the hypothesis becomes reliable).
+    fn gates(&self, corrected: bool, search_fraction: f64) -> IndexingConfig {
+        let (eps_par_fraction, eps_phi_rad) = if corrected {
+            (self.converged_eps_par_fraction, self.converged_eps_phi_rad)
+        } else {
+            (self.indexing.eps_par_fraction, self.indexing.eps_phi_rad)
+        };
+        IndexingConfig {
+            eps_par_fraction,
+            eps_phi_rad,
+            roi_margin_fraction: self.indexing.roi_margin_fraction.max(search_fraction),
+            max_center_shift_fraction: self.indexing.max_center_shift_fraction.max(search_fraction),
+            ..self.indexing
+        }
+    }
+}
+
+/// Where one frame was taken: the camera against the door estimate and the odometry
+/// frame, and its nominal intrinsics.
+struct FramePoses<'a> {
+    door_from_optical: &'a Isometry3<f64>,
+    odom_from_optical: &'a Isometry3<f64>,
+    k: &'a Intrinsics,
+}
+
 /// What one frame gave, kept for drawing and tests.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FrameReport {
@@ -213,10 +243,11 @@ impl VdtEstimator {
             isometry_planar(odom_from_base) * isometry(&frame.base_from_optical);
         let door_from_optical = isometry_planar(local.odom_from_door).inverse() * odom_from_optical;
         let cam = odom_from_optical.translation.vector;
+        let camera_in_odom = Point2::new(cam.x, cam.y);
         let distance = local
             .odom_from_door
             .transform_point(door_centre(door))
-            .distance(Point2::new(cam.x, cam.y))
+            .distance(camera_in_odom)
             .max(0.3);
         // Until vision has corrected the prior, the door may be anywhere within the
         // tolerated initial error: the cone and the gates widen by its image offset.
@@ -232,7 +263,6 @@ impl VdtEstimator {
             stamp_s: frame.stamp_s,
             ..FrameReport::default()
         };
-        let mut bearings = Vec::new();
         let extracted = segments::extract(grey);
         report.extracted = segments::join_collinear(
             &extracted,
@@ -240,80 +270,102 @@ impl VdtEstimator {
             cfg.join_offset_px,
             cfg.join_gap_px,
         );
+        let mut bearings = Vec::new();
         if let Some(prediction) = predict(&local.model, &door_from_optical, &k, margin) {
-            let w_obj = prediction.object_w_px.max(1.0);
-            // Once vision has corrected the prior, the tolerated pose error of eq. 4 is
-            // that of the estimate, not of the localiser (§4: the processed region shrinks
-            // as the hypothesis becomes reliable).
-            let (eps_par_fraction, eps_phi_rad) = if local.corrected {
-                (cfg.converged_eps_par_fraction, cfg.converged_eps_phi_rad)
-            } else {
-                (cfg.indexing.eps_par_fraction, cfg.indexing.eps_phi_rad)
+            let gates = cfg.gates(local.corrected, search_px / prediction.object_w_px.max(1.0));
+            let poses = FramePoses {
+                door_from_optical: &door_from_optical,
+                odom_from_optical: &odom_from_optical,
+                k: &k,
             };
-            let gates = IndexingConfig {
-                eps_par_fraction,
-                eps_phi_rad,
-                roi_margin_fraction: cfg.indexing.roi_margin_fraction.max(search_px / w_obj),
-                max_center_shift_fraction: cfg
-                    .indexing
-                    .max_center_shift_fraction
-                    .max(search_px / w_obj),
-                ..cfg.indexing
-            };
-            let found = image_hypotheses(&prediction, &report.extracted, k.cy, &gates);
-            report.predicted = prediction.edges.iter().map(|e| e.segment).collect();
-            report.preselected = found.preselected;
-            report.table_entries = found.table_entries;
-            let [a, b] = local.model.opening_facing(prediction.camera_in_door);
-            let width_m = a.distance(b);
-            report.centres_in_odom = found
-                .hypotheses
-                .iter()
-                .map(|h| {
-                    let c = pose::object_centre_in_door(h, width_m, &door_from_optical, &k);
-                    local.odom_from_door.transform_point(c)
-                })
-                .collect();
-            if let Some(top) = found.hypotheses.first() {
-                bearings = edge_bearings(
-                    top,
-                    &prediction,
-                    &report.preselected,
-                    &odom_from_optical,
-                    &k,
-                    &cfg.indexing,
-                );
-            }
-            report.hypotheses = found.hypotheses;
+            bearings = local.interpret(&prediction, &poses, &gates, &mut report);
         }
+        local.integrate(
+            &report,
+            bearings,
+            camera_in_odom,
+            &odom_from_optical,
+            &k,
+            &cfg,
+        );
+        self.report = report;
+    }
+}
+
+impl Local {
+    /// §3.3–3.4 on one frame against its prediction: fills `report` with the segments,
+    /// the hypotheses and their door centres (eqs. 9–10, odometry frame); returns the
+    /// bearings of the edges matched to the top hypothesis.
+    fn interpret(
+        &self,
+        prediction: &Prediction,
+        poses: &FramePoses<'_>,
+        gates: &IndexingConfig,
+        report: &mut FrameReport,
+    ) -> Vec<refine::EdgeBearing> {
+        let k = poses.k;
+        let found = image_hypotheses(prediction, &report.extracted, k.cy, gates);
+        report.predicted = prediction.edges.iter().map(|e| e.segment).collect();
+        report.preselected = found.preselected;
+        report.table_entries = found.table_entries;
+        let [a, b] = self.model.opening_facing(prediction.camera_in_door);
+        let width_m = a.distance(b);
+        report.centres_in_odom = found
+            .hypotheses
+            .iter()
+            .map(|h| {
+                let c = pose::object_centre_in_door(h, width_m, poses.door_from_optical, k);
+                self.odom_from_door.transform_point(c)
+            })
+            .collect();
+        let bearings = found.hypotheses.first().map_or_else(Vec::new, |top| {
+            edge_bearings(
+                top,
+                prediction,
+                &report.preselected,
+                poses.odom_from_optical,
+                k,
+                gates,
+            )
+        });
+        report.hypotheses = found.hypotheses;
+        bearings
+    }
+
+    /// §3.5 and the refinement: the frame's hypotheses into the tracker, the bearings into
+    /// the refiner when the frame confirmed the best hypothesis, then the estimate.
+    fn integrate(
+        &mut self,
+        report: &FrameReport,
+        bearings: Vec<refine::EdgeBearing>,
+        camera_in_odom: Point2,
+        odom_from_optical: &Isometry3<f64>,
+        k: &Intrinsics,
+        cfg: &VdtConfig,
+    ) {
         let new: Vec<(Point2, f64)> = report
             .centres_in_odom
             .iter()
             .zip(&report.hypotheses)
             .map(|(c, h)| (*c, h.p))
             .collect();
-        let in_view = |c: Point2| in_image(&odom_from_optical, &k, c);
-        local
-            .tracker
-            .update(&new, Point2::new(cam.x, cam.y), in_view, &cfg.temporal);
-        let camera_in_odom = Point2::new(cam.x, cam.y);
-        let confirmed = match (local.tracker.best(), report.centres_in_odom.first()) {
+        let in_view = |c: Point2| in_image(odom_from_optical, k, c);
+        self.tracker
+            .update(&new, camera_in_odom, in_view, &cfg.temporal);
+        let t = &cfg.temporal;
+        let confirmed = match (self.tracker.best(), report.centres_in_odom.first()) {
             (Some(best), Some(c)) => {
-                let gate =
-                    cfg.temporal.gate_m + cfg.temporal.gate_fraction * c.distance(camera_in_odom);
+                let gate = t.gate_m + t.gate_fraction * c.distance(camera_in_odom);
                 best.centre_in_odom.distance(*c) < gate
             }
             _ => false,
         };
         if confirmed {
-            local.refiner.extend(bearings);
+            self.refiner.extend(bearings);
         }
-        local.correct(camera_in_odom, &cfg);
-        self.report = report;
+        self.correct(camera_in_odom, cfg);
     }
-}
 
-impl Local {
     /// The estimate from the tracked hypothesis (its centre, the prior's frozen
     /// orientation: §3.4), or from the refined pose once the approach has fixed the
     /// orientation ([`refine`]).
