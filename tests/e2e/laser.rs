@@ -164,7 +164,8 @@ fn eval_depth_compares_the_lidar_with_a_depth_cameras_virtual_scan() {
     assert!(md.contains("| flush | closed |"), "{md}");
     // Deterministic: a second run writes the same report.
     let again = tempfile::tempdir().unwrap();
-    assert!(run(again.path()).status.success());
+    let o = run(again.path());
+    assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         std::fs::read_to_string(out.path().join("depth_report.json")).unwrap(),
         std::fs::read_to_string(again.path().join("depth_report.json")).unwrap()
