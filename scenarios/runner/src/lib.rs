@@ -16,8 +16,8 @@ pub use faults::FaultEvent;
 pub use observer::{ObserverError, SceneView, TickView, TrialObserver};
 pub use obslog::{ObservationLogger, log_path};
 pub use result::{
-    CENTERING_TOLERANCE_M, CollisionReport, FailureReason, Outcome, SAFETY_DISTANCE_M, StageTime,
-    TrialResult,
+    CENTERING_TOLERANCE_M, CollisionReport, EstimateError, FailureReason, Outcome,
+    SAFETY_DISTANCE_M, StageTime, TrialResult,
 };
 pub use schedule::{Every, steps_until};
 pub use score::{Scorer, Verdict};

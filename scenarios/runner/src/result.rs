@@ -113,6 +113,33 @@ pub struct StageTime {
     pub entered_s: f64,
     /// How long it lasted (to the next stage or the trial's end), seconds.
     pub duration_s: f64,
+    /// How far the stack's door estimate was off when it entered the stage (absent when
+    /// it had none): what the stage started from, for triage.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate_error: Option<EstimateError>,
+}
+
+/// Error of an estimated `door_from_base` against the truth, in the door frame (origin
+/// at the hinge, +x to the lock, +y the baseline's left normal).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EstimateError {
+    /// Estimated minus true base position along the door plane, metres.
+    pub along_m: f64,
+    /// Estimated minus true base position along the door normal (depth), metres.
+    pub across_m: f64,
+    /// Estimated minus true base heading, radians in (−π, π].
+    pub yaw_rad: f64,
+}
+
+impl EstimateError {
+    /// The error of `estimated` against `truth`, both `door_from_base`.
+    pub fn of(estimated: Pose2, truth: Pose2) -> Self {
+        Self {
+            along_m: estimated.x - truth.x,
+            across_m: estimated.y - truth.y,
+            yaw_rad: doorsim_msgs::normalize_angle(estimated.theta - truth.theta),
+        }
+    }
 }
 
 /// One trial's result: a line of `results.jsonl`.

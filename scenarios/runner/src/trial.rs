@@ -10,7 +10,7 @@
 
 use crate::faults::FaultInjector;
 use crate::observer::{ObserverError, SceneView, TickView, TrialObserver};
-use crate::result::{FailureReason, Outcome, StageTime, TrialResult};
+use crate::result::{EstimateError, FailureReason, Outcome, StageTime, TrialResult};
 use crate::schedule::{Every, steps_until};
 use crate::score::{Scorer, Verdict};
 use crate::sensors::{DiffDriveBase, SimBase, SimLidar, SimOdometry, SimSonarRing};
@@ -64,8 +64,9 @@ pub struct Trial<'a> {
     pending_frame: Option<CameraFrame>,
     pending_sonar: Option<SonarReading>,
     scorer: Scorer,
-    /// Stages the stack went through, with when each was entered, seconds.
-    stages: Vec<(StageName, f64)>,
+    /// Stages the stack went through, with when each was entered, seconds, and how far
+    /// its door estimate was off then.
+    stages: Vec<(StageName, f64, Option<EstimateError>)>,
     start: Pose2,
     believed_start: Pose2,
     door_angle_deg: f64,
@@ -152,7 +153,7 @@ impl<'a> Trial<'a> {
                 scenario.robot.footprint.outline_in_base(),
                 setup.start,
             ),
-            stages: vec![(StageName::Detect, 0.0)],
+            stages: vec![(StageName::Detect, 0.0, None)],
             start: setup.start,
             believed_start: setup.believed_start,
             door_angle_deg: setup.world.doors[scenario.task.door_index]
@@ -246,11 +247,17 @@ impl<'a> Trial<'a> {
         &self.scenario.doors[self.scenario.task.door_index].entry
     }
 
+    /// The error of an estimated `door_from_base` against the true one now.
+    fn estimate_error(&self, door_from_base: Pose2) -> EstimateError {
+        let truth = self.task_door().map_from_door().inverse() * self.sim.robot_pose();
+        EstimateError::of(door_from_base, truth)
+    }
+
     /// The stage the stack reported at its latest tick.
     fn stage(&self) -> StageName {
         self.stages
             .last()
-            .map_or(StageName::Detect, |(stage, _)| *stage)
+            .map_or(StageName::Detect, |(stage, _, _)| *stage)
     }
 
     /// Where the robot believes it is, `map_from_base`.
@@ -402,7 +409,10 @@ impl<'a> Trial<'a> {
         self.act(&commands);
         let status = self.stack.status();
         if self.stage() != status.stage {
-            self.stages.push((status.stage, now));
+            let error = status
+                .estimate
+                .map(|e| self.estimate_error(e.door_from_base));
+            self.stages.push((status.stage, now, error));
         }
         if let StageStatus::Failed(failure) = status.status {
             self.ended = Some(Verdict::Failure(FailureReason::Stage(failure), None));
@@ -500,12 +510,13 @@ impl<'a> Trial<'a> {
         self.stages
             .iter()
             .enumerate()
-            .map(|(i, (stage, entered_s))| {
-                let until = self.stages.get(i + 1).map_or(end_s, |(_, t)| *t);
+            .map(|(i, (stage, entered_s, estimate_error))| {
+                let until = self.stages.get(i + 1).map_or(end_s, |(_, t, _)| *t);
                 StageTime {
                     stage: stage.as_str().to_string(),
                     entered_s: *entered_s,
                     duration_s: until - entered_s,
+                    estimate_error: *estimate_error,
                 }
             })
             .collect()
