@@ -675,6 +675,7 @@ mod tests {
             joints: vec![],
             contact_in_base_m: Some([0.8, 0.3, 1.05]),
             force_n,
+            tip_in_base_m: [0.8, 0.3, 1.05],
         }
     }
 

@@ -252,6 +252,7 @@ mod tests {
                 closer_stiffness_nm_per_rad: 0.0,
                 max_opening_deg: 100.0,
                 has_latch: true,
+                handle: Default::default(),
             },
             opening_angle_rad: 0.0,
             latched: true,

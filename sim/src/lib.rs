@@ -6,8 +6,10 @@
 //! answers with sensor messages ([`doorsim_msgs::LaserScan`], odometry) and ground truth.
 //! All physics quantities are SI: metres, radians, seconds, kilograms, newtons.
 
+mod arm;
 mod build;
 mod convert;
+pub mod handle;
 mod lidar;
 mod odometry;
 mod robot;
@@ -15,7 +17,9 @@ mod sonar;
 mod spec;
 mod world;
 
+pub use arm::PRESS_DEPTH_M;
 pub use build::LayoutError;
+pub use handle::{HandleSpec, LeverHandle, Touch};
 pub use lidar::Lidar;
 pub use odometry::Odometry;
 pub use sonar::{SimSonar, SonarModel};

@@ -42,6 +42,9 @@ pub struct DoorDynamics {
     /// closed until unlatched. Doors without one (a swing door) never hold.
     #[serde(default = "has_latch_default")]
     pub has_latch: bool,
+    /// The lever handle (seed 002 §4.2); the renderer's lever by default.
+    #[serde(default)]
+    pub handle: crate::handle::HandleSpec,
 }
 
 fn has_latch_default() -> bool {

@@ -1,11 +1,16 @@
 //! The live world: rapier bodies for walls, frames, door leaves, obstacles and the robot,
 //! stepped at a fixed time step.
 
+use crate::arm::ArmBody;
 use crate::build::{self, LayoutError, MapBox, StaticShape};
 use crate::convert::{from_pose, from_vector, to_pose, to_vector};
+use crate::handle::{LeverHandle, Touch};
 use crate::robot::DiffDrive;
 use crate::spec::{DoorDynamics, Footprint, RobotSpec, WorldSpec};
-use doorsim_msgs::{DoorEntry, DoorState, DoorTruth, Point2, Pose2, Twist2, WheelSpeeds};
+use doorsim_msgs::{
+    ArmCommand, ArmSpec, ArmState, DoorEntry, DoorState, DoorTruth, Point2, Pose2, Twist2,
+    WheelSpeeds,
+};
 use rapier2d::parry::query;
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -122,6 +127,7 @@ const ROBOT_GROUP: Group = Group::GROUP_1;
 const LEAF_GROUP: Group = Group::GROUP_2;
 const STATIC_GROUP: Group = Group::GROUP_3;
 const PERSON_GROUP: Group = Group::GROUP_4;
+const ARM_GROUP: Group = Group::GROUP_5;
 
 /// Opening angle at or below which a leaf counts as shut for its latch, radians (0.5°).
 const LATCH_ENGAGE_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
@@ -142,6 +148,9 @@ struct DoorBody {
     damping: f64,
     inertia_about_hinge_kgm2: f64,
     frame_colliders: Vec<ColliderHandle>,
+    handle: LeverHandle,
+    /// Whether the handle held the latch released after the previous step.
+    handle_released: bool,
 }
 
 /// A running simulation of one trial's world.
@@ -156,6 +165,7 @@ pub struct Sim {
     touching: Vec<ColliderHandle>,
     contacts_this_step: Vec<Contact>,
     persons: Vec<RigidBodyHandle>,
+    arm: Option<ArmBody>,
 }
 
 impl Sim {
@@ -239,6 +249,7 @@ impl Sim {
             touching: Vec::new(),
             contacts_this_step: Vec::new(),
             persons: Vec::new(),
+            arm: None,
         };
         if let Some(surface) = sim.overlap_at_start() {
             return Err(SimError::StartInCollision {
@@ -358,15 +369,151 @@ impl Sim {
                 && !door.latched
             {
                 let torque = hinge_torque(door, leaf, self.dt_s);
+                leaf.reset_forces(true);
                 leaf.reset_torques(true);
                 leaf.add_torque((torque * door.entry.swing_sign()) as f32, true);
             }
         }
+        self.step_arm();
         self.physics.step();
         self.time_s += self.dt_s;
         self.engage_latches();
         self.update_contacts();
+        self.measure_arm_contact();
         &self.contacts_this_step
+    }
+
+    /// Mounts an arm on the robot, tucked at its rest pose.
+    pub fn attach_arm(&mut self, spec: ArmSpec) {
+        let groups = InteractionGroups::new(
+            ARM_GROUP,
+            LEAF_GROUP | STATIC_GROUP,
+            InteractionTestMode::And,
+        );
+        self.arm = Some(ArmBody::insert(
+            &mut self.physics,
+            self.robot_body,
+            spec,
+            groups,
+        ));
+    }
+
+    /// Sets what the arm does; nothing without an arm.
+    pub fn command_arm(&mut self, command: &ArmCommand) {
+        if let Some(arm) = self.arm.as_mut() {
+            arm.command(command);
+        }
+    }
+
+    /// The arm's measured state, if the robot has one.
+    pub fn arm_state(&self) -> Option<ArmState> {
+        let map_from_base = self.robot_pose();
+        self.arm
+            .as_ref()
+            .map(|a| a.state(&self.physics, map_from_base))
+    }
+
+    /// Door `index`'s handle angle below rest, radians.
+    pub fn handle_angle_rad(&self, index: usize) -> Option<f64> {
+        self.doors.get(index).map(|d| d.handle.angle_rad())
+    }
+
+    /// The arm's joints one step on, its tip against the lever handles, and its motors
+    /// set: the tip's height is held on a lever it presses, a turned lever releases its
+    /// latch (and a lever let go while the leaf is still shut lets it catch again), and
+    /// a push into the leaf through a held lever moves the leaf.
+    fn step_arm(&mut self) {
+        let Some(mut arm) = self.arm.take() else {
+            return;
+        };
+        let map_from_base = self.robot_pose();
+        let mut tip = arm.advance(self.dt_s);
+        let tip_xy = arm.tip_in_map(&self.physics);
+        let force_in_map = {
+            let f = arm.pressing_force_in_base();
+            let v = map_from_base.transform_vector(Point2::new(f[0], f[1]));
+            [v.x, v.y, f[2]]
+        };
+        arm.contact = None;
+        for index in 0..self.doors.len() {
+            let touch = self.press_handle(index, [tip_xy.x, tip_xy.y, tip[2]], force_in_map);
+            if let Some((held_z, force_n)) = touch {
+                tip[2] = tip[2].max(held_z);
+                let at = map_from_base.inverse().transform_point(tip_xy);
+                arm.contact = Some((force_n, [at.x, at.y, held_z]));
+                if let Ok(joints) = arm.spec.inverse(tip) {
+                    arm.joints = joints;
+                }
+            }
+        }
+        arm.tip_z_m = tip[2];
+        let limit = match &arm.goal {
+            crate::arm::Goal::Contact { max_force_n, .. } => max_force_n.min(arm.spec.max_force_n),
+            _ => arm.spec.max_force_n,
+        };
+        arm.drive_motors(&mut self.physics, tip, limit);
+        self.arm = Some(arm);
+    }
+
+    /// The tip at `tip_in_map` (metres, z above the floor) pressing with
+    /// `force_in_map` (newtons) on door `index`'s lever on the tip's side: the height
+    /// the lever holds the tip at and the contact force, when it is on the lever.
+    fn press_handle(
+        &mut self,
+        index: usize,
+        tip_in_map: [f64; 3],
+        force_in_map: [f64; 3],
+    ) -> Option<(f64, f64)> {
+        let door = self.doors.get_mut(index)?;
+        let leaf = self.physics.bodies.get_mut(door.leaf)?;
+        let tip_xy = Point2::new(tip_in_map[0], tip_in_map[1]);
+        let frame = LeverFrame::facing(door, from_pose(leaf.position()), tip_xy);
+        let touch = door
+            .handle
+            .step(frame.point(tip_in_map), frame.vector(force_in_map));
+        let released = door.handle.releases_latch();
+        let angle = door_angle(door, leaf);
+        if released && door.latched {
+            door.latched = false;
+            door.last_angle_rad = 0.0;
+            leaf.set_body_type(RigidBodyType::Dynamic, true);
+        } else if door.handle_released && !released && door.has_latch && angle <= LATCH_ENGAGE_RAD {
+            // The bolt springs back into the strike of a leaf that has not moved.
+            door.latched = true;
+            leaf.set_body_type(RigidBodyType::Fixed, true);
+        }
+        door.handle_released = released;
+        let Touch::Holding {
+            tip_in_lever_m,
+            force_n,
+        } = touch
+        else {
+            return None;
+        };
+        // A push into the face through the held lever moves the leaf.
+        let into_face = -frame.vector(force_in_map)[1];
+        if into_face > 0.0 && !door.latched {
+            let push = frame.normal_in_map.scale(-into_face);
+            leaf.add_force_at_point(to_vector(push), to_vector(frame.pivot_in_map), true);
+        }
+        Some((frame.pivot_z_m + tip_in_lever_m[2], force_n))
+    }
+
+    /// Measures the tip's contact force from the solver's step.
+    fn measure_arm_contact(&mut self) {
+        let map_from_base = self.robot_pose();
+        let Some(arm) = self.arm.as_mut() else {
+            return;
+        };
+        if arm.contact.is_some() {
+            return;
+        }
+        arm.contact = arm
+            .solver_contact(&self.physics, self.dt_s)
+            .map(|(force_n, at)| {
+                let p = map_from_base.inverse().transform_point(at);
+                (force_n, [p.x, p.y, arm.tip_z_m])
+            });
     }
 
     /// Latches every door with a latch whose leaf swung shut during the last step: the leaf
@@ -572,15 +719,69 @@ impl Sim {
     /// Every collider but the robot's, with its identity (for sensors).
     pub(crate) fn sensed_colliders(&self) -> impl Iterator<Item = (&Collider, Surface)> {
         let robot = self.robot_collider;
+        // The arm works at handle height, above the LiDAR's and sonar's plane.
+        let tip = self.arm.as_ref().map(|a| a.tip_collider);
         self.physics
             .colliders
             .iter()
-            .filter(move |(h, _)| *h != robot)
+            .filter(move |(h, _)| *h != robot && Some(*h) != tip)
             .map(|(_, c)| (c, Surface::from_user_data(c.user_data)))
     }
 }
 
 /// Opening angle of a leaf, radians, ≥ 0 towards the inside.
+/// Door `index`'s lever on one face, in the map: see [`crate::handle`] for its frame
+/// (`u` towards the hinge along the leaf, `n` out of the face, `z` up).
+struct LeverFrame {
+    pivot_in_map: Point2,
+    pivot_z_m: f64,
+    /// The leaf's direction from hinge to free edge, map frame.
+    along_in_map: Point2,
+    /// Out of the face the tip is on, map frame.
+    normal_in_map: Point2,
+}
+
+impl LeverFrame {
+    /// The lever on the face of `door` (leaf at `map_from_leaf`) on the side of
+    /// `tip_in_map`.
+    fn facing(door: &DoorBody, map_from_leaf: Pose2, tip_in_map: Point2) -> Self {
+        let g = &door.entry.geometry;
+        let s = door.entry.swing_sign();
+        let standoff = door.handle.spec().standoff_m;
+        let tip_in_leaf = map_from_leaf.inverse().transform_point(tip_in_map);
+        // The faces at y = 0 (outwards s·y) and y = −s·t (outwards −s·y) of the leaf body.
+        let (face_y, normal) = if s * tip_in_leaf.y >= -0.5 * g.leaf_thickness {
+            (0.0, s)
+        } else {
+            (-s * g.leaf_thickness, -s)
+        };
+        let along = g.leaf_reach() - g.handle_offset;
+        Self {
+            pivot_in_map: map_from_leaf
+                .transform_point(Point2::new(along, face_y + normal * standoff)),
+            pivot_z_m: g.handle_height,
+            along_in_map: map_from_leaf.transform_vector(Point2::new(1.0, 0.0)),
+            normal_in_map: map_from_leaf.transform_vector(Point2::new(0.0, normal)),
+        }
+    }
+
+    /// A map point (z above the floor) in the lever frame, metres.
+    fn point(&self, p: [f64; 3]) -> [f64; 3] {
+        let d = Point2::new(p[0], p[1]) - self.pivot_in_map;
+        [
+            -d.dot(self.along_in_map),
+            d.dot(self.normal_in_map),
+            p[2] - self.pivot_z_m,
+        ]
+    }
+
+    /// A map vector in the lever frame.
+    fn vector(&self, v: [f64; 3]) -> [f64; 3] {
+        let d = Point2::new(v[0], v[1]);
+        [-d.dot(self.along_in_map), d.dot(self.normal_in_map), v[2]]
+    }
+}
+
 fn door_angle(door: &DoorBody, leaf: &RigidBody) -> f64 {
     let relative =
         doorsim_msgs::normalize_angle(f64::from(leaf.rotation().angle()) - door.base_angle_rad);
@@ -597,7 +798,11 @@ fn hinge_torque(door: &DoorBody, leaf: &RigidBody, dt_s: f64) -> f64 {
 }
 
 fn static_collider(shape: &StaticShape) -> Collider {
-    let groups = InteractionGroups::new(STATIC_GROUP, ROBOT_GROUP, InteractionTestMode::And);
+    let groups = InteractionGroups::new(
+        STATIC_GROUP,
+        ROBOT_GROUP | ARM_GROUP,
+        InteractionTestMode::And,
+    );
     match shape {
         StaticShape::Box(b) => {
             ColliderBuilder::cuboid(b.half_extents[0] as f32, b.half_extents[1] as f32)
@@ -673,7 +878,7 @@ fn insert_door(
     .friction(0.2)
     .collision_groups(InteractionGroups::new(
         LEAF_GROUP,
-        ROBOT_GROUP | PERSON_GROUP,
+        ROBOT_GROUP | PERSON_GROUP | ARM_GROUP,
         InteractionTestMode::And,
     ))
     .user_data(
@@ -716,5 +921,7 @@ fn insert_door(
         damping: dynamics.hinge_damping_nms_per_rad,
         inertia_about_hinge_kgm2: inertia_about_hinge(&physics.bodies[leaf]),
         frame_colliders,
+        handle: LeverHandle::new(dynamics.handle),
+        handle_released: false,
     }
 }

@@ -136,6 +136,7 @@ fn dynamics(c: f64, k: f64, f: f64) -> DoorDynamics {
         closer_stiffness_nm_per_rad: k,
         max_opening_deg: 100.0,
         has_latch: false,
+        handle: Default::default(),
     }
 }
 

@@ -75,6 +75,7 @@ fn door(direction: OpeningDirection, angle_deg: f64, latched: bool) -> DoorSpec 
             closer_stiffness_nm_per_rad: 0.0,
             max_opening_deg: 100.0,
             has_latch: true,
+            handle: Default::default(),
         },
         opening_angle_rad: angle_deg.to_radians(),
         latched,

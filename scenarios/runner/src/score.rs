@@ -238,6 +238,7 @@ mod tests {
                     closer_stiffness_nm_per_rad: 0.0,
                     max_opening_deg: 100.0,
                     has_latch: true,
+                    handle: Default::default(),
                 },
                 opening_angle_rad: 90f64.to_radians(),
                 latched: false,

@@ -14,8 +14,13 @@ fn scenario() -> Scenario {
         "/../suites/smoke/laser_fully_open_away.toml"
     );
     let text = std::fs::read_to_string(path).unwrap();
-    Scenario::from_text(path, "laser_fully_open_away", &text, &Presets::builtin().unwrap())
-        .unwrap()
+    Scenario::from_text(
+        path,
+        "laser_fully_open_away",
+        &text,
+        &Presets::builtin().unwrap(),
+    )
+    .unwrap()
 }
 
 /// The estimate errors of every stage after the first.
@@ -45,8 +50,14 @@ fn dead_reckoning_enters_its_stages_with_the_localisation_error() {
     let believed = result.believed_start;
     let start = result.start;
     let yaw = doorsim_msgs::normalize_angle(believed.theta - start.theta);
-    assert!((first.yaw_rad - yaw).abs() < 0.02, "{first:?} against {yaw}");
+    assert!(
+        (first.yaw_rad - yaw).abs() < 0.02,
+        "{first:?} against {yaw}"
+    );
     let offset = believed.translation().distance(start.translation());
     let error = first.along_m.hypot(first.across_m);
-    assert!(offset > 0.01 && (error - offset).abs() < 0.05, "{first:?} against {offset}");
+    assert!(
+        offset > 0.01 && (error - offset).abs() < 0.05,
+        "{first:?} against {offset}"
+    );
 }

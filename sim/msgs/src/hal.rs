@@ -244,6 +244,7 @@ impl Arm for FakeArm {
             joints: Vec::new(),
             contact_in_base_m: None,
             force_n: 0.0,
+            tip_in_base_m: [0.0; 3],
         })
     }
 

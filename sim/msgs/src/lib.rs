@@ -7,6 +7,7 @@
 //! in radians; lengths in metres; times in seconds. Transforms are named `a_from_b`:
 //! `map_from_base * point_in_base = point_in_map`.
 
+pub mod arm;
 mod command;
 mod door;
 pub mod draw;
@@ -17,6 +18,7 @@ mod robot;
 mod scan;
 mod sonar;
 
+pub use arm::{ARM_JOINTS, ArmSpec, IkError};
 pub use command::{Twist2, WheelSpeeds};
 pub use door::{
     DoorEntry, DoorGeometry, DoorGeometryError, DoorKeypoints, DoorState, DoorTruth,

@@ -97,6 +97,10 @@ pub struct ArmState {
     pub contact_in_base_m: Option<[f64; 3]>,
     /// Magnitude of the end-effector contact force, newtons (0 when free).
     pub force_n: f64,
+    /// Where the contact tip is, base frame, metres (forward kinematics of the measured
+    /// joints, or where a contact holds it). Absent in older logs.
+    #[serde(default)]
+    pub tip_in_base_m: [f64; 3],
 }
 
 /// What the arm should do.

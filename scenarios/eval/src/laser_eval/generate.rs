@@ -149,6 +149,7 @@ fn world_for(door: &DoorEntry, angle_rad: f64, obstacles: Vec<ObstacleSpec>) -> 
                 closer_stiffness_nm_per_rad: 0.0,
                 max_opening_deg: 100.0,
                 has_latch: true,
+                handle: Default::default(),
             },
             opening_angle_rad: angle_rad,
             latched: angle_rad == 0.0,
