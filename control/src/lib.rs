@@ -6,12 +6,14 @@
 
 mod go_to_pose;
 mod kinematics;
+mod opening;
 mod sonar_traverser;
 mod stages;
 mod vdt;
 
 pub use go_to_pose::{GoToPose, GoToPoseGains};
 pub use kinematics::{DiffDriveKinematics, WheelRateLimiter};
+pub use opening::{LeafInBase, OpeningGains, Press};
 pub use sonar_traverser::{SonarAdvice, SonarDoorTraverser, SonarTraverserGains, near_door_weight};
 pub use stages::{
     DoorView, StageFailure, StageName, StageOutput, StageStatus, StageTimeouts, TrackedTargets,

@@ -8,7 +8,8 @@
 //! door view and always drives to the other side.
 
 use crate::go_to_pose::{GoToPose, GoToPoseGains};
-use doorsim_msgs::{ArmCommand, ArmState, Point2, Pose2, Twist2, normalize_angle};
+use crate::opening::{LeafInBase, OpeningGains, Press};
+use doorsim_msgs::{ArmCommand, ArmSpec, ArmState, Point2, Pose2, Twist2, normalize_angle};
 use serde::{Deserialize, Serialize};
 
 /// What the stage machine needs to know of the door each tick.
@@ -26,8 +27,8 @@ pub struct DoorView {
     pub approach_distance_m: f64,
     /// Estimated opening angle, radians (≥ 0 towards the inside).
     pub opening_angle_rad: f64,
-    /// The handle in the base frame, metres (for the unlatch stage).
-    pub handle_in_base_m: [f64; 3],
+    /// The leaf and its handle in the base frame (for the unlatch and push stages).
+    pub leaf: LeafInBase,
 }
 
 /// The stages, by name (serialised as their snake-case names).
@@ -176,6 +177,9 @@ pub enum StageFailure {
     /// A stage ran past its timeout.
     #[error("stage_timeout:{0}")]
     Timeout(StageName),
+    /// A stage was retried as often as allowed and failed again.
+    #[error("retries_exhausted:{0}")]
+    RetriesExhausted(StageName),
 }
 
 /// Where the traversal stands after a tick.
@@ -233,6 +237,9 @@ pub struct TraversalGains {
     pub pushed_open_rad: f64,
     /// Base speed while the arm pushes, m/s.
     pub push_speed_mps: f64,
+    /// How the arm opens a closed door (absent in older logs: the defaults).
+    #[serde(default)]
+    pub opening: OpeningGains,
 }
 
 impl Default for TraversalGains {
@@ -253,6 +260,7 @@ impl Default for TraversalGains {
             unlatch_hold_s: 0.5,
             pushed_open_rad: 1.2,
             push_speed_mps: 0.05,
+            opening: OpeningGains::default(),
         }
     }
 }
@@ -266,10 +274,13 @@ enum Stage {
     },
     Unlatch {
         side: f64,
-        pressed_since_s: Option<f64>,
+        phase: UnlatchPhase,
+        since_s: f64,
     },
     Push {
         side: f64,
+        phase: PushPhase,
+        since_s: f64,
     },
     Pass {
         side: f64,
@@ -279,6 +290,27 @@ enum Stage {
     },
     Done,
 }
+
+/// The unlatch stage's steps (seed 002 §4.2): reach above the lever, then turn it
+/// along its circle and hold it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum UnlatchPhase {
+    Reach,
+    Turn,
+}
+
+/// The push stage's steps: into the face through the held lever until the leaf moves
+/// off its latch, then on the face as it swings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PushPhase {
+    ThroughHandle,
+    Face,
+}
+
+/// Radius of the arm's contact tip the face push allows for, metres.
+const TIP_RADIUS_M: f64 = 0.02;
+/// Contact force below which the tip is taken to have lost the lever, newtons.
+const LOST_CONTACT_N: f64 = 1.0;
 
 impl Stage {
     fn name(&self) -> StageName {
@@ -317,6 +349,14 @@ pub struct TraversalMachine {
     /// The approach side, fixed when the door is first seen, and the latest door view.
     side: Option<f64>,
     last_view: Option<DoorView>,
+    /// Unlatch attempts that failed and were retried.
+    retries: u32,
+    /// The arm's kinematics, when known (for what its tip can reach).
+    arm: Option<ArmSpec>,
+    /// The leaf's opening the face push works at, radians.
+    pushed_rad: f64,
+    /// Time of the previous tick with a door view, seconds.
+    last_tick_s: Option<f64>,
 }
 
 /// Where the machine steers, in the door frame (origin at the hinge, +x to the lock):
@@ -379,13 +419,30 @@ impl TraversalMachine {
             failure: None,
             side: None,
             last_view: None,
+            retries: 0,
+            arm: None,
+            pushed_rad: 0.0,
+            last_tick_s: None,
         }
+    }
+
+    /// The same machine told its arm's kinematics, so that it pushes only where the
+    /// tip reaches.
+    pub fn with_arm(mut self, arm: Option<ArmSpec>) -> Self {
+        self.arm = arm;
+        self
+    }
+
+    /// How many times the unlatch was retried (after a slip, a leaf still latched, or
+    /// one the closer swung back).
+    pub fn retries(&self) -> u32 {
+        self.retries
     }
 
     /// The pre-door pose and tracked line of the latest tick with a door view.
     pub fn targets(&self) -> Option<TrackedTargets> {
         let (view, side) = (self.last_view?, self.side?);
-        let frame = Frame::new(&view, side, &self.gains);
+        let frame = self.frame(&view, side);
         let pre_door = frame.pre_door(side);
         Some(TrackedTargets {
             door_from_base: view.door_from_base,
@@ -439,7 +496,11 @@ impl TraversalMachine {
         if let Some(next) = self.transition(stamp_s, view, arm) {
             self.enter(next, stamp_s);
         }
-        let (twist, arm) = self.command(view);
+        self.last_tick_s = Some(stamp_s);
+        if let Some(failure) = self.failure {
+            return stopped(StageStatus::Failed(failure));
+        }
+        let (twist, arm) = self.command(view, stamp_s);
         let output = StageOutput {
             twist,
             arm,
@@ -479,7 +540,7 @@ impl TraversalMachine {
         match self.stage {
             Stage::Detect | Stage::Done => None,
             Stage::Align { side } => {
-                let f = Frame::new(view, side, g);
+                let f = self.frame(view, side);
                 let at_pre_door = f
                     .pose
                     .translation()
@@ -487,20 +548,26 @@ impl TraversalMachine {
                     < g.pre_door_tolerance_m;
                 let ready =
                     at_pre_door || f.before_plane < f.approach_distance - g.pre_door_tolerance_m;
-                let closed = view.opening_angle_rad < g.closed_below_rad;
-                match (ready, closed && self.has_arm) {
+                match (ready, self.opens(view)) {
                     (false, _) => None,
                     (true, true) => Some(Stage::Unlatch {
                         side,
-                        pressed_since_s: None,
+                        phase: UnlatchPhase::Reach,
+                        since_s: stamp_s,
                     }),
                     (true, false) => Some(Stage::Pass { side }),
                 }
             }
-            Stage::Unlatch { side, .. } => self.unlatch_transition(stamp_s, side, arm),
-            Stage::Push { side } => {
-                (view.opening_angle_rad >= g.pushed_open_rad).then_some(Stage::Pass { side })
-            }
+            Stage::Unlatch {
+                side,
+                phase,
+                since_s,
+            } => self.unlatch_transition(stamp_s, side, phase, since_s, view, arm),
+            Stage::Push {
+                side,
+                phase,
+                since_s,
+            } => self.push_transition(stamp_s, side, phase, since_s, view, arm),
             Stage::Pass { side } => (-Frame::new(view, side, g).before_plane > g.exit_distance_m)
                 .then_some(Stage::Clear { side }),
             Stage::Clear { side } => {
@@ -511,83 +578,220 @@ impl TraversalMachine {
         }
     }
 
-    /// Unlatch: the handle counts as pressed once the arm feels half its force limit; after
-    /// holding it for `unlatch_hold_s` the push begins. Releasing it restarts the hold
-    /// (the stage's own data; its timeout keeps running).
+    /// Whether the robot opens this door with its arm: it has one and the door is closed.
+    fn opens(&self, view: &DoorView) -> bool {
+        self.has_arm && view.opening_angle_rad < self.gains.closed_below_rad
+    }
+
+    /// The tick's geometry; a door the arm opens is approached to its working distance.
+    fn frame(&self, view: &DoorView, side: f64) -> Frame {
+        let mut f = Frame::new(view, side, &self.gains);
+        if self.opens(view) {
+            f.approach_distance = self.gains.opening.working_distance_m;
+        }
+        f
+    }
+
+    /// Unlatch: reach above the lever (or give up reaching after a while and turn from
+    /// where the tip is), then turn along the circle to `turn_deg` and hold it
+    /// `unlatch_hold_s`; a tip that loses the lever on the way has slipped: retry.
     fn unlatch_transition(
         &mut self,
         stamp_s: f64,
         side: f64,
+        phase: UnlatchPhase,
+        since_s: f64,
+        view: &DoorView,
+        arm: Option<&ArmState>,
+    ) -> Option<Stage> {
+        let o = self.gains.opening;
+        let elapsed = stamp_s - since_s;
+        match phase {
+            UnlatchPhase::Reach => {
+                let start = view.leaf.above_lever(&o).point_m;
+                let there =
+                    arm.is_some_and(|a| distance3(a.tip_in_base_m, start) < o.reach_tolerance_m);
+                (there || elapsed > o.reach_timeout_s).then_some(Stage::Unlatch {
+                    side,
+                    phase: UnlatchPhase::Turn,
+                    since_s: stamp_s,
+                })
+            }
+            UnlatchPhase::Turn => {
+                let deg = self.turn_deg(since_s, stamp_s);
+                let pressing = arm.is_some_and(|a| a.force_n >= LOST_CONTACT_N);
+                if deg > 0.5 * o.turn_deg && !pressing {
+                    return self.retry(stamp_s, side);
+                }
+                let held = elapsed - (o.turn_deg - o.start_deg) / o.turn_rate_degps;
+                (held >= self.gains.unlatch_hold_s).then_some(Stage::Push {
+                    side,
+                    phase: PushPhase::ThroughHandle,
+                    since_s: stamp_s,
+                })
+            }
+        }
+    }
+
+    /// Push: through the held lever until the leaf cracks open (else it is still
+    /// latched: retry), then on the face until it is open enough to pass (a leaf the
+    /// closer swings back shut: retry). The opening is the estimate's or, when larger,
+    /// the one the arm's tip feels.
+    fn push_transition(
+        &mut self,
+        stamp_s: f64,
+        side: f64,
+        phase: PushPhase,
+        since_s: f64,
+        view: &DoorView,
         arm: Option<&ArmState>,
     ) -> Option<Stage> {
         let g = self.gains;
-        let pressing = arm.is_some_and(|a| a.force_n >= 0.5 * g.arm_force_n);
-        let Stage::Unlatch {
-            pressed_since_s, ..
-        } = &mut self.stage
-        else {
-            return None;
+        let cracked = g.opening.cracked_deg.to_radians();
+        let elapsed = stamp_s - since_s;
+        let standoff = match phase {
+            PushPhase::ThroughHandle => g.opening.lever_standoff_m,
+            PushPhase::Face => TIP_RADIUS_M,
         };
-        match (pressing, *pressed_since_s) {
-            (false, _) => *pressed_since_s = None,
-            (true, None) => *pressed_since_s = Some(stamp_s),
-            (true, Some(t0)) if stamp_s - t0 >= g.unlatch_hold_s => {
-                return Some(Stage::Push { side });
-            }
-            (true, Some(_)) => {}
+        let felt = arm
+            .filter(|a| a.force_n >= LOST_CONTACT_N)
+            .map_or(0.0, |a| view.leaf.opening_at_tip(a.tip_in_base_m, standoff));
+        let opening = view.opening_angle_rad.max(felt);
+        // The tip presses on a leaf back at its latch.
+        let touching = arm.is_some_and(|a| a.force_n >= LOST_CONTACT_N);
+        let felt_closed = touching && opening < 0.5 * cracked;
+        if phase == PushPhase::Face {
+            self.follow_leaf(stamp_s, touching, opening);
         }
-        None
+        // The tip let go of the lever: the leaf moved off it (or it slipped, which the
+        // face push then finds shut).
+        let let_go = !touching && elapsed > 0.3;
+        match phase {
+            PushPhase::ThroughHandle if opening >= cracked || let_go => {
+                self.pushed_rad = opening.max(cracked);
+                Some(Stage::Push {
+                    side,
+                    phase: PushPhase::Face,
+                    since_s: stamp_s,
+                })
+            }
+            PushPhase::ThroughHandle if elapsed > g.opening.crack_timeout_s => {
+                self.retry(stamp_s, side)
+            }
+            PushPhase::ThroughHandle => None,
+            PushPhase::Face if opening >= g.pushed_open_rad => Some(Stage::Pass { side }),
+            PushPhase::Face if felt_closed && elapsed > 1.0 => self.retry(stamp_s, side),
+            PushPhase::Face => None,
+        }
     }
 
-    fn command(&self, view: &DoorView) -> (Twist2, Option<ArmCommand>) {
+    /// The face push follows the leaf: at the opening the tip feels while it touches,
+    /// else sweeping on at `sweep_rate_degps` until it meets the leaf again (seed 002
+    /// §4.2's waist rotation).
+    fn follow_leaf(&mut self, stamp_s: f64, touching: bool, opening_rad: f64) {
+        let dt = self.last_tick_s.map_or(0.0, |t| (stamp_s - t).max(0.0));
+        self.pushed_rad = if touching {
+            opening_rad
+        } else {
+            self.pushed_rad.max(opening_rad) + self.gains.opening.sweep_rate_degps.to_radians() * dt
+        }
+        .min(self.gains.pushed_open_rad + 0.2);
+    }
+
+    /// Starts the unlatch again, or fails once the retries are spent.
+    fn retry(&mut self, stamp_s: f64, side: f64) -> Option<Stage> {
+        if self.retries >= self.gains.opening.max_retries {
+            self.failure = Some(StageFailure::RetriesExhausted(self.stage.name()));
+            return None;
+        }
+        self.retries += 1;
+        self.pushed_rad = 0.0;
+        Some(Stage::Unlatch {
+            side,
+            phase: UnlatchPhase::Reach,
+            since_s: stamp_s,
+        })
+    }
+
+    /// How far along the lever's circle the turn is at `stamp_s`, degrees.
+    fn turn_deg(&self, since_s: f64, stamp_s: f64) -> f64 {
+        let o = &self.gains.opening;
+        (o.start_deg + o.turn_rate_degps * (stamp_s - since_s)).min(o.turn_deg)
+    }
+
+    fn command(&self, view: &DoorView, stamp_s: f64) -> (Twist2, Option<ArmCommand>) {
         let g = self.gains;
+        let o = &g.opening;
         match self.stage {
             Stage::Detect | Stage::Done => (Twist2::default(), None),
             Stage::Align { side } => {
-                let f = Frame::new(view, side, &g);
+                let f = self.frame(view, side);
                 (goto(&g, 0.0, None, f.pose, f.pre_door(side)), None)
             }
-            Stage::Unlatch { .. } => (Twist2::default(), Some(self.press_handle(view))),
-            Stage::Push { side } => {
+            Stage::Unlatch { phase, since_s, .. } => {
+                let press = match phase {
+                    UnlatchPhase::Reach => view.leaf.above_lever(o),
+                    UnlatchPhase::Turn => view
+                        .leaf
+                        .on_lever_circle(o, self.turn_deg(since_s, stamp_s)),
+                };
+                (Twist2::default(), Some(self.press(press)))
+            }
+            Stage::Push {
+                phase: PushPhase::ThroughHandle,
+                ..
+            } => (
+                Twist2::default(),
+                Some(self.press(view.leaf.through_handle(o))),
+            ),
+            Stage::Push { side, .. } => {
                 let f = Frame::new(view, side, &g);
                 let creep = follow_line(&g, f.pose, f.center_x, side, g.push_speed_mps);
-                (creep, Some(self.push_leaf(view)))
+                (creep, Some(self.press(self.face_push(view))))
             }
             Stage::Pass { side } => {
                 let f = Frame::new(view, side, &g);
-                (
-                    follow_line(&g, f.pose, f.center_x, side, g.pass_speed_mps),
-                    None,
-                )
+                let twist = follow_line(&g, f.pose, f.center_x, side, g.pass_speed_mps);
+                // An arm keeps the leaf it opened from swinging back onto the base.
+                let hold = self.has_arm.then(|| self.press(self.face_push(view)));
+                (twist, hold)
             }
             Stage::Clear { side } => {
                 let f = Frame::new(view, side, &g);
                 let goal = Pose2::from_parts(view.goal_in_door, f.toward_door);
+                let hold = self.has_arm.then_some(ArmCommand::Hold);
                 (
                     goto(&g, 0.5 * g.goal_tolerance_m, Some(0.0), f.pose, goal),
-                    None,
+                    hold,
                 )
             }
         }
     }
 
-    /// Press the handle straight down (−z of the base).
-    fn press_handle(&self, view: &DoorView) -> ArmCommand {
-        ArmCommand::Contact {
-            point_in_base_m: view.handle_in_base_m,
-            push_direction_in_base: [0.0, 0.0, -1.0],
-            max_force_n: self.gains.arm_force_n,
-        }
+    /// Where to push the leaf, swung as far as the push has opened it, within the
+    /// arm's reach.
+    fn face_push(&self, view: &DoorView) -> Press {
+        let o = &self.gains.opening;
+        let leaf = view.leaf.swung(self.pushed_rad);
+        leaf.face_push(o, TIP_RADIUS_M, |p| match &self.arm {
+            Some(arm) => arm.reaches_contact(p.point_m, p.direction),
+            None => LeafInBase::within_reach(o, p),
+        })
     }
 
-    /// Push the leaf at the handle along the base's forward axis.
-    fn push_leaf(&self, view: &DoorView) -> ArmCommand {
+    /// A contact command at the arm's force limit.
+    fn press(&self, press: Press) -> ArmCommand {
         ArmCommand::Contact {
-            point_in_base_m: view.handle_in_base_m,
-            push_direction_in_base: [1.0, 0.0, 0.0],
+            point_in_base_m: press.point_m,
+            push_direction_in_base: press.direction,
             max_force_n: self.gains.arm_force_n,
         }
     }
+}
+
+/// Distance between two points, metres.
+fn distance3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
 }
 
 /// Go-to-pose with the traversal's speed limits.
@@ -662,7 +866,11 @@ mod tests {
             goal_in_door: Point2::new(0.47, 1.5),
             approach_distance_m: 1.2,
             opening_angle_rad,
-            handle_in_base_m: [0.8, 0.3, 1.05],
+            leaf: LeafInBase {
+                handle_m: [0.55, 0.3, 1.05],
+                toward_hinge: Point2::new(0.0, -1.0),
+                handle_radius_m: 0.83,
+            },
         }
     }
 
@@ -670,13 +878,40 @@ mod tests {
         TraversalMachine::new(TraversalGains::default(), timeouts, has_arm)
     }
 
-    fn pressing(force_n: f64) -> ArmState {
+    /// The arm with its tip at `tip` pressing with `force_n`.
+    fn arm_at(tip: [f64; 3], force_n: f64) -> ArmState {
         ArmState {
             joints: vec![],
-            contact_in_base_m: Some([0.8, 0.3, 1.05]),
+            contact_in_base_m: (force_n > 0.0).then_some(tip),
             force_n,
-            tip_in_base_m: [0.8, 0.3, 1.05],
+            tip_in_base_m: tip,
         }
+    }
+
+    /// The start of the lever's circle for the test view's leaf.
+    fn circle_start() -> [f64; 3] {
+        let g = OpeningGains::default();
+        view(Pose2::IDENTITY, 0.0).leaf.above_lever(&g).point_m
+    }
+
+    /// Seconds the turn along the circle takes with the default gains.
+    fn turn_s() -> f64 {
+        let g = OpeningGains::default();
+        (g.turn_deg - g.start_deg) / g.turn_rate_degps
+    }
+
+    /// A machine at the working distance of a closed door, its tip at the circle's start
+    /// and turning from time 0.1 s.
+    fn turning() -> (TraversalMachine, Pose2) {
+        let mut m = machine(true, StageTimeouts::default());
+        let at = Pose2::new(0.47, -0.55, std::f64::consts::FRAC_PI_2);
+        m.tick(0.0, Some(&view(at, 0.0)), None);
+        m.tick(
+            0.1,
+            Some(&view(at, 0.0)),
+            Some(&arm_at(circle_start(), 0.0)),
+        );
+        (m, at)
     }
 
     #[test]
@@ -757,36 +992,108 @@ mod tests {
     }
 
     #[test]
-    fn a_closed_door_is_unlatched_then_pushed_by_a_robot_with_an_arm() {
+    fn a_closed_door_is_unlatched_along_the_lever_circle_then_pushed_open() {
         let mut m = machine(true, StageTimeouts::default());
         let up = std::f64::consts::FRAC_PI_2;
-        let at = Pose2::new(0.47, -1.2, up);
-        let out = m.tick(0.0, Some(&view(at, 0.0)), None);
+        // Aligning to a closed door stops at the arm's working distance.
+        m.tick(0.0, Some(&view(Pose2::new(0.47, -2.0, up), 0.0)), None);
+        let pre_door = m.targets().unwrap().pre_door_in_door;
+        assert!((pre_door.y + OpeningGains::default().working_distance_m).abs() < 1e-12);
+        let (mut m, at) = turning();
         assert_eq!(m.stage(), StageName::Unlatch);
-        assert!(
-            matches!(out.arm, Some(ArmCommand::Contact { push_direction_in_base: [_, _, z], .. }) if z < 0.0)
+        // Mid-turn the tip is sent along the circle, pressing down.
+        let out = m.tick(
+            1.0,
+            Some(&view(at, 0.0)),
+            Some(&arm_at(circle_start(), 20.0)),
         );
-        m.tick(0.1, Some(&view(at, 0.0)), Some(&pressing(30.0)));
-        m.tick(0.4, Some(&view(at, 0.0)), Some(&pressing(30.0)));
-        assert_eq!(m.stage(), StageName::Unlatch, "held 0.3 s of 0.5 s");
-        m.tick(0.7, Some(&view(at, 0.0)), Some(&pressing(30.0)));
+        let Some(ArmCommand::Contact {
+            push_direction_in_base: d,
+            ..
+        }) = out.arm
+        else {
+            panic!("{out:?}");
+        };
+        assert!(d[2] < 0.0, "{d:?}");
+        let done = 0.1 + turn_s() + TraversalGains::default().unlatch_hold_s;
+        m.tick(
+            done + 0.01,
+            Some(&view(at, 0.0)),
+            Some(&arm_at(circle_start(), 20.0)),
+        );
         assert_eq!(m.stage(), StageName::Push);
-        m.tick(0.8, Some(&view(at, 0.6)), None);
-        assert_eq!(m.stage(), StageName::Push);
-        m.tick(0.9, Some(&view(at, 1.3)), None);
+        assert_eq!(out.twist, Twist2::default());
+        // Cracked open: the face push, creeping forward; open enough: pass.
+        let out = m.tick(done + 0.5, Some(&view(at, 0.05)), None);
+        let out = if out.twist.v_mps > 0.0 {
+            out
+        } else {
+            m.tick(done + 0.6, Some(&view(at, 0.06)), None)
+        };
+        assert!(out.twist.v_mps > 0.0, "{out:?}");
+        m.tick(done + 0.7, Some(&view(at, 1.3)), None);
         assert_eq!(m.stage(), StageName::Pass);
+        assert_eq!(m.retries(), 0);
     }
 
     #[test]
-    fn releasing_the_handle_restarts_the_unlatch_hold() {
-        let mut m = machine(true, StageTimeouts::default());
-        let at = Pose2::new(0.47, -1.2, std::f64::consts::FRAC_PI_2);
-        m.tick(0.0, Some(&view(at, 0.0)), None);
-        m.tick(0.1, Some(&view(at, 0.0)), Some(&pressing(30.0)));
-        m.tick(0.5, Some(&view(at, 0.0)), Some(&pressing(5.0)));
-        m.tick(0.7, Some(&view(at, 0.0)), Some(&pressing(30.0)));
-        m.tick(1.0, Some(&view(at, 0.0)), Some(&pressing(30.0)));
-        assert_eq!(m.stage(), StageName::Unlatch);
+    fn a_tip_that_loses_the_lever_during_the_turn_retries_the_unlatch() {
+        let (mut m, at) = turning();
+        m.tick(
+            1.0,
+            Some(&view(at, 0.0)),
+            Some(&arm_at(circle_start(), 20.0)),
+        );
+        m.tick(
+            0.1 + 0.8 * turn_s(),
+            Some(&view(at, 0.0)),
+            Some(&arm_at(circle_start(), 0.0)),
+        );
+        assert_eq!((m.stage(), m.retries()), (StageName::Unlatch, 1));
+    }
+
+    #[test]
+    fn a_leaf_still_latched_after_the_push_through_the_handle_retries_the_unlatch() {
+        let (mut m, at) = turning();
+        let done = 0.1 + turn_s() + TraversalGains::default().unlatch_hold_s;
+        m.tick(
+            done + 0.01,
+            Some(&view(at, 0.0)),
+            Some(&arm_at(circle_start(), 20.0)),
+        );
+        assert_eq!(m.stage(), StageName::Push);
+        let timeout = OpeningGains::default().crack_timeout_s;
+        m.tick(done + timeout + 0.1, Some(&view(at, 0.0)), None);
+        assert_eq!((m.stage(), m.retries()), (StageName::Unlatch, 1));
+    }
+
+    #[test]
+    fn a_leaf_the_closer_swings_back_shut_retries_and_retries_run_out() {
+        let (mut m, at) = turning();
+        let mut t = 0.1;
+        for attempt in 0..=OpeningGains::default().max_retries {
+            // Reach, turn and hold, crack the leaf open, then it swings back shut.
+            m.tick(
+                t + 0.01,
+                Some(&view(at, 0.0)),
+                Some(&arm_at(circle_start(), 20.0)),
+            );
+            t += turn_s() + TraversalGains::default().unlatch_hold_s + 0.02;
+            m.tick(t, Some(&view(at, 0.0)), Some(&arm_at(circle_start(), 20.0)));
+            m.tick(t + 0.1, Some(&view(at, 0.05)), None);
+            // The tip presses on the leaf back at its latch.
+            let pressing = arm_at(circle_start(), 20.0);
+            let out = m.tick(t + 1.5, Some(&view(at, 0.0)), Some(&pressing));
+            t += 1.6;
+            if attempt < OpeningGains::default().max_retries {
+                assert_eq!((m.stage(), m.retries()), (StageName::Unlatch, attempt + 1));
+                m.tick(t, Some(&view(at, 0.0)), Some(&arm_at(circle_start(), 0.0)));
+            } else {
+                let failure = StageFailure::RetriesExhausted(StageName::Push);
+                assert_eq!(out.status, StageStatus::Failed(failure));
+                assert_eq!(failure.to_string(), "retries_exhausted:push");
+            }
+        }
     }
 
     #[test]

@@ -9,12 +9,9 @@
 //! in [`crate::handle`]'s model instead.
 
 use crate::convert::from_vector;
-use doorsim_msgs::{ARM_JOINTS, ArmCommand, ArmSpec, ArmState, Point2};
+use doorsim_msgs::{ARM_JOINTS, ArmCommand, ArmSpec, ArmState, Point2, pressed_point};
 use rapier2d::prelude::*;
 
-/// How far past the commanded contact point the tip is driven along the push
-/// direction, metres: it presses, with the force limit, instead of stopping at the point.
-pub const PRESS_DEPTH_M: f64 = 0.03;
 /// Mass of the tip body, kilograms.
 const TIP_MASS_KG: f32 = 0.3;
 /// Stiffness of the tip's position motors, N/m.
@@ -156,10 +153,10 @@ impl ArmBody {
                 push_direction_in_base: d,
                 ..
             } => {
-                let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-9);
-                let pressed = std::array::from_fn(|i| p[i] + PRESS_DEPTH_M * d[i] / norm);
                 // Out of reach: stay (the stack sees no contact).
-                self.spec.inverse(pressed).unwrap_or(self.joints)
+                self.spec
+                    .inverse(pressed_point(*p, *d))
+                    .unwrap_or(self.joints)
             }
         };
         let mut spec = self.spec.clone();

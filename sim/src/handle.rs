@@ -75,6 +75,9 @@ pub struct LeverHandle {
     spec: HandleSpec,
     angle_rad: f64,
     holding: bool,
+    /// Whether the tip was last seen over the lever and above it: only a tip that comes
+    /// down onto the lever catches it (one arriving beside or below passes it).
+    above: bool,
 }
 
 impl LeverHandle {
@@ -84,6 +87,7 @@ impl LeverHandle {
             spec,
             angle_rad: 0.0,
             holding: false,
+            above: false,
         }
     }
 
@@ -118,10 +122,11 @@ impl LeverHandle {
             && u > 0.0
             && reach <= self.spec.lever_length_m
             && phi >= -0.5 * std::f64::consts::FRAC_PI_2;
-        if !over_lever || phi < 0.0 {
+        if !over_lever || phi < 0.0 || !(self.above || self.holding) {
             let slipped = self.holding && !over_lever;
             self.angle_rad = 0.0;
             self.holding = false;
+            self.above = over_lever && phi < 0.0;
             return if slipped { Touch::Slipped } else { Touch::Free };
         }
         // The torque the arm's force turns the lever down with.
@@ -156,9 +161,29 @@ mod tests {
         [0.0, 0.0, -f]
     }
 
+    /// A handle the tip has come down onto from above.
+    fn approached() -> LeverHandle {
+        let mut h = LeverHandle::new(HandleSpec::default());
+        assert_eq!(h.step(tip(0.09, -10.0, 0.0), [0.0; 3]), Touch::Free);
+        h
+    }
+
+    #[test]
+    fn a_tip_arriving_below_the_lever_does_not_catch_it() {
+        let mut h = LeverHandle::new(HandleSpec::default());
+        assert_eq!(h.step(tip(0.09, 20.0, 0.0), down(40.0)), Touch::Free);
+        assert_eq!(h.angle_rad(), 0.0);
+        // From above it does.
+        let mut h = approached();
+        assert!(matches!(
+            h.step(tip(0.09, 20.0, 0.0), down(40.0)),
+            Touch::Holding { .. }
+        ));
+    }
+
     #[test]
     fn the_latch_is_released_only_past_the_release_angle() {
-        let mut h = LeverHandle::new(HandleSpec::default());
+        let mut h = approached();
         // 25° with ample force: turned, not released.
         h.step(tip(0.09, 25.0, 0.0), down(40.0));
         assert!((h.angle_rad() - 25f64.to_radians()).abs() < 1e-9);
@@ -169,7 +194,7 @@ mod tests {
 
     #[test]
     fn a_weak_push_stops_where_the_spring_balances_it() {
-        let mut h = LeverHandle::new(HandleSpec::default());
+        let mut h = approached();
         // 10 N along the circle at 9 cm: 0.9 N·m against 0.5 + 1.5·θ → θ = 0.267 rad.
         let a = 40f64.to_radians();
         let along_circle = [-10.0 * a.sin(), 0.0, -10.0 * a.cos()];
@@ -194,7 +219,7 @@ mod tests {
 
     #[test]
     fn a_straight_down_push_turns_the_lever_by_its_moment_only() {
-        let mut h = LeverHandle::new(HandleSpec::default());
+        let mut h = approached();
         // 10 N down at 40°: the moment arm is 0.09·cos 40°.
         h.step(tip(0.09, 40.0, 0.0), down(10.0));
         let expected = (0.9 * 40f64.to_radians().cos() - 0.5) / 1.5;
@@ -203,7 +228,7 @@ mod tests {
 
     #[test]
     fn the_lever_springs_back_when_the_tip_lifts() {
-        let mut h = LeverHandle::new(HandleSpec::default());
+        let mut h = approached();
         h.step(tip(0.09, 35.0, 0.0), down(40.0));
         assert!(h.releases_latch());
         assert_eq!(h.step(tip(0.09, -10.0, 0.0), [0.0; 3]), Touch::Free);
@@ -212,7 +237,7 @@ mod tests {
 
     #[test]
     fn a_contact_3_cm_off_the_lever_slips() {
-        let mut h = LeverHandle::new(HandleSpec::default());
+        let mut h = approached();
         assert!(matches!(
             h.step(tip(0.09, 20.0, 0.01), down(40.0)),
             Touch::Holding { .. }
@@ -221,6 +246,7 @@ mod tests {
         assert!(!h.releases_latch());
         // A straight-down press slides off the free end as the lever turns.
         let mut h = LeverHandle::new(HandleSpec::default());
+        h.step(tip(0.12, -5.0, 0.0), [0.0; 3]);
         h.step(tip(0.12, 10.0, 0.0), down(40.0));
         let straight_down = [0.12 * 10f64.to_radians().cos(), 0.0, -0.07];
         assert_eq!(h.step(straight_down, down(40.0)), Touch::Slipped);

@@ -17,7 +17,6 @@ mod sonar;
 mod spec;
 mod world;
 
-pub use arm::PRESS_DEPTH_M;
 pub use build::LayoutError;
 pub use handle::{HandleSpec, LeverHandle, Touch};
 pub use lidar::Lidar;

@@ -437,8 +437,15 @@ impl Sim {
         arm.contact = None;
         for index in 0..self.doors.len() {
             let touch = self.press_handle(index, [tip_xy.x, tip_xy.y, tip[2]], force_in_map);
-            if let Some((held_z, force_n)) = touch {
+            if let Some((held_z, force_n, frame)) = touch {
                 tip[2] = tip[2].max(held_z);
+                // The lever it holds stops the tip going on into the face.
+                let target = map_from_base.transform_point(Point2::new(tip[0], tip[1]));
+                let [u, n, _] = frame.point([target.x, target.y, 0.0]);
+                let on_lever = frame.map_point(u, n.max(0.0));
+                let in_base = map_from_base.inverse().transform_point(on_lever);
+                tip[0] = in_base.x;
+                tip[1] = in_base.y;
                 let at = map_from_base.inverse().transform_point(tip_xy);
                 arm.contact = Some((force_n, [at.x, at.y, held_z]));
                 if let Ok(joints) = arm.spec.inverse(tip) {
@@ -463,7 +470,7 @@ impl Sim {
         index: usize,
         tip_in_map: [f64; 3],
         force_in_map: [f64; 3],
-    ) -> Option<(f64, f64)> {
+    ) -> Option<(f64, f64, LeverFrame)> {
         let door = self.doors.get_mut(index)?;
         let leaf = self.physics.bodies.get_mut(door.leaf)?;
         let tip_xy = Point2::new(tip_in_map[0], tip_in_map[1]);
@@ -496,7 +503,7 @@ impl Sim {
             let push = frame.normal_in_map.scale(-into_face);
             leaf.add_force_at_point(to_vector(push), to_vector(frame.pivot_in_map), true);
         }
-        Some((frame.pivot_z_m + tip_in_lever_m[2], force_n))
+        Some((frame.pivot_z_m + tip_in_lever_m[2], force_n, frame))
     }
 
     /// Measures the tip's contact force from the solver's step.
@@ -773,6 +780,11 @@ impl LeverFrame {
             d.dot(self.normal_in_map),
             p[2] - self.pivot_z_m,
         ]
+    }
+
+    /// The map point at `u` along the lever and `n` off its centre line, metres.
+    fn map_point(&self, u: f64, n: f64) -> Point2 {
+        self.pivot_in_map - self.along_in_map.scale(u) + self.normal_in_map.scale(n)
     }
 
     /// A map vector in the lever frame.

@@ -109,7 +109,8 @@ fn on_circle(r: f64, deg: f64, off_m: f64) -> ([f64; 3], [f64; 3]) {
     (point, tangent)
 }
 
-/// Runs the circular press from −10° to `to_deg` over `seconds` after a 4 s reach;
+/// Runs the circular press from −10° to `to_deg` over `seconds` after a 4 s reach to
+/// 5 cm above its start;
 /// returns the handle angles seen while still latched, and whether it unlatched.
 fn turn_handle(sim: &mut Sim, off_m: f64, to_deg: f64, seconds: f64) -> (f64, bool) {
     let steps = (seconds / DT) as usize;
@@ -117,7 +118,11 @@ fn turn_handle(sim: &mut Sim, off_m: f64, to_deg: f64, seconds: f64) -> (f64, bo
     let mut latched_max = 0.0f64;
     for k in 0..reach + steps {
         let deg = -10.0 + (to_deg + 10.0) * (k.saturating_sub(reach) as f64 / steps as f64);
-        let (point, tangent) = on_circle(0.09, deg, off_m);
+        let (mut point, tangent) = on_circle(0.09, deg, off_m);
+        if k < reach {
+            // Come down onto the lever from above.
+            point[2] += 0.05;
+        }
         let command = contact(sim, point, tangent);
         sim.command_arm(&command);
         sim.step();

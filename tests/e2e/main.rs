@@ -2,6 +2,7 @@
 //! with a module per area.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
+mod arm;
 mod camera;
 mod fuzz;
 mod laser;

@@ -8,7 +8,11 @@ fn view(door_from_base: Pose2) -> DoorView {
         goal_in_door: Point2::new(0.43, 1.6),
         approach_distance_m: 0.0,
         opening_angle_rad: std::f64::consts::FRAC_PI_2,
-        handle_in_base_m: [0.0; 3],
+        leaf: crate::LeafInBase {
+            handle_m: [0.0; 3],
+            toward_hinge: Point2::new(0.0, -1.0),
+            handle_radius_m: 0.8,
+        },
     }
 }
 

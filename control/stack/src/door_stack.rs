@@ -2,7 +2,7 @@
 
 use crate::pipeline::{Pipeline, SensorNeeds};
 use crate::stack::{RobotStack, StackConfig, StackStatus};
-use doorsim_control::{DoorView, TraversalMachine};
+use doorsim_control::{DoorView, LeafInBase, TraversalMachine};
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
 use doorsim_msgs::{Commands, DoorEntry, Observations, Point2, Pose2};
 use doorsim_perception::{DoorEstimate, DoorEstimator, EstimatorInput};
@@ -26,7 +26,8 @@ impl DoorStack {
         Self {
             pipeline,
             estimator,
-            machine: TraversalMachine::new(config.gains, config.timeouts, config.has_arm),
+            machine: TraversalMachine::new(config.gains, config.timeouts, config.has_arm)
+                .with_arm(config.arm.clone()),
             aim: Aim::of(config),
             estimate: None,
         }
@@ -72,7 +73,7 @@ impl Aim {
                 e.door_from_base,
             ),
             opening_angle_rad: e.opening_angle_rad,
-            handle_in_base_m: handle_in_base_m(door, e),
+            leaf: leaf_in_base(door, e),
         }
     }
 
@@ -105,14 +106,29 @@ pub(crate) fn goal_in_door(obs: &Observations) -> Point2 {
         .transform_point(obs.goal_in_map)
 }
 
-/// The handle in the base frame: `handle_offset` in from the leaf's free corner towards
-/// the hinge, at `handle_height`, metres.
-fn handle_in_base_m(door: &DoorEntry, e: &DoorEstimate) -> [f64; 3] {
+/// The leaf as the arm needs it, base frame: the handle pivot `handle_offset` in from
+/// the leaf's free corner towards the hinge at `handle_height`, on the face towards the
+/// robot, and the direction to the hinge (seed 000's keypoints plus the door database's
+/// handle offsets, §2). The corner keypoint lies on the swing-side face; from the other
+/// side the robot's face is a leaf thickness nearer.
+fn leaf_in_base(door: &DoorEntry, e: &DoorEstimate) -> LeafInBase {
     let k = &e.keypoints_in_base;
     let along = k.hinge - k.corner;
     let length = along.norm().max(1e-9);
-    let at = k.corner + along.scale(door.geometry.handle_offset / length);
-    [at.x, at.y, door.geometry.handle_height]
+    let toward_hinge = along.scale(1.0 / length);
+    let at = k.corner + toward_hinge.scale(door.geometry.handle_offset);
+    let mut leaf = LeafInBase {
+        handle_m: [at.x, at.y, door.geometry.handle_height],
+        toward_hinge,
+        handle_radius_m: (length - door.geometry.handle_offset).max(0.0),
+    };
+    let on_swing_side = e.door_from_base.y * door.swing_sign() > 0.0;
+    if !on_swing_side {
+        let shift = leaf.normal_to_robot().scale(door.geometry.leaf_thickness);
+        leaf.handle_m[0] += shift.x;
+        leaf.handle_m[1] += shift.y;
+    }
+    leaf
 }
 
 impl RobotStack for DoorStack {
@@ -145,6 +161,7 @@ impl RobotStack for DoorStack {
             stage: self.machine.stage(),
             status: self.machine.status(),
             estimate: self.estimate,
+            retries: self.machine.retries(),
         }
     }
 
@@ -275,6 +292,7 @@ mod tests {
             robot_radius_m: 0.3,
             has_arm: false,
             has_sonar: false,
+            arm: None,
             gains: TraversalGains::default(),
             timeouts: StageTimeouts::default(),
         })

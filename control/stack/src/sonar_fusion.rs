@@ -214,7 +214,11 @@ mod tests {
             goal_in_door: Point2::new(0.0, 1.0),
             approach_distance_m: 1.0,
             opening_angle_rad: FRAC_PI_2,
-            handle_in_base_m: [0.0; 3],
+            leaf: doorsim_control::LeafInBase {
+                handle_m: [0.0; 3],
+                toward_hinge: Point2::new(0.0, -1.0),
+                handle_radius_m: 0.8,
+            },
         }
     }
 

@@ -24,6 +24,9 @@ pub struct StackConfig {
     /// traverser in near the door, seed 001 §4). Absent in older log headers: none.
     #[serde(default)]
     pub has_sonar: bool,
+    /// The arm's kinematics, when it has one (absent in older log headers).
+    #[serde(default)]
+    pub arm: Option<doorsim_msgs::ArmSpec>,
     /// Traversal gains.
     pub gains: TraversalGains,
     /// Per-stage timeouts.
@@ -39,6 +42,10 @@ pub struct StackStatus {
     pub status: StageStatus,
     /// The door estimate it acted on, if any.
     pub estimate: Option<DoorEstimate>,
+    /// Retries of a failed stage so far (an unlatch that slipped, a leaf still latched
+    /// or swung back shut).
+    #[serde(default)]
+    pub retries: u32,
 }
 
 /// A robot stack: the same code on the simulator, on a robot and on a replayed log.

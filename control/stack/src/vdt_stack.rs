@@ -90,6 +90,7 @@ impl RobotStack for VdtStack {
             stage: self.behaviour.stage(),
             status: self.behaviour.status(),
             estimate: self.estimate,
+            retries: 0,
         }
     }
 

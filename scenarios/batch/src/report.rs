@@ -518,6 +518,7 @@ pub(crate) mod tests {
             stage_times: Vec::new(),
             door_width_m: None,
             start_distance_m: None,
+            retries: 0,
             faults: Vec::new(),
             wall_time_s: 0.0,
         }

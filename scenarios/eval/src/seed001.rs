@@ -477,6 +477,7 @@ mod tests {
             stage_times: Vec::new(),
             door_width_m: Some(0.86),
             start_distance_m: Some(3.0),
+            retries: 0,
             faults: Vec::new(),
             wall_time_s: 10.0,
         }

@@ -21,5 +21,5 @@ pub use result::{
 };
 pub use schedule::{Every, steps_until};
 pub use score::{Scorer, Verdict};
-pub use sensors::{DiffDriveBase, SimBase, SimLidar, SimOdometry, SimSonarRing};
+pub use sensors::{DiffDriveBase, SimArm, SimBase, SimLidar, SimOdometry, SimSonarRing};
 pub use trial::{ObserverFactory, Trial, run_trial, run_trial_observed, stack_config};

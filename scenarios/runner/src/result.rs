@@ -69,10 +69,13 @@ impl std::str::FromStr for FailureReason {
         ];
         let surfaces = SurfaceKind::ALL.map(Self::Collision);
         let stages = doorsim_control::StageName::ALL.map(|s| Self::Stage(StageFailure::Timeout(s)));
+        let retries =
+            doorsim_control::StageName::ALL.map(|s| Self::Stage(StageFailure::RetriesExhausted(s)));
         simple
             .into_iter()
             .chain(surfaces)
             .chain(stages)
+            .chain(retries)
             .find(|r| r.to_string() == text)
             .ok_or_else(|| format!("unknown failure reason '{text}'"))
     }
@@ -102,6 +105,10 @@ pub struct CollisionReport {
     pub surface: SurfaceKind,
     /// Index of that wall, door or obstacle in the scenario.
     pub index: u32,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 /// Time spent in one traversal stage.
@@ -192,6 +199,10 @@ pub struct TrialResult {
     /// Distance from the true start to the task door's centre, metres.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_distance_m: Option<f64>,
+    /// Retries the stack made of a failed stage (absent when none): each unlatch that
+    /// slipped off the handle, found the leaf still latched or saw it swung back shut.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub retries: u32,
     /// The injected faults that fired, in the order they first did (absent when none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<crate::faults::FaultEvent>,

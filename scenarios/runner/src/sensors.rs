@@ -2,9 +2,11 @@
 
 use doorsim_control::{DiffDriveKinematics, WheelRateLimiter};
 use doorsim_msgs::hal::{
-    BaseDrive, LaserScanner, Localiser, SensorError, SonarRing, WheelOdometer,
+    Arm, BaseDrive, LaserScanner, Localiser, SensorError, SonarRing, WheelOdometer,
 };
-use doorsim_msgs::{LaserScan, Pose2, SonarReading, SonarSpec, Twist2, WheelSpeeds};
+use doorsim_msgs::{
+    ArmCommand, ArmState, LaserScan, Pose2, SonarReading, SonarSpec, Twist2, WheelSpeeds,
+};
 use doorsim_sim::{Lidar, Odometry, Sim, SimSonar};
 use rand_chacha::ChaCha8Rng;
 
@@ -79,6 +81,34 @@ pub struct DiffDriveBase {
     pub period_s: f64,
     /// The wheel speeds of the latest command.
     pub wheels: WheelSpeeds,
+}
+
+/// The live sim's arm (`None` state when the robot has none).
+pub struct SimArm<'a> {
+    /// The world.
+    pub sim: &'a mut Sim,
+}
+
+impl SimArm<'_> {
+    /// The measured state, if the robot has an arm.
+    pub fn measured(&self) -> Option<ArmState> {
+        self.sim.arm_state()
+    }
+}
+
+impl Arm for SimArm<'_> {
+    fn state(&self) -> ArmState {
+        self.sim.arm_state().unwrap_or(ArmState {
+            joints: Vec::new(),
+            contact_in_base_m: None,
+            force_n: 0.0,
+            tip_in_base_m: [0.0; 3],
+        })
+    }
+
+    fn command(&mut self, command: &ArmCommand) {
+        self.sim.command_arm(command);
+    }
 }
 
 /// The driver commanding the live sim.

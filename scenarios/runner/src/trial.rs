@@ -13,11 +13,11 @@ use crate::observer::{ObserverError, SceneView, TickView, TrialObserver};
 use crate::result::{EstimateError, FailureReason, Outcome, StageTime, TrialResult};
 use crate::schedule::{Every, steps_until};
 use crate::score::{Scorer, Verdict};
-use crate::sensors::{DiffDriveBase, SimBase, SimLidar, SimOdometry, SimSonarRing};
+use crate::sensors::{DiffDriveBase, SimArm, SimBase, SimLidar, SimOdometry, SimSonarRing};
 use doorsim_camera::{Deliver, LiveCamera, SimCamera};
 use doorsim_control::{DiffDriveKinematics, StageName, StageStatus, WheelRateLimiter};
 use doorsim_msgs::hal::{
-    BaseDrive, Camera, LaserScanner, Localiser, PanTiltHead, SonarRing, WheelOdometer,
+    Arm, BaseDrive, Camera, LaserScanner, Localiser, PanTiltHead, SonarRing, WheelOdometer,
 };
 use doorsim_msgs::{
     CameraFrame, Commands, GroundTruth, LaserScan, Observations, Pose2, SonarReading,
@@ -74,6 +74,8 @@ pub struct Trial<'a> {
     camera_reported: bool,
     faults: FaultInjector,
     ended: Option<Verdict>,
+    /// Stage retries the stack reported at its latest tick.
+    retries: u32,
 }
 
 /// The stack configuration trial `trial` of `scenario` runs `pipeline` with.
@@ -83,7 +85,8 @@ pub fn stack_config(scenario: &Scenario, pipeline: Pipeline, trial: u64) -> Stac
         perception_seed: scenario.stream_seed(trial, Stream::Perception),
         allow_leaf_contact: scenario.task.allow_leaf_contact,
         robot_radius_m: scenario.robot.footprint.bounding_radius(),
-        has_arm: false,
+        has_arm: scenario.arm.is_some(),
+        arm: scenario.arm.clone(),
         has_sonar: scenario.sonar.is_some(),
         gains: doorsim_control::TraversalGains::default(),
         timeouts: scenario.task.stage_timeouts_s,
@@ -97,6 +100,9 @@ impl<'a> Trial<'a> {
         let setup = scenario.sample(trial)?;
         let mut sim = Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s)
             .map_err(|e| InputError::field(&scenario.origin, "robot", e.to_string()))?;
+        if let Some(arm) = &scenario.arm {
+            sim.attach_arm(arm.clone());
+        }
         let faults = FaultInjector::new(
             setup.faults.clone(),
             scenario.rng(trial, Stream::FaultEvents),
@@ -163,6 +169,7 @@ impl<'a> Trial<'a> {
             camera_reported: false,
             faults,
             ended: None,
+            retries: 0,
             lidar,
             sim,
         };
@@ -387,7 +394,7 @@ impl<'a> Trial<'a> {
             camera: self.pending_frame.take(),
             sonar: self.pending_sonar.take(),
             head: self.camera.as_ref().map(|c| c.state()),
-            arm: None,
+            arm: SimArm { sim: &mut self.sim }.measured(),
             door: self.scenario.doors[task.door_index].entry.clone(),
             goal_in_map: task.goal,
             truth: self
@@ -408,6 +415,7 @@ impl<'a> Trial<'a> {
         let commands = self.stack.tick(&observations);
         self.act(&commands);
         let status = self.stack.status();
+        self.retries = status.retries;
         if self.stage() != status.stage {
             let error = status
                 .estimate
@@ -428,6 +436,9 @@ impl<'a> Trial<'a> {
             sim: &mut self.sim,
         };
         base.command(commands.base);
+        if let Some(arm) = &commands.arm {
+            SimArm { sim: &mut self.sim }.command(arm);
+        }
         if let (Some(head), Some(camera)) = (&commands.head, self.camera.as_mut()) {
             camera.command(head);
         }
@@ -552,6 +563,7 @@ impl<'a> Trial<'a> {
             stage_times: self.stage_times(),
             door_width_m: Some(self.task_door().width()),
             start_distance_m: Some(self.start.translation().distance(self.task_door().center())),
+            retries: self.retries,
             faults: self.faults.events().to_vec(),
             wall_time_s: 0.0,
         }

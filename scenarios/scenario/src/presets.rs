@@ -16,6 +16,9 @@ pub struct RobotPreset {
     /// Name of the sonar-ring preset it carries (`assets/sonars/`), if it has a ring.
     #[serde(default)]
     pub sonar: Option<String>,
+    /// Name of the arm preset it carries (`assets/arms/`), if it has an arm.
+    #[serde(default)]
+    pub arm: Option<String>,
     /// The body.
     pub body: RobotSpec,
     /// `base_from_laser`.
@@ -88,7 +91,9 @@ macro_rules! embedded {
     };
 }
 
-const ROBOTS: &[(&str, &str)] = embedded!("robots", ["nomad200", "scitos_g5", "tiago_base"]);
+const ROBOTS: &[(&str, &str)] =
+    embedded!("robots", ["nomad200", "scitos_g5", "tiago", "tiago_base"]);
+const ARMS: &[(&str, &str)] = embedded!("arms", ["playbot_manus", "tiago"]);
 const LIDARS: &[(&str, &str)] = embedded!("sensors", ["sick_s300", "tim571"]);
 const SONARS: &[(&str, &str)] = embedded!("sonars", ["nomad200"]);
 const DOORS: &[(&str, &str)] = embedded!("doors", ["flush_office", "private_home", "public_wide"]);
@@ -104,6 +109,8 @@ pub struct Presets {
     pub lidars: Vec<(String, LidarPreset)>,
     /// Sonar rings by name, sorted.
     pub sonars: Vec<(String, SonarPreset)>,
+    /// Arms by name, sorted.
+    pub arms: Vec<(String, doorsim_msgs::ArmSpec)>,
     /// Doors by name, sorted.
     pub doors: Vec<(String, DoorPreset)>,
     /// Materials by name, sorted.
@@ -134,6 +141,7 @@ impl Presets {
             robots: parse_all("robots", ROBOTS)?,
             lidars: parse_all("sensors", LIDARS)?,
             sonars: parse_all("sonars", SONARS)?,
+            arms: parse_all("arms", ARMS)?,
             doors: parse_all("doors", DOORS)?,
             materials: parse_all("materials", MATERIALS)?,
             lighting: parse_all("lighting", LIGHTING)?,
@@ -153,6 +161,11 @@ impl Presets {
     /// A sonar-ring preset by name.
     pub fn sonar(&self, name: &str) -> Option<&SonarPreset> {
         find(&self.sonars, name)
+    }
+
+    /// An arm preset by name.
+    pub fn arm(&self, name: &str) -> Option<&doorsim_msgs::ArmSpec> {
+        find(&self.arms, name)
     }
 
     /// A door preset by name.

@@ -91,6 +91,8 @@ pub struct Scenario {
     pub lidar_mount: MountSpec,
     /// The sonar ring, if the robot has one (and the scenario leaves it on).
     pub sonar: Option<SonarConfig>,
+    /// The arm, if the robot has one (and the scenario leaves it on).
+    pub arm: Option<doorsim_msgs::ArmSpec>,
     /// Believed-pose error model.
     pub localisation: LocalisationFile,
     /// Odometry error model.
@@ -222,6 +224,7 @@ impl Scenario {
         obstacles.extend(stairs_footprints);
         let (robot_preset, lidar) = robot_and_lidar(o, &file, presets)?;
         let sonar = sonar(o, &file, robot_preset, presets)?;
+        let arm = crate::sections::arm(o, &file, robot_preset, presets)?;
         error_models(o, &file)?;
         let task = task(o, &file, &doors)?;
         crate::world_checks::check_world(o, &file, &doors, &walls)?;
@@ -259,6 +262,7 @@ impl Scenario {
             lidar,
             lidar_mount: robot_preset.lidar_mount,
             sonar,
+            arm,
             localisation: file.localisation.clone(),
             odometry: file.odometry.clone(),
             task,

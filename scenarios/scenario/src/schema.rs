@@ -381,6 +381,10 @@ pub struct RobotFile {
     pub y_m: Dist,
     /// Start yaw in the map, degrees.
     pub yaw_deg: Dist,
+    /// Arm preset (`assets/arms/`) in place of the robot preset's, or `"none"` for no
+    /// arm; absent: the robot preset's.
+    #[serde(default)]
+    pub arm: Option<String>,
 }
 
 /// LiDAR overrides of the robot's preset.

@@ -277,6 +277,21 @@ pub(crate) fn obstacles(o: &str, file: &ScenarioFile) -> Result<Vec<ObstacleSpec
 }
 
 /// `[sonar]`: the robot preset's sonar ring, another one, or none (`enabled = false`).
+/// The arm: the robot preset's, another preset, or none (`robot.arm`).
+pub(crate) fn arm(
+    o: &str,
+    file: &ScenarioFile,
+    robot_preset: &RobotPreset,
+    presets: &Presets,
+) -> Result<Option<doorsim_msgs::ArmSpec>, InputError> {
+    let name = file.robot.arm.as_deref().or(robot_preset.arm.as_deref());
+    match name {
+        None | Some("none") => Ok(None),
+        Some(name) => crate::presets::lookup(o, "robot.arm", "arm", &presets.arms, name)
+            .map(|a| Some(a.clone())),
+    }
+}
+
 pub(crate) fn sonar(
     o: &str,
     file: &ScenarioFile,

@@ -14,6 +14,11 @@ use serde::{Deserialize, Serialize};
 /// Joints of the model, in this order.
 pub const ARM_JOINTS: usize = 3;
 
+/// How far past the point of an [`crate::ArmCommand::Contact`] the tip is driven along
+/// its direction, metres: it presses there with the force limit instead of stopping at
+/// the point.
+pub const CONTACT_PRESS_DEPTH_M: f64 = 0.03;
+
 /// An arm: where it is mounted, its links and its limits.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -106,6 +111,13 @@ impl ArmSpec {
         Err(last)
     }
 
+    /// Whether a contact command at `point_in_base_m` pressing along `direction` is
+    /// within reach (its pressed point, [`CONTACT_PRESS_DEPTH_M`] on).
+    pub fn reaches_contact(&self, point_in_base_m: [f64; 3], direction: [f64; 3]) -> bool {
+        self.inverse(pressed_point(point_in_base_m, direction))
+            .is_ok()
+    }
+
     /// The first joint outside its limits, if any.
     pub fn outside_limits(&self, joints: [f64; ARM_JOINTS]) -> Option<usize> {
         (0..ARM_JOINTS).find(|&i| {
@@ -135,6 +147,17 @@ impl ArmSpec {
             self.rest_rad[i].clamp(self.limits_rad[i][0], self.limits_rad[i][1])
         })
     }
+}
+
+/// Where a contact command at `point` along `direction` drives the tip, metres.
+pub fn pressed_point(point: [f64; 3], direction: [f64; 3]) -> [f64; 3] {
+    let norm = direction
+        .iter()
+        .map(|d| d * d)
+        .sum::<f64>()
+        .sqrt()
+        .max(1e-9);
+    std::array::from_fn(|i| point[i] + CONTACT_PRESS_DEPTH_M * direction[i] / norm)
 }
 
 #[cfg(test)]

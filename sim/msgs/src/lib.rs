@@ -18,7 +18,7 @@ mod robot;
 mod scan;
 mod sonar;
 
-pub use arm::{ARM_JOINTS, ArmSpec, IkError};
+pub use arm::{ARM_JOINTS, ArmSpec, CONTACT_PRESS_DEPTH_M, IkError, pressed_point};
 pub use command::{Twist2, WheelSpeeds};
 pub use door::{
     DoorEntry, DoorGeometry, DoorGeometryError, DoorKeypoints, DoorState, DoorTruth,

@@ -1,0 +1,70 @@
+//! A robot with an arm opens a closed, latched door (seed 002 §4.2): `doorsim run` on
+//! the smoke scenario, and its observation log replayed to the same arm commands.
+
+use super::*;
+
+fn scenario() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("suites/smoke/open_latched_door.toml")
+        .display()
+        .to_string()
+}
+
+fn results(dir: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.join("results.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn the_laser_robot_unlatches_pushes_and_passes_a_latched_door() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (out, logs) = (tmp.path().join("out"), tmp.path().join("logs"));
+    let run = doorsim(&[
+        "run",
+        &scenario(),
+        "--trials",
+        "3",
+        "--pipeline",
+        "laser",
+        "--out",
+        out.to_str().unwrap(),
+        "--log-observations",
+        logs.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    for r in results(&out) {
+        assert_eq!(r["outcome"], "success", "{r}");
+        let stages: Vec<&str> = r["stage_times"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["stage"].as_str().unwrap())
+            .collect();
+        // The trial succeeds in the goal region, in clear or once done.
+        let expected = ["detect", "align", "unlatch", "push", "pass", "clear"];
+        assert_eq!(stages[..6], expected, "{stages:?}");
+    }
+    // The log carries the arm's state and commands: the replay reproduces them.
+    let log = logs.join("open_latched_door__laser__trial00000.obslog");
+    let replay = doorsim(&["replay", log.to_str().unwrap()]);
+    assert!(replay.status.success(), "{}", stderr(&replay));
+    let stdout = String::from_utf8_lossy(&replay.stdout);
+    assert!(stdout.contains(": 0 differ from the log"), "{stdout}");
+}
+
+#[test]
+fn an_unknown_arm_preset_is_refused_naming_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scenario())
+        .unwrap()
+        .replace("preset = \"tiago\"", "preset = \"tiago\"\narm = \"octopus\"");
+    let path = tmp.path().join("bad_arm.toml");
+    std::fs::write(&path, text).unwrap();
+    let run = doorsim(&["run", path.to_str().unwrap(), "--trials", "1"]);
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    let err = stderr(&run);
+    assert!(err.contains("robot.arm") && err.contains("octopus"), "{err}");
+}
