@@ -58,13 +58,17 @@ fn the_laser_robot_unlatches_pushes_and_passes_a_latched_door() {
 #[test]
 fn an_unknown_arm_preset_is_refused_naming_the_field() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(scenario())
-        .unwrap()
-        .replace("preset = \"tiago\"", "preset = \"tiago\"\narm = \"octopus\"");
+    let text = std::fs::read_to_string(scenario()).unwrap().replace(
+        "preset = \"tiago\"",
+        "preset = \"tiago\"\narm = \"octopus\"",
+    );
     let path = tmp.path().join("bad_arm.toml");
     std::fs::write(&path, text).unwrap();
     let run = doorsim(&["run", path.to_str().unwrap(), "--trials", "1"]);
     assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
     let err = stderr(&run);
-    assert!(err.contains("robot.arm") && err.contains("octopus"), "{err}");
+    assert!(
+        err.contains("robot.arm") && err.contains("octopus"),
+        "{err}"
+    );
 }
