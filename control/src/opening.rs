@@ -47,6 +47,9 @@ pub struct OpeningGains {
     pub min_push_radius_m: f64,
     /// Retries of the unlatch before the traversal fails.
     pub max_retries: u32,
+    /// How far each retry moves the lever it seeks towards the robot (negative: into
+    /// the face), metres, in turn.
+    pub retry_offsets_m: [f64; 3],
 }
 
 impl Default for OpeningGains {
@@ -67,6 +70,7 @@ impl Default for OpeningGains {
             push_reach_m: 0.72,
             min_push_radius_m: 0.15,
             max_retries: 3,
+            retry_offsets_m: [0.015, -0.015, 0.03],
         }
     }
 }
@@ -145,6 +149,19 @@ impl LeafInBase {
         let along = (radius * radius - standoff_m * standoff_m).sqrt();
         let depth = -from_hinge.dot(self.normal_to_robot());
         (depth / radius).clamp(-1.0, 1.0).asin() + standoff_m.atan2(along)
+    }
+
+    /// The same leaf with its face `offset_m` nearer the robot (metres).
+    pub fn shifted(&self, offset_m: f64) -> LeafInBase {
+        let n = self.normal_to_robot().scale(offset_m);
+        LeafInBase {
+            handle_m: [
+                self.handle_m[0] + n.x,
+                self.handle_m[1] + n.y,
+                self.handle_m[2],
+            ],
+            ..*self
+        }
     }
 
     /// Holding the lever turned, pressing into the face and down at once.

@@ -608,7 +608,7 @@ impl TraversalMachine {
         let elapsed = stamp_s - since_s;
         match phase {
             UnlatchPhase::Reach => {
-                let start = view.leaf.above_lever(&o).point_m;
+                let start = self.lever_leaf(view).above_lever(&o).point_m;
                 let there =
                     arm.is_some_and(|a| distance3(a.tip_in_base_m, start) < o.reach_tolerance_m);
                 (there || elapsed > o.reach_timeout_s).then_some(Stage::Unlatch {
@@ -730,7 +730,7 @@ impl TraversalMachine {
             }
             Stage::Unlatch { phase, since_s, .. } => {
                 let press = match phase {
-                    UnlatchPhase::Reach => view.leaf.above_lever(o),
+                    UnlatchPhase::Reach => self.lever_leaf(view).above_lever(o),
                     UnlatchPhase::Turn => view
                         .leaf
                         .on_lever_circle(o, self.turn_deg(since_s, stamp_s)),
@@ -742,7 +742,7 @@ impl TraversalMachine {
                 ..
             } => (
                 Twist2::default(),
-                Some(self.press(view.leaf.through_handle(o))),
+                Some(self.press(self.lever_leaf(view).through_handle(o))),
             ),
             Stage::Push { side, .. } => {
                 let f = Frame::new(view, side, &g);
@@ -765,6 +765,19 @@ impl TraversalMachine {
                     hold,
                 )
             }
+        }
+    }
+
+    /// The leaf the lever is sought on: the estimate's, and on each retry moved off or
+    /// onto the face by the next of `retry_offsets_m` (a handle missed by a few
+    /// centimetres in depth is found on a later try).
+    fn lever_leaf(&self, view: &DoorView) -> LeafInBase {
+        let offsets = &self.gains.opening.retry_offsets_m;
+        match self.retries.checked_sub(1) {
+            Some(i) if !offsets.is_empty() => {
+                view.leaf.shifted(offsets[i as usize % offsets.len()])
+            }
+            _ => view.leaf,
         }
     }
 
@@ -1050,6 +1063,16 @@ mod tests {
             Some(&arm_at(circle_start(), 0.0)),
         );
         assert_eq!((m.stage(), m.retries()), (StageName::Unlatch, 1));
+        // The retry seeks the lever 1.5 cm nearer the robot (the test leaf faces −x).
+        let out = m.tick(3.0, Some(&view(at, 0.0)), None);
+        let Some(ArmCommand::Contact {
+            point_in_base_m, ..
+        }) = out.arm
+        else {
+            panic!("{out:?}");
+        };
+        let shift = OpeningGains::default().retry_offsets_m[0];
+        assert!((point_in_base_m[0] - (circle_start()[0] - shift)).abs() < 1e-12);
     }
 
     #[test]
@@ -1062,8 +1085,12 @@ mod tests {
             Some(&arm_at(circle_start(), 20.0)),
         );
         assert_eq!(m.stage(), StageName::Push);
+        // The tip still holds the lever: the leaf did not move off it.
+        let holding = arm_at(circle_start(), 20.0);
         let timeout = OpeningGains::default().crack_timeout_s;
-        m.tick(done + timeout + 0.1, Some(&view(at, 0.0)), None);
+        m.tick(done + 1.0, Some(&view(at, 0.0)), Some(&holding));
+        assert_eq!(m.stage(), StageName::Push);
+        m.tick(done + timeout + 0.1, Some(&view(at, 0.0)), Some(&holding));
         assert_eq!((m.stage(), m.retries()), (StageName::Unlatch, 1));
     }
 
@@ -1072,12 +1099,11 @@ mod tests {
         let (mut m, at) = turning();
         let mut t = 0.1;
         for attempt in 0..=OpeningGains::default().max_retries {
-            // Reach, turn and hold, crack the leaf open, then it swings back shut.
-            m.tick(
-                t + 0.01,
-                Some(&view(at, 0.0)),
-                Some(&arm_at(circle_start(), 20.0)),
-            );
+            // Reach (where this retry seeks the lever), turn and hold, crack the leaf
+            // open, then it swings back shut.
+            let g = OpeningGains::default();
+            let above = m.lever_leaf(&view(at, 0.0)).above_lever(&g).point_m;
+            m.tick(t + 0.01, Some(&view(at, 0.0)), Some(&arm_at(above, 20.0)));
             t += turn_s() + TraversalGains::default().unlatch_hold_s + 0.02;
             m.tick(t, Some(&view(at, 0.0)), Some(&arm_at(circle_start(), 20.0)));
             m.tick(t + 0.1, Some(&view(at, 0.05)), None);

@@ -35,7 +35,18 @@ const SMOKE: Files = &[
         "laser_fully_open_towards",
         include_str!("../../suites/smoke/laser_fully_open_towards.toml"),
     ),
+    (
+        "open_latched_door",
+        include_str!("../../suites/smoke/open_latched_door.toml"),
+    ),
 ];
+
+/// Seed 002 §5's door opening, for the pipelines that exist so far (the laser on a
+/// TIAGo-like robot with an arm).
+const SEED002: Files = &[(
+    "seed002_laser_tiago",
+    include_str!("../../suites/seed002/seed002_laser_tiago.toml"),
+)];
 
 /// The faults suite: seed 000's wide open door under each injected fault.
 const FAULTS: Files = &[
@@ -105,13 +116,15 @@ pub const REGRESSION_TRIALS: u64 = 60;
 /// The built-in suites, embedded in the binary: (suite, scenario files, trial override).
 /// `regression` is the smoke scenarios with more trials, compared against the committed
 /// baseline `scenarios/baselines/regression.json` by CI; `faults` runs each injected fault;
-/// `seed001` is seed 001 §4's experiment (`doorsim eval seed001`).
+/// `seed001` is seed 001 §4's experiment (`doorsim eval seed001`); `seed002` seed 002
+/// §5's door opening.
 const BUILTIN: &[(&str, Files, Option<u64>)] = &[
     ("smoke", SMOKE, None),
     ("regression", SMOKE, Some(REGRESSION_TRIALS)),
     ("faults", FAULTS, Some(FAULTS_TRIALS)),
     ("seed001", SEED001, None),
     ("seed001_integrated", SEED001_INTEGRATED, None),
+    ("seed002", SEED002, None),
 ];
 
 /// Names of the built-in suites.
