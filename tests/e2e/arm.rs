@@ -72,3 +72,40 @@ fn an_unknown_arm_preset_is_refused_naming_the_field() {
         "{err}"
     );
 }
+
+#[test]
+fn a_recording_shows_the_arms_tip_and_its_contact_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rrd = tmp.path().join("rrd");
+    let run = doorsim(&[
+        "run",
+        &scenario(),
+        "--trials",
+        "1",
+        "--pipeline",
+        "oracle",
+        "--out",
+        tmp.path().join("out").to_str().unwrap(),
+        "--record",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let file = std::fs::read_dir(&rrd)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let paths = crate::record::entity_paths(&file);
+    for expected in [
+        "/world/robot/arm/tip",
+        "/world/robot/arm/reach",
+        "/plot/arm/force_n",
+        "/plot/arm/tip_height_m",
+    ] {
+        assert!(
+            paths.contains(expected),
+            "{expected} missing from {paths:?}"
+        );
+    }
+}

@@ -215,6 +215,7 @@ fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
                 &["cmd/**", "wheels/**"],
             ),
             plot("clearance to the frame [m]", &["clearance_to_frame_m"]),
+            plot("arm: contact force [N], tip height [m]", &["arm/**"]),
             plot("estimate error vs truth [m, deg]", &["estimate_error/**"]),
             plot("detection confidence", &["detection/confidence"]),
         ])
@@ -727,6 +728,37 @@ impl TrialRecorder {
             self.errors
                 .note(rec.log("log/stage", &rerun::TextLog::new(format!("stage → {name}"))));
             self.last_stage = Some(view.stage);
+        }
+        if let Some(arm) = view.observations.arm.as_ref() {
+            self.log_arm(arm);
+        }
+    }
+
+    /// The arm's tip in the top view (red while it touches something, with a line from
+    /// the base) and its contact force and height as plots.
+    fn log_arm(&mut self, arm: &doorsim_msgs::ArmState) {
+        let rec = &self.rec;
+        let [x, y, z] = arm.tip_in_base_m;
+        let touching = arm.force_n > 0.0;
+        let c = colour(if touching { Rgba::RED } else { Rgba::GREY });
+        self.errors.note(
+            rec.log(
+                "world/robot/arm/tip",
+                &rerun::Points2D::new([[x as f32, y as f32]])
+                    .with_colors([c])
+                    .with_radii([0.02]),
+            ),
+        );
+        self.errors.note(rec.log(
+            "world/robot/arm/reach",
+            &rerun::LineStrips2D::new([[[0.0f32, 0.0], [x as f32, y as f32]]]).with_colors([c]),
+        ));
+        for (path, value) in [
+            ("plot/arm/force_n", arm.force_n),
+            ("plot/arm/tip_height_m", z),
+        ] {
+            self.errors
+                .note(rec.log(path, &rerun::Scalars::single(value)));
         }
     }
 
