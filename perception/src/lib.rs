@@ -4,6 +4,7 @@
 //! No physics or GPU dependency: estimators take [`doorsim_msgs`] types only, so they run
 //! unchanged on logs recorded on a real robot.
 
+pub mod corners;
 pub mod depth_scan;
 mod estimator;
 pub mod laser;
@@ -11,6 +12,7 @@ mod map_prior;
 mod oracle;
 pub mod vdt;
 
+pub use corners::{Corner, CornerConfig, GreyView, good_features_to_track, min_eigen_response};
 pub use depth_scan::{DepthScanEstimator, VirtualScanConfig};
 pub use estimator::{DoorEstimate, DoorEstimator, EstimatorInput, GroundTruth, NotFound};
 pub use laser::{LaserDoorDetection, LaserEstimator, LaserNotFound};

@@ -174,11 +174,11 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
     };
     let vdt = match build() {
         Ok(fresh) => vdt_bench(&fresh, &scenario.doors[scenario.task.door_index].entry, 40),
-        Err(_) => [vec![f64::NAN], vec![f64::NAN]],
+        Err(_) => [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]],
     };
     std::hint::black_box(checksum);
     let [render_moving, render_static, render_points] = render;
-    let [vdt_fps, lsd_fps] = vdt;
+    let [vdt_fps, lsd_fps, corners_fps] = vdt;
     let mut figures = vec![
         Figure::of(
             format!("LiDAR, {beams}-beam scan with noise"),
@@ -229,6 +229,12 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
             "its line-segment extraction alone (LSD)",
             "frames/s",
             lsd_fps,
+            None,
+        ),
+        Figure::of(
+            "seed 002 corners (Good Features to Track, block 3, 500 corners) on the same frames",
+            "frames/s",
+            corners_fps,
             None,
         ),
     ]);
@@ -326,9 +332,9 @@ fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
 
 /// Renders `frames` grey frames of seed 001's 6 mm camera walking towards the door of
 /// the bench room (untimed), then times the VDT estimator (segments, prediction,
-/// indexing, verification, fusion) and LSD alone on them, on the calling thread.
-/// Returns both frame rates.
-fn vdt_bench(sim: &Sim, door: &doorsim_msgs::DoorEntry, frames: u32) -> [Vec<f64>; 2] {
+/// indexing, verification, fusion), LSD alone and Good Features to Track on them, on
+/// the calling thread. Returns the three frame rates.
+fn vdt_bench(sim: &Sim, door: &doorsim_msgs::DoorEntry, frames: u32) -> [Vec<f64>; 3] {
     use doorsim_camera::{CameraState, Exposure, capture};
     use doorsim_msgs::Pose2;
     use doorsim_msgs::image::GreyImage;
@@ -336,7 +342,7 @@ fn vdt_bench(sim: &Sim, door: &doorsim_msgs::DoorEntry, frames: u32) -> [Vec<f64
         Backend, Calibration, CameraNoise, Intrinsics, PanTilt, PanTiltSpec, RadialDistortion,
         Renderer,
     };
-    let nan = || [vec![f64::NAN], vec![f64::NAN]];
+    let nan = || [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]];
     let Ok(mut renderer) = Renderer::new(Backend::Auto) else {
         return nan();
     };
@@ -385,17 +391,19 @@ fn vdt_bench(sim: &Sim, door: &doorsim_msgs::DoorEntry, frames: u32) -> [Vec<f64
     pool.install(|| time_vdt(&taken, door, k, base_from_optical))
 }
 
-/// [`REPEATS`] passes of the VDT estimator and of LSD alone over `taken` frames, frames/s.
+/// [`REPEATS`] passes of the VDT estimator, of LSD alone and of Good Features to Track
+/// over `taken` frames, frames/s.
 fn time_vdt(
     taken: &[(doorsim_msgs::Pose2, doorsim_msgs::image::GreyImage)],
     door: &doorsim_msgs::DoorEntry,
     k: doorsim_msgs::image::Intrinsics,
     base_from_optical: doorsim_msgs::Pose3,
-) -> [Vec<f64>; 2] {
+) -> [Vec<f64>; 3] {
     use doorsim_msgs::{CameraFrame, Pose2};
     use doorsim_perception::{DoorEstimator, EstimatorInput, VdtConfig, VdtEstimator};
     let mut vdt = Vec::new();
     let mut lsd = Vec::new();
+    let mut corners = Vec::new();
     for _ in 0..REPEATS {
         let mut estimator = VdtEstimator::new(VdtConfig::default());
         let started = Instant::now();
@@ -426,8 +434,19 @@ fn time_vdt(
             std::hint::black_box(doorsim_perception::vdt::segments::extract(grey));
         }
         lsd.push(taken.len() as f64 / started.elapsed().as_secs_f64());
+        let started = Instant::now();
+        for (_, grey) in taken {
+            let view = doorsim_perception::GreyView {
+                width: k.width as usize,
+                height: k.height as usize,
+                grey: &grey.grey,
+            };
+            let cfg = doorsim_perception::CornerConfig::default();
+            std::hint::black_box(doorsim_perception::good_features_to_track(view, &cfg));
+        }
+        corners.push(taken.len() as f64 / started.elapsed().as_secs_f64());
     }
-    [vdt, lsd]
+    [vdt, lsd, corners]
 }
 
 fn nan3() -> [Vec<f64>; 3] {
