@@ -276,9 +276,9 @@ mod tests {
         let s = 1.0 / 12.0;
         let dx = [[1.0, 1.0, 0.0], [3.0, 3.0, 0.0], [4.0, 4.0, 0.0]];
         let (mut a, mut b, mut c) = (0.0f64, 0.0f64, 0.0f64);
-        for r in 0..3 {
-            for q in 0..3 {
-                let gx = dx[r][q] * s;
+        for (r, row) in dx.iter().enumerate() {
+            for (q, &d) in row.iter().enumerate() {
+                let gx = d * s;
                 let gy = dx[q][r] * s;
                 a += gx * gx;
                 b += gx * gy;

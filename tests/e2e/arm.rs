@@ -4,18 +4,7 @@
 use super::*;
 
 fn scenario() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("suites/smoke/open_latched_door.toml")
-        .display()
-        .to_string()
-}
-
-fn results(dir: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(dir.join("results.jsonl"))
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
+    smoke("open_latched_door.toml")
 }
 
 #[test]

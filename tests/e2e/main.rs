@@ -41,6 +41,24 @@ pub fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&text).expect("summary.json parses")
 }
 
+/// A smoke scenario file's path, as a string.
+pub fn smoke(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("suites/smoke")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+/// results.jsonl of a run folder, one value per line.
+pub fn results(dir: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.join("results.jsonl"))
+        .expect("results.jsonl written")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect()
+}
+
 /// results.jsonl with the wall-clock field removed from every line.
 pub fn results_without_wall_time(dir: &Path) -> Vec<serde_json::Value> {
     std::fs::read_to_string(dir.join("results.jsonl"))

@@ -2,22 +2,6 @@
 
 use super::*;
 
-fn smoke(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("suites/smoke")
-        .join(name)
-        .display()
-        .to_string()
-}
-
-fn results(dir: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(dir.join("results.jsonl"))
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
-
 #[test]
 fn replaying_a_logged_trial_gives_exactly_the_commands_the_live_trial_produced() {
     let tmp = tempfile::tempdir().unwrap();
