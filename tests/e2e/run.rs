@@ -183,6 +183,9 @@ fn list_and_validate() {
         "laser_fully_open_away",
         "azure_kinect_wfov",
         "lens_6mm",
+        "playbot_manus",
+        "seed002_laser_tiago",
+        "open_latched_door",
     ] {
         assert!(text.contains(name), "list lacks {name}");
     }

@@ -261,6 +261,21 @@ mod tests {
                 let ring = presets.sonar(sonar).map(|s| s.ring.check());
                 assert_eq!(ring, Some(Ok(())), "{name}'s sonar ring {sonar}");
             }
+            if let Some(arm) = &robot.arm {
+                assert!(
+                    presets.arm(arm).is_some(),
+                    "{name} carries an unknown arm {arm}"
+                );
+            }
+        }
+        // Every arm rests within its limits, tucked within 0.3 m of its shoulder, and
+        // reaches out to a handle 0.6 m ahead at 1.05 m.
+        for (name, arm) in &presets.arms {
+            assert_eq!(arm.outside_limits(arm.rest()), None, "{name}");
+            let [x, y, _] = arm.forward(arm.rest());
+            let [sx, sy, _] = arm.shoulder_in_base_m;
+            assert!((x - sx).hypot(y - sy) < 0.3, "{name} rests at ({x}, {y})");
+            assert!(arm.inverse([0.6, 0.0, 1.05]).is_ok(), "{name}");
         }
         // The Nomad 200 file is the ring the code describes.
         assert_eq!(

@@ -432,6 +432,10 @@ pub(crate) fn list(presets: &Presets) -> Result<(), CliError> {
     for (name, s) in &presets.sonars {
         println!("  {name:<16} {}", s.description);
     }
+    println!("arms (robot.arm):");
+    for (name, a) in &presets.arms {
+        println!("  {name:<16} {}", a.description);
+    }
     println!("doors:");
     for (name, d) in &presets.doors {
         println!("  {name:<16} {}", d.description);
