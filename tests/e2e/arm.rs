@@ -98,3 +98,48 @@ fn a_recording_shows_the_arms_tip_and_its_contact_force() {
         );
     }
 }
+
+#[test]
+fn eval_seed002_reports_each_stage_beside_the_paper_and_refuses_running_flags_with_from() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("eval");
+    let o = doorsim(&[
+        "eval",
+        "seed002",
+        "--trials",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(out.join("seed002_report.md")).unwrap();
+    for expected in [
+        "## laser on seed002_laser_tiago (1 trials)",
+        "## oracle on seed002_laser_tiago (1 trials)",
+        "| passages | 25/25 (100.0 %) |",
+        "| handle found and turned at the first try | 24/25 (96.0 %) |",
+    ] {
+        assert!(md.contains(expected), "{expected} missing:\n{md}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("seed002_report.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["rows"].as_array().unwrap().len(), 2);
+    // Reading the run back gives the same report; running flags do not apply to it.
+    let again = doorsim(&["eval", "seed002", "--from", out.to_str().unwrap()]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert_eq!(
+        std::fs::read_to_string(out.join("seed002_report.md")).unwrap(),
+        md
+    );
+    let bad = doorsim(&[
+        "eval",
+        "seed002",
+        "--from",
+        out.to_str().unwrap(),
+        "--trials",
+        "3",
+    ]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+    assert!(stderr(&bad).contains("--trials"), "{}", stderr(&bad));
+}

@@ -7,3 +7,4 @@
 pub mod bench;
 pub mod laser_eval;
 pub mod seed001;
+pub mod seed002;

@@ -220,7 +220,8 @@ pub fn evaluate(results: &[TrialResult]) -> Seed001Report {
     }
 }
 
-fn percent(x: f64) -> String {
+/// A fraction as a percentage with one decimal.
+pub(crate) fn percent(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
 }
 
@@ -430,15 +431,26 @@ pub fn read_run(dir: &Path) -> Result<Vec<TrialResult>, BatchError> {
 /// Writes [`REPORT_MD`] and [`REPORT_JSON`] into `dir` (created if missing); returns their
 /// paths.
 pub fn write_report(dir: &Path, report: &Seed001Report) -> Result<[PathBuf; 2], BatchError> {
+    write_files(dir, [REPORT_MD, REPORT_JSON], &markdown(report), report)
+}
+
+/// Writes `markdown` and `value` as pretty JSON under `names` in `dir` (created if
+/// missing); returns their paths.
+pub(crate) fn write_files(
+    dir: &Path,
+    names: [&str; 2],
+    markdown: &str,
+    value: &impl Serialize,
+) -> Result<[PathBuf; 2], BatchError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| BatchError::Io { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let md = dir.join(REPORT_MD);
-    std::fs::write(&md, markdown(report)).map_err(io(&md))?;
-    let json = dir.join(REPORT_JSON);
-    let text = serde_json::to_string_pretty(report).map_err(|e| BatchError::Io {
+    let md = dir.join(names[0]);
+    std::fs::write(&md, markdown).map_err(io(&md))?;
+    let json = dir.join(names[1]);
+    let text = serde_json::to_string_pretty(value).map_err(|e| BatchError::Io {
         path: json.clone(),
         source: std::io::Error::other(e),
     })?;
@@ -447,7 +459,7 @@ pub fn write_report(dir: &Path, report: &Seed001Report) -> Result<[PathBuf; 2], 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use doorsim_msgs::{Point2, Pose2};
     use doorsim_runner::CollisionReport;
@@ -455,7 +467,7 @@ mod tests {
     use doorsim_stack::Pipeline;
 
     /// A successful vdt passage of `scenario` with this clearance and deviation.
-    fn pass(scenario: &str, clearance: f64, deviation: f64) -> TrialResult {
+    pub(crate) fn pass(scenario: &str, clearance: f64, deviation: f64) -> TrialResult {
         TrialResult {
             scenario: scenario.into(),
             pipeline: Pipeline::parse("vdt").unwrap(),

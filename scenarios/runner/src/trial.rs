@@ -415,8 +415,10 @@ impl<'a> Trial<'a> {
         let commands = self.stack.tick(&observations);
         self.act(&commands);
         let status = self.stack.status();
+        // A retried stage is entered anew, even when it retries itself.
+        let retried = status.retries != self.retries;
         self.retries = status.retries;
-        if self.stage() != status.stage {
+        if self.stage() != status.stage || retried {
             let error = status
                 .estimate
                 .map(|e| self.estimate_error(e.door_from_base));

@@ -249,21 +249,28 @@ pub enum EvalCommand {
     /// distance, passes within 5 cm of the centre, success with Wilson 95 % intervals and
     /// failures per stage, per pipeline and scenario, beside the paper's figures
     /// (seed001_report.md and .json in --out).
-    Seed001(EvalSeed001Args),
+    Seed001(EvalSuiteArgs),
+    /// Seed 002 §5's door opening: run the built-in `seed002` suite (or read a run of it
+    /// with --from) and tally per stage — door localised at the unlatch, handle turned at
+    /// the first try, opened without a retry, passages — per pipeline and scenario, beside
+    /// the paper's figures (seed002_report.md and .json in --out).
+    Seed002(EvalSuiteArgs),
 }
 
-/// Arguments of `doorsim eval seed001`.
+/// Arguments of `doorsim eval seed001` and `eval seed002`: a seed's built-in suite run
+/// (or read back) and reported.
 #[derive(Debug, clap::Args)]
-pub struct EvalSeed001Args {
+pub struct EvalSuiteArgs {
     /// Read the trial results of this run folder (its results.jsonl) instead of running
     /// the suite.
     #[arg(long, value_name = "DIR")]
     pub from: Option<PathBuf>,
-    /// Output folder: the run's files and the report [default: doorsim-eval-seed001, or
+    /// Output folder: the run's files and the report [default: doorsim-eval-<suite>, or
     /// the --from folder].
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Trials per scenario, replacing each file's count (40, 35, 25, 30, 10, 10).
+    /// Trials per scenario, replacing each file's count (seed001: 40, 35, 25, 30, 10,
+    /// 10; seed002: 25).
     #[arg(long)]
     pub trials: Option<u64>,
     /// Only these scenarios of the suite (comma-separated), e.g. seed001_short_range.

@@ -1,12 +1,12 @@
 //! `eval laser`, `eval depth`, `eval seed001`, `dataset laser` and `bench`.
 
-use super::args::{BenchArgs, DatasetLaserArgs, EvalDepthArgs, EvalLaserArgs, EvalSeed001Args};
+use super::args::{BenchArgs, DatasetLaserArgs, EvalDepthArgs, EvalLaserArgs, EvalSuiteArgs};
 use super::{
     CliError, load_eval_suite, progress_bar, stop_flag, thread_pool, validate_jobs,
     validate_samples, write_json,
 };
 use doorsim_batch::batch::{Progress, RunConfig, apply_overrides, run_batch};
-use doorsim_eval::seed001;
+use doorsim_eval::{seed001, seed002};
 use doorsim_runner::TrialResult;
 use doorsim_scenario::presets::Presets;
 use doorsim_scenario::{InputError, MAX_TRIALS, check};
@@ -156,8 +156,42 @@ pub(crate) fn bench(args: BenchArgs, presets: &Presets) -> Result<(), CliError> 
 }
 
 /// `eval seed001`: the suite run (or a run read back), its report written and printed.
-pub(crate) fn eval_seed001(args: EvalSeed001Args, presets: &Presets) -> Result<(), CliError> {
-    let EvalSeed001Args {
+pub(crate) fn eval_seed001(args: EvalSuiteArgs, presets: &Presets) -> Result<(), CliError> {
+    let (out_dir, results, complete) = suite_results(seed001::SUITE, args, presets)?;
+    let report = seed001::evaluate(&results);
+    let [md, json] = seed001::write_report(&out_dir, &report)?;
+    print!("{}", seed001::table(&report));
+    println!("wrote {} and {}", md.display(), json.display());
+    finished(complete)
+}
+
+/// `eval seed002`: the suite run (or a run read back), its report written and printed.
+pub(crate) fn eval_seed002(args: EvalSuiteArgs, presets: &Presets) -> Result<(), CliError> {
+    let (out_dir, results, complete) = suite_results(seed002::SUITE, args, presets)?;
+    let report = seed002::evaluate(&results);
+    let [md, json] = seed002::write_report(&out_dir, &report)?;
+    print!("{}", seed002::table(&report));
+    println!("wrote {} and {}", md.display(), json.display());
+    finished(complete)
+}
+
+/// Success, or the interrupted run's exit.
+fn finished(complete: bool) -> Result<(), CliError> {
+    if complete {
+        Ok(())
+    } else {
+        Err(CliError::Interrupted)
+    }
+}
+
+/// The trial results of built-in `suite`: read from `--from`, or run into `--out`; the
+/// output folder, the results and whether the run completed.
+fn suite_results(
+    suite: &str,
+    args: EvalSuiteArgs,
+    presets: &Presets,
+) -> Result<(PathBuf, Vec<TrialResult>, bool), CliError> {
+    let EvalSuiteArgs {
         from,
         out,
         trials,
@@ -165,34 +199,23 @@ pub(crate) fn eval_seed001(args: EvalSeed001Args, presets: &Presets) -> Result<(
         jobs,
         force,
     } = args;
-    let (out_dir, results, complete) = match from {
-        Some(dir) => {
-            let running_only = [
-                ("--trials", trials.is_some()),
-                ("--jobs", jobs.is_some()),
-                ("--force", force),
-            ];
-            if let Some((flag, _)) = running_only.iter().find(|(_, given)| *given) {
-                return Err(InputError::new(
-                    *flag,
-                    "applies to running the suite, not to reading a run with --from",
-                )
-                .into());
-            }
-            let results = only_scenarios(seed001::read_run(&dir)?, scenario.as_deref(), &dir)?;
-            (out.unwrap_or(dir), results, true)
-        }
-        None => run_seed001(out, trials, scenario, jobs, force, presets)?,
+    let Some(dir) = from else {
+        return run_eval_suite(suite, out, trials, scenario, jobs, force, presets);
     };
-    let report = seed001::evaluate(&results);
-    let [md, json] = seed001::write_report(&out_dir, &report)?;
-    print!("{}", seed001::table(&report));
-    println!("wrote {} and {}", md.display(), json.display());
-    if complete {
-        Ok(())
-    } else {
-        Err(CliError::Interrupted)
+    let running_only = [
+        ("--trials", trials.is_some()),
+        ("--jobs", jobs.is_some()),
+        ("--force", force),
+    ];
+    if let Some((flag, _)) = running_only.iter().find(|(_, given)| *given) {
+        return Err(InputError::new(
+            *flag,
+            "applies to running the suite, not to reading a run with --from",
+        )
+        .into());
     }
+    let results = only_scenarios(seed001::read_run(&dir)?, scenario.as_deref(), &dir)?;
+    Ok((out.unwrap_or(dir), results, true))
 }
 
 /// The results of the scenarios `names` (all without it); a name no result has is bad input.
@@ -229,9 +252,10 @@ fn only_scenarios(
         .collect())
 }
 
-/// Runs the `seed001` suite as `doorsim run seed001` would; returns the output folder, the
+/// Runs built-in `suite` as `doorsim run <suite>` would; returns the output folder, the
 /// results it wrote, and whether the run completed.
-fn run_seed001(
+fn run_eval_suite(
+    suite: &str,
     out: Option<PathBuf>,
     trials: Option<u64>,
     scenario: Option<Vec<String>>,
@@ -244,7 +268,7 @@ fn run_seed001(
     }
     let config = RunConfig {
         jobs: validate_jobs(jobs)?,
-        out_dir: out.unwrap_or_else(|| PathBuf::from("doorsim-eval-seed001")),
+        out_dir: out.unwrap_or_else(|| PathBuf::from(format!("doorsim-eval-{suite}"))),
         trials,
         seed: None,
         pipelines: None,
@@ -263,8 +287,7 @@ fn run_seed001(
         baseline: None,
         stop: stop_flag(),
     };
-    let mut scenarios =
-        doorsim_scenario::suite::load_inputs(&[seed001::SUITE.to_string()], presets)?;
+    let mut scenarios = doorsim_scenario::suite::load_inputs(&[suite.to_string()], presets)?;
     super::run::print_warnings(&scenarios);
     apply_overrides(&mut scenarios, &config)?;
     let dir = config.out_dir.display();
@@ -272,7 +295,7 @@ fn run_seed001(
         return Err(InputError::new(
             "--out",
             format!(
-                "{dir} already holds a run: report it with `doorsim eval seed001 --from {dir}`, or overwrite it with --force"
+                "{dir} already holds a run: report it with `doorsim eval {suite} --from {dir}`, or overwrite it with --force"
             ),
         )
         .into());

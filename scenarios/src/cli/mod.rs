@@ -189,6 +189,9 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
         Command::Eval {
             what: EvalCommand::Seed001(args),
         } => eval::eval_seed001(args, &presets),
+        Command::Eval {
+            what: EvalCommand::Seed002(args),
+        } => eval::eval_seed002(args, &presets),
         Command::Dataset {
             what: DatasetCommand::Laser(args),
         } => eval::dataset_laser(args),
