@@ -3,10 +3,10 @@
 //! pushes the leaf open through a real contact within its force limit.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
-use doorsim_msgs::{
-    ArmCommand, ArmSpec, DoorEntry, DoorGeometry, OpeningDirection, Point2, Pose2, WheelSpeeds,
-};
-use doorsim_sim::{DoorDynamics, DoorSpec, Footprint, RobotSpec, Sim, WallSpec, WorldSpec};
+mod common;
+
+use doorsim_msgs::{ArmCommand, ArmSpec, OpeningDirection, Point2, Pose2, WheelSpeeds};
+use doorsim_sim::{Footprint, RobotSpec, Sim, WorldSpec};
 
 const DT: f64 = 0.01;
 
@@ -29,48 +29,9 @@ fn arm() -> ArmSpec {
 /// A latched left door on the x axis (swings to −y) with a closer; the robot stands
 /// outside (+y) facing it.
 fn world() -> WorldSpec {
-    let door = DoorSpec {
-        entry: DoorEntry {
-            id: "d0".into(),
-            hinge: Point2::new(-0.45, 0.0),
-            lock: Point2::new(0.45, 0.0),
-            direction: OpeningDirection::Left,
-            geometry: DoorGeometry {
-                width_inside: 0.88,
-                width_outside: 0.84,
-                hinge_offset: 0.01,
-                depth_inside: 0.0,
-                depth_outside: 0.03,
-                leaf_thickness: 0.04,
-                jamb_width: 0.06,
-                casing_width: 0.0,
-                casing_thickness: 0.0,
-                frame_wall_gap: 0.0,
-                handle_offset: 0.06,
-                handle_height: 1.05,
-            },
-        },
-        dynamics: DoorDynamics {
-            leaf_mass_kg: 20.0,
-            hinge_damping_nms_per_rad: 2.0,
-            hinge_friction_nm: 0.5,
-            closer_stiffness_nm_per_rad: 4.0,
-            max_opening_deg: 100.0,
-            has_latch: true,
-            handle: Default::default(),
-        },
-        opening_angle_rad: 0.0,
-        latched: true,
-    };
-    WorldSpec {
-        walls: vec![WallSpec {
-            points: vec![Point2::new(-4.0, 0.0), Point2::new(4.0, 0.0)],
-            thickness_m: 0.1,
-            closed: false,
-        }],
-        doors: vec![door],
-        obstacles: vec![],
-    }
+    let mut d = common::door(OpeningDirection::Left, 0.0, true);
+    d.dynamics.closer_stiffness_nm_per_rad = 4.0;
+    common::door_world(d)
 }
 
 /// The lever pivot on the robot's face, map frame (z above the floor): the leaf spans

@@ -1,12 +1,13 @@
 //! Integration tests of the simulator: physics, LiDAR and contacts on small worlds.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
-use doorsim_msgs::{
-    BeamLabel, DoorEntry, DoorGeometry, OpeningDirection, Point2, Pose2, WheelSpeeds,
-};
+mod common;
+use common::{door, door_world};
+
+use doorsim_msgs::{BeamLabel, OpeningDirection, Point2, Pose2, WheelSpeeds};
 use doorsim_sim::{
-    DoorDynamics, DoorSpec, Footprint, Lidar, LidarSpec, MountSpec, ObstacleShape, ObstacleSpec,
-    RobotSpec, Sim, SimError, SurfaceKind, WallSpec, WorldSpec,
+    Footprint, Lidar, LidarSpec, MountSpec, ObstacleShape, ObstacleSpec, RobotSpec, Sim, SimError,
+    SurfaceKind, WallSpec, WorldSpec,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -43,54 +44,6 @@ fn wall_facing_robot(face_x: f64) -> WallSpec {
         ],
         thickness_m: 0.1,
         closed: false,
-    }
-}
-
-fn door(direction: OpeningDirection, angle_deg: f64, latched: bool) -> DoorSpec {
-    DoorSpec {
-        entry: DoorEntry {
-            id: "d0".into(),
-            hinge: Point2::new(-0.45, 0.0),
-            lock: Point2::new(0.45, 0.0),
-            direction,
-            geometry: DoorGeometry {
-                width_inside: 0.88,
-                width_outside: 0.84,
-                hinge_offset: 0.01,
-                depth_inside: 0.0,
-                depth_outside: 0.03,
-                leaf_thickness: 0.04,
-                jamb_width: 0.06,
-                casing_width: 0.0,
-                casing_thickness: 0.0,
-                frame_wall_gap: 0.0,
-                handle_offset: 0.06,
-                handle_height: 1.05,
-            },
-        },
-        dynamics: DoorDynamics {
-            leaf_mass_kg: 20.0,
-            hinge_damping_nms_per_rad: 2.0,
-            hinge_friction_nm: 0.5,
-            closer_stiffness_nm_per_rad: 0.0,
-            max_opening_deg: 100.0,
-            has_latch: true,
-            handle: Default::default(),
-        },
-        opening_angle_rad: angle_deg.to_radians(),
-        latched,
-    }
-}
-
-fn door_world(d: DoorSpec) -> WorldSpec {
-    WorldSpec {
-        walls: vec![WallSpec {
-            points: vec![Point2::new(-4.0, 0.0), Point2::new(4.0, 0.0)],
-            thickness_m: 0.1,
-            closed: false,
-        }],
-        doors: vec![d],
-        obstacles: vec![],
     }
 }
 

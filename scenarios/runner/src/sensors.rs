@@ -98,12 +98,7 @@ impl SimArm<'_> {
 
 impl Arm for SimArm<'_> {
     fn state(&self) -> ArmState {
-        self.sim.arm_state().unwrap_or(ArmState {
-            joints: Vec::new(),
-            contact_in_base_m: None,
-            force_n: 0.0,
-            tip_in_base_m: [0.0; 3],
-        })
+        self.sim.arm_state().unwrap_or_else(ArmState::empty)
     }
 
     fn command(&mut self, command: &ArmCommand) {

@@ -240,12 +240,7 @@ pub struct FakeArm {
 
 impl Arm for FakeArm {
     fn state(&self) -> ArmState {
-        self.state.clone().unwrap_or(ArmState {
-            joints: Vec::new(),
-            contact_in_base_m: None,
-            force_n: 0.0,
-            tip_in_base_m: [0.0; 3],
-        })
+        self.state.clone().unwrap_or_else(ArmState::empty)
     }
 
     fn command(&mut self, command: &ArmCommand) {

@@ -103,6 +103,19 @@ pub struct ArmState {
     pub tip_in_base_m: [f64; 3],
 }
 
+impl ArmState {
+    /// The state of an arm that reports nothing: no joints, no contact, the tip at the
+    /// base origin.
+    pub fn empty() -> Self {
+        Self {
+            joints: Vec::new(),
+            contact_in_base_m: None,
+            force_n: 0.0,
+            tip_in_base_m: [0.0; 3],
+        }
+    }
+}
+
 /// What the arm should do.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "mode")]
@@ -117,7 +130,9 @@ pub enum ArmCommand {
         max_rate: f64,
     },
     /// Bring the end effector to a contact point and press along a direction, never
-    /// exceeding a force (pressing a handle down, pushing a leaf).
+    /// exceeding a force (pressing a handle down, pushing a leaf): the arm drives its tip
+    /// [`crate::CONTACT_PRESS_DEPTH_M`] past the point along the direction, so it presses
+    /// with the force limit wherever something stops it.
     Contact {
         /// Target contact point in the base frame, metres.
         point_in_base_m: [f64; 3],
