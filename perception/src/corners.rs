@@ -75,20 +75,22 @@ pub fn min_eigen_response(image: GreyView<'_>, block: usize) -> Vec<f32> {
     if w == 0 || h == 0 || image.grey.len() != w * h {
         return Vec::new();
     }
-    let at = |u: isize, v: isize| f32::from(image.grey[reflect(v, h) * w + reflect(u, w)]);
+    let grey: Vec<f32> = image.grey.iter().map(|&g| f32::from(g)).collect();
+    let p = pad(&grey, w, h, 1);
+    let pw = w + 2;
     // OpenCV scales the derivatives by 1 / (2^(aperture − 1) · block · 255).
     let scale = 1.0 / (4.0 * block as f32 * 255.0);
-    let mut tensor = vec![[0.0f32; 3]; w * h];
-    for v in 0..h as isize {
-        for u in 0..w as isize {
-            let dx = (at(u + 1, v - 1) - at(u - 1, v - 1))
-                + 2.0 * (at(u + 1, v) - at(u - 1, v))
-                + (at(u + 1, v + 1) - at(u - 1, v + 1));
-            let dy = (at(u - 1, v + 1) - at(u - 1, v - 1))
-                + 2.0 * (at(u, v + 1) - at(u, v - 1))
-                + (at(u + 1, v + 1) - at(u + 1, v - 1));
+    let mut tensor = Vec::with_capacity(w * h);
+    for v in 0..h {
+        // Rows v − 1, v, v + 1 of the image are rows v, v + 1, v + 2 of the padding.
+        let (up, mid, down) = (&p[v * pw..], &p[(v + 1) * pw..], &p[(v + 2) * pw..]);
+        for u in 0..w {
+            // Column u ± 1 of the image is column u + 1 ± 1 of the padding.
+            let (l, c, r) = (u, u + 1, u + 2);
+            let dx = (up[r] - up[l]) + 2.0 * (mid[r] - mid[l]) + (down[r] - down[l]);
+            let dy = (down[l] - up[l]) + 2.0 * (down[c] - up[c]) + (down[r] - up[r]);
             let (dx, dy) = (dx * scale, dy * scale);
-            tensor[v as usize * w + u as usize] = [dx * dx, dx * dy, dy * dy];
+            tensor.push([dx * dx, dx * dy, dy * dy]);
         }
     }
     let summed = box_sum(&tensor, w, h, block);
@@ -101,33 +103,47 @@ pub fn min_eigen_response(image: GreyView<'_>, block: usize) -> Vec<f32> {
         .collect()
 }
 
-/// Unnormalised `block × block` sums of each channel, reflect-101 borders.
+/// `values` (`w × h`, row-major) inside an `r`-pixel reflect-101 border:
+/// `(w + 2r) × (h + 2r)`.
+fn pad<T: Copy>(values: &[T], w: usize, h: usize, r: usize) -> Vec<T> {
+    let (pw, ph) = (w + 2 * r, h + 2 * r);
+    let mut out = Vec::with_capacity(pw * ph);
+    for y in 0..ph {
+        let v = reflect(y as isize - r as isize, h);
+        out.extend((0..pw).map(|x| values[v * w + reflect(x as isize - r as isize, w)]));
+    }
+    out
+}
+
+/// Unnormalised `block × block` sums of each channel, reflect-101 borders: rows first,
+/// then columns, each window summed from its first element on (OpenCV's order).
 fn box_sum(values: &[[f32; 3]], w: usize, h: usize, block: usize) -> Vec<[f32; 3]> {
-    let r = (block / 2) as isize;
+    let r = block / 2;
+    let block = 2 * r + 1;
+    let p = pad(values, w, h, r);
+    let pw = w + 2 * r;
     let add = |acc: &mut [f32; 3], x: &[f32; 3]| {
-        for k in 0..3 {
-            acc[k] += x[k];
-        }
+        acc[0] += x[0];
+        acc[1] += x[1];
+        acc[2] += x[2];
     };
-    // Rows first, then columns.
-    let mut rows = vec![[0.0f32; 3]; w * h];
-    for v in 0..h {
-        for u in 0..w as isize {
-            let mut acc = [0.0; 3];
-            for d in -r..=r {
-                add(&mut acc, &values[v * w + reflect(u + d, w)]);
+    // Whole rows at a time (so that the adds vectorise), window elements in order.
+    let mut rows = vec![[0.0f32; 3]; w * (h + 2 * r)];
+    for y in 0..h + 2 * r {
+        let row = &p[y * pw..(y + 1) * pw];
+        let sums = &mut rows[y * w..(y + 1) * w];
+        for d in 0..block {
+            for (o, x) in sums.iter_mut().zip(&row[d..d + w]) {
+                add(o, x);
             }
-            rows[v * w + u as usize] = acc;
         }
     }
     let mut out = vec![[0.0f32; 3]; w * h];
-    for v in 0..h as isize {
-        for u in 0..w {
-            let mut acc = [0.0; 3];
-            for d in -r..=r {
-                add(&mut acc, &rows[reflect(v + d, h) * w + u]);
+    for (v, sums) in out.chunks_exact_mut(w).enumerate() {
+        for y in v..v + block {
+            for (o, x) in sums.iter_mut().zip(&rows[y * w..(y + 1) * w]) {
+                add(o, x);
             }
-            out[v as usize * w + u] = acc;
         }
     }
     out
@@ -153,25 +169,25 @@ pub fn good_features_to_track(image: GreyView<'_>, cfg: &CornerConfig) -> Vec<Co
         for u in 1..w.saturating_sub(1) {
             let i = v * w + u;
             let value = eig[i];
-            let local_max = (v - 1..=v + 1)
-                .flat_map(|y| (u - 1..=u + 1).map(move |x| y * w + x))
-                .all(|j| eig[j] <= value);
+            let local_max = [i - w, i, i + w]
+                .iter()
+                .all(|&row| eig[row - 1..=row + 1].iter().all(|&e| e <= value));
             if value > 0.0 && local_max {
                 candidates.push((i, value));
             }
         }
     }
     candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(b.0.cmp(&a.0)));
-    thin(&candidates, w, cfg)
+    thin(&candidates, w, h, cfg)
 }
 
 /// The candidates in order, each kept unless a kept one lies nearer than the minimum
 /// distance (a grid of `min_distance_px` cells), at most `max_corners`.
-fn thin(candidates: &[(usize, f32)], w: usize, cfg: &CornerConfig) -> Vec<Corner> {
+fn thin(candidates: &[(usize, f32)], w: usize, h: usize, cfg: &CornerConfig) -> Vec<Corner> {
     let d = cfg.min_distance_px.max(0.0);
     let cell = (d.round() as usize).max(1);
-    let mut grid: std::collections::BTreeMap<(usize, usize), Vec<(usize, usize)>> =
-        std::collections::BTreeMap::new();
+    let (gw, gh) = (w.div_ceil(cell), h.div_ceil(cell));
+    let mut grid: Vec<Vec<(usize, usize)>> = vec![Vec::new(); gw * gh];
     let mut kept = Vec::new();
     for &(i, response) in candidates {
         if kept.len() >= cfg.max_corners {
@@ -179,16 +195,15 @@ fn thin(candidates: &[(usize, f32)], w: usize, cfg: &CornerConfig) -> Vec<Corner
         }
         let (u, v) = (i % w, i / w);
         let (gx, gy) = (u / cell, v / cell);
-        let near = (gy.saturating_sub(1)..=gy + 1)
-            .flat_map(|y| (gx.saturating_sub(1)..=gx + 1).map(move |x| (x, y)))
-            .filter_map(|k| grid.get(&k))
-            .flatten()
+        let near = (gy.saturating_sub(1)..=(gy + 1).min(gh - 1))
+            .flat_map(|y| (gx.saturating_sub(1)..=(gx + 1).min(gw - 1)).map(move |x| y * gw + x))
+            .flat_map(|k| grid[k].iter())
             .any(|&(x, y)| {
                 let (dx, dy) = (x as f32 - u as f32, y as f32 - v as f32);
                 dx * dx + dy * dy < d * d
             });
         if !near {
-            grid.entry((gx, gy)).or_default().push((u, v));
+            grid[gy * gw + gx].push((u, v));
             kept.push(Corner { u, v, response });
         }
     }
