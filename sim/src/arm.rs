@@ -126,15 +126,23 @@ impl ArmBody {
         };
     }
 
+    /// The force the tip may apply now: the contact command's limit within the arm's,
+    /// newtons.
+    pub fn force_limit_n(&self) -> f64 {
+        match &self.goal {
+            Goal::Contact { max_force_n, .. } => max_force_n.min(self.spec.max_force_n),
+            _ => self.spec.max_force_n,
+        }
+    }
+
     /// The force the tip presses with in its goal's direction (base frame), newtons.
     pub fn pressing_force_in_base(&self) -> [f64; 3] {
         match &self.goal {
             Goal::Contact {
                 push_direction_in_base: d,
-                max_force_n,
                 ..
             } => {
-                let f = max_force_n.min(self.spec.max_force_n);
+                let f = self.force_limit_n();
                 let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-9);
                 [f * d[0] / norm, f * d[1] / norm, f * d[2] / norm]
             }
@@ -159,11 +167,11 @@ impl ArmBody {
                     .unwrap_or(self.joints)
             }
         };
-        let mut spec = self.spec.clone();
-        if let Goal::Joints { max_rate, .. } = &self.goal {
-            spec.max_speed_radps = spec.max_speed_radps.map(|s| s.min(*max_rate));
-        }
-        self.joints = spec.step_towards(self.joints, target, dt_s);
+        let rate_cap = match &self.goal {
+            Goal::Joints { max_rate, .. } => Some(*max_rate),
+            _ => None,
+        };
+        self.joints = self.spec.step_towards(self.joints, target, dt_s, rate_cap);
         self.spec.forward(self.joints)
     }
 

@@ -153,6 +153,21 @@ struct DoorBody {
     handle_released: bool,
 }
 
+impl DoorBody {
+    /// The latch lets go: the leaf swings free from where it is (shut).
+    fn release(&mut self, leaf: &mut RigidBody) {
+        self.latched = false;
+        self.last_angle_rad = 0.0;
+        leaf.set_body_type(RigidBodyType::Dynamic, true);
+    }
+
+    /// The latch holds the leaf where it is.
+    fn hold(&mut self, leaf: &mut RigidBody) {
+        self.latched = true;
+        leaf.set_body_type(RigidBodyType::Fixed, true);
+    }
+}
+
 /// A running simulation of one trial's world.
 pub struct Sim {
     physics: PhysicsWorld,
@@ -304,12 +319,10 @@ impl Sim {
         let Some(door) = self.doors.get_mut(index) else {
             return false;
         };
-        if door.latched {
-            door.latched = false;
-            door.last_angle_rad = 0.0;
-            if let Some(body) = self.physics.bodies.get_mut(door.leaf) {
-                body.set_body_type(RigidBodyType::Dynamic, true);
-            }
+        if door.latched
+            && let Some(leaf) = self.physics.bodies.get_mut(door.leaf)
+        {
+            door.release(leaf);
         }
         true
     }
@@ -454,10 +467,7 @@ impl Sim {
             }
         }
         arm.tip_z_m = tip[2];
-        let limit = match &arm.goal {
-            crate::arm::Goal::Contact { max_force_n, .. } => max_force_n.min(arm.spec.max_force_n),
-            _ => arm.spec.max_force_n,
-        };
+        let limit = arm.force_limit_n();
         arm.drive_motors(&mut self.physics, tip, limit);
         self.arm = Some(arm);
     }
@@ -481,13 +491,10 @@ impl Sim {
         let released = door.handle.releases_latch();
         let angle = door_angle(door, leaf);
         if released && door.latched {
-            door.latched = false;
-            door.last_angle_rad = 0.0;
-            leaf.set_body_type(RigidBodyType::Dynamic, true);
+            door.release(leaf);
         } else if door.handle_released && !released && door.has_latch && angle <= LATCH_ENGAGE_RAD {
             // The bolt springs back into the strike of a leaf that has not moved.
-            door.latched = true;
-            leaf.set_body_type(RigidBodyType::Fixed, true);
+            door.hold(leaf);
         }
         door.handle_released = released;
         let Touch::Holding {
@@ -536,8 +543,7 @@ impl Sim {
             if door.latched || !door.has_latch || !reached_shut {
                 continue;
             }
-            door.latched = true;
-            leaf.set_body_type(RigidBodyType::Fixed, true);
+            door.hold(leaf);
             leaf.set_position(
                 to_pose(Pose2::from_parts(door.entry.hinge, door.base_angle_rad)),
                 true,

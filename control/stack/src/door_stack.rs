@@ -87,8 +87,7 @@ impl Aim {
         door_from_base: Pose2,
     ) -> f64 {
         const MARGIN_M: f64 = 0.15;
-        let robot_side_canonical = door_from_base.y * door.swing_sign();
-        if robot_side_canonical > 0.0 && !self.allow_leaf_contact {
+        if on_swing_side(door, door_from_base) && !self.allow_leaf_contact {
             let reach = door.geometry.leaf_reach()
                 * opening_angle_rad.min(std::f64::consts::FRAC_PI_2).sin();
             reach + self.robot_radius_m + MARGIN_M
@@ -96,6 +95,11 @@ impl Aim {
             0.0
         }
     }
+}
+
+/// Whether the base at `door_from_base` is on the side the leaf swings towards.
+fn on_swing_side(door: &DoorEntry, door_from_base: Pose2) -> bool {
+    door_from_base.y * door.swing_sign() > 0.0
 }
 
 /// The goal in the door frame of the database entry, metres.
@@ -122,8 +126,7 @@ fn leaf_in_base(door: &DoorEntry, e: &DoorEstimate) -> LeafInBase {
         toward_hinge,
         handle_radius_m: (length - door.geometry.handle_offset).max(0.0),
     };
-    let on_swing_side = e.door_from_base.y * door.swing_sign() > 0.0;
-    if !on_swing_side {
+    if !on_swing_side(door, e.door_from_base) {
         let shift = leaf.normal_to_robot().scale(door.geometry.leaf_thickness);
         leaf.handle_m[0] += shift.x;
         leaf.handle_m[1] += shift.y;

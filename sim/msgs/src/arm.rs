@@ -126,16 +126,20 @@ impl ArmSpec {
         })
     }
 
-    /// `joints` moved towards `target` for `dt_s` seconds at each joint's speed limit.
+    /// `joints` moved towards `target` for `dt_s` seconds at each joint's speed limit (or
+    /// `rate_cap_radps`, when given and slower).
     pub fn step_towards(
         &self,
         joints: [f64; ARM_JOINTS],
         target: [f64; ARM_JOINTS],
         dt_s: f64,
+        rate_cap_radps: Option<f64>,
     ) -> [f64; ARM_JOINTS] {
         std::array::from_fn(|i| {
             let [lo, hi] = self.limits_rad[i];
-            let step = self.max_speed_radps[i] * dt_s;
+            let speed =
+                rate_cap_radps.map_or(self.max_speed_radps[i], |c| c.min(self.max_speed_radps[i]));
+            let step = speed * dt_s;
             let goal = target[i].clamp(lo, hi);
             joints[i] + (goal - joints[i]).clamp(-step, step)
         })
@@ -215,9 +219,9 @@ mod tests {
     #[test]
     fn joints_move_at_their_speed_limits_and_stop_at_the_target() {
         let arm = tiago_like();
-        let moved = arm.step_towards([0.0; 3], [1.0, -1.0, 0.01], 0.1);
+        let moved = arm.step_towards([0.0; 3], [1.0, -1.0, 0.01], 0.1, None);
         assert!(close(moved, [0.1, -0.1, 0.01]), "{moved:?}");
-        let clamped = arm.step_towards([1.95, 0.0, 0.0], [3.0, 0.0, 0.0], 1.0);
+        let clamped = arm.step_towards([1.95, 0.0, 0.0], [3.0, 0.0, 0.0], 1.0, None);
         assert!((clamped[0] - 2.0).abs() < 1e-12);
     }
 }
