@@ -7,6 +7,7 @@
 mod go_to_pose;
 mod kinematics;
 mod opening;
+mod playbot;
 mod sonar_traverser;
 mod stages;
 mod vdt;
@@ -14,6 +15,10 @@ mod vdt;
 pub use go_to_pose::{GoToPose, GoToPoseGains};
 pub use kinematics::{DiffDriveKinematics, WheelRateLimiter};
 pub use opening::{LeafInBase, OpeningGains, Press};
+pub use playbot::{
+    DoorInOdom, PLAYBOT_TIMEOUTS, PlaybotBehaviour, PlaybotGains, PlaybotInput, PlaybotOutput,
+    PlaybotRequest,
+};
 pub use sonar_traverser::{SonarAdvice, SonarDoorTraverser, SonarTraverserGains, near_door_weight};
 pub use stages::{
     DoorView, StageFailure, StageName, StageOutput, StageStatus, StageTimeouts, TrackedTargets,

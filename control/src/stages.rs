@@ -59,11 +59,17 @@ pub enum StageName {
     FinalCorrection,
     /// Seed 001 §3.1 state 5 / §3.7: through the door on dead reckoning alone.
     BlindTraversal,
+    /// Seed 002 §3.5: standing still, the pan-tilt head takes a phase's views and the
+    /// door frame is searched for in them.
+    Look,
+    /// Seed 002 §3.5: between phases, turning and driving on odometry towards the next
+    /// phase's viewpoint.
+    Approach,
 }
 
 impl StageName {
     /// Every stage, in traversal order.
-    pub const ALL: [StageName; 12] = [
+    pub const ALL: [StageName; 14] = [
         StageName::Detect,
         StageName::Align,
         StageName::Unlatch,
@@ -76,6 +82,8 @@ impl StageName {
         StageName::Servo,
         StageName::FinalCorrection,
         StageName::BlindTraversal,
+        StageName::Look,
+        StageName::Approach,
     ];
 
     /// The snake-case name, as in `results.jsonl`.
@@ -93,6 +101,8 @@ impl StageName {
             StageName::Servo => "servo",
             StageName::FinalCorrection => "final_correction",
             StageName::BlindTraversal => "blind_traversal",
+            StageName::Look => "look",
+            StageName::Approach => "approach",
         }
     }
 }
@@ -129,6 +139,10 @@ pub struct StageTimeouts {
     pub final_correction: Option<f64>,
     /// VDT blind traversal.
     pub blind_traversal: Option<f64>,
+    /// Playbot: one phase's views and search.
+    pub look: Option<f64>,
+    /// Playbot: driving between phases.
+    pub approach: Option<f64>,
 }
 
 impl StageTimeouts {
@@ -155,6 +169,8 @@ impl StageTimeouts {
             StageName::Servo => self.servo,
             StageName::FinalCorrection => self.final_correction,
             StageName::BlindTraversal => self.blind_traversal,
+            StageName::Look => self.look,
+            StageName::Approach => self.approach,
         }
     }
 }

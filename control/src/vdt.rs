@@ -84,6 +84,8 @@ pub const VDT_TIMEOUTS: StageTimeouts = StageTimeouts {
     servo: Some(60.0),
     final_correction: Some(10.0),
     blind_traversal: Some(30.0),
+    look: None,
+    approach: None,
 };
 
 /// The three looks of the initial search.

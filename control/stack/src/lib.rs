@@ -10,6 +10,7 @@
 mod door_stack;
 pub mod log;
 mod pipeline;
+mod playbot_stack;
 pub mod replay;
 mod sonar_fusion;
 mod stack;
@@ -17,5 +18,6 @@ mod vdt_stack;
 
 pub use door_stack::DoorStack;
 pub use pipeline::{CameraNeeds, Pipeline, Rate, SensorNeeds};
+pub use playbot_stack::PlaybotStack;
 pub use stack::{RobotStack, StackConfig, StackStatus};
 pub use vdt_stack::VdtStack;

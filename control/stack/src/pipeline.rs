@@ -2,6 +2,7 @@
 //! traversal stage machine.
 
 use crate::door_stack::DoorStack;
+use crate::playbot_stack::PlaybotStack;
 use crate::stack::{RobotStack, StackConfig};
 use crate::vdt_stack::VdtStack;
 use doorsim_perception::laser::{LaserEstimator, LaserEstimatorConfig};
@@ -33,16 +34,21 @@ pub enum Pipeline {
     /// grey images, indexing, consistency over time and the five-state behaviour.
     #[serde(rename = "vdt")]
     Vdt,
+    /// Seed 002's Playbot: pan-tilt sweeps of the grey camera in four phases, the
+    /// multiscale door-frame search on each, then the arm opens the door.
+    #[serde(rename = "playbot")]
+    Playbot,
 }
 
 impl Pipeline {
     /// All pipelines.
-    pub const ALL: [Pipeline; 5] = [
+    pub const ALL: [Pipeline; 6] = [
         Pipeline::Oracle,
         Pipeline::DeadReckoning,
         Pipeline::Laser,
         Pipeline::Depth,
         Pipeline::Vdt,
+        Pipeline::Playbot,
     ];
 
     /// Name as on the command line.
@@ -53,6 +59,7 @@ impl Pipeline {
             Pipeline::Laser => "laser",
             Pipeline::Depth => "depth",
             Pipeline::Vdt => "vdt",
+            Pipeline::Playbot => "playbot",
         }
     }
 
@@ -142,6 +149,16 @@ impl Pipeline {
                 }),
                 sonar: Some(Rate::Native),
             },
+            Pipeline::Playbot => SensorNeeds {
+                lidar: None,
+                camera: Some(CameraNeeds {
+                    depth: false,
+                    grey: true,
+                    level: false,
+                    rate: Rate::Native,
+                }),
+                sonar: None,
+            },
         }
     }
 
@@ -160,15 +177,16 @@ impl Pipeline {
                 VirtualScanConfig::default(),
                 LaserEstimator::new(LaserEstimatorConfig::default(), rng()),
             )),
-            Pipeline::Vdt => return None,
+            Pipeline::Vdt | Pipeline::Playbot => return None,
         })
     }
 
     /// The robot stack of this pipeline.
     pub fn build(self, config: &StackConfig) -> Box<dyn RobotStack> {
-        match self.estimator(config) {
-            Some(estimator) => Box::new(DoorStack::new(self, estimator, config)),
-            None => Box::new(VdtStack::new(config)),
+        match (self, self.estimator(config)) {
+            (_, Some(estimator)) => Box::new(DoorStack::new(self, estimator, config)),
+            (Pipeline::Playbot, None) => Box::new(PlaybotStack::new(config)),
+            (_, None) => Box::new(VdtStack::new(config)),
         }
     }
 }

@@ -91,8 +91,10 @@ macro_rules! embedded {
     };
 }
 
-const ROBOTS: &[(&str, &str)] =
-    embedded!("robots", ["nomad200", "scitos_g5", "tiago", "tiago_base"]);
+const ROBOTS: &[(&str, &str)] = embedded!(
+    "robots",
+    ["nomad200", "playbot", "scitos_g5", "tiago", "tiago_base"]
+);
 const ARMS: &[(&str, &str)] = embedded!("arms", ["playbot_manus", "tiago"]);
 const LIDARS: &[(&str, &str)] = embedded!("sensors", ["sick_s300", "tim571"]);
 const SONARS: &[(&str, &str)] = embedded!("sonars", ["nomad200"]);

@@ -1,0 +1,238 @@
+//! Seed 002's Playbot as a robot stack: the active approach of §3.5 (phases I to
+//! N − 1: pan-tilt sweeps, the multiscale door search of §3.3–3.4 on each sweep, moves
+//! on odometry between them), then the traversal stage machine on the last
+//! localisation for phase N (§4.2: align at the working distance, turn the handle, push
+//! the leaf open, drive through).
+//!
+//! The handle is placed from the door database's offsets on the localised frame, as for
+//! the laser pipeline; §4.1's handle detector and the stereo keyslot depth are not part
+//! of this stack.
+
+use crate::door_stack::{Aim, goal_in_door};
+use crate::pipeline::{Pipeline, SensorNeeds};
+use crate::stack::{RobotStack, StackConfig, StackStatus};
+use doorsim_control::{
+    DoorInOdom, PlaybotBehaviour, PlaybotGains, PlaybotInput, PlaybotRequest, StageStatus,
+    TraversalMachine,
+};
+use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
+use doorsim_msgs::{Commands, Observations, Point2, Pose2};
+use doorsim_perception::DoorEstimate;
+use doorsim_perception::playbot::{
+    FeatureConfig, FrameHypothesis, FrameModel, PhaseSearch, SearchStats, View, door_estimate,
+    face_seen, search,
+};
+
+/// Door heights the stack assumes (the door database's): the opening's top above the
+/// floor and the frame head above it, metres (the renderer's doors).
+const OPENING_HEIGHT_M: f64 = 2.05;
+const HEAD_M: f64 = 0.05;
+
+/// A localisation the approach keeps: the door in the odometry frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Localised {
+    /// The door frame's pose seen from odometry, `door_from_odom`.
+    door_from_odom: Pose2,
+    /// The found centre's height, metres.
+    centre_height_m: f64,
+    /// The door as the approach steers by.
+    door: DoorInOdom,
+}
+
+/// The Playbot stack.
+pub struct PlaybotStack {
+    behaviour: PlaybotBehaviour,
+    machine: TraversalMachine,
+    aim: Aim,
+    features: FeatureConfig,
+    views: Vec<View>,
+    localised: Option<Localised>,
+    estimate: Option<DoorEstimate>,
+    /// The latest search's corners, hypotheses and best p(h), for recordings.
+    last_search: Option<(SearchStats, Option<FrameHypothesis>)>,
+    pan_axis_in_base_m: Point2,
+}
+
+impl PlaybotStack {
+    /// The stack `config` describes, with seed 002's settings.
+    pub fn new(config: &StackConfig) -> Self {
+        Self {
+            behaviour: PlaybotBehaviour::new(PlaybotGains::default(), config.timeouts),
+            machine: TraversalMachine::new(config.gains, config.timeouts, config.has_arm)
+                .with_arm(config.arm.clone()),
+            aim: Aim::of(config),
+            features: FeatureConfig::default(),
+            views: Vec::new(),
+            localised: None,
+            estimate: None,
+            last_search: None,
+            pan_axis_in_base_m: Point2::new(0.0, 0.0),
+        }
+    }
+
+    /// The search settings of `phase` (§5: grains 1 / 0.5 / 0.25 cm).
+    fn phase_search(phase: u32) -> PhaseSearch {
+        match phase {
+            1 => PhaseSearch::phase_one(),
+            2 => PhaseSearch::later_phase(0.005),
+            _ => PhaseSearch::later_phase(0.0025),
+        }
+    }
+
+    /// Searches the kept views for `phase` and hands the result to the behaviour.
+    fn search(&mut self, obs: &Observations, phase: u32) {
+        let believed = obs.believed_map_from_base();
+        let face = face_seen(&obs.door, believed);
+        let model = FrameModel::for_door(&obs.door, face, OPENING_HEIGHT_M, HEAD_M);
+        let settings = Self::phase_search(phase);
+        let region = match self.localised {
+            Some(l) if phase > 1 => {
+                let base_from_odom = obs.odom_from_base.inverse();
+                let c = base_from_odom.transform_point(l.door.centre_m);
+                let yaw = l.door.normal_rad - obs.odom_from_base.theta;
+                settings.region_about([c.x, c.y, l.centre_height_m], yaw)
+            }
+            _ => settings.first_region(&model),
+        };
+        let (found, stats) = search(&self.views, &model, &region, &settings.params);
+        self.views.clear();
+        self.last_search = Some((stats, found));
+        let localised = found.map(|h| {
+            let e = door_estimate(obs.stamp_s, &obs.door, believed, face, &h);
+            let [x, y, z] = h.centre_in_base_m;
+            Localised {
+                door_from_odom: e.door_from_base * obs.odom_from_base.inverse(),
+                centre_height_m: z,
+                door: DoorInOdom {
+                    centre_m: obs.odom_from_base.transform_point(Point2::new(x, y)),
+                    normal_rad: h.yaw_rad + obs.odom_from_base.theta,
+                },
+            }
+        });
+        if localised.is_some() {
+            self.localised = localised;
+        }
+        self.behaviour
+            .found(localised.map(|l| l.door), obs.odom_from_base, obs.stamp_s);
+    }
+
+    /// The latest localisation seen from the base now, as a door estimate (closed leaf).
+    fn current_estimate(&self, obs: &Observations) -> Option<DoorEstimate> {
+        let l = self.localised?;
+        let door_from_base = l.door_from_odom * obs.odom_from_base;
+        let map_from_base = obs.door.map_from_door() * door_from_base;
+        Some(DoorEstimate::from_map_pose(
+            obs.stamp_s,
+            &obs.door,
+            map_from_base,
+            0.0,
+        ))
+    }
+
+    fn approach(&mut self, obs: &Observations) -> Commands {
+        let out = self.behaviour.tick(&PlaybotInput {
+            stamp_s: obs.stamp_s,
+            odom_from_base: obs.odom_from_base,
+            head: obs.head,
+            new_frame: obs.camera.is_some(),
+            pan_axis_in_base_m: self.pan_axis_in_base_m,
+        });
+        match out.request {
+            PlaybotRequest::Capture => {
+                if let Some(view) = obs
+                    .camera
+                    .as_ref()
+                    .and_then(|f| View::from_frame(f, &self.features))
+                {
+                    self.views.push(view);
+                }
+            }
+            PlaybotRequest::Search { phase } => self.search(obs, phase),
+            PlaybotRequest::None => {}
+        }
+        Commands {
+            base: out.twist,
+            head: out.head,
+            arm: None,
+        }
+    }
+}
+
+impl RobotStack for PlaybotStack {
+    fn name(&self) -> &'static str {
+        Pipeline::Playbot.name()
+    }
+
+    fn sensors(&self) -> SensorNeeds {
+        Pipeline::Playbot.needs()
+    }
+
+    fn tick(&mut self, obs: &Observations) -> Commands {
+        if let Some(frame) = &obs.camera {
+            let [x, y, _] = frame.base_from_optical.translation_m;
+            self.pan_axis_in_base_m = Point2::new(x, y);
+        }
+        let commands = if self.behaviour.status() == StageStatus::Done {
+            let view = self
+                .estimate
+                .map(|e| self.aim.view(&obs.door, goal_in_door(obs), &e));
+            let out = self
+                .machine
+                .tick(obs.stamp_s, view.as_ref(), obs.arm.as_ref());
+            Commands {
+                base: out.twist,
+                head: None,
+                arm: out.arm,
+            }
+        } else {
+            self.approach(obs)
+        };
+        self.estimate = self.current_estimate(obs);
+        commands
+    }
+
+    fn status(&self) -> StackStatus {
+        if self.behaviour.status() == StageStatus::Done {
+            StackStatus {
+                stage: self.machine.stage(),
+                status: self.machine.status(),
+                estimate: self.estimate,
+                retries: self.machine.retries(),
+            }
+        } else {
+            StackStatus {
+                stage: self.behaviour.stage(),
+                status: self.behaviour.status(),
+                estimate: self.estimate,
+                retries: 0,
+            }
+        }
+    }
+
+    fn draw(&self, canvas: &mut dyn Canvas) {
+        let Some((stats, found)) = &self.last_search else {
+            return;
+        };
+        canvas.draw(
+            DrawFrame::Base,
+            "perception/playbot/corners",
+            Shape::Scalar(stats.corners as f64),
+        );
+        canvas.draw(
+            DrawFrame::Base,
+            "perception/playbot/best_p",
+            Shape::Scalar(found.map_or(0.0, |h| h.p)),
+        );
+        if let Some(e) = &self.estimate {
+            let k = e.keypoints_in_base;
+            canvas.draw(
+                DrawFrame::Base,
+                "perception/playbot/door",
+                Shape::Lines {
+                    strips: vec![vec![k.hinge, k.lock]],
+                    colour: Rgba::GREEN,
+                },
+            );
+        }
+    }
+}
