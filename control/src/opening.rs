@@ -50,6 +50,24 @@ pub struct OpeningGains {
     /// How far each retry moves the lever it seeks towards the robot (negative: into
     /// the face), metres, in turn.
     pub retry_offsets_m: [f64; 3],
+    /// How far each retry slides the lever it seeks along the face towards the hinge
+    /// (negative: towards the free edge), metres, in turn: the probes find the face's
+    /// depth, not where along it the handle is.
+    pub retry_slides_m: [f64; 3],
+    /// The face probe before the first reach (the force feedback seed 002 §5 wishes
+    /// for): the tip touches the leaf this far above the handle pivot, metres, clear of
+    /// the lever …
+    pub probe_height_m: f64,
+    /// … starting this far off the estimated face, metres …
+    pub probe_start_m: f64,
+    /// … moving in at this speed, metres per second …
+    pub probe_speed_mps: f64,
+    /// … to at most this far behind the estimated face, metres; no touch by then
+    /// leaves the estimate as it is. A second touch this far from the first towards the
+    /// hinge gives the face's direction, metres.
+    pub probe_spacing_m: f64,
+    /// See [`Self::probe_spacing_m`].
+    pub probe_depth_m: f64,
 }
 
 impl Default for OpeningGains {
@@ -70,7 +88,13 @@ impl Default for OpeningGains {
             push_reach_m: 0.72,
             min_push_radius_m: 0.15,
             max_retries: 3,
-            retry_offsets_m: [0.015, -0.015, 0.03],
+            retry_offsets_m: [0.0, 0.0, 0.015],
+            retry_slides_m: [0.02, -0.02, 0.0],
+            probe_height_m: 0.10,
+            probe_start_m: 0.08,
+            probe_speed_mps: 0.04,
+            probe_depth_m: 0.06,
+            probe_spacing_m: 0.15,
         }
     }
 }
@@ -128,6 +152,46 @@ impl LeafInBase {
 
     /// Above the circle's start by `approach_height_m`: where the reach goes first, so
     /// that the tip comes down onto the lever.
+    /// The face probe's target `travelled_m` after it started moving in: above the
+    /// pivot (`second`: [`OpeningGains::probe_spacing_m`] from it towards the hinge),
+    /// [`OpeningGains::probe_start_m`] off the face less the distance travelled (to
+    /// [`OpeningGains::probe_depth_m`] behind it), pressing into the face.
+    pub fn probe(&self, g: &OpeningGains, travelled_m: f64, second: bool) -> Press {
+        let normal = self.normal_to_robot();
+        let along = self
+            .toward_hinge
+            .scale(if second { g.probe_spacing_m } else { 0.0 });
+        let off = normal.scale((g.probe_start_m - travelled_m).max(-g.probe_depth_m)) + along;
+        let [x, y, z] = self.handle_m;
+        Press {
+            point_m: [x + off.x, y + off.y, z + g.probe_height_m],
+            direction: [-normal.x, -normal.y, 0.0],
+        }
+    }
+
+    /// How far the face lies towards the robot from where this leaf has it, metres,
+    /// from a tip of `tip_radius_m` at `tip_m` touching it.
+    pub fn face_offset(&self, tip_m: [f64; 3], tip_radius_m: f64) -> f64 {
+        let from_handle = Point2::new(tip_m[0] - self.handle_m[0], tip_m[1] - self.handle_m[1]);
+        from_handle.dot(self.normal_to_robot()) - tip_radius_m
+    }
+
+    /// This leaf moved to the face two probes felt: `offsets_m` nearer the robot at the
+    /// pivot and `spacing_m` towards the hinge from it, metres.
+    pub fn probed(&self, offsets_m: [f64; 2], spacing_m: f64) -> LeafInBase {
+        let normal = self.normal_to_robot();
+        let turn = (offsets_m[1] - offsets_m[0]) / spacing_m.max(1e-6);
+        let toward_hinge = (self.toward_hinge + normal.scale(turn))
+            .normalized()
+            .unwrap_or(self.toward_hinge);
+        LeafInBase {
+            toward_hinge,
+            ..self.shifted(offsets_m[0])
+        }
+    }
+
+    /// The start of the reach: the lever circle's start, [`OpeningGains::approach_height_m`]
+    /// higher.
     pub fn above_lever(&self, g: &OpeningGains) -> Press {
         let mut press = self.on_lever_circle(g, g.start_deg);
         press.point_m[2] += g.approach_height_m;
@@ -149,6 +213,20 @@ impl LeafInBase {
         let along = (radius * radius - standoff_m * standoff_m).sqrt();
         let depth = -from_hinge.dot(self.normal_to_robot());
         (depth / radius).clamp(-1.0, 1.0).asin() + standoff_m.atan2(along)
+    }
+
+    /// This leaf with its handle slid `along_m` along the face towards the hinge.
+    pub fn slid(&self, along_m: f64) -> LeafInBase {
+        let d = self.toward_hinge.scale(along_m);
+        LeafInBase {
+            handle_m: [
+                self.handle_m[0] + d.x,
+                self.handle_m[1] + d.y,
+                self.handle_m[2],
+            ],
+            handle_radius_m: self.handle_radius_m - along_m,
+            ..*self
+        }
     }
 
     /// The same leaf with its face `offset_m` nearer the robot (metres).
@@ -247,6 +325,30 @@ mod tests {
             toward_hinge: Point2::new(0.0, -1.0),
             handle_radius_m: 0.83,
         }
+    }
+
+    #[test]
+    fn two_probes_move_the_face_and_turn_it_to_where_they_touched() {
+        let g = OpeningGains::default();
+        let l = leaf();
+        // Touched 1 cm nearer the robot at the pivot and 3 cm nearer 15 cm towards the
+        // hinge: the face is shifted 1 cm and turned atan(2/15).
+        let p = l.probed([0.01, 0.03], g.probe_spacing_m);
+        assert!((p.handle_m[0] - 0.54).abs() < 1e-12 && p.handle_m[1] == 0.3);
+        let turned = p
+            .toward_hinge
+            .cross(l.toward_hinge)
+            .atan2(p.toward_hinge.dot(l.toward_hinge));
+        assert!(
+            (turned.abs() - (0.02f64 / 0.15).atan()).abs() < 1e-12,
+            "{turned}"
+        );
+        // The second probe's point lies on the moved face.
+        let second = l.probe(&g, g.probe_start_m - 0.02 - 0.03, true).point_m;
+        let on_face = p.face_offset(second, 0.02);
+        assert!(on_face.abs() < 2e-3, "{on_face}");
+        // A probe that felt nothing moves nothing.
+        assert_eq!(l.probed([0.0, 0.0], g.probe_spacing_m), l);
     }
 
     #[test]

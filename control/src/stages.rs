@@ -307,10 +307,17 @@ enum Stage {
     Done,
 }
 
-/// The unlatch stage's steps (seed 002 §4.2): reach above the lever, then turn it
-/// along its circle and hold it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The unlatch stage's steps (seed 002 §4.2): probe the face once, reach above the
+/// lever, then turn it along its circle and hold it.
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum UnlatchPhase {
+    /// Touching the face above the handle (`second`: nearer the hinge) to find how deep
+    /// it really is; moving in since the time given once the tip reached the probe's
+    /// start.
+    Probe {
+        second: bool,
+        moving_since_s: Option<f64>,
+    },
     Reach,
     Turn,
 }
@@ -373,6 +380,9 @@ pub struct TraversalMachine {
     pushed_rad: f64,
     /// Time of the previous tick with a door view, seconds.
     last_tick_s: Option<f64>,
+    /// How far the probed face lies towards the robot from the estimate's at the pivot
+    /// and nearer the hinge, metres: the first once touched, both once probed.
+    face_offsets_m: [Option<f64>; 2],
 }
 
 /// Where the machine steers, in the door frame (origin at the hinge, +x to the lock):
@@ -439,6 +449,7 @@ impl TraversalMachine {
             arm: None,
             pushed_rad: 0.0,
             last_tick_s: None,
+            face_offsets_m: [None; 2],
         }
     }
 
@@ -568,7 +579,14 @@ impl TraversalMachine {
                     (false, _) => None,
                     (true, true) => Some(Stage::Unlatch {
                         side,
-                        phase: UnlatchPhase::Reach,
+                        phase: if self.face_offsets_m[1].is_some() {
+                            UnlatchPhase::Reach
+                        } else {
+                            UnlatchPhase::Probe {
+                                second: false,
+                                moving_since_s: None,
+                            }
+                        },
                         since_s: stamp_s,
                     }),
                     (true, false) => Some(Stage::Pass { side }),
@@ -623,6 +641,10 @@ impl TraversalMachine {
         let o = self.gains.opening;
         let elapsed = stamp_s - since_s;
         match phase {
+            UnlatchPhase::Probe {
+                second,
+                moving_since_s,
+            } => self.probe_transition(stamp_s, side, (second, moving_since_s), since_s, view, arm),
             UnlatchPhase::Reach => {
                 let start = self.lever_leaf(view).above_lever(&o).point_m;
                 let there =
@@ -649,6 +671,54 @@ impl TraversalMachine {
         }
     }
 
+    /// Probe: to the probe's start, then in towards the face until the tip touches it
+    /// or the probe has gone its whole depth (no correction there); the first probe
+    /// above the pivot, the second nearer the hinge, then the reach above the lever,
+    /// the estimate's face moved to the one felt.
+    fn probe_transition(
+        &mut self,
+        stamp_s: f64,
+        side: f64,
+        (second, moving_since_s): (bool, Option<f64>),
+        since_s: f64,
+        view: &DoorView,
+        arm: Option<&ArmState>,
+    ) -> Option<Stage> {
+        let o = self.gains.opening;
+        let next = |phase| Stage::Unlatch {
+            side,
+            phase,
+            since_s: stamp_s,
+        };
+        let Some(moving) = moving_since_s else {
+            let start = view.leaf.probe(&o, 0.0, second).point_m;
+            let there =
+                arm.is_some_and(|a| distance3(a.tip_in_base_m, start) < o.reach_tolerance_m);
+            return (there || stamp_s - since_s > o.reach_timeout_s).then(|| {
+                next(UnlatchPhase::Probe {
+                    second,
+                    moving_since_s: Some(stamp_s),
+                })
+            });
+        };
+        let full = (o.probe_start_m + o.probe_depth_m) / o.probe_speed_mps.max(1e-6);
+        let felt = match arm.filter(|a| a.force_n >= LOST_CONTACT_N) {
+            Some(a) => Some(view.leaf.face_offset(a.tip_in_base_m, TIP_RADIUS_M)),
+            None if stamp_s - moving > full + 1.0 => None,
+            None => return None,
+        };
+        let i = usize::from(second);
+        self.face_offsets_m[i] = Some(felt.or(self.face_offsets_m[0]).unwrap_or(0.0));
+        Some(if second {
+            next(UnlatchPhase::Reach)
+        } else {
+            next(UnlatchPhase::Probe {
+                second: true,
+                moving_since_s: None,
+            })
+        })
+    }
+
     /// Push: through the held lever until the leaf cracks open (else it is still
     /// latched: retry), then on the face until it is open enough to pass (a leaf the
     /// closer swings back shut: retry). The opening is the estimate's or, when larger,
@@ -671,7 +741,10 @@ impl TraversalMachine {
         };
         let felt = arm
             .filter(|a| a.force_n >= LOST_CONTACT_N)
-            .map_or(0.0, |a| view.leaf.opening_at_tip(a.tip_in_base_m, standoff));
+            .map_or(0.0, |a| {
+                self.probed_leaf(view)
+                    .opening_at_tip(a.tip_in_base_m, standoff)
+            });
         let opening = view.opening_angle_rad.max(felt);
         // The tip presses on a leaf back at its latch.
         let touching = arm.is_some_and(|a| a.force_n >= LOST_CONTACT_N);
@@ -746,9 +819,16 @@ impl TraversalMachine {
             }
             Stage::Unlatch { phase, since_s, .. } => {
                 let press = match phase {
+                    UnlatchPhase::Probe {
+                        second,
+                        moving_since_s,
+                    } => {
+                        let moving = moving_since_s.map_or(0.0, |t| stamp_s - t);
+                        view.leaf.probe(o, moving * o.probe_speed_mps, second)
+                    }
                     UnlatchPhase::Reach => self.lever_leaf(view).above_lever(o),
-                    UnlatchPhase::Turn => view
-                        .leaf
+                    UnlatchPhase::Turn => self
+                        .lever_leaf(view)
                         .on_lever_circle(o, self.turn_deg(since_s, stamp_s)),
                 };
                 (Twist2::default(), Some(self.press(press)))
@@ -784,17 +864,28 @@ impl TraversalMachine {
         }
     }
 
-    /// The leaf the lever is sought on: the estimate's, and on each retry moved off or
-    /// onto the face by the next of `retry_offsets_m` (a handle missed by a few
-    /// centimetres in depth is found on a later try).
-    fn lever_leaf(&self, view: &DoorView) -> LeafInBase {
-        let offsets = &self.gains.opening.retry_offsets_m;
-        match self.retries.checked_sub(1) {
-            Some(i) if !offsets.is_empty() => {
-                view.leaf.shifted(offsets[i as usize % offsets.len()])
-            }
+    /// The leaf where the probes felt its face (the estimate's until probed).
+    fn probed_leaf(&self, view: &DoorView) -> LeafInBase {
+        match self.face_offsets_m {
+            [Some(pivot), Some(nearer_hinge)] => view
+                .leaf
+                .probed([pivot, nearer_hinge], self.gains.opening.probe_spacing_m),
             _ => view.leaf,
         }
+    }
+
+    /// The leaf the lever is sought on: the probed one, and on each retry slid along
+    /// the face by the next of `retry_slides_m` and moved off or onto it by the next of
+    /// `retry_offsets_m` (a handle missed by a few centimetres is found on a later try).
+    fn lever_leaf(&self, view: &DoorView) -> LeafInBase {
+        let o = &self.gains.opening;
+        let Some(i) = self.retries.checked_sub(1) else {
+            return self.probed_leaf(view);
+        };
+        let pick = |values: &[f64; 3]| values[i as usize % values.len()];
+        self.probed_leaf(view)
+            .slid(pick(&o.retry_slides_m))
+            .shifted(pick(&o.retry_offsets_m))
     }
 
     /// Where to push the leaf, swung as far as the push has opened it, within the
@@ -929,12 +1020,66 @@ mod tests {
         (g.turn_deg - g.start_deg) / g.turn_rate_degps
     }
 
+    /// The face probe of a machine that just entered the unlatch at `at`: the tip at the
+    /// probe's start at 0.01 s, touching a face `offset_m` nearer the robot than the
+    /// estimate's at 0.02 s.
+    fn probe(m: &mut TraversalMachine, at: Pose2, offset_m: f64) {
+        let o = OpeningGains::default();
+        let leaf = view(at, 0.0).leaf;
+        for (second, t) in [(false, 0.01), (true, 0.03)] {
+            let start = leaf.probe(&o, 0.0, second).point_m;
+            m.tick(t, Some(&view(at, 0.0)), Some(&arm_at(start, 0.0)));
+            let travel = o.probe_start_m - TIP_RADIUS_M - offset_m;
+            let touching = leaf.probe(&o, travel, second).point_m;
+            m.tick(t + 0.01, Some(&view(at, 0.0)), Some(&arm_at(touching, 5.0)));
+        }
+    }
+
+    #[test]
+    fn the_face_probe_moves_the_lever_sought_by_where_it_felt_the_face() {
+        let mut m = machine(true, StageTimeouts::default());
+        let at = Pose2::new(0.47, -0.55, std::f64::consts::FRAC_PI_2);
+        m.tick(0.0, Some(&view(at, 0.0)), None);
+        // The probe is sent in above the pivot, pressing into the face.
+        let out = m.tick(0.005, Some(&view(at, 0.0)), None);
+        let Some(ArmCommand::Contact {
+            point_in_base_m: p,
+            push_direction_in_base: d,
+            ..
+        }) = out.arm
+        else {
+            panic!("{out:?}");
+        };
+        let o = OpeningGains::default();
+        assert!(
+            (p[2] - (1.05 + o.probe_height_m)).abs() < 1e-12 && d[2] == 0.0,
+            "{p:?}"
+        );
+        // The face is 2 cm nearer than estimated: the reach goes for a lever 2 cm nearer.
+        probe(&mut m, at, 0.02);
+        let out = m.tick(0.05, Some(&view(at, 0.0)), None);
+        let Some(ArmCommand::Contact {
+            point_in_base_m, ..
+        }) = out.arm
+        else {
+            panic!("{out:?}");
+        };
+        let expected = view(at, 0.0).leaf.shifted(0.02).above_lever(&o).point_m;
+        for (got, want) in point_in_base_m.iter().zip(expected) {
+            assert!(
+                (got - want).abs() < 1e-9,
+                "{point_in_base_m:?} vs {expected:?}"
+            );
+        }
+    }
+
     /// A machine at the working distance of a closed door, its tip at the circle's start
     /// and turning from time 0.1 s.
     fn turning() -> (TraversalMachine, Pose2) {
         let mut m = machine(true, StageTimeouts::default());
         let at = Pose2::new(0.47, -0.55, std::f64::consts::FRAC_PI_2);
         m.tick(0.0, Some(&view(at, 0.0)), None);
+        probe(&mut m, at, 0.0);
         m.tick(
             0.1,
             Some(&view(at, 0.0)),
@@ -1079,7 +1224,7 @@ mod tests {
             Some(&arm_at(circle_start(), 0.0)),
         );
         assert_eq!((m.stage(), m.retries()), (StageName::Unlatch, 1));
-        // The retry seeks the lever 1.5 cm nearer the robot (the test leaf faces −x).
+        // The retry seeks the lever slid and moved by the first retry's offsets.
         let out = m.tick(3.0, Some(&view(at, 0.0)), None);
         let Some(ArmCommand::Contact {
             point_in_base_m, ..
@@ -1087,8 +1232,57 @@ mod tests {
         else {
             panic!("{out:?}");
         };
-        let shift = OpeningGains::default().retry_offsets_m[0];
-        assert!((point_in_base_m[0] - (circle_start()[0] - shift)).abs() < 1e-12);
+        let o = OpeningGains::default();
+        let leaf = view(at, 0.0).leaf;
+        let moved = leaf.slid(o.retry_slides_m[0]).shifted(o.retry_offsets_m[0]);
+        let expected = moved.above_lever(&o).point_m;
+        assert!(o.retry_slides_m[0] != 0.0);
+        for (got, want) in point_in_base_m.iter().zip(expected) {
+            assert!(
+                (got - want).abs() < 1e-12,
+                "{point_in_base_m:?} vs {expected:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn regression_a_retry_turned_the_first_lever_it_sought_not_the_shifted_one() {
+        let (mut m, at) = turning();
+        m.tick(
+            1.0,
+            Some(&view(at, 0.0)),
+            Some(&arm_at(circle_start(), 20.0)),
+        );
+        m.tick(
+            0.1 + 0.8 * turn_s(),
+            Some(&view(at, 0.0)),
+            Some(&arm_at(circle_start(), 0.0)),
+        );
+        assert_eq!(m.retries(), 1);
+        // The tip reaches the shifted lever's start; the turn follows that lever's circle.
+        let o = OpeningGains::default();
+        let shifted = view(at, 0.0)
+            .leaf
+            .slid(o.retry_slides_m[0])
+            .shifted(o.retry_offsets_m[0]);
+        let start = shifted.above_lever(&o).point_m;
+        m.tick(3.0, Some(&view(at, 0.0)), Some(&arm_at(start, 0.0)));
+        let out = m.tick(4.0, Some(&view(at, 0.0)), Some(&arm_at(start, 20.0)));
+        let Some(ArmCommand::Contact {
+            point_in_base_m, ..
+        }) = out.arm
+        else {
+            panic!("{out:?}");
+        };
+        let expected = shifted
+            .on_lever_circle(&o, o.start_deg + o.turn_rate_degps)
+            .point_m;
+        for (got, want) in point_in_base_m.iter().zip(expected) {
+            assert!(
+                (got - want).abs() < 1e-9,
+                "{point_in_base_m:?} vs {expected:?}"
+            );
+        }
     }
 
     #[test]

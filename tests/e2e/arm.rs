@@ -106,6 +106,8 @@ fn eval_seed002_reports_each_stage_beside_the_paper_and_refuses_running_flags_wi
     let o = doorsim(&[
         "eval",
         "seed002",
+        "--scenario",
+        "seed002_laser_tiago",
         "--trials",
         "1",
         "--out",

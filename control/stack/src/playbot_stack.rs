@@ -28,9 +28,18 @@ use doorsim_perception::playbot::{
 const OPENING_HEIGHT_M: f64 = 2.05;
 const HEAD_M: f64 = 0.05;
 
+/// What a captured view shows in a recording, pixels.
+#[derive(Debug, Clone, PartialEq)]
+struct Overlay {
+    corners: Vec<Point2>,
+    model_lines: Vec<Vec<Point2>>,
+}
+
 /// A localisation the approach keeps: the door in the odometry frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Localised {
+    /// The door model searched for.
+    model: FrameModel,
     /// The door frame's pose seen from odometry, `door_from_odom`.
     door_from_odom: Pose2,
     /// The found centre's height, metres.
@@ -50,6 +59,9 @@ pub struct PlaybotStack {
     estimate: Option<DoorEstimate>,
     /// The latest search's corners, hypotheses and best p(h), for recordings.
     last_search: Option<(SearchStats, Option<FrameHypothesis>)>,
+    /// What this tick's captured view shows, for recordings: its corners and the latest
+    /// door model projected into it, pixels.
+    overlay: Option<Overlay>,
     pan_axis_in_base_m: Point2,
 }
 
@@ -66,7 +78,44 @@ impl PlaybotStack {
             localised: None,
             estimate: None,
             last_search: None,
+            overlay: None,
             pan_axis_in_base_m: Point2::new(0.0, 0.0),
+        }
+    }
+
+    /// The overlay of a view captured now: its corners, and the latest localisation's
+    /// model lines projected into it (moved by odometry since).
+    fn overlay(&self, view: &View, obs: &Observations) -> Overlay {
+        let corners = view
+            .corners
+            .iter()
+            .map(|c| Point2::new(c.u as f64, c.v as f64))
+            .collect();
+        let model_lines = self
+            .localised
+            .map(|l| {
+                let model = l.model;
+                let base_from_odom = obs.odom_from_base.inverse();
+                let c = base_from_odom.transform_point(l.door.centre_m);
+                let h = FrameHypothesis {
+                    centre_in_base_m: [c.x, c.y, l.centre_height_m],
+                    yaw_rad: l.door.normal_rad - obs.odom_from_base.theta,
+                    p: 1.0,
+                };
+                let base_from_model = h.base_from_model(&model.centre());
+                model
+                    .lines()
+                    .iter()
+                    .filter_map(|[a, b]| {
+                        view.clip_segment(&(base_from_model * a), &(base_from_model * b))
+                    })
+                    .map(|[a, b]| vec![Point2::new(a[0], a[1]), Point2::new(b[0], b[1])])
+                    .collect()
+            })
+            .unwrap_or_default();
+        Overlay {
+            corners,
+            model_lines,
         }
     }
 
@@ -101,6 +150,7 @@ impl PlaybotStack {
             let e = door_estimate(obs.stamp_s, &obs.door, believed, face, &h);
             let [x, y, z] = h.centre_in_base_m;
             Localised {
+                model,
                 door_from_odom: e.door_from_base * obs.odom_from_base.inverse(),
                 centre_height_m: z,
                 door: DoorInOdom {
@@ -130,6 +180,7 @@ impl PlaybotStack {
     }
 
     fn approach(&mut self, obs: &Observations) -> Commands {
+        self.overlay = None;
         let out = self.behaviour.tick(&PlaybotInput {
             stamp_s: obs.stamp_s,
             odom_from_base: obs.odom_from_base,
@@ -144,6 +195,7 @@ impl PlaybotStack {
                     .as_ref()
                     .and_then(|f| View::from_frame(f, &self.features))
                 {
+                    self.overlay = Some(self.overlay(&view, obs));
                     self.views.push(view);
                 }
             }
@@ -210,6 +262,26 @@ impl RobotStack for PlaybotStack {
     }
 
     fn draw(&self, canvas: &mut dyn Canvas) {
+        if let Some(o) = &self.overlay {
+            canvas.draw(
+                DrawFrame::Image,
+                "perception/playbot/corners",
+                Shape::Points {
+                    points: o.corners.clone(),
+                    colour: Rgba::ORANGE,
+                    radius_m: 2.0,
+                    labels: Vec::new(),
+                },
+            );
+            canvas.draw(
+                DrawFrame::Image,
+                "perception/playbot/door_model",
+                Shape::Lines {
+                    strips: o.model_lines.clone(),
+                    colour: Rgba::GREEN,
+                },
+            );
+        }
         let Some((stats, found)) = &self.last_search else {
             return;
         };

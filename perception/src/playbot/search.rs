@@ -149,6 +149,7 @@ pub fn search(
             hypotheses = search.refine(&hypotheses, scale);
         }
     }
+    let hypotheses = search.distinct(hypotheses);
     stats.scored = hypotheses.len();
     let best = search.most_likely(&hypotheses);
     (best, stats)
@@ -282,6 +283,28 @@ impl Search<'_> {
                 })
             })
             .collect()
+    }
+
+    /// One hypothesis per door pose: hypotheses from different beams and corners that
+    /// put the door centre in the same millimetre with the same yaw sample score alike,
+    /// so only the first of each (in beam, corner, arclength order) is scored.
+    fn distinct(&self, hypotheses: Vec<Hypothesis>) -> Vec<Hypothesis> {
+        let key = |h: &Hypothesis| {
+            let c = self.centre_of(h);
+            let mm = |v: f64| (v * 1000.0).round() as i64;
+            let yaw = (h.yaw_rad / self.params.grain_angle_rad.max(1e-9)).round() as i64;
+            [mm(c.x), mm(c.y), mm(c.z), yaw]
+        };
+        let mut keyed: Vec<([i64; 4], usize)> = hypotheses
+            .iter()
+            .enumerate()
+            .map(|(i, h)| (key(h), i))
+            .collect();
+        keyed.sort_unstable();
+        keyed.dedup_by_key(|(k, _)| *k);
+        let mut first: Vec<usize> = keyed.into_iter().map(|(_, i)| i).collect();
+        first.sort_unstable();
+        first.into_iter().map(|i| hypotheses[i]).collect()
     }
 
     /// The hypothesis of largest p(h), the earlier one on ties; in parallel.

@@ -28,9 +28,9 @@ pub struct FeatureConfig {
 impl Default for FeatureConfig {
     fn default() -> Self {
         Self {
-            max_corners: 2000,
+            max_corners: 1000,
             corner_quality: 0.01,
-            corner_min_distance_px: 3.0,
+            corner_min_distance_px: 5.0,
             canny_thresholds: [20.0, 50.0],
         }
     }
@@ -156,9 +156,11 @@ impl View {
         self.contains([u, v]) && self.edges[self.index([u, v])]
     }
 
+    /// The row-major index of the pixel nearest (u, v), which must be inside the image
+    /// (so `+ 0.5` and truncation round).
     fn index(&self, [u, v]: [f64; 2]) -> usize {
         let w = self.intrinsics.width as usize;
-        (v.round() as usize) * w + u.round() as usize
+        ((v + 0.5) as usize) * w + (u + 0.5) as usize
     }
 
     /// Lines a segment between two base-frame points up in this image: the part in

@@ -176,6 +176,13 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
         Ok(fresh) => vdt_bench(&fresh, &scenario.doors[scenario.task.door_index].entry, 40),
         Err(_) => [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]],
     };
+    let playbot = build().ok().and_then(|fresh| {
+        crate::playbot_bench::run(
+            &fresh,
+            &scenario.doors[scenario.task.door_index].entry,
+            REPEATS,
+        )
+    });
     std::hint::black_box(checksum);
     let [render_moving, render_static, render_points] = render;
     let [vdt_fps, lsd_fps, corners_fps] = vdt;
@@ -238,6 +245,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
             None,
         ),
     ]);
+    figures.extend(playbot_figures(playbot));
     Ok(BenchReport {
         scenario: scenario.name.clone(),
         figures,
@@ -245,6 +253,47 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
         render_triangles,
         render_adapter,
     })
+}
+
+/// Seed 002's phase-I figures: the search time, its corners and hypotheses, and how far
+/// its door centre is from the truth (NaN, so not met, without a renderer).
+fn playbot_figures(bench: Option<crate::playbot_bench::PlaybotBench>) -> Vec<Figure> {
+    let nan = || vec![f64::NAN];
+    let (time, corners, top, error) = match bench {
+        Some(b) => (
+            b.search_s,
+            vec![b.stats.corners as f64],
+            vec![b.stats.hypotheses_per_scale.first().copied().unwrap_or(0) as f64],
+            vec![b.error_m * 100.0],
+        ),
+        None => (nan(), nan(), nan(), nan()),
+    };
+    vec![
+        Figure::of(
+            "seed 002 phase-I door localisation: five 640×480 views' corners and Canny lines, the 5-scale search (2 cores; paper ≈ 20 s on 4)",
+            "s",
+            time,
+            Some(Target::AtMost(0.5)),
+        ),
+        Figure::of(
+            "its corners over the five views (paper ≈ 8,000 ± 1,000)",
+            "corners",
+            corners,
+            None,
+        ),
+        Figure::of(
+            "its hypotheses at the coarsest scale, |H^4|",
+            "hypotheses",
+            top,
+            None,
+        ),
+        Figure::of(
+            "its door centre's distance from the truth (3 m out, 0.5 m aside)",
+            "cm",
+            error,
+            Some(Target::AtMost(5.0)),
+        ),
+    ]
 }
 
 /// Captures `frames` Kinect-like frames of the bench room with

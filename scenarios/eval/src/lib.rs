@@ -6,5 +6,6 @@
 
 pub mod bench;
 pub mod laser_eval;
+pub mod playbot_bench;
 pub mod seed001;
 pub mod seed002;

@@ -12,7 +12,7 @@
 
 use crate::seed001::{percent, write_files};
 use doorsim_batch::batch::BatchError;
-use doorsim_runner::{Outcome, TrialResult};
+use doorsim_runner::{Outcome, StageTime, TrialResult};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -68,6 +68,11 @@ pub struct Seed002Row {
     pub trials: u64,
     /// Trials whose estimate entered the unlatch within the localisation tolerance.
     pub door_localised: u64,
+    /// Door-frame searches of a phased approach (the playbot pipeline's looks; 0 for
+    /// pipelines without phases).
+    pub phases: u64,
+    /// Those whose door, as the approach after them began, was within the tolerance.
+    pub phases_localised: u64,
     /// Trials whose push began without a retry.
     pub handle_first_try: u64,
     /// Trials whose pass began without a retry.
@@ -91,17 +96,33 @@ pub struct Seed002Report {
     pub rows: Vec<Seed002Row>,
 }
 
+/// Whether a stage entry's door estimate was within the localisation tolerance.
+fn within_tolerance(s: &StageTime) -> bool {
+    s.estimate_error.is_some_and(|e| {
+        e.along_m.abs() <= LOCALISED_M
+            && e.across_m.abs() <= LOCALISED_M
+            && e.yaw_rad.abs() <= LOCALISED_RAD
+    })
+}
+
 /// Whether a trial's stack entered the unlatch with its door estimate within tolerance.
 fn localised(r: &TrialResult) -> bool {
     r.stage_times
         .iter()
         .find(|s| s.stage == "unlatch")
-        .and_then(|s| s.estimate_error)
-        .is_some_and(|e| {
-            e.along_m.abs() <= LOCALISED_M
-                && e.across_m.abs() <= LOCALISED_M
-                && e.yaw_rad.abs() <= LOCALISED_RAD
-        })
+        .is_some_and(within_tolerance)
+}
+
+/// A phased approach's searches and those that localised the door: each look is a
+/// search, the estimate at the entry of the approach that follows is its result.
+fn phase_tally(r: &TrialResult) -> (u64, u64) {
+    let looks = r.stage_times.iter().filter(|s| s.stage == "look").count();
+    let good = r
+        .stage_times
+        .windows(2)
+        .filter(|w| w[0].stage == "look" && w[1].stage == "approach" && within_tolerance(&w[1]))
+        .count();
+    (looks as u64, good as u64)
 }
 
 /// Whether the trial reached `stage` before any retry: a retry enters the unlatch anew,
@@ -133,11 +154,17 @@ fn tally(pipeline: &str, scenario: &str, trials: &[&TrialResult]) -> Seed002Row 
         let reason = r.reason.map_or_else(|| "unknown".into(), |x| x.to_string());
         *failures.entry(reason).or_insert(0) += 1;
     }
+    let (phases, phases_localised) = trials
+        .iter()
+        .map(|r| phase_tally(r))
+        .fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
     Seed002Row {
         pipeline: pipeline.into(),
         scenario: scenario.into(),
         trials: trials.len() as u64,
         door_localised: count(&localised),
+        phases,
+        phases_localised,
         handle_first_try: count(&|r| reached_first_try(r, "push")),
         opened_without_help: count(&|r| reached_first_try(r, "pass")),
         passages: count(&|r| r.outcome == Outcome::Success),
@@ -181,9 +208,17 @@ fn share(n: u64, of: u64) -> String {
 /// The metric lines of one row beside the paper's: (metric, paper, ours).
 fn lines(row: &Seed002Row) -> Vec<[String; 3]> {
     let p = PAPER;
-    vec![
+    let mut lines = Vec::new();
+    if row.phases > 0 {
+        lines.push([
+            "door frame localised per phase (within 5 cm, 3° as each approach begins)".into(),
+            share(p.door_localised, p.door_phases),
+            share(row.phases_localised, row.phases),
+        ]);
+    }
+    lines.extend([
         [
-            "door localised (estimate within 5 cm, 3° at the unlatch; paper: three phases)".into(),
+            "door estimate within 5 cm, 3° at the unlatch".into(),
             share(p.door_localised, p.door_phases),
             share(row.door_localised, row.trials),
         ],
@@ -202,7 +237,8 @@ fn lines(row: &Seed002Row) -> Vec<[String; 3]> {
             share(p.passages, p.trials),
             share(row.passages, row.trials),
         ],
-    ]
+    ]);
+    lines
 }
 
 /// The report as Markdown: one table per row beside the paper's figures.
@@ -268,7 +304,7 @@ pub fn write_report(dir: &Path, report: &Seed002Report) -> Result<[PathBuf; 2], 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use doorsim_runner::{EstimateError, FailureReason, StageTime};
+    use doorsim_runner::{EstimateError, FailureReason};
     use doorsim_stack::Pipeline;
 
     fn stage(name: &str, entered_s: f64, error_m: f64) -> StageTime {
@@ -331,6 +367,34 @@ mod tests {
         let md = markdown(&report);
         assert!(
             md.contains("| passages | 25/25 (100.0 %) | 3/4 (75.0 %) |"),
+            "{md}"
+        );
+        // No phased approach: no per-phase line.
+        assert_eq!(row.phases, 0);
+        assert!(!md.contains("per phase"), "{md}");
+    }
+
+    #[test]
+    fn each_look_of_a_phased_approach_is_a_localisation_judged_as_its_approach_begins() {
+        let phased = [
+            "look", "approach", "look", "approach", "look", "approach", "align", "unlatch",
+        ];
+        let mut good = trial(&phased, 0.01, 0, false);
+        good.pipeline = Pipeline::Playbot;
+        // The second phase's door is 8 cm off; the third look never found one.
+        let mut poor = good.clone();
+        poor.stage_times[3].estimate_error = Some(EstimateError {
+            along_m: 0.08,
+            across_m: 0.0,
+            yaw_rad: 0.0,
+        });
+        poor.stage_times.truncate(5);
+        let report = evaluate(&[good, poor]);
+        let row = &report.rows[0];
+        assert_eq!((row.phases, row.phases_localised), (6, 4));
+        let md = markdown(&report);
+        assert!(
+            md.contains("| door frame localised per phase (within 5 cm, 3° as each approach begins) | 75/75 (100.0 %) | 4/6 (66.7 %) |"),
             "{md}"
         );
     }

@@ -41,12 +41,18 @@ const SMOKE: Files = &[
     ),
 ];
 
-/// Seed 002 §5's door opening, for the pipelines that exist so far (the laser on a
-/// TIAGo-like robot with an arm).
-const SEED002: Files = &[(
-    "seed002_laser_tiago",
-    include_str!("../../suites/seed002/seed002_laser_tiago.toml"),
-)];
+/// Seed 002 §5's door opening: Playbot's active vision and arm, and the laser pipeline
+/// on a TIAGo-like robot with an arm.
+const SEED002: Files = &[
+    (
+        "seed002_playbot",
+        include_str!("../../suites/seed002/seed002_playbot.toml"),
+    ),
+    (
+        "seed002_laser_tiago",
+        include_str!("../../suites/seed002/seed002_laser_tiago.toml"),
+    ),
+];
 
 /// The faults suite: seed 000's wide open door under each injected fault.
 const FAULTS: Files = &[

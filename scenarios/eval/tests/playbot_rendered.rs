@@ -1,0 +1,28 @@
+//! Seed 002's phase-I door search on rendered views: the bench room's door, seen from
+//! 3 m before it and 0.5 m aside through the Bumblebee-like camera in §5's five views,
+//! is localised to a few centimetres, the multiscale rejection thinning the hypotheses
+//! out scale by scale.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
+
+use doorsim_scenario::presets::Presets;
+
+#[test]
+fn a_rendered_door_three_metres_out_is_localised_to_within_five_centimetres() {
+    let presets = Presets::builtin().unwrap();
+    let scenario = doorsim_eval::bench::default_scenario(&presets).unwrap();
+    let setup = scenario.sample(0).unwrap();
+    let sim =
+        doorsim_sim::Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s).unwrap();
+    let door = &scenario.doors[scenario.task.door_index].entry;
+    let bench = doorsim_eval::playbot_bench::run(&sim, door, 1).expect("a renderer");
+    assert!(
+        bench.error_m < 0.05,
+        "{} m ({:?})",
+        bench.error_m,
+        bench.stats
+    );
+    let h = &bench.stats.hypotheses_per_scale;
+    assert_eq!(h.len(), 5);
+    assert!(h.windows(2).all(|w| w[1] < 2 * w[0]), "{h:?}");
+    assert!(bench.stats.corners > 100, "{:?}", bench.stats);
+}
