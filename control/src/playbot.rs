@@ -198,19 +198,6 @@ impl PlaybotBehaviour {
         }
     }
 
-    /// The phase it is in, 1-based.
-    pub fn phase(&self) -> u32 {
-        match self.stage {
-            Stage::Look { phase, .. } | Stage::Approach { phase, .. } => phase,
-            Stage::Done | Stage::Failed(_) => self.gains.phases.max(4) - 1,
-        }
-    }
-
-    /// The latest door localisation, odometry frame.
-    pub fn door(&self) -> Option<DoorInOdom> {
-        self.door
-    }
-
     /// One tick.
     pub fn tick(&mut self, input: &PlaybotInput) -> PlaybotOutput {
         let entered = *self.entered_s.get_or_insert(input.stamp_s);

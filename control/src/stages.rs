@@ -1210,8 +1210,8 @@ mod tests {
         assert_eq!(m.retries(), 0);
     }
 
-    #[test]
-    fn a_tip_that_loses_the_lever_during_the_turn_retries_the_unlatch() {
+    /// A turning machine whose tip pressed the lever, then lost it 80 % into the turn.
+    fn slipped_mid_turn() -> (TraversalMachine, Pose2) {
         let (mut m, at) = turning();
         m.tick(
             1.0,
@@ -1223,6 +1223,12 @@ mod tests {
             Some(&view(at, 0.0)),
             Some(&arm_at(circle_start(), 0.0)),
         );
+        (m, at)
+    }
+
+    #[test]
+    fn a_tip_that_loses_the_lever_during_the_turn_retries_the_unlatch() {
+        let (mut m, at) = slipped_mid_turn();
         assert_eq!((m.stage(), m.retries()), (StageName::Unlatch, 1));
         // The retry seeks the lever slid and moved by the first retry's offsets.
         let out = m.tick(3.0, Some(&view(at, 0.0)), None);
@@ -1247,17 +1253,7 @@ mod tests {
 
     #[test]
     fn regression_a_retry_turned_the_first_lever_it_sought_not_the_shifted_one() {
-        let (mut m, at) = turning();
-        m.tick(
-            1.0,
-            Some(&view(at, 0.0)),
-            Some(&arm_at(circle_start(), 20.0)),
-        );
-        m.tick(
-            0.1 + 0.8 * turn_s(),
-            Some(&view(at, 0.0)),
-            Some(&arm_at(circle_start(), 0.0)),
-        );
+        let (mut m, at) = slipped_mid_turn();
         assert_eq!(m.retries(), 1);
         // The tip reaches the shifted lever's start; the turn follows that lever's circle.
         let o = OpeningGains::default();

@@ -48,6 +48,18 @@ struct Localised {
     door: DoorInOdom,
 }
 
+impl Localised {
+    /// The localised door seen from a base at `odom_from_base` (its p unknown: 1).
+    fn in_base(&self, odom_from_base: Pose2) -> FrameHypothesis {
+        let c = odom_from_base.inverse().transform_point(self.door.centre_m);
+        FrameHypothesis {
+            centre_in_base_m: [c.x, c.y, self.centre_height_m],
+            yaw_rad: self.door.normal_rad - odom_from_base.theta,
+            p: 1.0,
+        }
+    }
+}
+
 /// The Playbot stack.
 pub struct PlaybotStack {
     behaviour: PlaybotBehaviour,
@@ -95,14 +107,9 @@ impl PlaybotStack {
             .localised
             .map(|l| {
                 let model = l.model;
-                let base_from_odom = obs.odom_from_base.inverse();
-                let c = base_from_odom.transform_point(l.door.centre_m);
-                let h = FrameHypothesis {
-                    centre_in_base_m: [c.x, c.y, l.centre_height_m],
-                    yaw_rad: l.door.normal_rad - obs.odom_from_base.theta,
-                    p: 1.0,
-                };
-                let base_from_model = h.base_from_model(&model.centre());
+                let base_from_model = l
+                    .in_base(obs.odom_from_base)
+                    .base_from_model(&model.centre());
                 model
                     .lines()
                     .iter()
@@ -136,10 +143,8 @@ impl PlaybotStack {
         let settings = Self::phase_search(phase);
         let region = match self.localised {
             Some(l) if phase > 1 => {
-                let base_from_odom = obs.odom_from_base.inverse();
-                let c = base_from_odom.transform_point(l.door.centre_m);
-                let yaw = l.door.normal_rad - obs.odom_from_base.theta;
-                settings.region_about([c.x, c.y, l.centre_height_m], yaw)
+                let expected = l.in_base(obs.odom_from_base);
+                settings.region_about(expected.centre_in_base_m, expected.yaw_rad)
             }
             _ => settings.first_region(&model),
         };

@@ -106,19 +106,9 @@ pub fn door_estimate(
         across.scale(-1.0)
     };
     let swing_normal = axis.perp().scale(door.swing_sign());
-    let g = &door.geometry;
-    let face_y = match face {
-        FrameFace::Inside => g.frame_inside_y(),
-        FrameFace::Outside => g.frame_outside_y(),
-    };
-    let [a, b] = match face {
-        FrameFace::Outside => door.outside_edges_x(),
-        FrameFace::Inside => [0.0, door.width()],
-    };
-    // The centre of the four corners: midway between the outer and inner rectangles'.
-    let centre_x = 0.5 * (0.5 * door.width() + 0.5 * (a + b));
+    let centre = face.centre_in_door(door);
     let [x, y, _] = found.centre_in_base_m;
-    let hinge = Point2::new(x, y) - axis.scale(centre_x) - swing_normal.scale(face_y);
+    let hinge = Point2::new(x, y) - axis.scale(centre.x) - swing_normal.scale(centre.y);
     let base_from_door = Pose2::from_parts(hinge, axis.angle());
     let map_from_base = door.map_from_door() * base_from_door.inverse();
     DoorEstimate::from_map_pose(stamp_s, door, map_from_base, 0.0)

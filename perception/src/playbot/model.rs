@@ -1,7 +1,7 @@
 //! Seed 002 §3.2's door model: two concentric rectangles standing on the floor, of which
 //! the search uses the four upper corners c1…c4 and six lines l1…l6 (Fig. 3(a)).
 
-use doorsim_msgs::DoorEntry;
+use doorsim_msgs::{DoorEntry, Point2};
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -44,6 +44,36 @@ pub enum FrameFace {
     Outside,
 }
 
+impl FrameFace {
+    /// Canonical x of the opening's two upright edges seen from this face, metres: the
+    /// stops' from outside, the jambs' from inside.
+    pub fn opening_edges_x(self, door: &DoorEntry) -> [f64; 2] {
+        match self {
+            FrameFace::Outside => door.outside_edges_x(),
+            FrameFace::Inside => [0.0, door.width()],
+        }
+    }
+
+    /// Canonical y of this face of the frame, metres.
+    pub fn face_y(self, door: &DoorEntry) -> f64 {
+        match self {
+            FrameFace::Outside => door.geometry.frame_outside_y(),
+            FrameFace::Inside => door.geometry.frame_inside_y(),
+        }
+    }
+
+    /// The door centre of [`FrameModel::for_door`] (the mean of its four corners: midway
+    /// between the outer rectangle's centre and the inner's) on this face, canonical
+    /// door frame, metres.
+    pub fn centre_in_door(self, door: &DoorEntry) -> Point2 {
+        let [a, b] = self.opening_edges_x(door);
+        Point2::new(
+            0.5 * (0.5 * door.width() + 0.5 * (a + b)),
+            self.face_y(door),
+        )
+    }
+}
+
 impl FrameModel {
     /// The model of `door`'s frame seen from `face`: the outer rectangle at the jambs' (and
     /// casings') outer edges up to the head's top, `head_m` above the `opening_height_m`
@@ -52,10 +82,7 @@ impl FrameModel {
     pub fn for_door(door: &DoorEntry, face: FrameFace, opening_height_m: f64, head_m: f64) -> Self {
         let g = &door.geometry;
         let w = door.width();
-        let [a, b] = match face {
-            FrameFace::Outside => door.outside_edges_x(),
-            FrameFace::Inside => [0.0, w],
-        };
+        let [a, b] = face.opening_edges_x(door);
         Self {
             outer_width_m: w + 2.0 * (g.jamb_width + g.casing_width),
             outer_height_m: opening_height_m + head_m,

@@ -121,11 +121,7 @@ pub fn search(
     region: &SearchRegion,
     params: &SearchParams,
 ) -> (Option<FrameHypothesis>, SearchStats) {
-    let beams: Vec<Beam> = views
-        .iter()
-        .enumerate()
-        .flat_map(|(i, v)| v.beams(i))
-        .collect();
+    let beams: Vec<Beam> = views.iter().flat_map(View::beams).collect();
     let search = Search {
         views,
         beams: &beams,

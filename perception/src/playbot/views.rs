@@ -43,8 +43,6 @@ pub struct Beam {
     pub origin_m: Point3<f64>,
     /// Unit direction through the corner's pixel, base frame.
     pub direction: Unit<Vector3<f64>>,
-    /// The view it was seen in.
-    pub view: usize,
 }
 
 /// One image of a pan-tilt sweep, ready for the search: taken with every other joint
@@ -106,8 +104,8 @@ impl View {
         })
     }
 
-    /// The beams of this view's corners, base frame; `view` is its index in the sweep.
-    pub fn beams(&self, view: usize) -> impl Iterator<Item = Beam> + '_ {
+    /// The beams of this view's corners, base frame.
+    pub fn beams(&self) -> impl Iterator<Item = Beam> + '_ {
         let k = self.intrinsics;
         let origin_m = Point3::from(self.base_from_optical.translation.vector);
         self.corners.iter().map(move |c| {
@@ -115,7 +113,6 @@ impl View {
             Beam {
                 origin_m,
                 direction: Unit::new_normalize(self.base_from_optical.rotation * ray),
-                view,
             }
         })
     }
@@ -138,11 +135,6 @@ impl View {
     fn contains(&self, [u, v]: [f64; 2]) -> bool {
         let k = self.intrinsics;
         u >= 0.0 && v >= 0.0 && u < f64::from(k.width) - 0.5 && v < f64::from(k.height) - 0.5
-    }
-
-    /// `optical_from_base`.
-    pub fn optical_from_base(&self) -> &Isometry3<f64> {
-        &self.optical_from_base
     }
 
     /// Whether pixel (u, v) (rounded) is within `radius_px` of a corner (L∞): `B_i^s`.

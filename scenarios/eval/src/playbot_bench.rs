@@ -7,7 +7,7 @@ use doorsim_camera::{CameraState, Exposure, capture};
 use doorsim_msgs::image::GreyImage;
 use doorsim_msgs::{CameraFrame, DoorEntry, Point2, Pose2};
 use doorsim_perception::playbot::{
-    FeatureConfig, FrameModel, PhaseSearch, SearchStats, View, face_seen, search,
+    FeatureConfig, FrameFace, FrameModel, PhaseSearch, SearchStats, View, face_seen, search,
 };
 use doorsim_render::{
     Backend, Calibration, CameraNoise, Intrinsics, PanTilt, PanTiltSpec, RadialDistortion, Renderer,
@@ -70,10 +70,7 @@ fn viewpoint(door: &DoorEntry) -> Pose2 {
 
 /// The door centre (the mean of the model's corners) in the base frame.
 fn truth_in_base(door: &DoorEntry, map_from_base: Pose2) -> Point2 {
-    let g = &door.geometry;
-    let [a, b] = door.outside_edges_x();
-    let centre_x = 0.5 * (0.5 * door.width() + 0.5 * (a + b));
-    let centre = door.to_map(Point2::new(centre_x, g.frame_outside_y()));
+    let centre = door.to_map(FrameFace::Outside.centre_in_door(door));
     map_from_base.inverse().transform_point(centre)
 }
 
