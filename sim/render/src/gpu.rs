@@ -147,7 +147,7 @@ fn auto_rank(info: &wgpu::AdapterInfo) -> u8 {
 
 /// The adapter to render with: for `Backend::Auto` (and no `WGPU_BACKEND`), the best by
 /// [`auto_rank`]; otherwise what wgpu picks on `backends`.
-fn choose_adapter(
+pub(crate) fn choose_adapter(
     instance: &wgpu::Instance,
     backends: wgpu::Backends,
     backend: Backend,
@@ -173,28 +173,18 @@ fn choose_adapter(
 }
 
 impl Renderer {
-    /// Opens an adapter on `backend` and prepares the pipeline.
+    /// Prepares the pipeline on the process's device for `backend` (opened by the first
+    /// renderer, see [`crate::device`]).
     pub fn new(backend: Backend) -> Result<Self, RenderError> {
         Self::with_backends(backend.backends(), backend)
     }
 
     fn with_backends(backends: wgpu::Backends, backend: Backend) -> Result<Self, RenderError> {
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-        desc.backends = backends;
-        let instance = wgpu::Instance::new(desc);
-        let adapter = choose_adapter(&instance, backends, backend)?;
-        let info = adapter.get_info();
-        let adapter_name = format!("{} ({:?})", info.name, info.backend);
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("doorsim"),
-            required_features: wgpu::Features::empty(),
-            required_limits:
-                wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits()),
-            experimental_features: wgpu::ExperimentalFeatures::disabled(),
-            memory_hints: wgpu::MemoryHints::Performance,
-            trace: wgpu::Trace::Off,
-        }))
-        .map_err(|e| RenderError::Device(e.to_string()))?;
+        let crate::device::SharedDevice {
+            device,
+            queue,
+            adapter_name,
+        } = crate::device::shared_device(backends, backend)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("doorsim shader"),
             source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),

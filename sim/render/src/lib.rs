@@ -8,6 +8,7 @@
 //! caller hands over 2D outlines and door entries.
 
 mod camera;
+mod device;
 mod distortion;
 mod exposure;
 mod fixtures;
