@@ -341,8 +341,12 @@ fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
                 })
                 .to_vec();
         }
-        renderer.set_mesh(&fixed(&scene));
-        renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene));
+        let uploaded = renderer.set_mesh(&fixed(&scene)).and_then(|()| {
+            renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene))
+        });
+        if let Err(e) = uploaded {
+            return (nan3(), 0, e.to_string());
+        }
         let mut head = PanTilt::new(PanTiltSpec::playbot_like());
         // The first frames compile the shaders (llvmpipe JIT): untimed.
         let warm_up = 10;
@@ -350,8 +354,11 @@ fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
             let count = if repeat == 0 { warm_up } else { frames };
             let started = Instant::now();
             for f in 0..count {
-                if leaf_moving {
-                    renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene));
+                if leaf_moving
+                    && let Err(e) =
+                        renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene))
+                {
+                    return (nan3(), 0, e.to_string());
                 }
                 head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
                 head.step(0.02);
@@ -396,8 +403,12 @@ fn vdt_bench(sim: &Sim, door: &doorsim_msgs::DoorEntry, frames: u32) -> [Vec<f64
         return nan();
     };
     let scene = doorsim_camera::SceneConfig::default();
-    renderer.set_mesh(&doorsim_camera::static_scene_mesh(sim, &scene));
-    renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene));
+    let uploaded = renderer
+        .set_mesh(&doorsim_camera::static_scene_mesh(sim, &scene))
+        .and_then(|()| renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene)));
+    if uploaded.is_err() {
+        return nan();
+    }
     let k = Intrinsics::LENS_6MM;
     let calibration = Calibration::perturbed(k, 0.0, [0.0; 2], RadialDistortion::default());
     let mut state = CameraState::new(Exposure::Fixed(1.0));

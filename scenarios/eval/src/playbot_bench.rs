@@ -78,8 +78,12 @@ fn truth_in_base(door: &DoorEntry, map_from_base: Pose2) -> Point2 {
 fn render_views(sim: &Sim, map_from_base: Pose2) -> Option<Vec<CameraFrame>> {
     let mut renderer = Renderer::new(Backend::Auto).ok()?;
     let scene = doorsim_camera::SceneConfig::default();
-    renderer.set_mesh(&doorsim_camera::static_scene_mesh(sim, &scene));
-    renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene));
+    renderer
+        .set_mesh(&doorsim_camera::static_scene_mesh(sim, &scene))
+        .ok()?;
+    renderer
+        .set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene))
+        .ok()?;
     let k = Intrinsics::BUMBLEBEE;
     let calibration = Calibration::perturbed(k, 0.0, [0.0; 2], RadialDistortion::default());
     let mut state = CameraState::new(Exposure::Auto);

@@ -101,7 +101,7 @@ impl LiveCamera {
         last: &mut Option<Vec<f64>>,
         sim: &Sim,
         scene: &SceneConfig,
-    ) {
+    ) -> Result<(), doorsim_render::RenderError> {
         let door_angles: Vec<f64> = (0..sim.door_count())
             .filter_map(|i| sim.door_truth(i).map(|d| d.opening_angle_rad))
             .collect();
@@ -113,12 +113,13 @@ impl LiveCamera {
                     .any(|(a, b)| (a - b).abs() > 1e-6)
         });
         if last.is_none() {
-            renderer.set_mesh(&static_scene_mesh(sim, scene));
+            renderer.set_mesh(&static_scene_mesh(sim, scene))?;
         }
         if moved {
-            renderer.set_moving_mesh(&moving_scene_mesh(sim, scene));
+            renderer.set_moving_mesh(&moving_scene_mesh(sim, scene))?;
             *last = Some(door_angles);
         }
+        Ok(())
     }
 
     /// Steps the head by one frame period, renders the actual camera at the true robot
@@ -134,7 +135,8 @@ impl LiveCamera {
             .renderer
             .as_mut()
             .map_err(|e| SensorError::Unavailable(e.to_string()))?;
-        Self::update_meshes(renderer, &mut self.door_angles_rad, sim, scene);
+        Self::update_meshes(renderer, &mut self.door_angles_rad, sim, scene)
+            .map_err(|e| SensorError::Unavailable(format!("camera scene upload failed: {e}")))?;
         let base_from_optical = self.head.base_from_optical();
         let world_from_optical = world_from_base(sim.robot_pose()) * base_from_optical;
         let image = capture(

@@ -140,7 +140,7 @@ pub fn shoot<R: rand::Rng + ?Sized>(
 ) -> Result<(Frame, CameraTruth), RenderError> {
     let mut renderer = Renderer::new(request.backend)?;
     let heights = scene.heights;
-    renderer.set_mesh(&scene_mesh(sim, scene));
+    renderer.set_mesh(&scene_mesh(sim, scene))?;
     let mut head = PanTilt::new(request.head.clone());
     head.set_waist_rad(request.waist_rad);
     head.command(request.pan_tilt_rad[0], request.pan_tilt_rad[1]);

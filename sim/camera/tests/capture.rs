@@ -37,7 +37,7 @@ fn floor_dropouts(k1: f64) -> usize {
         &Materials::default(),
         &Heights::default(),
     );
-    renderer.set_mesh(&mesh);
+    renderer.set_mesh(&mesh).unwrap();
     let world_from_optical = DAffine3::from_translation(DVec3::new(-1.0, 0.0, 1.2))
         * DAffine3::from_rotation_y(0.0)
         * camera_from_optical();

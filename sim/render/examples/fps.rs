@@ -46,11 +46,11 @@ fn main() {
     let n = 300;
     let mut frame = Frame::default();
     for upload in [false, true] {
-        r.set_mesh(&mesh);
+        r.set_mesh(&mesh).unwrap();
         let t = std::time::Instant::now();
         for i in 0..n {
             if upload {
-                r.set_mesh(&mesh);
+                r.set_mesh(&mesh).unwrap();
             }
             let yaw = 0.6 * (f64::from(i) * 0.05).sin();
             let pose = DAffine3::from_translation(DVec3::new(-1.0, 0.0, 1.2))

@@ -1,13 +1,10 @@
 //! One graphics device per process and backend, shared by every [`crate::Renderer`].
 //!
-//! Each renderer used to open its own wgpu instance and device. On the GL backend that is an
-//! EGL display initialised, probed (libwayland, then X11, then surfaceless) and terminated
-//! per renderer; renderers opened and dropped on several rayon workers at once corrupted the
-//! heap inside EGL at teardown (seen as `double free or corruption` after
-//! `doorsim eval depth` had written its report, under load and without `XDG_RUNTIME_DIR`,
-//! gfx-rs/wgpu#4285 and #10010 describe the same). A device opened once and never dropped
-//! removes both races: renderers create only buffers, textures and pipelines on it, and wgpu
-//! serialises the GL context behind its own lock.
+//! Each renderer used to open its own wgpu instance and device: on the GL backend an EGL
+//! display initialised, probed (libwayland, X11, surfaceless) and terminated per renderer.
+//! Now the render thread ([`crate::thread`]) opens one device per backend on first use and
+//! keeps it for the life of the process; renderers create only buffers, textures and
+//! pipelines on it.
 
 use crate::gpu::{Backend, RenderError, choose_adapter};
 use std::sync::{Mutex, PoisonError};
@@ -54,8 +51,8 @@ fn open(backends: wgpu::Backends, backend: Backend) -> Result<SharedDevice, Rend
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("doorsim"),
         required_features: wgpu::Features::empty(),
-        required_limits: wgpu::Limits::downlevel_webgl2_defaults()
-            .using_resolution(adapter.limits()),
+        required_limits:
+            wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits()),
         experimental_features: wgpu::ExperimentalFeatures::disabled(),
         memory_hints: wgpu::MemoryHints::Performance,
         trace: wgpu::Trace::Off,

@@ -75,6 +75,9 @@ pub enum RenderError {
     /// Bad lighting.
     #[error("lighting: {0}")]
     Lighting(String),
+    /// The render thread could not take the work.
+    #[error("render thread: {0}")]
+    Thread(String),
 }
 
 // Mesh uploads skip padding: vertex and index sizes are multiples of wgpu's copy alignment.
@@ -104,8 +107,9 @@ struct Targets {
     depth_readback: wgpu::Buffer,
 }
 
-/// A headless renderer on one adapter.
-pub struct Renderer {
+/// A headless renderer on the process's device; it lives on the render thread (see
+/// [`crate::Renderer`], its handle).
+pub(crate) struct GpuRenderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     module: wgpu::ShaderModule,
@@ -172,10 +176,10 @@ pub(crate) fn choose_adapter(
     })
 }
 
-impl Renderer {
+impl GpuRenderer {
     /// Prepares the pipeline on the process's device for `backend` (opened by the first
     /// renderer, see [`crate::device`]).
-    pub fn new(backend: Backend) -> Result<Self, RenderError> {
+    pub(crate) fn new(backend: Backend) -> Result<Self, RenderError> {
         Self::with_backends(backend.backends(), backend)
     }
 
@@ -320,13 +324,13 @@ impl Renderer {
     }
 
     /// The adapter in use, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Gl)".
-    pub fn adapter_name(&self) -> &str {
+    pub(crate) fn adapter_name(&self) -> &str {
         &self.adapter_name
     }
 
     /// Uploads the scene mesh (reusing buffers that are large enough); it replaces any
     /// moving mesh too.
-    pub fn set_mesh(&mut self, mesh: &Mesh) {
+    pub(crate) fn set_mesh(&mut self, mesh: &Mesh) {
         self.static_mesh.clone_from(mesh);
         self.moving_mesh = Mesh::default();
         self.upload_all();
@@ -334,7 +338,7 @@ impl Renderer {
 
     /// Replaces the moving part of the scene (door leaves and their handles), keeping the
     /// static mesh uploaded: only the moving vertices travel.
-    pub fn set_moving_mesh(&mut self, moving: &Mesh) {
+    pub(crate) fn set_moving_mesh(&mut self, moving: &Mesh) {
         self.moving_mesh.clone_from(moving);
         let fits = |slot: &Option<(wgpu::Buffer, usize)>, bytes: usize| {
             slot.as_ref().is_some_and(|(_, size)| *size >= bytes)
@@ -518,24 +522,9 @@ impl Renderer {
         }
     }
 
-    /// Renders the uploaded mesh seen through a camera at `world_from_optical` (map frame,
-    /// z up) with intrinsics `k` and exposure gain `exposure` (grey level = exposure ×
-    /// radiance, clamped; radiance 1 is white), and reads the frame back.
-    pub fn render(
-        &mut self,
-        world_from_optical: DAffine3,
-        k: &Intrinsics,
-        lighting: &Lighting,
-        exposure: f32,
-    ) -> Result<Frame, RenderError> {
-        let mut frame = Frame::default();
-        self.render_into(world_from_optical, k, lighting, exposure, &mut frame)?;
-        Ok(frame)
-    }
-
-    /// [`Renderer::render`] into `frame`, reusing its pixel buffers (a camera rendering
-    /// at its rate keeps one frame and allocates nothing per image).
-    pub fn render_into(
+    /// Renders the uploaded mesh seen through a camera at `world_from_optical` into `frame`
+    /// (see [`crate::Renderer::render_into`]).
+    pub(crate) fn render_into(
         &mut self,
         world_from_optical: DAffine3,
         k: &Intrinsics,
@@ -754,7 +743,7 @@ mod tests {
 
     #[test]
     fn no_adapter_is_a_clear_error_not_a_panic() {
-        let err = Renderer::with_backends(wgpu::Backends::empty(), Backend::Vulkan)
+        let err = GpuRenderer::with_backends(wgpu::Backends::empty(), Backend::Vulkan)
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();

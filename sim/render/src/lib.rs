@@ -19,6 +19,7 @@ mod lighting;
 mod noise;
 mod projection;
 mod scene;
+mod thread;
 
 pub use camera::{Intrinsics, PanTilt, PanTiltSpec, WaistMount, camera_from_optical};
 pub use distortion::{Calibration, MountError, RadialDistortion};
@@ -27,7 +28,7 @@ pub use exposure::AutoExposure;
 pub use fixtures::{Fixtures, PointLight, Stairs, Window};
 pub use frame::Frame;
 pub use furniture::furnish_office;
-pub use gpu::{Backend, RenderError, Renderer};
+pub use gpu::{Backend, RenderError};
 pub use lighting::{Lighting, MAX_POINT_LIGHTS};
 pub use noise::CameraNoise;
 pub use projection::clip_from_optical;
@@ -35,3 +36,4 @@ pub use scene::{
     Heights, Material, Materials, Mesh, Part, ShapeKind, Vertex, build_mesh, build_moving_mesh,
     build_static_mesh,
 };
+pub use thread::Renderer;

@@ -62,7 +62,7 @@ fn render_with(
         &Materials::default(),
         &Heights::default(),
     );
-    renderer.set_mesh(&mesh);
+    renderer.set_mesh(&mesh).unwrap();
     renderer
         .render(pose, &Intrinsics::KINECT_V1, lighting, 1.0)
         .unwrap()
@@ -453,19 +453,43 @@ fn a_moving_mesh_on_a_static_one_renders_as_the_whole_mesh_does() {
             &materials,
             &heights,
         );
-        r.set_mesh(&whole);
+        r.set_mesh(&whole).unwrap();
         let expected = shoot(&mut r);
         // The static part once, the leaf and handles on top (and again at the next angle).
         if angle < 1.0 {
-            r.set_mesh(&fixed);
+            r.set_mesh(&fixed).unwrap();
         }
         r.set_moving_mesh(&build_moving_mesh(
             &leaf,
             &[(door.clone(), angle)],
             &materials,
             &heights,
-        ));
+        ))
+        .unwrap();
         let layered = shoot(&mut r);
         assert_eq!(expected, layered, "leaf at {angle} rad");
+    }
+}
+
+/// Renderers made, used and dropped on threads that then exit (rayon pools of `--jobs`,
+/// test threads) corrupted the heap in EGL's per-thread state at exit; all graphics calls
+/// now run on the one render thread. Each thread's frames must also equal the main
+/// thread's, whichever thread asked.
+#[test]
+fn regression_renderers_on_threads_that_exit_corrupted_the_heap() {
+    let wall = (ShapeKind::Wall, rect(2.0, 2.2, -3.0, 3.0));
+    let pose = world_from_optical(DVec3::new(0.0, 0.0, 1.2), 0.1);
+    let expected = render(&mut renderer(), std::slice::from_ref(&wall), &[], pose);
+    for _round in 0..3 {
+        let frames: Vec<Frame> = (0..4)
+            .map(|_| {
+                let wall = wall.clone();
+                std::thread::spawn(move || render(&mut renderer(), &[wall], &[], pose))
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .map(|t| t.join().unwrap())
+            .collect();
+        assert!(frames.iter().all(|f| *f == expected));
     }
 }

@@ -104,7 +104,9 @@ pub fn evaluate_depth(
                     .map_err(|e| DepthEvalError::Render(e.clone()))?;
                 let (sample, sim) = generate_with_sim(&suite, index)?;
                 let lidar = evaluate_sample(&sample, detector, suite.settings.seed);
-                renderer.set_mesh(&doorsim_camera::scene_mesh(&sim, &scene));
+                renderer
+                    .set_mesh(&doorsim_camera::scene_mesh(&sim, &scene))
+                    .map_err(|e| DepthEvalError::Render(e.to_string()))?;
                 let scan_sample =
                     depth_sample(&sample, setup, renderer, frame, suite.settings.seed)
                         .map_err(|e| DepthEvalError::Render(e.to_string()))?;
@@ -263,7 +265,9 @@ mod tests {
         for (class_door, index) in crate::laser_eval::middle_samples(&suite, 8..12) {
             let (sample, sim) = generate_with_sim(&suite, index).unwrap();
             assert_eq!(sample.position, RecordingPosition::Middle);
-            renderer.set_mesh(&doorsim_camera::scene_mesh(&sim, &SceneConfig::default()));
+            renderer
+                .set_mesh(&doorsim_camera::scene_mesh(&sim, &SceneConfig::default()))
+                .unwrap();
             let scan = depth_sample(&sample, &setup, &mut renderer, &mut frame, 0).unwrap();
             let result = evaluate_sample(&scan, &mut detector, 0);
             let error = result.error_m.unwrap_or(f64::INFINITY);
