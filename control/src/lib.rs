@@ -14,7 +14,7 @@ mod vdt;
 
 pub use go_to_pose::{GoToPose, GoToPoseGains};
 pub use kinematics::{DiffDriveKinematics, WheelRateLimiter};
-pub use opening::{LeafInBase, OpeningGains, Press};
+pub use opening::{HandleBearing, LeafInBase, OpeningGains, Press};
 pub use playbot::{
     DoorInOdom, PLAYBOT_TIMEOUTS, PlaybotBehaviour, PlaybotGains, PlaybotInput, PlaybotOutput,
     PlaybotRequest,

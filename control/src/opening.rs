@@ -108,6 +108,22 @@ pub struct Press {
     pub direction: [f64; 3],
 }
 
+/// A camera's bearing to a mark on the handle (seed 002 §4.1: the keyslot), base frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandleBearing {
+    /// The camera's optical centre, metres.
+    pub origin_m: [f64; 3],
+    /// Unit direction of the ray through the mark.
+    pub direction: [f64; 3],
+    /// How far below the pivot the mark is, metres (the keyslot under the lever).
+    pub below_pivot_m: f64,
+}
+
+/// How far a bearing's mark may lie from the pivot's expected height, and along the face
+/// from where the estimate has the pivot, metres, to be taken.
+const BEARING_HEIGHT_TOLERANCE_M: f64 = 0.06;
+const BEARING_ALONG_LIMIT_M: f64 = 0.10;
+
 /// The leaf as the arm needs it, base frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LeafInBase {
@@ -213,6 +229,25 @@ impl LeafInBase {
         let along = (radius * radius - standoff_m * standoff_m).sqrt();
         let depth = -from_hinge.dot(self.normal_to_robot());
         (depth / radius).clamp(-1.0, 1.0).asin() + standoff_m.atan2(along)
+    }
+
+    /// Where along the face (towards the hinge, metres from this leaf's pivot) the handle
+    /// `bearing` sees lies: its ray met with this leaf's face. `None` when the ray misses
+    /// the face, meets it at a height the mark cannot have, or too far from the pivot.
+    pub fn along_of(&self, bearing: &HandleBearing) -> Option<f64> {
+        let n = self.normal_to_robot();
+        let [ox, oy, oz] = bearing.origin_m;
+        let [dx, dy, dz] = bearing.direction;
+        let towards = dx * n.x + dy * n.y;
+        if towards > -1e-3 {
+            return None;
+        }
+        let [hx, hy, hz] = self.handle_m;
+        let t = ((hx - ox) * n.x + (hy - oy) * n.y) / towards;
+        let p = [ox + t * dx, oy + t * dy, oz + t * dz];
+        let along = (p[0] - hx) * self.toward_hinge.x + (p[1] - hy) * self.toward_hinge.y;
+        let height_ok = (p[2] - (hz - bearing.below_pivot_m)).abs() <= BEARING_HEIGHT_TOLERANCE_M;
+        (t > 0.0 && height_ok && along.abs() <= BEARING_ALONG_LIMIT_M).then_some(along)
     }
 
     /// This leaf with its handle slid `along_m` along the face towards the hinge.
@@ -349,6 +384,32 @@ mod tests {
         assert!(on_face.abs() < 2e-3, "{on_face}");
         // A probe that felt nothing moves nothing.
         assert_eq!(l.probed([0.0, 0.0], g.probe_spacing_m), l);
+    }
+
+    #[test]
+    fn a_bearing_to_the_keyslot_tells_how_far_along_the_face_the_pivot_is() {
+        let l = leaf();
+        let origin_m = [0.1, 0.0, 1.2];
+        let towards = |p: [f64; 3]| {
+            let d = [0, 1, 2].map(|i| p[i] - origin_m[i]);
+            let n = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+            HandleBearing {
+                origin_m,
+                direction: d.map(|x| x / n),
+                below_pivot_m: 0.15,
+            }
+        };
+        // The keyslot 2 cm nearer the hinge than the estimate has the pivot, 15 cm below.
+        let along = l.along_of(&towards([0.55, 0.28, 0.90]));
+        assert!(along.is_some_and(|a| (a - 0.02).abs() < 1e-12), "{along:?}");
+        let slid = l.slid(0.02);
+        assert!(
+            slid.along_of(&towards([0.55, 0.28, 0.90]))
+                .is_some_and(|a| a.abs() < 1e-12)
+        );
+        // A mark 20 cm from the expected height, or a ray away from the face: not taken.
+        assert_eq!(l.along_of(&towards([0.55, 0.28, 1.10])), None);
+        assert_eq!(l.along_of(&towards([-0.55, 0.28, 0.90])), None);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! door view and always drives to the other side.
 
 use crate::go_to_pose::{GoToPose, GoToPoseGains};
-use crate::opening::{LeafInBase, OpeningGains, Press};
+use crate::opening::{HandleBearing, LeafInBase, OpeningGains, Press};
 use doorsim_msgs::{ArmCommand, ArmSpec, ArmState, Point2, Pose2, Twist2, normalize_angle};
 use serde::{Deserialize, Serialize};
 
@@ -383,6 +383,8 @@ pub struct TraversalMachine {
     /// How far the probed face lies towards the robot from the estimate's at the pivot
     /// and nearer the hinge, metres: the first once touched, both once probed.
     face_offsets_m: [Option<f64>; 2],
+    /// A camera's bearing to the handle's keyslot, if the stack has one.
+    handle_bearing: Option<HandleBearing>,
 }
 
 /// Where the machine steers, in the door frame (origin at the hinge, +x to the lock):
@@ -450,7 +452,15 @@ impl TraversalMachine {
             pushed_rad: 0.0,
             last_tick_s: None,
             face_offsets_m: [None; 2],
+            handle_bearing: None,
         }
+    }
+
+    /// A camera's bearing to the handle's keyslot, base frame, from now on (`None`: the
+    /// estimate's handle as it is). The lever is sought where the bearing meets the
+    /// face the probes felt (seed 002 §4.2 takes the keyslot's depth from stereo).
+    pub fn set_handle_bearing(&mut self, bearing: Option<HandleBearing>) {
+        self.handle_bearing = bearing;
     }
 
     /// The same machine told its arm's kinematics, so that it pushes only where the
@@ -864,13 +874,18 @@ impl TraversalMachine {
         }
     }
 
-    /// The leaf where the probes felt its face (the estimate's until probed).
+    /// The leaf where the probes felt its face (the estimate's until probed), its handle
+    /// slid to where the camera's bearing meets that face.
     fn probed_leaf(&self, view: &DoorView) -> LeafInBase {
-        match self.face_offsets_m {
+        let leaf = match self.face_offsets_m {
             [Some(pivot), Some(nearer_hinge)] => view
                 .leaf
                 .probed([pivot, nearer_hinge], self.gains.opening.probe_spacing_m),
             _ => view.leaf,
+        };
+        match self.handle_bearing.and_then(|b| leaf.along_of(&b)) {
+            Some(along) => leaf.slid(along),
+            None => leaf,
         }
     }
 

@@ -4,6 +4,7 @@
 //! No physics or GPU dependency: estimators take [`doorsim_msgs`] types only, so they run
 //! unchanged on logs recorded on a real robot.
 
+pub mod cascade;
 pub mod corners;
 pub mod depth_scan;
 mod estimator;

@@ -145,3 +145,48 @@ fn eval_seed002_reports_each_stage_beside_the_paper_and_refuses_running_flags_wi
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
     assert!(stderr(&bad).contains("--trials"), "{}", stderr(&bad));
 }
+
+#[test]
+fn train_handle_writes_a_cascade_and_its_held_out_score_and_refuses_bad_counts() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = tmp.path().join("models/handle.json");
+    let run = |model: &Path| {
+        doorsim(&[
+            "train",
+            "handle",
+            "--frames",
+            "20",
+            "--test-frames",
+            "4",
+            "--stages",
+            "2",
+            "--out",
+            model.to_str().unwrap(),
+        ])
+    };
+    let o = run(&model);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cascade: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(cascade["window"], serde_json::json!([18, 24]));
+    assert_eq!(cascade["stages"].as_array().unwrap().len(), 2);
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(model.with_file_name("handle_report.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(report["positives"], 40);
+    assert_eq!(report["held_out"]["frames"], 4);
+    // Deterministic: the same command trains the same cascade.
+    let again = tmp.path().join("again.json");
+    assert!(run(&again).status.success());
+    assert_eq!(
+        std::fs::read_to_string(&model).unwrap(),
+        std::fs::read_to_string(&again).unwrap()
+    );
+    let bad = doorsim(&["train", "handle", "--frames", "3", "--out", "x.json"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("--frames"), "{}", stderr(&bad));
+    let unknown = doorsim(&["train", "handle", "--scenario", "nope", "--out", "x.json"]);
+    assert_eq!(unknown.status.code(), Some(2));
+    assert!(stderr(&unknown).contains("seed002_playbot"), "{}", stderr(&unknown));
+}

@@ -10,6 +10,7 @@
 mod door_stack;
 pub mod log;
 mod pipeline;
+mod playbot_handle;
 mod playbot_stack;
 pub mod replay;
 mod sonar_fusion;

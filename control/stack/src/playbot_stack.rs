@@ -4,16 +4,18 @@
 //! localisation for phase N (§4.2: align at the working distance, turn the handle, push
 //! the leaf open, drive through).
 //!
-//! The handle is placed from the door database's offsets on the localised frame, as for
-//! the laser pipeline; §4.1's handle detector and the stereo keyslot depth are not part
-//! of this stack.
+//! The handle is placed from the door database's offsets on the localised frame, then
+//! found in a close view at the working distance (§4.1, [`crate::playbot_handle`]): the
+//! keyslot's bearing met with the face the arm's probes feel places the lever (the paper
+//! takes the keyslot's depth from its stereo pair; this stack has one camera).
 
 use crate::door_stack::{Aim, goal_in_door};
 use crate::pipeline::{Pipeline, SensorNeeds};
+use crate::playbot_handle::HandleLook;
 use crate::stack::{RobotStack, StackConfig, StackStatus};
 use doorsim_control::{
-    DoorInOdom, PlaybotBehaviour, PlaybotGains, PlaybotInput, PlaybotRequest, StageStatus,
-    TraversalMachine,
+    DoorInOdom, PlaybotBehaviour, PlaybotGains, PlaybotInput, PlaybotRequest, StageName,
+    StageStatus, TraversalMachine,
 };
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
 use doorsim_msgs::{Commands, Observations, Point2, Pose2};
@@ -75,6 +77,9 @@ pub struct PlaybotStack {
     /// door model projected into it, pixels.
     overlay: Option<Overlay>,
     pan_axis_in_base_m: Point2,
+    /// The camera's height above the floor, metres (from the latest frame).
+    camera_height_m: f64,
+    handle: HandleLook,
 }
 
 impl PlaybotStack {
@@ -92,6 +97,38 @@ impl PlaybotStack {
             last_search: None,
             overlay: None,
             pan_axis_in_base_m: Point2::new(0.0, 0.0),
+            camera_height_m: 1.0,
+            handle: HandleLook::new(),
+        }
+    }
+
+    /// The stage machine's tick (phase N), the head on the handle while the arm unlatches
+    /// and the look wants it.
+    fn open_and_pass(&mut self, obs: &Observations) -> Commands {
+        let view = self
+            .estimate
+            .map(|e| self.aim.view(&obs.door, goal_in_door(obs), &e));
+        let head = view
+            .as_ref()
+            .filter(|_| self.handle.looking() && self.machine.stage() == StageName::Unlatch)
+            .map(|v| {
+                self.handle
+                    .head(&v.leaf, self.pan_axis_in_base_m, self.camera_height_m)
+            });
+        self.handle.fix = None;
+        if let (Some(cmd), Some(frame), Some(v)) = (&head, &obs.camera, &view) {
+            self.handle
+                .observe(frame, obs.head, cmd, &v.leaf, obs.odom_from_base);
+        }
+        self.machine
+            .set_handle_bearing(self.handle.bearing(obs.odom_from_base));
+        let out = self
+            .machine
+            .tick(obs.stamp_s, view.as_ref(), obs.arm.as_ref());
+        Commands {
+            base: out.twist,
+            head,
+            arm: out.arm,
         }
     }
 
@@ -226,21 +263,12 @@ impl RobotStack for PlaybotStack {
 
     fn tick(&mut self, obs: &Observations) -> Commands {
         if let Some(frame) = &obs.camera {
-            let [x, y, _] = frame.base_from_optical.translation_m;
+            let [x, y, z] = frame.base_from_optical.translation_m;
             self.pan_axis_in_base_m = Point2::new(x, y);
+            self.camera_height_m = z;
         }
         let commands = if self.behaviour.status() == StageStatus::Done {
-            let view = self
-                .estimate
-                .map(|e| self.aim.view(&obs.door, goal_in_door(obs), &e));
-            let out = self
-                .machine
-                .tick(obs.stamp_s, view.as_ref(), obs.arm.as_ref());
-            Commands {
-                base: out.twist,
-                head: None,
-                arm: out.arm,
-            }
+            self.open_and_pass(obs)
         } else {
             self.approach(obs)
         };
@@ -267,6 +295,9 @@ impl RobotStack for PlaybotStack {
     }
 
     fn draw(&self, canvas: &mut dyn Canvas) {
+        if let Some(fix) = &self.handle.fix {
+            draw_handle(canvas, fix);
+        }
         if let Some(o) = &self.overlay {
             canvas.draw(
                 DrawFrame::Image,
@@ -311,5 +342,41 @@ impl RobotStack for PlaybotStack {
                 },
             );
         }
+    }
+}
+
+/// The handle box, its medial line and keyslot on the image.
+fn draw_handle(canvas: &mut dyn Canvas, fix: &doorsim_perception::playbot::HandleFix) {
+    let b = fix.bbox;
+    let corner = |du: f64, dv: f64| Point2::new(b.u + du * b.width, b.v + dv * b.height);
+    let mut strips = vec![vec![
+        corner(0.0, 0.0),
+        corner(1.0, 0.0),
+        corner(1.0, 1.0),
+        corner(0.0, 1.0),
+        corner(0.0, 0.0),
+    ]];
+    if let Some([a, c]) = fix.medial_px {
+        strips.push(vec![Point2::new(a[0], a[1]), Point2::new(c[0], c[1])]);
+    }
+    canvas.draw(
+        DrawFrame::Image,
+        "perception/playbot/handle",
+        Shape::Lines {
+            strips,
+            colour: Rgba::ORANGE,
+        },
+    );
+    if let Some([u, v]) = fix.keyslot_px {
+        canvas.draw(
+            DrawFrame::Image,
+            "perception/playbot/keyslot",
+            Shape::Points {
+                points: vec![Point2::new(u, v)],
+                colour: Rgba::GREEN,
+                radius_m: 3.0,
+                labels: Vec::new(),
+            },
+        );
     }
 }

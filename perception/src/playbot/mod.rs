@@ -7,10 +7,15 @@
 //! up, on the floor); the views come with the head's measured `base_from_optical` and
 //! the nominal intrinsics only.
 
+mod handle;
 mod model;
 mod search;
 mod views;
 
+pub use handle::{
+    HandleConfig, HandleFix, KEYSLOT_BELOW_M, TEMPLATE_ALONG_M, TEMPLATE_HEIGHT_M, handle_cascade,
+    localise_handle,
+};
 pub use model::{FrameFace, FrameModel};
 pub use search::{FrameHypothesis, SearchParams, SearchRegion, SearchStats, search};
 pub use views::{Beam, FeatureConfig, View};

@@ -5,6 +5,7 @@
 //! camera).
 
 pub mod bench;
+pub mod handle_data;
 pub mod laser_eval;
 pub mod playbot_bench;
 pub mod seed001;

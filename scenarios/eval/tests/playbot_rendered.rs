@@ -26,3 +26,22 @@ fn a_rendered_door_three_metres_out_is_localised_to_within_five_centimetres() {
     assert!(h.windows(2).all(|w| w[1] < 2 * w[0]), "{h:?}");
     assert!(bench.stats.corners > 100, "{:?}", bench.stats);
 }
+
+/// Seed 002 §4.1 on rendered close views the committed cascade never saw (a seed of its
+/// own): the handle is found in the region an estimate predicts and the keyslot's ray
+/// meets the face within a centimetre of the keyslot along it.
+#[test]
+fn the_committed_handle_cascade_places_the_keyslot_within_a_centimetre() {
+    use doorsim_eval::handle_data::{evaluate_keyslot, render_frames};
+    let presets = Presets::builtin().unwrap();
+    let scenario = doorsim_scenario::suite::load_inputs(&["seed002".to_owned()], &presets)
+        .unwrap()
+        .into_iter()
+        .find(|s| s.name == "seed002_playbot")
+        .unwrap();
+    let frames = render_frames(&scenario, 30, 77, || {}).expect("a renderer");
+    let cascade = doorsim_perception::playbot::handle_cascade().unwrap();
+    let eval = evaluate_keyslot(&cascade, &frames);
+    assert!(eval.found >= 22, "{eval:?}");
+    assert!(eval.median_along_error_m < 0.01, "{eval:?}");
+}

@@ -44,6 +44,12 @@ pub enum Command {
         #[command(subcommand)]
         what: DatasetCommand,
     },
+    /// Train a detector on data the renderer makes.
+    Train {
+        /// Which detector.
+        #[command(subcommand)]
+        what: TrainCommand,
+    },
     /// Measure LiDAR, physics and whole-trial speed.
     Bench(BenchArgs),
     /// Run a robot stack offline on an observation log (from `run --log-observations` or
@@ -200,6 +206,41 @@ pub struct SnapshotArgs {
     /// Exposure: a gain (1 = nominal) or `auto` [default: 1 or the scenario's].
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<String>,
+}
+
+/// Detectors `doorsim train` trains.
+#[derive(Debug, clap::Subcommand)]
+pub enum TrainCommand {
+    /// Seed 002 §4.1's handle detector: a boosted cascade of Haar-like features (Viola and
+    /// Jones) on lever-handle crops rendered under varied rotation, illumination and
+    /// contrast, then scored on held-out frames (handle_report.json and .md beside the model).
+    Handle(TrainHandleArgs),
+}
+
+/// Arguments of `doorsim train handle`.
+#[derive(Debug, clap::Args)]
+pub struct TrainHandleArgs {
+    /// The model file to write (JSON).
+    #[arg(long, default_value = "assets/models/handle_cascade.json")]
+    pub out: PathBuf,
+    /// Built-in scenario whose doors are rendered.
+    #[arg(long, default_value = "seed002_playbot")]
+    pub scenario: String,
+    /// Training frames; each gives a crop and its mirror image (1,500 positives at 750).
+    #[arg(long, default_value_t = 750)]
+    pub frames: usize,
+    /// Held-out frames the trained cascade is scored on.
+    #[arg(long, default_value_t = 200)]
+    pub test_frames: usize,
+    /// Stages at most.
+    #[arg(long, default_value_t = 14)]
+    pub stages: usize,
+    /// Seed of the rendered views and of training.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
 }
 
 /// Arguments of `doorsim bench`.

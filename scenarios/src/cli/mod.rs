@@ -8,9 +8,10 @@ mod args;
 mod eval;
 mod run;
 mod snapshot;
+mod train;
 
 pub use args::Cli;
-use args::{Command, DatasetCommand, EvalCommand};
+use args::{Command, DatasetCommand, EvalCommand, TrainCommand};
 use doorsim_scenario::presets::Presets;
 use doorsim_scenario::{InputError, Pipeline};
 use std::io::IsTerminal;
@@ -195,6 +196,9 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
         Command::Dataset {
             what: DatasetCommand::Laser(args),
         } => eval::dataset_laser(args),
+        Command::Train {
+            what: TrainCommand::Handle(args),
+        } => train::train_handle(args, &presets),
         Command::Bench(args) => eval::bench(args, &presets),
         Command::Replay(args) => run::replay(args),
     }

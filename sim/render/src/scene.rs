@@ -60,6 +60,8 @@ pub struct Materials {
     pub leaf: Material,
     /// Handles (metal).
     pub handle: Material,
+    /// The keyslot in a handle's key plate (a dark hole).
+    pub keyslot: Material,
     /// Furniture and persons.
     pub obstacle: Material,
     /// Floor.
@@ -74,12 +76,13 @@ pub struct Materials {
 
 impl Materials {
     /// Every material with its field name, for validation and listings.
-    pub fn named(&self) -> [(&'static str, &Material); 9] {
+    pub fn named(&self) -> [(&'static str, &Material); 10] {
         [
             ("wall", &self.wall),
             ("frame", &self.frame),
             ("leaf", &self.leaf),
             ("handle", &self.handle),
+            ("keyslot", &self.keyslot),
             ("obstacle", &self.obstacle),
             ("floor", &self.floor),
             ("ceiling", &self.ceiling),
@@ -113,6 +116,7 @@ impl Default for Materials {
                 specular: true,
                 ..m(0.35, 0.0)
             },
+            keyslot: m(0.04, 0.0),
             obstacle: m(0.45, 0.2),
             floor: m(0.40, 0.25),
             ceiling: m(0.90, 0.02),
@@ -460,6 +464,18 @@ pub fn build_moving_mesh(
                 z - 0.2,
                 z - 0.07,
                 materials.handle,
+            );
+            // The keyslot: a dark slot 8 mm wide, 3 cm tall, centred under the pivot.
+            let (k0, k1) = if out > 0.0 {
+                (p1, p1 + 0.001)
+            } else {
+                (p0 - 0.001, p0)
+            };
+            mesh.prism(
+                &rect(along - 0.004, along + 0.004, k0, k1),
+                z - 0.165,
+                z - 0.135,
+                materials.keyslot,
             );
         }
     }
