@@ -117,12 +117,20 @@ pub struct HandleBearing {
     pub direction: [f64; 3],
     /// How far below the pivot the mark is, metres (the keyslot under the lever).
     pub below_pivot_m: f64,
+    /// How far the mark stands off the face, metres (the keyslot on its key plate).
+    pub off_face_m: f64,
+    /// The mark's distance along the ray from stereo, metres, if the camera has a pair
+    /// (seed 002 §4.2).
+    pub range_m: Option<f64>,
 }
 
 /// How far a bearing's mark may lie from the pivot's expected height, and along the face
 /// from where the estimate has the pivot, metres, to be taken.
 const BEARING_HEIGHT_TOLERANCE_M: f64 = 0.06;
 const BEARING_ALONG_LIMIT_M: f64 = 0.10;
+/// How far the stereo range may differ from where the ray meets the face, metres: a
+/// larger gap is a mark not on this face.
+const BEARING_RANGE_TOLERANCE_M: f64 = 0.05;
 
 /// The leaf as the arm needs it, base frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -233,7 +241,8 @@ impl LeafInBase {
 
     /// Where along the face (towards the hinge, metres from this leaf's pivot) the handle
     /// `bearing` sees lies: its ray met with this leaf's face. `None` when the ray misses
-    /// the face, meets it at a height the mark cannot have, or too far from the pivot.
+    /// the face, meets it at a height the mark cannot have, too far from the pivot, or
+    /// (with a stereo range) where the stereo pair does not see the mark.
     pub fn along_of(&self, bearing: &HandleBearing) -> Option<f64> {
         let n = self.normal_to_robot();
         let [ox, oy, oz] = bearing.origin_m;
@@ -243,11 +252,16 @@ impl LeafInBase {
             return None;
         }
         let [hx, hy, hz] = self.handle_m;
-        let t = ((hx - ox) * n.x + (hy - oy) * n.y) / towards;
+        // The plane the mark lies in: the face moved towards the robot by its standoff.
+        let (px, py) = (hx + bearing.off_face_m * n.x, hy + bearing.off_face_m * n.y);
+        let t = ((px - ox) * n.x + (py - oy) * n.y) / towards;
         let p = [ox + t * dx, oy + t * dy, oz + t * dz];
-        let along = (p[0] - hx) * self.toward_hinge.x + (p[1] - hy) * self.toward_hinge.y;
+        let along = (p[0] - px) * self.toward_hinge.x + (p[1] - py) * self.toward_hinge.y;
         let height_ok = (p[2] - (hz - bearing.below_pivot_m)).abs() <= BEARING_HEIGHT_TOLERANCE_M;
-        (t > 0.0 && height_ok && along.abs() <= BEARING_ALONG_LIMIT_M).then_some(along)
+        let range_ok = bearing
+            .range_m
+            .is_none_or(|r| (r - t).abs() <= BEARING_RANGE_TOLERANCE_M);
+        (t > 0.0 && height_ok && range_ok && along.abs() <= BEARING_ALONG_LIMIT_M).then_some(along)
     }
 
     /// This leaf with its handle slid `along_m` along the face towards the hinge.
@@ -397,6 +411,8 @@ mod tests {
                 origin_m,
                 direction: d.map(|x| x / n),
                 below_pivot_m: 0.15,
+                off_face_m: 0.0,
+                range_m: None,
             }
         };
         // The keyslot 2 cm nearer the hinge than the estimate has the pivot, 15 cm below.
@@ -410,6 +426,28 @@ mod tests {
         // A mark 20 cm from the expected height, or a ray away from the face: not taken.
         assert_eq!(l.along_of(&towards([0.55, 0.28, 1.10])), None);
         assert_eq!(l.along_of(&towards([-0.55, 0.28, 0.90])), None);
+        // A stereo range that agrees is taken; one 10 cm short (a mark off the face) is not.
+        let seen = towards([0.55, 0.28, 0.90]);
+        let range = (0..3)
+            .map(|i| ([0.55, 0.28, 0.90][i] - origin_m[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let agrees = HandleBearing {
+            range_m: Some(range + 0.01),
+            ..seen
+        };
+        assert!(l.along_of(&agrees).is_some());
+        let short = HandleBearing {
+            range_m: Some(range - 0.10),
+            ..seen
+        };
+        assert_eq!(l.along_of(&short), None);
+        // A mark standing 7 mm off the face (a keyslot on its plate) is met in its own plane.
+        let proud = HandleBearing {
+            off_face_m: 0.007,
+            ..towards([0.543, 0.28, 0.90])
+        };
+        assert!(l.along_of(&proud).is_some_and(|a| (a - 0.02).abs() < 1e-12));
     }
 
     #[test]

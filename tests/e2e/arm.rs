@@ -188,5 +188,9 @@ fn train_handle_writes_a_cascade_and_its_held_out_score_and_refuses_bad_counts()
     assert!(stderr(&bad).contains("--frames"), "{}", stderr(&bad));
     let unknown = doorsim(&["train", "handle", "--scenario", "nope", "--out", "x.json"]);
     assert_eq!(unknown.status.code(), Some(2));
-    assert!(stderr(&unknown).contains("seed002_playbot"), "{}", stderr(&unknown));
+    assert!(
+        stderr(&unknown).contains("seed002_playbot"),
+        "{}",
+        stderr(&unknown)
+    );
 }

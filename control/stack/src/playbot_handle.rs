@@ -8,8 +8,8 @@ use doorsim_msgs::{CameraFrame, HeadCommand, HeadState, Point2, Pose2};
 use doorsim_perception::GreyView;
 use doorsim_perception::cascade::{Cascade, PixelBox};
 use doorsim_perception::playbot::{
-    HandleConfig, HandleFix, KEYSLOT_BELOW_M, TEMPLATE_ALONG_M, TEMPLATE_HEIGHT_M, handle_cascade,
-    localise_handle,
+    HandleConfig, HandleFix, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, StereoMatch, TEMPLATE_ALONG_M,
+    TEMPLATE_HEIGHT_M, handle_cascade, localise_handle,
 };
 
 /// Keyslot bearings kept; the head is free again once this many are in.
@@ -24,6 +24,8 @@ const LEVER_OUT_M: f64 = 0.065;
 struct OdomRay {
     origin_m: [f64; 3],
     direction: [f64; 3],
+    /// Distance to the keyslot along the ray from stereo, metres.
+    range_m: Option<f64>,
 }
 
 /// `a_from_b` (planar, z kept) applied to a ray.
@@ -33,6 +35,7 @@ fn moved(a_from_b: Pose2, origin_m: [f64; 3], direction: [f64; 3]) -> OdomRay {
     OdomRay {
         origin_m: [o.x, o.y, origin_m[2]],
         direction: [d.x, d.y, direction[2]],
+        range_m: None,
     }
 }
 
@@ -119,10 +122,14 @@ impl HandleLook {
         let Some(fix) = localise_handle(cascade, view, roi, predicted.width, &self.config) else {
             return;
         };
+        let fix = fix.with_stereo_depth(frame, &StereoMatch::default());
         self.fix = Some(fix);
         if fix.keyslot_px.is_some() {
             let (o, d) = fix.keyslot_ray_in_base(frame);
-            self.rays.push(moved(odom_from_base, o, d));
+            self.rays.push(OdomRay {
+                range_m: fix.keyslot_range_m(frame),
+                ..moved(odom_from_base, o, d)
+            });
         }
     }
 
@@ -140,6 +147,9 @@ impl HandleLook {
                 .fold([0.0; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]);
             s.map(|x| x / n)
         };
+        let ranges: Vec<f64> = self.rays.iter().filter_map(|r| r.range_m).collect();
+        let range_m =
+            (!ranges.is_empty()).then(|| ranges.iter().sum::<f64>() / ranges.len() as f64);
         let ray = moved(
             odom_from_base.inverse(),
             mean(|r| r.origin_m),
@@ -156,6 +166,8 @@ impl HandleLook {
             origin_m: ray.origin_m,
             direction: ray.direction.map(|x| x / norm),
             below_pivot_m: KEYSLOT_BELOW_M,
+            off_face_m: KEYSLOT_PROUD_M,
+            range_m,
         })
     }
 }

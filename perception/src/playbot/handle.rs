@@ -10,6 +10,7 @@
 //! Not done: the normalised S-channel histogram intersection against the template that
 //! the paper uses against false positives (the renderer has no colour target).
 
+use super::stereo::{StereoMatch, depth_from_disparity, disparity};
 use crate::cascade::{Cascade, DetectParams, IntegralImage, PixelBox, detect};
 use crate::corners::GreyView;
 use doorsim_msgs::CameraFrame;
@@ -27,6 +28,8 @@ pub const TEMPLATE_ALONG_M: [f64; 2] = [-0.03, 0.14];
 pub const TEMPLATE_HEIGHT_M: [f64; 2] = [-0.21, 0.02];
 /// The keyslot's centre below the lever's axis, metres.
 pub const KEYSLOT_BELOW_M: f64 = 0.15;
+/// How far the keyslot stands off the leaf's face, metres (on its 6 mm key plate).
+pub const KEYSLOT_PROUD_M: f64 = 0.007;
 
 /// The committed handle cascade.
 pub fn handle_cascade() -> Result<Cascade, serde_json::Error> {
@@ -75,6 +78,8 @@ pub struct HandleFix {
     pub medial_px: Option<[[f64; 2]; 2]>,
     /// The keyslot's centre.
     pub keyslot_px: Option<[f64; 2]>,
+    /// The keyslot's depth along the optical axis from the stereo pair, metres.
+    pub keyslot_depth_m: Option<f64>,
 }
 
 /// Finds the handle in `grey` within `roi`, where the template is expected about
@@ -99,6 +104,7 @@ pub fn localise_handle(
         neighbours: best.neighbours,
         medial_px: medial_line(grey, &b, config),
         keyslot_px: keyslot(&ii, &b, config),
+        keyslot_depth_m: None,
     })
 }
 
@@ -217,6 +223,43 @@ fn keyslot(ii: &IntegralImage, b: &PixelBox, config: &HandleConfig) -> Option<[f
 }
 
 impl HandleFix {
+    /// This fix with the keyslot's depth from `frame`'s stereo pair (§4.2), where the frame
+    /// has a right image and the keyslot matches in it.
+    pub fn with_stereo_depth(mut self, frame: &CameraFrame, m: &StereoMatch) -> Self {
+        let (Some(slot), Some(left), Some(right)) = (self.keyslot_px, &frame.grey, &frame.right)
+        else {
+            return self;
+        };
+        let k = &frame.intrinsics;
+        let (width, height) = (k.width as usize, k.height as usize);
+        let l = GreyView {
+            width,
+            height,
+            grey: &left.grey,
+        };
+        let r = GreyView {
+            width,
+            height,
+            grey: &right.grey.grey,
+        };
+        if l.grey.len() < l.width * l.height || r.grey.len() < r.width * r.height {
+            return self;
+        }
+        self.keyslot_depth_m = disparity(l, r, slot, k.fx, right.baseline_m, m)
+            .map(|d| depth_from_disparity(k.fx, right.baseline_m, d));
+        self
+    }
+
+    /// Distance from the camera to the keyslot along its ray, metres (from the stereo
+    /// depth).
+    pub fn keyslot_range_m(&self, frame: &CameraFrame) -> Option<f64> {
+        let [u, v] = self.keyslot_px?;
+        let k = &frame.intrinsics;
+        let (x, y) = ((u - k.cx) / k.fx, (v - k.cy) / k.fy);
+        self.keyslot_depth_m
+            .map(|z| z * (1.0 + x * x + y * y).sqrt())
+    }
+
     /// The ray through the keyslot (the pivot's column; the box centre's if no keyslot
     /// was found) in the base frame of `frame`: origin and unit direction, metres.
     pub fn keyslot_ray_in_base(&self, frame: &CameraFrame) -> ([f64; 3], [f64; 3]) {
@@ -316,6 +359,7 @@ mod tests {
             },
             grey: None,
             depth: None,
+            right: None,
         };
         let fix = HandleFix {
             bbox: PixelBox {
@@ -328,7 +372,12 @@ mod tests {
             medial_px: None,
             // 49 px right of and below the centre: 0.1 rad each way.
             keyslot_px: Some([k.cx + 49.0, k.cy + 49.0]),
+            keyslot_depth_m: Some(1.0),
         };
+        assert!(
+            fix.keyslot_range_m(&frame)
+                .is_some_and(|r| (r - 1.02f64.sqrt()).abs() < 1e-12)
+        );
         let (origin, d) = fix.keyslot_ray_in_base(&frame);
         assert_eq!(origin, [0.0, 0.0, 1.0]);
         let expected = [1.0, -0.1, -0.1].map(|x: f64| x / 1.02f64.sqrt());

@@ -10,14 +10,16 @@
 mod handle;
 mod model;
 mod search;
+mod stereo;
 mod views;
 
 pub use handle::{
-    HandleConfig, HandleFix, KEYSLOT_BELOW_M, TEMPLATE_ALONG_M, TEMPLATE_HEIGHT_M, handle_cascade,
-    localise_handle,
+    HandleConfig, HandleFix, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, TEMPLATE_ALONG_M, TEMPLATE_HEIGHT_M,
+    handle_cascade, localise_handle,
 };
 pub use model::{FrameFace, FrameModel};
 pub use search::{FrameHypothesis, SearchParams, SearchRegion, SearchStats, search};
+pub use stereo::{StereoMatch, depth_from_disparity, disparity};
 pub use views::{Beam, FeatureConfig, View};
 
 use crate::DoorEstimate;

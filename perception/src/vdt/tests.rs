@@ -94,6 +94,7 @@ impl Run {
             base_from_optical: base_from_optical(),
             grey: Some(image(map_from_base, lines, seed)),
             depth: None,
+            right: None,
         };
         let input = EstimatorInput {
             stamp_s: frame.stamp_s,

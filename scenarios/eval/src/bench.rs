@@ -474,6 +474,7 @@ fn time_vdt(
                 base_from_optical,
                 grey: Some(grey.clone()),
                 depth: None,
+                right: None,
             };
             let input = EstimatorInput {
                 stamp_s: grey.stamp_s,

@@ -8,14 +8,16 @@
 //! Viola-Jones on 1,500 instances synthesised from one template.
 
 use doorsim_camera::{CameraState, Exposure, SceneConfig, capture, scene_mesh};
-use doorsim_msgs::{DoorEntry, Point2};
+use doorsim_msgs::image::GreyImage;
+use doorsim_msgs::{CameraFrame, DoorEntry, Point2, StereoRight};
 use doorsim_perception::GreyView;
 use doorsim_perception::cascade::{
     Cascade, DetectParams, IntegralImage, NegativeImage, PixelBox, StageReport, TrainReport,
     detect, train,
 };
 use doorsim_perception::playbot::{
-    HandleConfig, KEYSLOT_BELOW_M, TEMPLATE_ALONG_M, TEMPLATE_HEIGHT_M, localise_handle,
+    HandleConfig, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, StereoMatch, TEMPLATE_ALONG_M,
+    TEMPLATE_HEIGHT_M, localise_handle,
 };
 use doorsim_render::{Backend, Calibration, CameraNoise, Intrinsics, RadialDistortion, Renderer};
 use doorsim_scenario::Scenario;
@@ -43,11 +45,16 @@ pub struct LabelledFrame {
     pub handle: PixelBox,
     /// The camera, `world_from_optical` (map frame, z up).
     pub world_from_optical: DAffine3,
-    /// The keyslot's centre, map frame, metres.
+    /// The keyslot's centre (on its key plate), map frame, metres.
     pub keyslot_m: DVec3,
     /// Unit vector along the face towards the hinge, map frame.
     pub toward_hinge: DVec3,
+    /// The right image of the Bumblebee-like pair ([`STEREO_BASELINE_M`] to the right).
+    pub right_grey: Vec<u8>,
 }
+
+/// The Bumblebee2's baseline, metres.
+pub const STEREO_BASELINE_M: f64 = 0.12;
 
 /// Why the set could not be rendered.
 #[derive(Debug, thiserror::Error)]
@@ -110,21 +117,60 @@ pub fn render_frames(
                 &mut rng,
             )
             .map_err(|e| HandleDataError::Render(e.to_string()))?;
-            let keyslot_m = on_outside_face(&door, 0.0, 0.0, -KEYSLOT_BELOW_M);
+            let grey = frame.grey.clone();
+            let right_grey = render_right(
+                &mut renderer,
+                world_from_optical,
+                &calibration,
+                &scene,
+                seed,
+                frames.len(),
+            )?;
+            let keyslot_m = on_outside_face(&door, 0.0, KEYSLOT_PROUD_M, -KEYSLOT_BELOW_M);
             frames.push(LabelledFrame {
                 width: k.width as usize,
                 height: k.height as usize,
-                grey: frame.grey.clone(),
+                grey,
                 handle,
                 world_from_optical,
                 keyslot_m,
-                toward_hinge: (on_outside_face(&door, 1.0, 0.0, -KEYSLOT_BELOW_M) - keyslot_m)
+                toward_hinge: (on_outside_face(&door, 1.0, KEYSLOT_PROUD_M, -KEYSLOT_BELOW_M)
+                    - keyslot_m)
                     .normalize_or_zero(),
+                right_grey,
             });
             progress();
         }
     }
     Ok(frames)
+}
+
+/// The right image of the pair whose left camera is at `world_from_optical`, its noise
+/// from a stream of its own (the left images, and so the training set, do not depend on
+/// it).
+fn render_right(
+    renderer: &mut Renderer,
+    world_from_optical: DAffine3,
+    calibration: &Calibration,
+    scene: &SceneConfig,
+    seed: u64,
+    index: usize,
+) -> Result<Vec<u8>, HandleDataError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (0x5157_0000_0000 + index as u64));
+    let mut state = CameraState::new(Exposure::Fixed(rng.random_range(0.75..1.35)));
+    let world_from_right =
+        world_from_optical * DAffine3::from_translation(DVec3::X * STEREO_BASELINE_M);
+    capture(
+        renderer,
+        world_from_right,
+        calibration,
+        &scene.lighting,
+        &CameraNoise::KINECT_V1,
+        &mut state,
+        &mut rng,
+    )
+    .map(|f| f.grey.clone())
+    .map_err(|e| HandleDataError::Render(e.to_string()))
 }
 
 /// Materials and light drawn for one scene: leaf albedo 0.3–0.9, handle 0.15–0.6 (the
@@ -373,50 +419,106 @@ pub struct KeyslotEval {
     pub median_along_error_m: f64,
     /// The 90th percentile of that error, metres.
     pub p90_along_error_m: f64,
+    /// Frames whose keyslot matched in the right image.
+    pub stereo_found: usize,
+    /// Median error of the keyslot's stereo depth, metres.
+    pub median_depth_error_m: f64,
+    /// The 90th percentile of that error, metres.
+    pub p90_depth_error_m: f64,
 }
 
-/// The localiser (cascade, medial line, keyslot) on `frames`, each searched in its region
-/// about the true box (as the stack's estimate predicts it): the keyslot's ray met with
-/// the true face, against the true keyslot, along the face.
+/// The localiser (cascade, medial line, keyslot, stereo depth) on `frames`, each searched
+/// in its region about the true box (as the stack's estimate predicts it): the keyslot's
+/// ray met with the true face against the true keyslot, along the face; and the stereo
+/// depth against the keyslot's true depth.
 pub fn evaluate_keyslot(cascade: &Cascade, frames: &[LabelledFrame]) -> KeyslotEval {
     let config = HandleConfig::default();
-    let mut errors: Vec<f64> = frames
-        .iter()
-        .filter_map(|f| {
-            let view = GreyView {
-                width: f.width,
-                height: f.height,
-                grey: &f.grey,
-            };
-            let expected = f.handle.width;
-            let fix = localise_handle(cascade, view, search_region(f.handle), expected, &config)?;
-            let [u, v] = fix.keyslot_px?;
-            let k = Intrinsics::BUMBLEBEE;
-            let d = f.world_from_optical.transform_vector3(DVec3::new(
-                (u - k.cx) / k.fx,
-                (v - k.cy) / k.fy,
-                1.0,
-            ));
-            let o = f.world_from_optical.translation;
-            // The face: through the keyslot, normal across the face (horizontal).
-            let normal = f.toward_hinge.cross(DVec3::Z);
-            let t = (f.keyslot_m - o).dot(normal) / d.dot(normal);
-            Some(((o + t * d - f.keyslot_m).dot(f.toward_hinge)).abs())
-        })
-        .collect();
-    errors.sort_by(f64::total_cmp);
-    let pct = |q: f64| {
-        errors
-            .get(((errors.len() as f64 - 1.0) * q).round() as usize)
+    let (mut along, mut depth) = (Vec::new(), Vec::new());
+    for f in frames {
+        let Some((a, d)) = keyslot_errors(cascade, f, &config) else {
+            continue;
+        };
+        along.push(a);
+        depth.extend(d);
+    }
+    let (along_median, along_p90) = percentiles(&mut along);
+    let (depth_median, depth_p90) = percentiles(&mut depth);
+    KeyslotEval {
+        frames: frames.len(),
+        found: along.len(),
+        median_along_error_m: along_median,
+        p90_along_error_m: along_p90,
+        stereo_found: depth.len(),
+        median_depth_error_m: depth_median,
+        p90_depth_error_m: depth_p90,
+    }
+}
+
+/// One frame's along-face error and, if the keyslot matched in the right image, its
+/// depth error, metres.
+fn keyslot_errors(
+    cascade: &Cascade,
+    f: &LabelledFrame,
+    config: &HandleConfig,
+) -> Option<(f64, Option<f64>)> {
+    let k = Intrinsics::BUMBLEBEE;
+    let frame = CameraFrame {
+        stamp_s: 0.0,
+        intrinsics: k,
+        base_from_optical: doorsim_camera::pose3(f.world_from_optical),
+        grey: Some(GreyImage {
+            stamp_s: 0.0,
+            intrinsics: k,
+            grey: f.grey.clone(),
+        }),
+        depth: None,
+        right: Some(StereoRight {
+            baseline_m: STEREO_BASELINE_M,
+            grey: GreyImage {
+                stamp_s: 0.0,
+                intrinsics: k,
+                grey: f.right_grey.clone(),
+            },
+        }),
+    };
+    let view = GreyView {
+        width: f.width,
+        height: f.height,
+        grey: &f.grey,
+    };
+    let fix = localise_handle(
+        cascade,
+        view,
+        search_region(f.handle),
+        f.handle.width,
+        config,
+    )?
+    .with_stereo_depth(&frame, &StereoMatch::default());
+    fix.keyslot_px?;
+    let (o, d) = fix.keyslot_ray_in_base(&frame);
+    let (o, d) = (DVec3::from_array(o), DVec3::from_array(d));
+    // The face: through the keyslot, normal across the face (horizontal).
+    let normal = f.toward_hinge.cross(DVec3::Z);
+    let t = (f.keyslot_m - o).dot(normal) / d.dot(normal);
+    let along = (o + t * d - f.keyslot_m).dot(f.toward_hinge).abs();
+    let true_depth = f
+        .world_from_optical
+        .inverse()
+        .transform_point3(f.keyslot_m)
+        .z;
+    Some((along, fix.keyslot_depth_m.map(|z| (z - true_depth).abs())))
+}
+
+/// The median and 90th percentile of `values` (sorted in place); NaN when empty.
+fn percentiles(values: &mut [f64]) -> (f64, f64) {
+    values.sort_by(f64::total_cmp);
+    let at = |q: f64| {
+        values
+            .get(((values.len() as f64 - 1.0) * q).round() as usize)
             .copied()
             .unwrap_or(f64::NAN)
     };
-    KeyslotEval {
-        frames: frames.len(),
-        found: errors.len(),
-        median_along_error_m: pct(0.5),
-        p90_along_error_m: pct(0.9),
-    }
+    (at(0.5), at(0.9))
 }
 
 /// What training reports beside the model.

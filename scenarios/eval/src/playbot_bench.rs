@@ -121,6 +121,7 @@ fn render_views(sim: &Sim, map_from_base: Pose2) -> Option<Vec<CameraFrame>> {
                 grey: grey?,
             }),
             depth: None,
+            right: None,
         });
     }
     Some(frames)

@@ -68,6 +68,15 @@ pub fn camera_from_file(
         translation_m: c.mount_error_m,
         rotation_rad: c.mount_error_deg.map(f64::to_radians),
     };
+    if let Some(b) = c.stereo_baseline_m {
+        check::number(
+            o,
+            "camera.stereo_baseline_m",
+            b,
+            |b| b > 0.0 && b <= 1.0,
+            "lie in (0, 1] m",
+        )?;
+    }
     let exposure = match c.exposure {
         crate::schema::ExposureFile::Gain(g) if Exposure::fixed(g).is_some() => Exposure::Fixed(g),
         crate::schema::ExposureFile::Gain(g) => {
@@ -88,5 +97,6 @@ pub fn camera_from_file(
         period_s: 1.0 / c.rate_hz,
         pan_tilt_rad: [c.pan_deg.to_radians(), c.tilt_deg.to_radians()],
         noise,
+        stereo_baseline_m: c.stereo_baseline_m,
     })
 }

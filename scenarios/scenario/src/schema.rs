@@ -263,6 +263,10 @@ pub struct CameraFile {
     /// Roll, pitch, yaw of the actual camera body against the nominal one, degrees.
     #[serde(default)]
     pub mount_error_deg: [f64; 3],
+    /// A rectified stereo pair (seed 002's Bumblebee: 0.12): the right camera this far
+    /// along the left's optical +x, metres; absent: one camera.
+    #[serde(default)]
+    pub stereo_baseline_m: Option<f64>,
 }
 
 fn default_head() -> String {

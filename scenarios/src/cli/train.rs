@@ -67,6 +67,14 @@ pub(crate) fn train_handle(args: TrainHandleArgs, presets: &Presets) -> Result<(
         1e3 * k.median_along_error_m,
         1e3 * k.p90_along_error_m
     );
+    println!(
+        "keyslot depth from the stereo pair ({} cm baseline): {} of {} matched, within {:.1} mm (median), {:.1} mm (90 %)",
+        100.0 * handle_data::STEREO_BASELINE_M,
+        k.stereo_found,
+        k.found,
+        1e3 * k.median_depth_error_m,
+        1e3 * k.p90_depth_error_m
+    );
     println!("wrote {} and {}", args.out.display(), report_path.display());
     Ok(())
 }

@@ -69,6 +69,8 @@ pub struct CameraConfig {
     pub head: doorsim_render::PanTiltSpec,
     /// The arm's waist angle, radians (heads on a waist).
     pub waist_rad: f64,
+    /// A rectified stereo pair: the right camera this far along the optical +x, metres.
+    pub stereo_baseline_m: Option<f64>,
 }
 
 /// How a camera sets its exposure.

@@ -7,7 +7,7 @@ use crate::config::CameraConfig;
 use crate::scene::{SceneConfig, moving_scene_mesh, static_scene_mesh};
 use doorsim_msgs::hal::{Camera, PanTiltHead, SensorError};
 use doorsim_msgs::image::{DepthImage, GreyImage};
-use doorsim_msgs::{CameraFrame, HeadCommand, HeadState, Pose3};
+use doorsim_msgs::{CameraFrame, HeadCommand, HeadState, Pose3, StereoRight};
 use doorsim_render::{Backend, Frame, PanTilt, Renderer};
 use doorsim_sim::Sim;
 use glam::DAffine3;
@@ -29,6 +29,8 @@ pub struct LiveCamera {
     head: PanTilt,
     rng: ChaCha8Rng,
     state: CameraState,
+    /// The right camera's exposure and buffers, for a stereo pair.
+    right_state: Option<CameraState>,
     deliver: Deliver,
     /// Time between the frames taken, seconds (the camera's period or longer).
     period_s: f64,
@@ -69,6 +71,9 @@ impl LiveCamera {
             head,
             rng,
             state: CameraState::new(config.exposure),
+            right_state: config
+                .stereo_baseline_m
+                .map(|_| CameraState::new(config.exposure)),
             deliver,
             period_s: period_s.max(config.period_s),
             door_angles_rad: None,
@@ -139,7 +144,7 @@ impl LiveCamera {
             .map_err(|e| SensorError::Unavailable(format!("camera scene upload failed: {e}")))?;
         let base_from_optical = self.head.base_from_optical();
         let world_from_optical = world_from_base(sim.robot_pose()) * base_from_optical;
-        let image = capture(
+        capture(
             renderer,
             world_from_optical,
             &self.config.calibration,
@@ -150,6 +155,32 @@ impl LiveCamera {
         )
         .map_err(|e| SensorError::Unavailable(format!("camera frame failed: {e}")))?;
         let intrinsics = self.config.calibration.nominal;
+        let right = match (self.config.stereo_baseline_m, &mut self.right_state) {
+            (Some(baseline_m), Some(state)) if self.deliver.grey => {
+                let world_from_right =
+                    world_from_optical * DAffine3::from_translation(glam::DVec3::X * baseline_m);
+                let right = capture(
+                    renderer,
+                    world_from_right,
+                    &self.config.calibration,
+                    &scene.lighting,
+                    &self.config.noise,
+                    state,
+                    &mut self.rng,
+                )
+                .map_err(|e| SensorError::Unavailable(format!("right camera frame failed: {e}")))?;
+                Some(StereoRight {
+                    baseline_m,
+                    grey: GreyImage {
+                        stamp_s,
+                        intrinsics,
+                        grey: right.grey.clone(),
+                    },
+                })
+            }
+            _ => None,
+        };
+        let image = &self.state.image;
         Ok(CameraFrame {
             stamp_s,
             intrinsics,
@@ -164,6 +195,7 @@ impl LiveCamera {
                 intrinsics,
                 depth_m: image.depth_m.clone(),
             }),
+            right,
         })
     }
 }

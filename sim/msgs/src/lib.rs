@@ -27,7 +27,7 @@ pub use door::{
 pub use geometry::{Point2, Pose2, normalize_angle};
 pub use robot::{
     ArmCommand, ArmState, CameraFrame, Commands, GroundTruth, HeadCommand, HeadState, Observations,
-    Pose3,
+    Pose3, StereoRight,
 };
 pub use scan::{BeamLabel, LaserScan};
 pub use sonar::{SonarReading, SonarSpec, SonarSpecError};

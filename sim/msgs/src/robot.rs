@@ -65,6 +65,19 @@ pub struct CameraFrame {
     pub grey: Option<GreyImage>,
     /// Metric depth along the optical axis, when the camera gives it (0 = invalid).
     pub depth: Option<DepthImage>,
+    /// The right image of a rectified stereo pair whose left camera this is.
+    #[serde(default)]
+    pub right: Option<StereoRight>,
+}
+
+/// The right camera of a rectified stereo pair: the same intrinsics, its optical centre
+/// `baseline_m` along the left camera's optical +x (to the right), axes parallel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StereoRight {
+    /// Distance between the optical centres, metres.
+    pub baseline_m: f64,
+    /// Grey levels of the right image.
+    pub grey: GreyImage,
 }
 
 /// A pan-tilt head's measured joints.
