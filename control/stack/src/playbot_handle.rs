@@ -9,15 +9,13 @@ use doorsim_perception::GreyView;
 use doorsim_perception::cascade::{Cascade, PixelBox};
 use doorsim_perception::playbot::{
     HandleConfig, HandleFix, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, StereoMatch, TEMPLATE_ALONG_M,
-    TEMPLATE_HEIGHT_M, handle_cascade, localise_handle,
+    TEMPLATE_HEIGHT_M, box_in_image, handle_cascade, localise_handle, template_corners,
 };
 
 /// Keyslot bearings kept; the head is free again once this many are in.
 const FIXES_WANTED: usize = 3;
 /// The head counts as settled within this of its target, radians.
 const SETTLED_RAD: f64 = 0.6f64.to_radians();
-/// The template's lever stands this far off the face, metres.
-const LEVER_OUT_M: f64 = 0.065;
 
 /// A ray in the odometry frame: origin and unit direction, metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -188,35 +186,13 @@ fn template_point(leaf: &LeafInBase, along: f64, out: f64, up: f64) -> [f64; 3] 
 /// Where the template on `leaf` falls in `frame`, pixels; `None` if any corner is behind
 /// the camera or outside the image.
 fn predicted_box(frame: &CameraFrame, leaf: &LeafInBase) -> Option<PixelBox> {
-    let k = &frame.intrinsics;
     let r = frame.base_from_optical.rotation;
     let t = frame.base_from_optical.translation_m;
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
-    for along in TEMPLATE_ALONG_M {
-        for up in TEMPLATE_HEIGHT_M {
-            for out in [0.0, LEVER_OUT_M] {
-                let p = template_point(leaf, along, out, up);
-                let d = [p[0] - t[0], p[1] - t[1], p[2] - t[2]];
-                // optical = Rᵀ (p − t)
-                let q: [f64; 3] = std::array::from_fn(|j| (0..3).map(|i| r[i][j] * d[i]).sum());
-                if q[2] < 0.1 {
-                    return None;
-                }
-                let uv = [k.fx * q[0] / q[2] + k.cx, k.fy * q[1] / q[2] + k.cy];
-                for i in 0..2 {
-                    lo[i] = lo[i].min(uv[i]);
-                    hi[i] = hi[i].max(uv[i]);
-                }
-            }
-        }
-    }
-    let inside =
-        lo[0] >= 0.0 && lo[1] >= 0.0 && hi[0] < f64::from(k.width) && hi[1] < f64::from(k.height);
-    inside.then_some(PixelBox {
-        u: lo[0],
-        v: lo[1],
-        width: hi[0] - lo[0],
-        height: hi[1] - lo[1],
-    })
+    let corners = template_corners().map(|[along, out, up]| {
+        let p = template_point(leaf, along, out, up);
+        let d = [p[0] - t[0], p[1] - t[1], p[2] - t[2]];
+        // optical = Rᵀ (p − t)
+        std::array::from_fn(|j| (0..3).map(|i| r[i][j] * d[i]).sum())
+    });
+    box_in_image(corners, &frame.intrinsics)
 }

@@ -14,6 +14,7 @@ use super::stereo::{StereoMatch, depth_from_disparity, disparity};
 use crate::cascade::{Cascade, DetectParams, IntegralImage, PixelBox, detect};
 use crate::corners::GreyView;
 use doorsim_msgs::CameraFrame;
+use doorsim_msgs::image::Intrinsics;
 use image::GrayImage;
 use imageproc::hough::{LineDetectionOptions, detect_lines};
 use serde::{Deserialize, Serialize};
@@ -30,6 +31,47 @@ pub const TEMPLATE_HEIGHT_M: [f64; 2] = [-0.21, 0.02];
 pub const KEYSLOT_BELOW_M: f64 = 0.15;
 /// How far the keyslot stands off the leaf's face, metres (on its 6 mm key plate).
 pub const KEYSLOT_PROUD_M: f64 = 0.007;
+
+/// How far the lever's front stands off the face, metres.
+pub const LEVER_OUT_M: f64 = 0.065;
+
+/// The template's eight corners as (along the face from the pivot towards the hinge, off
+/// the face, above the lever's axis), metres.
+pub fn template_corners() -> impl Iterator<Item = [f64; 3]> {
+    TEMPLATE_ALONG_M.into_iter().flat_map(|along| {
+        TEMPLATE_HEIGHT_M
+            .into_iter()
+            .flat_map(move |up| [0.0, LEVER_OUT_M].map(|out| [along, out, up]))
+    })
+}
+
+/// The bounding box of `points_in_optical` (optical frame, metres) in the image of `k`;
+/// `None` when a point is under 10 cm before the camera or the box leaves the image.
+pub fn box_in_image(
+    points_in_optical: impl IntoIterator<Item = [f64; 3]>,
+    k: &Intrinsics,
+) -> Option<PixelBox> {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for [x, y, z] in points_in_optical {
+        if z < 0.1 {
+            return None;
+        }
+        let uv = [k.fx * x / z + k.cx, k.fy * y / z + k.cy];
+        for i in 0..2 {
+            lo[i] = lo[i].min(uv[i]);
+            hi[i] = hi[i].max(uv[i]);
+        }
+    }
+    let inside =
+        lo[0] >= 0.0 && lo[1] >= 0.0 && hi[0] < f64::from(k.width) && hi[1] < f64::from(k.height);
+    inside.then_some(PixelBox {
+        u: lo[0],
+        v: lo[1],
+        width: hi[0] - lo[0],
+        height: hi[1] - lo[1],
+    })
+}
 
 /// The committed handle cascade.
 pub fn handle_cascade() -> Result<Cascade, serde_json::Error> {

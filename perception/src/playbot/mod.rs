@@ -14,8 +14,8 @@ mod stereo;
 mod views;
 
 pub use handle::{
-    HandleConfig, HandleFix, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, TEMPLATE_ALONG_M, TEMPLATE_HEIGHT_M,
-    handle_cascade, localise_handle,
+    HandleConfig, HandleFix, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, LEVER_OUT_M, TEMPLATE_ALONG_M,
+    TEMPLATE_HEIGHT_M, box_in_image, handle_cascade, localise_handle, template_corners,
 };
 pub use model::{FrameFace, FrameModel};
 pub use search::{FrameHypothesis, SearchParams, SearchRegion, SearchStats, search};

@@ -17,7 +17,7 @@ use doorsim_perception::cascade::{
 };
 use doorsim_perception::playbot::{
     HandleConfig, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, StereoMatch, TEMPLATE_ALONG_M,
-    TEMPLATE_HEIGHT_M, localise_handle,
+    TEMPLATE_HEIGHT_M, box_in_image, localise_handle, template_corners,
 };
 use doorsim_render::{Backend, Calibration, CameraNoise, Intrinsics, RadialDistortion, Renderer};
 use doorsim_scenario::Scenario;
@@ -245,31 +245,12 @@ fn template_box(
     k: &Intrinsics,
 ) -> Option<PixelBox> {
     let optical_from_world = world_from_optical.inverse();
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
-    for along in TEMPLATE_ALONG_M {
-        for up in TEMPLATE_HEIGHT_M {
-            for out in [0.0, 0.065] {
-                let p = optical_from_world.transform_point3(on_outside_face(door, along, out, up));
-                if p.z < 0.1 {
-                    return None;
-                }
-                let uv = [k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy];
-                for i in 0..2 {
-                    lo[i] = lo[i].min(uv[i]);
-                    hi[i] = hi[i].max(uv[i]);
-                }
-            }
-        }
-    }
-    let inside =
-        lo[0] >= 0.0 && lo[1] >= 0.0 && hi[0] < f64::from(k.width) && hi[1] < f64::from(k.height);
-    inside.then_some(PixelBox {
-        u: lo[0],
-        v: lo[1],
-        width: hi[0] - lo[0],
-        height: hi[1] - lo[1],
-    })
+    let corners = template_corners().map(|[along, out, up]| {
+        optical_from_world
+            .transform_point3(on_outside_face(door, along, out, up))
+            .to_array()
+    });
+    box_in_image(corners, k)
 }
 
 /// The handle crops of `frames` scaled to the window, each also mirrored left to right:

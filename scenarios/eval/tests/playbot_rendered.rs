@@ -28,8 +28,9 @@ fn a_rendered_door_three_metres_out_is_localised_to_within_five_centimetres() {
 }
 
 /// Seed 002 §4.1 on rendered close views the committed cascade never saw (a seed of its
-/// own): the handle is found in the region an estimate predicts and the keyslot's ray
-/// meets the face within a centimetre of the keyslot along it.
+/// own): the handle is found in the region an estimate predicts, the keyslot's ray meets
+/// the face within a centimetre of the keyslot along it, and the stereo pair gives its
+/// depth within a centimetre.
 #[test]
 fn the_committed_handle_cascade_places_the_keyslot_within_a_centimetre() {
     use doorsim_eval::handle_data::{evaluate_keyslot, render_frames};
@@ -44,4 +45,7 @@ fn the_committed_handle_cascade_places_the_keyslot_within_a_centimetre() {
     let eval = evaluate_keyslot(&cascade, &frames);
     assert!(eval.found >= 22, "{eval:?}");
     assert!(eval.median_along_error_m < 0.01, "{eval:?}");
+    // §4.2: the keyslot's depth from the 12 cm pair.
+    assert!(eval.stereo_found >= 12, "{eval:?}");
+    assert!(eval.median_depth_error_m < 0.01, "{eval:?}");
 }
