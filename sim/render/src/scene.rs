@@ -429,12 +429,16 @@ pub fn build_moving_mesh(
                     .map(|(u, v)| door.to_map(leaf(u, v)))
                     .collect()
             };
-            let (v0, v1) = if out > 0.0 {
-                (face_y + 0.045, face_y + 0.065)
-            } else {
-                (face_y - 0.065, face_y - 0.045)
+            // The layer from `a` to `b` metres off the face at `y`, on this face's side.
+            let outward = |y: f64, a: f64, b: f64| {
+                if out > 0.0 {
+                    (y + a, y + b)
+                } else {
+                    (y - b, y - a)
+                }
             };
             // The lever runs from the pivot towards the hinge, 0.13 m long.
+            let (v0, v1) = outward(face_y, 0.045, 0.065);
             mesh.prism(
                 &rect(along - 0.13, along + 0.01, v0, v1),
                 z - 0.011,
@@ -442,11 +446,7 @@ pub fn build_moving_mesh(
                 materials.handle,
             );
             // The neck from the rosette to the lever.
-            let (n0, n1) = if out > 0.0 {
-                (face_y, face_y + 0.045)
-            } else {
-                (face_y - 0.045, face_y)
-            };
+            let (n0, n1) = outward(face_y, 0.0, 0.045);
             mesh.prism(
                 &rect(along - 0.01, along + 0.01, n0, n1),
                 z - 0.01,
@@ -454,23 +454,16 @@ pub fn build_moving_mesh(
                 materials.handle,
             );
             // The key plate below, flush-ish with the face.
-            let (p0, p1) = if out > 0.0 {
-                (face_y, face_y + 0.006)
-            } else {
-                (face_y - 0.006, face_y)
-            };
+            let (p0, p1) = outward(face_y, 0.0, 0.006);
             mesh.prism(
                 &rect(along - 0.02, along + 0.02, p0, p1),
                 z - 0.2,
                 z - 0.07,
                 materials.handle,
             );
-            // The keyslot: a dark slot 8 mm wide, 3 cm tall, centred under the pivot.
-            let (k0, k1) = if out > 0.0 {
-                (p1, p1 + 0.001)
-            } else {
-                (p0 - 0.001, p0)
-            };
+            // The keyslot: a dark slot 8 mm wide, 3 cm tall, centred under the pivot, on
+            // the plate's outer face.
+            let (k0, k1) = outward(if out > 0.0 { p1 } else { p0 }, 0.0, 0.001);
             mesh.prism(
                 &rect(along - 0.004, along + 0.004, k0, k1),
                 z - 0.165,
