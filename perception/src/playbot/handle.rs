@@ -402,6 +402,7 @@ mod tests {
             grey: None,
             depth: None,
             right: None,
+            colour: None,
         };
         let fix = HandleFix {
             bbox: PixelBox {

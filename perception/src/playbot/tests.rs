@@ -103,6 +103,7 @@ fn view(base_from_optical: &Isometry3<f64>, model: &FrameModel, door: &Isometry3
         }),
         depth: None,
         right: None,
+        colour: None,
     };
     let cfg = FeatureConfig::default();
     View::from_frame(&frame, &cfg).unwrap_or_else(|| panic!("a view of {:?}", frame.intrinsics))

@@ -95,6 +95,7 @@ impl Run {
             grey: Some(image(map_from_base, lines, seed)),
             depth: None,
             right: None,
+            colour: None,
         };
         let input = EstimatorInput {
             stamp_s: frame.stamp_s,

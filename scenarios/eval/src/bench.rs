@@ -475,6 +475,7 @@ fn time_vdt(
                 grey: Some(grey.clone()),
                 depth: None,
                 right: None,
+                colour: None,
             };
             let input = EstimatorInput {
                 stamp_s: grey.stamp_s,

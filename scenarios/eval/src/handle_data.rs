@@ -461,6 +461,7 @@ fn keyslot_errors(
                 grey: f.right_grey.clone(),
             },
         }),
+        colour: None,
     };
     let view = GreyView {
         width: f.width,

@@ -122,6 +122,7 @@ fn render_views(sim: &Sim, map_from_base: Pose2) -> Option<Vec<CameraFrame>> {
             }),
             depth: None,
             right: None,
+            colour: None,
         });
     }
     Some(frames)

@@ -98,5 +98,6 @@ pub fn camera_from_file(
         pan_tilt_rad: [c.pan_deg.to_radians(), c.tilt_deg.to_radians()],
         noise,
         stereo_baseline_m: c.stereo_baseline_m,
+        colour: c.colour,
     })
 }

@@ -267,6 +267,10 @@ pub struct CameraFile {
     /// along the left's optical +x, metres; absent: one camera.
     #[serde(default)]
     pub stereo_baseline_m: Option<f64>,
+    /// Whether the camera gives a colour (RGB) image beside the grey one (seed 002 §4.1
+    /// compares the handle's HSV saturation).
+    #[serde(default)]
+    pub colour: bool,
 }
 
 fn default_head() -> String {

@@ -7,6 +7,7 @@ use doorsim_render::{
     AutoExposure, Calibration, CameraNoise, Frame, Lighting, RenderError, Renderer,
 };
 use glam::{DAffine3, DVec3};
+use rand_chacha::ChaCha8Rng;
 
 /// A camera's exposure as it runs: a fixed gain or an automatic-exposure loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,12 +36,15 @@ impl ExposureState {
     }
 }
 
-/// A camera's state between frames: exposure, and the last frame as rendered and as
-/// sensed, whose buffers are reused.
+/// A camera's state between frames: exposure, the colour image's noise stream, and the
+/// last frame as rendered and as sensed, whose buffers are reused.
 #[derive(Debug, Clone)]
 pub struct CameraState {
     /// Exposure.
     pub exposure: ExposureState,
+    /// For a camera that gives colour, the noise stream of its colour image (apart from
+    /// the grey and depth one, which stays the same with colour on or off).
+    pub colour_rng: Option<ChaCha8Rng>,
     /// The last frame as rendered, before distortion and noise.
     pub clean: Frame,
     /// The last frame with sensor noise, before the lens remap.
@@ -54,6 +58,7 @@ impl CameraState {
     pub fn new(exposure: Exposure) -> Self {
         Self {
             exposure: ExposureState::new(exposure),
+            colour_rng: None,
             clean: Frame::default(),
             noisy: Frame::default(),
             image: Frame::default(),
@@ -65,7 +70,8 @@ impl CameraState {
 /// `calibration` (intrinsics and mount) whose nominal pose is `world_from_optical`, at
 /// the current exposure (kept in
 /// `state.clean`), given sensor `noise` drawn from `rng`, then distorted by its lens.
-/// Automatic exposure then adjusts for the next frame.
+/// With `state.colour_rng` the frame has its colour image too, its noise drawn from that
+/// stream. Automatic exposure then adjusts for the next frame.
 pub fn capture<'s, R: rand::Rng + ?Sized>(
     renderer: &mut Renderer,
     world_from_optical: DAffine3,
@@ -75,11 +81,12 @@ pub fn capture<'s, R: rand::Rng + ?Sized>(
     state: &'s mut CameraState,
     rng: &mut R,
 ) -> Result<&'s Frame, RenderError> {
-    renderer.render_into(
+    renderer.render_into_with(
         calibration.actual_world_from_optical(world_from_optical),
         &calibration.actual,
         lighting,
         state.exposure.gain(),
+        state.colour_rng.is_some(),
         &mut state.clean,
     )?;
     if let ExposureState::Auto(ae) = &mut state.exposure {
@@ -90,6 +97,9 @@ pub fn capture<'s, R: rand::Rng + ?Sized>(
     // no longer keeps (a remap that skips a source row made dropout arcs across floors).
     state.noisy.clone_from(&state.clean);
     noise.apply(&mut state.noisy, &calibration.actual, rng);
+    if let Some(colour_rng) = &mut state.colour_rng {
+        noise.apply_colour(&mut state.noisy, colour_rng);
+    }
     calibration
         .distortion
         .apply_into(&state.noisy, &calibration.actual, &mut state.image);

@@ -71,6 +71,8 @@ pub struct CameraConfig {
     pub waist_rad: f64,
     /// A rectified stereo pair: the right camera this far along the optical +x, metres.
     pub stereo_baseline_m: Option<f64>,
+    /// Whether the camera gives a colour image (of the left camera of a pair).
+    pub colour: bool,
 }
 
 /// How a camera sets its exposure.

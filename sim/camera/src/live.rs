@@ -6,7 +6,7 @@ use crate::capture::{CameraState, capture, world_from_base};
 use crate::config::CameraConfig;
 use crate::scene::{SceneConfig, moving_scene_mesh, static_scene_mesh};
 use doorsim_msgs::hal::{Camera, PanTiltHead, SensorError};
-use doorsim_msgs::image::{DepthImage, GreyImage};
+use doorsim_msgs::image::{ColourImage, DepthImage, GreyImage};
 use doorsim_msgs::{CameraFrame, HeadCommand, HeadState, Pose3, StereoRight};
 use doorsim_render::{Backend, Frame, PanTilt, Renderer};
 use doorsim_sim::Sim;
@@ -65,12 +65,18 @@ impl LiveCamera {
         let mut head = PanTilt::new(config.head.clone());
         head.set_waist_rad(config.waist_rad);
         head.command(config.pan_tilt_rad[0], config.pan_tilt_rad[1]);
+        let mut state = CameraState::new(config.exposure);
+        if config.colour {
+            let mut colour_rng = rng.clone();
+            colour_rng.set_stream(1);
+            state.colour_rng = Some(colour_rng);
+        }
         Self {
             config: config.clone(),
             renderer: Renderer::new(Backend::Auto),
             head,
             rng,
-            state: CameraState::new(config.exposure),
+            state,
             right_state: config
                 .stereo_baseline_m
                 .map(|_| CameraState::new(config.exposure)),
@@ -196,6 +202,11 @@ impl LiveCamera {
                 depth_m: image.depth_m.clone(),
             }),
             right,
+            colour: (self.deliver.grey && !image.rgb.is_empty()).then(|| ColourImage {
+                stamp_s,
+                intrinsics,
+                rgb: image.rgb.clone(),
+            }),
         })
     }
 }

@@ -123,6 +123,17 @@ impl DepthImage {
     }
 }
 
+/// An 8-bit RGB colour image, channels interleaved, row-major with the top row first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ColourImage {
+    /// Time of the image, seconds.
+    pub stamp_s: f64,
+    /// Intrinsics the image is to be interpreted with.
+    pub intrinsics: Intrinsics,
+    /// Red, green, blue of each pixel in turn.
+    pub rgb: Vec<u8>,
+}
+
 /// An 8-bit grey-level image, row-major with the top row first.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GreyImage {

@@ -7,7 +7,7 @@
 //! head pan/tilt targets, an arm command. Both are plain serde data, so a stack runs the
 //! same on the simulator, on a real robot and on a replayed log.
 
-use crate::image::{DepthImage, GreyImage, Intrinsics};
+use crate::image::{ColourImage, DepthImage, GreyImage, Intrinsics};
 use crate::{DoorEntry, DoorTruth, LaserScan, Point2, Pose2, SonarReading, Twist2};
 use serde::{Deserialize, Serialize};
 
@@ -68,6 +68,9 @@ pub struct CameraFrame {
     /// The right image of a rectified stereo pair whose left camera this is.
     #[serde(default)]
     pub right: Option<StereoRight>,
+    /// Colour, when the camera gives it.
+    #[serde(default)]
+    pub colour: Option<ColourImage>,
 }
 
 /// The right camera of a rectified stereo pair: the same intrinsics, its optical centre

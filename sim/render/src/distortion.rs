@@ -67,6 +67,9 @@ impl RadialDistortion {
         out.grey.resize((w * h) as usize, 0);
         out.depth_m.clear();
         out.depth_m.resize((w * h) as usize, INVALID_DEPTH_M);
+        let colour = frame.rgb.len() == 3 * frame.grey.len();
+        out.rgb.clear();
+        out.rgb.resize(if colour { 3 * (w * h) as usize } else { 0 }, 0);
         for v in 0..h {
             for u in 0..w {
                 let xd = (f64::from(u) - k.cx) / k.fx;
@@ -77,6 +80,9 @@ impl RadialDistortion {
                     let (i, j) = ((v * w + u) as usize, (vs as u32 * w + us as u32) as usize);
                     out.grey[i] = frame.grey[j];
                     out.depth_m[i] = frame.depth_m[j];
+                    if colour {
+                        out.rgb[3 * i..3 * i + 3].copy_from_slice(&frame.rgb[3 * j..3 * j + 3]);
+                    }
                 }
             }
         }
@@ -185,6 +191,7 @@ mod tests {
             height: h,
             grey: vec![0; (w * h) as usize],
             depth_m: vec![1.0; (w * h) as usize],
+            rgb: Vec::new(),
         };
         frame.grey[(v0 * w + u0) as usize] = 255;
         let d = RadialDistortion { k1: -0.2, k2: 0.0 };

@@ -55,6 +55,7 @@ mod tests {
             height: 2,
             grey: vec![grey; 4],
             depth_m: vec![1.0; 4],
+            rgb: Vec::new(),
         }
     }
 

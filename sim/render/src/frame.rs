@@ -1,4 +1,4 @@
-//! A rendered frame: grey levels and metric depth.
+//! A rendered frame: grey levels, metric depth and, from colour cameras, RGB.
 
 /// One rendered frame.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -13,6 +13,9 @@ pub struct Frame {
     /// was hit. The least significant mantissa bit is set on specular surfaces (see
     /// [`Frame::is_specular`]); that is one ulp, under 0.5 µm up to 8 m.
     pub depth_m: Vec<f32>,
+    /// Colour, 8-bit RGB interleaved, row-major; empty unless the frame was rendered in
+    /// colour. Its Rec. 601 luma is the grey level up to clamping and noise.
+    pub rgb: Vec<u8>,
 }
 
 impl Frame {

@@ -1,6 +1,6 @@
-//! The offscreen wgpu renderer: one pass into a grey R8Unorm target and an R32Uint
-//! target holding metric depth bits, both read back with the 256-byte row padding
-//! stripped and the staging buffers reused.
+//! The offscreen wgpu renderer: one pass into a grey R8Unorm target, an R32Uint target
+//! holding metric depth bits and, for colour frames, an Rgba8Unorm target, all read back
+//! with the 256-byte row padding stripped and the staging buffers reused.
 
 use crate::camera::Intrinsics;
 use crate::frame::Frame;
@@ -105,6 +105,8 @@ struct Targets {
     depth: wgpu::Texture,
     grey_readback: wgpu::Buffer,
     depth_readback: wgpu::Buffer,
+    /// The colour target and its readback, made with the first colour frame.
+    colour: Option<(wgpu::Texture, wgpu::Buffer)>,
 }
 
 /// A headless renderer on the process's device; it lives on the render thread (see
@@ -114,9 +116,10 @@ pub(crate) struct GpuRenderer {
     queue: wgpu::Queue,
     module: wgpu::ShaderModule,
     pipeline_layout: wgpu::PipelineLayout,
-    /// One pipeline per number of point lights (the shader's loop bound is a pipeline
-    /// constant, so a software rasteriser unrolls it), made when first needed.
-    pipelines: [Option<wgpu::RenderPipeline>; MAX_POINT_LIGHTS + 1],
+    /// One pipeline per target set (grey and depth; with colour) and number of point
+    /// lights (the shader's loop bound is a pipeline constant, so a software rasteriser
+    /// unrolls it), made when first needed.
+    pipelines: [[Option<wgpu::RenderPipeline>; MAX_POINT_LIGHTS + 1]; 2],
     uniforms: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     vertices: Option<(wgpu::Buffer, usize)>,
@@ -244,24 +247,43 @@ impl GpuRenderer {
             adapter_name,
         };
         // The plain pipeline now, so that a driver refusing it fails here.
-        renderer.make_pipeline(0)?;
+        renderer.make_pipeline(0, false)?;
         Ok(renderer)
     }
 
-    /// Makes the pipeline for scenes with `lights` (≤ [`MAX_POINT_LIGHTS`]) point lights
-    /// unless it exists.
-    fn make_pipeline(&mut self, lights: usize) -> Result<(), RenderError> {
-        if self.pipelines[lights].is_none() {
-            self.pipelines[lights] = Some(self.create_pipeline(lights)?);
+    /// Makes the pipeline for scenes with `lights` (≤ [`MAX_POINT_LIGHTS`]) point lights,
+    /// with the colour target or without, unless it exists.
+    fn make_pipeline(&mut self, lights: usize, colour: bool) -> Result<(), RenderError> {
+        if self.pipelines[usize::from(colour)][lights].is_none() {
+            self.pipelines[usize::from(colour)][lights] =
+                Some(self.create_pipeline(lights, colour)?);
         }
         Ok(())
     }
 
     /// Compiles the pipeline for `lights` point lights, reporting a driver's refusal as an
     /// error rather than wgpu's uncaptured-error panic.
-    fn create_pipeline(&self, lights: usize) -> Result<wgpu::RenderPipeline, RenderError> {
+    fn create_pipeline(
+        &self,
+        lights: usize,
+        colour: bool,
+    ) -> Result<wgpu::RenderPipeline, RenderError> {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
+        let attributes = wgpu::vertex_attr_array![
+            0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x4
+        ];
+        let target = |format| {
+            Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })
+        };
+        let targets = [
+            target(wgpu::TextureFormat::R8Unorm),
+            target(wgpu::TextureFormat::R32Uint),
+            target(wgpu::TextureFormat::Rgba8Unorm),
+        ];
         let constants = [("POINT_LIGHTS", lights as f64)];
         let pipeline = self
             .device
@@ -294,23 +316,12 @@ impl GpuRenderer {
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &self.module,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(if colour { "fs_colour" } else { "fs_main" }),
                     compilation_options: wgpu::PipelineCompilationOptions {
                         constants: &constants,
                         ..Default::default()
                     },
-                    targets: &[
-                        Some(wgpu::ColorTargetState {
-                            format: wgpu::TextureFormat::R8Unorm,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        }),
-                        Some(wgpu::ColorTargetState {
-                            format: wgpu::TextureFormat::R32Uint,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        }),
-                    ],
+                    targets: &targets[..2 + usize::from(colour)],
                 }),
                 multiview_mask: None,
                 cache: None,
@@ -514,6 +525,7 @@ impl GpuRenderer {
                 ),
                 grey_readback: readback(k.width),
                 depth_readback: readback(4 * k.width),
+                colour: None,
             });
         }
         match &self.targets {
@@ -522,14 +534,46 @@ impl GpuRenderer {
         }
     }
 
-    /// Renders the uploaded mesh seen through a camera at `world_from_optical` into `frame`
-    /// (see [`crate::Renderer::render_into`]).
+    /// Adds the colour target (and its readback) to the targets made for `k`.
+    fn add_colour_target(&mut self, k: &Intrinsics) {
+        let Some(t) = self.targets.as_mut() else {
+            return;
+        };
+        if t.colour.is_some() {
+            return;
+        }
+        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("colour target"),
+            size: wgpu::Extent3d {
+                width: k.width,
+                height: k.height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("colour readback"),
+            size: u64::from(padded_row(4 * k.width)) * u64::from(k.height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        t.colour = Some((texture, buffer));
+    }
+
+    /// Renders the uploaded mesh seen through a camera at `world_from_optical` into `frame`,
+    /// its colour image too when `colour` (see [`crate::Renderer::render_into`]).
     pub(crate) fn render_into(
         &mut self,
         world_from_optical: DAffine3,
         k: &Intrinsics,
         lighting: &Lighting,
         exposure: f32,
+        colour: bool,
         frame: &mut Frame,
     ) -> Result<(), RenderError> {
         k.validate().map_err(RenderError::Camera)?;
@@ -567,14 +611,19 @@ impl GpuRenderer {
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
         let index_count = self.cull_and_sort_parts(world_from_optical.translation, clip_from_world);
         let lights = lighting.points.len();
-        self.make_pipeline(lights)?;
+        self.make_pipeline(lights, colour)?;
         self.targets(k);
+        if colour {
+            self.add_colour_target(k);
+        }
         let Some(t) = self.targets.as_ref() else {
             return Err(RenderError::Readback("no render targets".into()));
         };
+        let colour_target = t.colour.as_ref().filter(|_| colour);
         let grey_view = t.grey.create_view(&Default::default());
         let bits_view = t.depth_bits.create_view(&Default::default());
         let depth_view = t.depth.create_view(&Default::default());
+        let colour_view = colour_target.map(|(texture, _)| texture.create_view(&Default::default()));
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -592,9 +641,14 @@ impl GpuRenderer {
                     },
                 })
             };
+            let attachments = [
+                clear(&grey_view),
+                clear(&bits_view),
+                colour_view.as_ref().and_then(clear),
+            ];
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("grey + depth"),
-                color_attachments: &[clear(&grey_view), clear(&bits_view)],
+                color_attachments: &attachments[..2 + usize::from(colour_target.is_some())],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &depth_view,
                     depth_ops: Some(wgpu::Operations {
@@ -608,7 +662,7 @@ impl GpuRenderer {
                 multiview_mask: None,
             });
             if let (Some((vb, _)), Some((ib, _)), Some(pipeline)) =
-                (&self.vertices, &self.indices, &self.pipelines[lights])
+                (&self.vertices, &self.indices, &self.pipelines[usize::from(colour)][lights])
                 && index_count > 0
             {
                 pass.set_pipeline(pipeline);
@@ -623,10 +677,12 @@ impl GpuRenderer {
             height: k.height,
             depth_or_array_layers: 1,
         };
-        for (texture, buffer, bytes_per_pixel) in [
-            (&t.grey, &t.grey_readback, 1),
-            (&t.depth_bits, &t.depth_readback, 4),
-        ] {
+        let copies = [
+            Some((&t.grey, &t.grey_readback, 1)),
+            Some((&t.depth_bits, &t.depth_readback, 4)),
+            colour_target.map(|(texture, buffer)| (texture, buffer, 4)),
+        ];
+        for (texture, buffer, bytes_per_pixel) in copies.into_iter().flatten() {
             encoder.copy_texture_to_buffer(
                 wgpu::TexelCopyTextureInfo {
                     texture,
@@ -648,21 +704,25 @@ impl GpuRenderer {
         self.queue.submit([encoder.finish()]);
         frame.width = k.width;
         frame.height = k.height;
-        read_back(&self.device, t, k, frame)
+        read_back(&self.device, t, colour_target.map(|(_, b)| b), k, frame)
     }
 }
 
-/// Maps both readback buffers (one wait for the GPU) and copies their rows into `frame`
-/// without the 256-byte padding.
+/// Maps the readback buffers (one wait for the GPU) and copies their rows into `frame`
+/// without the 256-byte padding; the colour one, when given, as RGB.
 fn read_back(
     device: &wgpu::Device,
     t: &Targets,
+    colour: Option<&wgpu::Buffer>,
     k: &Intrinsics,
     frame: &mut Frame,
 ) -> Result<(), RenderError> {
-    let buffers = [&t.grey_readback, &t.depth_readback];
+    let buffers: Vec<&wgpu::Buffer> = [Some(&t.grey_readback), Some(&t.depth_readback), colour]
+        .into_iter()
+        .flatten()
+        .collect();
     let (sender, receiver) = std::sync::mpsc::channel();
-    for buffer in buffers {
+    for buffer in &buffers {
         let sender = sender.clone();
         buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
             let _ = sender.send(r);
@@ -675,7 +735,7 @@ fn read_back(
             timeout: None,
         })
         .map_err(|e| RenderError::Readback(e.to_string()))?;
-    for _ in buffers {
+    for _ in &buffers {
         receiver
             .recv()
             .map_err(|e| RenderError::Readback(e.to_string()))?
@@ -708,8 +768,19 @@ fn read_back(
             }
         }
     }
-    t.grey_readback.unmap();
-    t.depth_readback.unmap();
+    frame.rgb.clear();
+    if let Some(buffer) = colour {
+        let data = buffer.slice(..).get_mapped_range();
+        let padded = padded_row(4 * k.width) as usize;
+        for row in data.chunks(padded).take(height) {
+            for rgba in row[..4 * width].chunks_exact(4) {
+                frame.rgb.extend_from_slice(&rgba[..3]);
+            }
+        }
+    }
+    for buffer in buffers {
+        buffer.unmap();
+    }
     Ok(())
 }
 

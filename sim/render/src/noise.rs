@@ -59,20 +59,42 @@ impl CameraNoise {
         specular_no_return: true,
     };
 
-    /// Applies the noise to `frame` (rendered with intrinsics `k`), drawing from `rng`.
+    /// Whether grey levels get noise.
+    fn models_grey(&self) -> bool {
+        self.grey_sigma > 0.0 || self.photons_per_level > 0.0
+    }
+
+    /// A grey level (or one colour channel's) with read and shot noise drawn from `rng`.
+    fn noisy_level<R: Rng + ?Sized>(&self, level: u8, rng: &mut R) -> u8 {
+        let level = f64::from(level);
+        let shot = if self.photons_per_level > 0.0 {
+            (level / self.photons_per_level).sqrt()
+        } else {
+            0.0
+        };
+        let sigma = self.grey_sigma.hypot(shot);
+        let n: f64 = StandardNormal.sample(rng);
+        (level + sigma * n).round().clamp(0.0, 255.0) as u8
+    }
+
+    /// Applies the grey-level noise model to each channel of `frame`'s colour image (if it
+    /// has one), drawing from `rng`: a stream of its own, so that a camera's grey and
+    /// depth images are the same whether or not it also gives colour.
+    pub fn apply_colour<R: Rng + ?Sized>(&self, frame: &mut Frame, rng: &mut R) {
+        if self.models_grey() {
+            for c in &mut frame.rgb {
+                *c = self.noisy_level(*c, rng);
+            }
+        }
+    }
+
+    /// Applies the noise to `frame` (rendered with intrinsics `k`), drawing from `rng`;
+    /// its colour image is left to [`CameraNoise::apply_colour`].
     pub fn apply<R: Rng + ?Sized>(&self, frame: &mut Frame, k: &Intrinsics, rng: &mut R) {
         let (w, h) = (frame.width as usize, frame.height as usize);
-        if self.grey_sigma > 0.0 || self.photons_per_level > 0.0 {
+        if self.models_grey() {
             for g in &mut frame.grey {
-                let level = f64::from(*g);
-                let shot = if self.photons_per_level > 0.0 {
-                    (level / self.photons_per_level).sqrt()
-                } else {
-                    0.0
-                };
-                let sigma = self.grey_sigma.hypot(shot);
-                let n: f64 = StandardNormal.sample(rng);
-                *g = (level + sigma * n).round().clamp(0.0, 255.0) as u8;
+                *g = self.noisy_level(*g, rng);
             }
         }
         if !self.models_depth() {
@@ -173,6 +195,7 @@ mod tests {
             height: 48,
             grey: vec![128; 64 * 48],
             depth_m: vec![z; 64 * 48],
+            rgb: Vec::new(),
         }
     }
 

@@ -7,7 +7,8 @@ use doorsim_msgs::{DoorEntry, Point2};
 use serde::{Deserialize, Serialize};
 
 /// A surface material: grey albedo, the strength of its procedural texture, light it
-/// gives off, and whether it is specular (metal: no structured-light depth return).
+/// gives off, whether it is specular (metal: no structured-light depth return), and its
+/// colour for cameras with a colour target.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Material {
@@ -21,6 +22,21 @@ pub struct Material {
     /// Specular (polished metal): depth sensors with a noise model get no return here.
     #[serde(default)]
     pub specular: bool,
+    /// Linear RGB hue, each channel ≥ 0 (default white). Only hue and saturation count:
+    /// it is scaled to unit Rec. 601 luma, so the colour target's luma is the grey image
+    /// and the albedo alone sets the brightness.
+    #[serde(default = "white")]
+    pub colour: [f32; 3],
+}
+
+/// The default colour: none.
+fn white() -> [f32; 3] {
+    [1.0; 3]
+}
+
+/// Rec. 601 luma of a linear RGB triple, the weights grey = 0.299 R + 0.587 G + 0.114 B.
+pub fn luma(rgb: [f32; 3]) -> f32 {
+    0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2]
 }
 
 impl Material {
@@ -30,6 +46,17 @@ impl Material {
             self.texture,
             self.emission,
             if self.specular { 1.0 } else { 0.0 },
+        ]
+    }
+
+    /// The colour scaled to unit luma (validated: positive luma).
+    fn vertex_colour(self) -> [f32; 4] {
+        let l = luma(self.colour).max(f32::MIN_POSITIVE);
+        [
+            self.colour[0] / l,
+            self.colour[1] / l,
+            self.colour[2] / l,
+            0.0,
         ]
     }
 
@@ -43,6 +70,14 @@ impl Material {
             if !(value.is_finite() && (0.0..=max).contains(&value)) {
                 return Err(format!("{name} must be within 0..={max}, got {value}"));
             }
+        }
+        if !(self.colour.iter().all(|c| c.is_finite() && (0.0..=1.0).contains(c))
+            && luma(self.colour) > 0.0)
+        {
+            return Err(format!(
+                "colour must be three channels within 0..=1, not all 0, got {:?}",
+                self.colour
+            ));
         }
         Ok(())
     }
@@ -107,6 +142,7 @@ impl Default for Materials {
             texture,
             emission: 0.0,
             specular: false,
+            colour: white(),
         };
         Self {
             wall: m(0.80, 0.05),
@@ -176,6 +212,8 @@ pub struct Vertex {
     pub normal: [f32; 3],
     /// Albedo, texture amplitude, emission, specular (0 or 1).
     pub material: [f32; 4],
+    /// The material's colour at unit luma (RGB; the fourth is unused).
+    pub colour: [f32; 4],
 }
 
 /// A triangle mesh in the map frame.
@@ -283,6 +321,7 @@ impl Mesh {
                 position,
                 normal,
                 material: m.vertex_material(),
+                colour: m.vertex_colour(),
             });
         }
         self.indices
@@ -330,6 +369,7 @@ impl Mesh {
                     position: [p[0], p[1], z],
                     normal,
                     material: m.vertex_material(),
+                    colour: m.vertex_colour(),
                 });
             }
             for k in 1..n as u32 - 1 {

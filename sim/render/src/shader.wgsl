@@ -1,9 +1,11 @@
-// Grey-level and metric-depth rendering of the extruded doorsim world.
-// Target 0 (R8Unorm): shaded grey level. Target 1 (R32Uint): the f32 bits of the depth
+// Grey-level, metric-depth and (for colour cameras) RGB rendering of the extruded doorsim
+// world. Target 0 (R8Unorm): shaded grey level. Target 1 (R32Uint): the f32 bits of the depth
 // along the optical axis in metres (0 where nothing was drawn), because R32Float is not
 // renderable on every backend and depth buffers cannot be copied on GL. The least
 // significant mantissa bit of a depth texel is 1 on specular (metal) surfaces, where a
 // structured-light sensor gets no return (one ulp: under 0.5 µm up to 8 m).
+// Target 2 (Rgba8Unorm, the fs_colour entry point only): the grey shade times the
+// material's colour at unit luma, so its luma is the grey level up to clamping.
 
 const MAX_POINT_LIGHTS: u32 = 8u;
 
@@ -26,6 +28,8 @@ struct VertexIn {
     @location(1) normal: vec3<f32>,
     // albedo, texture amplitude, emission, specular (0 or 1).
     @location(2) material: vec4<f32>,
+    // The material's colour at unit luma (rgb); w unused.
+    @location(3) colour: vec4<f32>,
 };
 
 struct VertexOut {
@@ -42,6 +46,7 @@ struct VertexOut {
     // Albedo times exposure, for the point lights.
     @location(5) @interpolate(flat) albedo: f32,
     @location(6) @interpolate(flat) specular: u32,
+    @location(7) @interpolate(flat) colour: vec3<f32>,
 };
 
 @vertex
@@ -57,6 +62,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.optical_z = (u.optical_from_world * vec4<f32>(v.position, 1.0)).z;
     out.normal = v.normal;
     out.specular = select(0u, 1u, v.material.w > 0.5);
+    out.colour = v.colour.xyz;
     return out;
 }
 
@@ -73,15 +79,25 @@ struct FragmentOut {
     @location(1) depth_bits: u32,
 };
 
-// The texture and the two targets, from the shade at the fragment.
-fn finish(f: VertexOut, shade: f32) -> FragmentOut {
-    // Procedural texture: a 2.5 cm stipple and a slow 40 cm variation, so that faces carry
-    // texture while edges and corners stay where the geometry puts them.
+struct ColourOut {
+    @location(0) grey: vec4<f32>,
+    @location(1) depth_bits: u32,
+    @location(2) colour: vec4<f32>,
+};
+
+// The procedural texture's gain at the fragment: a 2.5 cm stipple and a slow 40 cm
+// variation, so that faces carry texture while edges and corners stay where the geometry
+// puts them.
+fn texture_gain(f: VertexOut) -> f32 {
     let fine = hash_cell(floor(f.world * 40.0)) - 0.5;
     let coarse = hash_cell(floor(f.world * 2.5) + 17.0) - 0.5;
-    let texture = 1.0 + f.texture * (0.6 * fine + 0.4 * coarse);
+    return 1.0 + f.texture * (0.6 * fine + 0.4 * coarse);
+}
+
+// The grey and depth targets from the textured shade at the fragment.
+fn finish(f: VertexOut, textured: f32) -> FragmentOut {
     var out: FragmentOut;
-    out.grey = vec4<f32>(clamp(shade * texture, 0.0, 1.0), 0.0, 0.0, 1.0);
+    out.grey = vec4<f32>(clamp(textured, 0.0, 1.0), 0.0, 0.0, 1.0);
     out.depth_bits = (bitcast<u32>(f.optical_z) & 0xfffffffeu) | f.specular;
     return out;
 }
@@ -90,9 +106,8 @@ fn finish(f: VertexOut, shade: f32) -> FragmentOut {
 // count a software rasteriser unrolls (a uniform bound, even of zero, halves its speed).
 override POINT_LIGHTS: u32 = 0u;
 
-// Point lights: Lambertian, inverse-square falloff, no shadows.
-@fragment
-fn fs_main(f: VertexOut) -> FragmentOut {
+// The shade with the point lights added: Lambertian, inverse-square falloff, no shadows.
+fn lit(f: VertexOut) -> f32 {
     var shade = f.shade;
     for (var i = 0u; i < POINT_LIGHTS; i++) {
         let to_light = u.points[i].xyz - f.world;
@@ -100,5 +115,22 @@ fn fs_main(f: VertexOut) -> FragmentOut {
         let facing = max(dot(f.normal, to_light), 0.0) * inverseSqrt(d2);
         shade += f.albedo * u.points[i].w * facing / d2;
     }
-    return finish(f, shade);
+    return shade;
+}
+
+@fragment
+fn fs_main(f: VertexOut) -> FragmentOut {
+    return finish(f, lit(f) * texture_gain(f));
+}
+
+// The grey and depth targets and the colour one.
+@fragment
+fn fs_colour(f: VertexOut) -> ColourOut {
+    let textured = lit(f) * texture_gain(f);
+    let grey = finish(f, textured);
+    var out: ColourOut;
+    out.grey = grey.grey;
+    out.depth_bits = grey.depth_bits;
+    out.colour = vec4<f32>(clamp(textured * f.colour, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+    return out;
 }

@@ -123,7 +123,7 @@ impl Renderer {
 
     /// Renders the uploaded mesh seen through a camera at `world_from_optical` (map frame,
     /// z up) with intrinsics `k` and exposure gain `exposure` (grey level = exposure ×
-    /// radiance, clamped; radiance 1 is white), and reads the frame back.
+    /// radiance, clamped; radiance 1 is white), and reads the frame back (grey and depth).
     pub fn render(
         &mut self,
         world_from_optical: DAffine3,
@@ -133,6 +133,20 @@ impl Renderer {
     ) -> Result<Frame, RenderError> {
         let mut frame = Frame::default();
         self.render_into(world_from_optical, k, lighting, exposure, &mut frame)?;
+        Ok(frame)
+    }
+
+    /// [`Renderer::render`] with the colour image too ([`Frame::rgb`]); its grey and
+    /// depth are the same as without.
+    pub fn render_colour(
+        &mut self,
+        world_from_optical: DAffine3,
+        k: &Intrinsics,
+        lighting: &Lighting,
+        exposure: f32,
+    ) -> Result<Frame, RenderError> {
+        let mut frame = Frame::default();
+        self.render_into_with(world_from_optical, k, lighting, exposure, true, &mut frame)?;
         Ok(frame)
     }
 
@@ -146,10 +160,24 @@ impl Renderer {
         exposure: f32,
         frame: &mut Frame,
     ) -> Result<(), RenderError> {
+        self.render_into_with(world_from_optical, k, lighting, exposure, false, frame)
+    }
+
+    /// [`Renderer::render_into`], with the colour image too when `colour`.
+    pub fn render_into_with(
+        &mut self,
+        world_from_optical: DAffine3,
+        k: &Intrinsics,
+        lighting: &Lighting,
+        exposure: f32,
+        colour: bool,
+        frame: &mut Frame,
+    ) -> Result<(), RenderError> {
         let (k, lighting) = (*k, lighting.clone());
         let mut out = std::mem::take(frame);
         let (out, result) = self.with(move |gpu| {
-            let result = gpu.render_into(world_from_optical, &k, &lighting, exposure, &mut out);
+            let result =
+                gpu.render_into(world_from_optical, &k, &lighting, exposure, colour, &mut out);
             (out, result)
         })?;
         *frame = out;

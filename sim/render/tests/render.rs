@@ -493,3 +493,35 @@ fn regression_renderers_on_threads_that_exit_corrupted_the_heap() {
         assert!(frames.iter().all(|f| *f == expected));
     }
 }
+
+#[test]
+fn a_colour_frame_keeps_the_grey_and_depth_and_its_luma_is_the_grey() {
+    let mut r = renderer();
+    let mut materials = Materials::default();
+    materials.wall.colour = [0.9, 0.35, 0.2]; // brick red
+    let mesh = build_mesh(
+        &[(ShapeKind::Wall, rect(2.0, 2.2, -3.0, 3.0))],
+        &[],
+        &Fixtures::default(),
+        &materials,
+        &Heights::default(),
+    );
+    r.set_mesh(&mesh).unwrap();
+    let (k, light) = (Intrinsics::KINECT_V1, Lighting::default());
+    let pose = world_from_optical(DVec3::new(0.0, 0.0, 1.2), 0.0);
+    let plain = r.render(pose, &k, &light, 1.0).unwrap();
+    let colour = r.render_colour(pose, &k, &light, 1.0).unwrap();
+    assert!(plain.rgb.is_empty());
+    assert_eq!(colour.rgb.len(), 3 * colour.grey.len());
+    assert_eq!((&plain.grey, &plain.depth_m), (&colour.grey, &colour.depth_m));
+    let i = (240 * k.width + 320) as usize;
+    let [red, green, blue] = [0, 1, 2].map(|c| f32::from(colour.rgb[3 * i + c]));
+    // The wall's hue: red over green over blue, in the material's proportions.
+    assert!(red > green && green > blue, "{red} {green} {blue}");
+    assert!((green / red - 0.35 / 0.9).abs() < 0.03, "{red} {green}");
+    let luma = doorsim_render::luma([red, green, blue]);
+    let grey = f32::from(colour.grey[i]);
+    assert!((luma - grey).abs() <= 1.5, "luma {luma} vs grey {grey}");
+    // The next plain frame has no colour left over.
+    assert!(r.render(pose, &k, &light, 1.0).unwrap().rgb.is_empty());
+}
