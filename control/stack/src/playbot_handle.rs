@@ -1,15 +1,17 @@
 //! Seed 002 §4.1 in the Playbot stack: once the robot stands at the working distance,
 //! the head looks at where the door estimate puts the handle, the cascade finds it in the
 //! region the estimate predicts, and the keyslot's bearing (kept in the odometry frame)
-//! tells the unlatch where along the face the lever is.
+//! tells the unlatch where along the face the lever is. With a colour camera, detections
+//! whose saturation histogram does not match the template's are dropped first.
 
 use doorsim_control::{HandleBearing, LeafInBase};
 use doorsim_msgs::{CameraFrame, HeadCommand, HeadState, Point2, Pose2};
 use doorsim_perception::GreyView;
 use doorsim_perception::cascade::{Cascade, PixelBox};
 use doorsim_perception::playbot::{
-    HandleConfig, HandleFix, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, StereoMatch, TEMPLATE_ALONG_M,
-    TEMPLATE_HEIGHT_M, box_in_image, handle_cascade, localise_handle, template_corners,
+    ColourCheck, HandleConfig, HandleFix, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, SaturationTemplate,
+    StereoMatch, TEMPLATE_ALONG_M, TEMPLATE_HEIGHT_M, box_in_image, handle_cascade,
+    handle_saturation, localise_handle, template_corners,
 };
 
 /// Keyslot bearings kept; the head is free again once this many are in.
@@ -40,6 +42,7 @@ fn moved(a_from_b: Pose2, origin_m: [f64; 3], direction: [f64; 3]) -> OdomRay {
 /// The handle look: the cascade, the bearings found so far and the latest fix.
 pub(crate) struct HandleLook {
     cascade: Option<Cascade>,
+    saturation: Option<SaturationTemplate>,
     config: HandleConfig,
     rays: Vec<OdomRay>,
     /// The fix of this tick's frame, for recordings.
@@ -51,6 +54,7 @@ impl HandleLook {
     pub(crate) fn new() -> Self {
         Self {
             cascade: handle_cascade().ok(),
+            saturation: handle_saturation().ok(),
             config: HandleConfig::default(),
             rays: Vec::new(),
             fix: None,
@@ -117,7 +121,16 @@ impl HandleLook {
             width: 3.0 * predicted.width,
             height: 3.0 * predicted.height,
         };
-        let Some(fix) = localise_handle(cascade, view, roi, predicted.width, &self.config) else {
+        let colour = frame
+            .colour
+            .as_ref()
+            .zip(self.saturation.as_ref())
+            .map(|(c, template)| ColourCheck {
+                rgb: &c.rgb,
+                template,
+            });
+        let Some(fix) = localise_handle(cascade, view, colour, roi, predicted.width, &self.config)
+        else {
             return;
         };
         let fix = fix.with_stereo_depth(frame, &StereoMatch::default());

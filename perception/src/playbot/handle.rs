@@ -5,11 +5,11 @@
 //! the keyslot is the darkest small region of the plate below it. The keyslot's pixel is
 //! the handle's pivot column; [`HandleFix::keyslot_ray_in_base`] turns it into a bearing
 //! in the base frame, which the arm's face probe closes to a point (the paper takes the
-//! keyslot's depth from its stereo pair, §4.2).
-//!
-//! Not done: the normalised S-channel histogram intersection against the template that
-//! the paper uses against false positives (the renderer has no colour target).
+//! keyslot's depth from its stereo pair, §4.2). Where the camera gives colour, detections
+//! whose normalised S-channel histogram intersects the template's too little are dropped
+//! first, as the paper removes false positives ([`SaturationTemplate`]).
 
+use super::saturation::SaturationTemplate;
 use super::stereo::{StereoMatch, depth_from_disparity, disparity};
 use crate::cascade::{Cascade, DetectParams, IntegralImage, PixelBox, detect};
 use crate::corners::GreyView;
@@ -122,13 +122,28 @@ pub struct HandleFix {
     pub keyslot_px: Option<[f64; 2]>,
     /// The keyslot's depth along the optical axis from the stereo pair, metres.
     pub keyslot_depth_m: Option<f64>,
+    /// The box's S-histogram intersection with the template, where the frame had colour.
+    #[serde(default)]
+    pub saturation_match: Option<f64>,
+}
+
+/// The colour image of a frame (interleaved RGB, the grey image's size) and the handle's
+/// saturation template.
+#[derive(Debug, Clone, Copy)]
+pub struct ColourCheck<'a> {
+    /// Red, green, blue of each pixel, row-major.
+    pub rgb: &'a [u8],
+    /// The template detections are checked against.
+    pub template: &'a SaturationTemplate,
 }
 
 /// Finds the handle in `grey` within `roi`, where the template is expected about
-/// `expected_width_px` wide.
+/// `expected_width_px` wide: the best-supported detection that passes the colour check,
+/// where one is given.
 pub fn localise_handle(
     cascade: &Cascade,
     grey: GreyView<'_>,
+    colour: Option<ColourCheck<'_>>,
     roi: PixelBox,
     expected_width_px: f64,
     config: &HandleConfig,
@@ -139,7 +154,16 @@ pub fn localise_handle(
         scales: config.scale_range.map(|f| f * scale),
         ..config.detect
     };
-    let best = *detect(cascade, &ii, Some(roi), &params).first()?;
+    let (best, saturation_match) = detect(cascade, &ii, Some(roi), &params)
+        .into_iter()
+        .find_map(|d| match colour {
+            None => Some((d, None)),
+            Some(c) if c.rgb.len() == 3 * grey.grey.len() => {
+                let s = c.template.score(c.rgb, grey.width, &d.bbox)?;
+                (s >= c.template.min_intersection).then_some((d, Some(s)))
+            }
+            Some(_) => Some((d, None)),
+        })?;
     let b = best.bbox;
     Some(HandleFix {
         bbox: b,
@@ -147,6 +171,7 @@ pub fn localise_handle(
         medial_px: medial_line(grey, &b, config),
         keyslot_px: keyslot(&ii, &b, config),
         keyslot_depth_m: None,
+        saturation_match,
     })
 }
 
@@ -416,6 +441,7 @@ mod tests {
             // 49 px right of and below the centre: 0.1 rad each way.
             keyslot_px: Some([k.cx + 49.0, k.cy + 49.0]),
             keyslot_depth_m: Some(1.0),
+            saturation_match: None,
         };
         assert!(
             fix.keyslot_range_m(&frame)

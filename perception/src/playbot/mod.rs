@@ -9,15 +9,21 @@
 
 mod handle;
 mod model;
+mod saturation;
 mod search;
 mod stereo;
 mod views;
 
 pub use handle::{
-    HandleConfig, HandleFix, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, LEVER_OUT_M, TEMPLATE_ALONG_M,
-    TEMPLATE_HEIGHT_M, box_in_image, handle_cascade, localise_handle, template_corners,
+    ColourCheck, HandleConfig, HandleFix, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, LEVER_OUT_M,
+    TEMPLATE_ALONG_M, TEMPLATE_HEIGHT_M, box_in_image, handle_cascade, localise_handle,
+    template_corners,
 };
 pub use model::{FrameFace, FrameModel};
+pub use saturation::{
+    REJECT_QUANTILE, SATURATION_BINS, SaturationHistogram, SaturationTemplate, handle_saturation,
+    saturation,
+};
 pub use search::{FrameHypothesis, SearchParams, SearchRegion, SearchStats, search};
 pub use stereo::{StereoMatch, depth_from_disparity, disparity};
 pub use views::{Beam, FeatureConfig, View};

@@ -5,7 +5,9 @@
 //! noise of the camera model. Each frame gives one positive crop (and its mirror image,
 //! for levers pointing either way) and a negative image with the handle masked; the
 //! cascade trains on those ([`doorsim_perception::cascade::train`]) as the paper trains
-//! Viola-Jones on 1,500 instances synthesised from one template.
+//! Viola-Jones on 1,500 instances synthesised from one template. The frames are rendered
+//! in the scenario's material colours too; the handles' saturation histograms make the
+//! template that removes false positives ([`SaturationTemplate`]).
 
 use doorsim_camera::{CameraState, Exposure, SceneConfig, capture, scene_mesh};
 use doorsim_msgs::image::GreyImage;
@@ -16,8 +18,9 @@ use doorsim_perception::cascade::{
     detect, train,
 };
 use doorsim_perception::playbot::{
-    HandleConfig, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, StereoMatch, TEMPLATE_ALONG_M,
-    TEMPLATE_HEIGHT_M, box_in_image, localise_handle, template_corners,
+    ColourCheck, HandleConfig, KEYSLOT_BELOW_M, KEYSLOT_PROUD_M, SaturationHistogram,
+    SaturationTemplate, StereoMatch, TEMPLATE_ALONG_M, TEMPLATE_HEIGHT_M, box_in_image,
+    localise_handle, template_corners,
 };
 use doorsim_render::{Backend, Calibration, CameraNoise, Intrinsics, RadialDistortion, Renderer};
 use doorsim_scenario::Scenario;
@@ -51,6 +54,8 @@ pub struct LabelledFrame {
     pub toward_hinge: DVec3,
     /// The right image of the Bumblebee-like pair ([`STEREO_BASELINE_M`] to the right).
     pub right_grey: Vec<u8>,
+    /// The (left) colour image, RGB interleaved, its noise from a stream of its own.
+    pub rgb: Vec<u8>,
 }
 
 /// The Bumblebee2's baseline, metres.
@@ -67,8 +72,8 @@ pub enum HandleDataError {
     Render(String),
 }
 
-/// `count` labelled frames of `scenario`'s door (its trials' doors, one per five frames),
-/// drawn from `seed`; `progress` is called per frame.
+/// `count` labelled frames of `scenario`'s door (its trials' doors, one per five frames) in
+/// its materials' colours, drawn from `seed`; `progress` is called per frame.
 pub fn render_frames(
     scenario: &Scenario,
     count: usize,
@@ -94,7 +99,7 @@ pub fn render_frames(
                 "the task's door is missing".into(),
             ));
         };
-        let scene = varied_scene(&mut rng);
+        let scene = varied_scene(&scenario.scene, &mut rng);
         renderer
             .set_mesh(&scene_mesh(&sim, &scene))
             .map_err(|e| HandleDataError::Render(e.to_string()))?;
@@ -107,6 +112,9 @@ pub fn render_frames(
                 continue;
             };
             let mut state = CameraState::new(Exposure::Fixed(rng.random_range(0.75..1.35)));
+            state.colour_rng = Some(ChaCha8Rng::seed_from_u64(
+                seed ^ (0xC010_0000_0000 + frames.len() as u64),
+            ));
             let frame = capture(
                 &mut renderer,
                 world_from_optical,
@@ -117,7 +125,7 @@ pub fn render_frames(
                 &mut rng,
             )
             .map_err(|e| HandleDataError::Render(e.to_string()))?;
-            let grey = frame.grey.clone();
+            let (grey, rgb) = (frame.grey.clone(), frame.rgb.clone());
             let right_grey = render_right(
                 &mut renderer,
                 world_from_optical,
@@ -138,6 +146,7 @@ pub fn render_frames(
                     - keyslot_m)
                     .normalize_or_zero(),
                 right_grey,
+                rgb,
             });
             progress();
         }
@@ -173,11 +182,14 @@ fn render_right(
     .map_err(|e| HandleDataError::Render(e.to_string()))
 }
 
-/// Materials and light drawn for one scene: leaf albedo 0.3–0.9, handle 0.15–0.6 (the
-/// contrast between them from strong to reversed), ambient 0.15–0.6, the sun 0.2–0.9
-/// from any azimuth, 20–70° high.
-fn varied_scene(rng: &mut impl Rng) -> SceneConfig {
-    let mut scene = SceneConfig::default();
+/// Materials and light drawn for one scene: the materials of `base` (their colours), with
+/// leaf albedo 0.3–0.9, handle 0.15–0.6 (the contrast between them from strong to
+/// reversed), ambient 0.15–0.6, the sun 0.2–0.9 from any azimuth, 20–70° high.
+fn varied_scene(base: &SceneConfig, rng: &mut impl Rng) -> SceneConfig {
+    let mut scene = SceneConfig {
+        materials: base.materials,
+        ..SceneConfig::default()
+    };
     scene.materials.leaf.albedo = rng.random_range(0.3..0.9);
     scene.materials.handle.albedo = rng.random_range(0.15..0.6);
     scene.materials.frame.albedo = rng.random_range(0.3..0.8);
@@ -350,12 +362,45 @@ pub fn on_handle(d: &PixelBox, truth: &PixelBox) -> bool {
     (du - tu).hypot(dv - tv) < 0.25 * t.width && (d.width / t.width - 1.0).abs() < 0.35
 }
 
-/// `cascade` on `frames`: in each frame's search region and over the whole frame.
-pub fn evaluate(cascade: &Cascade, frames: &[LabelledFrame], params: &DetectParams) -> HandleEval {
+/// The saturation template of the handles in `frames` (their boxes at the window's
+/// aspect, as detections cover them).
+pub fn saturation_template(frames: &[LabelledFrame]) -> Option<SaturationTemplate> {
+    let histograms: Vec<SaturationHistogram> = frames
+        .iter()
+        .filter_map(|f| {
+            SaturationHistogram::of_box(&f.rgb, f.width, &to_aspect(f.handle, HANDLE_WINDOW))
+        })
+        .collect();
+    SaturationTemplate::from_handles(&histograms)
+}
+
+/// The colour check of frame `f` against `template`, if any.
+fn colour_check<'a>(
+    f: &'a LabelledFrame,
+    template: Option<&'a SaturationTemplate>,
+) -> Option<ColourCheck<'a>> {
+    template.map(|template| ColourCheck {
+        rgb: &f.rgb,
+        template,
+    })
+}
+
+/// `cascade` on `frames`: in each frame's search region and over the whole frame; with a
+/// `template`, detections failing its colour check are dropped first.
+pub fn evaluate(
+    cascade: &Cascade,
+    frames: &[LabelledFrame],
+    params: &DetectParams,
+    template: Option<&SaturationTemplate>,
+) -> HandleEval {
     let (mut found, mut false_region, mut false_frame, mut error) = (0, 0usize, 0usize, 0.0);
     for f in frames {
         let ii = IntegralImage::new(f.width, f.height, &f.grey);
-        let region = detect(cascade, &ii, Some(search_region(f.handle)), params);
+        let passes = |d: &doorsim_perception::cascade::Detection| {
+            template.is_none_or(|t| t.accepts(&f.rgb, f.width, &d.bbox))
+        };
+        let mut region = detect(cascade, &ii, Some(search_region(f.handle)), params);
+        region.retain(passes);
         if let Some(best) = region.first().filter(|d| on_handle(&d.bbox, &f.handle)) {
             found += 1;
             let [a, b] = [
@@ -368,7 +413,8 @@ pub fn evaluate(cascade: &Cascade, frames: &[LabelledFrame], params: &DetectPara
             .iter()
             .filter(|d| !on_handle(&d.bbox, &f.handle))
             .count();
-        let whole = detect(cascade, &ii, None, params);
+        let mut whole = detect(cascade, &ii, None, params);
+        whole.retain(passes);
         false_frame += whole
             .iter()
             .filter(|d| d.bbox.overlap(&f.handle) < 0.3)
@@ -411,12 +457,17 @@ pub struct KeyslotEval {
 /// The localiser (cascade, medial line, keyslot, stereo depth) on `frames`, each searched
 /// in its region about the true box (as the stack's estimate predicts it): the keyslot's
 /// ray met with the true face against the true keyslot, along the face; and the stereo
-/// depth against the keyslot's true depth.
-pub fn evaluate_keyslot(cascade: &Cascade, frames: &[LabelledFrame]) -> KeyslotEval {
+/// depth against the keyslot's true depth. With a `template`, as the stack does with a
+/// colour camera.
+pub fn evaluate_keyslot(
+    cascade: &Cascade,
+    frames: &[LabelledFrame],
+    template: Option<&SaturationTemplate>,
+) -> KeyslotEval {
     let config = HandleConfig::default();
     let (mut along, mut depth) = (Vec::new(), Vec::new());
     for f in frames {
-        let Some((a, d)) = keyslot_errors(cascade, f, &config) else {
+        let Some((a, d)) = keyslot_errors(cascade, f, colour_check(f, template), &config) else {
             continue;
         };
         along.push(a);
@@ -440,6 +491,7 @@ pub fn evaluate_keyslot(cascade: &Cascade, frames: &[LabelledFrame]) -> KeyslotE
 fn keyslot_errors(
     cascade: &Cascade,
     f: &LabelledFrame,
+    colour: Option<ColourCheck<'_>>,
     config: &HandleConfig,
 ) -> Option<(f64, Option<f64>)> {
     let k = Intrinsics::BUMBLEBEE;
@@ -471,6 +523,7 @@ fn keyslot_errors(
     let fix = localise_handle(
         cascade,
         view,
+        colour,
         search_region(f.handle),
         f.handle.width,
         config,
@@ -522,10 +575,16 @@ pub struct HandleTrainingReport {
     pub training: TrainReport,
     /// The sliding window the held-out frames were searched with.
     pub detect: DetectParams,
-    /// The held-out score.
+    /// The held-out score of the cascade alone (grey).
     pub held_out: HandleEval,
-    /// The keyslot's placement on the held-out frames.
+    /// The held-out score with the saturation check (colour).
+    pub held_out_colour: HandleEval,
+    /// The saturation template's threshold and the handles it was made from.
+    pub saturation_min_intersection: f64,
+    /// The keyslot's placement on the held-out frames, without and with the colour check.
     pub keyslot: KeyslotEval,
+    /// … with the colour check.
+    pub keyslot_colour: KeyslotEval,
 }
 
 /// The scales a handle is searched at: the template's 17 cm from 0.45 m to 1.1 m is 4 to
@@ -537,15 +596,27 @@ pub fn handle_detect_params() -> DetectParams {
     }
 }
 
-/// Trains the handle cascade on `frames` (on the current rayon pool) and scores it on
-/// `held_out`; `on_stage` hears each stage as it is added.
+/// What `doorsim train handle` makes: the cascade and the saturation template.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandleModels {
+    /// The boosted cascade.
+    pub cascade: Cascade,
+    /// The handles' saturation template.
+    pub saturation: SaturationTemplate,
+}
+
+/// Trains the handle cascade and makes the saturation template on `frames` (on the
+/// current rayon pool) and scores them on `held_out`; `on_stage` hears each stage as it
+/// is added.
 pub fn train_and_score(
     scenario: &str,
     frames: &[LabelledFrame],
     held_out: &[LabelledFrame],
     params: &TrainParams,
     on_stage: impl Fn(&StageReport),
-) -> Result<(Cascade, HandleTrainingReport), HandleDataError> {
+) -> Result<(HandleModels, HandleTrainingReport), HandleDataError> {
+    let saturation = saturation_template(frames)
+        .ok_or_else(|| HandleDataError::Scenario("no training handle has colour pixels".into()))?;
     let positives = positives(frames, HANDLE_WINDOW);
     let negatives = negatives(frames);
     let (cascade, training) = train(
@@ -558,8 +629,10 @@ pub fn train_and_score(
     )
     .map_err(|e| HandleDataError::Scenario(e.to_string()))?;
     let detect = handle_detect_params();
-    let keyslot = evaluate_keyslot(&cascade, held_out);
-    let held_out = evaluate(&cascade, held_out, &detect);
+    let keyslot = evaluate_keyslot(&cascade, held_out, None);
+    let keyslot_colour = evaluate_keyslot(&cascade, held_out, Some(&saturation));
+    let held_out_colour = evaluate(&cascade, held_out, &detect, Some(&saturation));
+    let held_out = evaluate(&cascade, held_out, &detect, None);
     let report = HandleTrainingReport {
         scenario: scenario.to_owned(),
         seed: params.seed,
@@ -570,7 +643,16 @@ pub fn train_and_score(
         training,
         detect,
         held_out,
+        held_out_colour,
+        saturation_min_intersection: saturation.min_intersection,
         keyslot,
+        keyslot_colour,
     };
-    Ok((cascade, report))
+    Ok((
+        HandleModels {
+            cascade,
+            saturation,
+        },
+        report,
+    ))
 }

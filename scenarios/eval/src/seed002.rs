@@ -9,9 +9,17 @@
 //! (`estimate_error`), the handle turned at the first try when the push began with no
 //! retry, the door opened without help when the pass began with no retry, passed when
 //! the trial succeeded. [`evaluate`] is pure; [`markdown`] and [`table`] format it.
+//!
+//! The paper counts a phase's localisation a success without a metric tolerance: the
+//! approach went on and the next phase found the door in its search region. Both readings
+//! are reported per phase: every phase within [`LOCALISED_M`] and [`LOCALISED_RAD`], and
+//! the paper's operational one — each phase's door inside the region the next phase
+//! searches (phases II and III's Xvar = Zvar = 50 cm, degreeVar = 20°, §5), the last
+//! phase's within the manipulation tolerance.
 
 use crate::seed001::{percent, write_files};
 use doorsim_batch::batch::BatchError;
+use doorsim_perception::playbot::PhaseSearch;
 use doorsim_runner::{Outcome, StageTime, TrialResult};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -73,6 +81,9 @@ pub struct Seed002Row {
     pub phases: u64,
     /// Those whose door, as the approach after them began, was within the tolerance.
     pub phases_localised: u64,
+    /// Those whose door was inside the next phase's search region (the last phase's:
+    /// within the tolerance), the paper's operational success.
+    pub phases_in_next_region: u64,
     /// Trials whose push began without a retry.
     pub handle_first_try: u64,
     /// Trials whose pass began without a retry.
@@ -113,16 +124,36 @@ fn localised(r: &TrialResult) -> bool {
         .is_some_and(within_tolerance)
 }
 
-/// A phased approach's searches and those that localised the door: each look is a
-/// search, the estimate at the entry of the approach that follows is its result.
-fn phase_tally(r: &TrialResult) -> (u64, u64) {
-    let looks = r.stage_times.iter().filter(|s| s.stage == "look").count();
-    let good = r
-        .stage_times
-        .windows(2)
-        .filter(|w| w[0].stage == "look" && w[1].stage == "approach" && within_tolerance(&w[1]))
-        .count();
-    (looks as u64, good as u64)
+/// Whether a stage entry's door estimate was inside the region phases II and III search
+/// about it (Xvar along, Zvar across, degreeVar).
+fn within_next_region(s: &StageTime) -> bool {
+    let next = PhaseSearch::later_phase(0.005);
+    let [zvar, xvar, _] = next.centre_var_m;
+    s.estimate_error.is_some_and(|e| {
+        e.along_m.abs() <= xvar && e.across_m.abs() <= zvar && e.yaw_rad.abs() <= next.yaw_var_rad
+    })
+}
+
+/// A phased approach's searches (looks), those that localised the door within the
+/// tolerance, and those inside the next phase's region (the last look: within the
+/// tolerance): the estimate at the entry of the approach after a look is its result.
+fn phase_tally(r: &TrialResult) -> (u64, u64, u64) {
+    let s = &r.stage_times;
+    let looks: Vec<usize> = (0..s.len()).filter(|&i| s[i].stage == "look").collect();
+    let (mut strict, mut operational) = (0, 0);
+    for &i in &looks {
+        let Some(result) = s.get(i + 1).filter(|n| n.stage == "approach") else {
+            continue;
+        };
+        let last = looks.last() == Some(&i);
+        strict += u64::from(within_tolerance(result));
+        operational += u64::from(if last {
+            within_tolerance(result)
+        } else {
+            within_next_region(result)
+        });
+    }
+    (looks.len() as u64, strict, operational)
 }
 
 /// Whether the trial reached `stage` before any retry: a retry enters the unlatch anew,
@@ -154,10 +185,10 @@ fn tally(pipeline: &str, scenario: &str, trials: &[&TrialResult]) -> Seed002Row 
         let reason = r.reason.map_or_else(|| "unknown".into(), |x| x.to_string());
         *failures.entry(reason).or_insert(0) += 1;
     }
-    let (phases, phases_localised) = trials
+    let (phases, phases_localised, phases_in_next_region) = trials
         .iter()
         .map(|r| phase_tally(r))
-        .fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
+        .fold((0, 0, 0), |(a, b, c), (d, e, f)| (a + d, b + e, c + f));
     Seed002Row {
         pipeline: pipeline.into(),
         scenario: scenario.into(),
@@ -165,6 +196,7 @@ fn tally(pipeline: &str, scenario: &str, trials: &[&TrialResult]) -> Seed002Row 
         door_localised: count(&localised),
         phases,
         phases_localised,
+        phases_in_next_region,
         handle_first_try: count(&|r| reached_first_try(r, "push")),
         opened_without_help: count(&|r| reached_first_try(r, "pass")),
         passages: count(&|r| r.outcome == Outcome::Success),
@@ -214,6 +246,11 @@ fn lines(row: &Seed002Row) -> Vec<[String; 3]> {
             "door frame localised per phase (within 5 cm, 3° as each approach begins)".into(),
             share(p.door_localised, p.door_phases),
             share(row.phases_localised, row.phases),
+        ]);
+        lines.push([
+            "door frame localised per phase (inside the next phase's search region; the last within 5 cm, 3°)".into(),
+            share(p.door_localised, p.door_phases),
+            share(row.phases_in_next_region, row.phases),
         ]);
     }
     lines.extend([
@@ -392,9 +429,17 @@ mod tests {
         let report = evaluate(&[good, poor]);
         let row = &report.rows[0];
         assert_eq!((row.phases, row.phases_localised), (6, 4));
+        // The 8 cm was inside phase III's region, so the paper would count it.
+        assert_eq!(row.phases_in_next_region, 5);
         let md = markdown(&report);
         assert!(
             md.contains("| door frame localised per phase (within 5 cm, 3° as each approach begins) | 75/75 (100.0 %) | 4/6 (66.7 %) |"),
+            "{md}"
+        );
+        assert!(
+            md.contains(
+                "search region; the last within 5 cm, 3°) | 75/75 (100.0 %) | 5/6 (83.3 %) |"
+            ),
             "{md}"
         );
     }

@@ -30,7 +30,7 @@ fn a_rendered_door_three_metres_out_is_localised_to_within_five_centimetres() {
 /// Seed 002 §4.1 on rendered close views the committed cascade never saw (a seed of its
 /// own): the handle is found in the region an estimate predicts, the keyslot's ray meets
 /// the face within a centimetre of the keyslot along it, and the stereo pair gives its
-/// depth within a centimetre.
+/// depth within a centimetre; the saturation check keeps those handles.
 #[test]
 fn the_committed_handle_cascade_places_the_keyslot_within_a_centimetre() {
     use doorsim_eval::handle_data::{evaluate_keyslot, render_frames};
@@ -42,7 +42,8 @@ fn the_committed_handle_cascade_places_the_keyslot_within_a_centimetre() {
         .unwrap();
     let frames = render_frames(&scenario, 30, 77, || {}).expect("a renderer");
     let cascade = doorsim_perception::playbot::handle_cascade().unwrap();
-    let eval = evaluate_keyslot(&cascade, &frames);
+    let saturation = doorsim_perception::playbot::handle_saturation().unwrap();
+    let eval = evaluate_keyslot(&cascade, &frames, Some(&saturation));
     assert!(eval.found >= 22, "{eval:?}");
     assert!(eval.median_along_error_m < 0.01, "{eval:?}");
     // §4.2: the keyslot's depth from the 12 cm pair.

@@ -182,12 +182,16 @@ fn blueprint(has_camera: bool) -> rerun::blueprint::Blueprint {
     let mut right: Vec<ContainerLike> = Vec::new();
     if has_camera {
         // Grey and depth side by side, each alone in its view (not painted over each
-        // other), looking through the camera's Pinhole.
+        // other), looking through the camera's Pinhole; a colour camera's colour image is
+        // drawn over its grey one, under the overlays.
         right.push(
             Horizontal::new([
                 Spatial2DView::new("camera grey")
                     .with_origin(CAMERA_ENTITY)
-                    .with_contents([format!("+ /{CAMERA_ENTITY}/grey/**")])
+                    .with_contents([
+                        format!("+ /{CAMERA_ENTITY}/grey/**"),
+                        format!("+ /{CAMERA_ENTITY}/colour"),
+                    ])
                     .into(),
                 Spatial2DView::new("camera depth")
                     .with_origin(CAMERA_ENTITY)
@@ -802,6 +806,15 @@ impl TrialRecorder {
             format!("{CAMERA_ENTITY}/grey"),
             &rerun::Image::from_l8(frame.grey.clone(), [frame.width, frame.height]),
         ));
+        if frame.rgb.len() == 3 * frame.grey.len() {
+            self.errors.note(
+                rec.log(
+                    format!("{CAMERA_ENTITY}/colour"),
+                    &rerun::Image::from_rgb24(frame.rgb.clone(), [frame.width, frame.height])
+                        .with_draw_order(-9.0),
+                ),
+            );
+        }
         let mm: Vec<u8> = frame
             .depth_mm()
             .into_iter()

@@ -1,5 +1,5 @@
-//! `train handle`: seed 002 §4.1's handle cascade from rendered crops, scored on held-out
-//! frames.
+//! `train handle`: seed 002 §4.1's handle cascade from rendered crops and the handles'
+//! saturation template, scored on held-out frames.
 
 use super::args::TrainHandleArgs;
 use super::{CliError, progress_bar, thread_pool, validate_jobs, write_json};
@@ -30,7 +30,7 @@ pub(crate) fn train_handle(args: TrainHandleArgs, presets: &Presets) -> Result<(
         seed: args.seed,
         ..TrainParams::default()
     };
-    let (cascade, report) = thread_pool(jobs)?
+    let (models, report) = thread_pool(jobs)?
         .install(|| {
             handle_data::train_and_score(&scenario.name, &frames, &held_out, &params, |s| {
                 eprintln!(
@@ -43,7 +43,10 @@ pub(crate) fn train_handle(args: TrainHandleArgs, presets: &Presets) -> Result<(
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     }
-    write_json(&args.out, &cascade)?;
+    let cascade = &models.cascade;
+    write_json(&args.out, cascade)?;
+    let saturation_path = args.out.with_file_name("handle_saturation.json");
+    write_json(&saturation_path, &models.saturation)?;
     let report_path = args.out.with_file_name("handle_report.json");
     write_json(&report_path, &report)?;
     let h = report.held_out;
@@ -59,7 +62,16 @@ pub(crate) fn train_handle(args: TrainHandleArgs, presets: &Presets) -> Result<(
         h.false_per_frame,
         h.centre_error_px
     );
-    let k = report.keyslot;
+    let c = report.held_out_colour;
+    println!(
+        "with the saturation check (intersection ≥ {:.3}): {} of {} found, {:.2} false detections per search region, {:.2} per whole frame",
+        report.saturation_min_intersection,
+        c.found,
+        c.frames,
+        c.false_per_region,
+        c.false_per_frame
+    );
+    let k = report.keyslot_colour;
     println!(
         "keyslot on the held-out frames: {} of {} placed, along the face within {:.1} mm (median), {:.1} mm (90 %)",
         k.found,
@@ -75,7 +87,12 @@ pub(crate) fn train_handle(args: TrainHandleArgs, presets: &Presets) -> Result<(
         1e3 * k.median_depth_error_m,
         1e3 * k.p90_depth_error_m
     );
-    println!("wrote {} and {}", args.out.display(), report_path.display());
+    println!(
+        "wrote {}, {} and {}",
+        args.out.display(),
+        saturation_path.display(),
+        report_path.display()
+    );
     Ok(())
 }
 

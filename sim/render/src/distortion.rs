@@ -69,7 +69,8 @@ impl RadialDistortion {
         out.depth_m.resize((w * h) as usize, INVALID_DEPTH_M);
         let colour = frame.rgb.len() == 3 * frame.grey.len();
         out.rgb.clear();
-        out.rgb.resize(if colour { 3 * (w * h) as usize } else { 0 }, 0);
+        out.rgb
+            .resize(if colour { 3 * (w * h) as usize } else { 0 }, 0);
         for v in 0..h {
             for u in 0..w {
                 let xd = (f64::from(u) - k.cx) / k.fx;

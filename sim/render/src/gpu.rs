@@ -623,7 +623,8 @@ impl GpuRenderer {
         let grey_view = t.grey.create_view(&Default::default());
         let bits_view = t.depth_bits.create_view(&Default::default());
         let depth_view = t.depth.create_view(&Default::default());
-        let colour_view = colour_target.map(|(texture, _)| texture.create_view(&Default::default()));
+        let colour_view =
+            colour_target.map(|(texture, _)| texture.create_view(&Default::default()));
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -661,9 +662,11 @@ impl GpuRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if let (Some((vb, _)), Some((ib, _)), Some(pipeline)) =
-                (&self.vertices, &self.indices, &self.pipelines[usize::from(colour)][lights])
-                && index_count > 0
+            if let (Some((vb, _)), Some((ib, _)), Some(pipeline)) = (
+                &self.vertices,
+                &self.indices,
+                &self.pipelines[usize::from(colour)][lights],
+            ) && index_count > 0
             {
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &self.bind_group, &[]);

@@ -33,7 +33,7 @@ pub use lighting::{Lighting, MAX_POINT_LIGHTS};
 pub use noise::CameraNoise;
 pub use projection::clip_from_optical;
 pub use scene::{
-    Heights, Material, Materials, luma, Mesh, Part, ShapeKind, Vertex, build_mesh, build_moving_mesh,
-    build_static_mesh,
+    Heights, Material, Materials, Mesh, Part, ShapeKind, Vertex, build_mesh, build_moving_mesh,
+    build_static_mesh, luma,
 };
 pub use thread::Renderer;

@@ -71,7 +71,10 @@ impl Material {
                 return Err(format!("{name} must be within 0..={max}, got {value}"));
             }
         }
-        if !(self.colour.iter().all(|c| c.is_finite() && (0.0..=1.0).contains(c))
+        if !(self
+            .colour
+            .iter()
+            .all(|c| c.is_finite() && (0.0..=1.0).contains(c))
             && luma(self.colour) > 0.0)
         {
             return Err(format!(
@@ -136,30 +139,31 @@ impl Materials {
 }
 
 impl Default for Materials {
+    /// The `office` preset: painted walls, wooden leaves and frames, brushed-steel handles.
     fn default() -> Self {
-        let m = |albedo, texture| Material {
+        let m = |albedo, texture, colour| Material {
             albedo,
             texture,
             emission: 0.0,
             specular: false,
-            colour: white(),
+            colour,
         };
         Self {
-            wall: m(0.80, 0.05),
-            frame: m(0.55, 0.08),
-            leaf: m(0.70, 0.15),
+            wall: m(0.80, 0.05, [0.95, 0.93, 0.88]),
+            frame: m(0.55, 0.08, [0.62, 0.45, 0.30]),
+            leaf: m(0.70, 0.15, [0.80, 0.62, 0.42]),
             handle: Material {
                 specular: true,
-                ..m(0.35, 0.0)
+                ..m(0.35, 0.0, [0.80, 0.82, 0.85])
             },
-            keyslot: m(0.04, 0.0),
-            obstacle: m(0.45, 0.2),
-            floor: m(0.40, 0.25),
-            ceiling: m(0.90, 0.02),
-            stairs: m(0.50, 0.2),
+            keyslot: m(0.04, 0.0, white()),
+            obstacle: m(0.45, 0.2, [0.30, 0.40, 0.65]),
+            floor: m(0.40, 0.25, [0.55, 0.55, 0.52]),
+            ceiling: m(0.90, 0.02, white()),
+            stairs: m(0.50, 0.2, [0.60, 0.58, 0.55]),
             window: Material {
                 emission: 1.6,
-                ..m(0.2, 0.0)
+                ..m(0.2, 0.0, [0.85, 0.90, 1.00])
             },
         }
     }

@@ -176,8 +176,14 @@ impl Renderer {
         let (k, lighting) = (*k, lighting.clone());
         let mut out = std::mem::take(frame);
         let (out, result) = self.with(move |gpu| {
-            let result =
-                gpu.render_into(world_from_optical, &k, &lighting, exposure, colour, &mut out);
+            let result = gpu.render_into(
+                world_from_optical,
+                &k,
+                &lighting,
+                exposure,
+                colour,
+                &mut out,
+            );
             (out, result)
         })?;
         *frame = out;

@@ -513,7 +513,10 @@ fn a_colour_frame_keeps_the_grey_and_depth_and_its_luma_is_the_grey() {
     let colour = r.render_colour(pose, &k, &light, 1.0).unwrap();
     assert!(plain.rgb.is_empty());
     assert_eq!(colour.rgb.len(), 3 * colour.grey.len());
-    assert_eq!((&plain.grey, &plain.depth_m), (&colour.grey, &colour.depth_m));
+    assert_eq!(
+        (&plain.grey, &plain.depth_m),
+        (&colour.grey, &colour.depth_m)
+    );
     let i = (240 * k.width + 320) as usize;
     let [red, green, blue] = [0, 1, 2].map(|c| f32::from(colour.rgb[3 * i + c]));
     // The wall's hue: red over green over blue, in the material's proportions.
