@@ -632,4 +632,19 @@ mod tests {
             assert!(nx * (x - 0.5) + ny * (y - 0.5) >= -1e-6);
         }
     }
+
+    #[test]
+    fn a_colour_is_scaled_to_unit_luma_and_a_bad_one_is_named() {
+        let mut m = Materials::default().leaf;
+        let [r, g, b, _] = m.vertex_colour();
+        assert!((luma([r, g, b]) - 1.0).abs() < 1e-6);
+        // The hue is kept: the channels' ratios are the material's.
+        assert!((g / r - m.colour[1] / m.colour[0]).abs() < 1e-6);
+        m.colour = [0.0; 3];
+        assert!(m.validate().unwrap_err().starts_with("colour must be"));
+        m.colour = [1.2, 0.5, 0.5];
+        let mut all = Materials::default();
+        all.handle = m;
+        assert!(all.validate().unwrap_err().starts_with("handle.colour must be"));
+    }
 }
