@@ -12,6 +12,7 @@ pub mod laser;
 mod map_prior;
 mod oracle;
 pub mod playbot;
+pub mod rgbd;
 pub mod vdt;
 
 pub use corners::{Corner, CornerConfig, GreyView, good_features_to_track, min_eigen_response};

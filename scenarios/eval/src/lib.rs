@@ -8,5 +8,6 @@ pub mod bench;
 pub mod handle_data;
 pub mod laser_eval;
 pub mod playbot_bench;
+pub mod rgbd;
 pub mod seed001;
 pub mod seed002;

@@ -1,0 +1,491 @@
+//! Seed 003 §3: recognition on the edge points. The points are projected onto the floor
+//! plane (§3.1, the XZ plane of the levelled sensor frame); travelling them (§3.2) gathers
+//! clusters — grown point by point through neighbours within a few centimetres (a `kiddo`
+//! k-d tree), a cluster counting once its first 15 points are visited — and leaving a
+//! cluster for the next is a jump. A door's vertical edges project to dots and a
+//! staircase's nosings to lines (Fig. 7); each cluster's position is its smoothed-ℓ0 mode
+//! (Algorithm 1), which strays do not pull. Jumps are classified (§3.3): between two dots
+//! along a wall a door's width apart (0.60–1.15 m, §4) a door jump, between parallel lines
+//! a step's run apart a stairs jump. The final recognition (§3.3, step 4) takes the stairs
+//! when there is a stairs jump, else the door jump nearest the sensor (the opening's
+//! front, whose mid-point is the door's centroid); the door's
+//! state is read from the planes in its opening: a leaf parallel to the wall filling it is
+//! closed, a leaf at 10–75° to the wall or a leaf edge inside the opening semi-open, none
+//! open.
+
+use super::edges::EdgePoint;
+use super::planes::{Plane, angle_between};
+use super::sl0::{Sl0Params, sparse_mode};
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use serde::{Deserialize, Serialize};
+
+/// What the recogniser can answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Landmark {
+    /// A fully opened door.
+    OpenDoor,
+    /// A door partly open.
+    SemiOpenDoor,
+    /// A closed door.
+    ClosedDoor,
+    /// A flight of stairs.
+    Stairs,
+}
+
+impl Landmark {
+    /// Every class, in Table 2's order.
+    pub const ALL: [Landmark; 4] = [
+        Landmark::OpenDoor,
+        Landmark::SemiOpenDoor,
+        Landmark::ClosedDoor,
+        Landmark::Stairs,
+    ];
+
+    /// Table 2's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Landmark::OpenDoor => "open door",
+            Landmark::SemiOpenDoor => "semi-open door",
+            Landmark::ClosedDoor => "closed door",
+            Landmark::Stairs => "stairs",
+        }
+    }
+}
+
+/// Settings of the recognition stage.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecogniseConfig {
+    /// Points this near on the floor plane travel into one cluster, metres.
+    pub travel_radius_m: f64,
+    /// Points a cluster needs before it counts (§3.2: 15).
+    pub warm_up_points: usize,
+    /// A dot is at most this long on the floor plane, metres.
+    pub dot_max_m: f64,
+    /// … and spans at least this height (a vertical edge), metres.
+    pub dot_min_height_m: f64,
+    /// A line is at least this long, metres.
+    pub line_min_m: f64,
+    /// Door widths (§4: 0.60–1.15 m), metres, with the tolerance of an edge's position.
+    pub door_width_m: [f64; 2],
+    /// Distances between consecutive nosings along their normal that make a stairs jump,
+    /// metres (§4: runs of about 0.3 m).
+    pub stair_run_m: [f64; 2],
+    /// Algorithm 1's constants for the clusters' modes.
+    pub sl0: Sl0Params,
+}
+
+impl Default for RecogniseConfig {
+    fn default() -> Self {
+        Self {
+            travel_radius_m: 0.04,
+            warm_up_points: 15,
+            dot_max_m: 0.12,
+            dot_min_height_m: 0.3,
+            line_min_m: 0.3,
+            door_width_m: [0.55, 1.22],
+            stair_run_m: [0.18, 0.5],
+            sl0: Sl0Params::default(),
+        }
+    }
+}
+
+/// A cluster's shape on the floor plane.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClusterShape {
+    /// A vertical edge: compact on the floor plane, tall.
+    Dot,
+    /// A horizontal edge: long on the floor plane.
+    Line,
+    /// Neither.
+    Other,
+}
+
+/// A cluster of projected edge points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cluster {
+    /// Its position on the floor plane (x, z), metres: the smoothed-ℓ0 mode of its points
+    /// (for a line, its mid-point with the mode across it).
+    pub centre_m: [f64; 2],
+    /// Unit direction of its principal axis on the floor plane (x, z).
+    pub axis: [f64; 2],
+    /// Its extent along that axis (5th to 95th percentile), metres.
+    pub length_m: f64,
+    /// The height its points span (5th to 95th percentile of y), metres.
+    pub height_m: f64,
+    /// Points in it.
+    pub points: usize,
+    /// Its shape.
+    pub shape: ClusterShape,
+}
+
+/// A jump between two clusters that §3.3 classifies.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Jump {
+    /// Indices of the two clusters.
+    pub between: [usize; 2],
+    /// Whether it is a stairs jump (else a door jump).
+    pub stairs: bool,
+    /// Their distance (door: along the wall; stairs: along the nosings' normal), metres.
+    pub distance_m: f64,
+}
+
+/// The recogniser's answer for one frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recognition {
+    /// The landmark, if one was recognised.
+    pub landmark: Option<Landmark>,
+    /// Its centroid on the floor plane, levelled sensor frame: lateral x and depth z,
+    /// metres.
+    pub centroid_m: Option<[f64; 2]>,
+    /// The clusters travelled.
+    pub clusters: Vec<Cluster>,
+    /// The classified jumps.
+    pub jumps: Vec<Jump>,
+}
+
+/// The 5th–95th percentile span of `values`.
+fn span(values: &mut [f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    values.sort_by(f64::total_cmp);
+    let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+    at(0.95) - at(0.05)
+}
+
+/// At most 48 evenly spaced values of `values` (Algorithm 1's pseudo-inverse is cubic).
+fn thinned(values: &[f64]) -> Vec<f64> {
+    let step = values.len().div_ceil(48).max(1);
+    values.iter().step_by(step).copied().collect()
+}
+
+/// Travels the projected points: clusters grown through neighbours within the radius,
+/// visited in the points' order; those with fewer than the warm-up count are dropped.
+fn travel(xz: &[[f64; 2]], config: &RecogniseConfig) -> Vec<Vec<usize>> {
+    if xz.is_empty() {
+        return Vec::new();
+    }
+    let tree = ImmutableKdTree::<f64, 2>::new_from_slice(xz);
+    let r2 = config.travel_radius_m * config.travel_radius_m;
+    let mut cluster_of = vec![usize::MAX; xz.len()];
+    let mut clusters = Vec::new();
+    for seed in 0..xz.len() {
+        if cluster_of[seed] != usize::MAX {
+            continue;
+        }
+        let id = clusters.len();
+        let mut members = vec![seed];
+        cluster_of[seed] = id;
+        let mut next = 0;
+        while next < members.len() {
+            let p = members[next];
+            next += 1;
+            for n in tree.within_unsorted::<SquaredEuclidean>(&xz[p], r2) {
+                let q = n.item as usize;
+                if cluster_of[q] == usize::MAX {
+                    cluster_of[q] = id;
+                    members.push(q);
+                }
+            }
+        }
+        clusters.push(members);
+    }
+    clusters.retain(|c| c.len() >= config.warm_up_points);
+    clusters
+}
+
+/// Where the traces of two upright planes cross on the floor plane (x, z), if they are
+/// not nearly parallel.
+fn corner(a: &Plane, b: &Plane) -> Option<[f64; 2]> {
+    if !(a.is_vertical() && b.is_vertical()) {
+        return None;
+    }
+    let ([ax, _, az], [bx, _, bz]) = (a.normal, b.normal);
+    let det = ax * bz - az * bx;
+    (det.abs() > 0.3).then(|| [(a.d * bz - az * b.d) / det, (ax * b.d - a.d * bx) / det])
+}
+
+/// The crease corner most of a dot's points lie on: where the two planes they join cross.
+fn crease_corner(edges: &[EdgePoint], members: &[usize], planes: &[Plane]) -> Option<[f64; 2]> {
+    let mut pairs: Vec<(usize, usize)> = members
+        .iter()
+        .filter_map(|&i| edges[i].other.map(|o| (edges[i].plane.min(o), edges[i].plane.max(o))))
+        .collect();
+    if pairs.len() * 2 < members.len() {
+        return None;
+    }
+    pairs.sort_unstable();
+    let mut best = (0, pairs[0]);
+    let mut run = 0;
+    for k in 0..pairs.len() {
+        run = if k > 0 && pairs[k] == pairs[k - 1] { run + 1 } else { 1 };
+        if run > best.0 {
+            best = (run, pairs[k]);
+        }
+    }
+    let (a, b) = best.1;
+    corner(planes.get(a)?, planes.get(b)?)
+}
+
+/// A cluster's shape and robust position: a dot on a crease at the corner of its two
+/// planes, otherwise the smoothed-ℓ0 mode of its points.
+fn describe(
+    edges: &[EdgePoint],
+    members: &[usize],
+    planes: &[Plane],
+    config: &RecogniseConfig,
+) -> Cluster {
+    let xz: Vec<[f64; 2]> = members.iter().map(|&i| [edges[i].p[0], edges[i].p[2]]).collect();
+    let n = xz.len() as f64;
+    let mean = [
+        xz.iter().map(|p| p[0]).sum::<f64>() / n,
+        xz.iter().map(|p| p[1]).sum::<f64>() / n,
+    ];
+    let (mut sxx, mut sxz, mut szz) = (0.0, 0.0, 0.0);
+    for p in &xz {
+        let (dx, dz) = (p[0] - mean[0], p[1] - mean[1]);
+        sxx += dx * dx;
+        sxz += dx * dz;
+        szz += dz * dz;
+    }
+    let theta = 0.5 * (2.0 * sxz).atan2(sxx - szz);
+    let axis = [theta.cos(), theta.sin()];
+    let along: Vec<f64> = xz.iter().map(|p| p[0] * axis[0] + p[1] * axis[1]).collect();
+    let across: Vec<f64> = xz.iter().map(|p| -p[0] * axis[1] + p[1] * axis[0]).collect();
+    let length_m = span(&mut along.clone());
+    let mut heights: Vec<f64> = members.iter().map(|&i| edges[i].p[1]).collect();
+    let height_m = span(&mut heights);
+    let shape = if length_m <= config.dot_max_m && height_m >= config.dot_min_height_m {
+        ClusterShape::Dot
+    } else if length_m >= config.line_min_m {
+        ClusterShape::Line
+    } else {
+        ClusterShape::Other
+    };
+    let mode = |v: &[f64], fallback: f64| {
+        sparse_mode(&thinned(v), &config.sl0).map_or(fallback, |(mu, _)| mu)
+    };
+    let mid_along = {
+        let mut a = along.clone();
+        a.sort_by(f64::total_cmp);
+        0.5 * (a[(a.len() - 1) / 20] + a[(a.len() - 1) * 19 / 20])
+    };
+    let (u, w) = match shape {
+        ClusterShape::Line => (mid_along, mode(&across, 0.0)),
+        _ => (mode(&along, mid_along), mode(&across, 0.0)),
+    };
+    let mode_centre = [u * axis[0] - w * axis[1], u * axis[1] + w * axis[0]];
+    let centre_m = match shape {
+        ClusterShape::Dot => crease_corner(edges, members, planes)
+            .filter(|c| (c[0] - mode_centre[0]).hypot(c[1] - mode_centre[1]) < 0.05)
+            .unwrap_or(mode_centre),
+        _ => mode_centre,
+    };
+    Cluster {
+        centre_m,
+        axis,
+        length_m,
+        height_m,
+        points: members.len(),
+        shape,
+    }
+}
+
+/// Stairs jumps: consecutive parallel lines, ordered along their normal, a run apart.
+fn stairs_jumps(clusters: &[Cluster], config: &RecogniseConfig) -> Vec<Jump> {
+    let lines: Vec<usize> = (0..clusters.len())
+        .filter(|&i| clusters[i].shape == ClusterShape::Line)
+        .collect();
+    let Some(&first) = lines.iter().max_by_key(|&&i| clusters[i].points) else {
+        return Vec::new();
+    };
+    let a = clusters[first].axis;
+    let normal = [-a[1], a[0]];
+    let parallel = |i: usize| {
+        let b = clusters[i].axis;
+        (a[0] * b[0] + a[1] * b[1]).abs() > 15f64.to_radians().cos()
+    };
+    let offset = |i: usize| {
+        let c = clusters[i].centre_m;
+        c[0] * normal[0] + c[1] * normal[1]
+    };
+    let mut ordered: Vec<usize> = lines.into_iter().filter(|&i| parallel(i)).collect();
+    ordered.sort_by(|&i, &j| offset(i).total_cmp(&offset(j)));
+    ordered
+        .windows(2)
+        .filter_map(|w| {
+            let d = (offset(w[1]) - offset(w[0])).abs();
+            (config.stair_run_m[0]..=config.stair_run_m[1])
+                .contains(&d)
+                .then_some(Jump {
+                    between: [w[0], w[1]],
+                    stairs: true,
+                    distance_m: d,
+                })
+        })
+        .collect()
+}
+
+/// The wall a pair of dots stands in: the largest upright plane passing within 15 cm of
+/// both (at the sensor's height).
+fn wall_of(planes: &[Plane], a: [f64; 2], b: [f64; 2]) -> Option<(usize, &Plane)> {
+    planes
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.is_vertical())
+        .filter(|(_, p)| {
+            [a, b]
+                .iter()
+                .all(|c| p.distance([c[0], 0.0, c[1]]).abs() < 0.15)
+        })
+        .max_by_key(|(_, p)| p.inliers.len())
+}
+
+/// Door jumps: pairs of dots a door's width apart in one wall.
+fn door_jumps(clusters: &[Cluster], planes: &[Plane], config: &RecogniseConfig) -> Vec<Jump> {
+    let dots: Vec<usize> = (0..clusters.len())
+        .filter(|&i| clusters[i].shape == ClusterShape::Dot)
+        .collect();
+    let mut jumps = Vec::new();
+    for (k, &i) in dots.iter().enumerate() {
+        for &j in &dots[k + 1..] {
+            let (a, b) = (clusters[i].centre_m, clusters[j].centre_m);
+            let d = (a[0] - b[0]).hypot(a[1] - b[1]);
+            if (config.door_width_m[0]..=config.door_width_m[1]).contains(&d)
+                && wall_of(planes, a, b).is_some()
+            {
+                jumps.push(Jump {
+                    between: [i, j],
+                    stairs: false,
+                    distance_m: d,
+                });
+            }
+        }
+    }
+    jumps
+}
+
+/// The door's state from the planes and dots in the opening between `a` and `b` of `wall`.
+fn door_state(
+    planes: &[Plane],
+    wall: usize,
+    clusters: &[Cluster],
+    a: [f64; 2],
+    b: [f64; 2],
+    cloud_point: &dyn Fn(usize) -> [f64; 3],
+) -> Landmark {
+    let w = &planes[wall];
+    let along = [(b[0] - a[0]), (b[1] - a[1])];
+    let width = along[0].hypot(along[1]).max(1e-9);
+    let along = [along[0] / width, along[1] / width];
+    let t = |p: [f64; 2]| ((p[0] - a[0]) * along[0] + (p[1] - a[1]) * along[1]) / width;
+    // Behind the wall: the side away from the sensor (the normal faces the sensor).
+    let behind = |p: [f64; 2]| -w.distance([p[0], 0.0, p[1]]);
+    for (k, p) in planes.iter().enumerate() {
+        if k == wall || !p.is_vertical() {
+            continue;
+        }
+        let in_opening: Vec<[f64; 2]> = p
+            .inliers
+            .iter()
+            .map(|&i| cloud_point(i))
+            .map(|q| [q[0], q[2]])
+            .filter(|q| (-0.05..=1.05).contains(&t(*q)) && (-0.3..=1.3).contains(&behind(*q)))
+            .collect();
+        if in_opening.len() < 30 {
+            continue;
+        }
+        let angle = angle_between(p.normal, w.normal).to_degrees();
+        let covered = {
+            let mut ts: Vec<f64> = in_opening.iter().map(|q| t(*q)).collect();
+            span(&mut ts)
+        };
+        if angle < 10.0 && covered >= 0.5 {
+            return Landmark::ClosedDoor;
+        }
+        if (10.0..=75.0).contains(&angle) {
+            return Landmark::SemiOpenDoor;
+        }
+    }
+    let leaf_edge = clusters.iter().any(|c| {
+        c.shape == ClusterShape::Dot
+            && (0.15..=0.85).contains(&t(c.centre_m))
+            && behind(c.centre_m) > 0.1
+    });
+    if leaf_edge {
+        Landmark::SemiOpenDoor
+    } else {
+        Landmark::OpenDoor
+    }
+}
+
+/// §3: the landmark in `edges` (levelled sensor frame) among `planes`; `cloud_point`
+/// gives the position of a cloud cell.
+pub fn recognise(
+    edges: &[EdgePoint],
+    planes: &[Plane],
+    cloud_point: &dyn Fn(usize) -> [f64; 3],
+    config: &RecogniseConfig,
+) -> Recognition {
+    let xz: Vec<[f64; 2]> = edges.iter().map(|e| [e.p[0], e.p[2]]).collect();
+    let clusters: Vec<Cluster> = travel(&xz, config)
+        .iter()
+        .map(|members| describe(edges, members, planes, config))
+        .collect();
+    let stairs = stairs_jumps(&clusters, config);
+    let doors = door_jumps(&clusters, planes, config);
+    let mut jumps = stairs.clone();
+    jumps.extend(doors.iter().copied());
+    if !stairs.is_empty() {
+        let lines: Vec<[f64; 2]> = stairs
+            .iter()
+            .flat_map(|j| j.between)
+            .map(|i| clusters[i].centre_m)
+            .collect();
+        let n = lines.len() as f64;
+        let centroid = [
+            lines.iter().map(|c| c[0]).sum::<f64>() / n,
+            lines.iter().map(|c| c[1]).sum::<f64>() / n,
+        ];
+        return Recognition {
+            landmark: Some(Landmark::Stairs),
+            centroid_m: Some(centroid),
+            clusters,
+            jumps,
+        };
+    }
+    // The opening's front: the pair of jambs nearest the sensor.
+    let best = doors.iter().min_by(|x, y| {
+        let range = |j: &Jump| {
+            let (a, b) = (clusters[j.between[0]].centre_m, clusters[j.between[1]].centre_m);
+            a[0].hypot(a[1]) + b[0].hypot(b[1])
+        };
+        range(x).total_cmp(&range(y))
+    });
+    let Some(door) = best else {
+        return Recognition {
+            landmark: None,
+            centroid_m: None,
+            clusters,
+            jumps,
+        };
+    };
+    let (a, b) = (
+        clusters[door.between[0]].centre_m,
+        clusters[door.between[1]].centre_m,
+    );
+    let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
+    let state = wall_of(planes, a, b)
+        .map_or(Landmark::OpenDoor, |(wall, _)| {
+            door_state(planes, wall, &clusters, a, b, cloud_point)
+        });
+    Recognition {
+        landmark: Some(state),
+        centroid_m: Some([0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]),
+        clusters,
+        jumps,
+    }
+}
