@@ -8,6 +8,7 @@ mod fuzz;
 mod laser;
 mod record;
 mod replay;
+mod rgbd;
 mod run;
 mod scale;
 mod seed001;

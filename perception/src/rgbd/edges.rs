@@ -41,7 +41,7 @@ pub struct EdgeConfig {
 impl Default for EdgeConfig {
     fn default() -> Self {
         Self {
-            normal_neighbours: 16,
+            normal_neighbours: 48,
             band_pass_sigma_min: 0.01,
             crease_deg: 45.0,
             step_m: 0.05,

@@ -23,6 +23,9 @@ pub struct RansacConfig {
     pub min_inliers: usize,
     /// At most this many planes.
     pub max_planes: usize,
+    /// A hypothesis's second and third points lie within this many grid cells of its
+    /// first.
+    pub sample_window: usize,
 }
 
 impl Default for RansacConfig {
@@ -32,7 +35,8 @@ impl Default for RansacConfig {
             iterations: 200,
             score_points: 600,
             min_inliers: 120,
-            max_planes: 6,
+            max_planes: 8,
+            sample_window: 12,
         }
     }
 }
@@ -118,9 +122,43 @@ pub fn fit_plane(points: impl Iterator<Item = [f64; 3]>) -> Option<([f64; 3], f6
     })
 }
 
+/// Three points of the pool for a hypothesis: one drawn from the pool, two from the pool
+/// cells within `window` cells of it on the grid (sampling near each other, as NAPSAC does,
+/// finds a plane that holds few of the points — a jamb's strip of wall — as readily as a
+/// large one); `None` when the neighbourhood is empty.
+fn local_sample<R: Rng + ?Sized>(
+    cloud: &OrganisedCloud,
+    pool: &[usize],
+    in_pool: &[bool],
+    window: usize,
+    rng: &mut R,
+) -> Option<[usize; 3]> {
+    let &first = pool.choose(rng)?;
+    let (c, r) = ((first % cloud.cols) as i64, (first / cloud.cols) as i64);
+    let w = window.max(1) as i64;
+    let mut picked = [first; 3];
+    let mut found = 1;
+    for _ in 0..24 {
+        let (dc, dr) = (rng.random_range(-w..=w), rng.random_range(-w..=w));
+        let (cc, rr) = (c + dc, r + dr);
+        if cc < 0 || rr < 0 || cc >= cloud.cols as i64 || rr >= cloud.rows as i64 {
+            continue;
+        }
+        let j = rr as usize * cloud.cols + cc as usize;
+        if in_pool[j] && !picked[..found].contains(&j) {
+            picked[found] = j;
+            found += 1;
+            if found == 3 {
+                return Some(picked);
+            }
+        }
+    }
+    None
+}
+
 /// The major planes of `cloud`, largest first: each the best of `iterations` three-point
-/// hypotheses scored on a random subset of the points left, refined on its inliers, whose
-/// inliers then leave the pool. `rng` draws the samples.
+/// hypotheses (sampled locally) scored on a random subset of the points left, refined on
+/// its inliers, whose inliers then leave the pool. `rng` draws the samples.
 pub fn major_planes<R: Rng + ?Sized>(
     cloud: &OrganisedCloud,
     config: &RansacConfig,
@@ -137,9 +175,13 @@ pub fn major_planes<R: Rng + ?Sized>(
             .choose_multiple(rng, config.score_points.min(pool.len()))
             .copied()
             .collect();
+        let mut in_pool = vec![false; cloud.cells.len()];
+        pool.iter().for_each(|&i| in_pool[i] = true);
         let mut best: Option<(usize, [f64; 3], f64)> = None;
         for _ in 0..config.iterations {
-            let s: Vec<usize> = pool.choose_multiple(rng, 3).copied().collect();
+            let Some(s) = local_sample(cloud, &pool, &in_pool, config.sample_window, rng) else {
+                continue;
+            };
             let Some((n, d)) = through(point(s[0]), point(s[1]), point(s[2])) else {
                 continue;
             };
@@ -152,7 +194,8 @@ pub fn major_planes<R: Rng + ?Sized>(
             }
         }
         let Some((_, n, d)) = best else { break };
-        let near = |n: [f64; 3], d: f64, i: usize| (dot(n, point(i)) - d).abs() <= config.distance_m;
+        let near =
+            |n: [f64; 3], d: f64, i: usize| (dot(n, point(i)) - d).abs() <= config.distance_m;
         let first: Vec<usize> = pool.iter().copied().filter(|&i| near(n, d, i)).collect();
         let Some((n, d)) = fit_plane(first.iter().map(|&i| point(i))) else {
             break;

@@ -212,7 +212,11 @@ fn corner(a: &Plane, b: &Plane) -> Option<[f64; 2]> {
 fn crease_corner(edges: &[EdgePoint], members: &[usize], planes: &[Plane]) -> Option<[f64; 2]> {
     let mut pairs: Vec<(usize, usize)> = members
         .iter()
-        .filter_map(|&i| edges[i].other.map(|o| (edges[i].plane.min(o), edges[i].plane.max(o))))
+        .filter_map(|&i| {
+            edges[i]
+                .other
+                .map(|o| (edges[i].plane.min(o), edges[i].plane.max(o)))
+        })
         .collect();
     if pairs.len() * 2 < members.len() {
         return None;
@@ -221,7 +225,11 @@ fn crease_corner(edges: &[EdgePoint], members: &[usize], planes: &[Plane]) -> Op
     let mut best = (0, pairs[0]);
     let mut run = 0;
     for k in 0..pairs.len() {
-        run = if k > 0 && pairs[k] == pairs[k - 1] { run + 1 } else { 1 };
+        run = if k > 0 && pairs[k] == pairs[k - 1] {
+            run + 1
+        } else {
+            1
+        };
         if run > best.0 {
             best = (run, pairs[k]);
         }
@@ -238,7 +246,10 @@ fn describe(
     planes: &[Plane],
     config: &RecogniseConfig,
 ) -> Cluster {
-    let xz: Vec<[f64; 2]> = members.iter().map(|&i| [edges[i].p[0], edges[i].p[2]]).collect();
+    let xz: Vec<[f64; 2]> = members
+        .iter()
+        .map(|&i| [edges[i].p[0], edges[i].p[2]])
+        .collect();
     let n = xz.len() as f64;
     let mean = [
         xz.iter().map(|p| p[0]).sum::<f64>() / n,
@@ -254,7 +265,10 @@ fn describe(
     let theta = 0.5 * (2.0 * sxz).atan2(sxx - szz);
     let axis = [theta.cos(), theta.sin()];
     let along: Vec<f64> = xz.iter().map(|p| p[0] * axis[0] + p[1] * axis[1]).collect();
-    let across: Vec<f64> = xz.iter().map(|p| -p[0] * axis[1] + p[1] * axis[0]).collect();
+    let across: Vec<f64> = xz
+        .iter()
+        .map(|p| -p[0] * axis[1] + p[1] * axis[0])
+        .collect();
     let length_m = span(&mut along.clone());
     let mut heights: Vec<f64> = members.iter().map(|&i| edges[i].p[1]).collect();
     let height_m = span(&mut heights);
@@ -329,19 +343,21 @@ fn stairs_jumps(clusters: &[Cluster], config: &RecogniseConfig) -> Vec<Jump> {
         .collect()
 }
 
-/// The wall a pair of dots stands in: the largest upright plane passing within 15 cm of
-/// both (at the sensor's height).
+/// The wall a pair of dots stands in: of the upright planes passing within 15 cm of both
+/// (at the sensor's height), the one they lie nearest (a closed leaf recessed 10–15 cm
+/// behind the jambs passes near them too).
 fn wall_of(planes: &[Plane], a: [f64; 2], b: [f64; 2]) -> Option<(usize, &Plane)> {
+    let off = |p: &Plane| {
+        [a, b]
+            .iter()
+            .map(|c| p.distance([c[0], 0.0, c[1]]).abs())
+            .fold(0.0, f64::max)
+    };
     planes
         .iter()
         .enumerate()
-        .filter(|(_, p)| p.is_vertical())
-        .filter(|(_, p)| {
-            [a, b]
-                .iter()
-                .all(|c| p.distance([c[0], 0.0, c[1]]).abs() < 0.15)
-        })
-        .max_by_key(|(_, p)| p.inliers.len())
+        .filter(|(_, p)| p.is_vertical() && off(p) < 0.15)
+        .min_by(|x, y| off(x.1).total_cmp(&off(y.1)))
 }
 
 /// Door jumps: pairs of dots a door's width apart in one wall.
@@ -393,7 +409,7 @@ fn door_state(
             .iter()
             .map(|&i| cloud_point(i))
             .map(|q| [q[0], q[2]])
-            .filter(|q| (-0.05..=1.05).contains(&t(*q)) && (-0.3..=1.3).contains(&behind(*q)))
+            .filter(|q| (0.05..=0.95).contains(&t(*q)) && (0.04..=1.3).contains(&behind(*q)))
             .collect();
         if in_opening.len() < 30 {
             continue;
@@ -460,7 +476,10 @@ pub fn recognise(
     // The opening's front: the pair of jambs nearest the sensor.
     let best = doors.iter().min_by(|x, y| {
         let range = |j: &Jump| {
-            let (a, b) = (clusters[j.between[0]].centre_m, clusters[j.between[1]].centre_m);
+            let (a, b) = (
+                clusters[j.between[0]].centre_m,
+                clusters[j.between[1]].centre_m,
+            );
             a[0].hypot(a[1]) + b[0].hypot(b[1])
         };
         range(x).total_cmp(&range(y))
@@ -478,10 +497,9 @@ pub fn recognise(
         clusters[door.between[1]].centre_m,
     );
     let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
-    let state = wall_of(planes, a, b)
-        .map_or(Landmark::OpenDoor, |(wall, _)| {
-            door_state(planes, wall, &clusters, a, b, cloud_point)
-        });
+    let state = wall_of(planes, a, b).map_or(Landmark::OpenDoor, |(wall, _)| {
+        door_state(planes, wall, &clusters, a, b, cloud_point)
+    });
     Recognition {
         landmark: Some(state),
         centroid_m: Some([0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]),

@@ -36,7 +36,12 @@ impl Default for Sl0Params {
 }
 
 /// Algorithm 1: the sparse W with `a`·W = `x`, given `a`'s pseudo-inverse `a_pinv`.
-pub fn sl0(a: &DMatrix<f64>, x: &DVector<f64>, a_pinv: &DMatrix<f64>, p: &Sl0Params) -> DVector<f64> {
+pub fn sl0(
+    a: &DMatrix<f64>,
+    x: &DVector<f64>,
+    a_pinv: &DMatrix<f64>,
+    p: &Sl0Params,
+) -> DVector<f64> {
     // 1: the minimum-norm solution.
     let mut w = a_pinv * x;
     // 2: σ starts at twice the largest component.
@@ -70,7 +75,11 @@ pub fn sparse_mode(values: &[f64], p: &Sl0Params) -> Option<(f64, Vec<f64>)> {
     if m == 0 {
         return None;
     }
-    let a = DMatrix::from_fn(m, m + 1, |r, c| if c == 0 || c == r + 1 { 1.0 } else { 0.0 });
+    let a = DMatrix::from_fn(
+        m,
+        m + 1,
+        |r, c| if c == 0 || c == r + 1 { 1.0 } else { 0.0 },
+    );
     let pinv = pseudo_inverse(&a)?;
     let x = DVector::from_column_slice(values);
     let w = sl0(&a, &x, &pinv, p);
@@ -117,7 +126,9 @@ mod tests {
     #[test]
     fn the_sparse_mode_ignores_the_outliers_a_mean_would_follow() {
         // Twelve points of one edge at 1.50 m (±3 mm) and three strays.
-        let mut values: Vec<f64> = (0..12).map(|i| 1.5 + 0.003 * ((i % 3) as f64 - 1.0)).collect();
+        let mut values: Vec<f64> = (0..12)
+            .map(|i| 1.5 + 0.003 * ((i % 3) as f64 - 1.0))
+            .collect();
         values.extend([1.9, 2.3, 1.1]);
         let (mu, e) = sparse_mode(&values, &Sl0Params::default()).unwrap();
         assert!((mu - 1.5).abs() < 0.003, "{mu}");

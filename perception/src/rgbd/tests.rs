@@ -20,8 +20,16 @@ impl Box3 {
     /// The box spanning `x`, `y`, `z` (levelled frame).
     fn span(x: [f64; 2], y: [f64; 2], z: [f64; 2]) -> Self {
         Self {
-            centre: [0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1]), 0.5 * (z[0] + z[1])],
-            half: [0.5 * (x[1] - x[0]), 0.5 * (y[1] - y[0]), 0.5 * (z[1] - z[0])],
+            centre: [
+                0.5 * (x[0] + x[1]),
+                0.5 * (y[0] + y[1]),
+                0.5 * (z[0] + z[1]),
+            ],
+            half: [
+                0.5 * (x[1] - x[0]),
+                0.5 * (y[1] - y[0]),
+                0.5 * (z[1] - z[0]),
+            ],
             yaw_rad: 0.0,
         }
     }
@@ -56,7 +64,10 @@ fn depth_of(boxes: &[Box3]) -> DepthImage {
     for v in 0..k.height {
         for u in 0..k.width {
             let d = k.ray(f64::from(u), f64::from(v));
-            let t = boxes.iter().filter_map(|b| b.hit(d)).fold(f64::INFINITY, f64::min);
+            let t = boxes
+                .iter()
+                .filter_map(|b| b.hit(d))
+                .fold(f64::INFINITY, f64::min);
             // t is the depth along z, since the ray has unit z.
             depth_m.push(if t.is_finite() { t as f32 } else { 0.0 });
         }
@@ -93,7 +104,11 @@ fn leaf(width: f64, angle_deg: f64) -> Box3 {
     let a = angle_deg.to_radians();
     let (hx, hz) = (0.5 * width, 1.7);
     // The leaf runs from the hinge towards −x when closed; turned, it swings into +z.
-    let centre = [hx - 0.5 * width * a.cos(), H - 1.05, hz - 0.02 + 0.5 * width * a.sin()];
+    let centre = [
+        hx - 0.5 * width * a.cos(),
+        H - 1.05,
+        hz - 0.02 + 0.5 * width * a.sin(),
+    ];
     Box3 {
         centre,
         half: [0.5 * width, 1.05, 0.02],
@@ -121,11 +136,14 @@ fn the_narrow_down_filter_keeps_table_1s_box_and_levels_a_tilted_sensor() {
     };
     let r = levelled_from_optical(&tilted);
     let ahead = [0, 1, 2].map(|i| r[i][2]);
-    assert!((ahead[1] - s).abs() < 1e-12 && (ahead[2] - c).abs() < 1e-12, "{ahead:?}");
+    assert!(
+        (ahead[1] - s).abs() < 1e-12 && (ahead[2] - c).abs() < 1e-12,
+        "{ahead:?}"
+    );
 }
 
 #[test]
-fn ransac_finds_the_wall_and_the_leaf_and_leaves_a_chair_out() {
+fn ransac_finds_the_wall_and_the_leaf_and_a_chair_does_not_make_a_door() {
     let mut boxes = wall_with_opening(0.9);
     boxes.push(leaf(0.9, 0.0));
     // A chair-sized box before the wall, mostly outside the filter's box.
@@ -140,8 +158,10 @@ fn ransac_finds_the_wall_and_the_leaf_and_leaves_a_chair_out() {
     // filter's 1.2 m wide box, so it comes first).
     assert!(at(1.5) && at(1.66), "{} planes", r.planes.len());
     assert!((-r.planes[0].d - 1.66).abs() < 0.01);
-    // The chair's face is too small to count.
-    assert!(r.planes.iter().all(|p| !(0.95..1.05).contains(&-p.d)));
+    // The chair's face may be a plane, but no door edge: the closed door is still found.
+    assert_eq!(r.recognition.landmark, Some(Landmark::ClosedDoor));
+    let [x, z] = r.recognition.centroid_m.unwrap();
+    assert!(x.abs() < 0.01 && (z - 1.5).abs() < 0.02, "{x} {z}");
 }
 
 #[test]
@@ -168,7 +188,10 @@ fn a_crease_needs_normals_more_than_45_degrees_apart() {
         .collect();
     assert!(creases.len() > 20, "{} creases", creases.len());
     for p in &creases {
-        assert!((p[0].abs() - 0.45).abs() < 0.03 && (p[2] - 1.5).abs() < 0.04, "{p:?}");
+        assert!(
+            (p[0].abs() - 0.45).abs() < 0.03 && (p[2] - 1.5).abs() < 0.04,
+            "{p:?}"
+        );
     }
     // With the crease angle raised past 90° there are none.
     let config = RgbdConfig {
@@ -196,16 +219,28 @@ fn a_closed_semi_open_and_open_door_and_stairs_are_told_apart_with_their_centroi
         let rec = &r.recognition;
         assert_eq!(rec.landmark, Some(class), "{angle}°: {:#?}", rec.clusters);
         let [x, z] = rec.centroid_m.unwrap();
-        assert!(x.abs() < 0.01 && (z - 1.5).abs() < 0.02, "{angle}°: {x} {z}");
+        assert!(
+            x.abs() < 0.01 && (z - 1.5).abs() < 0.02,
+            "{angle}°: {x} {z}"
+        );
     }
     // Five steps of 0.2 m rise and 0.3 m run, the first riser 1.2 m ahead.
     let mut boxes = vec![Box3::span([-4.0, 4.0], [H, H + 0.1], [0.0, 8.0])];
     for k in 0..5 {
         let top = H - 0.2 * f64::from(k + 1);
-        boxes.push(Box3::span([-0.6, 0.6], [top, H], [1.2 + 0.3 * f64::from(k), 3.0]));
+        boxes.push(Box3::span(
+            [-0.6, 0.6],
+            [top, H],
+            [1.2 + 0.3 * f64::from(k), 3.0],
+        ));
     }
     let r = recognised(&boxes);
-    assert_eq!(r.recognition.landmark, Some(Landmark::Stairs), "{:?}", r.recognition.clusters);
+    assert_eq!(
+        r.recognition.landmark,
+        Some(Landmark::Stairs),
+        "{:?}",
+        r.recognition.clusters
+    );
 }
 
 #[test]
@@ -214,4 +249,3 @@ fn a_blank_wall_is_no_landmark() {
     assert_eq!(r.recognition.landmark, None);
     assert!(r.edges.is_empty());
 }
-

@@ -246,6 +246,12 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
         ),
     ]);
     figures.extend(playbot_figures(playbot));
+    figures.push(Figure::of(
+        "seed 003 RGB-D recogniser on a 640×480 Kinect-v1 depth frame, one core, rendering excluded",
+        "frames/s",
+        rgbd_bench(8),
+        Some(Target::AtLeast(30.0)),
+    ));
     Ok(BenchReport {
         scenario: scenario.name.clone(),
         figures,
@@ -509,6 +515,34 @@ fn time_vdt(
         corners.push(taken.len() as f64 / started.elapsed().as_secs_f64());
     }
     [vdt, lsd, corners]
+}
+
+/// The seed 003 recogniser's rate over `per_class` rendered frames of each class at 0°
+/// (NaN without a renderer), one sample per repeat.
+fn rgbd_bench(per_class: usize) -> Vec<f64> {
+    use crate::rgbd::{Landmark, RgbdConfig, render_frame, sensor_mount};
+    use doorsim_perception::rgbd::recognise_depth;
+    let Ok(mut renderer) = doorsim_render::Renderer::new(doorsim_render::Backend::Auto) else {
+        return vec![f64::NAN];
+    };
+    let mut frame = doorsim_render::Frame::default();
+    let mut depths = Vec::new();
+    for class in Landmark::ALL {
+        for i in 0..per_class {
+            match render_frame(3, (class, 0, i), &mut renderer, &mut frame) {
+                Ok(r) => depths.push(r.depth),
+                Err(_) => return vec![f64::NAN],
+            }
+        }
+    }
+    let (config, mount) = (RgbdConfig::default(), sensor_mount());
+    repeat(|| {
+        let started = Instant::now();
+        for d in &depths {
+            std::hint::black_box(recognise_depth(d, &mount, &config));
+        }
+        depths.len() as f64 / started.elapsed().as_secs_f64()
+    })
 }
 
 fn nan3() -> [Vec<f64>; 3] {

@@ -14,7 +14,8 @@
 use doorsim_camera::SceneConfig;
 use doorsim_msgs::image::DepthImage;
 use doorsim_msgs::{DoorEntry, DoorGeometry, OpeningDirection, Point2, Pose2};
-use doorsim_perception::rgbd::{Landmark, RgbdConfig, recognise_depth};
+use doorsim_perception::rgbd::recognise_depth;
+pub use doorsim_perception::rgbd::{Landmark, RgbdConfig};
 use doorsim_render::{Backend, CameraNoise, Fixtures, Frame, Intrinsics, Renderer, Stairs};
 use doorsim_sim::{
     DoorDynamics, DoorSpec, Footprint, ObstacleShape, ObstacleSpec, RobotSpec, Sim, WallSpec,
@@ -63,11 +64,16 @@ pub enum RgbdEvalError {
 }
 
 fn uniform<R: Rng>(rng: &mut R, [lo, hi]: [f64; 2]) -> f64 {
-    if hi > lo { rng.random_range(lo..hi) } else { lo }
+    if hi > lo {
+        rng.random_range(lo..hi)
+    } else {
+        lo
+    }
 }
 
-/// A door `width_m` wide whose leaf stands `recess_m` behind the wall's outside face (the
-/// robot's side), its hinge at the origin and lock along +x, opening towards +y.
+/// A door `width_m` wide whose leaf stands `recess_m` behind the wall's inside face (+y, the
+/// robot's side), its hinge at the origin and lock along +x; it swings open away from the
+/// robot (towards −y).
 fn recessed_door(width_m: f64, recess_m: f64) -> DoorEntry {
     let leaf = width_m - 0.008;
     DoorEntry {
@@ -79,8 +85,8 @@ fn recessed_door(width_m: f64, recess_m: f64) -> DoorEntry {
             width_inside: leaf,
             width_outside: leaf - 0.04,
             hinge_offset: 0.004,
-            depth_inside: 0.0,
-            depth_outside: recess_m,
+            depth_inside: recess_m,
+            depth_outside: 0.0,
             leaf_thickness: 0.045,
             jamb_width: 0.05,
             casing_width: 0.0,
@@ -117,10 +123,15 @@ fn walls_about(door: &DoorEntry) -> Vec<WallSpec> {
     ]
 }
 
-/// A chair or a person beside the landmark at `centre` (map), on the robot's side (−y).
-fn clutter<R: Rng>(centre: Point2, rng: &mut R) -> ObstacleSpec {
+/// A chair or a person beside the landmark at `centre` (map), on the robot's side
+/// (`towards_robot`: +1 for +y).
+fn clutter<R: Rng>(centre: Point2, towards_robot: f64, rng: &mut R) -> ObstacleSpec {
     let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-    let at = centre + Point2::new(side * uniform(rng, [0.7, 1.3]), -uniform(rng, [0.3, 0.8]));
+    let at = centre
+        + Point2::new(
+            side * uniform(rng, [0.7, 1.3]),
+            towards_robot * uniform(rng, [0.3, 0.8]),
+        );
     let shape = if rng.random_bool(0.5) {
         ObstacleShape::Box {
             size_m: [uniform(rng, [0.4, 0.6]), uniform(rng, [0.4, 0.6])],
@@ -143,6 +154,8 @@ struct Scene {
     stairs: Option<Stairs>,
     /// The landmark's centroid in the map, metres (x, y, height).
     centroid: DVec3,
+    /// The robot's side of the landmark: +1 for +y, −1 for −y.
+    towards_robot: f64,
     clutter: bool,
 }
 
@@ -169,7 +182,7 @@ fn stairs_scene(width_m: f64) -> (Stairs, DVec3) {
 
 fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
     let with_clutter = rng.random_bool(1.0 / 3.0);
-    let (mut world, stairs, centroid) = match truth {
+    let (mut world, stairs, centroid, towards_robot) = match truth {
         Landmark::Stairs => {
             let (stairs, centroid) = stairs_scene(uniform(rng, [0.8, 1.8]));
             let room = WallSpec {
@@ -187,7 +200,7 @@ fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
                 doors: Vec::new(),
                 obstacles: Vec::new(),
             };
-            (world, Some(stairs), centroid)
+            (world, Some(stairs), centroid, -1.0)
         }
         door_state => {
             let width = uniform(rng, [0.60, 1.15]);
@@ -197,7 +210,7 @@ fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
                 Landmark::SemiOpenDoor => uniform(rng, [25.0, 60.0]),
                 _ => uniform(rng, [85.0, 100.0]),
             };
-            let y_out = door.geometry.frame_outside_y();
+            let y_in = door.geometry.frame_inside_y();
             let world = WorldSpec {
                 walls: walls_about(&door),
                 doors: vec![DoorSpec {
@@ -216,26 +229,37 @@ fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
                 }],
                 obstacles: Vec::new(),
             };
-            (world, None, DVec3::new(0.5 * width, y_out, 0.0))
+            (world, None, DVec3::new(0.5 * width, y_in, 0.0), 1.0)
         }
     };
     if with_clutter {
-        world.obstacles.push(clutter(Point2::new(centroid.x, centroid.y), rng));
+        world.obstacles.push(clutter(
+            Point2::new(centroid.x, centroid.y),
+            towards_robot,
+            rng,
+        ));
     }
     Scene {
         world,
         stairs,
         centroid,
+        towards_robot,
         clutter: with_clutter,
     }
 }
 
-/// The camera `distance_m` from `centroid` at `angle_deg` off the landmark's normal (−y),
-/// looking at it, level, with the jitter drawn from `rng`.
-fn camera_pose<R: Rng>(centroid: DVec3, angle_deg: u32, rng: &mut R) -> (Pose2, DAffine3) {
+/// The camera 1.2–1.8 m from `centroid` at `angle_deg` off the landmark's normal on the
+/// robot's side (`towards_robot`), looking at it, level, with the jitter drawn from `rng`.
+fn camera_pose<R: Rng>(
+    centroid: DVec3,
+    towards_robot: f64,
+    angle_deg: u32,
+    rng: &mut R,
+) -> (Pose2, DAffine3) {
     let distance = uniform(rng, [1.2, 1.8]);
     let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-    let bearing = -std::f64::consts::FRAC_PI_2 + side * f64::from(angle_deg).to_radians();
+    let bearing =
+        towards_robot * std::f64::consts::FRAC_PI_2 + side * f64::from(angle_deg).to_radians();
     let at = DVec3::new(
         centroid.x + distance * bearing.cos() + uniform(rng, [-0.05, 0.05]),
         centroid.y + distance * bearing.sin() + uniform(rng, [-0.05, 0.05]),
@@ -245,28 +269,62 @@ fn camera_pose<R: Rng>(centroid: DVec3, angle_deg: u32, rng: &mut R) -> (Pose2, 
     let world_from_optical = DAffine3::from_translation(at)
         * DAffine3::from_rotation_z(yaw)
         * doorsim_render::camera_from_optical();
-    (Pose2::from_parts(Point2::new(at.x, at.y), yaw), world_from_optical)
+    (
+        Pose2::from_parts(Point2::new(at.x, at.y), yaw),
+        world_from_optical,
+    )
 }
 
 /// The frame's random stream.
 fn frame_rng(seed: u64, truth: Landmark, angle_deg: u32, index: usize) -> ChaCha8Rng {
     let class = Landmark::ALL.iter().position(|l| *l == truth).unwrap_or(0) as u64;
     ChaCha8Rng::seed_from_u64(
-        seed ^ (class << 56) ^ (u64::from(angle_deg) << 48) ^ (index as u64).wrapping_mul(0x9E37_79B9),
+        seed ^ (class << 56)
+            ^ (u64::from(angle_deg) << 48)
+            ^ (index as u64).wrapping_mul(0x9E37_79B9),
     )
 }
 
 /// Renders and recognises one frame.
 fn one_frame(
     seed: u64,
-    (truth, angle_deg, index): (Landmark, u32, usize),
+    job: (Landmark, u32, usize),
     renderer: &mut Renderer,
     frame: &mut Frame,
     config: &RgbdConfig,
 ) -> Result<FrameResult, RgbdEvalError> {
+    frame_with_stages(seed, job, renderer, frame, config).map(|(r, _)| r)
+}
+
+/// A rendered frame: its depth image (nominal Kinect intrinsics, noise applied) and the
+/// landmark's true centroid in the levelled sensor frame (x, z), metres.
+pub struct RenderedFrame {
+    /// The depth image.
+    pub depth: DepthImage,
+    /// The landmark's centroid, levelled sensor frame (x, z), metres.
+    pub centroid_truth_m: [f64; 2],
+    /// Whether a chair or a person stood beside the landmark.
+    pub clutter: bool,
+}
+
+/// The sensor's mount on the robot: level, [`CAMERA_HEIGHT_M`] up, looking along +x.
+pub fn sensor_mount() -> doorsim_msgs::Pose3 {
+    doorsim_camera::pose3(
+        DAffine3::from_translation(DVec3::Z * CAMERA_HEIGHT_M)
+            * doorsim_render::camera_from_optical(),
+    )
+}
+
+/// Renders frame `index` of `truth` at `angle_deg` (`frame` keeps the pixel buffers).
+pub fn render_frame(
+    seed: u64,
+    (truth, angle_deg, index): (Landmark, u32, usize),
+    renderer: &mut Renderer,
+    frame: &mut Frame,
+) -> Result<RenderedFrame, RgbdEvalError> {
     let mut rng = frame_rng(seed, truth, angle_deg, index);
-    let s = scene(truth, &mut rng);
-    let (base, world_from_optical) = camera_pose(s.centroid, angle_deg, &mut rng);
+    let mut s = scene(truth, &mut rng);
+    let (base, world_from_optical) = camera_pose(s.centroid, s.towards_robot, angle_deg, &mut rng);
     let robot = RobotSpec {
         footprint: Footprint::Circle { radius_m: 0.05 },
         mass_kg: 1.0,
@@ -275,7 +333,16 @@ fn one_frame(
         max_wheel_accel_mps2: 0.1,
         traction: 0.5,
     };
-    let sim = Sim::new(&s.world, &robot, base, 0.01).map_err(|e| RgbdEvalError::Scene(e.to_string()))?;
+    // A chair or person drawn where the robot stands is left out.
+    let sim = match Sim::new(&s.world, &robot, base, 0.01) {
+        Err(_) if s.clutter => {
+            s.world.obstacles.clear();
+            s.clutter = false;
+            Sim::new(&s.world, &robot, base, 0.01)
+        }
+        sim => sim,
+    }
+    .map_err(|e| RgbdEvalError::Scene(e.to_string()))?;
     let scene_config = SceneConfig {
         fixtures: Fixtures {
             windows: Vec::new(),
@@ -291,25 +358,42 @@ fn one_frame(
         .render_into(world_from_optical, &k, &scene_config.lighting, 1.0, frame)
         .map_err(|e| RgbdEvalError::Render(e.to_string()))?;
     CameraNoise::KINECT_V1.apply(frame, &k, &mut rng);
-    let depth = DepthImage {
-        stamp_s: 0.0,
-        intrinsics: k,
-        depth_m: std::mem::take(&mut frame.depth_m),
-    };
-    let mount = DAffine3::from_translation(DVec3::Z * CAMERA_HEIGHT_M)
-        * doorsim_render::camera_from_optical();
-    let result = recognise_depth(&depth, &doorsim_camera::pose3(mount), config);
-    frame.depth_m = depth.depth_m;
     let truth_in_optical = world_from_optical.inverse().transform_point3(s.centroid);
-    Ok(FrameResult {
-        truth,
-        angle_deg,
-        index,
-        clutter: s.clutter,
-        predicted: result.recognition.landmark,
+    Ok(RenderedFrame {
+        depth: DepthImage {
+            stamp_s: 0.0,
+            intrinsics: k,
+            depth_m: frame.depth_m.clone(),
+        },
         centroid_truth_m: [truth_in_optical.x, truth_in_optical.z],
-        centroid_m: result.recognition.centroid_m,
+        clutter: s.clutter,
     })
+}
+
+/// Renders and recognises frame `index` of `truth` at `angle_deg`, with what each stage
+/// made of it (for recordings and tests).
+pub fn frame_with_stages(
+    seed: u64,
+    job: (Landmark, u32, usize),
+    renderer: &mut Renderer,
+    frame: &mut Frame,
+    config: &RgbdConfig,
+) -> Result<(FrameResult, doorsim_perception::rgbd::RgbdResult), RgbdEvalError> {
+    let rendered = render_frame(seed, job, renderer, frame)?;
+    let result = recognise_depth(&rendered.depth, &sensor_mount(), config);
+    let (truth, angle_deg, index) = job;
+    Ok((
+        FrameResult {
+            truth,
+            angle_deg,
+            index,
+            clutter: rendered.clutter,
+            predicted: result.recognition.landmark,
+            centroid_truth_m: rendered.centroid_truth_m,
+            centroid_m: result.recognition.centroid_m,
+        },
+        result,
+    ))
 }
 
 /// `frames` frames per class and angle, rendered on `backend` and recognised with
@@ -323,15 +407,26 @@ pub fn evaluate(
 ) -> Result<Vec<FrameResult>, RgbdEvalError> {
     let jobs: Vec<(Landmark, u32, usize)> = ANGLES_DEG
         .iter()
-        .flat_map(|&a| Landmark::ALL.iter().flat_map(move |&c| (0..frames).map(move |i| (c, a, i))))
+        .flat_map(|&a| {
+            Landmark::ALL
+                .iter()
+                .flat_map(move |&c| (0..frames).map(move |i| (c, a, i)))
+        })
         .collect();
     let per_job = jobs.len().div_ceil(4 * rayon::current_num_threads()).max(1);
     jobs.into_par_iter()
         .with_min_len(per_job)
         .map_init(
-            || (Renderer::new(backend).map_err(|e| e.to_string()), Frame::default()),
+            || {
+                (
+                    Renderer::new(backend).map_err(|e| e.to_string()),
+                    Frame::default(),
+                )
+            },
             |(renderer, frame), job| {
-                let renderer = renderer.as_mut().map_err(|e| RgbdEvalError::Render(e.clone()))?;
+                let renderer = renderer
+                    .as_mut()
+                    .map_err(|e| RgbdEvalError::Render(e.clone()))?;
                 let r = one_frame(seed, job, renderer, frame, config)?;
                 progress();
                 Ok(r)
@@ -363,37 +458,125 @@ pub struct PaperRow {
 
 /// The paper's Tables 2–5, per angle and class.
 pub const PAPER: [PaperRow; 8] = {
-    const fn row(
-        class: Landmark,
-        angle_deg: u32,
-        confusion: [u32; 4],
+    /// Table 3's real and measured centroids, Table 4's precision and errors, Table 5's
+    /// accuracy.
+    struct Figures {
         real_m: [f64; 2],
         measured_m: [f64; 2],
         precision_pct: f64,
         abs_error_m: [f64; 2],
         accuracy_pct: f64,
-    ) -> PaperRow {
+    }
+    const fn row(class: Landmark, angle_deg: u32, confusion: [u32; 4], f: Figures) -> PaperRow {
         PaperRow {
             class,
             angle_deg,
             confusion,
-            real_m,
-            measured_m,
-            precision_pct,
-            abs_error_m,
-            accuracy_pct,
+            real_m: f.real_m,
+            measured_m: f.measured_m,
+            precision_pct: f.precision_pct,
+            abs_error_m: f.abs_error_m,
+            accuracy_pct: f.accuracy_pct,
         }
     }
     use Landmark::*;
     [
-        row(OpenDoor, 0, [5000, 0, 0, 0], [1.4, 0.0], [1.41, 0.004], 100.0, [0.01, 0.004], 100.0),
-        row(SemiOpenDoor, 0, [0, 5000, 0, 0], [1.8, 0.0], [1.81, 0.004], 100.0, [0.01, 0.051], 100.0),
-        row(ClosedDoor, 0, [0, 0, 5000, 0], [1.5, 0.0], [1.49, 0.008], 100.0, [0.01, 0.018], 100.0),
-        row(Stairs, 0, [0, 0, 161, 4791], [1.2, 0.0], [1.191, 0.022], 96.7, [0.009, 0.078], 99.1),
-        row(OpenDoor, 45, [4983, 0, 0, 17], [1.6, 0.0], [1.583, 0.014], 99.6, [0.017, 0.066], 99.0),
-        row(SemiOpenDoor, 45, [0, 4979, 0, 21], [1.5, 0.0], [1.482, 0.04], 99.5, [0.018, 0.024], 99.0),
-        row(ClosedDoor, 45, [0, 0, 4999, 1], [1.5, 0.0], [1.493, 0.021], 99.9, [0.007, 0.086], 99.1),
-        row(Stairs, 45, [0, 0, 167, 4647], [1.3, 0.0], [1.28, 0.007], 96.5, [0.02, 0.086], 98.9),
+        row(
+            OpenDoor,
+            0,
+            [5000, 0, 0, 0],
+            Figures {
+                real_m: [1.4, 0.0],
+                measured_m: [1.41, 0.004],
+                precision_pct: 100.0,
+                abs_error_m: [0.01, 0.004],
+                accuracy_pct: 100.0,
+            },
+        ),
+        row(
+            SemiOpenDoor,
+            0,
+            [0, 5000, 0, 0],
+            Figures {
+                real_m: [1.8, 0.0],
+                measured_m: [1.81, 0.004],
+                precision_pct: 100.0,
+                abs_error_m: [0.01, 0.051],
+                accuracy_pct: 100.0,
+            },
+        ),
+        row(
+            ClosedDoor,
+            0,
+            [0, 0, 5000, 0],
+            Figures {
+                real_m: [1.5, 0.0],
+                measured_m: [1.49, 0.008],
+                precision_pct: 100.0,
+                abs_error_m: [0.01, 0.018],
+                accuracy_pct: 100.0,
+            },
+        ),
+        row(
+            Stairs,
+            0,
+            [0, 0, 161, 4791],
+            Figures {
+                real_m: [1.2, 0.0],
+                measured_m: [1.191, 0.022],
+                precision_pct: 96.7,
+                abs_error_m: [0.009, 0.078],
+                accuracy_pct: 99.1,
+            },
+        ),
+        row(
+            OpenDoor,
+            45,
+            [4983, 0, 0, 17],
+            Figures {
+                real_m: [1.6, 0.0],
+                measured_m: [1.583, 0.014],
+                precision_pct: 99.6,
+                abs_error_m: [0.017, 0.066],
+                accuracy_pct: 99.0,
+            },
+        ),
+        row(
+            SemiOpenDoor,
+            45,
+            [0, 4979, 0, 21],
+            Figures {
+                real_m: [1.5, 0.0],
+                measured_m: [1.482, 0.04],
+                precision_pct: 99.5,
+                abs_error_m: [0.018, 0.024],
+                accuracy_pct: 99.0,
+            },
+        ),
+        row(
+            ClosedDoor,
+            45,
+            [0, 0, 4999, 1],
+            Figures {
+                real_m: [1.5, 0.0],
+                measured_m: [1.493, 0.021],
+                precision_pct: 99.9,
+                abs_error_m: [0.007, 0.086],
+                accuracy_pct: 99.1,
+            },
+        ),
+        row(
+            Stairs,
+            45,
+            [0, 0, 167, 4647],
+            Figures {
+                real_m: [1.3, 0.0],
+                measured_m: [1.28, 0.007],
+                precision_pct: 96.5,
+                abs_error_m: [0.02, 0.086],
+                accuracy_pct: 98.9,
+            },
+        ),
     ]
 };
 
@@ -423,7 +606,8 @@ pub struct ClassRow {
 }
 
 fn slot(l: Option<Landmark>) -> usize {
-    l.and_then(|l| Landmark::ALL.iter().position(|c| *c == l)).unwrap_or(4)
+    l.and_then(|l| Landmark::ALL.iter().position(|c| *c == l))
+        .unwrap_or(4)
 }
 
 /// Tables 2–5 from `results`: one row per angle and class.
@@ -438,6 +622,9 @@ pub fn report(results: &[FrameResult]) -> Vec<ClassRow> {
     rows
 }
 
+/// A frame's true and recognised centroids.
+type TruthAndMeasured = ([f64; 2], [f64; 2]);
+
 fn class_row(at: &[&FrameResult], class: Landmark, angle_deg: u32) -> ClassRow {
     let mine: Vec<&&FrameResult> = at.iter().filter(|r| r.truth == class).collect();
     let mut confusion = [0usize; 5];
@@ -450,13 +637,19 @@ fn class_row(at: &[&FrameResult], class: Landmark, angle_deg: u32) -> ClassRow {
         .filter(|r| r.truth != class && r.predicted == Some(class))
         .count();
     let tn = at.len() - mine.len() - fp;
-    let pct = |a: usize, b: usize| if b > 0 { 100.0 * a as f64 / b as f64 } else { f64::NAN };
+    let pct = |a: usize, b: usize| {
+        if b > 0 {
+            100.0 * a as f64 / b as f64
+        } else {
+            f64::NAN
+        }
+    };
     let correct: Vec<([f64; 2], [f64; 2])> = mine
         .iter()
         .filter(|r| r.predicted == Some(class))
         .filter_map(|r| r.centroid_m.map(|c| (r.centroid_truth_m, c)))
         .collect();
-    let mean = |f: &dyn Fn(&([f64; 2], [f64; 2])) -> f64| {
+    let mean = |f: &dyn Fn(&TruthAndMeasured) -> f64| {
         correct.iter().map(f).sum::<f64>() / correct.len().max(1) as f64
     };
     let n = mine.len().max(1) as f64;
@@ -482,12 +675,44 @@ fn class_row(at: &[&FrameResult], class: Landmark, angle_deg: u32) -> ClassRow {
     }
 }
 
+/// Every frame as CSV: truth, angle, index, clutter, prediction, true and recognised
+/// centroid (x, z).
+pub fn frames_csv(results: &[FrameResult]) -> String {
+    let mut out =
+        String::from("truth,angle_deg,index,clutter,predicted,truth_x_m,truth_z_m,x_m,z_m\n");
+    for r in results {
+        let name = |l: Option<Landmark>| l.map_or("none", |l| l.name());
+        let (x, z) = r
+            .centroid_m
+            .map_or((String::new(), String::new()), |[x, z]| {
+                (format!("{x:.4}"), format!("{z:.4}"))
+            });
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{:.4},{:.4},{x},{z}",
+            r.truth.name(),
+            r.angle_deg,
+            r.index,
+            r.clutter,
+            name(r.predicted),
+            r.centroid_truth_m[0],
+            r.centroid_truth_m[1],
+        );
+    }
+    out
+}
+
 fn paper_row(class: Landmark, angle_deg: u32) -> Option<&'static PaperRow> {
-    PAPER.iter().find(|p| p.class == class && p.angle_deg == angle_deg)
+    PAPER
+        .iter()
+        .find(|p| p.class == class && p.angle_deg == angle_deg)
 }
 
 fn opt2(v: Option<[f64; 2]>, digits: usize) -> String {
-    v.map_or_else(|| "—".into(), |[a, b]| format!("{a:.digits$} / {b:.digits$}"))
+    v.map_or_else(
+        || "—".into(),
+        |[a, b]| format!("{a:.digits$} / {b:.digits$}"),
+    )
 }
 
 /// The report as Markdown: Tables 2–5, each with the paper's figures beside ours.

@@ -296,6 +296,30 @@ pub enum EvalCommand {
     /// the first try, opened without a retry, passages — per pipeline and scenario, beside
     /// the paper's figures (seed002_report.md and .json in --out).
     Seed002(EvalSuiteArgs),
+    /// Seed 003 §4: doors (open, semi-open, closed) and stairs in rendered Kinect-v1 depth
+    /// frames at 0° and 45°, recognised from clouds of 3D edge points; Tables 2–5 beside
+    /// the paper's (rgbd_report.md and .json, frames.csv in --out).
+    Rgbd(EvalRgbdArgs),
+}
+
+/// Arguments of `doorsim eval rgbd`.
+#[derive(Debug, clap::Args)]
+pub struct EvalRgbdArgs {
+    /// Output folder.
+    #[arg(long, default_value = "doorsim-eval-rgbd")]
+    pub out: PathBuf,
+    /// Frames per class and angle (the paper's 5000).
+    #[arg(long, default_value_t = 5000)]
+    pub frames: usize,
+    /// Seed of the scenes.
+    #[arg(long, default_value_t = 3)]
+    pub seed: u64,
+    /// Graphics backend: auto, gl or vulkan.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
 }
 
 /// Arguments of `doorsim eval seed001` and `eval seed002`: a seed's built-in suite run

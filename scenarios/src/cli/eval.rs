@@ -1,6 +1,8 @@
 //! `eval laser`, `eval depth`, `eval seed001`, `dataset laser` and `bench`.
 
-use super::args::{BenchArgs, DatasetLaserArgs, EvalDepthArgs, EvalLaserArgs, EvalSuiteArgs};
+use super::args::{
+    BenchArgs, DatasetLaserArgs, EvalDepthArgs, EvalLaserArgs, EvalRgbdArgs, EvalSuiteArgs,
+};
 use super::{
     CliError, load_eval_suite, progress_bar, stop_flag, thread_pool, validate_jobs,
     validate_samples, write_json,
@@ -99,6 +101,48 @@ pub(crate) fn eval_depth(args: EvalDepthArgs) -> Result<(), CliError> {
     print!("{markdown}");
     println!(
         "wrote depth_report.json, depth_report.md to {}",
+        out.display()
+    );
+    Ok(())
+}
+
+pub(crate) fn eval_rgbd(args: EvalRgbdArgs) -> Result<(), CliError> {
+    let EvalRgbdArgs {
+        out,
+        frames,
+        seed,
+        backend,
+        jobs,
+    } = args;
+    let jobs = validate_jobs(jobs)?;
+    let backend =
+        doorsim_render::Backend::parse(&backend).map_err(|m| InputError::new("--backend", m))?;
+    doorsim_scenario::check::count(frames as u64, super::MAX_SAMPLES as u64)
+        .map_err(|m| InputError::new("--frames", m))?;
+    use doorsim_eval::rgbd;
+    let total = frames * rgbd::ANGLES_DEG.len() * 4;
+    let bar = progress_bar(total, "eval rgbd");
+    let config = rgbd::RgbdConfig::default();
+    let results = thread_pool(jobs)?
+        .install(|| rgbd::evaluate(frames, seed, &config, backend, || bar.inc(1)))
+        .map_err(|e| CliError::Other(anyhow::anyhow!(e)))?;
+    bar.finish_and_clear();
+    let rows = rgbd::report(&results);
+    let markdown = rgbd::markdown(&rows, seed);
+    std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+    write_json(
+        &out.join("rgbd_report.json"),
+        &serde_json::json!({ "seed": seed, "frames": frames, "config": config, "rows": rows }),
+    )?;
+    let md_path = out.join("rgbd_report.md");
+    std::fs::write(&md_path, &markdown)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", md_path.display()))?;
+    let csv_path = out.join("frames.csv");
+    std::fs::write(&csv_path, rgbd::frames_csv(&results))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", csv_path.display()))?;
+    print!("{markdown}");
+    println!(
+        "wrote rgbd_report.md, rgbd_report.json and frames.csv to {}",
         out.display()
     );
     Ok(())

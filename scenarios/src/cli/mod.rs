@@ -193,6 +193,9 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
         Command::Eval {
             what: EvalCommand::Seed002(args),
         } => eval::eval_seed002(args, &presets),
+        Command::Eval {
+            what: EvalCommand::Rgbd(args),
+        } => eval::eval_rgbd(args),
         Command::Dataset {
             what: DatasetCommand::Laser(args),
         } => eval::dataset_laser(args),

@@ -643,8 +643,14 @@ mod tests {
         m.colour = [0.0; 3];
         assert!(m.validate().unwrap_err().starts_with("colour must be"));
         m.colour = [1.2, 0.5, 0.5];
-        let mut all = Materials::default();
-        all.handle = m;
-        assert!(all.validate().unwrap_err().starts_with("handle.colour must be"));
+        let all = Materials {
+            handle: m,
+            ..Materials::default()
+        };
+        assert!(
+            all.validate()
+                .unwrap_err()
+                .starts_with("handle.colour must be")
+        );
     }
 }
