@@ -400,16 +400,15 @@ fn door_state(
     let t = |p: [f64; 2]| ((p[0] - a[0]) * along[0] + (p[1] - a[1]) * along[1]) / width;
     // Behind the wall: the side away from the sensor (the normal faces the sensor).
     let behind = |p: [f64; 2]| -w.distance([p[0], 0.0, p[1]]);
-    for (k, p) in planes.iter().enumerate() {
-        if k == wall || !p.is_vertical() {
-            continue;
-        }
+    // The plane the jambs lie in counts too: when the pair is the leaf's corners (the
+    // wall's face beside them out of the filter's box), the leaf is that plane.
+    for p in planes.iter().filter(|p| p.is_vertical()) {
         let in_opening: Vec<[f64; 2]> = p
             .inliers
             .iter()
             .map(|&i| cloud_point(i))
             .map(|q| [q[0], q[2]])
-            .filter(|q| (0.05..=0.95).contains(&t(*q)) && (0.04..=1.3).contains(&behind(*q)))
+            .filter(|q| (0.05..=0.95).contains(&t(*q)) && (-0.05..=1.3).contains(&behind(*q)))
             .collect();
         if in_opening.len() < 30 {
             continue;
@@ -436,6 +435,45 @@ fn door_state(
     } else {
         Landmark::OpenDoor
     }
+}
+
+/// The jambs' mid-point moved onto the wall's face when the pair `a`, `b` are corners behind
+/// it: the nearest upright plane parallel to `wall` 2–30 cm before them with points beside
+/// the opening (outside the jambs).
+fn on_wall_face(
+    planes: &[Plane],
+    wall: usize,
+    a: [f64; 2],
+    b: [f64; 2],
+    cloud_point: &dyn Fn(usize) -> [f64; 3],
+) -> [f64; 2] {
+    let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+    let w = &planes[wall];
+    let (width, along) = {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let n = d[0].hypot(d[1]).max(1e-9);
+        (n, [d[0] / n, d[1] / n])
+    };
+    let t = |q: [f64; 2]| ((q[0] - a[0]) * along[0] + (q[1] - a[1]) * along[1]) / width;
+    let in_front = |p: &Plane| p.distance([mid[0], 0.0, mid[1]]);
+    let face = planes
+        .iter()
+        .filter(|p| p.is_vertical() && angle_between(p.normal, w.normal) < 10f64.to_radians())
+        .filter(|p| (0.02..=0.3).contains(&-in_front(p)))
+        .filter(|p| {
+            p.inliers
+                .iter()
+                .map(|&i| cloud_point(i))
+                .filter(|q| !(-0.02..=1.02).contains(&t([q[0], q[2]])))
+                .count()
+                >= 30
+        })
+        .min_by(|x, y| in_front(y).total_cmp(&in_front(x)));
+    face.map_or(mid, |p| {
+        // Along the plane's normal (towards the sensor) onto the plane.
+        let d = -in_front(p);
+        [mid[0] + d * p.normal[0], mid[1] + d * p.normal[2]]
+    })
 }
 
 /// §3: the landmark in `edges` (levelled sensor frame) among `planes`; `cloud_point`
@@ -497,12 +535,16 @@ pub fn recognise(
         clusters[door.between[1]].centre_m,
     );
     let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
-    let state = wall_of(planes, a, b).map_or(Landmark::OpenDoor, |(wall, _)| {
-        door_state(planes, wall, &clusters, a, b, cloud_point)
+    let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+    let (state, centroid) = wall_of(planes, a, b).map_or((Landmark::OpenDoor, mid), |(wall, _)| {
+        (
+            door_state(planes, wall, &clusters, a, b, cloud_point),
+            on_wall_face(planes, wall, a, b, cloud_point),
+        )
     });
     Recognition {
         landmark: Some(state),
-        centroid_m: Some([0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]),
+        centroid_m: Some(centroid),
         clusters,
         jumps,
     }

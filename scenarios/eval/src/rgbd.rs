@@ -85,7 +85,9 @@ fn recessed_door(width_m: f64, recess_m: f64) -> DoorEntry {
             width_inside: leaf,
             width_outside: leaf - 0.04,
             hinge_offset: 0.004,
-            depth_inside: recess_m,
+            // A leaf swinging this way lies on the +y side of its baseline (y from 0 to
+            // its thickness), so the frame's inside face is a thickness further out.
+            depth_inside: recess_m + 0.045,
             depth_outside: 0.0,
             leaf_thickness: 0.045,
             jamb_width: 0.05,

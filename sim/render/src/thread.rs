@@ -131,9 +131,7 @@ impl Renderer {
         lighting: &Lighting,
         exposure: f32,
     ) -> Result<Frame, RenderError> {
-        let mut frame = Frame::default();
-        self.render_into(world_from_optical, k, lighting, exposure, &mut frame)?;
-        Ok(frame)
+        self.render_new(world_from_optical, k, lighting, exposure, false)
     }
 
     /// [`Renderer::render`] with the colour image too ([`Frame::rgb`]); its grey and
@@ -145,8 +143,27 @@ impl Renderer {
         lighting: &Lighting,
         exposure: f32,
     ) -> Result<Frame, RenderError> {
+        self.render_new(world_from_optical, k, lighting, exposure, true)
+    }
+
+    /// A new frame rendered with colour or without.
+    fn render_new(
+        &mut self,
+        world_from_optical: DAffine3,
+        k: &Intrinsics,
+        lighting: &Lighting,
+        exposure: f32,
+        colour: bool,
+    ) -> Result<Frame, RenderError> {
         let mut frame = Frame::default();
-        self.render_into_with(world_from_optical, k, lighting, exposure, true, &mut frame)?;
+        self.render_into_with(
+            world_from_optical,
+            k,
+            lighting,
+            exposure,
+            colour,
+            &mut frame,
+        )?;
         Ok(frame)
     }
 
