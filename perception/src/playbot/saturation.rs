@@ -17,8 +17,8 @@ const TEMPLATE_JSON: &str = include_str!("../../../assets/models/handle_saturati
 /// HSV saturation of an 8-bit RGB pixel as OpenCV computes it: 255 · (max − min) / max,
 /// 0 for black.
 pub fn saturation(rgb: [u8; 3]) -> u8 {
-    let max = rgb.into_iter().max().unwrap_or(0);
-    let min = rgb.into_iter().min().unwrap_or(0);
+    let max = rgb[0].max(rgb[1]).max(rgb[2]);
+    let min = rgb[0].min(rgb[1]).min(rgb[2]);
     if max == 0 {
         return 0;
     }

@@ -7,6 +7,7 @@
 //! rolled sensor is levelled with its mount (`base_from_optical`), so a real robot's frame
 //! works the same.
 
+use super::planes::cross;
 use doorsim_msgs::Pose3;
 use doorsim_msgs::image::DepthImage;
 
@@ -82,11 +83,7 @@ pub fn levelled_from_optical(base_from_optical: &Pose3) -> [[f64; 3]; 3] {
     let forward = [z_in_base[0] / h, z_in_base[1] / h, 0.0];
     let down = [0.0, 0.0, -1.0];
     // x = y × z for a right-handed (right, down, forward) frame.
-    let right = [
-        down[1] * forward[2] - down[2] * forward[1],
-        down[2] * forward[0] - down[0] * forward[2],
-        down[0] * forward[1] - down[1] * forward[0],
-    ];
+    let right = cross(down, forward);
     // Rows: the levelled axes in base coordinates, times base_from_optical.
     let row = |axis: [f64; 3]| {
         [0, 1, 2].map(|c| axis[0] * r[0][c] + axis[1] * r[1][c] + axis[2] * r[2][c])

@@ -269,7 +269,8 @@ fn describe(
         .iter()
         .map(|p| -p[0] * axis[1] + p[1] * axis[0])
         .collect();
-    let length_m = span(&mut along.clone());
+    let mut along_sorted = along.clone();
+    let length_m = span(&mut along_sorted);
     let mut heights: Vec<f64> = members.iter().map(|&i| edges[i].p[1]).collect();
     let height_m = span(&mut heights);
     let shape = if length_m <= config.dot_max_m && height_m >= config.dot_min_height_m {
@@ -283,8 +284,7 @@ fn describe(
         sparse_mode(&thinned(v), &config.sl0).map_or(fallback, |(mu, _)| mu)
     };
     let mid_along = {
-        let mut a = along.clone();
-        a.sort_by(f64::total_cmp);
+        let a = &along_sorted;
         0.5 * (a[(a.len() - 1) / 20] + a[(a.len() - 1) * 19 / 20])
     };
     let (u, w) = match shape {

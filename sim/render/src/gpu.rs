@@ -483,86 +483,41 @@ impl GpuRenderer {
         self.draw_order.len() as u32
     }
 
-    fn targets(&mut self, k: &Intrinsics) -> &Targets {
+    /// Makes the targets for `k` unless they exist at its size, and the colour target with
+    /// them when `colour` asks for it.
+    fn make_targets(&mut self, k: &Intrinsics, colour: bool) {
+        let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
         if self
             .targets
             .as_ref()
             .is_none_or(|t| t.intrinsics.width != k.width || t.intrinsics.height != k.height)
         {
-            let size = wgpu::Extent3d {
-                width: k.width,
-                height: k.height,
-                depth_or_array_layers: 1,
-            };
-            let texture = |format, usage| {
-                self.device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("target"),
-                    size,
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
-            };
-            let colour = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
-            let readback = |bytes_per_row: u32| {
-                self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("readback"),
-                    size: u64::from(padded_row(bytes_per_row)) * u64::from(k.height),
-                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                })
-            };
+            let device = &self.device;
             self.targets = Some(Targets {
                 intrinsics: *k,
-                grey: texture(wgpu::TextureFormat::R8Unorm, colour),
-                depth_bits: texture(wgpu::TextureFormat::R32Uint, colour),
-                depth: texture(
+                grey: target_texture(device, k, wgpu::TextureFormat::R8Unorm, attachment),
+                depth_bits: target_texture(device, k, wgpu::TextureFormat::R32Uint, attachment),
+                depth: target_texture(
+                    device,
+                    k,
                     wgpu::TextureFormat::Depth32Float,
                     wgpu::TextureUsages::RENDER_ATTACHMENT,
                 ),
-                grey_readback: readback(k.width),
-                depth_readback: readback(4 * k.width),
+                grey_readback: readback_buffer(device, k, k.width),
+                depth_readback: readback_buffer(device, k, 4 * k.width),
                 colour: None,
             });
         }
-        match &self.targets {
-            Some(t) => t,
-            None => unreachable!("targets were just created"),
+        if let Some(t) = self
+            .targets
+            .as_mut()
+            .filter(|t| colour && t.colour.is_none())
+        {
+            t.colour = Some((
+                target_texture(&self.device, k, wgpu::TextureFormat::Rgba8Unorm, attachment),
+                readback_buffer(&self.device, k, 4 * k.width),
+            ));
         }
-    }
-
-    /// Adds the colour target (and its readback) to the targets made for `k`.
-    fn add_colour_target(&mut self, k: &Intrinsics) {
-        let Some(t) = self.targets.as_mut() else {
-            return;
-        };
-        if t.colour.is_some() {
-            return;
-        }
-        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("colour target"),
-            size: wgpu::Extent3d {
-                width: k.width,
-                height: k.height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("colour readback"),
-            size: u64::from(padded_row(4 * k.width)) * u64::from(k.height),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        t.colour = Some((texture, buffer));
     }
 
     /// Renders the uploaded mesh seen through a camera at `world_from_optical` into `frame`,
@@ -612,10 +567,7 @@ impl GpuRenderer {
         let index_count = self.cull_and_sort_parts(world_from_optical.translation, clip_from_world);
         let lights = lighting.points.len();
         self.make_pipeline(lights, colour)?;
-        self.targets(k);
-        if colour {
-            self.add_colour_target(k);
-        }
+        self.make_targets(k, colour);
         let Some(t) = self.targets.as_ref() else {
             return Err(RenderError::Readback("no render targets".into()));
         };
@@ -709,6 +661,39 @@ impl GpuRenderer {
         frame.height = k.height;
         read_back(&self.device, t, colour_target.map(|(_, b)| b), k, frame)
     }
+}
+
+/// A render target of `k`'s size.
+fn target_texture(
+    device: &wgpu::Device,
+    k: &Intrinsics,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("target"),
+        size: wgpu::Extent3d {
+            width: k.width,
+            height: k.height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+/// A staging buffer for `k`'s rows of `bytes_per_row` bytes, each padded for the copy.
+fn readback_buffer(device: &wgpu::Device, k: &Intrinsics, bytes_per_row: u32) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: u64::from(padded_row(bytes_per_row)) * u64::from(k.height),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
 }
 
 /// Maps the readback buffers (one wait for the GPU) and copies their rows into `frame`
