@@ -92,7 +92,7 @@ impl Default for VdtConfig {
             prior_error_m: 0.3,
             converged_eps_par_fraction: 0.08,
             converged_eps_phi_rad: 6f64.to_radians(),
-            estimate_orientation: true,
+            estimate_orientation: false,
             min_bearings: 40,
             max_theta_std_rad: 2.5f64.to_radians(),
             max_orientation_correction_rad: 25f64.to_radians(),
@@ -349,7 +349,13 @@ impl Local {
             .zip(&report.hypotheses)
             .map(|(c, h)| (*c, h.p))
             .collect();
-        let in_view = |c: Point2| in_image(odom_from_optical, k, c);
+        // A stored hypothesis can only be refuted by a frame that shows its whole opening:
+        // the offset views of the initial search show one side (§3.1 state 2).
+        let along = Pose2::new(0.0, 0.0, self.odom_from_door.theta)
+            .transform_vector(Point2::new(0.5 * self.opening_width_m(camera_in_odom), 0.0));
+        let in_view = |c: Point2| {
+            in_image(odom_from_optical, k, c + along) && in_image(odom_from_optical, k, c - along)
+        };
         self.tracker
             .update(&new, camera_in_odom, in_view, &cfg.temporal);
         let t = &cfg.temporal;
@@ -410,6 +416,16 @@ impl Local {
             && correction.abs() <= cfg.max_orientation_correction_rad
             && moved <= cfg.max_refined_shift_m;
         ok.then_some(r.odom_from_door)
+    }
+
+    /// The width of the opening the camera at `camera_in_odom` faces, metres.
+    fn opening_width_m(&self, camera_in_odom: Point2) -> f64 {
+        let viewer = self
+            .odom_from_door
+            .inverse()
+            .transform_point(camera_in_odom);
+        let [a, b] = self.model.opening_facing(viewer);
+        a.distance(b)
     }
 
     /// The centre of the opening the camera at `camera_in_odom` faces, door frame.

@@ -68,11 +68,51 @@ pub fn extract(image: &GreyImage) -> Vec<ImageSegment> {
         image.intrinsics.width as usize,
         image.intrinsics.height as usize,
     );
+    let stretched = stretch_contrast(&image.grey);
     // The only failure is a buffer of the wrong size: then there is nothing to extract.
-    let found = lsdetect::detect(&image.grey, w, h, LSD_SCALE).unwrap_or_default();
+    let found = lsdetect::detect(&stretched, w, h, LSD_SCALE).unwrap_or_default();
     found
         .iter()
         .map(|s| ImageSegment::new([s.x1, s.y1], [s.x2, s.y2]))
+        .collect()
+}
+
+/// Fraction of the pixels left out at each end of the grey range when it is stretched.
+const STRETCH_TAIL: f64 = 0.005;
+
+/// The image with its grey range (between the [`STRETCH_TAIL`] quantiles) stretched
+/// linearly onto 0–255. LSD's gradient threshold is absolute (Grompone von Gioi et al.
+/// §2.1: ρ = q / sin τ with q = 2 grey levels), so a low-contrast door (seed 001 §2.3:
+/// a frame painted like its wall) would otherwise fall under it; the a-contrario
+/// validation, not this threshold, is what rejects the amplified noise.
+fn stretch_contrast(grey: &[u8]) -> Vec<u8> {
+    let mut histogram = [0usize; 256];
+    for &g in grey {
+        histogram[usize::from(g)] += 1;
+    }
+    let tail = (STRETCH_TAIL * grey.len() as f64) as usize;
+    let quantile = |from_top: bool| {
+        let mut seen = 0;
+        let levels: Vec<usize> = if from_top {
+            (0..256).rev().collect()
+        } else {
+            (0..256).collect()
+        };
+        for level in levels {
+            seen += histogram[level];
+            if seen > tail {
+                return level as f64;
+            }
+        }
+        if from_top { 255.0 } else { 0.0 }
+    };
+    let (low, high) = (quantile(false), quantile(true));
+    if high - low < 1.0 {
+        return grey.to_vec();
+    }
+    let gain = 255.0 / (high - low);
+    grey.iter()
+        .map(|&g| ((f64::from(g) - low) * gain).round().clamp(0.0, 255.0) as u8)
         .collect()
 }
 
@@ -139,6 +179,43 @@ mod tests {
             (us[0] - 300.0).abs() < 1.5 && (us[1] - 340.0).abs() < 1.5,
             "{us:?}"
         );
+    }
+
+    #[test]
+    fn a_low_contrast_bar_is_found_once_the_grey_range_is_stretched() {
+        // Five grey levels of contrast with ±1 level of noise: under LSD's fixed
+        // gradient threshold (5.2 levels) on the raw image.
+        let mut image = image_with_vertical_bars(&[(300, 340, 125)], 130);
+        let mut state = 12345u32;
+        for g in &mut image.grey {
+            state = state.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            *g = g
+                .saturating_add(((state >> 16) % 3) as u8)
+                .saturating_sub(1);
+        }
+        let long = |found: &[ImageSegment]| {
+            found
+                .iter()
+                .filter(|s| s.length() > 300.0 && s.tilt_rad().abs() < 0.02)
+                .count()
+        };
+        let raw: Vec<ImageSegment> = lsdetect::detect(&image.grey, 640, 480, LSD_SCALE)
+            .unwrap_or_default()
+            .iter()
+            .map(|s| ImageSegment::new([s.x1, s.y1], [s.x2, s.y2]))
+            .collect();
+        let joined = |found: &[ImageSegment]| join_collinear(found, 0.035, 2.5, 25.0);
+        assert_eq!(long(&joined(&raw)), 0);
+        assert_eq!(long(&joined(&extract(&image))), 2);
+    }
+
+    #[test]
+    fn stretching_maps_the_grey_range_onto_the_full_range() {
+        let grey: Vec<u8> = (0..1000).map(|i| 100 + (i % 21) as u8).collect();
+        let out = stretch_contrast(&grey);
+        assert_eq!(out.iter().min(), Some(&0));
+        assert_eq!(out.iter().max(), Some(&255));
+        assert_eq!(stretch_contrast(&[7; 10]), vec![7; 10]);
     }
 
     #[test]
