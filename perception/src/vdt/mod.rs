@@ -353,9 +353,7 @@ impl Local {
         // the offset views of the initial search show one side (§3.1 state 2).
         let along = Pose2::new(0.0, 0.0, self.odom_from_door.theta)
             .transform_vector(Point2::new(0.5 * self.opening_width_m(camera_in_odom), 0.0));
-        let in_view = |c: Point2| {
-            in_image(odom_from_optical, k, c + along) && in_image(odom_from_optical, k, c - along)
-        };
+        let in_view = |c: Point2| opening_in_image(odom_from_optical, k, c, along);
         self.tracker
             .update(&new, camera_in_odom, in_view, &cfg.temporal);
         let t = &cfg.temporal;
@@ -496,6 +494,18 @@ fn in_image(odom_from_optical: &Isometry3<f64>, k: &Intrinsics, p: Point2) -> bo
         let u = k.fx * q.x / q.z + k.cx;
         u >= 0.0 && u < k.width as f64
     }
+}
+
+/// Whether both edges of an opening centred at `centre_in_odom`, its half-width vector
+/// `half_in_odom` along the door (metres), image inside the frame.
+fn opening_in_image(
+    odom_from_optical: &Isometry3<f64>,
+    k: &Intrinsics,
+    centre_in_odom: Point2,
+    half_in_odom: Point2,
+) -> bool {
+    in_image(odom_from_optical, k, centre_in_odom + half_in_odom)
+        && in_image(odom_from_optical, k, centre_in_odom - half_in_odom)
 }
 
 /// The image-side outcome of one frame.

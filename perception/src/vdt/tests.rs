@@ -193,3 +193,23 @@ fn no_door_in_view_leaves_the_prior_and_does_not_converge() {
     let expected = run.entry.map_from_door().inverse() * prior * at;
     assert_eq!(e.map(|e| e.door_from_base), Some(expected));
 }
+
+/// Regression (`seed001_long_range` trial 2): the initial search's offset view showed one
+/// jamb, and the tracker halved the right hypothesis because its centre was in view.
+#[test]
+fn an_opening_with_one_edge_out_of_the_image_is_not_in_view() {
+    let k = Intrinsics::LENS_6MM;
+    let odom_from_optical = isometry(&base_from_optical());
+    let half = Point2::new(0.0, 0.43);
+    // 2 m ahead, on the optical axis: both edges inside the 43° field of view.
+    assert!(opening_in_image(
+        &odom_from_optical,
+        &k,
+        Point2::new(2.0, 0.0),
+        half
+    ));
+    // Its centre 18° to the left: the centre images, the left edge does not.
+    let centre = Point2::new(2.0, 2.0 * 18f64.to_radians().tan());
+    assert!(in_image(&odom_from_optical, &k, centre));
+    assert!(!opening_in_image(&odom_from_optical, &k, centre, half));
+}
