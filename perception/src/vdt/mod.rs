@@ -416,23 +416,25 @@ impl Local {
         ok.then_some(r.odom_from_door)
     }
 
-    /// The width of the opening the camera at `camera_in_odom` faces, metres.
-    fn opening_width_m(&self, camera_in_odom: Point2) -> f64 {
+    /// The opening's two edges on the face the camera at `camera_in_odom` looks at, door
+    /// frame, metres.
+    fn opening_seen_from(&self, camera_in_odom: Point2) -> [Point2; 2] {
         let viewer = self
             .odom_from_door
             .inverse()
             .transform_point(camera_in_odom);
-        let [a, b] = self.model.opening_facing(viewer);
+        self.model.opening_facing(viewer)
+    }
+
+    /// The width of the opening the camera at `camera_in_odom` faces, metres.
+    fn opening_width_m(&self, camera_in_odom: Point2) -> f64 {
+        let [a, b] = self.opening_seen_from(camera_in_odom);
         a.distance(b)
     }
 
     /// The centre of the opening the camera at `camera_in_odom` faces, door frame.
     fn model_centre(&self, camera_in_odom: Point2) -> Point2 {
-        let viewer = self
-            .odom_from_door
-            .inverse()
-            .transform_point(camera_in_odom);
-        let [a, b] = self.model.opening_facing(viewer);
+        let [a, b] = self.opening_seen_from(camera_in_odom);
         (a + b).scale(0.5)
     }
 
