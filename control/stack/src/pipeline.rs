@@ -5,6 +5,7 @@ use crate::door_stack::DoorStack;
 use crate::playbot_stack::PlaybotStack;
 use crate::stack::{RobotStack, StackConfig};
 use crate::vdt_stack::VdtStack;
+use doorsim_learned::CnnDoorDetector;
 use doorsim_perception::laser::{LaserEstimator, LaserEstimatorConfig};
 use doorsim_perception::{
     DepthScanEstimator, DoorEstimator, MapPriorEstimator, OracleEstimator, VirtualScanConfig,
@@ -26,6 +27,10 @@ pub enum Pipeline {
     /// LiDAR scans and the door database seen through the believed pose.
     #[serde(rename = "laser")]
     Laser,
+    /// Seed 000 §5.3's 1D-CNN (the committed model) on the same scans and prior, with the
+    /// same geometric-median filter (§6).
+    #[serde(rename = "laser-cnn")]
+    LaserCnn,
     /// The same detector and filter on a virtual scan from the scenario's depth camera
     /// (seed 000 §6): the horizon rows of its depth image, at the camera's rate.
     #[serde(rename = "depth")]
@@ -42,10 +47,11 @@ pub enum Pipeline {
 
 impl Pipeline {
     /// All pipelines.
-    pub const ALL: [Pipeline; 6] = [
+    pub const ALL: [Pipeline; 7] = [
         Pipeline::Oracle,
         Pipeline::DeadReckoning,
         Pipeline::Laser,
+        Pipeline::LaserCnn,
         Pipeline::Depth,
         Pipeline::Vdt,
         Pipeline::Playbot,
@@ -57,6 +63,7 @@ impl Pipeline {
             Pipeline::Oracle => "oracle",
             Pipeline::DeadReckoning => "dead-reckoning",
             Pipeline::Laser => "laser",
+            Pipeline::LaserCnn => "laser-cnn",
             Pipeline::Depth => "depth",
             Pipeline::Vdt => "vdt",
             Pipeline::Playbot => "playbot",
@@ -124,7 +131,10 @@ impl Pipeline {
     /// The sensors this pipeline reads.
     pub fn needs(self) -> SensorNeeds {
         match self {
-            Pipeline::Oracle | Pipeline::DeadReckoning | Pipeline::Laser => SensorNeeds {
+            Pipeline::Oracle
+            | Pipeline::DeadReckoning
+            | Pipeline::Laser
+            | Pipeline::LaserCnn => SensorNeeds {
                 lidar: Some(Rate::Native),
                 camera: None,
                 sonar: None,
@@ -173,6 +183,12 @@ impl Pipeline {
             Pipeline::Laser => {
                 Box::new(LaserEstimator::new(LaserEstimatorConfig::default(), rng()))
             }
+            Pipeline::LaserCnn => Box::new(LaserEstimator::with_detector(
+                "laser-cnn",
+                LaserEstimatorConfig::default(),
+                CnnDoorDetector::committed(),
+                rng(),
+            )),
             Pipeline::Depth => Box::new(DepthScanEstimator::new(
                 VirtualScanConfig::default(),
                 LaserEstimator::new(LaserEstimatorConfig::default(), rng()),

@@ -115,6 +115,8 @@ pub enum BaselineSource {
     DoorLine,
     /// The database prior (nothing else was visible).
     Prior,
+    /// A learned detector's hinge and lock (seed 000 §5.2, §5.3).
+    Learned,
 }
 
 /// A door found in one scan, in the laser frame.
@@ -163,6 +165,9 @@ pub enum LaserNotFound {
     /// leaf): a wall beside the opening posing as a door.
     #[error("the door found would have the scan see through its frame")]
     SeenThroughFrame,
+    /// A learned detector's network could not be evaluated.
+    #[error("the learned detector's network failed to run")]
+    ModelFailed,
 }
 
 /// The crop polygon of §5.1.1 in the prior's canonical door frame.

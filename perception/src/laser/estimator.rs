@@ -2,12 +2,13 @@
 //! keypoints filtered by their geometric median in the believed map frame.
 
 use super::detector::{HeuristicDoorDetector, LaserDoorDetection, LaserDoorParams, LaserNotFound};
+use super::keypoint_detector::DoorKeypointDetector;
 use super::filter::GeometricMedianFilter;
 use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
 use crate::map_prior::MapPriorEstimator;
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
 use doorsim_msgs::{DoorKeypoints, Point2, Pose2};
-use rand::Rng;
+use rand::RngCore;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the live laser estimator.
@@ -62,11 +63,14 @@ pub struct LaserEstimatorStats {
     pub not_found: u32,
 }
 
-/// Door estimator from a 2D LiDAR and the door database (seed 000 §5.1 and §6).
+/// Door estimator from a 2D LiDAR and the door database (seed 000 §5.1 and §6): any
+/// keypoint detector `D` (the heuristic by default, or a learned one) on each new scan,
+/// filtered by the geometric median.
 #[derive(Debug, Clone)]
-pub struct LaserEstimator<R> {
+pub struct LaserEstimator<R, D = HeuristicDoorDetector> {
+    name: &'static str,
     config: LaserEstimatorConfig,
-    detector: HeuristicDoorDetector,
+    detector: D,
     filter: GeometricMedianFilter,
     rng: R,
     last_scan_stamp_s: Option<f64>,
@@ -88,11 +92,26 @@ pub struct LaserEstimator<R> {
 /// not what one saw before the door was passed, seconds.
 const DRAW_FRESH_S: f64 = 0.3;
 
-impl<R: Rng> LaserEstimator<R> {
-    /// An estimator with `config`, drawing RANSAC samples from `rng`.
+impl<R: RngCore> LaserEstimator<R> {
+    /// The heuristic estimator with `config`, drawing RANSAC samples from `rng`.
     pub fn new(config: LaserEstimatorConfig, rng: R) -> Self {
+        let detector = HeuristicDoorDetector::new(config.detector.clone());
+        Self::with_detector("laser", config, detector, rng)
+    }
+}
+
+impl<R: RngCore, D: DoorKeypointDetector> LaserEstimator<R, D> {
+    /// An estimator called `name` running `detector` (`config.detector` is the
+    /// heuristic's and unused by others), drawing any random samples from `rng`.
+    pub fn with_detector(
+        name: &'static str,
+        config: LaserEstimatorConfig,
+        detector: D,
+        rng: R,
+    ) -> Self {
         Self {
-            detector: HeuristicDoorDetector::new(config.detector.clone()),
+            name,
+            detector,
             filter: GeometricMedianFilter::new(config.window),
             config,
             rng,
@@ -127,7 +146,7 @@ impl<R: Rng> LaserEstimator<R> {
         for _ in 0..self.config.passes.max(1) {
             result = self
                 .detector
-                .detect(scan, &prior, map_from_laser, &mut self.rng);
+                .detect_door(scan, &prior, map_from_laser, &mut self.rng);
             match &result {
                 Ok(d) => {
                     let k = d.keypoints_in_laser.transformed(&map_from_laser);
@@ -166,9 +185,9 @@ impl<R: Rng> LaserEstimator<R> {
     }
 }
 
-impl<R: Rng> DoorEstimator for LaserEstimator<R> {
+impl<R: RngCore, D: DoorKeypointDetector> DoorEstimator for LaserEstimator<R, D> {
     fn name(&self) -> &'static str {
-        "laser"
+        self.name
     }
 
     /// Draws the latest scan's detection in the map while it is fresh (cleared once scans

@@ -5,6 +5,8 @@
 mod detector;
 mod estimator;
 mod filter;
+pub mod histogram;
+mod keypoint_detector;
 mod line;
 #[cfg(test)]
 mod test_support;
@@ -14,5 +16,6 @@ pub use detector::{
     LaserNotFound,
 };
 pub use estimator::{LaserEstimator, LaserEstimatorConfig, LaserEstimatorStats};
+pub use keypoint_detector::{DoorKeypointDetector, detection_from_keypoints};
 pub use filter::{GeometricMedianFilter, geometric_median};
 pub use line::{Line2, Run, RunningStats, longest_run, longest_run_in_scan};

@@ -555,12 +555,13 @@ struct DetectorBench {
     samples: usize,
 }
 
-/// Times the seed 000 detector on the whole mix `doorsim eval laser` evaluates (the
+/// Times the seed 000 detectors on the whole mix `doorsim eval laser` evaluates (the
 /// built-in LaserDoors-like suite: every resolution, door class, side, position and state,
 /// each sample with its evaluation RNG), [`REPEATS`] times: per repeat the mean, the 99th
-/// percentile and the largest per-scan time.
+/// percentile and the largest per-scan time. The 1D-CNN (the committed model) is timed
+/// on the first [`CNN_BENCH_SAMPLES`] samples of the mix.
 fn detector_bench() -> DetectorBench {
-    use crate::laser_eval::{EvalSuite, detector_rng, generate};
+    use crate::laser_eval::{EvalSuite, generate};
     use doorsim_perception::laser::HeuristicDoorDetector;
     let none = || DetectorBench {
         figures: Vec::new(),
@@ -575,15 +576,58 @@ fn detector_bench() -> DetectorBench {
     if samples.is_empty() {
         return none();
     }
-    let mut detector = HeuristicDoorDetector::new(suite.detector.clone());
+    let seed = suite.settings.seed;
+    let mut heuristic = HeuristicDoorDetector::new(suite.detector.clone());
+    let [mean, p99, max] = time_detector(&samples, seed, &mut heuristic);
+    let n = samples.len();
+    let mut figures = vec![
+        Figure::of(
+            format!("seed 000 laser door detector, mean over the {n}-sample eval mix"),
+            "µs",
+            mean,
+            Some(Target::AtMost(100.0)),
+        ),
+        Figure::of(
+            "the same, 99th percentile scan",
+            "µs",
+            p99,
+            Some(Target::AtMost(1000.0)),
+        ),
+        Figure::of("the same, slowest scan", "µs", max, None),
+    ];
+    let mut cnn = doorsim_learned::CnnDoorDetector::committed();
+    let m = CNN_BENCH_SAMPLES.min(n);
+    let [mean, _, max] = time_detector(&samples[..m], seed, &mut cnn);
+    figures.push(Figure::of(
+        format!("seed 000 §5.3 1D-CNN detector (features + network), mean over {m} samples"),
+        "µs",
+        mean,
+        Some(Target::AtMost(200.0)),
+    ));
+    figures.push(Figure::of("the same, slowest scan", "µs", max, None));
+    DetectorBench {
+        figures,
+        samples: n,
+    }
+}
+
+/// Samples of the eval mix the 1D-CNN is timed on per repeat.
+const CNN_BENCH_SAMPLES: usize = 1000;
+
+/// Per repeat: mean, 99th percentile and largest time of `detector` per scan, µs.
+fn time_detector(
+    samples: &[crate::laser_eval::LaserSample],
+    seed: u64,
+    detector: &mut impl doorsim_perception::laser::DoorKeypointDetector,
+) -> [Vec<f64>; 3] {
     let (mut mean, mut p99, mut max) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..REPEATS {
         let mut times: Vec<f64> = samples
             .iter()
             .map(|s| {
-                let mut rng = detector_rng(suite.settings.seed, s.index);
+                let mut rng = crate::laser_eval::detector_rng(seed, s.index);
                 let started = Instant::now();
-                let found = detector.detect(&s.scan, &s.prior, s.map_from_laser, &mut rng);
+                let found = detector.detect_door(&s.scan, &s.prior, s.map_from_laser, &mut rng);
                 let us = started.elapsed().as_secs_f64() * 1e6;
                 std::hint::black_box(found.is_ok());
                 us
@@ -594,25 +638,7 @@ fn detector_bench() -> DetectorBench {
         p99.push(times[(times.len() * 99 / 100).min(times.len() - 1)]);
         max.push(times[times.len() - 1]);
     }
-    let n = samples.len();
-    DetectorBench {
-        figures: vec![
-            Figure::of(
-                format!("seed 000 laser door detector, mean over the {n}-sample eval mix"),
-                "µs",
-                mean,
-                Some(Target::AtMost(100.0)),
-            ),
-            Figure::of(
-                "the same, 99th percentile scan",
-                "µs",
-                p99,
-                Some(Target::AtMost(1000.0)),
-            ),
-            Figure::of("the same, slowest scan", "µs", max, None),
-        ],
-        samples: n,
-    }
+    [mean, p99, max]
 }
 
 /// The default bench scenario: the smoke suite's wide open door.

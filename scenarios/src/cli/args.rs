@@ -215,6 +215,47 @@ pub enum TrainCommand {
     /// Jones) on lever-handle crops rendered under varied rotation, illumination and
     /// contrast, then scored on held-out frames (handle_report.json and .md beside the model).
     Handle(TrainHandleArgs),
+    /// Seed 000 §5.3's 1D-CNN on histogram features of LaserDoors-like scans drawn with
+    /// another seed than `eval laser`'s (MSE, AdamW, 60/20/20 split); writes the model
+    /// (safetensors, its training record in the header), MODEL.csv (loss per epoch) and
+    /// MODEL.png (the loss curves).
+    Laser(TrainLaserArgs),
+}
+
+/// Arguments of `doorsim train laser`.
+#[derive(Debug, clap::Args)]
+pub struct TrainLaserArgs {
+    /// The network: cnn (seed 000 §5.3.2).
+    #[arg(long, default_value = "cnn")]
+    pub model: String,
+    /// The model file to write.
+    #[arg(long, default_value = "assets/models/laser_cnn.safetensors")]
+    pub out: PathBuf,
+    /// Samples drawn from the LaserDoors-like generator, all splits.
+    #[arg(long, default_value_t = 30_000)]
+    pub samples: usize,
+    /// Seed of the drawn samples (`eval laser` uses 0: train on another).
+    #[arg(long, default_value_t = 1)]
+    pub data_seed: u64,
+    /// Door family left out of training (public, private or flush), for a
+    /// generalisation row.
+    #[arg(long)]
+    pub exclude_class: Option<String>,
+    /// Passes over the training split.
+    #[arg(long, default_value_t = 30)]
+    pub epochs: usize,
+    /// Examples per optimiser step.
+    #[arg(long, default_value_t = 64)]
+    pub batch_size: usize,
+    /// AdamW's initial step size (cosine decay to a twentieth).
+    #[arg(long, default_value_t = 1e-3)]
+    pub learning_rate: f64,
+    /// Seed of the split, the batch order and the initial weights.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
 }
 
 /// Arguments of `doorsim train handle`.
@@ -364,6 +405,13 @@ pub struct EvalLaserArgs {
     /// Seed, replacing the suite's.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Detector: heuristic (seed 000 §5.1), cnn (§5.3, the committed model or --model),
+    /// or all (each of them on the same samples, with Table 5 side by side).
+    #[arg(long, default_value = "heuristic")]
+    pub detector: String,
+    /// A trained model file for the cnn detector (default: the committed one).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// Worker threads (default: all cores).
     #[arg(long, short = 'j')]
     pub jobs: Option<usize>,

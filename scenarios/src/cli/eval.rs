@@ -8,6 +8,7 @@ use super::{
     validate_samples, write_json,
 };
 use doorsim_batch::batch::{Progress, RunConfig, apply_overrides, run_batch};
+use doorsim_eval::laser_eval::{LaserEvalReport, LaserMethod};
 use doorsim_eval::{seed001, seed002};
 use doorsim_runner::TrialResult;
 use doorsim_scenario::presets::Presets;
@@ -16,32 +17,101 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 pub(crate) fn eval_laser(args: EvalLaserArgs) -> Result<(), CliError> {
-    let EvalLaserArgs {
-        suite,
-        out,
-        samples,
-        seed,
-        jobs,
-    } = args;
-    let jobs = validate_jobs(jobs)?;
-    let mut suite = load_eval_suite(suite.as_deref(), seed)?;
-    if let Some(n) = samples {
+    let jobs = validate_jobs(args.jobs)?;
+    let mut suite = load_eval_suite(args.suite.as_deref(), args.seed)?;
+    if let Some(n) = args.samples {
         suite.settings.samples = validate_samples(n)?;
     }
-    let params = suite.detector.clone();
-    let bar = progress_bar(suite.settings.samples, "eval laser");
-    let results = thread_pool(jobs)?
-        .install(|| doorsim_eval::laser_eval::evaluate_suite(&suite, &params, || bar.inc(1)))
-        .map_err(|e| InputError::new(suite.origin.clone(), e.to_string()))?;
+    let methods = match args.detector.as_str() {
+        "heuristic" => vec![LaserMethod::Heuristic],
+        "cnn" => vec![LaserMethod::Cnn],
+        "all" => vec![LaserMethod::Heuristic, LaserMethod::Cnn],
+        other => {
+            return Err(InputError::new(
+                "--detector",
+                format!("unknown detector '{other}' (known: heuristic, cnn, all)"),
+            )
+            .into());
+        }
+    };
+    let pool = thread_pool(jobs)?;
+    let mut reports = Vec::new();
+    for method in methods {
+        let out = if args.detector == "all" {
+            args.out.join(laser_method_dir(method))
+        } else {
+            args.out.clone()
+        };
+        let report = eval_laser_method(&suite, method, args.model.as_deref(), &pool, &out)?;
+        reports.push(report);
+    }
+    if reports.len() > 1 {
+        let table = doorsim_eval::laser_eval::table5_markdown(&reports);
+        std::fs::create_dir_all(&args.out)
+            .and_then(|()| std::fs::write(args.out.join("table5.md"), &table))
+            .map_err(|e| anyhow::anyhow!("{}: {e}", args.out.display()))?;
+        print!("{table}");
+    }
+    Ok(())
+}
+
+fn laser_method_dir(method: LaserMethod) -> &'static str {
+    match method {
+        LaserMethod::Heuristic => "heuristic",
+        LaserMethod::PointNet => "pointnet",
+        LaserMethod::Cnn => "cnn",
+        LaserMethod::Unsupervised => "unsupervised",
+    }
+}
+
+/// Evaluates one method on `suite`, writes its files to `out` and prints its summary.
+fn eval_laser_method(
+    suite: &doorsim_eval::laser_eval::EvalSuite,
+    method: LaserMethod,
+    model: Option<&std::path::Path>,
+    pool: &rayon::ThreadPool,
+    out: &std::path::Path,
+) -> Result<LaserEvalReport, CliError> {
+    use doorsim_eval::laser_eval::{evaluate_suite, evaluate_suite_with};
+    let bar = progress_bar(suite.settings.samples, laser_method_dir(method));
+    let sample_error = |e: doorsim_eval::laser_eval::SampleError| {
+        CliError::from(InputError::new(suite.origin.clone(), e.to_string()))
+    };
+    let results = match method {
+        LaserMethod::Cnn => {
+            let net = load_cnn(model)?.net;
+            pool.install(|| {
+                evaluate_suite_with(
+                    suite,
+                    || doorsim_learned::CnnDoorDetector::new(net.clone()),
+                    || bar.inc(1),
+                )
+            })
+        }
+        _ => pool.install(|| evaluate_suite(suite, &suite.detector, || bar.inc(1))),
+    }
+    .map_err(sample_error)?;
     bar.finish_and_clear();
-    let report = doorsim_eval::laser_eval::report(&results, suite.settings.seed);
-    doorsim_eval::laser_eval::write_all(&out, &report, &results).map_err(|e| anyhow::anyhow!(e))?;
+    let report = doorsim_eval::laser_eval::report(&results, suite.settings.seed, method);
+    doorsim_eval::laser_eval::write_all(out, &report, &results).map_err(|e| anyhow::anyhow!(e))?;
     print!("{}", doorsim_eval::laser_eval::summary_text(&report));
     println!(
         "full report (every group table, the confusion matrix) in {0}/report.md; also report.json, samples.csv, histogram_{{both,inside}}.csv and .png, histogram_{{both,inside}}_log.png in {0}",
         out.display()
     );
-    Ok(())
+    Ok(report)
+}
+
+/// The 1D-CNN in `path`, or the committed one.
+pub(crate) fn load_cnn(path: Option<&std::path::Path>) -> Result<doorsim_learned::CnnModel, CliError> {
+    let Some(path) = path else {
+        return doorsim_learned::CnnModel::committed()
+            .map_err(|e| CliError::Other(anyhow::anyhow!("the committed laser CNN: {e}")));
+    };
+    let bytes = std::fs::read(path)
+        .map_err(|e| InputError::new(path.display().to_string(), e.to_string()))?;
+    doorsim_learned::CnnModel::from_bytes(&bytes)
+        .map_err(|e| InputError::new(path.display().to_string(), e.to_string()).into())
 }
 
 pub(crate) fn eval_depth(args: EvalDepthArgs) -> Result<(), CliError> {

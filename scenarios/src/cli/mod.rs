@@ -202,6 +202,9 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
         Command::Train {
             what: TrainCommand::Handle(args),
         } => train::train_handle(args, &presets),
+        Command::Train {
+            what: TrainCommand::Laser(args),
+        } => train::train_laser(args),
         Command::Bench(args) => eval::bench(args, &presets),
         Command::Replay(args) => run::replay(args),
     }

@@ -1,7 +1,8 @@
 //! `train handle`: seed 002 §4.1's handle cascade from rendered crops and the handles'
-//! saturation template, scored on held-out frames.
+//! saturation template, scored on held-out frames. `train laser`: seed 000 §5.3's 1D-CNN
+//! on LaserDoors-like samples drawn with another seed than the evaluation's.
 
-use super::args::TrainHandleArgs;
+use super::args::{TrainHandleArgs, TrainLaserArgs};
 use super::{CliError, progress_bar, thread_pool, validate_jobs, write_json};
 use doorsim_eval::handle_data::{self, TrainParams};
 use doorsim_scenario::presets::Presets;
@@ -132,4 +133,141 @@ fn builtin_scenario(name: &str, presets: &Presets) -> Result<Scenario, InputErro
             known.join(", ")
         ),
     ))
+}
+
+/// `train laser`: seed 000 §5.3's 1D-CNN on freshly drawn LaserDoors-like samples.
+pub(crate) fn train_laser(args: TrainLaserArgs) -> Result<(), CliError> {
+    use doorsim_eval::laser_eval::{self as le, DoorClass};
+    let jobs = validate_jobs(args.jobs)?;
+    let settings = validate_laser(&args)?;
+    let suite = le::EvalSuite::builtin()?;
+    let pool = thread_pool(jobs)?;
+    let bar = progress_bar(settings.samples, "drawing samples");
+    let examples = pool
+        .install(|| {
+            le::training_examples(
+                &suite,
+                settings.samples,
+                settings.data_seed,
+                settings.exclude_class,
+                || bar.inc(1),
+            )
+        })
+        .map_err(|e| InputError::new(suite.origin.clone(), e.to_string()))?;
+    bar.finish_and_clear();
+    let source = format!(
+        "{} samples 0..{} of the built-in LaserDoors-like suite, seed {}{}",
+        examples.len(),
+        settings.samples,
+        settings.data_seed,
+        settings
+            .exclude_class
+            .map_or(String::new(), |c: DoorClass| format!(", without {c:?} doors"))
+    );
+    eprintln!("training the 1D-CNN on {source}");
+    let epochs = settings.train.epochs;
+    let bar = progress_bar(epochs, "epochs");
+    let (model, records) = pool
+        .install(|| {
+            le::train_cnn(&examples, source, &settings, |r| {
+                bar.println(format!(
+                    "epoch {:>3}: train {:.3e} m², validation {:.3e} m², keypoints {:.2} cm ({:.1} s)",
+                    r.epoch,
+                    r.train_loss,
+                    r.validation_loss,
+                    100.0 * r.validation_error_m,
+                    r.seconds
+                ));
+                bar.inc(1);
+            })
+        })
+        .map_err(|e| CliError::Other(anyhow::anyhow!(e)))?;
+    bar.finish_and_clear();
+    write_laser_model(&args.out, &model, &records)?;
+    let r = &model.record;
+    println!(
+        "trained {epochs} epochs in {:.0} s: validation {:.2} cm, test split {:.2} cm (mean keypoint distance); wrote {}, .csv and .png beside it",
+        r.train_seconds,
+        100.0 * r.validation_error_m,
+        100.0 * r.test_error_m,
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn write_laser_model(
+    out: &std::path::Path,
+    model: &doorsim_learned::CnnModel,
+    records: &[doorsim_learned::EpochRecord],
+) -> Result<(), CliError> {
+    use doorsim_eval::laser_eval as le;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    }
+    let bytes = model.to_bytes().map_err(|e| anyhow::anyhow!(e))?;
+    std::fs::write(out, bytes).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+    let csv = out.with_extension("csv");
+    std::fs::write(&csv, le::training_csv(records))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", csv.display()))?;
+    le::training_png(
+        &out.with_extension("png"),
+        "seed 000 §5.3 1D-CNN: MSE per epoch",
+        records,
+    )
+    .map_err(|e| anyhow::anyhow!(e))?;
+    Ok(())
+}
+
+fn validate_laser(
+    args: &TrainLaserArgs,
+) -> Result<doorsim_eval::laser_eval::LaserTrainSettings, InputError> {
+    use doorsim_eval::laser_eval::{DoorClass, LaserTrainSettings};
+    if args.model != "cnn" {
+        return Err(InputError::new(
+            "--model",
+            format!("unknown model '{}' (known: cnn)", args.model),
+        ));
+    }
+    for (flag, value, min, max) in [
+        ("--samples", args.samples, 10, 1_000_000),
+        ("--epochs", args.epochs, 1, 10_000),
+        ("--batch-size", args.batch_size, 1, 65_536),
+    ] {
+        if !(min..=max).contains(&value) {
+            return Err(InputError::new(
+                flag,
+                format!("must be {min} to {max}, got {value}"),
+            ));
+        }
+    }
+    if !(args.learning_rate.is_finite() && args.learning_rate > 0.0 && args.learning_rate < 1.0) {
+        return Err(InputError::new(
+            "--learning-rate",
+            format!("must be in (0, 1), got {}", args.learning_rate),
+        ));
+    }
+    let exclude_class = match args.exclude_class.as_deref() {
+        None => None,
+        Some("public") => Some(DoorClass::Public),
+        Some("private") => Some(DoorClass::Private),
+        Some("flush") => Some(DoorClass::Flush),
+        Some(other) => {
+            return Err(InputError::new(
+                "--exclude-class",
+                format!("unknown door family '{other}' (known: public, private, flush)"),
+            ));
+        }
+    };
+    Ok(LaserTrainSettings {
+        samples: args.samples,
+        data_seed: args.data_seed,
+        exclude_class,
+        train: doorsim_learned::TrainConfig {
+            epochs: args.epochs,
+            batch_size: args.batch_size,
+            learning_rate: args.learning_rate,
+            seed: args.seed,
+            ..doorsim_learned::TrainConfig::default()
+        },
+    })
 }

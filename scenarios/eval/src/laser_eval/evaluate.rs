@@ -5,7 +5,9 @@
 use super::generate::{LaserSample, RecordingPosition, SampleError, detector_rng, generate};
 use super::suite::{DoorClass, EvalSuite};
 use doorsim_msgs::{DoorState, ViewSide};
-use doorsim_perception::laser::{HeuristicDoorDetector, LaserDoorParams, LaserNotFound};
+use doorsim_perception::laser::{
+    DoorKeypointDetector, HeuristicDoorDetector, LaserDoorParams, LaserNotFound,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -48,12 +50,13 @@ pub struct SampleResult {
 /// Evaluates one sample with a fresh detector RNG.
 pub fn evaluate_sample(
     sample: &LaserSample,
-    detector: &mut HeuristicDoorDetector,
+    detector: &mut impl DoorKeypointDetector,
     seed: u64,
 ) -> SampleResult {
     let mut rng = detector_rng(seed, sample.index);
     let started = std::time::Instant::now();
-    let found = detector.detect(&sample.scan, &sample.prior, sample.map_from_laser, &mut rng);
+    let found =
+        detector.detect_door(&sample.scan, &sample.prior, sample.map_from_laser, &mut rng);
     let detect_us = started.elapsed().as_secs_f64() * 1e6;
     let (detected_state, detected_angle_deg, error_m, not_found) = match &found {
         Ok(d) => (
@@ -85,17 +88,27 @@ pub fn evaluate_sample(
     }
 }
 
-/// Draws, renders and evaluates every sample of `suite` on the current rayon pool, in
-/// index order.
+/// Draws, renders and evaluates every sample of `suite` with the heuristic detector on
+/// the current rayon pool, in index order.
 pub fn evaluate_suite(
     suite: &EvalSuite,
     params: &LaserDoorParams,
     progress: impl Fn() + Sync,
 ) -> Result<Vec<SampleResult>, SampleError> {
+    evaluate_suite_with(suite, || HeuristicDoorDetector::new(params.clone()), progress)
+}
+
+/// Draws, renders and evaluates every sample of `suite` with detectors made by `make`
+/// (one per worker) on the current rayon pool, in index order.
+pub fn evaluate_suite_with<D: DoorKeypointDetector>(
+    suite: &EvalSuite,
+    make: impl Fn() -> D + Sync + Send,
+    progress: impl Fn() + Sync,
+) -> Result<Vec<SampleResult>, SampleError> {
     (0..suite.settings.samples)
         .into_par_iter()
         .map_init(
-            || HeuristicDoorDetector::new(params.clone()),
+            make,
             |detector, index| {
                 let sample = generate(suite, index)?;
                 let result = evaluate_sample(&sample, detector, suite.settings.seed);
@@ -165,6 +178,49 @@ pub struct Table1Row {
     pub ours: GroupStats,
 }
 
+/// Seed 000's four door-localisation methods (Table 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LaserMethod {
+    /// §5.1's RANSAC line fitting.
+    Heuristic,
+    /// §5.2's DoorPointNet.
+    PointNet,
+    /// §5.3.2's supervised 1D-CNN.
+    Cnn,
+    /// §5.3.4's unsupervised 1D-CNN.
+    Unsupervised,
+}
+
+impl LaserMethod {
+    /// All four, in Table 5's order.
+    pub const ALL: [LaserMethod; 4] = [
+        LaserMethod::Heuristic,
+        LaserMethod::PointNet,
+        LaserMethod::Cnn,
+        LaserMethod::Unsupervised,
+    ];
+
+    /// Table 5's name.
+    pub fn title(self) -> &'static str {
+        match self {
+            LaserMethod::Heuristic => "Heuristic line fitting",
+            LaserMethod::PointNet => "DoorPointNet",
+            LaserMethod::Cnn => "1D-CNN supervised",
+            LaserMethod::Unsupervised => "1D-CNN unsupervised",
+        }
+    }
+
+    /// Table 5's average keypoint distance, metres.
+    pub fn paper_m(self) -> f64 {
+        match self {
+            LaserMethod::Heuristic => 0.04,
+            LaserMethod::PointNet | LaserMethod::Cnn => 0.02,
+            LaserMethod::Unsupervised => 0.05,
+        }
+    }
+}
+
 /// Everything `doorsim eval laser` reports.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LaserEvalReport {
@@ -174,8 +230,10 @@ pub struct LaserEvalReport {
     pub seed: u64,
     /// Table 1 rows.
     pub table1: Vec<Table1Row>,
-    /// Table 5's heuristic row: paper, ours (metres).
-    pub table5_heuristic: (f64, Option<f64>),
+    /// The method evaluated.
+    pub method: LaserMethod,
+    /// Its Table 5 row: paper, ours over detections, ours with misses as 20 cm (metres).
+    pub table5: (f64, Option<f64>, Option<f64>),
     /// Per side × true state.
     pub by_side_state: Vec<(ViewSide, DoorState, GroupStats)>,
     /// Per class × side × true state.
@@ -223,7 +281,7 @@ fn table1_row(
 }
 
 /// Aggregates `results` into the report.
-pub fn report(results: &[SampleResult], seed: u64) -> LaserEvalReport {
+pub fn report(results: &[SampleResult], seed: u64, method: LaserMethod) -> LaserEvalReport {
     let table1 = vec![
         table1_row(results, None, false, 0.0401),
         table1_row(results, Some(ViewSide::Inside), false, 0.0417),
@@ -287,7 +345,12 @@ pub fn report(results: &[SampleResult], seed: u64) -> LaserEvalReport {
     LaserEvalReport {
         samples: results.len(),
         seed,
-        table5_heuristic: (0.04, table1[0].ours.mean_m),
+        method,
+        table5: (
+            method.paper_m(),
+            table1[0].ours.mean_m,
+            table1[0].ours.mean_misses_as_20cm_m,
+        ),
         table1,
         by_side_state,
         by_class_side_state,

@@ -5,6 +5,7 @@ mod dataset;
 mod depth;
 mod evaluate;
 mod generate;
+mod learned;
 mod output;
 mod suite;
 
@@ -14,13 +15,17 @@ pub use depth::{
     depth_report, evaluate_depth, horizon_rows,
 };
 pub use evaluate::{
-    GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, SampleResult, Table1Row, evaluate_sample,
-    evaluate_suite, histogram, misses_by_state, report,
+    GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, LaserMethod, SampleResult, Table1Row, evaluate_sample,
+    evaluate_suite, evaluate_suite_with, histogram, misses_by_state, report,
 };
 pub use generate::{
     LaserSample, RecordingPosition, SampleError, detector_rng, generate, generate_with_sim,
 };
-pub use output::{histogram_csv, markdown, samples_csv, summary_text, write_all};
+pub use learned::{LaserTrainSettings, LearnedError, train_cnn, training_examples};
+pub use output::{
+    histogram_csv, markdown, samples_csv, summary_text, table5_markdown, training_csv, training_png,
+    write_all,
+};
 pub use suite::{DoorClass, DoorType, EvalSettings, EvalSuite};
 
 /// Indices of the samples `rests` × (number of door types) of one door per class
@@ -93,7 +98,7 @@ mod tests {
         let mut suite = EvalSuite::builtin().unwrap();
         suite.settings.samples = 576;
         let results = evaluate_suite(&suite, &suite.detector, || ()).unwrap();
-        let report = report(&results, suite.settings.seed);
+        let report = report(&results, suite.settings.seed, LaserMethod::Heuristic);
         let both_all = report.table1[0].ours.mean_m.unwrap();
         let closed = report.table1[3].ours.mean_m.unwrap();
         assert!(

@@ -1,8 +1,10 @@
 //! Files and tables of `doorsim eval laser`: report.json, report.md, samples.csv, the
-//! histograms of Figs. 5 and 6 as CSV and PNG.
+//! histograms of Figs. 5 and 6 as CSV and PNG, Table 5 across methods, and the learned
+//! detectors' training curves.
 
 use super::evaluate::{
-    GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, SampleResult, histogram, misses_by_state,
+    GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, LaserMethod, SampleResult, histogram,
+    misses_by_state,
 };
 use doorsim_msgs::{DoorState, ViewSide};
 use std::fmt::Write as _;
@@ -67,7 +69,11 @@ pub fn markdown(report: &LaserEvalReport) -> String {
         "LaserDoors-like evaluation: {} samples, seed {} (errors: mean distance of hinge, lock and corner, cm)\n",
         report.samples, report.seed
     );
-    let _ = writeln!(out, "Table 1 (seed 000 §5.1.3), heuristic method");
+    let _ = writeln!(
+        out,
+        "Table 1 (seed 000 §5.1.3; the paper's figures are the heuristic method's), {}",
+        report.method.title()
+    );
     let _ = writeln!(
         out,
         "| side | states | paper | ours mean | ours median | ours, misses as 20 cm | > 20 cm | not found | found |"
@@ -83,11 +89,14 @@ pub fn markdown(report: &LaserEvalReport) -> String {
             stats_cells(&row.ours)
         );
     }
+    let (paper, found, all) = report.table5;
     let _ = writeln!(
         out,
-        "\nTable 5, heuristic row: paper {:.1} cm, ours {} cm (DoorPointNet and the 1D-CNNs, 2 cm in the paper, are not implemented here)\n",
-        report.table5_heuristic.0 * 100.0,
-        cm(report.table5_heuristic.1)
+        "\nTable 5, {} row: paper {:.1} cm, ours {} cm over detections, {} cm with each miss as 20 cm\n",
+        report.method.title(),
+        paper * 100.0,
+        cm(found),
+        cm(all)
     );
     group_table(
         &mut out,
@@ -411,4 +420,120 @@ pub fn write_all(
         )?;
     }
     Ok(())
+}
+
+/// Seed 000's Table 5 with every evaluated method beside the paper; methods not
+/// evaluated are listed as such.
+pub fn table5_markdown(reports: &[LaserEvalReport]) -> String {
+    let mut out = String::new();
+    let samples = reports.first().map_or(0, |r| r.samples);
+    let _ = writeln!(
+        out,
+        "Table 5 (seed 000 §6): mean distance of hinge, lock and corner, cm, on the same {samples} samples"
+    );
+    let _ = writeln!(
+        out,
+        "| method | paper | ours, all samples (a miss as 20 cm) | ours, over detections | not found | closed + unlatched | inside views |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+    for method in LaserMethod::ALL {
+        let Some(r) = reports.iter().find(|r| r.method == method) else {
+            let _ = writeln!(
+                out,
+                "| {} | {:.1} | not evaluated | | | | |",
+                method.title(),
+                method.paper_m() * 100.0
+            );
+            continue;
+        };
+        let all = &r.table1[0].ours;
+        let _ = writeln!(
+            out,
+            "| {} | {:.1} | {} | {} | {} / {} | {} | {} |",
+            method.title(),
+            method.paper_m() * 100.0,
+            cm(all.mean_misses_as_20cm_m),
+            cm(all.mean_m),
+            all.samples - all.found,
+            all.samples,
+            cm(r.table1[3].ours.mean_misses_as_20cm_m),
+            cm(r.table1[1].ours.mean_misses_as_20cm_m),
+        );
+    }
+    out
+}
+
+/// The training curves as CSV: epoch, training and validation MSE (m²), validation mean
+/// keypoint distance (m), seconds.
+pub fn training_csv(records: &[doorsim_learned::EpochRecord]) -> String {
+    let mut out = String::from("epoch,train_loss_m2,validation_loss_m2,validation_error_m,seconds\n");
+    for r in records {
+        let _ = writeln!(
+            out,
+            "{},{:.6e},{:.6e},{:.5},{:.2}",
+            r.epoch, r.train_loss, r.validation_loss, r.validation_error_m, r.seconds
+        );
+    }
+    out
+}
+
+/// The training and validation loss per epoch on a log scale, as a PNG.
+pub fn training_png(
+    path: &Path,
+    title: &str,
+    records: &[doorsim_learned::EpochRecord],
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| "the embedded plot font is not a valid TrueType font".to_string())?;
+    let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+    let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let losses = records.iter().flat_map(|r| [r.train_loss, r.validation_loss]);
+    let (lo, hi) = losses.fold((f64::INFINITY, 0.0_f64), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo.is_finite() && lo > 0.0 {
+        (lo * 0.8, hi * 1.25)
+    } else {
+        (1e-6, 1.0)
+    };
+    let last = records.len().max(2) as f64;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(80)
+        .build_cartesian_2d(1.0..last, (lo..hi).log_scale())
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("epoch")
+        .y_desc("MSE [m²]")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    for (name, colour, pick) in [
+        ("training", BLUE, 0usize),
+        ("validation", RED, 1usize),
+    ] {
+        let points: Vec<(f64, f64)> = records
+            .iter()
+            .map(|r| {
+                let v = if pick == 0 { r.train_loss } else { r.validation_loss };
+                (r.epoch as f64, v.max(lo))
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+            .map_err(err)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)
 }
