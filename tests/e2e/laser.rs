@@ -186,3 +186,84 @@ fn eval_depth_compares_the_lidar_with_a_depth_cameras_virtual_scan() {
         assert!(stderr(&o).contains(flag), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn train_laser_writes_a_model_that_eval_laser_then_scores() {
+    let out = tempfile::tempdir().unwrap();
+    for model in ["cnn", "pointnet", "unsupervised"] {
+        let path = out.path().join(format!("{model}.safetensors"));
+        let o = doorsim(&[
+            "train",
+            "laser",
+            "--model",
+            model,
+            "--samples",
+            "240",
+            "--epochs",
+            "1",
+            "--out",
+            path.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{model}: {}", stderr(&o));
+        for ext in ["safetensors", "csv", "png"] {
+            let f = path.with_extension(ext);
+            assert!(f.metadata().is_ok_and(|m| m.len() > 0), "{model}: no .{ext}");
+        }
+        // One header and one row per epoch.
+        let csv = std::fs::read_to_string(path.with_extension("csv")).unwrap();
+        assert_eq!(csv.lines().count(), 2, "{model}: {csv}");
+    }
+    let table4 = std::fs::read_to_string(out.path().join("unsupervised.table4.md")).unwrap();
+    assert!(table4.contains("inside all states"), "{table4}");
+    for detector in ["cnn", "pointnet"] {
+        let eval = out.path().join(format!("eval_{detector}"));
+        let model = out.path().join(format!("{detector}.safetensors"));
+        let o = doorsim(&[
+            "eval",
+            "laser",
+            "--detector",
+            detector,
+            "--model",
+            model.to_str().unwrap(),
+            "--samples",
+            "48",
+            "--out",
+            eval.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{detector}: {}", stderr(&o));
+        let report: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(eval.join("report.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(report["samples"], 48);
+    }
+}
+
+#[test]
+fn a_model_of_the_wrong_family_is_bad_input_naming_the_file() {
+    let out = tempfile::tempdir().unwrap();
+    let path = out.path().join("p.safetensors");
+    let o = doorsim(&[
+        "train", "laser", "--model", "pointnet", "--samples", "60", "--epochs", "1", "--out",
+        path.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = doorsim(&[
+        "eval",
+        "laser",
+        "--detector",
+        "cnn",
+        "--model",
+        path.to_str().unwrap(),
+        "--samples",
+        "8",
+        "--out",
+        out.path().join("e").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("p.safetensors") && err.contains("pointnet"), "{err}");
+    let o = doorsim(&["train", "laser", "--model", "transformer", "--out", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--model"), "{}", stderr(&o));
+}

@@ -64,8 +64,8 @@ fn same_seed_and_any_jobs_give_identical_results() {
     let first = results_without_wall_time(dirs[0].path());
     assert_eq!(
         first.len(),
-        18 * 4,
-        "smoke suite: 18 scenario × pipeline rows of 4 trials"
+        28 * 4,
+        "smoke suite: 28 scenario × pipeline rows of 4 trials"
     );
     assert_eq!(
         first,

@@ -5,7 +5,7 @@ use crate::door_stack::DoorStack;
 use crate::playbot_stack::PlaybotStack;
 use crate::stack::{RobotStack, StackConfig};
 use crate::vdt_stack::VdtStack;
-use doorsim_learned::CnnDoorDetector;
+use doorsim_learned::{CnnDoorDetector, PointNetDoorDetector};
 use doorsim_perception::laser::{LaserEstimator, LaserEstimatorConfig};
 use doorsim_perception::{
     DepthScanEstimator, DoorEstimator, MapPriorEstimator, OracleEstimator, VirtualScanConfig,
@@ -31,6 +31,10 @@ pub enum Pipeline {
     /// same geometric-median filter (§6).
     #[serde(rename = "laser-cnn")]
     LaserCnn,
+    /// Seed 000 §5.2's DoorPointNet (the committed model) on the same scans and prior,
+    /// with the same filter.
+    #[serde(rename = "laser-pointnet")]
+    LaserPointNet,
     /// The same detector and filter on a virtual scan from the scenario's depth camera
     /// (seed 000 §6): the horizon rows of its depth image, at the camera's rate.
     #[serde(rename = "depth")]
@@ -47,11 +51,12 @@ pub enum Pipeline {
 
 impl Pipeline {
     /// All pipelines.
-    pub const ALL: [Pipeline; 7] = [
+    pub const ALL: [Pipeline; 8] = [
         Pipeline::Oracle,
         Pipeline::DeadReckoning,
         Pipeline::Laser,
         Pipeline::LaserCnn,
+        Pipeline::LaserPointNet,
         Pipeline::Depth,
         Pipeline::Vdt,
         Pipeline::Playbot,
@@ -64,6 +69,7 @@ impl Pipeline {
             Pipeline::DeadReckoning => "dead-reckoning",
             Pipeline::Laser => "laser",
             Pipeline::LaserCnn => "laser-cnn",
+            Pipeline::LaserPointNet => "laser-pointnet",
             Pipeline::Depth => "depth",
             Pipeline::Vdt => "vdt",
             Pipeline::Playbot => "playbot",
@@ -134,7 +140,8 @@ impl Pipeline {
             Pipeline::Oracle
             | Pipeline::DeadReckoning
             | Pipeline::Laser
-            | Pipeline::LaserCnn => SensorNeeds {
+            | Pipeline::LaserCnn
+            | Pipeline::LaserPointNet => SensorNeeds {
                 lidar: Some(Rate::Native),
                 camera: None,
                 sonar: None,
@@ -187,6 +194,12 @@ impl Pipeline {
                 "laser-cnn",
                 LaserEstimatorConfig::default(),
                 CnnDoorDetector::committed(),
+                rng(),
+            )),
+            Pipeline::LaserPointNet => Box::new(LaserEstimator::with_detector(
+                "laser-pointnet",
+                LaserEstimatorConfig::default(),
+                PointNetDoorDetector::committed(),
                 rng(),
             )),
             Pipeline::Depth => Box::new(DepthScanEstimator::new(

@@ -26,6 +26,14 @@ pub struct CnnConfig {
     pub hidden_layers: usize,
     /// Neurons per hidden layer (§5.3.2: 100).
     pub hidden: usize,
+    /// Linear outputs: 6 for the supervised hinge, lock and corner (§5.3.2), 4 for the
+    /// unsupervised variant's two keypoints (§5.3.4).
+    #[serde(default = "supervised_outputs")]
+    pub outputs: usize,
+}
+
+fn supervised_outputs() -> usize {
+    KEYPOINT_OUTPUTS
 }
 
 impl Default for CnnConfig {
@@ -36,6 +44,7 @@ impl Default for CnnConfig {
             kernel: 3,
             hidden_layers: 3,
             hidden: 100,
+            outputs: KEYPOINT_OUTPUTS,
         }
     }
 }
@@ -69,7 +78,7 @@ impl DoorCnn {
             params.insert_linear(&format!("fc{i}"), n_in, config.hidden, rng)?;
             n_in = config.hidden;
         }
-        params.insert_linear("out", n_in, KEYPOINT_OUTPUTS, rng)?;
+        params.insert_linear("out", n_in, config.outputs, rng)?;
         Ok(Self { config, params })
     }
 
@@ -96,7 +105,7 @@ impl DoorCnn {
         self.params.vars()
     }
 
-    /// Outputs `[B, 6]` for histograms `[B, 3, 150]` and door inputs `[B, 11]`.
+    /// Outputs `[B, outputs]` for histograms `[B, 3, 150]` and door inputs `[B, 11]`.
     pub fn forward(&self, histogram: &Tensor, aux: &Tensor) -> Result<Tensor> {
         let mut x = histogram.clone();
         for i in 0..self.config.conv_layers {
@@ -117,18 +126,22 @@ impl DoorCnn {
         linear(&self.params, "out", &h)
     }
 
-    /// One sample's outputs.
+    /// One sample's first six outputs (the supervised keypoints; an unsupervised
+    /// network's four fill the first four).
     pub fn predict(&self, histogram: &[f32], aux: &[f32]) -> Result<[f32; KEYPOINT_OUTPUTS]> {
-        let device = Device::Cpu;
-        let h = Tensor::from_slice(histogram, (1, HISTOGRAM_CHANNELS, HISTOGRAM_BINS), &device)?;
-        let a = Tensor::from_slice(aux, (1, AUX_INPUTS), &device)?;
-        let out = self.forward(&h, &a)?.to_dtype(DType::F32)?.flatten_all()?;
-        let v = out.to_vec1::<f32>()?;
         let mut o = [0.0; KEYPOINT_OUTPUTS];
-        for (dst, src) in o.iter_mut().zip(v) {
+        for (dst, src) in o.iter_mut().zip(self.predict_all(histogram, aux)?) {
             *dst = src;
         }
         Ok(o)
+    }
+
+    /// One sample's outputs, all `config.outputs` of them.
+    pub fn predict_all(&self, histogram: &[f32], aux: &[f32]) -> Result<Vec<f32>> {
+        let device = Device::Cpu;
+        let h = Tensor::from_slice(histogram, (1, HISTOGRAM_CHANNELS, HISTOGRAM_BINS), &device)?;
+        let a = Tensor::from_slice(aux, (1, AUX_INPUTS), &device)?;
+        self.forward(&h, &a)?.to_dtype(DType::F32)?.flatten_all()?.to_vec1::<f32>()
     }
 }
 

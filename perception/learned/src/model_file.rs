@@ -1,14 +1,72 @@
-//! A trained 1D-CNN as one safetensors file: the weights, and in the header the
+//! A trained network as one safetensors file: the weights, and in the header the
 //! architecture and the training record (what it was trained on, for how long, the
 //! validation error it reached), so a loaded model can be checked against its record.
 
-use crate::cnn::{CnnConfig, DoorCnn};
+use crate::cnn::DoorCnn;
+use crate::example::NetInputs;
 use crate::params::Params;
+use crate::pointnet::DoorPointNet;
+use crate::train::KeypointNet;
+use doorsim_perception::laser::histogram::KEYPOINT_OUTPUTS;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
-/// The committed model (`assets/models/laser_cnn.safetensors`).
-const COMMITTED_CNN: &[u8] = include_bytes!("../../../assets/models/laser_cnn.safetensors");
+/// A keypoint network that can be stored, loaded and run on one scan.
+pub trait LearnedNet: KeypointNet + Clone + Sized + Send + Sync + 'static {
+    /// Its sizes, stored in the file's header.
+    type Config: Copy + Serialize + DeserializeOwned;
+    /// The family's name in records and on the command line (`cnn`, `pointnet`).
+    const FAMILY: &'static str;
+    /// The committed model file's bytes.
+    const COMMITTED: &'static [u8];
+    /// Its sizes.
+    fn config(&self) -> Self::Config;
+    /// Its weights.
+    fn params(&self) -> &Params;
+    /// Weights checked against `config`'s shapes.
+    fn from_params(config: Self::Config, params: Params) -> candle_core::Result<Self>;
+    /// One scan's six outputs.
+    fn predict_one(&self, inputs: &NetInputs) -> candle_core::Result<[f32; KEYPOINT_OUTPUTS]>;
+}
+
+impl LearnedNet for DoorCnn {
+    type Config = crate::cnn::CnnConfig;
+    const FAMILY: &'static str = "cnn";
+    const COMMITTED: &'static [u8] =
+        include_bytes!("../../../assets/models/laser_cnn.safetensors");
+    fn config(&self) -> Self::Config {
+        DoorCnn::config(self)
+    }
+    fn params(&self) -> &Params {
+        DoorCnn::params(self)
+    }
+    fn from_params(config: Self::Config, params: Params) -> candle_core::Result<Self> {
+        DoorCnn::from_params(config, params)
+    }
+    fn predict_one(&self, inputs: &NetInputs) -> candle_core::Result<[f32; KEYPOINT_OUTPUTS]> {
+        self.predict(&inputs.histogram.values, &inputs.aux.to_vec())
+    }
+}
+
+impl LearnedNet for DoorPointNet {
+    type Config = crate::pointnet::PointNetConfig;
+    const FAMILY: &'static str = "pointnet";
+    const COMMITTED: &'static [u8] =
+        include_bytes!("../../../assets/models/laser_pointnet.safetensors");
+    fn config(&self) -> Self::Config {
+        DoorPointNet::config(self)
+    }
+    fn params(&self) -> &Params {
+        DoorPointNet::params(self)
+    }
+    fn from_params(config: Self::Config, params: Params) -> candle_core::Result<Self> {
+        DoorPointNet::from_params(config, params)
+    }
+    fn predict_one(&self, inputs: &NetInputs) -> candle_core::Result<[f32; KEYPOINT_OUTPUTS]> {
+        self.predict(&inputs.points.values, &inputs.aux.to_vec())
+    }
+}
 
 /// Header key of the architecture (JSON).
 const ARCHITECTURE_KEY: &str = "doorsim.architecture";
@@ -18,7 +76,7 @@ const RECORD_KEY: &str = "doorsim.record";
 /// How a model was trained and what it reached.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainingRecord {
-    /// The network family (`cnn`).
+    /// The network family (`cnn`, `pointnet`).
     pub model: String,
     /// Examples trained, validated and tested on, all splits.
     pub examples: usize,
@@ -59,28 +117,39 @@ pub enum ModelFileError {
     },
 }
 
-/// A trained 1D-CNN with its record.
+/// A trained network with its record.
 #[derive(Debug, Clone)]
-pub struct CnnModel {
+pub struct LearnedModel<N> {
     /// The network.
-    pub net: DoorCnn,
+    pub net: N,
     /// How it was trained.
     pub record: TrainingRecord,
 }
 
-impl CnnModel {
-    /// The model committed to the repository.
+/// A trained 1D-CNN.
+pub type CnnModel = LearnedModel<DoorCnn>;
+/// A trained DoorPointNet.
+pub type PointNetModel = LearnedModel<DoorPointNet>;
+
+impl<N: LearnedNet> LearnedModel<N> {
+    /// The model committed to the repository (`assets/models/laser_{family}.safetensors`).
     pub fn committed() -> Result<Self, ModelFileError> {
-        Self::from_bytes(COMMITTED_CNN)
+        Self::from_bytes(N::COMMITTED)
     }
 
     /// A model from safetensors bytes.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, ModelFileError> {
         let (params, header) = Params::from_safetensors(bytes)?;
-        let config: CnnConfig = header_json(&header, ARCHITECTURE_KEY)?;
+        let config: N::Config = header_json(&header, ARCHITECTURE_KEY)?;
         let record: TrainingRecord = header_json(&header, RECORD_KEY)?;
+        if record.model != N::FAMILY {
+            return Err(ModelFileError::Header {
+                key: RECORD_KEY,
+                message: format!("a '{}' model, not '{}'", record.model, N::FAMILY),
+            });
+        }
         Ok(Self {
-            net: DoorCnn::from_params(config, params)?,
+            net: N::from_params(config, params)?,
             record,
         })
     }

@@ -6,7 +6,7 @@ use crate::example::LaserExample;
 use candle_core::{Device, Result, Tensor};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use doorsim_perception::laser::histogram::{
-    AUX_INPUTS, HISTOGRAM_BINS, HISTOGRAM_CHANNELS, KEYPOINT_OUTPUTS,
+    AUX_INPUTS, HISTOGRAM_BINS, HISTOGRAM_CHANNELS, KEYPOINT_OUTPUTS, POINT_SET_SIZE,
 };
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -27,6 +27,15 @@ impl KeypointNet for crate::cnn::DoorCnn {
     }
     fn vars(&self) -> Vec<candle_core::Var> {
         crate::cnn::DoorCnn::vars(self)
+    }
+}
+
+impl KeypointNet for crate::pointnet::DoorPointNet {
+    fn forward_batch(&self, batch: &Batch) -> Result<Tensor> {
+        self.forward(&batch.points, &batch.aux)
+    }
+    fn vars(&self) -> Vec<candle_core::Var> {
+        crate::pointnet::DoorPointNet::vars(self)
     }
 }
 
@@ -103,6 +112,8 @@ impl Split {
 pub struct Batch {
     /// `[B, 3, 150]`.
     pub histogram: Tensor,
+    /// `[B, 2, 144]`.
+    pub points: Tensor,
     /// `[B, 11]`.
     pub aux: Tensor,
     /// `[B, 6]`.
@@ -114,17 +125,20 @@ impl Batch {
     pub fn of(examples: &[LaserExample], indices: &[usize]) -> Result<Self> {
         let n = indices.len();
         let mut h = Vec::with_capacity(n * HISTOGRAM_CHANNELS * HISTOGRAM_BINS);
+        let mut p = Vec::with_capacity(n * 2 * POINT_SET_SIZE);
         let mut a = Vec::with_capacity(n * AUX_INPUTS);
         let mut t = Vec::with_capacity(n * KEYPOINT_OUTPUTS);
         for &i in indices {
             let e = &examples[i];
             h.extend_from_slice(&e.histogram);
+            p.extend_from_slice(&e.points);
             a.extend_from_slice(&e.aux);
             t.extend_from_slice(&e.target);
         }
         let d = Device::Cpu;
         Ok(Self {
             histogram: Tensor::from_vec(h, (n, HISTOGRAM_CHANNELS, HISTOGRAM_BINS), &d)?,
+            points: Tensor::from_vec(p, (n, 2, POINT_SET_SIZE), &d)?,
             aux: Tensor::from_vec(a, (n, AUX_INPUTS), &d)?,
             target: Tensor::from_vec(t, (n, KEYPOINT_OUTPUTS), &d)?,
         })
@@ -208,7 +222,7 @@ pub fn train(
 }
 
 /// The step size of `epoch` (1-based): a cosine from the initial value to a twentieth.
-fn cosine_lr(config: &TrainConfig, epoch: usize) -> f64 {
+pub(crate) fn cosine_lr(config: &TrainConfig, epoch: usize) -> f64 {
     let t = (epoch - 1) as f64 / (config.epochs.max(2) - 1) as f64;
     let floor = config.learning_rate / 20.0;
     floor + 0.5 * (config.learning_rate - floor) * (1.0 + (std::f64::consts::PI * t).cos())

@@ -95,28 +95,37 @@ pub struct HistogramFeatures {
     pub points: usize,
 }
 
-/// The histogram of `scan`'s returns in the §5.1.1 crop (across the baseline from
-/// −0.35 m to 1.1 door widths) over the 1.5 m baseline of `frame`.
+/// `scan`'s returns in the §5.1.1 crop (across the baseline from −0.35 m to 1.1 door
+/// widths, along it within the [`BASELINE_LENGTH_M`] centred on the prior door centre),
+/// in the baseline frame, metres, in beam order.
+pub fn crop_points_in_baseline<'a>(
+    scan: &'a LaserScan,
+    frame: &'a BaselineFrame,
+) -> impl Iterator<Item = Point2> + 'a {
+    let across = -CROP_BEHIND_M..=CROP_AHEAD_WIDTHS * frame.width_m;
+    let along = -0.5 * BASELINE_LENGTH_M..0.5 * BASELINE_LENGTH_M;
+    scan.ranges
+        .iter()
+        .enumerate()
+        .filter(|&(_, &range)| scan.is_valid(range))
+        .map(|(i, &range)| {
+            frame.from_laser(Point2::from_angle(scan.angle(i)).scale(f64::from(range)))
+        })
+        .filter(move |p| across.contains(&p.y) && along.contains(&p.x))
+}
+
+/// The histogram of `scan`'s returns in the §5.1.1 crop over the 1.5 m baseline of
+/// `frame`.
 pub fn histogram_features(scan: &LaserScan, frame: &BaselineFrame) -> HistogramFeatures {
     let bins = HISTOGRAM_BINS;
     let mut min = vec![f32::INFINITY; bins];
     let mut max = vec![f32::NEG_INFINITY; bins];
     let mut sum = vec![0.0_f64; bins];
     let mut count = vec![0_u32; bins];
-    let across = -CROP_BEHIND_M..=CROP_AHEAD_WIDTHS * frame.width_m;
     let bin_m = BASELINE_LENGTH_M / bins as f64;
     let mut points = 0;
-    for (i, &range) in scan.ranges.iter().enumerate() {
-        if !scan.is_valid(range) {
-            continue;
-        }
-        let r = f64::from(range);
-        let p = frame.from_laser(Point2::from_angle(scan.angle(i)).scale(r));
-        let t = (p.x + 0.5 * BASELINE_LENGTH_M) / bin_m;
-        if !across.contains(&p.y) || !(0.0..bins as f64).contains(&t) {
-            continue;
-        }
-        let b = t as usize;
+    for p in crop_points_in_baseline(scan, frame) {
+        let b = (((p.x + 0.5 * BASELINE_LENGTH_M) / bin_m) as usize).min(bins - 1);
         let y = p.y as f32;
         min[b] = min[b].min(y);
         max[b] = max[b].max(y);
@@ -136,6 +145,40 @@ pub fn histogram_features(scan: &LaserScan, frame: &BaselineFrame) -> HistogramF
     }));
     values.extend((0..bins).map(|b| if empty(b) { EMPTY_BIN_M } else { max[b] }));
     HistogramFeatures { values, points }
+}
+
+/// Points DoorPointNet sees per scan (§5.2, Table 2: 144 suffice at 0.5°).
+pub const POINT_SET_SIZE: usize = 144;
+
+/// DoorPointNet's input (§5.2): the crop's points in the baseline frame, channel-major
+/// `[x; POINT_SET_SIZE]` then `[y; …]`, metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointSetFeatures {
+    /// `2 × POINT_SET_SIZE` coordinates, channel-major, metres.
+    pub values: Vec<f32>,
+    /// Returns in the crop before subsampling or replication.
+    pub points: usize,
+}
+
+/// The crop of `scan` as exactly [`POINT_SET_SIZE`] points (§5.2): more are subsampled
+/// evenly along the scan, fewer replicated in turn (the paper replicates at random; even
+/// and cyclic choices keep inference a function of the scan alone). No point at all gives
+/// [`EMPTY_BIN_M`] across at the centre.
+pub fn point_set_features(scan: &LaserScan, frame: &BaselineFrame) -> PointSetFeatures {
+    let crop: Vec<Point2> = crop_points_in_baseline(scan, frame).collect();
+    let n = crop.len();
+    let pick = |i: usize| -> Point2 {
+        match n {
+            0 => Point2::new(0.0, f64::from(EMPTY_BIN_M)),
+            n if n >= POINT_SET_SIZE => crop[(2 * i + 1) * n / (2 * POINT_SET_SIZE)],
+            n => crop[i % n],
+        }
+    };
+    let chosen: Vec<Point2> = (0..POINT_SET_SIZE).map(pick).collect();
+    let mut values = Vec::with_capacity(2 * POINT_SET_SIZE);
+    values.extend(chosen.iter().map(|p| p.x as f32));
+    values.extend(chosen.iter().map(|p| p.y as f32));
+    PointSetFeatures { values, points: n }
 }
 
 /// The door-database inputs concatenated after the encoder (§5.2's list, plus the range):
@@ -335,6 +378,51 @@ mod tests {
         // Just inside both limits.
         let s = scan(0.0, &[0.66, 1.98]);
         assert_eq!(histogram_features(&s, &frame).points, 2);
+    }
+
+    /// Hand-computed: the scan of the first histogram test as a point set; four points
+    /// are replicated in turn, x then y channel-major.
+    #[test]
+    fn a_small_crop_is_replicated_in_turn_to_the_point_set_size() {
+        let d = door(OpeningDirection::Right);
+        let r = |deg: f64, depth: f64| (depth / deg.to_radians().cos()) as f32;
+        let s = scan(-1.0, &[r(-1.0, 1.0), r(0.0, 1.0), r(1.0, 1.0), r(2.0, 0.8)]);
+        let f = point_set_features(&s, &facing_frame(&d));
+        assert_eq!((f.points, f.values.len()), (4, 2 * POINT_SET_SIZE));
+        let expected = [
+            (0.005 + 1f64.to_radians().tan(), 0.0),
+            (0.005, 0.0),
+            (0.005 - 1f64.to_radians().tan(), 0.0),
+            (0.005 - 0.8 * 2f64.to_radians().tan(), -0.2),
+        ];
+        for i in 0..POINT_SET_SIZE {
+            let (x, y) = expected[i % 4];
+            assert!((f64::from(f.values[i]) - x).abs() < 1e-6, "x {i}");
+            assert!((f64::from(f.values[POINT_SET_SIZE + i]) - y).abs() < 1e-6, "y {i}");
+        }
+    }
+
+    #[test]
+    fn a_large_crop_is_subsampled_evenly_and_an_empty_one_sits_behind_the_crop() {
+        let d = door(OpeningDirection::Right);
+        // 288 beams over ±20° all hitting the closed leaf: every second one is kept.
+        let n = 2 * POINT_SET_SIZE;
+        let step = 40.0 / n as f64;
+        let mut s = scan(-20.0, &vec![0.0; n]);
+        s.angle_increment = step.to_radians();
+        for (i, r) in s.ranges.iter_mut().enumerate() {
+            *r = (1.0 / s.angle_min.mul_add(1.0, i as f64 * s.angle_increment).cos()) as f32;
+        }
+        let frame = facing_frame(&d);
+        let f = point_set_features(&s, &frame);
+        let all: Vec<Point2> = crop_points_in_baseline(&s, &frame).collect();
+        assert_eq!((f.points, all.len()), (n, n));
+        for i in 0..POINT_SET_SIZE {
+            assert!((f64::from(f.values[i]) - all[2 * i + 1].x).abs() < 1e-6, "x {i}");
+        }
+        let empty = point_set_features(&scan(0.0, &[]), &frame);
+        assert_eq!(empty.points, 0);
+        assert!(empty.values[POINT_SET_SIZE..].iter().all(|&y| y == EMPTY_BIN_M));
     }
 
     #[test]

@@ -605,13 +605,22 @@ fn detector_bench() -> DetectorBench {
         Some(Target::AtMost(200.0)),
     ));
     figures.push(Figure::of("the same, slowest scan", "µs", max, None));
+    let mut pointnet = doorsim_learned::PointNetDoorDetector::committed();
+    let [mean, _, max] = time_detector(&samples[..m], seed, &mut pointnet);
+    figures.push(Figure::of(
+        format!("seed 000 §5.2 DoorPointNet detector (points + network), mean over {m} samples"),
+        "µs",
+        mean,
+        Some(Target::AtMost(200.0)),
+    ));
+    figures.push(Figure::of("the same, slowest scan", "µs", max, None));
     DetectorBench {
         figures,
         samples: n,
     }
 }
 
-/// Samples of the eval mix the 1D-CNN is timed on per repeat.
+/// Samples of the eval mix each learned detector is timed on per repeat.
 const CNN_BENCH_SAMPLES: usize = 1000;
 
 /// Per repeat: mean, 99th percentile and largest time of `detector` per scan, µs.

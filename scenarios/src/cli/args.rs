@@ -225,12 +225,13 @@ pub enum TrainCommand {
 /// Arguments of `doorsim train laser`.
 #[derive(Debug, clap::Args)]
 pub struct TrainLaserArgs {
-    /// The network: cnn (seed 000 §5.3.2).
+    /// The network: cnn (seed 000 §5.3.2), pointnet (§5.2) or unsupervised (§5.3.4).
     #[arg(long, default_value = "cnn")]
     pub model: String,
-    /// The model file to write.
-    #[arg(long, default_value = "assets/models/laser_cnn.safetensors")]
-    pub out: PathBuf,
+    /// The model file to write (default: assets/models/laser_{model}.safetensors, the
+    /// committed model's place).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Samples drawn from the LaserDoors-like generator, all splits.
     #[arg(long, default_value_t = 30_000)]
     pub samples: usize,
@@ -405,11 +406,12 @@ pub struct EvalLaserArgs {
     /// Seed, replacing the suite's.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Detector: heuristic (seed 000 §5.1), cnn (§5.3, the committed model or --model),
-    /// or all (each of them on the same samples, with Table 5 side by side).
+    /// Detector: heuristic (seed 000 §5.1), pointnet (§5.2) or cnn (§5.3) — the learned
+    /// ones the committed model or --model — or all (each on the same samples, with
+    /// Table 5 side by side).
     #[arg(long, default_value = "heuristic")]
     pub detector: String,
-    /// A trained model file for the cnn detector (default: the committed one).
+    /// A trained model file for a single learned detector (default: the committed one).
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Worker threads (default: all cores).

@@ -25,15 +25,27 @@ pub(crate) fn eval_laser(args: EvalLaserArgs) -> Result<(), CliError> {
     let methods = match args.detector.as_str() {
         "heuristic" => vec![LaserMethod::Heuristic],
         "cnn" => vec![LaserMethod::Cnn],
-        "all" => vec![LaserMethod::Heuristic, LaserMethod::Cnn],
+        "pointnet" => vec![LaserMethod::PointNet],
+        "all" => vec![
+            LaserMethod::Heuristic,
+            LaserMethod::PointNet,
+            LaserMethod::Cnn,
+        ],
         other => {
             return Err(InputError::new(
                 "--detector",
-                format!("unknown detector '{other}' (known: heuristic, cnn, all)"),
+                format!("unknown detector '{other}' (known: heuristic, cnn, pointnet, all)"),
             )
             .into());
         }
     };
+    if args.model.is_some() && !matches!(methods[..], [LaserMethod::Cnn | LaserMethod::PointNet]) {
+        return Err(InputError::new(
+            "--model",
+            "needs a single learned --detector (cnn or pointnet)".to_owned(),
+        )
+        .into());
+    }
     let pool = thread_pool(jobs)?;
     let mut reports = Vec::new();
     for method in methods {
@@ -79,11 +91,21 @@ fn eval_laser_method(
     };
     let results = match method {
         LaserMethod::Cnn => {
-            let net = load_cnn(model)?.net;
+            let net = load_model::<doorsim_learned::DoorCnn>(model)?.net;
             pool.install(|| {
                 evaluate_suite_with(
                     suite,
                     || doorsim_learned::CnnDoorDetector::new(net.clone()),
+                    || bar.inc(1),
+                )
+            })
+        }
+        LaserMethod::PointNet => {
+            let net = load_model::<doorsim_learned::DoorPointNet>(model)?.net;
+            pool.install(|| {
+                evaluate_suite_with(
+                    suite,
+                    || doorsim_learned::PointNetDoorDetector::new(net.clone()),
                     || bar.inc(1),
                 )
             })
@@ -102,15 +124,18 @@ fn eval_laser_method(
     Ok(report)
 }
 
-/// The 1D-CNN in `path`, or the committed one.
-pub(crate) fn load_cnn(path: Option<&std::path::Path>) -> Result<doorsim_learned::CnnModel, CliError> {
+/// The `N` model in `path`, or the committed one.
+pub(crate) fn load_model<N: doorsim_learned::LearnedNet>(
+    path: Option<&std::path::Path>,
+) -> Result<doorsim_learned::LearnedModel<N>, CliError> {
     let Some(path) = path else {
-        return doorsim_learned::CnnModel::committed()
-            .map_err(|e| CliError::Other(anyhow::anyhow!("the committed laser CNN: {e}")));
+        return doorsim_learned::LearnedModel::committed().map_err(|e| {
+            CliError::Other(anyhow::anyhow!("the committed laser {}: {e}", N::FAMILY))
+        });
     };
     let bytes = std::fs::read(path)
         .map_err(|e| InputError::new(path.display().to_string(), e.to_string()))?;
-    doorsim_learned::CnnModel::from_bytes(&bytes)
+    doorsim_learned::LearnedModel::from_bytes(&bytes)
         .map_err(|e| InputError::new(path.display().to_string(), e.to_string()).into())
 }
 

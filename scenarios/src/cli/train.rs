@@ -135,13 +135,120 @@ fn builtin_scenario(name: &str, presets: &Presets) -> Result<Scenario, InputErro
     ))
 }
 
-/// `train laser`: seed 000 §5.3's 1D-CNN on freshly drawn LaserDoors-like samples.
+/// `train laser`: seed 000 §5.3's 1D-CNN or §5.2's DoorPointNet on freshly drawn
+/// LaserDoors-like samples.
 pub(crate) fn train_laser(args: TrainLaserArgs) -> Result<(), CliError> {
-    use doorsim_eval::laser_eval::{self as le, DoorClass};
+    use doorsim_eval::laser_eval as le;
     let jobs = validate_jobs(args.jobs)?;
     let settings = validate_laser(&args)?;
-    let suite = le::EvalSuite::builtin()?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        std::path::PathBuf::from(format!("assets/models/laser_{}.safetensors", args.model))
+    });
     let pool = thread_pool(jobs)?;
+    let (set, source) = laser_examples(&settings, &pool)?;
+    eprintln!("training the {} on {source}", args.model);
+    if args.model == "unsupervised" {
+        return train_unsupervised(&set, source, &settings, &pool, &out);
+    }
+    let examples = set.examples;
+    let bar = progress_bar(settings.train.epochs, "epochs");
+    let on_epoch = |r: &doorsim_learned::EpochRecord| {
+        bar.println(format!(
+            "epoch {:>3}: train {:.3e} m², validation {:.3e} m², keypoints {:.2} cm ({:.1} s)",
+            r.epoch,
+            r.train_loss,
+            r.validation_loss,
+            100.0 * r.validation_error_m,
+            r.seconds
+        ));
+        bar.inc(1);
+    };
+    let failed = |e: le::LearnedError| CliError::Other(anyhow::anyhow!(e));
+    let (bytes, record, records) = if args.model == "pointnet" {
+        let (m, r) = pool
+            .install(|| le::train_pointnet(&examples, source, &settings, on_epoch))
+            .map_err(failed)?;
+        (m.to_bytes(), m.record, r)
+    } else {
+        let (m, r) = pool
+            .install(|| le::train_cnn(&examples, source, &settings, on_epoch))
+            .map_err(failed)?;
+        (m.to_bytes(), m.record, r)
+    };
+    bar.finish_and_clear();
+    let bytes = bytes.map_err(|e| anyhow::anyhow!(e))?;
+    write_laser_model(&out, &args.model, &bytes, &records)?;
+    println!(
+        "trained {} epochs in {:.0} s: validation {:.2} cm, test split {:.2} cm (mean keypoint distance); wrote {}, .csv and .png beside it",
+        records.len(),
+        record.train_seconds,
+        100.0 * record.validation_error_m,
+        100.0 * record.test_error_m,
+        out.display()
+    );
+    Ok(())
+}
+
+/// `train laser --model unsupervised`: §5.3.4 on pairs of views, Table 4 beside the model.
+fn train_unsupervised(
+    set: &doorsim_eval::laser_eval::TrainingSet,
+    source: String,
+    settings: &doorsim_eval::laser_eval::LaserTrainSettings,
+    pool: &rayon::ThreadPool,
+    out: &std::path::Path,
+) -> Result<(), CliError> {
+    use doorsim_eval::laser_eval as le;
+    let bar = progress_bar(settings.train.epochs, "epochs");
+    let (model, records, table4) = pool
+        .install(|| {
+            le::train_unsupervised_cnn(set, source, settings, |r| {
+                bar.println(format!(
+                    "epoch {:>3}: train loss {:.3e}, validation keypoint spread {:.2} cm ({:.1} s)",
+                    r.epoch,
+                    r.train_loss,
+                    100.0 * r.validation_spread_m,
+                    r.seconds
+                ));
+                bar.inc(1);
+            })
+        })
+        .map_err(|e| CliError::Other(anyhow::anyhow!(e)))?;
+    bar.finish_and_clear();
+    let bytes = model.to_bytes().map_err(|e| anyhow::anyhow!(e))?;
+    let as_loss: Vec<doorsim_learned::EpochRecord> = records
+        .iter()
+        .map(|r| doorsim_learned::EpochRecord {
+            epoch: r.epoch,
+            train_loss: r.train_loss,
+            validation_loss: r.validation_spread_m.powi(2),
+            validation_error_m: r.validation_spread_m,
+            seconds: r.seconds,
+        })
+        .collect();
+    write_laser_model(out, "unsupervised", &bytes, &as_loss)?;
+    let csv = out.with_extension("csv");
+    std::fs::write(&csv, le::pair_training_csv(&records))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", csv.display()))?;
+    let table = le::table4_markdown(&table4);
+    let md = out.with_extension("table4.md");
+    std::fs::write(&md, &table).map_err(|e| anyhow::anyhow!("{}: {e}", md.display()))?;
+    print!("{table}");
+    println!(
+        "trained {} epochs in {:.0} s; wrote {}, .csv, .png and .table4.md beside it",
+        records.len(),
+        model.record.train_seconds,
+        out.display()
+    );
+    Ok(())
+}
+
+/// The labelled examples `settings` asks for, and where they came from in words.
+fn laser_examples(
+    settings: &doorsim_eval::laser_eval::LaserTrainSettings,
+    pool: &rayon::ThreadPool,
+) -> Result<(doorsim_eval::laser_eval::TrainingSet, String), CliError> {
+    use doorsim_eval::laser_eval as le;
+    let suite = le::EvalSuite::builtin()?;
     let bar = progress_bar(settings.samples, "drawing samples");
     let examples = pool
         .install(|| {
@@ -157,64 +264,36 @@ pub(crate) fn train_laser(args: TrainLaserArgs) -> Result<(), CliError> {
     bar.finish_and_clear();
     let source = format!(
         "{} samples 0..{} of the built-in LaserDoors-like suite, seed {}{}",
-        examples.len(),
+        examples.examples.len(),
         settings.samples,
         settings.data_seed,
         settings
             .exclude_class
-            .map_or(String::new(), |c: DoorClass| format!(", without {c:?} doors"))
+            .map_or(String::new(), |c: le::DoorClass| format!(", without {c:?} doors"))
     );
-    eprintln!("training the 1D-CNN on {source}");
-    let epochs = settings.train.epochs;
-    let bar = progress_bar(epochs, "epochs");
-    let (model, records) = pool
-        .install(|| {
-            le::train_cnn(&examples, source, &settings, |r| {
-                bar.println(format!(
-                    "epoch {:>3}: train {:.3e} m², validation {:.3e} m², keypoints {:.2} cm ({:.1} s)",
-                    r.epoch,
-                    r.train_loss,
-                    r.validation_loss,
-                    100.0 * r.validation_error_m,
-                    r.seconds
-                ));
-                bar.inc(1);
-            })
-        })
-        .map_err(|e| CliError::Other(anyhow::anyhow!(e)))?;
-    bar.finish_and_clear();
-    write_laser_model(&args.out, &model, &records)?;
-    let r = &model.record;
-    println!(
-        "trained {epochs} epochs in {:.0} s: validation {:.2} cm, test split {:.2} cm (mean keypoint distance); wrote {}, .csv and .png beside it",
-        r.train_seconds,
-        100.0 * r.validation_error_m,
-        100.0 * r.test_error_m,
-        args.out.display()
-    );
-    Ok(())
+    Ok((examples, source))
 }
 
 fn write_laser_model(
     out: &std::path::Path,
-    model: &doorsim_learned::CnnModel,
+    model: &str,
+    bytes: &[u8],
     records: &[doorsim_learned::EpochRecord],
 ) -> Result<(), CliError> {
     use doorsim_eval::laser_eval as le;
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     }
-    let bytes = model.to_bytes().map_err(|e| anyhow::anyhow!(e))?;
     std::fs::write(out, bytes).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     let csv = out.with_extension("csv");
     std::fs::write(&csv, le::training_csv(records))
         .map_err(|e| anyhow::anyhow!("{}: {e}", csv.display()))?;
-    le::training_png(
-        &out.with_extension("png"),
-        "seed 000 §5.3 1D-CNN: MSE per epoch",
-        records,
-    )
-    .map_err(|e| anyhow::anyhow!(e))?;
+    let title = match model {
+        "pointnet" => "seed 000 §5.2 DoorPointNet: MSE per epoch",
+        "unsupervised" => "seed 000 §5.3.4 unsupervised 1D-CNN: loss, validation spread² (m²)",
+        _ => "seed 000 §5.3 1D-CNN: MSE per epoch",
+    };
+    le::training_png(&out.with_extension("png"), title, records).map_err(|e| anyhow::anyhow!(e))?;
     Ok(())
 }
 
@@ -222,10 +301,13 @@ fn validate_laser(
     args: &TrainLaserArgs,
 ) -> Result<doorsim_eval::laser_eval::LaserTrainSettings, InputError> {
     use doorsim_eval::laser_eval::{DoorClass, LaserTrainSettings};
-    if args.model != "cnn" {
+    if !["cnn", "pointnet", "unsupervised"].contains(&args.model.as_str()) {
         return Err(InputError::new(
             "--model",
-            format!("unknown model '{}' (known: cnn)", args.model),
+            format!(
+                "unknown model '{}' (known: cnn, pointnet, unsupervised)",
+                args.model
+            ),
         ));
     }
     for (flag, value, min, max) in [

@@ -4,10 +4,14 @@
 
 use super::generate::{SampleError, generate};
 use super::suite::{DoorClass, EvalSuite};
+
 use doorsim_learned::{
-    CnnConfig, CnnModel, DoorCnn, EpochRecord, LaserExample, Split, TrainConfig, TrainingRecord,
-    evaluate, train,
+    CnnConfig, DoorCnn, DoorPointNet, EpochRecord, KeypointSpread, LaserExample, LearnedModel,
+    LearnedNet, PairEpochRecord, PointNetConfig, Split, TrainConfig, TrainingRecord,
+    UnsupervisedCnn, ViewGroup, evaluate, keypoint_spread, train, train_unsupervised,
+    unsupervised_config,
 };
+use doorsim_msgs::{DoorState, ViewSide};
 use rand::SeedableRng;
 use rayon::prelude::*;
 
@@ -38,6 +42,16 @@ pub enum LearnedError {
     Empty(usize),
 }
 
+/// Labelled examples, and which door and side each shows (the unsupervised variant's
+/// pairs and Table 4's groups).
+#[derive(Debug, Clone, Default)]
+pub struct TrainingSet {
+    /// The examples, in sample order.
+    pub examples: Vec<LaserExample>,
+    /// Per example: its door type (catalogue index), side and whether the leaf is closed.
+    pub groups: Vec<ViewGroup>,
+}
+
 /// The labelled examples of samples `0..samples` of `suite` drawn with `seed`, without
 /// those of `exclude`, in parallel on the current rayon pool, in index order.
 pub fn training_examples(
@@ -46,36 +60,69 @@ pub fn training_examples(
     seed: u64,
     exclude: Option<DoorClass>,
     progress: impl Fn() + Sync,
-) -> Result<Vec<LaserExample>, SampleError> {
+) -> Result<TrainingSet, SampleError> {
     let mut suite = suite.clone();
     suite.settings.seed = seed;
-    let drawn: Vec<Option<LaserExample>> = (0..samples)
+    let drawn: Vec<Option<(LaserExample, ViewGroup)>> = (0..samples)
         .into_par_iter()
         .map(|i| {
             let s = generate(&suite, i)?;
             progress();
+            let door = suite.doors.iter().position(|d| d.name == s.door_type);
+            let group = ViewGroup {
+                door: door.map_or(u32::MAX, |d| d as u32),
+                inside: s.side == ViewSide::Inside,
+                closed: s.state == DoorState::Closed,
+            };
             Ok((Some(s.class) != exclude).then(|| {
-                LaserExample::new(&s.scan, &s.prior, s.map_from_laser, &s.keypoints_in_laser)
+                let e = LaserExample::new(&s.scan, &s.prior, s.map_from_laser, &s.keypoints_in_laser);
+                (e, group)
             }))
         })
         .collect::<Result<_, SampleError>>()?;
-    Ok(drawn.into_iter().flatten().collect())
+    let (examples, groups) = drawn.into_iter().flatten().unzip();
+    Ok(TrainingSet { examples, groups })
 }
 
-/// Trains a fresh 1D-CNN on `examples` (split 60/20/20 by the training seed) and records
-/// how; `on_epoch` sees each epoch.
+/// Trains a fresh 1D-CNN (§5.3.2's sizes) on `examples`; see [`train_model`].
 pub fn train_cnn(
     examples: &[LaserExample],
     source: String,
     settings: &LaserTrainSettings,
     on_epoch: impl FnMut(&EpochRecord),
-) -> Result<(CnnModel, Vec<EpochRecord>), LearnedError> {
+) -> Result<(LearnedModel<DoorCnn>, Vec<EpochRecord>), LearnedError> {
+    train_model(examples, source, settings, on_epoch, |rng| {
+        DoorCnn::new(CnnConfig::default(), rng)
+    })
+}
+
+/// Trains a fresh DoorPointNet (§5.2, narrowed: [`PointNetConfig::default`]) on
+/// `examples`; see [`train_model`].
+pub fn train_pointnet(
+    examples: &[LaserExample],
+    source: String,
+    settings: &LaserTrainSettings,
+    on_epoch: impl FnMut(&EpochRecord),
+) -> Result<(LearnedModel<DoorPointNet>, Vec<EpochRecord>), LearnedError> {
+    train_model(examples, source, settings, on_epoch, |rng| {
+        DoorPointNet::new(PointNetConfig::default(), rng)
+    })
+}
+
+/// Trains the network `init` draws from the training seed on `examples` (split 60/20/20
+/// by that seed) and records how; `on_epoch` sees each epoch.
+pub fn train_model<N: LearnedNet>(
+    examples: &[LaserExample],
+    source: String,
+    settings: &LaserTrainSettings,
+    on_epoch: impl FnMut(&EpochRecord),
+    init: impl FnOnce(&mut rand_chacha::ChaCha8Rng) -> candle_core::Result<N>,
+) -> Result<(LearnedModel<N>, Vec<EpochRecord>), LearnedError> {
     if examples.is_empty() {
         return Err(LearnedError::Empty(settings.samples));
     }
     let config = settings.train;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(config.seed);
-    let net = DoorCnn::new(CnnConfig::default(), &mut rng)?;
+    let net = init(&mut rand_chacha::ChaCha8Rng::seed_from_u64(config.seed))?;
     let split = Split::new(examples.len(), config.seed);
     let started = std::time::Instant::now();
     let epochs = train(&net, examples, &split, &config, on_epoch)?;
@@ -83,7 +130,7 @@ pub fn train_cnn(
     let (validation_loss, validation_error_m) = evaluate(&net, examples, &split.validation, 512)?;
     let (_, test_error_m) = evaluate(&net, examples, &split.test, 512)?;
     let record = TrainingRecord {
-        model: "cnn".into(),
+        model: N::FAMILY.into(),
         examples: examples.len(),
         source,
         data_samples: settings.samples,
@@ -95,13 +142,100 @@ pub fn train_cnn(
         test_error_m,
         train_seconds,
     };
-    Ok((CnnModel { net, record }, epochs))
+    Ok((LearnedModel { net, record }, epochs))
+}
+
+/// Table 4: the unsupervised keypoints' spread in door coordinates on the test split.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Table4 {
+    /// (rows' name, seed 000's (σx, σy) abs of keypoint 1 and 2, ours).
+    pub rows: Vec<(String, [f64; 6], KeypointSpread)>,
+    /// The mean `abs` over both keypoints, inside and outside, all states, metres
+    /// (§5.3.5's overall 0.05 m).
+    pub overall_m: f64,
+}
+
+/// Trains §5.3.4's unsupervised 1D-CNN on pairs of views of the same door and side from
+/// the training split, and scores Table 4 on the test split.
+pub fn train_unsupervised_cnn(
+    set: &TrainingSet,
+    source: String,
+    settings: &LaserTrainSettings,
+    on_epoch: impl FnMut(&PairEpochRecord),
+) -> Result<(LearnedModel<UnsupervisedCnn>, Vec<PairEpochRecord>, Table4), LearnedError> {
+    if set.examples.is_empty() {
+        return Err(LearnedError::Empty(settings.samples));
+    }
+    let config = settings.train;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(config.seed);
+    let net = DoorCnn::new(unsupervised_config(), &mut rng)?;
+    let split = Split::new(set.examples.len(), config.seed);
+    let started = std::time::Instant::now();
+    let epochs = train_unsupervised(&net, &set.examples, &set.groups, &split, &config, on_epoch)?;
+    let train_seconds = started.elapsed().as_secs_f64();
+    let validation = keypoint_spread(&net, &set.examples, &set.groups, &split.validation)?;
+    let table4 = table4(&net, set, &split.test)?;
+    let record = TrainingRecord {
+        model: "unsupervised".into(),
+        examples: set.examples.len(),
+        source,
+        data_samples: settings.samples,
+        data_seed: settings.data_seed,
+        excluded_family: settings.exclude_class.map(|c| format!("{c:?}").to_lowercase()),
+        train: config,
+        validation_loss: validation.mean_abs_m().powi(2),
+        validation_error_m: validation.mean_abs_m(),
+        test_error_m: table4.overall_m,
+        train_seconds,
+    };
+    Ok((LearnedModel { net: UnsupervisedCnn(net), record }, epochs, table4))
+}
+
+/// Table 4's rows for `net` on `indices`, beside seed 000's.
+pub fn table4(net: &DoorCnn, set: &TrainingSet, indices: &[usize]) -> Result<Table4, LearnedError> {
+    let rows_spec: [(&str, bool, bool, [f64; 6]); 4] = [
+        ("outside all states", false, false, [0.025, 0.022, 0.033, 0.028, 0.035, 0.044]),
+        ("inside all states", true, false, [0.027, 0.044, 0.051, 0.036, 0.063, 0.072]),
+        ("outside only closed", false, true, [0.024, 0.026, 0.035, 0.032, 0.036, 0.048]),
+        ("inside only closed", true, true, [0.035, 0.052, 0.062, 0.052, 0.073, 0.089]),
+    ];
+    let mut rows = Vec::new();
+    for (name, inside, closed_only, paper) in rows_spec {
+        let subset: Vec<usize> = indices
+            .iter()
+            .copied()
+            .filter(|&i| set.groups[i].inside == inside && (!closed_only || set.groups[i].closed))
+            .collect();
+        let spread = keypoint_spread(net, &set.examples, &set.groups, &subset)?;
+        rows.push((name.to_owned(), paper, spread));
+    }
+    let overall_m = 0.5 * (rows[0].2.mean_abs_m() + rows[1].2.mean_abs_m());
+    Ok(Table4 { rows, overall_m })
+}
+
+/// Table 4 as Markdown.
+pub fn table4_markdown(t: &Table4) -> String {
+    let mut s = String::from(
+        "| views | keypoint 1 σ (x, y) abs, paper | ours | keypoint 2 σ (x, y) abs, paper | ours | doors |\n|---|---|---|---|---|---|\n",
+    );
+    for (name, p, ours) in &t.rows {
+        let (a, b) = (ours.first_m, ours.second_m);
+        s.push_str(&format!(
+            "| {name} | ({:.3}, {:.3}) {:.3} | ({:.3}, {:.3}) {:.3} | ({:.3}, {:.3}) {:.3} | ({:.3}, {:.3}) {:.3} | {} |\n",
+            p[0], p[1], p[2], a.0, a.1, a.0.hypot(a.1), p[3], p[4], p[5], b.0, b.1, b.0.hypot(b.1), ours.doors
+        ));
+    }
+    s.push_str(&format!(
+        "\nOverall (mean abs over both keypoints, inside and outside): paper 0.05 m, ours {:.3} m\n",
+        t.overall_m
+    ));
+    s
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use doorsim_learned::{CnnDoorDetector, Split};
+    use doorsim_learned::Split;
     use doorsim_perception::laser::histogram::KEYPOINT_OUTPUTS;
 
     /// Mean keypoint distance of answering the prior (hinge and lock where the database
@@ -123,7 +257,7 @@ mod tests {
     #[test]
     fn a_few_epochs_on_a_small_set_beat_the_prior_alone() {
         let suite = EvalSuite::builtin().unwrap();
-        let examples = training_examples(&suite, 2000, 1, None, || ()).unwrap();
+        let examples = training_examples(&suite, 2000, 1, None, || ()).unwrap().examples;
         let settings = LaserTrainSettings {
             samples: 2000,
             data_seed: 1,
@@ -147,7 +281,7 @@ mod tests {
     #[test]
     fn training_is_a_pure_function_of_its_seeds() {
         let suite = EvalSuite::builtin().unwrap();
-        let examples = training_examples(&suite, 300, 3, None, || ()).unwrap();
+        let examples = training_examples(&suite, 300, 3, None, || ()).unwrap().examples;
         let settings = LaserTrainSettings {
             samples: 300,
             data_seed: 3,
@@ -168,29 +302,116 @@ mod tests {
     #[test]
     fn an_excluded_family_is_left_out_of_the_examples() {
         let suite = EvalSuite::builtin().unwrap();
-        let all = training_examples(&suite, 240, 1, None, || ()).unwrap();
-        let without = training_examples(&suite, 240, 1, Some(DoorClass::Flush), || ()).unwrap();
+        let all = training_examples(&suite, 240, 1, None, || ()).unwrap().examples;
+        let without = training_examples(&suite, 240, 1, Some(DoorClass::Flush), || ()).unwrap().examples;
         assert_eq!(all.len(), 240);
         // 6 of the 24 door types are flush.
         assert_eq!(without.len(), 180);
     }
 
-    /// The committed model, loaded, gives the validation error its header records on the
-    /// examples that the record names (regenerated from the suite and the seeds).
-    #[test]
-    fn the_committed_model_reproduces_its_recorded_validation_error() {
-        let model = doorsim_learned::CnnModel::committed().unwrap();
-        let r = &model.record;
+    /// The set a committed model's record names, drawn once per test process (the
+    /// committed models share it).
+    fn committed_training_set(r: &TrainingRecord) -> std::sync::Arc<TrainingSet> {
+        use std::sync::{Arc, Mutex};
+        static SETS: Mutex<Vec<((usize, u64), Arc<TrainingSet>)>> = Mutex::new(Vec::new());
+        let key = (r.data_samples, r.data_seed);
+        let mut sets = SETS.lock().unwrap();
+        if let Some((_, s)) = sets.iter().find(|(k, _)| *k == key) {
+            return s.clone();
+        }
         let suite = EvalSuite::builtin().unwrap();
+        let set = Arc::new(training_examples(&suite, key.0, key.1, None, || ()).unwrap());
+        sets.push((key, set.clone()));
+        set
+    }
+
+    /// A committed model, loaded, gives the validation error its header records on the
+    /// examples that the record names (regenerated from the suite and the seeds), and
+    /// meets Table 5's 2 cm there.
+    fn committed_model_reproduces_its_record<N: LearnedNet>() {
+        let model = LearnedModel::<N>::committed().unwrap();
+        let r = &model.record;
         assert_eq!(r.excluded_family, None);
-        let examples = training_examples(&suite, r.data_samples, r.data_seed, None, || ()).unwrap();
+        let set = committed_training_set(r);
+        let examples = &set.examples;
         assert_eq!(examples.len(), r.examples);
         let split = Split::new(examples.len(), r.train.seed);
-        let (loss, error) = evaluate(&model.net, &examples, &split.validation, 512).unwrap();
+        let (loss, error) = evaluate(&model.net, examples, &split.validation, 512).unwrap();
         assert!((error - r.validation_error_m).abs() < 1e-5, "{error} vs {}", r.validation_error_m);
         assert!((loss - r.validation_loss).abs() < 1e-3 * r.validation_loss);
-        // And it meets Table 5's 2 cm there.
         assert!(error <= 0.02, "{error}");
-        let _ = CnnDoorDetector::committed();
+    }
+
+    #[test]
+    fn the_committed_cnn_reproduces_its_recorded_validation_error() {
+        committed_model_reproduces_its_record::<DoorCnn>();
+    }
+
+    #[test]
+    fn the_committed_pointnet_reproduces_its_recorded_validation_error() {
+        committed_model_reproduces_its_record::<DoorPointNet>();
+    }
+
+    #[test]
+    fn a_few_epochs_of_pointnet_beat_the_prior_alone() {
+        let suite = EvalSuite::builtin().unwrap();
+        let examples = training_examples(&suite, 1500, 2, None, || ()).unwrap().examples;
+        let settings = LaserTrainSettings {
+            samples: 1500,
+            data_seed: 2,
+            exclude_class: None,
+            train: TrainConfig {
+                epochs: 4,
+                ..TrainConfig::default()
+            },
+        };
+        let (model, _) = train_pointnet(&examples, "test".into(), &settings, |_| ()).unwrap();
+        let split = Split::new(examples.len(), settings.train.seed);
+        let baseline = prior_only_error(&examples, &split.test);
+        assert!(
+            model.record.test_error_m < 0.8 * baseline,
+            "test split {:.4} m, prior alone {baseline:.4} m",
+            model.record.test_error_m
+        );
+    }
+
+    #[test]
+    fn a_few_unsupervised_epochs_make_the_keypoints_steadier_on_each_door() {
+        let suite = EvalSuite::builtin().unwrap();
+        let set = training_examples(&suite, 2400, 4, None, || ()).unwrap();
+        let settings = LaserTrainSettings {
+            samples: 2400,
+            data_seed: 4,
+            exclude_class: None,
+            train: TrainConfig {
+                epochs: 5,
+                ..TrainConfig::default()
+            },
+        };
+        let split = Split::new(set.examples.len(), settings.train.seed);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.train.seed);
+        let untrained = DoorCnn::new(unsupervised_config(), &mut rng).unwrap();
+        let before = keypoint_spread(&untrained, &set.examples, &set.groups, &split.test).unwrap();
+        let (model, _, t4) = train_unsupervised_cnn(&set, "t".into(), &settings, |_| ()).unwrap();
+        assert!(
+            t4.overall_m < 0.7 * before.mean_abs_m(),
+            "spread {:.4} m after training, {:.4} m before",
+            t4.overall_m,
+            before.mean_abs_m()
+        );
+        assert_eq!(model.record.model, "unsupervised");
+    }
+
+    #[test]
+    fn the_committed_unsupervised_model_reproduces_its_recorded_spread() {
+        let model = LearnedModel::<UnsupervisedCnn>::committed().unwrap();
+        let r = &model.record;
+        let set = committed_training_set(r);
+        let split = Split::new(set.examples.len(), r.train.seed);
+        let v = keypoint_spread(&model.net.0, &set.examples, &set.groups, &split.validation).unwrap();
+        assert!((v.mean_abs_m() - r.validation_error_m).abs() < 1e-5);
+        // Table 4's overall 0.05 m.
+        let t4 = table4(&model.net.0, &set, &split.test).unwrap();
+        assert!(t4.overall_m <= 0.05, "{}", t4.overall_m);
     }
 }

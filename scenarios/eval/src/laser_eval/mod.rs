@@ -21,9 +21,12 @@ pub use evaluate::{
 pub use generate::{
     LaserSample, RecordingPosition, SampleError, detector_rng, generate, generate_with_sim,
 };
-pub use learned::{LaserTrainSettings, LearnedError, train_cnn, training_examples};
+pub use learned::{
+    LaserTrainSettings, LearnedError, Table4, TrainingSet, table4, table4_markdown, train_cnn,
+    train_model, train_pointnet, train_unsupervised_cnn, training_examples,
+};
 pub use output::{
-    histogram_csv, markdown, samples_csv, summary_text, table5_markdown, training_csv, training_png,
+    histogram_csv, markdown, pair_training_csv, samples_csv, summary_text, table5_markdown, training_csv, training_png,
     write_all,
 };
 pub use suite::{DoorClass, DoorType, EvalSettings, EvalSuite};

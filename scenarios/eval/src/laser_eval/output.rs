@@ -477,6 +477,19 @@ pub fn training_csv(records: &[doorsim_learned::EpochRecord]) -> String {
     out
 }
 
+/// The unsupervised training's epochs as CSV.
+pub fn pair_training_csv(records: &[doorsim_learned::PairEpochRecord]) -> String {
+    let mut out = String::from("epoch,train_loss,validation_spread_m,seconds\n");
+    for r in records {
+        let _ = writeln!(
+            out,
+            "{},{:.6e},{:.5},{:.2}",
+            r.epoch, r.train_loss, r.validation_spread_m, r.seconds
+        );
+    }
+    out
+}
+
 /// The training and validation loss per epoch on a log scale, as a PNG.
 pub fn training_png(
     path: &Path,
