@@ -106,19 +106,22 @@ impl DoorCnn {
     }
 
     /// Outputs `[B, outputs]` for histograms `[B, 3, 150]` and door inputs `[B, 11]`.
+    ///
+    /// The convolutions run on the batch laid end to end bins-major, each sample between
+    /// zero pads as wide as the widest tap reach ([`PaddedRows`]), so every tap is a
+    /// contiguous slice and a layer is K matrix products; the flattened features are
+    /// bins-major.
     pub fn forward(&self, histogram: &Tensor, aux: &Tensor) -> Result<Tensor> {
-        let mut x = histogram.clone();
+        let reach = (self.config.kernel / 2) << self.config.conv_layers.saturating_sub(1);
+        let rows = PaddedRows::new(histogram, reach)?;
+        let mut x = rows.x.clone();
         for i in 0..self.config.conv_layers {
             let w = self.params.get(&format!("conv{i}.weight"))?;
             let b = self.params.get(&format!("conv{i}.bias"))?;
-            let dilation = 1 << i;
-            let padding = dilation * (self.config.kernel / 2);
-            let y = x
-                .conv1d(&w, padding, 1, dilation, 1)?
-                .broadcast_add(&b.reshape((1, self.config.features, 1))?)?
-                .relu()?;
+            let y = rows.conv(&x, &w, &b, 1 << i)?;
             x = if i == 0 { y } else { (x + y)? };
         }
+        let x = rows.unpad(&x)?;
         let mut h = Tensor::cat(&[&x.flatten_from(1)?, aux], 1)?;
         for i in 0..self.config.hidden_layers {
             h = linear(&self.params, &format!("fc{i}"), &h)?.relu()?;
@@ -145,6 +148,76 @@ impl DoorCnn {
     }
 }
 
+/// A batch of sequences `[B, C, L]` laid end to end bins-major as rows `[B·(L + 2P), C]`,
+/// each sample between `P` zero rows, so a "same"-padded dilated convolution with a reach
+/// up to `P` is a sum of matrix products of contiguous row slices (candle's CPU `conv1d`
+/// and concatenated taps are several times slower here, mostly in backward).
+pub struct PaddedRows {
+    /// The rows, `[B·(L + 2P), C]`.
+    pub x: Tensor,
+    /// 1 on the samples' rows, 0 on the pads, `[B·(L + 2P), 1]`.
+    mask: Tensor,
+    batch: usize,
+    len: usize,
+    pad: usize,
+}
+
+impl PaddedRows {
+    /// `x` `[B, C, L]` with `pad` zero rows around each sample.
+    pub fn new(x: &Tensor, pad: usize) -> Result<Self> {
+        let (batch, c, len) = x.dims3()?;
+        let seg = len + 2 * pad;
+        let rows = x
+            .transpose(1, 2)?
+            .pad_with_zeros(1, pad, pad)?
+            .reshape((batch * seg, c))?;
+        let one: Vec<f32> = (0..seg)
+            .map(|r| f32::from(u8::from((pad..pad + len).contains(&r))))
+            .collect();
+        let mask = Tensor::from_vec(one, (1, seg), x.device())?
+            .repeat((batch, 1))?
+            .reshape((batch * seg, 1))?;
+        Ok(Self {
+            x: rows,
+            mask,
+            batch,
+            len,
+            pad,
+        })
+    }
+
+    /// The convolution of rows `x` `[N, C_in]` with `w` `[C_out, C_in, K]` (cross-correlation,
+    /// as `Tensor::conv1d`), bias `[C_out]`, dilation `d` (reach `d·(K/2)` ≤ `P`), ReLU;
+    /// the pads stay zero.
+    pub fn conv(&self, x: &Tensor, w: &Tensor, bias: &Tensor, d: usize) -> Result<Tensor> {
+        let n = x.dim(0)?;
+        let k = w.dim(2)?;
+        let reach = d * (k / 2);
+        let inner = n - 2 * reach;
+        let mut acc: Option<Tensor> = None;
+        for j in 0..k {
+            let tap = x.narrow(0, j * d, inner)?.matmul(&w.narrow(2, j, 1)?.squeeze(2)?.t()?)?;
+            acc = Some(match acc {
+                None => tap,
+                Some(a) => (a + tap)?,
+            });
+        }
+        let y = acc
+            .ok_or_else(|| candle_core::Error::Msg("a convolution without taps".into()))?
+            .broadcast_add(bias)?
+            .relu()?
+            .pad_with_zeros(0, reach, reach)?;
+        y.broadcast_mul(&self.mask)
+    }
+
+    /// Rows back to `[B, L, C]` without the pads.
+    pub fn unpad(&self, x: &Tensor) -> Result<Tensor> {
+        let c = x.dim(1)?;
+        x.reshape((self.batch, self.len + 2 * self.pad, c))?
+            .narrow(1, self.pad, self.len)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,6 +232,29 @@ mod tests {
         assert_eq!(net.forward(&h, &a).unwrap().dims(), &[4, 6]);
         // §5.3.2's sizes: 6 convolutions, 3 hidden layers and the output, each with a bias.
         assert_eq!(net.params().len(), 2 * (6 + 3 + 1));
+    }
+
+    /// The padded-rows convolution against candle's own, with ReLU, for each dilation.
+    #[test]
+    fn the_padded_rows_convolution_equals_conv1d() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let x = crate::params::uniform_init(&[2, 4, 17], 1, &mut rng).unwrap();
+        let w = crate::params::uniform_init(&[5, 4, 3], 1, &mut rng).unwrap();
+        let b = crate::params::uniform_init(&[5], 1, &mut rng).unwrap();
+        let rows = PaddedRows::new(&x, 4).unwrap();
+        for dilation in [1, 2, 4] {
+            let want = x
+                .conv1d(&w, dilation, 1, dilation, 1)
+                .unwrap()
+                .broadcast_add(&b.reshape((1, 5, 1)).unwrap())
+                .unwrap()
+                .relu()
+                .unwrap();
+            let got = rows.unpad(&rows.conv(&rows.x, &w, &b, dilation).unwrap()).unwrap();
+            let diff = (got.transpose(1, 2).unwrap() - want).unwrap().abs().unwrap();
+            let max = diff.flatten_all().unwrap().max(0).unwrap().to_scalar::<f32>().unwrap();
+            assert!(max < 1e-5, "dilation {dilation}: {max}");
+        }
     }
 
     #[test]
