@@ -207,7 +207,10 @@ fn train_laser_writes_a_model_that_eval_laser_then_scores() {
         assert!(o.status.success(), "{model}: {}", stderr(&o));
         for ext in ["safetensors", "csv", "png"] {
             let f = path.with_extension(ext);
-            assert!(f.metadata().is_ok_and(|m| m.len() > 0), "{model}: no .{ext}");
+            assert!(
+                f.metadata().is_ok_and(|m| m.len() > 0),
+                "{model}: no .{ext}"
+            );
         }
         // One header and one row per epoch.
         let csv = std::fs::read_to_string(path.with_extension("csv")).unwrap();
@@ -231,10 +234,9 @@ fn train_laser_writes_a_model_that_eval_laser_then_scores() {
             eval.to_str().unwrap(),
         ]);
         assert!(o.status.success(), "{detector}: {}", stderr(&o));
-        let report: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(eval.join("report.json")).unwrap(),
-        )
-        .unwrap();
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(eval.join("report.json")).unwrap())
+                .unwrap();
         assert_eq!(report["samples"], 48);
     }
 }
@@ -244,7 +246,15 @@ fn a_model_of_the_wrong_family_is_bad_input_naming_the_file() {
     let out = tempfile::tempdir().unwrap();
     let path = out.path().join("p.safetensors");
     let o = doorsim(&[
-        "train", "laser", "--model", "pointnet", "--samples", "60", "--epochs", "1", "--out",
+        "train",
+        "laser",
+        "--model",
+        "pointnet",
+        "--samples",
+        "60",
+        "--epochs",
+        "1",
+        "--out",
         path.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -262,8 +272,18 @@ fn a_model_of_the_wrong_family_is_bad_input_naming_the_file() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let err = stderr(&o);
-    assert!(err.contains("p.safetensors") && err.contains("pointnet"), "{err}");
-    let o = doorsim(&["train", "laser", "--model", "transformer", "--out", path.to_str().unwrap()]);
+    assert!(
+        err.contains("p.safetensors") && err.contains("pointnet"),
+        "{err}"
+    );
+    let o = doorsim(&[
+        "train",
+        "laser",
+        "--model",
+        "transformer",
+        "--out",
+        path.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--model"), "{}", stderr(&o));
 }

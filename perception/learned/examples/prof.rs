@@ -14,6 +14,11 @@ fn main() {
         let loss = (out - &t).unwrap().sqr().unwrap().mean_all().unwrap();
         let s2 = std::time::Instant::now();
         let g = loss.backward().unwrap();
-        println!("fwd {:?} bwd {:?} grads {}", f, s2.elapsed(), g.get_ids().count());
+        println!(
+            "fwd {:?} bwd {:?} grads {}",
+            f,
+            s2.elapsed(),
+            g.get_ids().count()
+        );
     }
 }

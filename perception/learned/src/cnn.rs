@@ -144,7 +144,10 @@ impl DoorCnn {
         let device = Device::Cpu;
         let h = Tensor::from_slice(histogram, (1, HISTOGRAM_CHANNELS, HISTOGRAM_BINS), &device)?;
         let a = Tensor::from_slice(aux, (1, AUX_INPUTS), &device)?;
-        self.forward(&h, &a)?.to_dtype(DType::F32)?.flatten_all()?.to_vec1::<f32>()
+        self.forward(&h, &a)?
+            .to_dtype(DType::F32)?
+            .flatten_all()?
+            .to_vec1::<f32>()
     }
 }
 
@@ -196,7 +199,9 @@ impl PaddedRows {
         let inner = n - 2 * reach;
         let mut acc: Option<Tensor> = None;
         for j in 0..k {
-            let tap = x.narrow(0, j * d, inner)?.matmul(&w.narrow(2, j, 1)?.squeeze(2)?.t()?)?;
+            let tap = x
+                .narrow(0, j * d, inner)?
+                .matmul(&w.narrow(2, j, 1)?.squeeze(2)?.t()?)?;
             acc = Some(match acc {
                 None => tap,
                 Some(a) => (a + tap)?,
@@ -250,9 +255,20 @@ mod tests {
                 .unwrap()
                 .relu()
                 .unwrap();
-            let got = rows.unpad(&rows.conv(&rows.x, &w, &b, dilation).unwrap()).unwrap();
-            let diff = (got.transpose(1, 2).unwrap() - want).unwrap().abs().unwrap();
-            let max = diff.flatten_all().unwrap().max(0).unwrap().to_scalar::<f32>().unwrap();
+            let got = rows
+                .unpad(&rows.conv(&rows.x, &w, &b, dilation).unwrap())
+                .unwrap();
+            let diff = (got.transpose(1, 2).unwrap() - want)
+                .unwrap()
+                .abs()
+                .unwrap();
+            let max = diff
+                .flatten_all()
+                .unwrap()
+                .max(0)
+                .unwrap()
+                .to_scalar::<f32>()
+                .unwrap();
             assert!(max < 1e-5, "dilation {dilation}: {max}");
         }
     }

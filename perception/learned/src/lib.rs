@@ -21,11 +21,10 @@ pub use example::{LaserExample, NetInputs};
 pub use model_file::{
     CnnModel, LearnedModel, LearnedNet, ModelFileError, PointNetModel, TrainingRecord,
 };
-pub use pointnet::{DoorPointNet, PointNetConfig};
 pub use params::{Params, linear, uniform_init};
+pub use pointnet::{DoorPointNet, PointNetConfig};
 pub use train::{Batch, EpochRecord, KeypointNet, Split, TrainConfig, evaluate, train};
 pub use unsupervised::{
     DISTANCE_MARGIN_M, KeypointSpread, PairEpochRecord, UNSUPERVISED_OUTPUTS, UnsupervisedCnn,
-    ViewGroup,
-    keypoint_spread, train_unsupervised, unsupervised_config,
+    ViewGroup, keypoint_spread, train_unsupervised, unsupervised_config,
 };

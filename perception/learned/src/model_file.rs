@@ -33,8 +33,7 @@ pub trait LearnedNet: KeypointNet + Clone + Sized + Send + Sync + 'static {
 impl LearnedNet for DoorCnn {
     type Config = crate::cnn::CnnConfig;
     const FAMILY: &'static str = "cnn";
-    const COMMITTED: &'static [u8] =
-        include_bytes!("../../../assets/models/laser_cnn.safetensors");
+    const COMMITTED: &'static [u8] = include_bytes!("../../../assets/models/laser_cnn.safetensors");
     fn config(&self) -> Self::Config {
         DoorCnn::config(self)
     }

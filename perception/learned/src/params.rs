@@ -134,12 +134,18 @@ mod tests {
         let mut p = Params::default();
         p.insert_linear("fc", 4, 3, &mut rng).unwrap();
         let meta = HashMap::from([("k".to_owned(), "v".to_owned())]);
-        let (back, read) = Params::from_safetensors(&p.to_safetensors(meta.clone()).unwrap()).unwrap();
+        let (back, read) =
+            Params::from_safetensors(&p.to_safetensors(meta.clone()).unwrap()).unwrap();
         assert_eq!(read, meta);
         back.check_shapes(&p).unwrap();
         for name in ["fc.weight", "fc.bias"] {
             let a = p.get(name).unwrap().flatten_all().unwrap().to_vec1::<f32>();
-            let b = back.get(name).unwrap().flatten_all().unwrap().to_vec1::<f32>();
+            let b = back
+                .get(name)
+                .unwrap()
+                .flatten_all()
+                .unwrap()
+                .to_vec1::<f32>();
             assert_eq!(a.unwrap(), b.unwrap());
         }
     }

@@ -131,7 +131,14 @@ impl DoorPointNet {
 
     /// `layers` shared per-point layers `{prefix}{i}` with ReLU over `[B, N, C]`, giving
     /// `[B, N, C_out]`.
-    fn per_point(&self, p: &Tensor, prefix: &str, layers: usize, b: usize, n: usize) -> Result<Tensor> {
+    fn per_point(
+        &self,
+        p: &Tensor,
+        prefix: &str,
+        layers: usize,
+        b: usize,
+        n: usize,
+    ) -> Result<Tensor> {
         let mut x = p.reshape((b * n, p.dim(D::Minus1)?))?;
         for i in 0..layers {
             x = linear(&self.params, &format!("{prefix}{i}"), &x)?.relu()?;
@@ -187,7 +194,10 @@ mod tests {
         let forward: Vec<f32> = xs.iter().chain(ys.iter()).copied().collect();
         let aux = [0.3; AUX_INPUTS];
         let m = net(2);
-        let (a, b) = (m.predict(&forward, &aux).unwrap(), m.predict(&reversed, &aux).unwrap());
+        let (a, b) = (
+            m.predict(&forward, &aux).unwrap(),
+            m.predict(&reversed, &aux).unwrap(),
+        );
         for (x, y) in a.iter().zip(b) {
             assert!((x - y).abs() < 1e-5, "{a:?} vs {b:?}");
         }
@@ -197,7 +207,13 @@ mod tests {
     fn the_paper_sizes_pool_1024_features() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let m = DoorPointNet::new(PointNetConfig::PAPER, &mut rng).unwrap();
-        assert_eq!(m.params().get("point2.weight").unwrap().dims(), &[1024, 128]);
-        assert_ne!(net(3).predict(&[0.1; 288], &[0.2; 11]).unwrap(), net(4).predict(&[0.1; 288], &[0.2; 11]).unwrap());
+        assert_eq!(
+            m.params().get("point2.weight").unwrap().dims(),
+            &[1024, 128]
+        );
+        assert_ne!(
+            net(3).predict(&[0.1; 288], &[0.2; 11]).unwrap(),
+            net(4).predict(&[0.1; 288], &[0.2; 11]).unwrap()
+        );
     }
 }

@@ -235,7 +235,10 @@ mod tests {
     #[test]
     fn the_split_is_sixty_twenty_twenty_and_covers_every_index_once() {
         let s = Split::new(1000, 7);
-        assert_eq!((s.train.len(), s.validation.len(), s.test.len()), (600, 200, 200));
+        assert_eq!(
+            (s.train.len(), s.validation.len(), s.test.len()),
+            (600, 200, 200)
+        );
         let mut all: Vec<usize> = [s.train, s.validation, s.test].concat();
         all.sort_unstable();
         assert_eq!(all, (0..1000).collect::<Vec<_>>());

@@ -65,7 +65,8 @@ impl LearnedNet for UnsupervisedCnn {
         DoorCnn::from_params(config, params).map(Self)
     }
     fn predict_one(&self, inputs: &NetInputs) -> Result<[f32; KEYPOINT_OUTPUTS]> {
-        self.0.predict(&inputs.histogram.values, &inputs.aux.to_vec())
+        self.0
+            .predict(&inputs.histogram.values, &inputs.aux.to_vec())
     }
 }
 
@@ -159,7 +160,9 @@ fn distance_loss(out: &Tensor) -> Result<Tensor> {
         .sqr()?
         .sum(D::Minus1)?
         .sqrt()?;
-    (d.neg()? + f64::from(DISTANCE_MARGIN_M))?.relu()?.mean_all()
+    (d.neg()? + f64::from(DISTANCE_MARGIN_M))?
+        .relu()?
+        .mean_all()
 }
 
 /// The consistency loss plus both views' distance losses.
@@ -174,10 +177,17 @@ fn pair_loss(net: &DoorCnn, batch: &PairBatch) -> Result<Tensor> {
 
 /// Pairs every index of `indices` with a random other view of its door (none when its
 /// door has a single view there).
-fn draw_pairs(indices: &[usize], groups: &[ViewGroup], rng: &mut ChaCha8Rng) -> Vec<(usize, usize)> {
+fn draw_pairs(
+    indices: &[usize],
+    groups: &[ViewGroup],
+    rng: &mut ChaCha8Rng,
+) -> Vec<(usize, usize)> {
     let mut by_door: BTreeMap<(u32, bool), Vec<usize>> = BTreeMap::new();
     for &i in indices {
-        by_door.entry((groups[i].door, groups[i].inside)).or_default().push(i);
+        by_door
+            .entry((groups[i].door, groups[i].inside))
+            .or_default()
+            .push(i);
     }
     indices
         .iter()
@@ -271,7 +281,10 @@ pub fn keypoint_spread(
         let k = in_door_frame(&net.forward(&h, &a)?, &d)?.flatten_from(1)?;
         for (&i, row) in chunk.iter().zip(k.to_vec2::<f32>()?) {
             let key = (groups[i].door, groups[i].inside);
-            by_door.entry(key).or_default().push([row[0], row[1], row[2], row[3]]);
+            by_door
+                .entry(key)
+                .or_default()
+                .push([row[0], row[1], row[2], row[3]]);
         }
     }
     let mut sums = [0.0_f64; 4];
@@ -330,7 +343,13 @@ mod tests {
             inside,
             closed: false,
         };
-        let groups = [g(0, false), g(0, false), g(0, true), g(1, false), g(1, false)];
+        let groups = [
+            g(0, false),
+            g(0, false),
+            g(0, true),
+            g(1, false),
+            g(1, false),
+        ];
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let pairs = draw_pairs(&[0, 1, 2, 3, 4], &groups, &mut rng);
         assert!(pairs.iter().all(|&(a, b)| a != b

@@ -2,8 +2,8 @@
 //! keypoints filtered by their geometric median in the believed map frame.
 
 use super::detector::{HeuristicDoorDetector, LaserDoorDetection, LaserDoorParams, LaserNotFound};
-use super::keypoint_detector::DoorKeypointDetector;
 use super::filter::GeometricMedianFilter;
+use super::keypoint_detector::DoorKeypointDetector;
 use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
 use crate::map_prior::MapPriorEstimator;
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};

@@ -10,7 +10,9 @@
 //! perpendicularly onto it, and each interval keeps the minimum, mean and maximum
 //! perpendicular position (baseline y) of its returns.
 
-use doorsim_msgs::{DoorEntry, DoorKeypoints, LaserScan, OpeningDirection, Point2, Pose2, ViewSide};
+use doorsim_msgs::{
+    DoorEntry, DoorKeypoints, LaserScan, OpeningDirection, Point2, Pose2, ViewSide,
+};
 
 /// Intervals of the histogram (§5.3.1: 150 × 3 is optimal at 0.5°).
 pub const HISTOGRAM_BINS: usize = 150;
@@ -343,7 +345,10 @@ mod tests {
         for (bin, y) in [(77, 0.0), (75, 0.0), (73, 0.0), (72, -0.2)] {
             for c in 0..HISTOGRAM_CHANNELS {
                 let v = f.values[c * HISTOGRAM_BINS + bin];
-                assert!((f64::from(v) - y).abs() < 1e-6, "bin {bin} channel {c}: {v}");
+                assert!(
+                    (f64::from(v) - y).abs() < 1e-6,
+                    "bin {bin} channel {c}: {v}"
+                );
             }
         }
         let filled = (0..HISTOGRAM_BINS)
@@ -398,7 +403,10 @@ mod tests {
         for i in 0..POINT_SET_SIZE {
             let (x, y) = expected[i % 4];
             assert!((f64::from(f.values[i]) - x).abs() < 1e-6, "x {i}");
-            assert!((f64::from(f.values[POINT_SET_SIZE + i]) - y).abs() < 1e-6, "y {i}");
+            assert!(
+                (f64::from(f.values[POINT_SET_SIZE + i]) - y).abs() < 1e-6,
+                "y {i}"
+            );
         }
     }
 
@@ -418,11 +426,18 @@ mod tests {
         let all: Vec<Point2> = crop_points_in_baseline(&s, &frame).collect();
         assert_eq!((f.points, all.len()), (n, n));
         for i in 0..POINT_SET_SIZE {
-            assert!((f64::from(f.values[i]) - all[2 * i + 1].x).abs() < 1e-6, "x {i}");
+            assert!(
+                (f64::from(f.values[i]) - all[2 * i + 1].x).abs() < 1e-6,
+                "x {i}"
+            );
         }
         let empty = point_set_features(&scan(0.0, &[]), &frame);
         assert_eq!(empty.points, 0);
-        assert!(empty.values[POINT_SET_SIZE..].iter().all(|&y| y == EMPTY_BIN_M));
+        assert!(
+            empty.values[POINT_SET_SIZE..]
+                .iter()
+                .all(|&y| y == EMPTY_BIN_M)
+        );
     }
 
     #[test]
@@ -431,12 +446,16 @@ mod tests {
             let d = door(direction);
             let map_from_laser = Pose2::new(0.3, 1.2, -1.3);
             let frame = BaselineFrame::new(&d, map_from_laser);
-            let truth = d.keypoints_in_map(0.4).transformed(&map_from_laser.inverse());
+            let truth = d
+                .keypoints_in_map(0.4)
+                .transformed(&map_from_laser.inverse());
             let out = encode_keypoints(&truth, &frame);
             let back = decode_keypoints(&out, &frame);
             assert!(back.mean_distance(&truth) < 1e-6, "{direction:?}");
             // The prior's own closed keypoints encode to (0, 0) for hinge and lock.
-            let prior = d.keypoints_in_map(0.0).transformed(&map_from_laser.inverse());
+            let prior = d
+                .keypoints_in_map(0.0)
+                .transformed(&map_from_laser.inverse());
             let e = encode_keypoints(&prior, &frame);
             assert!(e[..4].iter().all(|v| v.abs() < 1e-6), "{e:?}");
         }

@@ -16,6 +16,6 @@ pub use detector::{
     LaserNotFound,
 };
 pub use estimator::{LaserEstimator, LaserEstimatorConfig, LaserEstimatorStats};
-pub use keypoint_detector::{DoorKeypointDetector, detection_from_keypoints};
 pub use filter::{GeometricMedianFilter, geometric_median};
+pub use keypoint_detector::{DoorKeypointDetector, detection_from_keypoints};
 pub use line::{Line2, Run, RunningStats, longest_run, longest_run_in_scan};

@@ -58,13 +58,31 @@ pub(crate) fn eval_laser(args: EvalLaserArgs) -> Result<(), CliError> {
         reports.push(report);
     }
     if reports.len() > 1 {
-        let table = doorsim_eval::laser_eval::table5_markdown(&reports);
+        let unsupervised = unsupervised_table4(&suite, &pool)?;
+        let table = doorsim_eval::laser_eval::table5_markdown(&reports, Some(&unsupervised));
         std::fs::create_dir_all(&args.out)
             .and_then(|()| std::fs::write(args.out.join("table5.md"), &table))
             .map_err(|e| anyhow::anyhow!("{}: {e}", args.out.display()))?;
         print!("{table}");
     }
     Ok(())
+}
+
+/// Table 4 of the committed unsupervised model on the suite's own samples.
+fn unsupervised_table4(
+    suite: &doorsim_eval::laser_eval::EvalSuite,
+    pool: &rayon::ThreadPool,
+) -> Result<doorsim_eval::laser_eval::Table4, CliError> {
+    use doorsim_eval::laser_eval as le;
+    let model = load_model::<doorsim_learned::UnsupervisedCnn>(None)?;
+    let bar = progress_bar(suite.settings.samples, "unsupervised");
+    let s = &suite.settings;
+    let set = pool
+        .install(|| le::training_examples(suite, s.samples, s.seed, None, || bar.inc(1)))
+        .map_err(|e| InputError::new(suite.origin.clone(), e.to_string()))?;
+    bar.finish_and_clear();
+    let all: Vec<usize> = (0..set.examples.len()).collect();
+    le::table4(&model.net.0, &set, &all).map_err(|e| CliError::Other(anyhow::anyhow!(e)))
 }
 
 fn laser_method_dir(method: LaserMethod) -> &'static str {

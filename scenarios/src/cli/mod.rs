@@ -69,6 +69,16 @@ pub(crate) fn progress_bar(len: usize, what: &str) -> indicatif::ProgressBar {
     }
 }
 
+/// Prints `line` above `bar`, or on stderr when the bar is hidden (not a terminal), so a
+/// log keeps it.
+pub(crate) fn log_line(bar: &indicatif::ProgressBar, line: String) {
+    if bar.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        bar.println(line);
+    }
+}
+
 /// An error of a command: bad input (exit 2), a regression found (exit 1), an
 /// interrupted run (exit 130), or anything else (exit 1).
 #[derive(Debug, thiserror::Error)]

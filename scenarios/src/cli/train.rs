@@ -3,7 +3,7 @@
 //! on LaserDoors-like samples drawn with another seed than the evaluation's.
 
 use super::args::{TrainHandleArgs, TrainLaserArgs};
-use super::{CliError, progress_bar, thread_pool, validate_jobs, write_json};
+use super::{CliError, log_line, progress_bar, thread_pool, validate_jobs, write_json};
 use doorsim_eval::handle_data::{self, TrainParams};
 use doorsim_scenario::presets::Presets;
 use doorsim_scenario::suite::{builtin_suites, load_inputs};
@@ -153,14 +153,17 @@ pub(crate) fn train_laser(args: TrainLaserArgs) -> Result<(), CliError> {
     let examples = set.examples;
     let bar = progress_bar(settings.train.epochs, "epochs");
     let on_epoch = |r: &doorsim_learned::EpochRecord| {
-        bar.println(format!(
-            "epoch {:>3}: train {:.3e} m², validation {:.3e} m², keypoints {:.2} cm ({:.1} s)",
-            r.epoch,
-            r.train_loss,
-            r.validation_loss,
-            100.0 * r.validation_error_m,
-            r.seconds
-        ));
+        log_line(
+            &bar,
+            format!(
+                "epoch {:>3}: train {:.3e} m², validation {:.3e} m², keypoints {:.2} cm ({:.1} s)",
+                r.epoch,
+                r.train_loss,
+                r.validation_loss,
+                100.0 * r.validation_error_m,
+                r.seconds
+            ),
+        );
         bar.inc(1);
     };
     let failed = |e: le::LearnedError| CliError::Other(anyhow::anyhow!(e));
@@ -202,7 +205,7 @@ fn train_unsupervised(
     let (model, records, table4) = pool
         .install(|| {
             le::train_unsupervised_cnn(set, source, settings, |r| {
-                bar.println(format!(
+                log_line(&bar, format!(
                     "epoch {:>3}: train loss {:.3e}, validation keypoint spread {:.2} cm ({:.1} s)",
                     r.epoch,
                     r.train_loss,
@@ -269,7 +272,9 @@ fn laser_examples(
         settings.data_seed,
         settings
             .exclude_class
-            .map_or(String::new(), |c: le::DoorClass| format!(", without {c:?} doors"))
+            .map_or(String::new(), |c: le::DoorClass| format!(
+                ", without {c:?} doors"
+            ))
     );
     Ok((examples, source))
 }

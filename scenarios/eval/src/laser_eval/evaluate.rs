@@ -55,8 +55,7 @@ pub fn evaluate_sample(
 ) -> SampleResult {
     let mut rng = detector_rng(seed, sample.index);
     let started = std::time::Instant::now();
-    let found =
-        detector.detect_door(&sample.scan, &sample.prior, sample.map_from_laser, &mut rng);
+    let found = detector.detect_door(&sample.scan, &sample.prior, sample.map_from_laser, &mut rng);
     let detect_us = started.elapsed().as_secs_f64() * 1e6;
     let (detected_state, detected_angle_deg, error_m, not_found) = match &found {
         Ok(d) => (
@@ -95,7 +94,11 @@ pub fn evaluate_suite(
     params: &LaserDoorParams,
     progress: impl Fn() + Sync,
 ) -> Result<Vec<SampleResult>, SampleError> {
-    evaluate_suite_with(suite, || HeuristicDoorDetector::new(params.clone()), progress)
+    evaluate_suite_with(
+        suite,
+        || HeuristicDoorDetector::new(params.clone()),
+        progress,
+    )
 }
 
 /// Draws, renders and evaluates every sample of `suite` with detectors made by `make`
@@ -107,15 +110,12 @@ pub fn evaluate_suite_with<D: DoorKeypointDetector>(
 ) -> Result<Vec<SampleResult>, SampleError> {
     (0..suite.settings.samples)
         .into_par_iter()
-        .map_init(
-            make,
-            |detector, index| {
-                let sample = generate(suite, index)?;
-                let result = evaluate_sample(&sample, detector, suite.settings.seed);
-                progress();
-                Ok(result)
-            },
-        )
+        .map_init(make, |detector, index| {
+            let sample = generate(suite, index)?;
+            let result = evaluate_sample(&sample, detector, suite.settings.seed);
+            progress();
+            Ok(result)
+        })
         .collect()
 }
 

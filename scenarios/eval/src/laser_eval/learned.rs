@@ -75,7 +75,8 @@ pub fn training_examples(
                 closed: s.state == DoorState::Closed,
             };
             Ok((Some(s.class) != exclude).then(|| {
-                let e = LaserExample::new(&s.scan, &s.prior, s.map_from_laser, &s.keypoints_in_laser);
+                let e =
+                    LaserExample::new(&s.scan, &s.prior, s.map_from_laser, &s.keypoints_in_laser);
                 (e, group)
             }))
         })
@@ -135,7 +136,9 @@ pub fn train_model<N: LearnedNet>(
         source,
         data_samples: settings.samples,
         data_seed: settings.data_seed,
-        excluded_family: settings.exclude_class.map(|c| format!("{c:?}").to_lowercase()),
+        excluded_family: settings
+            .exclude_class
+            .map(|c| format!("{c:?}").to_lowercase()),
         train: config,
         validation_loss,
         validation_error_m,
@@ -181,23 +184,52 @@ pub fn train_unsupervised_cnn(
         source,
         data_samples: settings.samples,
         data_seed: settings.data_seed,
-        excluded_family: settings.exclude_class.map(|c| format!("{c:?}").to_lowercase()),
+        excluded_family: settings
+            .exclude_class
+            .map(|c| format!("{c:?}").to_lowercase()),
         train: config,
         validation_loss: validation.mean_abs_m().powi(2),
         validation_error_m: validation.mean_abs_m(),
         test_error_m: table4.overall_m,
         train_seconds,
     };
-    Ok((LearnedModel { net: UnsupervisedCnn(net), record }, epochs, table4))
+    Ok((
+        LearnedModel {
+            net: UnsupervisedCnn(net),
+            record,
+        },
+        epochs,
+        table4,
+    ))
 }
 
 /// Table 4's rows for `net` on `indices`, beside seed 000's.
 pub fn table4(net: &DoorCnn, set: &TrainingSet, indices: &[usize]) -> Result<Table4, LearnedError> {
     let rows_spec: [(&str, bool, bool, [f64; 6]); 4] = [
-        ("outside all states", false, false, [0.025, 0.022, 0.033, 0.028, 0.035, 0.044]),
-        ("inside all states", true, false, [0.027, 0.044, 0.051, 0.036, 0.063, 0.072]),
-        ("outside only closed", false, true, [0.024, 0.026, 0.035, 0.032, 0.036, 0.048]),
-        ("inside only closed", true, true, [0.035, 0.052, 0.062, 0.052, 0.073, 0.089]),
+        (
+            "outside all states",
+            false,
+            false,
+            [0.025, 0.022, 0.033, 0.028, 0.035, 0.044],
+        ),
+        (
+            "inside all states",
+            true,
+            false,
+            [0.027, 0.044, 0.051, 0.036, 0.063, 0.072],
+        ),
+        (
+            "outside only closed",
+            false,
+            true,
+            [0.024, 0.026, 0.035, 0.032, 0.036, 0.048],
+        ),
+        (
+            "inside only closed",
+            true,
+            true,
+            [0.035, 0.052, 0.062, 0.052, 0.073, 0.089],
+        ),
     ];
     let mut rows = Vec::new();
     for (name, inside, closed_only, paper) in rows_spec {
@@ -257,7 +289,9 @@ mod tests {
     #[test]
     fn a_few_epochs_on_a_small_set_beat_the_prior_alone() {
         let suite = EvalSuite::builtin().unwrap();
-        let examples = training_examples(&suite, 2000, 1, None, || ()).unwrap().examples;
+        let examples = training_examples(&suite, 2000, 1, None, || ())
+            .unwrap()
+            .examples;
         let settings = LaserTrainSettings {
             samples: 2000,
             data_seed: 1,
@@ -281,7 +315,9 @@ mod tests {
     #[test]
     fn training_is_a_pure_function_of_its_seeds() {
         let suite = EvalSuite::builtin().unwrap();
-        let examples = training_examples(&suite, 300, 3, None, || ()).unwrap().examples;
+        let examples = training_examples(&suite, 300, 3, None, || ())
+            .unwrap()
+            .examples;
         let settings = LaserTrainSettings {
             samples: 300,
             data_seed: 3,
@@ -302,8 +338,12 @@ mod tests {
     #[test]
     fn an_excluded_family_is_left_out_of_the_examples() {
         let suite = EvalSuite::builtin().unwrap();
-        let all = training_examples(&suite, 240, 1, None, || ()).unwrap().examples;
-        let without = training_examples(&suite, 240, 1, Some(DoorClass::Flush), || ()).unwrap().examples;
+        let all = training_examples(&suite, 240, 1, None, || ())
+            .unwrap()
+            .examples;
+        let without = training_examples(&suite, 240, 1, Some(DoorClass::Flush), || ())
+            .unwrap()
+            .examples;
         assert_eq!(all.len(), 240);
         // 6 of the 24 door types are flush.
         assert_eq!(without.len(), 180);
@@ -337,7 +377,11 @@ mod tests {
         assert_eq!(examples.len(), r.examples);
         let split = Split::new(examples.len(), r.train.seed);
         let (loss, error) = evaluate(&model.net, examples, &split.validation, 512).unwrap();
-        assert!((error - r.validation_error_m).abs() < 1e-5, "{error} vs {}", r.validation_error_m);
+        assert!(
+            (error - r.validation_error_m).abs() < 1e-5,
+            "{error} vs {}",
+            r.validation_error_m
+        );
         assert!((loss - r.validation_loss).abs() < 1e-3 * r.validation_loss);
         assert!(error <= 0.02, "{error}");
     }
@@ -355,7 +399,9 @@ mod tests {
     #[test]
     fn a_few_epochs_of_pointnet_beat_the_prior_alone() {
         let suite = EvalSuite::builtin().unwrap();
-        let examples = training_examples(&suite, 1500, 2, None, || ()).unwrap().examples;
+        let examples = training_examples(&suite, 1500, 2, None, || ())
+            .unwrap()
+            .examples;
         let settings = LaserTrainSettings {
             samples: 1500,
             data_seed: 2,
@@ -408,7 +454,8 @@ mod tests {
         let r = &model.record;
         let set = committed_training_set(r);
         let split = Split::new(set.examples.len(), r.train.seed);
-        let v = keypoint_spread(&model.net.0, &set.examples, &set.groups, &split.validation).unwrap();
+        let v =
+            keypoint_spread(&model.net.0, &set.examples, &set.groups, &split.validation).unwrap();
         assert!((v.mean_abs_m() - r.validation_error_m).abs() < 1e-5);
         // Table 4's overall 0.05 m.
         let t4 = table4(&model.net.0, &set, &split.test).unwrap();

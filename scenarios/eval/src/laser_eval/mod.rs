@@ -15,8 +15,8 @@ pub use depth::{
     depth_report, evaluate_depth, horizon_rows,
 };
 pub use evaluate::{
-    GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, LaserMethod, SampleResult, Table1Row, evaluate_sample,
-    evaluate_suite, evaluate_suite_with, histogram, misses_by_state, report,
+    GroupStats, HISTOGRAM_MAX_CM, LaserEvalReport, LaserMethod, SampleResult, Table1Row,
+    evaluate_sample, evaluate_suite, evaluate_suite_with, histogram, misses_by_state, report,
 };
 pub use generate::{
     LaserSample, RecordingPosition, SampleError, detector_rng, generate, generate_with_sim,
@@ -26,8 +26,8 @@ pub use learned::{
     train_model, train_pointnet, train_unsupervised_cnn, training_examples,
 };
 pub use output::{
-    histogram_csv, markdown, pair_training_csv, samples_csv, summary_text, table5_markdown, training_csv, training_png,
-    write_all,
+    histogram_csv, markdown, pair_training_csv, samples_csv, summary_text, table5_markdown,
+    training_csv, training_png, write_all,
 };
 pub use suite::{DoorClass, DoorType, EvalSettings, EvalSuite};
 

@@ -424,7 +424,14 @@ pub fn write_all(
 
 /// Seed 000's Table 5 with every evaluated method beside the paper; methods not
 /// evaluated are listed as such.
-pub fn table5_markdown(reports: &[LaserEvalReport]) -> String {
+///
+/// The unsupervised row, when `unsupervised` is given, is §5.3.5's measure instead: the
+/// mean spread of its two keypoints in door coordinates over the views of each door
+/// (Table 4's overall figure), on the same samples.
+pub fn table5_markdown(
+    reports: &[LaserEvalReport],
+    unsupervised: Option<&super::learned::Table4>,
+) -> String {
     let mut out = String::new();
     let samples = reports.first().map_or(0, |r| r.samples);
     let _ = writeln!(
@@ -437,6 +444,17 @@ pub fn table5_markdown(reports: &[LaserEvalReport]) -> String {
     );
     let _ = writeln!(out, "|---|---|---|---|---|---|---|");
     for method in LaserMethod::ALL {
+        if let (LaserMethod::Unsupervised, Some(t4)) = (method, unsupervised) {
+            let _ = writeln!(
+                out,
+                "| {} | {:.1} | {} (keypoint spread per door, Table 4's measure: it has no labels) | | | | {} |",
+                method.title(),
+                method.paper_m() * 100.0,
+                cm(Some(t4.overall_m)),
+                cm(Some(t4.rows[1].2.mean_abs_m())),
+            );
+            continue;
+        }
         let Some(r) = reports.iter().find(|r| r.method == method) else {
             let _ = writeln!(
                 out,
@@ -466,7 +484,8 @@ pub fn table5_markdown(reports: &[LaserEvalReport]) -> String {
 /// The training curves as CSV: epoch, training and validation MSE (m²), validation mean
 /// keypoint distance (m), seconds.
 pub fn training_csv(records: &[doorsim_learned::EpochRecord]) -> String {
-    let mut out = String::from("epoch,train_loss_m2,validation_loss_m2,validation_error_m,seconds\n");
+    let mut out =
+        String::from("epoch,train_loss_m2,validation_loss_m2,validation_error_m,seconds\n");
     for r in records {
         let _ = writeln!(
             out,
@@ -502,7 +521,9 @@ pub fn training_png(
     let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
     let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let losses = records.iter().flat_map(|r| [r.train_loss, r.validation_loss]);
+    let losses = records
+        .iter()
+        .flat_map(|r| [r.train_loss, r.validation_loss]);
     let (lo, hi) = losses.fold((f64::INFINITY, 0.0_f64), |(a, b), v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo.is_finite() && lo > 0.0 {
         (lo * 0.8, hi * 1.25)
@@ -524,14 +545,15 @@ pub fn training_png(
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(err)?;
-    for (name, colour, pick) in [
-        ("training", BLUE, 0usize),
-        ("validation", RED, 1usize),
-    ] {
+    for (name, colour, pick) in [("training", BLUE, 0usize), ("validation", RED, 1usize)] {
         let points: Vec<(f64, f64)> = records
             .iter()
             .map(|r| {
-                let v = if pick == 0 { r.train_loss } else { r.validation_loss };
+                let v = if pick == 0 {
+                    r.train_loss
+                } else {
+                    r.validation_loss
+                };
                 (r.epoch as f64, v.max(lo))
             })
             .collect();
@@ -539,7 +561,9 @@ pub fn training_png(
             .draw_series(LineSeries::new(points, colour.stroke_width(2)))
             .map_err(err)?
             .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()
