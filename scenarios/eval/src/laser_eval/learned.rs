@@ -245,16 +245,16 @@ pub fn table4(net: &DoorCnn, set: &TrainingSet, indices: &[usize]) -> Result<Tab
     Ok(Table4 { rows, overall_m })
 }
 
-/// Table 4 as Markdown.
+/// Table 4 as Markdown, in the paper's axes: x perpendicular to the door baseline, y along it.
 pub fn table4_markdown(t: &Table4) -> String {
     let mut s = String::from(
-        "| views | keypoint 1 σ (x, y) abs, paper | ours | keypoint 2 σ (x, y) abs, paper | ours | doors |\n|---|---|---|---|---|---|\n",
+        "| views | keypoint 1 σ (x ⟂, y ∥) abs, paper | ours | keypoint 2 σ (x ⟂, y ∥) abs, paper | ours | doors |\n|---|---|---|---|---|---|\n",
     );
     for (name, p, ours) in &t.rows {
         let (a, b) = (ours.first_m, ours.second_m);
         s.push_str(&format!(
             "| {name} | ({:.3}, {:.3}) {:.3} | ({:.3}, {:.3}) {:.3} | ({:.3}, {:.3}) {:.3} | ({:.3}, {:.3}) {:.3} | {} |\n",
-            p[0], p[1], p[2], a.0, a.1, a.0.hypot(a.1), p[3], p[4], p[5], b.0, b.1, b.0.hypot(b.1), ours.doors
+            p[0], p[1], p[2], a.1, a.0, a.0.hypot(a.1), p[3], p[4], p[5], b.1, b.0, b.0.hypot(b.1), ours.doors
         ));
     }
     s.push_str(&format!(
