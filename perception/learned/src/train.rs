@@ -182,14 +182,7 @@ pub fn train(
     config: &TrainConfig,
     mut on_epoch: impl FnMut(&EpochRecord),
 ) -> Result<Vec<EpochRecord>> {
-    let mut opt = AdamW::new(
-        net.vars(),
-        ParamsAdamW {
-            lr: config.learning_rate,
-            weight_decay: config.weight_decay,
-            ..ParamsAdamW::default()
-        },
-    )?;
+    let mut opt = adamw(net.vars(), config)?;
     let mut order = split.train.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0xba7c_4000);
     let mut records = Vec::with_capacity(config.epochs);
@@ -219,6 +212,18 @@ pub fn train(
         records.push(record);
     }
     Ok(records)
+}
+
+/// AdamW over `vars` with `config`'s initial step size and weight decay.
+pub(crate) fn adamw(vars: Vec<candle_core::Var>, config: &TrainConfig) -> Result<AdamW> {
+    AdamW::new(
+        vars,
+        ParamsAdamW {
+            lr: config.learning_rate,
+            weight_decay: config.weight_decay,
+            ..ParamsAdamW::default()
+        },
+    )
 }
 
 /// The step size of `epoch` (1-based): a cosine from the initial value to a twentieth.

@@ -10,9 +10,9 @@
 use crate::cnn::{CnnConfig, DoorCnn};
 use crate::example::{LaserExample, NetInputs};
 use crate::model_file::LearnedNet;
-use crate::train::{Batch, KeypointNet, Split, TrainConfig, cosine_lr};
+use crate::train::{Batch, KeypointNet, Split, TrainConfig, adamw, cosine_lr};
 use candle_core::{D, Device, Result, Tensor};
-use candle_nn::{AdamW, Optimizer, ParamsAdamW};
+use candle_nn::Optimizer;
 use doorsim_perception::laser::histogram::{
     AUX_INPUTS, HISTOGRAM_BINS, HISTOGRAM_CHANNELS, KEYPOINT_OUTPUTS,
 };
@@ -213,14 +213,7 @@ pub fn train_unsupervised(
     config: &TrainConfig,
     mut on_epoch: impl FnMut(&PairEpochRecord),
 ) -> Result<Vec<PairEpochRecord>> {
-    let mut opt = AdamW::new(
-        net.vars(),
-        ParamsAdamW {
-            lr: config.learning_rate,
-            weight_decay: config.weight_decay,
-            ..ParamsAdamW::default()
-        },
-    )?;
+    let mut opt = adamw(net.vars(), config)?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0x0a1e_5000);
     let mut records = Vec::with_capacity(config.epochs);
     for epoch in 1..=config.epochs {

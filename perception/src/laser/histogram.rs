@@ -284,28 +284,11 @@ pub fn decode_keypoints(out: &[f32; 6], frame: &BaselineFrame) -> DoorKeypoints 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use doorsim_msgs::DoorGeometry;
 
     fn door(direction: OpeningDirection) -> DoorEntry {
         DoorEntry {
-            id: "d".into(),
-            hinge: Point2::new(0.0, 0.0),
-            lock: Point2::new(0.9, 0.0),
             direction,
-            geometry: DoorGeometry {
-                width_inside: 0.88,
-                width_outside: 0.84,
-                hinge_offset: 0.01,
-                depth_inside: 0.0,
-                depth_outside: 0.02,
-                leaf_thickness: 0.04,
-                jamb_width: 0.05,
-                casing_width: 0.0,
-                casing_thickness: 0.0,
-                frame_wall_gap: 0.0,
-                handle_offset: 0.06,
-                handle_height: 1.05,
-            },
+            ..crate::laser::test_support::door()
         }
     }
 

@@ -64,30 +64,16 @@ pub fn detection_from_keypoints(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use doorsim_msgs::{DoorGeometry, OpeningDirection, Point2};
+    use doorsim_msgs::{OpeningDirection, Point2};
 
     #[test]
     fn the_opening_angle_is_read_on_the_swing_side_for_both_directions() {
         for direction in [OpeningDirection::Right, OpeningDirection::Left] {
             let door = DoorEntry {
-                id: "d".into(),
                 hinge: Point2::new(1.0, 2.0),
                 lock: Point2::new(1.0, 2.9),
                 direction,
-                geometry: DoorGeometry {
-                    width_inside: 0.88,
-                    width_outside: 0.84,
-                    hinge_offset: 0.01,
-                    depth_inside: 0.0,
-                    depth_outside: 0.02,
-                    leaf_thickness: 0.04,
-                    jamb_width: 0.05,
-                    casing_width: 0.0,
-                    casing_thickness: 0.0,
-                    frame_wall_gap: 0.0,
-                    handle_offset: 0.06,
-                    handle_height: 1.05,
-                },
+                ..crate::laser::test_support::door()
             };
             let map_from_laser = Pose2::new(-0.5, 2.4, 0.2);
             let frame = BaselineFrame::new(&door, map_from_laser);

@@ -286,28 +286,48 @@ mod tests {
         total / indices.len() as f64
     }
 
-    #[test]
-    fn a_few_epochs_on_a_small_set_beat_the_prior_alone() {
-        let suite = EvalSuite::builtin().unwrap();
-        let examples = training_examples(&suite, 2000, 1, None, || ())
-            .unwrap()
-            .examples;
-        let settings = LaserTrainSettings {
-            samples: 2000,
-            data_seed: 1,
+    /// Training `samples` drawn with `data_seed` for `epochs`, the other settings default.
+    fn settings(samples: usize, data_seed: u64, epochs: usize) -> LaserTrainSettings {
+        LaserTrainSettings {
+            samples,
+            data_seed,
             exclude_class: None,
             train: TrainConfig {
-                epochs: 6,
+                epochs,
                 ..TrainConfig::default()
             },
-        };
-        let (model, epochs) = train_cnn(&examples, "test".into(), &settings, |_| ()).unwrap();
+        }
+    }
+
+    /// Trains with `train` on `samples` drawn with `seed` for `epochs`: the test split's
+    /// error, the prior alone's there (metres), and the epochs.
+    fn trained_against_prior<N>(
+        samples: usize,
+        seed: u64,
+        epochs: usize,
+        train: impl FnOnce(
+            &[LaserExample],
+            &LaserTrainSettings,
+        ) -> Result<(LearnedModel<N>, Vec<EpochRecord>), LearnedError>,
+    ) -> (f64, f64, Vec<EpochRecord>) {
+        let suite = EvalSuite::builtin().unwrap();
+        let examples = training_examples(&suite, samples, seed, None, || ())
+            .unwrap()
+            .examples;
+        let settings = settings(samples, seed, epochs);
+        let (model, records) = train(&examples, &settings).unwrap();
         let split = Split::new(examples.len(), settings.train.seed);
         let baseline = prior_only_error(&examples, &split.test);
+        (model.record.test_error_m, baseline, records)
+    }
+
+    #[test]
+    fn a_few_epochs_on_a_small_set_beat_the_prior_alone() {
+        let (error, prior, epochs) =
+            trained_against_prior(2000, 1, 6, |e, s| train_cnn(e, "test".into(), s, |_| ()));
         assert!(
-            model.record.test_error_m < 0.6 * baseline,
-            "test split {:.4} m, prior alone {baseline:.4} m",
-            model.record.test_error_m
+            error < 0.6 * prior,
+            "test split {error:.4} m, prior alone {prior:.4} m"
         );
         assert!(epochs.last().unwrap().train_loss < epochs[0].train_loss);
     }
@@ -318,15 +338,7 @@ mod tests {
         let examples = training_examples(&suite, 300, 3, None, || ())
             .unwrap()
             .examples;
-        let settings = LaserTrainSettings {
-            samples: 300,
-            data_seed: 3,
-            exclude_class: None,
-            train: TrainConfig {
-                epochs: 2,
-                ..TrainConfig::default()
-            },
-        };
+        let settings = settings(300, 3, 2);
         let run = || {
             let (m, e) = train_cnn(&examples, "t".into(), &settings, |_| ()).unwrap();
             let losses: Vec<f64> = e.iter().map(|r| r.validation_loss).collect();
@@ -378,7 +390,11 @@ mod tests {
         assert_eq!(examples.len(), r.examples);
         let split = Split::new(examples.len(), r.train.seed);
         let (loss, error) = evaluate(&model.net, examples, &split.validation, 512).unwrap();
-        assert!((error - r.validation_error_m).abs() < 1e-5, "{error} vs {}", r.validation_error_m);
+        assert!(
+            (error - r.validation_error_m).abs() < 1e-5,
+            "{error} vs {}",
+            r.validation_error_m
+        );
         assert!((loss - r.validation_loss).abs() < 1e-3 * r.validation_loss);
         assert!(error <= guard_m, "{error}");
     }
@@ -398,26 +414,12 @@ mod tests {
 
     #[test]
     fn a_few_epochs_of_pointnet_beat_the_prior_alone() {
-        let suite = EvalSuite::builtin().unwrap();
-        let examples = training_examples(&suite, 1500, 2, None, || ())
-            .unwrap()
-            .examples;
-        let settings = LaserTrainSettings {
-            samples: 1500,
-            data_seed: 2,
-            exclude_class: None,
-            train: TrainConfig {
-                epochs: 4,
-                ..TrainConfig::default()
-            },
-        };
-        let (model, _) = train_pointnet(&examples, "test".into(), &settings, |_| ()).unwrap();
-        let split = Split::new(examples.len(), settings.train.seed);
-        let baseline = prior_only_error(&examples, &split.test);
+        let (error, prior, _) = trained_against_prior(1500, 2, 4, |e, s| {
+            train_pointnet(e, "test".into(), s, |_| ())
+        });
         assert!(
-            model.record.test_error_m < 0.8 * baseline,
-            "test split {:.4} m, prior alone {baseline:.4} m",
-            model.record.test_error_m
+            error < 0.8 * prior,
+            "test split {error:.4} m, prior alone {prior:.4} m"
         );
     }
 
@@ -425,15 +427,7 @@ mod tests {
     fn a_few_unsupervised_epochs_make_the_keypoints_steadier_on_each_door() {
         let suite = EvalSuite::builtin().unwrap();
         let set = training_examples(&suite, 2400, 4, None, || ()).unwrap();
-        let settings = LaserTrainSettings {
-            samples: 2400,
-            data_seed: 4,
-            exclude_class: None,
-            train: TrainConfig {
-                epochs: 5,
-                ..TrainConfig::default()
-            },
-        };
+        let settings = settings(2400, 4, 5);
         let split = Split::new(set.examples.len(), settings.train.seed);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.train.seed);
         let untrained = DoorCnn::new(unsupervised_config(), &mut rng).unwrap();
