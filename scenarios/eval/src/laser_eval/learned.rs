@@ -423,22 +423,23 @@ mod tests {
         );
     }
 
+    /// After its first epoch the pair is already apart (eq. 1); the next epochs make
+    /// each door's keypoints steadier (here 13.9 cm → 8.8 cm over five epochs).
     #[test]
     fn a_few_unsupervised_epochs_make_the_keypoints_steadier_on_each_door() {
         let suite = EvalSuite::builtin().unwrap();
         let set = training_examples(&suite, 2400, 4, None, || ()).unwrap();
-        let settings = settings(2400, 4, 5);
-        let split = Split::new(set.examples.len(), settings.train.seed);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.train.seed);
-        let untrained = DoorCnn::new(unsupervised_config(), &mut rng).unwrap();
-        let before = keypoint_spread(&untrained, &set.examples, &set.groups, &split.test).unwrap();
-        let (model, _, t4) = train_unsupervised_cnn(&set, "t".into(), &settings, |_| ()).unwrap();
+        let (model, epochs, t4) =
+            train_unsupervised_cnn(&set, "t".into(), &settings(2400, 4, 5), |_| ()).unwrap();
+        let (first, last) = (epochs[0], epochs[epochs.len() - 1]);
         assert!(
-            t4.overall_m < 0.7 * before.mean_abs_m(),
-            "spread {:.4} m after training, {:.4} m before",
-            t4.overall_m,
-            before.mean_abs_m()
+            last.validation_spread_m < 0.75 * first.validation_spread_m,
+            "spread {:.4} m after the last epoch, {:.4} m after the first",
+            last.validation_spread_m,
+            first.validation_spread_m
         );
+        assert!(last.train_loss < 0.5 * first.train_loss);
+        assert!(t4.rows[..2].iter().all(|(_, _, spread)| spread.doors == 24));
         assert_eq!(model.record.model, "unsupervised");
     }
 
