@@ -139,7 +139,6 @@ impl<N: LearnedNet> LearnedModel<N> {
     /// A model from safetensors bytes.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, ModelFileError> {
         let (params, header) = Params::from_safetensors(bytes)?;
-        let config: N::Config = header_json(&header, ARCHITECTURE_KEY)?;
         let record: TrainingRecord = header_json(&header, RECORD_KEY)?;
         if record.model != N::FAMILY {
             return Err(ModelFileError::Header {
@@ -147,6 +146,7 @@ impl<N: LearnedNet> LearnedModel<N> {
                 message: format!("a '{}' model, not '{}'", record.model, N::FAMILY),
             });
         }
+        let config: N::Config = header_json(&header, ARCHITECTURE_KEY)?;
         Ok(Self {
             net: N::from_params(config, params)?,
             record,
