@@ -347,7 +347,8 @@ fn junit_has_a_testcase_per_row_failing_on_a_regression_or_below_its_minimum_rat
     let o = run(base.to_str().unwrap(), "4", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let xml = std::fs::read_to_string(&junit).unwrap();
-    assert_eq!(xml.matches("<testcase ").count(), 3, "{xml}");
+    // One row per pipeline: oracle, dead-reckoning, laser, laser-cnn, laser-pointnet.
+    assert_eq!(xml.matches("<testcase ").count(), 5, "{xml}");
     assert_eq!(xml.matches("<failure ").count(), 0, "{xml}");
     assert!(xml.contains("name=\"trial 3\""), "{xml}");
     // Against a baseline where every row succeeded 40 times out of 40, dead reckoning's
