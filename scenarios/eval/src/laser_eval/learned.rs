@@ -365,7 +365,8 @@ mod tests {
     /// committed models share it).
     fn committed_training_set(r: &TrainingRecord) -> std::sync::Arc<TrainingSet> {
         use std::sync::{Arc, Mutex};
-        static SETS: Mutex<Vec<((usize, u64), Arc<TrainingSet>)>> = Mutex::new(Vec::new());
+        type Cache = Mutex<Vec<((usize, u64), Arc<TrainingSet>)>>;
+        static SETS: Cache = Mutex::new(Vec::new());
         let key = (r.data_samples, r.data_seed);
         let mut sets = SETS.lock().unwrap();
         if let Some((_, s)) = sets.iter().find(|(k, _)| *k == key) {
