@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
 mod arm;
+mod bag;
 mod camera;
 mod fuzz;
 mod laser;

@@ -73,7 +73,7 @@ where
     }
 }
 
-/// The observers `config` asks for on trial `t`: its recording and observation log.
+/// The observers `config` asks for on trial `t`: its recording, observation log and bag.
 fn observers_for(
     t: &Trial<'_>,
     config: &RunConfig,
@@ -94,6 +94,10 @@ fn observers_for(
     }
     if let Some(dir) = &config.log_observations {
         out.push(boxed(ObservationLogger::create(dir, t)));
+    }
+    if let Some(dir) = &config.bag {
+        let path = doorsim_bag::bag_path(dir, &scenario.name, pipeline, trial);
+        out.push(boxed(doorsim_bag::TrialBagger::create(&path)));
     }
     out
 }
@@ -189,6 +193,8 @@ pub struct RunConfig {
     pub record: Option<RecordConfig>,
     /// Write each trial's observation log (`.obslog`) into this folder.
     pub log_observations: Option<PathBuf>,
+    /// Write each trial as a ROS 2 bag (`.mcap`) into this folder.
+    pub bag: Option<PathBuf>,
     /// Also write JUnit XML here.
     pub junit: Option<PathBuf>,
     /// The baseline summary JUnit rows (and the run's verdict) are compared with.
@@ -863,6 +869,7 @@ pub fn record_failures(
             ..record
         }),
         log_observations: None,
+        bag: None,
         ..config.clone()
     };
     let pool = worker_pool(config.jobs)?;

@@ -127,6 +127,10 @@ pub struct RunArgs {
     /// into this folder, for `doorsim replay`.
     #[arg(long, value_name = "DIR")]
     pub log_observations: Option<PathBuf>,
+    /// Write each trial as a ROS 2 bag (MCAP, CDR: /scan, /odom, /tf, /tf_static, /camera/*,
+    /// /cmd_vel, /ground_truth/*) into this folder, one `.mcap` per trial
+    #[arg(long, value_name = "DIR")]
+    pub bag: Option<PathBuf>,
     /// Overwrite the run already in the --out folder (without it, doorsim refuses)
     #[arg(long)]
     pub force: bool,

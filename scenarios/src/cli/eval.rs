@@ -440,6 +440,7 @@ fn run_eval_suite(
         resume: false,
         record: None,
         log_observations: None,
+        bag: None,
         junit: None,
         baseline: None,
         stop: stop_flag(),

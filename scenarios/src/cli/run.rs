@@ -77,6 +77,7 @@ fn run_config(args: RunArgs) -> Result<RunRequest, InputError> {
         junit,
         baseline,
         log_observations,
+        bag,
         force,
     } = args;
     if let Some(t) = trials {
@@ -140,6 +141,7 @@ fn run_config(args: RunArgs) -> Result<RunRequest, InputError> {
         resume: resume.is_some(),
         record,
         log_observations,
+        bag,
         junit,
         baseline: baseline.as_deref().map(read_summary).transpose()?,
         stop: stop_flag(),
