@@ -207,7 +207,9 @@ impl SimSonar {
         if noisy > self.spec.range_max_m {
             f64::INFINITY
         } else {
-            noisy.max(self.spec.range_min_m)
+            // A float32 value, as `sensor_msgs/Range` carries it (0.1 µm steps at 1 m, far
+            // under any sonar's resolution): a ROS 2 bag of the trial holds it exactly.
+            f64::from(noisy.max(self.spec.range_min_m) as f32)
         }
     }
 }

@@ -41,13 +41,22 @@ fn a_bag_holds_the_trials_commands_scans_and_transforms_on_ros_topics() {
     let tmp = tempfile::tempdir().unwrap();
     let run = laser_trial(tmp.path(), "1");
     assert!(run.status.success(), "{}", stderr(&run));
-    let bag = tmp.path().join("bags/laser_partly_open__laser__trial00001.mcap");
+    let bag = tmp
+        .path()
+        .join("bags/laser_partly_open__laser__trial00001.mcap");
     let all = messages(&bag);
     let on = |topic: &str| all.iter().filter(move |m| m.0 == topic);
     // The commands, tick by tick, are those the observation log recorded (replayed).
     let ticks = tmp.path().join("ticks.jsonl");
-    let log = tmp.path().join("logs/laser_partly_open__laser__trial00001.obslog");
-    let replay = doorsim(&["replay", log.to_str().unwrap(), "--out", ticks.to_str().unwrap()]);
+    let log = tmp
+        .path()
+        .join("logs/laser_partly_open__laser__trial00001.obslog");
+    let replay = doorsim(&[
+        "replay",
+        log.to_str().unwrap(),
+        "--out",
+        ticks.to_str().unwrap(),
+    ]);
     assert!(replay.status.success(), "{}", stderr(&replay));
     let live: Vec<serde_json::Value> = std::fs::read_to_string(&ticks)
         .unwrap()
@@ -72,10 +81,18 @@ fn a_bag_holds_the_trials_commands_scans_and_transforms_on_ros_topics() {
     assert!(scans.len() > 10, "{} scans", scans.len());
     assert_eq!(scans[0].header.frame_id, "laser");
     assert!(scans[0].ranges.iter().any(|r| r.is_finite()));
-    let statics: Vec<TfMessage> = on("/tf_static").map(|m| cdr::decode(&m.3).unwrap()).collect();
+    let statics: Vec<TfMessage> = on("/tf_static")
+        .map(|m| cdr::decode(&m.3).unwrap())
+        .collect();
     assert_eq!(statics.len(), 1);
     let mount = &statics[0].transforms[0];
-    assert_eq!((mount.header.frame_id.as_str(), mount.child_frame_id.as_str()), ("base_link", "laser"));
+    assert_eq!(
+        (
+            mount.header.frame_id.as_str(),
+            mount.child_frame_id.as_str()
+        ),
+        ("base_link", "laser")
+    );
     let tf: TfMessage = cdr::decode(&on("/tf").next().unwrap().3).unwrap();
     let pairs: Vec<(&str, &str)> = tf
         .transforms
@@ -96,6 +113,135 @@ fn bags_are_byte_identical_for_any_jobs() {
     for trial in ["00000", "00001"] {
         let name = format!("bags/laser_partly_open__laser__trial{trial}.mcap");
         let (x, y) = (a.path().join(&name), b.path().join(&name));
-        assert!(std::fs::read(&x).unwrap() == std::fs::read(&y).unwrap(), "{name} differs");
+        assert!(
+            std::fs::read(&x).unwrap() == std::fs::read(&y).unwrap(),
+            "{name} differs"
+        );
     }
+}
+
+/// `bag` rewritten as another recorder might have it: topics renamed by `rename`, other
+/// QoS metadata, messages out of time order within blocks of seven, and the metadata
+/// record last.
+fn rewrite(bag: &Path, to: &Path, rename: &[(&str, &str)]) {
+    let bytes = std::fs::read(bag).unwrap();
+    let file = std::io::BufWriter::new(std::fs::File::create(to).unwrap());
+    let mut out = mcap::WriteOptions::new()
+        .profile("ros2")
+        .create(file)
+        .unwrap();
+    let qos = std::collections::BTreeMap::from([(
+        "offered_qos_profiles".to_string(),
+        "- history: 1\n  depth: 10\n  reliability: 2\n  durability: 2".to_string(),
+    )]);
+    let mut channels = std::collections::BTreeMap::new();
+    let mut messages: Vec<mcap::Message> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .collect();
+    for block in messages.chunks_mut(7) {
+        block.reverse();
+    }
+    for (i, m) in messages.iter().enumerate() {
+        let topic = rename
+            .iter()
+            .find(|(from, _)| *from == m.channel.topic)
+            .map_or(m.channel.topic.as_str(), |(_, to)| to);
+        let id = *channels.entry(topic.to_string()).or_insert_with(|| {
+            let schema = m.channel.schema.as_ref().unwrap();
+            let sid = out
+                .add_schema(&schema.name, &schema.encoding, &schema.data)
+                .unwrap();
+            out.add_channel(sid, topic, "cdr", &qos).unwrap()
+        });
+        let header = mcap::records::MessageHeader {
+            channel_id: id,
+            sequence: i as u32,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        out.write_to_known_channel(&header, &m.data).unwrap();
+    }
+    for record in mcap::read::LinearReader::new(&bytes).unwrap() {
+        if let mcap::records::Record::Metadata(meta) = record.unwrap() {
+            out.write_metadata(&meta).unwrap();
+        }
+    }
+    out.finish().unwrap();
+}
+
+#[test]
+fn a_bag_replays_to_the_live_commands_even_renamed_and_out_of_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = laser_trial(tmp.path(), "1");
+    assert!(run.status.success(), "{}", stderr(&run));
+    let bag = tmp
+        .path()
+        .join("bags/laser_partly_open__laser__trial00001.mcap");
+    let replay = doorsim(&["replay", bag.to_str().unwrap()]);
+    assert!(replay.status.success(), "{}", stderr(&replay));
+    let stdout = String::from_utf8_lossy(&replay.stdout);
+    assert!(stdout.contains(": 0 differ from the log"), "{stdout}");
+
+    let other = tmp.path().join("other.mcap");
+    let rename = [
+        ("/scan", "/robot/front_scan"),
+        ("/odom", "/wheel/odometry"),
+        ("/cmd_vel", "/robot/cmd_vel"),
+    ];
+    rewrite(&bag, &other, &rename);
+    let default_topics = doorsim(&["replay", other.to_str().unwrap()]);
+    assert_eq!(
+        default_topics.status.code(),
+        Some(2),
+        "{}",
+        stderr(&default_topics)
+    );
+    assert!(
+        stderr(&default_topics).contains("/odom"),
+        "{}",
+        stderr(&default_topics)
+    );
+    let ticks = tmp.path().join("ticks.jsonl");
+    let replay = doorsim(&[
+        "replay",
+        other.to_str().unwrap(),
+        "--scan-topic",
+        "/robot/front_scan",
+        "--odom-topic",
+        "/wheel/odometry",
+        "--cmd-vel-topic",
+        "/robot/cmd_vel",
+        "--out",
+        ticks.to_str().unwrap(),
+    ]);
+    assert!(replay.status.success(), "{}", stderr(&replay));
+    let stdout = String::from_utf8_lossy(&replay.stdout);
+    assert!(stdout.contains(": 0 differ from the log"), "{stdout}");
+    let live = &results(&tmp.path().join("out"))[1];
+    let last = std::fs::read_to_string(&ticks).unwrap();
+    let last: serde_json::Value = serde_json::from_str(last.lines().last().unwrap()).unwrap();
+    assert_eq!(last["status"]["stage"], live["stage"]);
+}
+
+#[test]
+fn a_bag_without_doorsim_metadata_is_refused_with_exit_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bag = tmp.path().join("bare.mcap");
+    let file = std::io::BufWriter::new(std::fs::File::create(&bag).unwrap());
+    mcap::WriteOptions::new()
+        .create(file)
+        .unwrap()
+        .finish()
+        .unwrap();
+    let replay = doorsim(&["replay", bag.to_str().unwrap()]);
+    assert_eq!(replay.status.code(), Some(2));
+    let err = stderr(&replay);
+    assert!(
+        err.contains("bare.mcap") && err.contains("metadata"),
+        "{err}"
+    );
+    let obslog_flag = doorsim(&["replay", "x.obslog", "--scan-topic", "/s"]);
+    assert_eq!(obslog_flag.status.code(), Some(2));
+    assert!(stderr(&obslog_flag).contains("--scan-topic"));
 }

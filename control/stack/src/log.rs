@@ -73,12 +73,35 @@ pub trait ObservationSink {
     fn finish(&mut self) -> Result<(), LogError>;
 }
 
+/// Which of the commands a log holds, so a replay compares only those.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoggedCommands {
+    /// Base, head and arm, bit for bit (an `.obslog`).
+    All,
+    /// The base twist only (a ROS 2 bag's `/cmd_vel`).
+    BaseOnly,
+}
+
+impl LoggedCommands {
+    /// Whether `replayed` equals `logged` in the parts logged.
+    pub fn equal(self, replayed: &Commands, logged: &Commands) -> bool {
+        match self {
+            Self::All => replayed == logged,
+            Self::BaseOnly => replayed.base == logged.base,
+        }
+    }
+}
+
 /// Where a log's ticks come from.
 pub trait ObservationSource {
     /// What the log is of.
     fn header(&self) -> &LogHeader;
     /// The next tick, `None` at the end.
     fn next_record(&mut self) -> Option<Result<LogRecord, LogError>>;
+    /// Which commands the log holds (all of them unless the format says otherwise).
+    fn logged_commands(&self) -> LoggedCommands {
+        LoggedCommands::All
+    }
 }
 
 /// Writes a `.obslog` file.

@@ -11,22 +11,30 @@
 //! | `/camera/image_raw` | `sensor_msgs/msg/Image` (`mono8`) | `camera_optical_frame` |
 //! | `/camera/depth/image_raw` | `sensor_msgs/msg/Image` (`32FC1`, metres) | `camera_optical_frame` |
 //! | `/camera/camera_info` | `sensor_msgs/msg/CameraInfo` (nominal intrinsics) | `camera_optical_frame` |
+//! | `/sonar` | `sensor_msgs/msg/Range`, one per transducer fired | `sonar_0` … `sonar_15` (mounts on `/tf_static`) |
+//! | `/joint_states` | `sensor_msgs/msg/JointState` (`head_pan`, `head_tilt`, radians) | — |
 //! | `/cmd_vel` | `geometry_msgs/msg/Twist` | `base_link` |
 //! | `/ground_truth/pose` | `geometry_msgs/msg/PoseStamped` (true `map_from_base`) | `map` |
 //! | `/ground_truth/door_angle` | `std_msgs/msg/Float64` (radians) | — |
 //!
-//! The bag's clock is simulated time from 0 s at the trial start.
+//! The bag's clock is simulated time from 0 s at the trial start. An MCAP metadata record
+//! `doorsim` ([`crate::meta::BagMetadata`]) holds what ROS messages do not: the stack that
+//! ran, the door-database entry, the goal and the sensors' geometry in f64.
 
+use crate::meta::{BagMetadata, LaserGeometry, SonarGeometry};
 use crate::ros2::{
-    CameraInfo, Float64, Header, Image, LaserScanMsg, Odometry, Pose, PoseStamped,
-    PoseWithCovariance, Quaternion, TfMessage, Transform, TransformStamped, Twist,
+    CameraInfo, Float64, Header, Image, JointState, LaserScanMsg, Odometry, Pose, PoseStamped,
+    PoseWithCovariance, Quaternion, Range, TfMessage, Transform, TransformStamped, Twist,
     TwistWithCovariance, Vector3,
 };
 use crate::writer::{BagError, BagWriter};
 use doorsim_msgs::image::Intrinsics;
-use doorsim_msgs::{CameraFrame, LaserScan, Observations, Pose2, Pose3, Twist2};
-use doorsim_runner::{ObserverError, SceneView, TickView, TrialObserver, TrialResult};
+use doorsim_msgs::{
+    CameraFrame, HeadState, LaserScan, Observations, Pose2, Pose3, SonarReading, Twist2,
+};
+use doorsim_runner::{ObserverError, SceneView, TickView, Trial, TrialObserver, TrialResult};
 use doorsim_stack::RobotStack;
+use doorsim_stack::log::LogHeader;
 use std::path::{Path, PathBuf};
 
 /// REP-105 frame names.
@@ -56,11 +64,29 @@ pub struct TrialBagger {
     /// The previous tick's time (seconds) and `odom_from_base`, for the odometry twist.
     previous: Option<(f64, Pose2)>,
     wrote_static: bool,
+    /// The stack that runs, as an observation log's header has it.
+    header: LogHeader,
+    /// Filled from the first tick and the first scan; written when the bag closes.
+    metadata: Option<BagMetadata>,
+    /// When each sonar transducer's range last went into the bag, seconds.
+    sonar_written: Vec<Option<f64>>,
 }
 
 impl TrialBagger {
-    /// Starts the bag at `path` (its folder is created).
-    pub fn create(path: &Path) -> Result<Self, BagError> {
+    /// Starts the bag of `trial` at `path` (its folder is created).
+    pub fn create(path: &Path, trial: &Trial<'_>) -> Result<Self, BagError> {
+        let (scenario, _, index, seed) = trial.identity();
+        let header = LogHeader {
+            scenario: scenario.name.clone(),
+            trial: index,
+            seed,
+            stack: trial.stack_config().clone(),
+        };
+        Self::with_header(path, header)
+    }
+
+    /// Starts a bag at `path` for the stack `header` describes (its folder is created).
+    pub fn with_header(path: &Path, header: LogHeader) -> Result<Self, BagError> {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|source| BagError::Io {
                 path: dir.to_path_buf(),
@@ -72,12 +98,65 @@ impl TrialBagger {
             error: None,
             previous: None,
             wrote_static: false,
+            header,
+            metadata: None,
+            sonar_written: Vec::new(),
         })
+    }
+
+    /// Notes what the metadata record needs from this tick.
+    fn note_metadata(&mut self, obs: &Observations) {
+        let metadata = self.metadata.get_or_insert_with(|| BagMetadata {
+            header: self.header.clone(),
+            door: obs.door.clone(),
+            goal_in_map: obs.goal_in_map,
+            laser: None,
+            sonar: None,
+        });
+        if metadata.laser.is_none() {
+            metadata.laser = obs.scan.as_ref().map(LaserGeometry::of);
+        }
+    }
+
+    /// `/sonar`: a `Range` per transducer that fired since the previous reading (two
+    /// groups may fire between ticks), the ring's mounts on `/tf_static` with the first.
+    fn write_sonar(&mut self, reading: &SonarReading) -> Result<(), BagError> {
+        let first = self.metadata.as_ref().is_some_and(|m| m.sonar.is_none());
+        if first {
+            if let Some(m) = self.metadata.as_mut() {
+                m.sonar = Some(SonarGeometry::of(reading));
+            }
+            let t = reading.stamp_s;
+            let mounts = (reading.base_from_sonar.iter().enumerate())
+                .map(|(i, mount)| stamped(t, frames::BASE, &sonar_frame(i), *mount))
+                .collect();
+            self.bag.write("/tf_static", t, &tf(mounts))?;
+        }
+        self.sonar_written.resize(reading.ranges_m.len(), None);
+        let fired = reading.ranges_m.iter().zip(&reading.stamps_s);
+        for (i, (range, stamp)) in fired.enumerate() {
+            let Some(stamp) = *stamp else { continue };
+            if self.sonar_written[i] == Some(stamp) {
+                continue;
+            }
+            self.sonar_written[i] = Some(stamp);
+            let msg = Range {
+                header: Header::new(stamp, &sonar_frame(i)),
+                radiation_type: 0,
+                field_of_view: reading.beam_cone_rad as f32,
+                min_range: reading.range_min_m as f32,
+                max_range: reading.range_max_m as f32,
+                range: *range as f32,
+            };
+            self.bag.write("/sonar", stamp, &msg)?;
+        }
+        Ok(())
     }
 
     fn write_tick(&mut self, view: &TickView<'_>) -> Result<(), BagError> {
         let obs = view.observations;
         let t = obs.stamp_s;
+        self.note_metadata(obs);
         if !self.wrote_static {
             self.wrote_static = true;
             let laser = stamped(t, frames::BASE, frames::LASER, obs.base_from_laser);
@@ -93,6 +172,12 @@ impl TrialBagger {
         }
         if let Some(frame) = &obs.camera {
             self.write_camera(frame)?;
+        }
+        if let Some(reading) = &obs.sonar {
+            self.write_sonar(reading)?;
+        }
+        if let Some(head) = obs.head {
+            self.bag.write("/joint_states", t, &joint_states(t, head))?;
         }
         self.bag.write("/cmd_vel", t, &twist(view.commands.base))?;
         let truth = PoseStamped {
@@ -173,10 +258,33 @@ impl TrialObserver for TrialBagger {
         if let Some(e) = self.error.take() {
             return Err(Box::new(e));
         }
-        let this = *self;
+        let mut this = *self;
+        if let Some(metadata) = &this.metadata {
+            this.bag.write_metadata(metadata)?;
+        }
         this.bag.finish().map_err(|e| Box::new(e) as ObserverError)
     }
 }
+
+/// The head's joints as `head_pan`, `head_tilt` (radians).
+fn joint_states(t: f64, head: HeadState) -> JointState {
+    JointState {
+        header: Header::new(t, ""),
+        name: vec![HEAD_PAN.into(), HEAD_TILT.into()],
+        position: vec![head.pan_rad, head.tilt_rad],
+        ..JointState::default()
+    }
+}
+
+/// The frame of sonar transducer `index`.
+pub fn sonar_frame(index: usize) -> String {
+    format!("sonar_{index}")
+}
+
+/// The head's pan joint's name on `/joint_states`.
+pub const HEAD_PAN: &str = "head_pan";
+/// The head's tilt joint's name on `/joint_states`.
+pub const HEAD_TILT: &str = "head_tilt";
 
 fn tf(transforms: Vec<TransformStamped>) -> TfMessage {
     TfMessage { transforms }

@@ -175,6 +175,18 @@ definition!(
     "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\nfloat64[] d\nfloat64[9] k\nfloat64[9] r\nfloat64[12] p\nuint32 binning_x\nuint32 binning_y\nRegionOfInterest roi\n"
 );
 definition!(FLOAT64, "std_msgs/Float64", [], "float64 data\n");
+definition!(
+    RANGE,
+    "sensor_msgs/Range",
+    [HEADER],
+    "uint8 ULTRASOUND=0\nuint8 INFRARED=1\n\nstd_msgs/Header header\nuint8 radiation_type\nfloat32 field_of_view\nfloat32 min_range\nfloat32 max_range\nfloat32 range\n"
+);
+definition!(
+    JOINT_STATE,
+    "sensor_msgs/JointState",
+    [HEADER],
+    "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n"
+);
 
 /// `builtin_interfaces/Time`: seconds and nanoseconds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -194,6 +206,11 @@ impl Time {
             sec: i32::try_from(ns / 1_000_000_000).unwrap_or(i32::MAX),
             nanosec: (ns % 1_000_000_000) as u32,
         }
+    }
+
+    /// Seconds since 0.
+    pub fn as_seconds(&self) -> f64 {
+        f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
     }
 
     /// Nanoseconds since 0.
@@ -523,6 +540,49 @@ pub struct Float64 {
 impl RosMessage for Float64 {
     const NAME: &'static str = "std_msgs/msg/Float64";
     const DEFINITION: &'static Definition = &FLOAT64;
+}
+
+/// `sensor_msgs/Range` (the ROS 2 Humble definition): one transducer's range, metres
+/// (`+inf`: no echo), its cone's full angle in radians.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Range {
+    /// When the transducer fired, and its frame.
+    pub header: Header,
+    /// 0: ultrasound, 1: infrared.
+    pub radiation_type: u8,
+    /// The cone's full angle, radians.
+    pub field_of_view: f32,
+    /// Nearest measurable range, metres.
+    pub min_range: f32,
+    /// Farthest measurable range, metres.
+    pub max_range: f32,
+    /// The range, metres.
+    pub range: f32,
+}
+
+impl RosMessage for Range {
+    const NAME: &'static str = "sensor_msgs/msg/Range";
+    const DEFINITION: &'static Definition = &RANGE;
+}
+
+/// `sensor_msgs/JointState`: radians (revolute) or metres (prismatic), by name.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct JointState {
+    /// Stamp (no frame).
+    pub header: Header,
+    /// Joint names.
+    pub name: Vec<String>,
+    /// Positions, radians or metres.
+    pub position: Vec<f64>,
+    /// Velocities (none: empty).
+    pub velocity: Vec<f64>,
+    /// Efforts (none: empty).
+    pub effort: Vec<f64>,
+}
+
+impl RosMessage for JointState {
+    const NAME: &'static str = "sensor_msgs/msg/JointState";
+    const DEFINITION: &'static Definition = &JOINT_STATE;
 }
 
 #[cfg(test)]

@@ -131,6 +131,21 @@ impl BagWriter {
         Ok(id)
     }
 
+    /// Writes doorsim's metadata record ([`crate::meta`]) as JSON.
+    pub fn write_metadata(&mut self, metadata: &crate::meta::BagMetadata) -> Result<(), BagError> {
+        let json = serde_json::to_string(metadata).map_err(|e| BagError::Mcap {
+            path: self.path.clone(),
+            message: format!("metadata: {e}"),
+        })?;
+        let record = mcap::records::Metadata {
+            name: crate::meta::METADATA_NAME.to_string(),
+            metadata: BTreeMap::from([(crate::meta::METADATA_KEY.to_string(), json)]),
+        };
+        self.writer
+            .write_metadata(&record)
+            .map_err(|e| mcap_error(&self.path, e))
+    }
+
     /// Writes the summary and closes the file; returns its path.
     pub fn finish(mut self) -> Result<PathBuf, BagError> {
         self.writer

@@ -96,10 +96,51 @@ fn observers_for(
         out.push(boxed(ObservationLogger::create(dir, t)));
     }
     if let Some(dir) = &config.bag {
-        let path = doorsim_bag::bag_path(dir, &scenario.name, pipeline, trial);
-        out.push(boxed(doorsim_bag::TrialBagger::create(&path)));
+        let path = doorsim_bag::bag_path(dir, &scenario.name, pipeline.name(), trial);
+        out.push(boxed(doorsim_bag::TrialBagger::create(&path, t)));
     }
     out
+}
+
+/// One line per kind of file the observers wrote (recordings, observation logs, bags):
+/// how many, how to open them, the first.
+fn files_written(files: &[PathBuf]) -> String {
+    let kinds: [(&str, &str, &str, &str); 3] = [
+        (
+            "rrd",
+            "recording",
+            "recordings",
+            "open with `rerun FILE.rrd`",
+        ),
+        (
+            "obslog",
+            "observation log",
+            "observation logs",
+            "`doorsim replay FILE`",
+        ),
+        (
+            "mcap",
+            "ROS 2 bag",
+            "ROS 2 bags",
+            "`doorsim replay FILE.mcap`, `ros2 bag info`",
+        ),
+    ];
+    let mut text = String::new();
+    for (ext, one, many, how) in kinds {
+        let of_kind: Vec<&PathBuf> = files
+            .iter()
+            .filter(|f| f.extension().is_some_and(|e| e == ext))
+            .collect();
+        if let Some(first) = of_kind.first() {
+            let noun = if of_kind.len() == 1 { one } else { many };
+            text.push_str(&format!(
+                "{} {noun} ({how}), e.g. {}\n",
+                of_kind.len(),
+                first.display()
+            ));
+        }
+    }
+    text
 }
 
 /// How a run shows its progress on stderr.
@@ -960,18 +1001,7 @@ pub fn report(outcome: &BatchOutcome, out_dir: &Path) -> String {
             }
         ));
     }
-    if !outcome.recordings.is_empty() {
-        text.push_str(&format!(
-            "{} {} (open with `rerun FILE.rrd`), e.g. {}\n",
-            outcome.recordings.len(),
-            if outcome.recordings.len() == 1 {
-                "recording"
-            } else {
-                "recordings"
-            },
-            outcome.recordings[0].display()
-        ));
-    }
+    text.push_str(&files_written(&outcome.recordings));
     for e in &outcome.recording_errors {
         text.push_str(&format!("warning: recording not written: {e}\n"));
     }

@@ -310,7 +310,7 @@ pub struct ReportArgs {
 /// Arguments of `doorsim replay`.
 #[derive(Debug, clap::Args)]
 pub struct ReplayArgs {
-    /// The observation log (`.obslog`).
+    /// The observation log (`.obslog`) or a ROS 2 bag (`.mcap`) doorsim wrote.
     pub log: PathBuf,
     /// Run this pipeline's stack instead of the one that made the log.
     #[arg(long)]
@@ -319,6 +319,20 @@ pub struct ReplayArgs {
     /// as JSON Lines here.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// A bag's `sensor_msgs/msg/LaserScan` topic [default: /scan]
+    #[arg(long, value_name = "TOPIC")]
+    pub scan_topic: Option<String>,
+    /// A bag's `nav_msgs/msg/Odometry` topic, one control tick per message [default: /odom]
+    #[arg(long, value_name = "TOPIC")]
+    pub odom_topic: Option<String>,
+    /// A bag's `sensor_msgs/msg/Image` (mono8) topic; its `camera_info` is the sibling
+    /// topic [default: /camera/image_raw]
+    #[arg(long, value_name = "TOPIC")]
+    pub camera_topic: Option<String>,
+    /// A bag's `geometry_msgs/msg/Twist` topic of the commands to compare with
+    /// [default: /cmd_vel]
+    #[arg(long, value_name = "TOPIC")]
+    pub cmd_vel_topic: Option<String>,
 }
 
 /// `doorsim eval` targets.

@@ -467,9 +467,10 @@ pub(crate) fn list(presets: &Presets) -> Result<(), CliError> {
 }
 
 pub(crate) fn replay(args: ReplayArgs) -> Result<(), CliError> {
-    let ReplayArgs { log, pipeline, out } = args;
-    let mut source = doorsim_stack::log::open_log(&log)
-        .map_err(|e| InputError::new(log.display().to_string(), e.to_string()))?;
+    let mut source = open_replay_source(&args)?;
+    let ReplayArgs {
+        log, pipeline, out, ..
+    } = args;
     let mut config = source.header().stack.clone();
     if let Some(name) = pipeline.as_deref() {
         config.pipeline = parse_pipeline("--pipeline", name)?;
@@ -507,11 +508,54 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<(), CliError> {
         header.trial,
         config.pipeline.name(),
         summary.mismatches,
-        summary
-            .first_mismatch_s
-            .map_or(String::new(), |t| format!(" (first at t = {t:.2} s)"))
+        summary.first_mismatch_s.map_or(String::new(), |t| {
+            let [dv, dw] = summary.max_base_difference;
+            format!(
+                " (first at t = {t:.2} s; largest base difference {dv:.1e} m/s, {dw:.1e} rad/s)"
+            )
+        })
     );
     Ok(())
+}
+
+/// The log to replay: a ROS 2 bag (`.mcap`, its topics as the flags name them) or an
+/// observation log.
+fn open_replay_source(
+    args: &ReplayArgs,
+) -> Result<Box<dyn doorsim_stack::log::ObservationSource>, InputError> {
+    let place = || args.log.display().to_string();
+    if args.log.extension().is_some_and(|e| e == "mcap") {
+        let mut topics = doorsim_bag::Topics::default();
+        if let Some(t) = &args.scan_topic {
+            topics.scan = t.clone();
+        }
+        if let Some(t) = &args.odom_topic {
+            topics.odom = t.clone();
+        }
+        if let Some(t) = &args.camera_topic {
+            topics.image = t.clone();
+            if let Some((ns, _)) = t.rsplit_once('/') {
+                topics.camera_info = format!("{ns}/camera_info");
+            }
+        }
+        if let Some(t) = &args.cmd_vel_topic {
+            topics.cmd_vel = t.clone();
+        }
+        let bag = doorsim_bag::BagSource::open(&args.log, &topics)
+            .map_err(|e| InputError::new(place(), e.to_string()))?;
+        return Ok(Box::new(bag));
+    }
+    for (flag, given) in [
+        ("--scan-topic", &args.scan_topic),
+        ("--odom-topic", &args.odom_topic),
+        ("--camera-topic", &args.camera_topic),
+        ("--cmd-vel-topic", &args.cmd_vel_topic),
+    ] {
+        if given.is_some() {
+            return Err(InputError::new(flag, "only for a ROS 2 bag (.mcap)"));
+        }
+    }
+    doorsim_stack::log::open_log(&args.log).map_err(|e| InputError::new(place(), e.to_string()))
 }
 
 /// A pipeline that reads the camera cannot run without it: says so before any trial.

@@ -208,7 +208,8 @@ impl SonarSpec {
 /// The latest range of every transducer of a ring (seed 001 §4).
 ///
 /// Transducers fire in groups, so the ranges are of different ages: `stamps_s[i]` says
-/// when transducer `i` last fired. Ranges are metres along each beam axis from the
+/// when transducer `i` last fired. The simulated ring's ranges are float32 values (as
+/// `sensor_msgs/Range` carries them). Ranges are metres along each beam axis from the
 /// transducer, in `[range_min_m, range_max_m]`, or `+inf` for no echo (nothing within
 /// range, or every surface in the cone too oblique) and for a transducer not fired yet.
 /// JSON writes `+inf` as `null`; MessagePack keeps it.
