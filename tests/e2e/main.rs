@@ -6,6 +6,7 @@ mod arm;
 mod bag;
 mod camera;
 mod fuzz;
+mod import;
 mod laser;
 mod record;
 mod replay;

@@ -7,6 +7,7 @@ pub mod check;
 pub mod dist;
 pub mod error;
 pub mod faults;
+pub mod import_map;
 pub mod presets;
 pub mod scenario;
 pub mod scene;

@@ -55,6 +55,34 @@ pub enum Command {
     /// Run a robot stack offline on an observation log (from `run --log-observations` or
     /// a robot): print a summary, write its commands, stages and estimates as JSON Lines.
     Replay(ReplayArgs),
+    /// Turn other tools' files into scenarios.
+    Import {
+        /// What to import.
+        #[command(subcommand)]
+        what: ImportCommand,
+    },
+}
+
+/// `doorsim import` sources.
+#[derive(Debug, Subcommand)]
+pub enum ImportCommand {
+    /// A ROS occupancy grid (nav2 map server `map.yaml` + PGM/PNG) as the walls of a
+    /// scenario, the doors, robot and task from a TOML of your own.
+    Map(ImportMapArgs),
+}
+
+/// Arguments of `doorsim import map`.
+#[derive(Debug, clap::Args)]
+pub struct ImportMapArgs {
+    /// The map server's YAML (image, resolution, origin, negate, occupied_thresh, mode).
+    pub map: PathBuf,
+    /// The rest of the scenario, copied as written: [[doors]] (their openings are cleared
+    /// in the map), [robot], [task], pipelines, camera… — any scenario keys but walls.
+    #[arg(long = "with", value_name = "SCENARIO_PART.toml")]
+    pub with: PathBuf,
+    /// Where to write the scenario (default: stdout).
+    #[arg(long, value_name = "SCENARIO.toml")]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `doorsim run`.

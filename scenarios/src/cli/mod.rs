@@ -11,7 +11,7 @@ mod snapshot;
 mod train;
 
 pub use args::Cli;
-use args::{Command, DatasetCommand, EvalCommand, TrainCommand};
+use args::{Command, DatasetCommand, EvalCommand, ImportCommand, TrainCommand};
 use doorsim_scenario::presets::Presets;
 use doorsim_scenario::{InputError, Pipeline};
 use std::io::IsTerminal;
@@ -217,5 +217,8 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
         } => train::train_laser(args),
         Command::Bench(args) => eval::bench(args, &presets),
         Command::Replay(args) => run::replay(args),
+        Command::Import {
+            what: ImportCommand::Map(args),
+        } => run::import_map(args, &presets),
     }
 }

@@ -1,6 +1,8 @@
 //! `run`, `compare`, `merge`, `validate`, `list` and `replay`.
 
-use super::args::{CompareArgs, MergeArgs, ReplayArgs, ReportArgs, RunArgs, ValidateArgs};
+use super::args::{
+    CompareArgs, ImportMapArgs, MergeArgs, ReplayArgs, ReportArgs, RunArgs, ValidateArgs,
+};
 use super::{CliError, parse_pipeline, read_summary, stop_flag, validate_jobs};
 use doorsim_batch::batch::{
     BatchOutcome, FailedTrial, Progress, RunConfig, apply_overrides,
@@ -515,6 +517,51 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<(), CliError> {
             )
         })
     );
+    Ok(())
+}
+
+/// `doorsim import map`: the scenario text, validated as `doorsim validate` would, then
+/// written.
+pub(crate) fn import_map(args: ImportMapArgs, presets: &Presets) -> Result<(), CliError> {
+    use doorsim_scenario::import_map::{Grid, MapYaml, scenario_text};
+    let ImportMapArgs { map, with, out } = args;
+    let read = |path: &std::path::Path| {
+        std::fs::read_to_string(path)
+            .map_err(|e| InputError::new(path.display().to_string(), e.to_string()))
+    };
+    let input = |e: doorsim_scenario::import_map::ImportError| InputError::new(e.place, e.message);
+    let yaml = MapYaml::parse(&map, &read(&map)?).map_err(input)?;
+    let grid = Grid::load(&yaml).map_err(input)?;
+    let rest_origin = with.display().to_string();
+    let text = scenario_text(
+        grid,
+        &map.display().to_string(),
+        &rest_origin,
+        &read(&with)?,
+    )
+    .map_err(input)?;
+    let origin = out
+        .as_ref()
+        .map_or("the imported scenario".into(), |p| p.display().to_string());
+    let stem = out
+        .as_ref()
+        .and_then(|p| p.file_stem())
+        .or(map.file_stem())
+        .map_or("imported".into(), |s| s.to_string_lossy().into_owned());
+    let scenario = doorsim_scenario::Scenario::from_text(&origin, &stem, &text, presets)?;
+    match &out {
+        Some(path) => {
+            std::fs::write(path, &text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            println!(
+                "wrote {} ({} walls, {} doors): check it with `doorsim validate {}`",
+                path.display(),
+                text.matches("[[walls]]").count(),
+                scenario.doors.len(),
+                path.display()
+            );
+        }
+        None => print!("{text}"),
+    }
     Ok(())
 }
 

@@ -1,0 +1,467 @@
+//! A ROS occupancy grid (the nav2 map server's `map.yaml` and its PGM or PNG image) as
+//! the walls of a scenario.
+//!
+//! The map's cells are read as nav2's map server reads them (`mode: trinary` or `scale`:
+//! occupancy `p = (255 − v) / 255`, or `v / 255` with `negate: 1`; occupied when
+//! `p > occupied_thresh`), the cells of each user-given door opening are cleared, and the
+//! occupied cells become axis-aligned rectangles — runs along each image row, merged with
+//! identical runs in the rows below — each written as one `[[walls]]` segment along its
+//! longer side with its shorter side as thickness. Cell (column i, row j) of a W × H image
+//! covers map x ∈ origin.x + [i, i + 1)·resolution and y ∈ origin.y + [H − 1 − j, H − j)·
+//! resolution (row 0 is the top, as in nav2). The rest of the scenario — doors, robot,
+//! task — comes from the user's TOML, copied as written.
+
+use doorsim_msgs::Point2;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use yaml_rust2::{Yaml, YamlLoader};
+
+/// Why a map could not be imported: the place (file, file:key) and what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{place}: {message}")]
+pub struct ImportError {
+    /// The file, or `file: key`.
+    pub place: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+fn error(place: impl Into<String>, message: impl Into<String>) -> ImportError {
+    ImportError {
+        place: place.into(),
+        message: message.into(),
+    }
+}
+
+/// How the map server turns a pixel into occupancy (`mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MapMode {
+    /// `trinary` (the default) and `scale`: thresholds on `p`.
+    Thresholds,
+    /// `raw`: the pixel value is the occupancy in percent.
+    Raw,
+}
+
+/// `map.yaml`, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapYaml {
+    /// The image, resolved against the YAML file's folder.
+    pub image: PathBuf,
+    /// Metres per cell.
+    pub resolution_m: f64,
+    /// Map position of the lower-left pixel's lower-left corner, metres.
+    pub origin: Point2,
+    /// Whether white is occupied.
+    pub negate: bool,
+    /// Occupancy above which a cell is occupied, in [0, 1].
+    pub occupied_thresh: f64,
+    /// The pixel mode.
+    pub mode: MapMode,
+}
+
+impl MapYaml {
+    /// Parses `text` (the file `path`); the image is resolved against `path`'s folder.
+    pub fn parse(path: &Path, text: &str) -> Result<Self, ImportError> {
+        let file = path.display().to_string();
+        let docs = YamlLoader::load_from_str(text).map_err(|e| error(&file, e.to_string()))?;
+        let doc = docs
+            .first()
+            .ok_or_else(|| error(&file, "empty YAML: expected the map server's keys"))?;
+        let place = |key: &str| format!("{file}: {key}");
+        let number = |key: &str| -> Result<Option<f64>, ImportError> {
+            match &doc[key] {
+                Yaml::BadValue => Ok(None),
+                Yaml::Real(_) | Yaml::Integer(_) => {
+                    Ok(doc[key].as_f64().or(doc[key].as_i64().map(|i| i as f64)))
+                }
+                other => Err(error(
+                    place(key),
+                    format!("expected a number, got {other:?}"),
+                )),
+            }
+        };
+        let image = doc["image"]
+            .as_str()
+            .ok_or_else(|| error(place("image"), "missing: the map image's file name"))?;
+        let resolution_m = number("resolution")?
+            .filter(|r| r.is_finite() && *r > 0.0)
+            .ok_or_else(|| error(place("resolution"), "must be a number of metres > 0"))?;
+        let origin = match doc["origin"].as_vec().map(|v| v.as_slice()) {
+            Some([x, y, yaw]) => {
+                let f = |v: &Yaml| v.as_f64().or(v.as_i64().map(|i| i as f64));
+                match (f(x), f(y), f(yaw)) {
+                    (Some(x), Some(y), Some(yaw)) if yaw == 0.0 => Point2::new(x, y),
+                    (Some(_), Some(_), Some(_)) => {
+                        return Err(error(
+                            place("origin"),
+                            "a turned map (yaw ≠ 0) is not supported",
+                        ));
+                    }
+                    _ => return Err(error(place("origin"), "must be [x, y, yaw] numbers")),
+                }
+            }
+            _ => return Err(error(place("origin"), "must be [x, y, yaw]")),
+        };
+        let negate = match &doc["negate"] {
+            Yaml::BadValue => false,
+            v => match v.as_i64().or(v.as_bool().map(i64::from)) {
+                Some(0) => false,
+                Some(1) => true,
+                _ => return Err(error(place("negate"), "must be 0 or 1")),
+            },
+        };
+        let occupied_thresh = number("occupied_thresh")?.unwrap_or(0.65);
+        if !(0.0..=1.0).contains(&occupied_thresh) {
+            return Err(error(place("occupied_thresh"), "must be in [0, 1]"));
+        }
+        let mode = match doc["mode"].as_str() {
+            None | Some("trinary") | Some("scale") => MapMode::Thresholds,
+            Some("raw") => MapMode::Raw,
+            Some(other) => {
+                return Err(error(
+                    place("mode"),
+                    format!("`{other}`: expected trinary, scale or raw"),
+                ));
+            }
+        };
+        let folder = path.parent().unwrap_or(Path::new("."));
+        Ok(Self {
+            image: folder.join(image),
+            resolution_m,
+            origin,
+            negate,
+            occupied_thresh,
+            mode,
+        })
+    }
+
+    /// Whether a pixel of grey level `value` (0–255) is occupied.
+    pub fn occupied(&self, value: u8) -> bool {
+        let v = f64::from(value);
+        match self.mode {
+            MapMode::Raw => v >= 100.0 * self.occupied_thresh && value <= 100,
+            MapMode::Thresholds => {
+                let p = if self.negate {
+                    v / 255.0
+                } else {
+                    (255.0 - v) / 255.0
+                };
+                p > self.occupied_thresh
+            }
+        }
+    }
+}
+
+/// An occupancy grid: `occupied[row * width + column]`, row 0 at the top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Whether each cell is occupied.
+    pub occupied: Vec<bool>,
+    /// Metres per cell.
+    pub resolution_m: f64,
+    /// Map position of the lower-left corner of the bottom-left cell, metres.
+    pub origin: Point2,
+}
+
+impl Grid {
+    /// The grid `yaml` describes, from its image (PGM or PNG, converted to grey).
+    pub fn load(yaml: &MapYaml) -> Result<Self, ImportError> {
+        let place = yaml.image.display().to_string();
+        let image = image::open(&yaml.image)
+            .map_err(|e| error(&place, e.to_string()))?
+            .into_luma8();
+        let (width, height) = (image.width() as usize, image.height() as usize);
+        Ok(Self {
+            width,
+            height,
+            occupied: image.pixels().map(|p| yaml.occupied(p.0[0])).collect(),
+            resolution_m: yaml.resolution_m,
+            origin: yaml.origin,
+        })
+    }
+
+    /// The centre of cell (`column`, `row`), map frame, metres.
+    pub fn cell_centre(&self, column: usize, row: usize) -> Point2 {
+        let r = self.resolution_m;
+        Point2::new(
+            self.origin.x + (column as f64 + 0.5) * r,
+            self.origin.y + ((self.height - 1 - row) as f64 + 0.5) * r,
+        )
+    }
+
+    /// Frees the cells whose centres lie in the opening from `hinge` to `lock` (map,
+    /// metres), up to `half_depth_m` either side of the line: the door's frame goes there.
+    pub fn clear_opening(&mut self, hinge: Point2, lock: Point2, half_depth_m: f64) {
+        let Some(along) = (lock - hinge).normalized() else {
+            return;
+        };
+        let width_m = hinge.distance(lock);
+        for row in 0..self.height {
+            for column in 0..self.width {
+                let d = self.cell_centre(column, row) - hinge;
+                let s = d.dot(along);
+                if (0.0..=width_m).contains(&s) && d.cross(along).abs() <= half_depth_m {
+                    self.occupied[row * self.width + column] = false;
+                }
+            }
+        }
+    }
+
+    /// The occupied cells as rectangles of cells: `(column, row, columns, rows)`, rows
+    /// counted down from the top; each cell in exactly one.
+    pub fn rectangles(&self) -> Vec<[usize; 4]> {
+        let mut done: Vec<[usize; 4]> = Vec::new();
+        // Open rectangles by their column span, growing down row by row.
+        let mut open: Vec<[usize; 4]> = Vec::new();
+        for row in 0..self.height {
+            let runs = self.runs(row);
+            let (grown, closed): (Vec<[usize; 4]>, Vec<[usize; 4]>) =
+                open.into_iter().partition(|r| runs.contains(&(r[0], r[2])));
+            done.extend(closed);
+            open = runs
+                .iter()
+                .map(|&(c, n)| {
+                    grown
+                        .iter()
+                        .find(|r| (r[0], r[2]) == (c, n))
+                        .map_or([c, row, n, 1], |r| [r[0], r[1], r[2], r[3] + 1])
+                })
+                .collect();
+        }
+        done.extend(open);
+        done.sort_unstable_by_key(|r| (r[1], r[0]));
+        done
+    }
+
+    /// The runs of occupied cells in `row`: (first column, length).
+    fn runs(&self, row: usize) -> Vec<(usize, usize)> {
+        let cells = &self.occupied[row * self.width..(row + 1) * self.width];
+        let mut runs = Vec::new();
+        let mut start = None;
+        for (c, &occupied) in cells.iter().chain([&false]).enumerate() {
+            match (occupied, start) {
+                (true, None) => start = Some(c),
+                (false, Some(s)) => {
+                    runs.push((s, c - s));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        runs
+    }
+
+    /// A rectangle of cells as a wall: its two end points along the longer side and its
+    /// thickness (map frame, metres).
+    pub fn wall(&self, [column, row, columns, rows]: [usize; 4]) -> ([Point2; 2], f64) {
+        let r = self.resolution_m;
+        let x0 = self.origin.x + column as f64 * r;
+        let x1 = x0 + columns as f64 * r;
+        let y1 = self.origin.y + (self.height - row) as f64 * r;
+        let y0 = y1 - rows as f64 * r;
+        if columns >= rows {
+            let y = 0.5 * (y0 + y1);
+            ([Point2::new(x0, y), Point2::new(x1, y)], y1 - y0)
+        } else {
+            let x = 0.5 * (x0 + x1);
+            ([Point2::new(x, y0), Point2::new(x, y1)], x1 - x0)
+        }
+    }
+}
+
+/// The doors of the user's TOML (`[[doors]]`: `hinge`, `lock`), map frame, metres.
+fn door_openings(origin: &str, text: &str) -> Result<Vec<[Point2; 2]>, ImportError> {
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| error(origin, e.to_string()))?;
+    let Some(doors) = table.get("doors") else {
+        return Ok(Vec::new());
+    };
+    let doors = doors
+        .as_array()
+        .ok_or_else(|| error(format!("{origin}: doors"), "must be [[doors]] tables"))?;
+    doors
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let point = |key: &str| -> Result<Point2, ImportError> {
+                let v = d.get(key).and_then(|v| v.as_array());
+                let xy: Option<Vec<f64>> = v.map(|a| {
+                    a.iter()
+                        .filter_map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
+                        .collect()
+                });
+                match xy.as_deref() {
+                    Some([x, y]) => Ok(Point2::new(*x, *y)),
+                    _ => Err(error(
+                        format!("{origin}: doors[{i}].{key}"),
+                        "must be [x, y] in metres",
+                    )),
+                }
+            };
+            Ok([point("hinge")?, point("lock")?])
+        })
+        .collect()
+}
+
+/// Half the depth (metres) of the band cleared around a door's line: walls up to 0.5 m
+/// thick.
+pub const OPENING_HALF_DEPTH_M: f64 = 0.25;
+
+/// The scenario text for `grid` with the user's `rest` (doors, robot, task; the file
+/// `rest_origin`): `rest` as written, then one `[[walls]]` per occupied rectangle, the
+/// door openings cleared first. `map` names the map in the header comment.
+pub fn scenario_text(
+    mut grid: Grid,
+    map: &str,
+    rest_origin: &str,
+    rest: &str,
+) -> Result<String, ImportError> {
+    for [hinge, lock] in door_openings(rest_origin, rest)? {
+        grid.clear_opening(hinge, lock, OPENING_HALF_DEPTH_M);
+    }
+    let rectangles = grid.rectangles();
+    let mut out = format!(
+        "# Imported by `doorsim import map` from {map} ({} × {} cells of {} m): the walls\n\
+         # below are its occupied cells; everything above them is {rest_origin}.\n\n",
+        grid.width, grid.height, grid.resolution_m
+    );
+    out.push_str(rest.trim_end());
+    out.push_str("\n");
+    for r in rectangles {
+        let ([a, b], thickness) = grid.wall(r);
+        let [ax, ay, bx, by, t] = [a.x, a.y, b.x, b.y, thickness].map(micrometres);
+        let _ = write!(
+            out,
+            "\n[[walls]]\npoints = [[{ax}, {ay}], [{bx}, {by}]]\nthickness_m = {t}\n"
+        );
+    }
+    Ok(out)
+}
+
+/// `metres` rounded to the micrometre, for files people read (cell edges are sums of
+/// cell sizes: −0.09999999999999987 is −0.1).
+fn micrometres(metres: f64) -> f64 {
+    (metres * 1e6).round() / 1e6
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(rows: &[&str]) -> Grid {
+        let width = rows[0].len();
+        Grid {
+            width,
+            height: rows.len(),
+            occupied: rows
+                .iter()
+                .flat_map(|r| r.chars().map(|c| c == '#'))
+                .collect(),
+            resolution_m: 0.1,
+            origin: Point2::new(-1.0, -2.0),
+        }
+    }
+
+    #[test]
+    fn the_map_server_thresholds_decide_occupancy() {
+        let yaml = MapYaml::parse(
+            Path::new("maps/office.yaml"),
+            "image: office.pgm\nresolution: 0.05\norigin: [-10.0, -5.0, 0.0]\nnegate: 0\n\
+             occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        )
+        .unwrap();
+        assert_eq!(yaml.image, Path::new("maps/office.pgm"));
+        assert_eq!(yaml.origin, Point2::new(-10.0, -5.0));
+        // p = (255 − v) / 255: black (0) occupied, white free, 89 → p = 0.651 occupied,
+        // 90 → p = 0.647 not.
+        assert!(yaml.occupied(0) && yaml.occupied(89));
+        assert!(!yaml.occupied(90) && !yaml.occupied(254) && !yaml.occupied(205));
+        let negated = MapYaml {
+            negate: true,
+            ..yaml.clone()
+        };
+        assert!(negated.occupied(255) && !negated.occupied(0));
+    }
+
+    #[test]
+    fn bad_map_yaml_names_the_key() {
+        let bad = |text: &str| MapYaml::parse(Path::new("m.yaml"), text).unwrap_err().place;
+        assert_eq!(
+            bad("resolution: 0.05\norigin: [0, 0, 0]\n"),
+            "m.yaml: image"
+        );
+        assert_eq!(
+            bad("image: a.pgm\nresolution: -1\norigin: [0, 0, 0]\n"),
+            "m.yaml: resolution"
+        );
+        assert_eq!(
+            bad("image: a.pgm\nresolution: 0.05\norigin: [0, 0]\n"),
+            "m.yaml: origin"
+        );
+        assert_eq!(
+            bad("image: a.pgm\nresolution: 0.05\norigin: [0, 0, 0.3]\n"),
+            "m.yaml: origin"
+        );
+        let mode = "image: a.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n";
+        assert_eq!(bad(mode), "m.yaml: mode");
+    }
+
+    #[test]
+    fn occupied_cells_become_rectangles_covering_each_cell_once() {
+        let g = grid(&["######", "#....#", "#....#", "######"]);
+        let rects = g.rectangles();
+        let mut covered = vec![0; g.occupied.len()];
+        for [c, r, n, m] in &rects {
+            for row in *r..r + m {
+                for col in *c..c + n {
+                    covered[row * g.width + col] += 1;
+                }
+            }
+        }
+        let expected: Vec<i32> = g.occupied.iter().map(|&o| i32::from(o)).collect();
+        assert_eq!(covered, expected);
+        // Top row, the two sides (two rows each), the bottom row.
+        assert_eq!(
+            rects,
+            [[0, 0, 6, 1], [0, 1, 1, 2], [5, 1, 1, 2], [0, 3, 6, 1]]
+        );
+    }
+
+    #[test]
+    fn a_rectangle_is_a_wall_along_its_longer_side_in_map_metres() {
+        let g = grid(&["######", "#....#", "#....#", "######"]);
+        // Top row: x from −1.0 to −0.4, y from −1.7 to −1.6.
+        let ([a, b], t) = g.wall([0, 0, 6, 1]);
+        assert!((a.x + 1.0).abs() < 1e-12 && (b.x + 0.4).abs() < 1e-12);
+        assert!((a.y + 1.65).abs() < 1e-12 && (t - 0.1).abs() < 1e-12);
+        // Left side, rows 1–2: x −1.0..−0.9, y −1.9..−1.7, upright.
+        let ([a, b], t) = g.wall([0, 1, 1, 2]);
+        assert!((a.x + 0.95).abs() < 1e-12 && (a.y + 1.9).abs() < 1e-12);
+        assert!((b.y + 1.7).abs() < 1e-12 && (t - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_door_opening_is_cleared_before_the_walls_are_made() {
+        // A wall across the middle row; a door from x = −0.75 to −0.45 on it.
+        let mut g = grid(&["......", "######", "......"]);
+        let y = g.cell_centre(0, 1).y;
+        g.clear_opening(Point2::new(-0.75, y), Point2::new(-0.45, y), 0.05);
+        let row: String = (0..6)
+            .map(|c| if g.occupied[6 + c] { '#' } else { '.' })
+            .collect();
+        assert_eq!(row, "##...#");
+    }
+
+    #[test]
+    fn doors_of_the_users_file_must_give_hinge_and_lock() {
+        let ok = door_openings("d.toml", "[[doors]]\nhinge = [0, 1.5]\nlock = [0.9, 1.5]\n");
+        assert_eq!(ok.unwrap()[0][1], Point2::new(0.9, 1.5));
+        let bad = door_openings("d.toml", "[[doors]]\nhinge = [0, 1.5]\n").unwrap_err();
+        assert_eq!(bad.place, "d.toml: doors[0].lock");
+    }
+}

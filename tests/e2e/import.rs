@@ -1,0 +1,116 @@
+//! `doorsim import map`: a ROS occupancy grid as the walls of a scenario that runs.
+
+use super::*;
+
+/// A 6 m × 4 m map at 5 cm (origin (−3, −2)): a border and a wall three cells thick
+/// across the middle (y from −0.10 to 0.05 m), as a binary PGM.
+fn write_map(dir: &Path) -> PathBuf {
+    let (w, h) = (120usize, 80usize);
+    let mut pgm = format!("P5\n# doorsim test map\n{w} {h}\n255\n").into_bytes();
+    for row in 0..h {
+        for col in 0..w {
+            let wall =
+                row == 0 || row == h - 1 || col == 0 || col == w - 1 || (39..=41).contains(&row);
+            pgm.push(if wall { 0 } else { 254 });
+        }
+    }
+    std::fs::write(dir.join("map.pgm"), pgm).unwrap();
+    let yaml = dir.join("map.yaml");
+    std::fs::write(
+        &yaml,
+        "image: map.pgm\nmode: trinary\nresolution: 0.05\norigin: [-3.0, -2.0, 0.0]\n\
+         negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n",
+    )
+    .unwrap();
+    yaml
+}
+
+const REST: &str = r#"name = "imported_home"
+trials = 2
+seed = 5
+pipelines = ["oracle"]
+time_limit_s = 40.0
+
+[[doors]]
+id = "D1"
+preset = "private_home"
+hinge = [-0.43, -0.025]
+lock = [0.43, -0.025]
+direction = "right"
+state = "fully_open"
+
+[robot]
+preset = "nomad200"
+x_m = { uniform = [-0.2, 0.2] }
+y_m = { uniform = [-1.3, -1.1] }
+yaw_deg = { uniform = [85.0, 95.0] }
+
+[task]
+door = "D1"
+goal = [0.0, 1.2]
+"#;
+
+#[test]
+fn an_imported_occupancy_grid_with_a_door_is_a_scenario_the_robot_passes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let yaml = write_map(tmp.path());
+    let rest = tmp.path().join("doors.toml");
+    std::fs::write(&rest, REST).unwrap();
+    let out = tmp.path().join("home.toml");
+    let import = doorsim(&[
+        "import",
+        "map",
+        yaml.to_str().unwrap(),
+        "--with",
+        rest.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(import.status.success(), "{}", stderr(&import));
+    let text = std::fs::read_to_string(&out).unwrap();
+    // The border's top and bottom rows, its sides above and below the middle wall (two
+    // each), and the middle wall either side of the cleared opening.
+    assert_eq!(text.matches("[[walls]]").count(), 8, "{text}");
+    assert!(
+        text.contains("points = [[-3, -0.025], [-0.45, -0.025]]\nthickness_m = 0.15"),
+        "{text}"
+    );
+    let validate = doorsim(&["validate", out.to_str().unwrap()]);
+    assert!(validate.status.success(), "{}", stderr(&validate));
+    let run_dir = tmp.path().join("run");
+    let run = doorsim(&[
+        "run",
+        out.to_str().unwrap(),
+        "--out",
+        run_dir.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    for r in results(&run_dir) {
+        assert_eq!(r["outcome"], "success", "{r}");
+    }
+}
+
+#[test]
+fn a_bad_map_yaml_is_refused_with_exit_2_naming_the_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let yaml = write_map(tmp.path());
+    let text = std::fs::read_to_string(&yaml)
+        .unwrap()
+        .replace("0.05", "-0.05");
+    std::fs::write(&yaml, text).unwrap();
+    let rest = tmp.path().join("doors.toml");
+    std::fs::write(&rest, REST).unwrap();
+    let import = doorsim(&[
+        "import",
+        "map",
+        yaml.to_str().unwrap(),
+        "--with",
+        rest.to_str().unwrap(),
+    ]);
+    assert_eq!(import.status.code(), Some(2));
+    assert!(
+        stderr(&import).contains("map.yaml: resolution"),
+        "{}",
+        stderr(&import)
+    );
+}
