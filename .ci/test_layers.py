@@ -95,7 +95,7 @@ class CleanGraph(unittest.TestCase):
     def test_clean_graph_passes(self):
         found, crates, edges = layers.check(TABLE, fake_metadata(clean_edges()))
         self.assertEqual(found, [])
-        self.assertEqual(crates, 15)
+        self.assertEqual(crates, 16)
         self.assertGreater(edges, 50)
 
     def test_dev_dependency_on_sim_from_perception_is_allowed(self):
@@ -200,7 +200,7 @@ class Table(unittest.TestCase):
         return str(caught.exception)
 
     def test_real_table_is_valid(self):
-        self.assertEqual(len(TABLE["crates"]), 15)
+        self.assertEqual(len(TABLE["crates"]), 16)
 
     def test_robot_crate_may_not_allow_a_sim_crate(self):
         message = self.broken(lambda t: t["crates"]["doorsim-stack"]["allowed"].append("doorsim-sim"))
@@ -238,7 +238,7 @@ class Command(unittest.TestCase):
     def test_ok(self):
         status, out, _ = self.run_main(fake_metadata(clean_edges()))
         self.assertEqual(status, 0)
-        self.assertRegex(out, r"^layers ok: 15 crates, \d+ edges checked\n$")
+        self.assertRegex(out, r"^layers ok: 16 crates, \d+ edges checked\n$")
 
     def test_violation_exits_1(self):
         edges = clean_edges()

@@ -45,7 +45,7 @@ fn a_bag_holds_the_trials_commands_scans_and_transforms_on_ros_topics() {
         .path()
         .join("bags/laser_partly_open__laser__trial00001.mcap");
     let all = messages(&bag);
-    let on = |topic: &str| all.iter().filter(move |m| m.0 == topic);
+    let on = |topic: &'static str| all.iter().filter(move |m| m.0 == topic);
     // The commands, tick by tick, are those the observation log recorded (replayed).
     let ticks = tmp.path().join("ticks.jsonl");
     let log = tmp
@@ -170,6 +170,24 @@ fn rewrite(bag: &Path, to: &Path, rename: &[(&str, &str)]) {
     out.finish().unwrap();
 }
 
+/// Through ROS messages headings are quaternions and stamps nanoseconds, so a bag's
+/// replay agrees with the live commands to rounding (or exactly): its largest base
+/// difference, from `doorsim replay`'s summary line, is at most 1e-9.
+fn assert_replays_to_live(stdout: &str) {
+    if stdout.contains(": 0 differ from the log") {
+        return;
+    }
+    let numbers: Vec<f64> = stdout
+        .split("largest base difference ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no difference reported: {stdout}"))
+        .split(|c: char| c == ' ' || c == ',')
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    assert_eq!(numbers.len(), 2, "{stdout}");
+    assert!(numbers.iter().all(|d| *d <= 1e-9), "{stdout}");
+}
+
 #[test]
 fn a_bag_replays_to_the_live_commands_even_renamed_and_out_of_order() {
     let tmp = tempfile::tempdir().unwrap();
@@ -180,8 +198,7 @@ fn a_bag_replays_to_the_live_commands_even_renamed_and_out_of_order() {
         .join("bags/laser_partly_open__laser__trial00001.mcap");
     let replay = doorsim(&["replay", bag.to_str().unwrap()]);
     assert!(replay.status.success(), "{}", stderr(&replay));
-    let stdout = String::from_utf8_lossy(&replay.stdout);
-    assert!(stdout.contains(": 0 differ from the log"), "{stdout}");
+    assert_replays_to_live(&String::from_utf8_lossy(&replay.stdout));
 
     let other = tmp.path().join("other.mcap");
     let rename = [
@@ -216,8 +233,7 @@ fn a_bag_replays_to_the_live_commands_even_renamed_and_out_of_order() {
         ticks.to_str().unwrap(),
     ]);
     assert!(replay.status.success(), "{}", stderr(&replay));
-    let stdout = String::from_utf8_lossy(&replay.stdout);
-    assert!(stdout.contains(": 0 differ from the log"), "{stdout}");
+    assert_replays_to_live(&String::from_utf8_lossy(&replay.stdout));
     let live = &results(&tmp.path().join("out"))[1];
     let last = std::fs::read_to_string(&ticks).unwrap();
     let last: serde_json::Value = serde_json::from_str(last.lines().last().unwrap()).unwrap();

@@ -56,6 +56,9 @@ pub struct Trial<'a> {
     camera: Option<LiveCamera>,
     base: DiffDriveBase,
     stack: Box<dyn RobotStack>,
+    /// A control tick waiting for an outside controller's answer: its time and
+    /// observations ([`Trial::next_observations`]).
+    paused: Option<(f64, Observations)>,
     stack_config: StackConfig,
     needs: SensorNeeds,
     clocks: Clocks,
@@ -148,6 +151,7 @@ impl<'a> Trial<'a> {
                 wheels: Default::default(),
             },
             stack,
+            paused: None,
             stack_config,
             needs,
             pending_scan: None,
@@ -283,6 +287,45 @@ impl<'a> Trial<'a> {
             return;
         }
         let now = self.sim.time_s();
+        if self.sense(now) {
+            self.control(now);
+        }
+        self.advance(now);
+    }
+
+    /// For a controller outside the workspace (the Python binding): runs until the stack
+    /// is next due and returns what it would observe then; the trial waits there, with the
+    /// pipeline's own stack not ticked, until [`Self::answer`]. The sensing is the
+    /// pipeline's, so the trial is the one `doorsim run` gives for the same commands.
+    /// `None` once the trial is over.
+    pub fn next_observations(&mut self) -> Option<Observations> {
+        if let Some((_, observations)) = &self.paused {
+            return Some(observations.clone());
+        }
+        while self.ended.is_none() {
+            let now = self.sim.time_s();
+            if self.sense(now) {
+                let observations = self.begin_control(now);
+                self.paused = Some((now, observations.clone()));
+                return Some(observations);
+            }
+            self.advance(now);
+        }
+        None
+    }
+
+    /// Answers the observations [`Self::next_observations`] returned with `commands`, in
+    /// place of the stack, and finishes that physics step (nothing without them).
+    pub fn answer(&mut self, commands: &Commands) {
+        let Some((now, observations)) = self.paused.take() else {
+            return;
+        };
+        self.end_control(now, &observations, commands);
+        self.advance(now);
+    }
+
+    /// Senses what is due at this step; whether the stack is due to be ticked.
+    fn sense(&mut self, now: f64) -> bool {
         let step = self.clocks.step;
         if self.needs.lidar.is_some() && self.clocks.lidar.due(step) {
             self.sense_lidar();
@@ -293,9 +336,12 @@ impl<'a> Trial<'a> {
         if self.clocks.camera.as_mut().is_some_and(|c| c.due(step)) {
             self.sense_camera(now);
         }
-        if self.ended.is_none() && self.clocks.control.due(step) {
-            self.control(now);
-        }
+        self.ended.is_none() && self.clocks.control.due(step)
+    }
+
+    /// The rest of a physics step after the control tick: faults, physics, odometry,
+    /// scoring.
+    fn advance(&mut self, now: f64) {
         self.faults.move_person(now, &mut self.sim);
         if let Some(ground) = self.faults.ground_wheels(now, self.base.wheels) {
             self.sim.command_wheels(ground);
@@ -408,12 +454,22 @@ impl<'a> Trial<'a> {
     }
 
     fn control(&mut self, now: f64) {
+        let observations = self.begin_control(now);
+        let commands = self.stack.tick(&observations);
+        self.end_control(now, &observations, &commands);
+    }
+
+    /// A control tick's first half: the localisation update, then what the stack sees.
+    fn begin_control(&mut self, now: f64) -> Observations {
         self.map_from_odom =
             self.faults
                 .localisation(now, self.map_from_odom, self.odometry.odom_from_base());
-        let observations = self.observations(now);
-        let commands = self.stack.tick(&observations);
-        self.act(&commands);
+        self.observations(now)
+    }
+
+    /// A control tick's second half: act on `commands`, track the stack's stage, notify.
+    fn end_control(&mut self, now: f64, observations: &Observations, commands: &Commands) {
+        self.act(commands);
         let status = self.stack.status();
         // A retried stage is entered anew, even when it retries itself.
         let retried = status.retries != self.retries;
@@ -428,7 +484,7 @@ impl<'a> Trial<'a> {
             self.ended = Some(Verdict::Failure(FailureReason::Stage(failure), None));
         }
         if !self.observers.is_empty() {
-            self.notify_tick(now, &observations, &commands, status.stage);
+            self.notify_tick(now, observations, commands, status.stage);
         }
     }
 
