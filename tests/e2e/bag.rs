@@ -181,7 +181,7 @@ fn assert_replays_to_live(stdout: &str) {
         .split("largest base difference ")
         .nth(1)
         .unwrap_or_else(|| panic!("no difference reported: {stdout}"))
-        .split(|c: char| c == ' ' || c == ',')
+        .split([' ', ','])
         .filter_map(|w| w.parse().ok())
         .collect();
     assert_eq!(numbers.len(), 2, "{stdout}");

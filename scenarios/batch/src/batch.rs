@@ -244,6 +244,31 @@ pub struct RunConfig {
     pub stop: Arc<AtomicBool>,
 }
 
+impl RunConfig {
+    /// A run of every trial with `jobs` workers into `out_dir`: no overrides, filters,
+    /// shard, recordings, logs, bags, JUnit or baseline, no progress shown, not resumed.
+    pub fn new(jobs: usize, out_dir: PathBuf) -> Self {
+        Self {
+            jobs,
+            out_dir,
+            trials: None,
+            seed: None,
+            pipelines: None,
+            scenarios: None,
+            trials_only: None,
+            progress: Progress::Silent,
+            shard: None,
+            resume: false,
+            record: None,
+            log_observations: None,
+            bag: None,
+            junit: None,
+            baseline: None,
+            stop: Arc::new(AtomicBool::new(false)),
+        }
+    }
+}
+
 /// What a run is: its scenario × pipeline rows and its shard. Written as `plan.json`; a
 /// resumed run and the shards of a merge must have the same plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

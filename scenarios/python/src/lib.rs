@@ -6,7 +6,7 @@
 //! Frames and units are doorsim's: REP-103 axes, metres, radians, seconds; poses are
 //! `[x, y, theta]`.
 
-use doorsim_batch::batch::{Progress, RunConfig, run_batch as batch_run};
+use doorsim_batch::batch::{RunConfig, run_batch as batch_run};
 use doorsim_msgs::{Commands, Observations, Pose2, Twist2};
 use doorsim_runner::Trial;
 use doorsim_scenario::presets::Presets;
@@ -15,8 +15,6 @@ use doorsim_scenario::{Pipeline, Scenario};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 
 fn bad_input(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -78,22 +76,10 @@ fn run_batch(
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let config = RunConfig {
-        jobs,
-        out_dir: out.clone(),
         trials,
         seed,
         pipelines,
-        scenarios: None,
-        trials_only: None,
-        progress: Progress::Silent,
-        shard: None,
-        resume: false,
-        record: None,
-        log_observations: None,
-        bag: None,
-        junit: None,
-        baseline: None,
-        stop: Arc::new(AtomicBool::new(false)),
+        ..RunConfig::new(jobs, out.clone())
     };
     doorsim_batch::batch::apply_overrides(&mut scenarios, &config).map_err(bad_input)?;
     batch_run(&scenarios, &config).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;

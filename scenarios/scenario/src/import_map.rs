@@ -90,7 +90,7 @@ impl MapYaml {
             Some([x, y, yaw]) => {
                 let f = |v: &Yaml| v.as_f64().or(v.as_i64().map(|i| i as f64));
                 match (f(x), f(y), f(yaw)) {
-                    (Some(x), Some(y), Some(yaw)) if yaw == 0.0 => Point2::new(x, y),
+                    (Some(x), Some(y), Some(0.0)) => Point2::new(x, y),
                     (Some(_), Some(_), Some(_)) => {
                         return Err(error(
                             place("origin"),
@@ -331,7 +331,7 @@ pub fn scenario_text(
         grid.width, grid.height, grid.resolution_m
     );
     out.push_str(rest.trim_end());
-    out.push_str("\n");
+    out.push('\n');
     for r in rectangles {
         let ([a, b], thickness) = grid.wall(r);
         let [ax, ay, bx, by, t] = [a.x, a.y, b.x, b.y, thickness].map(micrometres);

@@ -423,27 +423,17 @@ fn run_eval_suite(
     if let Some(t) = trials {
         check::count(t, MAX_TRIALS).map_err(|m| InputError::new("--trials", m))?;
     }
+    let out_dir = out.unwrap_or_else(|| PathBuf::from(format!("doorsim-eval-{suite}")));
     let config = RunConfig {
-        jobs: validate_jobs(jobs)?,
-        out_dir: out.unwrap_or_else(|| PathBuf::from(format!("doorsim-eval-{suite}"))),
         trials,
-        seed: None,
-        pipelines: None,
         scenarios: scenario,
-        trials_only: None,
         progress: if std::io::stderr().is_terminal() {
             Progress::Bar
         } else {
             Progress::Lines
         },
-        shard: None,
-        resume: false,
-        record: None,
-        log_observations: None,
-        bag: None,
-        junit: None,
-        baseline: None,
         stop: stop_flag(),
+        ..RunConfig::new(validate_jobs(jobs)?, out_dir)
     };
     let mut scenarios = doorsim_scenario::suite::load_inputs(&[suite.to_string()], presets)?;
     super::run::print_warnings(&scenarios);
