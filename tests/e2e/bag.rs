@@ -121,9 +121,9 @@ fn bags_are_byte_identical_for_any_jobs() {
 }
 
 /// `bag` rewritten as another recorder might have it: topics renamed by `rename`, other
-/// QoS metadata, messages out of time order within blocks of seven, and the metadata
-/// record last.
-fn rewrite(bag: &Path, to: &Path, rename: &[(&str, &str)]) {
+/// QoS metadata, messages out of time order within blocks of seven, and doorsim's
+/// metadata record last (or, without `keep_metadata`, left out).
+fn rewrite(bag: &Path, to: &Path, rename: &[(&str, &str)], keep_metadata: bool) {
     let bytes = std::fs::read(bag).unwrap();
     let file = std::io::BufWriter::new(std::fs::File::create(to).unwrap());
     let mut out = mcap::WriteOptions::new()
@@ -163,7 +163,9 @@ fn rewrite(bag: &Path, to: &Path, rename: &[(&str, &str)]) {
         out.write_to_known_channel(&header, &m.data).unwrap();
     }
     for record in mcap::read::LinearReader::new(&bytes).unwrap() {
-        if let mcap::records::Record::Metadata(meta) = record.unwrap() {
+        if let mcap::records::Record::Metadata(meta) = record.unwrap()
+            && keep_metadata
+        {
             out.write_metadata(&meta).unwrap();
         }
     }
@@ -174,6 +176,11 @@ fn rewrite(bag: &Path, to: &Path, rename: &[(&str, &str)]) {
 /// replay agrees with the live commands to rounding (or exactly): its largest base
 /// difference, from `doorsim replay`'s summary line, is at most 1e-9.
 fn assert_replays_to_live(stdout: &str) {
+    assert_replays_within(stdout, 1e-9);
+}
+
+/// The largest base difference `doorsim replay` reports is at most `limit` (m/s, rad/s).
+fn assert_replays_within(stdout: &str, limit: f64) {
     if stdout.contains(": 0 differ from the log") {
         return;
     }
@@ -185,7 +192,7 @@ fn assert_replays_to_live(stdout: &str) {
         .filter_map(|w| w.parse().ok())
         .collect();
     assert_eq!(numbers.len(), 2, "{stdout}");
-    assert!(numbers.iter().all(|d| *d <= 1e-9), "{stdout}");
+    assert!(numbers.iter().all(|d| *d <= limit), "{stdout}");
 }
 
 #[test]
@@ -206,7 +213,7 @@ fn a_bag_replays_to_the_live_commands_even_renamed_and_out_of_order() {
         ("/odom", "/wheel/odometry"),
         ("/cmd_vel", "/robot/cmd_vel"),
     ];
-    rewrite(&bag, &other, &rename);
+    rewrite(&bag, &other, &rename, true);
     let default_topics = doorsim(&["replay", other.to_str().unwrap()]);
     assert_eq!(
         default_topics.status.code(),
@@ -260,4 +267,43 @@ fn a_bag_without_doorsim_metadata_is_refused_with_exit_2() {
     let obslog_flag = doorsim(&["replay", "x.obslog", "--scan-topic", "/s"]);
     assert_eq!(obslog_flag.status.code(), Some(2));
     assert!(stderr(&obslog_flag).contains("--scan-topic"));
+}
+
+#[test]
+fn a_bag_from_another_recorder_replays_with_the_door_and_stack_of_a_scenario() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = laser_trial(tmp.path(), "1");
+    assert!(run.status.success(), "{}", stderr(&run));
+    let bag = tmp
+        .path()
+        .join("bags/laser_partly_open__laser__trial00000.mcap");
+    let foreign = tmp.path().join("robot.mcap");
+    rewrite(&bag, &foreign, &[("/scan", "/front/scan")], false);
+    let bare = doorsim(&[
+        "replay",
+        foreign.to_str().unwrap(),
+        "--scan-topic",
+        "/front/scan",
+    ]);
+    assert_eq!(bare.status.code(), Some(2));
+    assert!(stderr(&bare).contains("--scenario"), "{}", stderr(&bare));
+    let replay = doorsim(&[
+        "replay",
+        foreign.to_str().unwrap(),
+        "--scan-topic",
+        "/front/scan",
+        "--scenario",
+        &smoke("laser_partly_open.toml"),
+        "--pipeline",
+        "laser",
+    ]);
+    assert!(replay.status.success(), "{}", stderr(&replay));
+    let stdout = String::from_utf8_lossy(&replay.stdout);
+    // Without doorsim's record the scan geometry is the message's float32: the replay
+    // agrees with the live trial to that rounding.
+    assert!(
+        stdout.contains("replayed 216 ticks of laser_partly_open trial 0"),
+        "{stdout}"
+    );
+    assert_replays_within(&stdout, 1e-4);
 }

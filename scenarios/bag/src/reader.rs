@@ -111,8 +111,14 @@ pub struct BagSource {
 }
 
 impl BagSource {
-    /// Reads the bag at `path`, its streams from `topics`.
-    pub fn open(path: &Path, topics: &Topics) -> Result<Self, BagReadError> {
+    /// Reads the bag at `path`, its streams from `topics`; the door, goal, stack and
+    /// sensor geometry from `given` when given (a bag from another recorder), else from
+    /// the bag's `doorsim` record.
+    pub fn open(
+        path: &Path,
+        topics: &Topics,
+        given: Option<BagMetadata>,
+    ) -> Result<Self, BagReadError> {
         let bytes = std::fs::read(path).map_err(|source| BagReadError::Io {
             path: path.to_path_buf(),
             source,
@@ -121,7 +127,10 @@ impl BagSource {
             path: path.to_path_buf(),
             message,
         };
-        let metadata = read_metadata(&bytes).map_err(format)?;
+        let metadata = match given {
+            Some(m) => m,
+            None => read_metadata(&bytes).map_err(format)?,
+        };
         let mut messages = read_messages(&bytes, topics).map_err(format)?;
         // Log-time order, and at one time the order a tick happens in.
         messages.sort_by_key(|m| (m.log_time_ns, m.stream));
@@ -216,8 +225,8 @@ fn read_metadata(bytes: &[u8]) -> Result<BagMetadata, String> {
         }
     }
     Err(format!(
-        "no `{METADATA_NAME}` metadata record: a replay needs the door, the goal and the \
-         stack doorsim wrote there (bags from other recorders are not supported yet)"
+        "no `{METADATA_NAME}` metadata record (the door, goal and stack doorsim writes \
+         there): give them with --scenario FILE.toml"
     ))
 }
 

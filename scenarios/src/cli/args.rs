@@ -361,6 +361,10 @@ pub struct ReplayArgs {
     /// [default: /cmd_vel]
     #[arg(long, value_name = "TOPIC")]
     pub cmd_vel_topic: Option<String>,
+    /// For a bag from another recorder (no `doorsim` record): the scenario whose task
+    /// door, goal, robot and first pipeline (or --pipeline) the stack is given
+    #[arg(long, value_name = "FILE.toml")]
+    pub scenario: Option<PathBuf>,
 }
 
 /// `doorsim eval` targets.

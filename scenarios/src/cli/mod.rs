@@ -216,7 +216,7 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             what: TrainCommand::Laser(args),
         } => train::train_laser(args),
         Command::Bench(args) => eval::bench(args, &presets),
-        Command::Replay(args) => run::replay(args),
+        Command::Replay(args) => run::replay(args, &presets),
         Command::Import {
             what: ImportCommand::Map(args),
         } => run::import_map(args, &presets),

@@ -468,8 +468,8 @@ pub(crate) fn list(presets: &Presets) -> Result<(), CliError> {
     Ok(())
 }
 
-pub(crate) fn replay(args: ReplayArgs) -> Result<(), CliError> {
-    let mut source = open_replay_source(&args)?;
+pub(crate) fn replay(args: ReplayArgs, presets: &Presets) -> Result<(), CliError> {
+    let mut source = open_replay_source(&args, presets)?;
     let ReplayArgs {
         log, pipeline, out, ..
     } = args;
@@ -565,10 +565,44 @@ pub(crate) fn import_map(args: ImportMapArgs, presets: &Presets) -> Result<(), C
     Ok(())
 }
 
+/// What a bag from another recorder lacks, from the scenario at `path`: its task door,
+/// goal and the stack of `pipeline` (default: the scenario's first) as its trial 0 runs it.
+fn bag_metadata_from(
+    path: &std::path::Path,
+    pipeline: Option<&str>,
+    presets: &Presets,
+) -> Result<doorsim_bag::meta::BagMetadata, InputError> {
+    let scenarios = load_inputs(&[path.display().to_string()], presets)?;
+    let [scenario] = scenarios.as_slice() else {
+        return Err(InputError::new("--scenario", "must name one scenario file"));
+    };
+    let pipeline = match pipeline {
+        Some(name) => parse_pipeline("--pipeline", name)?,
+        None => *scenario
+            .pipelines
+            .first()
+            .ok_or_else(|| InputError::new("--scenario", "the scenario names no pipeline"))?,
+    };
+    let door = scenario.doors[scenario.task.door_index].entry.clone();
+    Ok(doorsim_bag::meta::BagMetadata {
+        header: doorsim_stack::log::LogHeader {
+            scenario: scenario.name.clone(),
+            trial: 0,
+            seed: scenario.trial_seed(0),
+            stack: doorsim_runner::stack_config(scenario, pipeline, 0),
+        },
+        door,
+        goal_in_map: scenario.task.goal,
+        laser: None,
+        sonar: None,
+    })
+}
+
 /// The log to replay: a ROS 2 bag (`.mcap`, its topics as the flags name them) or an
 /// observation log.
 fn open_replay_source(
     args: &ReplayArgs,
+    presets: &Presets,
 ) -> Result<Box<dyn doorsim_stack::log::ObservationSource>, InputError> {
     let place = || args.log.display().to_string();
     if args.log.extension().is_some_and(|e| e == "mcap") {
@@ -588,9 +622,20 @@ fn open_replay_source(
         if let Some(t) = &args.cmd_vel_topic {
             topics.cmd_vel = t.clone();
         }
-        let bag = doorsim_bag::BagSource::open(&args.log, &topics)
+        let given = args
+            .scenario
+            .as_deref()
+            .map(|s| bag_metadata_from(s, args.pipeline.as_deref(), presets))
+            .transpose()?;
+        let bag = doorsim_bag::BagSource::open(&args.log, &topics, given)
             .map_err(|e| InputError::new(place(), e.to_string()))?;
         return Ok(Box::new(bag));
+    }
+    if args.scenario.is_some() {
+        return Err(InputError::new(
+            "--scenario",
+            "only for a ROS 2 bag (.mcap)",
+        ));
     }
     for (flag, given) in [
         ("--scan-topic", &args.scan_topic),
