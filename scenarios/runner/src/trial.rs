@@ -764,4 +764,29 @@ mod tests {
         let (_, without) = run(&scenario("[sonar]\nenabled = false"), false, 300);
         assert_eq!(with, without);
     }
+
+    /// The Python binding drives trials through `next_observations` and `answer`: with the
+    /// pipeline's own stack answering, that is the trial `run` gives.
+    #[test]
+    fn a_trial_driven_from_outside_with_its_stacks_answers_is_the_same_trial() {
+        let s = scenario("");
+        let live = Trial::new(&s, Pipeline::Oracle, 0).unwrap().run();
+        let mut driven = Trial::new(&s, Pipeline::Oracle, 0).unwrap();
+        let mut stack = Pipeline::Oracle.build(driven.stack_config());
+        let mut ticks = 0;
+        while let Some(observations) = driven.next_observations() {
+            // Asking again before answering is the same tick.
+            assert_eq!(driven.next_observations().as_ref(), Some(&observations));
+            let commands = stack.tick(&observations);
+            driven.answer(&commands);
+            ticks += 1;
+        }
+        assert!(ticks > 20, "{ticks} ticks");
+        let result = driven.result();
+        assert_eq!(result.outcome, live.outcome);
+        assert_eq!(result.reason, live.reason);
+        assert_eq!(result.time_s, live.time_s);
+        assert_eq!(result.path_length_m, live.path_length_m);
+        assert_eq!(result.min_clearance_m, live.min_clearance_m);
+    }
 }
