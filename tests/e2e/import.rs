@@ -3,14 +3,15 @@
 use super::*;
 
 /// A 6 m × 4 m map at 5 cm (origin (−3, −2)): a border and a wall three cells thick
-/// across the middle (y from −0.10 to 0.05 m), as a binary PGM.
-fn write_map(dir: &Path) -> PathBuf {
+/// across the middle (y from −0.10 to 0.05 m), as a binary PGM; with `gap`, the wall has
+/// a 0.9 m gap from x = −0.45 to 0.45 m.
+fn write_map(dir: &Path, gap: bool) -> PathBuf {
     let (w, h) = (120usize, 80usize);
     let mut pgm = format!("P5\n# doorsim test map\n{w} {h}\n255\n").into_bytes();
     for row in 0..h {
         for col in 0..w {
-            let wall =
-                row == 0 || row == h - 1 || col == 0 || col == w - 1 || (39..=41).contains(&row);
+            let middle = (39..=41).contains(&row) && !(gap && (51..69).contains(&col));
+            let wall = row == 0 || row == h - 1 || col == 0 || col == w - 1 || middle;
             pgm.push(if wall { 0 } else { 254 });
         }
     }
@@ -53,7 +54,7 @@ goal = [0.0, 1.2]
 #[test]
 fn an_imported_occupancy_grid_with_a_door_is_a_scenario_the_robot_passes() {
     let tmp = tempfile::tempdir().unwrap();
-    let yaml = write_map(tmp.path());
+    let yaml = write_map(tmp.path(), false);
     let rest = tmp.path().join("doors.toml");
     std::fs::write(&rest, REST).unwrap();
     let out = tmp.path().join("home.toml");
@@ -93,7 +94,7 @@ fn an_imported_occupancy_grid_with_a_door_is_a_scenario_the_robot_passes() {
 #[test]
 fn a_bad_map_yaml_is_refused_with_exit_2_naming_the_key() {
     let tmp = tempfile::tempdir().unwrap();
-    let yaml = write_map(tmp.path());
+    let yaml = write_map(tmp.path(), false);
     let text = std::fs::read_to_string(&yaml)
         .unwrap()
         .replace("0.05", "-0.05");
@@ -113,4 +114,53 @@ fn a_bad_map_yaml_is_refused_with_exit_2_naming_the_key() {
         "{}",
         stderr(&import)
     );
+}
+
+#[test]
+fn a_gap_of_door_width_in_the_map_becomes_a_door_the_robot_passes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let yaml = write_map(tmp.path(), true);
+    let start = REST.find("[robot]").unwrap();
+    let rest = format!(
+        "name = \"gap_home\"\ntrials = 2\nseed = 5\npipelines = [\"oracle\"]\ntime_limit_s = 40.0\n{}",
+        // A found door swings `left`, its open leaf in the robot's room: start centred.
+        REST[start..]
+            .replace("door = \"D1\"", "door = \"G1\"")
+            .replace(
+                "x_m = { uniform = [-0.2, 0.2] }",
+                "x_m = { uniform = [-0.05, 0.05] }"
+            )
+    );
+    let rest_file = tmp.path().join("rest.toml");
+    std::fs::write(&rest_file, rest).unwrap();
+    let out = tmp.path().join("gap.toml");
+    let import = doorsim(&[
+        "import",
+        "map",
+        yaml.to_str().unwrap(),
+        "--with",
+        rest_file.to_str().unwrap(),
+        "--detect-doors",
+        "private_home",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(import.status.success(), "{}", stderr(&import));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(text.matches("[[doors]]").count(), 1, "{text}");
+    assert!(
+        text.contains("hinge = [-0.45, -0.025]\nlock = [0.45, -0.025]"),
+        "{text}"
+    );
+    let run_dir = tmp.path().join("run");
+    let run = doorsim(&[
+        "run",
+        out.to_str().unwrap(),
+        "--out",
+        run_dir.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    for r in results(&run_dir) {
+        assert_eq!(r["outcome"], "success", "{r}");
+    }
 }

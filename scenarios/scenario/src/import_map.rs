@@ -273,6 +273,95 @@ impl Grid {
     }
 }
 
+/// Widths a gap in a straight wall must have to count as a doorway, metres.
+pub const DOORWAY_WIDTH_M: [f64; 2] = [0.6, 1.3];
+
+/// A doorway found in the map: a gap of door width between two collinear pieces of one
+/// straight wall, its ends on the wall's centre line (map frame, metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Doorway {
+    /// One end of the gap (the door's hinge side).
+    pub hinge: Point2,
+    /// The other end (the lock side).
+    pub lock: Point2,
+}
+
+impl Grid {
+    /// The gaps of `width_m` (metres, [min, max]) between two wall rectangles of one band
+    /// — the same rows for walls along x, the same columns for walls along y — whose
+    /// cells between are all free, in the order of `rectangles`.
+    pub fn doorways(&self, width_m: [f64; 2]) -> Vec<Doorway> {
+        let rects = self.rectangles();
+        let mut out = Vec::new();
+        for along_x in [true, false] {
+            // (band start, band size, start along, length along) in cells.
+            let mut pieces: Vec<[usize; 4]> = rects
+                .iter()
+                // A square piece may end a wall either way.
+                .filter(|[_, _, n, m]| n == m || (n > m) == along_x)
+                .map(|&[c, r, n, m]| if along_x { [r, m, c, n] } else { [c, n, r, m] })
+                .collect();
+            pieces.sort_unstable();
+            for pair in pieces.windows(2) {
+                let ([band, size, a0, an], [band2, size2, b0, _]) = (pair[0], pair[1]);
+                if (band, size) != (band2, size2) || b0 <= a0 + an {
+                    continue;
+                }
+                let gap_m = (b0 - a0 - an) as f64 * self.resolution_m;
+                let free =
+                    (band..band + size).all(|k| (a0 + an..b0).all(|j| !self.cell(along_x, k, j)));
+                if free && gap_m >= width_m[0] && gap_m <= width_m[1] {
+                    out.push(self.doorway(along_x, band, size, [a0 + an, b0]));
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether the cell at band index `k` and position `j` along the wall is occupied.
+    fn cell(&self, along_x: bool, k: usize, j: usize) -> bool {
+        let (row, column) = if along_x { (k, j) } else { (j, k) };
+        self.occupied[row * self.width + column]
+    }
+
+    /// The doorway between cells `[from, to)` along a wall of `size` cells from `band`.
+    fn doorway(&self, along_x: bool, band: usize, size: usize, [from, to]: [usize; 2]) -> Doorway {
+        let r = self.resolution_m;
+        if along_x {
+            let y = self.origin.y + (self.height as f64 - band as f64 - 0.5 * size as f64) * r;
+            let x = |c: usize| self.origin.x + c as f64 * r;
+            Doorway {
+                hinge: Point2::new(x(from), y),
+                lock: Point2::new(x(to), y),
+            }
+        } else {
+            let x = self.origin.x + (band as f64 + 0.5 * size as f64) * r;
+            // Rows count down from the top: the gap's upper end is row `from`.
+            let y = |row: usize| self.origin.y + (self.height - row) as f64 * r;
+            Doorway {
+                hinge: Point2::new(x, y(to)),
+                lock: Point2::new(x, y(from)),
+            }
+        }
+    }
+}
+
+/// The `[[doors]]` of `doorways`: ids `G1`, `G2`, … in order, `preset`, fully open.
+pub fn doorway_doors(doorways: &[Doorway], preset: &str) -> String {
+    let mut out = String::new();
+    for (i, d) in doorways.iter().enumerate() {
+        let [hx, hy, lx, ly] = [d.hinge.x, d.hinge.y, d.lock.x, d.lock.y].map(micrometres);
+        let _ = write!(
+            out,
+            "\n[[doors]]  # a gap of {} m found in the map\nid = \"G{}\"\npreset = \"{preset}\"\n\
+             hinge = [{hx}, {hy}]\nlock = [{lx}, {ly}]\ndirection = \"left\"\nstate = \"fully_open\"\n",
+            micrometres(d.hinge.distance(d.lock)),
+            i + 1
+        );
+    }
+    out
+}
+
 /// The doors of the user's TOML (`[[doors]]`: `hinge`, `lock`), map frame, metres.
 fn door_openings(origin: &str, text: &str) -> Result<Vec<[Point2; 2]>, ImportError> {
     let table: toml::Table = text
@@ -313,17 +402,21 @@ fn door_openings(origin: &str, text: &str) -> Result<Vec<[Point2; 2]>, ImportErr
 pub const OPENING_HALF_DEPTH_M: f64 = 0.25;
 
 /// The scenario text for `grid` with the user's `rest` (doors, robot, task; the file
-/// `rest_origin`): `rest` as written, then one `[[walls]]` per occupied rectangle, the
-/// door openings cleared first. `map` names the map in the header comment.
+/// `rest_origin`): `rest` as written, then, with `detect_doors` (a door preset name), a
+/// fully open door in every doorway the map shows ([`Grid::doorways`]), then one
+/// `[[walls]]` per occupied rectangle, the user's door openings cleared first. `map` names
+/// the map in the header comment.
 pub fn scenario_text(
     mut grid: Grid,
     map: &str,
     rest_origin: &str,
     rest: &str,
+    detect_doors: Option<&str>,
 ) -> Result<String, ImportError> {
     for [hinge, lock] in door_openings(rest_origin, rest)? {
         grid.clear_opening(hinge, lock, OPENING_HALF_DEPTH_M);
     }
+    let found = detect_doors.map(|preset| doorway_doors(&grid.doorways(DOORWAY_WIDTH_M), preset));
     let rectangles = grid.rectangles();
     let mut out = format!(
         "# Imported by `doorsim import map` from {map} ({} × {} cells of {} m): the walls\n\
@@ -332,6 +425,7 @@ pub fn scenario_text(
     );
     out.push_str(rest.trim_end());
     out.push('\n');
+    out.push_str(&found.unwrap_or_default());
     for r in rectangles {
         let ([a, b], thickness) = grid.wall(r);
         let [ax, ay, bx, by, t] = [a.x, a.y, b.x, b.y, thickness].map(micrometres);
@@ -455,6 +549,39 @@ mod tests {
             .map(|c| if g.occupied[6 + c] { '#' } else { '.' })
             .collect();
         assert_eq!(row, "##...#");
+    }
+
+    #[test]
+    fn a_gap_of_door_width_in_a_straight_wall_is_a_doorway() {
+        // 0.1 m cells: a wall along x with a 0.8 m gap, a wall along y with a 0.9 m gap,
+        // and a 0.3 m gap (too narrow) in the first wall.
+        let mut rows = vec!["#######........###...#####".to_string()];
+        rows.extend((0..12).map(|_| format!("#{}", ".".repeat(25))));
+        let mut g = grid(&rows.iter().map(String::as_str).collect::<Vec<_>>());
+        // The wall along y (column 0) has a gap in rows 3..12 (0.9 m).
+        for row in 3..12 {
+            g.occupied[row * g.width] = false;
+        }
+        let found = g.doorways(DOORWAY_WIDTH_M);
+        assert_eq!(found.len(), 2, "{found:?}");
+        let along_x = found[0];
+        // Top row (y from −0.7 to −0.6 with 13 rows): the gap is columns 7..15.
+        assert!(
+            (along_x.hinge.x - (-1.0 + 0.7)).abs() < 1e-12,
+            "{along_x:?}"
+        );
+        assert!((along_x.hinge.distance(along_x.lock) - 0.8).abs() < 1e-12);
+        assert!((along_x.hinge.y - (-2.0 + 1.25)).abs() < 1e-12);
+        let along_y = found[1];
+        assert!(
+            (along_y.hinge.distance(along_y.lock) - 0.9).abs() < 1e-12,
+            "{along_y:?}"
+        );
+        assert!((along_y.hinge.x - (-0.95)).abs() < 1e-12);
+        // Rows 3..12 of 13 from the top: y from −2.0 + 0.1 to −2.0 + 1.0.
+        assert!(
+            (along_y.hinge.y - (-1.9)).abs() < 1e-12 && (along_y.lock.y - (-1.0)).abs() < 1e-12
+        );
     }
 
     #[test]

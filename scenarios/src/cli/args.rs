@@ -83,6 +83,10 @@ pub struct ImportMapArgs {
     /// Where to write the scenario (default: stdout).
     #[arg(long, value_name = "SCENARIO.toml")]
     pub out: Option<PathBuf>,
+    /// Also put a fully open door of this preset in every gap of door width (0.6–1.3 m)
+    /// in a straight wall of the map, ids G1, G2, … (e.g. `--detect-doors private_home`)
+    #[arg(long, value_name = "PRESET")]
+    pub detect_doors: Option<String>,
 }
 
 /// Arguments of `doorsim run`.

@@ -524,7 +524,12 @@ pub(crate) fn replay(args: ReplayArgs, presets: &Presets) -> Result<(), CliError
 /// written.
 pub(crate) fn import_map(args: ImportMapArgs, presets: &Presets) -> Result<(), CliError> {
     use doorsim_scenario::import_map::{Grid, MapYaml, scenario_text};
-    let ImportMapArgs { map, with, out } = args;
+    let ImportMapArgs {
+        map,
+        with,
+        out,
+        detect_doors,
+    } = args;
     let read = |path: &std::path::Path| {
         std::fs::read_to_string(path)
             .map_err(|e| InputError::new(path.display().to_string(), e.to_string()))
@@ -538,6 +543,7 @@ pub(crate) fn import_map(args: ImportMapArgs, presets: &Presets) -> Result<(), C
         &map.display().to_string(),
         &rest_origin,
         &read(&with)?,
+        detect_doors.as_deref(),
     )
     .map_err(input)?;
     let origin = out
