@@ -36,14 +36,20 @@ fn laser_trial(dir: &Path, jobs: &str) -> Output {
     ])
 }
 
-#[test]
-fn a_bag_holds_the_trials_commands_scans_and_transforms_on_ros_topics() {
+/// Trials 0 and 1 of `laser_partly_open` run with bags and observation logs into a
+/// temporary folder; the folder and trial `trial`'s bag.
+fn laser_bag(trial: u64) -> (tempfile::TempDir, PathBuf) {
     let tmp = tempfile::tempdir().unwrap();
     let run = laser_trial(tmp.path(), "1");
     assert!(run.status.success(), "{}", stderr(&run));
-    let bag = tmp
-        .path()
-        .join("bags/laser_partly_open__laser__trial00001.mcap");
+    let name = format!("bags/laser_partly_open__laser__trial{trial:05}.mcap");
+    let bag = tmp.path().join(name);
+    (tmp, bag)
+}
+
+#[test]
+fn a_bag_holds_the_trials_commands_scans_and_transforms_on_ros_topics() {
+    let (tmp, bag) = laser_bag(1);
     let all = messages(&bag);
     let on = |topic: &'static str| all.iter().filter(move |m| m.0 == topic);
     // The commands, tick by tick, are those the observation log recorded (replayed).
@@ -197,12 +203,7 @@ fn assert_replays_within(stdout: &str, limit: f64) {
 
 #[test]
 fn a_bag_replays_to_the_live_commands_even_renamed_and_out_of_order() {
-    let tmp = tempfile::tempdir().unwrap();
-    let run = laser_trial(tmp.path(), "1");
-    assert!(run.status.success(), "{}", stderr(&run));
-    let bag = tmp
-        .path()
-        .join("bags/laser_partly_open__laser__trial00001.mcap");
+    let (tmp, bag) = laser_bag(1);
     let replay = doorsim(&["replay", bag.to_str().unwrap()]);
     assert!(replay.status.success(), "{}", stderr(&replay));
     assert_replays_to_live(&String::from_utf8_lossy(&replay.stdout));

@@ -26,6 +26,20 @@ fn write_map(dir: &Path, gap: bool) -> PathBuf {
     yaml
 }
 
+/// Runs `scenario` into `dir`: every trial is a success.
+fn assert_every_trial_passes(scenario: &Path, dir: &Path) {
+    let run = doorsim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    for r in results(dir) {
+        assert_eq!(r["outcome"], "success", "{r}");
+    }
+}
+
 const REST: &str = r#"name = "imported_home"
 trials = 2
 seed = 5
@@ -78,17 +92,7 @@ fn an_imported_occupancy_grid_with_a_door_is_a_scenario_the_robot_passes() {
     );
     let validate = doorsim(&["validate", out.to_str().unwrap()]);
     assert!(validate.status.success(), "{}", stderr(&validate));
-    let run_dir = tmp.path().join("run");
-    let run = doorsim(&[
-        "run",
-        out.to_str().unwrap(),
-        "--out",
-        run_dir.to_str().unwrap(),
-    ]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    for r in results(&run_dir) {
-        assert_eq!(r["outcome"], "success", "{r}");
-    }
+    assert_every_trial_passes(&out, &tmp.path().join("run"));
 }
 
 #[test]
@@ -152,15 +156,5 @@ fn a_gap_of_door_width_in_the_map_becomes_a_door_the_robot_passes() {
         text.contains("hinge = [-0.45, -0.025]\nlock = [0.45, -0.025]"),
         "{text}"
     );
-    let run_dir = tmp.path().join("run");
-    let run = doorsim(&[
-        "run",
-        out.to_str().unwrap(),
-        "--out",
-        run_dir.to_str().unwrap(),
-    ]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    for r in results(&run_dir) {
-        assert_eq!(r["outcome"], "success", "{r}");
-    }
+    assert_every_trial_passes(&out, &tmp.path().join("run"));
 }
