@@ -30,6 +30,18 @@ def test_the_environment_passes_gymnasiums_checker():
     check_env(env.unwrapped, skip_render_check=True)
 
 
+def test_a_camera_episode_observes_the_grey_image():
+    scenario = str(ROOT / "scenarios/suites/seed001/seed001_short_range.toml")
+    env = gym.make("doorsim/DoorTraversal-v0", scenario=scenario, sensors="vdt")
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=2)
+    for _ in range(5):
+        obs, *_ = env.step([0.0, 0.0])
+    height, width = obs["image"].shape
+    assert (width, height) == env.unwrapped.episode.image_size
+    assert obs["image"].std() > 5.0  # a rendered room, not the zeros of no frame
+
+
 def test_an_episode_replayed_with_the_same_seed_and_actions_is_identical():
     def episode():
         env = gym.make("doorsim/DoorTraversal-v0", scenario=WIDE)

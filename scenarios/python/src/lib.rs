@@ -91,7 +91,8 @@ fn run_batch(
 /// What the controller sees at a control tick: `(stamp_s, scan ranges (metres, the
 /// latest scan; `inf`: no return), odom_from_base, believed map_from_base, true
 /// map_from_base, goal in the map, the door's [hinge x, hinge y, lock x, lock y] in the
-/// map as the door database has it)`.
+/// map as the door database has it, the grey image of a camera frame that arrived this
+/// tick (row-major, [`Episode::image_size`]))`.
 type Seen = (
     f64,
     Vec<f32>,
@@ -100,6 +101,7 @@ type Seen = (
     [f64; 3],
     [f64; 2],
     [f64; 4],
+    Option<Vec<u8>>,
 );
 
 /// How a step ended: `(seen, over, outcome, reason)`; `outcome` is `"success"` or
@@ -164,6 +166,15 @@ impl Episode {
     #[getter]
     fn beams(&self) -> usize {
         self.scenario.lidar.beam_count()
+    }
+
+    /// `(width, height)` of the grey images, pixels, when the episode's sensing reads the
+    /// camera; `None` otherwise.
+    #[getter]
+    fn image_size(&self) -> Option<(u32, u32)> {
+        let reads = self.pipeline.needs().camera.is_some();
+        let camera = self.scenario.camera.as_ref().filter(|_| reads)?;
+        Some((camera.intrinsics.width, camera.intrinsics.height))
     }
 
     /// The LiDAR's largest range, metres.
@@ -254,6 +265,10 @@ impl Episode {
             pose(truth),
             [o.goal_in_map.x, o.goal_in_map.y],
             [o.door.hinge.x, o.door.hinge.y, o.door.lock.x, o.door.lock.y],
+            o.camera
+                .as_ref()
+                .and_then(|f| f.grey.as_ref())
+                .map(|g| g.grey.clone()),
         );
         self.last = Some(seen.clone());
         seen

@@ -13,6 +13,9 @@ Observation (a dict):
   believed_pose  float64[3], map_from_base as the robot believes it (localisation + odometry)
   goal           float64[2], the goal beyond the door, map frame
   door           float64[4], the door database's [hinge x, hinge y, lock x, lock y], map frame
+  image          uint8[height, width], the latest grey camera image (zeros before the first),
+                 only when the scenario has a camera and the ``sensors`` pipeline reads it
+                 (e.g. ``sensors="vdt"``)
 
 Action: float64[2], [forward speed m/s, yaw rate rad/s], clipped to the action space.
 
@@ -51,15 +54,20 @@ class DoorTraversalEnv(gym.Env):
         self._weights = (progress_weight, success_reward, failure_reward)
         beams = self._episode.beams
         unbounded = lambda n: spaces.Box(-np.inf, np.inf, (n,), np.float64)  # noqa: E731
-        self.observation_space = spaces.Dict(
-            {
-                "scan": spaces.Box(0.0, np.inf, (beams,), np.float32),
-                "odom": unbounded(3),
-                "believed_pose": unbounded(3),
-                "goal": unbounded(2),
-                "door": unbounded(4),
-            }
-        )
+        fields = {
+            "scan": spaces.Box(0.0, np.inf, (beams,), np.float32),
+            "odom": unbounded(3),
+            "believed_pose": unbounded(3),
+            "goal": unbounded(2),
+            "door": unbounded(4),
+        }
+        self._image_shape = None
+        if self._episode.image_size is not None:
+            width, height = self._episode.image_size
+            self._image_shape = (height, width)
+            fields["image"] = spaces.Box(0, 255, self._image_shape, np.uint8)
+        self.observation_space = spaces.Dict(fields)
+        self._image = None
         limit = np.array([max_speed_mps, max_yaw_rate_radps], dtype=np.float64)
         self.action_space = spaces.Box(-limit, limit, dtype=np.float64)
         self._next_trial = 0
@@ -71,7 +79,7 @@ class DoorTraversalEnv(gym.Env):
         return self._episode
 
     def _observe(self, seen):
-        _stamp, scan, odom, believed, truth, goal, door = seen
+        _stamp, scan, odom, believed, truth, goal, door, grey = seen
         scan = np.asarray(scan, dtype=np.float32)
         scan = np.where(scan < 0.0, np.float32(0.0), scan)
         obs = {
@@ -81,6 +89,10 @@ class DoorTraversalEnv(gym.Env):
             "goal": np.asarray(goal, dtype=np.float64),
             "door": np.asarray(door, dtype=np.float64),
         }
+        if self._image_shape is not None:
+            if grey is not None:
+                self._image = np.frombuffer(bytes(grey), dtype=np.uint8).reshape(self._image_shape)
+            obs["image"] = self._image.copy()
         distance = float(np.hypot(truth[0] - goal[0], truth[1] - goal[1]))
         return obs, {"true_pose": np.asarray(truth, dtype=np.float64), "stamp_s": _stamp}, distance
 
@@ -88,6 +100,8 @@ class DoorTraversalEnv(gym.Env):
         super().reset(seed=seed)
         trial = self._next_trial if seed is None else int(seed)
         self._next_trial = trial + 1
+        if self._image_shape is not None:
+            self._image = np.zeros(self._image_shape, dtype=np.uint8)
         obs, info, self._distance = self._observe(self._episode.reset(trial))
         info["trial"] = trial
         return obs, info
