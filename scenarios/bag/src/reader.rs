@@ -7,8 +7,8 @@
 //! are the latest transforms, the scan, camera frame and joint states that arrived since
 //! the previous tick, and doorsim's metadata record ([`crate::meta`]): the door, goal and
 //! stack. Frames follow REP-105 by name: the odometry's `header.frame_id` and
-//! `child_frame_id`, the scan's and the camera's `header.frame_id`; a transform is looked
-//! up as a direct parent → child pair on `/tf` or `/tf_static` (no chains).
+//! `child_frame_id`, the scan's and the camera's `header.frame_id`; a transform is the
+//! bag's own between the two frames, else the tf tree's path between them composed.
 
 use crate::cdr;
 use crate::meta::{BagMetadata, LaserGeometry, METADATA_KEY, METADATA_NAME, SonarGeometry};
@@ -24,7 +24,7 @@ use doorsim_msgs::{
 };
 use doorsim_stack::log::{LogError, LogHeader, LogRecord, LoggedCommands, ObservationSource};
 use serde::de::DeserializeOwned;
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
 
 /// The topics a bag's streams are read from.
@@ -403,6 +403,7 @@ impl<'a> Ticks<'a> {
                 base_from_sonar: (0..count)
                     .map(|i| {
                         self.lookup(base, &sonar_frame(i))
+                            .as_ref()
                             .map_or(Pose2::IDENTITY, planar)
                     })
                     .collect(),
@@ -460,9 +461,8 @@ impl<'a> Ticks<'a> {
         }
     }
 
-    fn lookup(&self, parent: &str, child: &str) -> Option<&Transform> {
-        self.transforms
-            .get(&(parent.to_string(), child.to_string()))
+    fn lookup(&self, parent: &str, child: &str) -> Option<Transform> {
+        lookup(&self.transforms, parent, child)
     }
 
     /// One control tick at this odometry message.
@@ -470,6 +470,7 @@ impl<'a> Ticks<'a> {
         let base = odom.child_frame_id.clone();
         let map_from_odom = self
             .lookup(frames::MAP, &odom.header.frame_id)
+            .as_ref()
             .map_or(Pose2::IDENTITY, planar);
         let (scan, laser_frame) = match self.scan.take() {
             Some((scan, frame)) => (Some(scan), frame),
@@ -477,6 +478,7 @@ impl<'a> Ticks<'a> {
         };
         let base_from_laser = self
             .lookup(&base, &laser_frame)
+            .as_ref()
             .map_or(Pose2::IDENTITY, planar);
         let camera = self.frame.take().and_then(|f| self.camera_frame(&base, f));
         let sonar = self.sonar_reading(&base);
@@ -517,12 +519,104 @@ impl<'a> Ticks<'a> {
         Some(CameraFrame {
             stamp_s: f.stamp_s,
             intrinsics,
-            base_from_optical: pose3(mount),
+            base_from_optical: pose3(&mount),
             grey,
             depth,
             right: None,
             colour: None,
         })
+    }
+}
+
+/// `parent_from_child` in `transforms` (tf edges by (parent, child)): the bag's own
+/// transform between the two when it has one (so a doorsim bag's mounts are taken as
+/// written), else the transforms along the path between them in the tf tree composed,
+/// each taken either way, breadth first.
+fn lookup(
+    transforms: &BTreeMap<(String, String), Transform>,
+    parent: &str,
+    child: &str,
+) -> Option<Transform> {
+    if let Some(t) = transforms.get(&(parent.to_string(), child.to_string())) {
+        return Some(*t);
+    }
+    let mut seen = BTreeSet::from([parent.to_string()]);
+    let mut queue = VecDeque::from([(parent.to_string(), Rigid::IDENTITY)]);
+    while let Some((frame, parent_from_frame)) = queue.pop_front() {
+        if frame == child {
+            return Some(parent_from_frame.transform());
+        }
+        for ((a, b), edge) in transforms {
+            let step = if *a == frame {
+                Some((b, Rigid::of(edge)))
+            } else if *b == frame {
+                Some((a, Rigid::of(edge).inverse()))
+            } else {
+                None
+            };
+            if let Some((next, frame_from_next)) = step
+                && seen.insert(next.clone())
+            {
+                queue.push_back((next.clone(), parent_from_frame.then(frame_from_next)));
+            }
+        }
+    }
+    None
+}
+
+/// A rigid transform for composing tf edges: rotation, then translation (metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Rigid {
+    rotation: glam::DQuat,
+    translation: glam::DVec3,
+}
+
+impl Rigid {
+    const IDENTITY: Self = Self {
+        rotation: glam::DQuat::IDENTITY,
+        translation: glam::DVec3::ZERO,
+    };
+
+    fn of(t: &Transform) -> Self {
+        let v = t.translation;
+        Self {
+            rotation: quat(&t.rotation),
+            translation: glam::DVec3::new(v.x, v.y, v.z),
+        }
+    }
+
+    fn inverse(self) -> Self {
+        let rotation = self.rotation.inverse();
+        Self {
+            rotation,
+            translation: -(rotation * self.translation),
+        }
+    }
+
+    /// `a_from_c` of `self` = `a_from_b` and `b_from_c`.
+    fn then(self, b_from_c: Self) -> Self {
+        Self {
+            rotation: self.rotation * b_from_c.rotation,
+            translation: self.translation + self.rotation * b_from_c.translation,
+        }
+    }
+
+    fn transform(self) -> Transform {
+        let q = self.rotation.normalize();
+        let v = self.translation;
+        Transform {
+            translation: Vector3 {
+                x: v.x,
+                y: v.y,
+                z: v.z,
+            },
+            rotation: Quaternion {
+                x: q.x,
+                y: q.y,
+                z: q.z,
+                w: q.w,
+            },
+        }
     }
 }
 
@@ -560,5 +654,61 @@ fn intrinsics(info: &CameraInfo) -> Intrinsics {
         cy: info.k[5],
         width: info.width,
         height: info.height,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros2::{Header, TransformStamped};
+    use std::f64::consts::FRAC_PI_2;
+
+    fn edge(parent: &str, child: &str, xyz: [f64; 3], yaw_rad: f64) -> TransformStamped {
+        let (s, c) = (0.5 * yaw_rad).sin_cos();
+        TransformStamped {
+            header: Header::new(0.0, parent),
+            child_frame_id: child.into(),
+            transform: Transform {
+                translation: Vector3 {
+                    x: xyz[0],
+                    y: xyz[1],
+                    z: xyz[2],
+                },
+                rotation: Quaternion {
+                    x: 0.0,
+                    y: 0.0,
+                    z: s,
+                    w: c,
+                },
+            },
+        }
+    }
+
+    fn tree(edges: Vec<TransformStamped>) -> BTreeMap<(String, String), Transform> {
+        edges
+            .into_iter()
+            .map(|t| ((t.header.frame_id, t.child_frame_id), t.transform))
+            .collect()
+    }
+
+    /// A TurtleBot-like tree: base_footprint → base_link (up 0.1 m) → base_scan (0.2 m
+    /// ahead, turned 90°), and an unrelated branch.
+    #[test]
+    fn a_mount_two_edges_down_the_tf_tree_is_composed_either_way() {
+        let transforms = tree(vec![
+            edge("base_footprint", "base_link", [0.0, 0.0, 0.1], 0.0),
+            edge("base_link", "base_scan", [0.2, 0.0, 0.05], FRAC_PI_2),
+            edge("base_link", "wheel_left", [0.0, 0.15, 0.0], 0.0),
+        ]);
+        let down = lookup(&transforms, "base_footprint", "base_scan").unwrap();
+        let p = planar(&down);
+        assert!((p.x - 0.2).abs() < 1e-12 && p.y.abs() < 1e-12, "{p:?}");
+        assert!((p.theta - FRAC_PI_2).abs() < 1e-12);
+        assert!((down.translation.z - 0.15).abs() < 1e-12);
+        // Up the tree: the footprint seen from the scanner.
+        let up = planar(&lookup(&transforms, "base_scan", "base_footprint").unwrap());
+        assert!((up.theta + FRAC_PI_2).abs() < 1e-12);
+        assert!((up.x).abs() < 1e-12 && (up.y - 0.2).abs() < 1e-12, "{up:?}");
+        assert!(lookup(&transforms, "base_footprint", "camera").is_none());
     }
 }
