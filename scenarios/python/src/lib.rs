@@ -14,6 +14,7 @@ use doorsim_scenario::suite::load_inputs;
 use doorsim_scenario::{Pipeline, Scenario};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use std::borrow::Cow;
 use std::path::PathBuf;
 
 fn bad_input(e: impl std::fmt::Display) -> PyErr {
@@ -101,7 +102,7 @@ type Seen = (
     [f64; 3],
     [f64; 2],
     [f64; 4],
-    Option<Vec<u8>>,
+    Option<Cow<'static, [u8]>>,
 );
 
 /// How a step ended: `(seen, over, outcome, reason)`; `outcome` is `"success"` or
@@ -121,9 +122,8 @@ struct Episode {
     scenario: &'static Scenario,
     pipeline: Pipeline,
     trial: Option<Trial<'static>>,
+    /// The latest scan's ranges, metres.
     scan: Vec<f32>,
-    /// What the controller saw last: returned again once the trial is over.
-    last: Option<Seen>,
 }
 
 #[pymethods]
@@ -146,7 +146,6 @@ impl Episode {
             pipeline,
             trial: None,
             scan: Vec::new(),
-            last: None,
         })
     }
 
@@ -198,12 +197,11 @@ impl Episode {
     /// Starts trial `trial` and returns what the controller sees at its first tick.
     fn reset(&mut self, trial: u64) -> PyResult<Seen> {
         let mut t = Trial::new(self.scenario, self.pipeline, trial).map_err(bad_input)?;
+        self.scan = vec![f32::INFINITY; self.beams()];
         let first = t
             .next_observations()
             .ok_or_else(|| PyRuntimeError::new_err("the trial ended before its first tick"))?;
-        self.scan = vec![f32::INFINITY; self.beams()];
-        self.last = None;
-        let seen = self.seen(&first);
+        let seen = seen(&mut self.scan, first);
         self.trial = Some(t);
         Ok(seen)
     }
@@ -211,8 +209,8 @@ impl Episode {
     /// Drives the base at `v_mps` (m/s forward) and `omega_radps` (rad/s, counter-
     /// clockwise) until the next control tick.
     fn step(&mut self, v_mps: f64, omega_radps: f64) -> PyResult<Stepped> {
-        let trial = self
-            .trial
+        let Self { trial, scan, .. } = self;
+        let trial = trial
             .as_mut()
             .ok_or_else(|| PyRuntimeError::new_err("step() before reset()"))?;
         let commands = Commands {
@@ -221,19 +219,23 @@ impl Episode {
             arm: None,
         };
         trial.answer(&commands);
-        let next = trial.next_observations();
-        let result = trial.result();
-        let over = trial.is_over();
+        // Once over, what the controller saw at the last tick stands.
+        let over = trial.next_observations().is_none();
+        let observed = if over {
+            trial.last_answered()
+        } else {
+            trial.next_observations()
+        };
+        let seen = seen(
+            scan,
+            observed.ok_or_else(|| PyRuntimeError::new_err("no tick was ever seen"))?,
+        );
         let (outcome, reason) = if over {
+            let result = trial.result();
             let outcome = format!("{:?}", result.outcome).to_lowercase();
             (Some(outcome), result.reason.map(|r| r.to_string()))
         } else {
             (None, None)
-        };
-        let seen = match (next, self.last.clone()) {
-            (Some(o), _) => self.seen(&o),
-            (None, Some(last)) => last,
-            (None, None) => return Err(PyRuntimeError::new_err("no tick was ever seen")),
         };
         Ok((seen, over, outcome, reason))
     }
@@ -248,31 +250,29 @@ impl Episode {
     }
 }
 
-impl Episode {
-    fn seen(&mut self, o: &Observations) -> Seen {
-        if let Some(scan) = &o.scan {
-            self.scan.clone_from(&scan.ranges);
-        }
-        let truth = o
-            .truth
-            .as_ref()
-            .map_or(Pose2::IDENTITY, |t| t.map_from_base);
-        let seen = (
-            o.stamp_s,
-            self.scan.clone(),
-            pose(o.odom_from_base),
-            pose(o.believed_map_from_base()),
-            pose(truth),
-            [o.goal_in_map.x, o.goal_in_map.y],
-            [o.door.hinge.x, o.door.hinge.y, o.door.lock.x, o.door.lock.y],
-            o.camera
-                .as_ref()
-                .and_then(|f| f.grey.as_ref())
-                .map(|g| g.grey.clone()),
-        );
-        self.last = Some(seen.clone());
-        seen
+/// What the controller sees in `o`, `scan` (the latest ranges) updated by its scan.
+fn seen(scan: &mut Vec<f32>, o: &Observations) -> Seen {
+    if let Some(new) = &o.scan {
+        scan.clone_from(&new.ranges);
     }
+    let truth = o
+        .truth
+        .as_ref()
+        .map_or(Pose2::IDENTITY, |t| t.map_from_base);
+    (
+        o.stamp_s,
+        scan.clone(),
+        pose(o.odom_from_base),
+        pose(o.believed_map_from_base()),
+        pose(truth),
+        [o.goal_in_map.x, o.goal_in_map.y],
+        [o.door.hinge.x, o.door.hinge.y, o.door.lock.x, o.door.lock.y],
+        // As `bytes`, not a list of 300 000 ints.
+        o.camera
+            .as_ref()
+            .and_then(|f| f.grey.as_ref())
+            .map(|g| Cow::Owned(g.grey.clone())),
+    )
 }
 
 /// The native module.

@@ -59,6 +59,8 @@ pub struct Trial<'a> {
     /// A control tick waiting for an outside controller's answer: its time and
     /// observations ([`Trial::next_observations`]).
     paused: Option<(f64, Observations)>,
+    /// The observations of the latest answered tick ([`Trial::last_answered`]).
+    answered: Option<Observations>,
     stack_config: StackConfig,
     needs: SensorNeeds,
     clocks: Clocks,
@@ -152,6 +154,7 @@ impl<'a> Trial<'a> {
             },
             stack,
             paused: None,
+            answered: None,
             stack_config,
             needs,
             pending_scan: None,
@@ -298,20 +301,16 @@ impl<'a> Trial<'a> {
     /// pipeline's own stack not ticked, until [`Self::answer`]. The sensing is the
     /// pipeline's, so the trial is the one `doorsim run` gives for the same commands.
     /// `None` once the trial is over.
-    pub fn next_observations(&mut self) -> Option<Observations> {
-        if let Some((_, observations)) = &self.paused {
-            return Some(observations.clone());
-        }
-        while self.ended.is_none() {
+    pub fn next_observations(&mut self) -> Option<&Observations> {
+        while self.paused.is_none() && self.ended.is_none() {
             let now = self.sim.time_s();
             if self.sense(now) {
-                let observations = self.begin_control(now);
-                self.paused = Some((now, observations.clone()));
-                return Some(observations);
+                self.paused = Some((now, self.begin_control(now)));
+            } else {
+                self.advance(now);
             }
-            self.advance(now);
         }
-        None
+        self.paused.as_ref().map(|(_, observations)| observations)
     }
 
     /// Answers the observations [`Self::next_observations`] returned with `commands`, in
@@ -322,6 +321,13 @@ impl<'a> Trial<'a> {
         };
         self.end_control(now, &observations, commands);
         self.advance(now);
+        self.answered = Some(observations);
+    }
+
+    /// The observations answered last ([`Self::answer`]): what an outside controller saw
+    /// at the trial's last tick once it is over.
+    pub fn last_answered(&self) -> Option<&Observations> {
+        self.answered.as_ref()
     }
 
     /// Senses what is due at this step; whether the stack is due to be ticked.
@@ -774,9 +780,9 @@ mod tests {
         let mut driven = Trial::new(&s, Pipeline::Oracle, 0).unwrap();
         let mut stack = Pipeline::Oracle.build(driven.stack_config());
         let mut ticks = 0;
-        while let Some(observations) = driven.next_observations() {
+        while let Some(observations) = driven.next_observations().cloned() {
             // Asking again before answering is the same tick.
-            assert_eq!(driven.next_observations().as_ref(), Some(&observations));
+            assert_eq!(driven.next_observations(), Some(&observations));
             let commands = stack.tick(&observations);
             driven.answer(&commands);
             ticks += 1;

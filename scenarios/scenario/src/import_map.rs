@@ -200,8 +200,12 @@ impl Grid {
             return;
         };
         let width_m = hinge.distance(lock);
-        for row in 0..self.height {
-            for column in 0..self.width {
+        // Only the cells under the band's bounding box can be in it.
+        let normal = Point2::new(-along.y, along.x).scale(half_depth_m);
+        let corners = [hinge + normal, hinge - normal, lock + normal, lock - normal];
+        let [columns, rows] = self.cells_under(&corners);
+        for row in rows {
+            for column in columns.clone() {
                 let d = self.cell_centre(column, row) - hinge;
                 let s = d.dot(along);
                 if (0.0..=width_m).contains(&s) && d.cross(along).abs() <= half_depth_m {
@@ -209,6 +213,26 @@ impl Grid {
                 }
             }
         }
+    }
+
+    /// The column and row ranges of the cells whose centres may lie in the bounding box
+    /// of `points` (map frame, metres), clamped to the grid.
+    fn cells_under(&self, points: &[Point2]) -> [std::ops::Range<usize>; 2] {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in points {
+            lo = [lo[0].min(p.x), lo[1].min(p.y)];
+            hi = [hi[0].max(p.x), hi[1].max(p.y)];
+        }
+        let r = self.resolution_m;
+        let cell = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n);
+        let (x0, x1) = ((lo[0] - self.origin.x) / r, (hi[0] - self.origin.x) / r);
+        // Rows count down from the top edge.
+        let top = self.height as f64;
+        let (y0, y1) = ((lo[1] - self.origin.y) / r, (hi[1] - self.origin.y) / r);
+        [
+            cell(x0, self.width)..cell(x1 + 1.0, self.width),
+            cell(top - y1, self.height)..cell(top - y0 + 1.0, self.height),
+        ]
     }
 
     /// The occupied cells as rectangles of cells: `(column, row, columns, rows)`, rows
