@@ -63,8 +63,9 @@ pub struct VdtConfig {
     pub converged_eps_par_fraction: f64,
     /// `ε_φ` of eq. 4 once vision has corrected the prior, radians.
     pub converged_eps_phi_rad: f64,
-    /// Whether the whole pose is refined from the bearings of the approach ([`refine`];
-    /// beyond seed 001, which freezes the orientation).
+    /// Whether the door's orientation is refined from the bearings of the approach
+    /// ([`refine`]) and the estimate turned to it about the tracked centre (beyond seed
+    /// 001, which freezes the orientation: §3.4).
     pub estimate_orientation: bool,
     /// Bearings needed before the refined pose is used.
     pub min_bearings: usize,
@@ -92,7 +93,7 @@ impl Default for VdtConfig {
             prior_error_m: 0.3,
             converged_eps_par_fraction: 0.08,
             converged_eps_phi_rad: 6f64.to_radians(),
-            estimate_orientation: false,
+            estimate_orientation: true,
             min_bearings: 40,
             max_theta_std_rad: 2.5f64.to_radians(),
             max_orientation_correction_rad: 25f64.to_radians(),
@@ -387,19 +388,28 @@ impl Local {
             return;
         };
         let centre_in_door = self.model_centre(camera_in_odom);
-        // The latest well-determined orientation (the prior's until one is).
-        let theta = self.odom_from_door.theta;
-        let rotated = Pose2::new(0.0, 0.0, theta).transform_vector(centre_in_door);
-        let tracked = Pose2::from_parts(best.centre_in_odom - rotated, theta);
+        let about_centre = |theta: f64| {
+            let rotated = Pose2::new(0.0, 0.0, theta).transform_vector(centre_in_door);
+            Pose2::from_parts(best.centre_in_odom - rotated, theta)
+        };
+        // The latest well-determined orientation (the prior's until one is), turned
+        // about the tracked centre: the image hypotheses fix the centre's bearing better
+        // than the refinement, which trades it against the orientation.
+        let tracked = about_centre(self.odom_from_door.theta);
         self.odom_from_door = self
             .refined(tracked, centre_in_door, cfg)
-            .unwrap_or(tracked);
+            .map_or(tracked, |r| about_centre(r.odom_from_door.theta));
         self.corrected = true;
     }
 
-    /// The refined pose, if well determined, within the tolerated orientation error of
-    /// the prior and near the tracked hypothesis.
-    fn refined(&self, tracked: Pose2, centre_in_door: Point2, cfg: &VdtConfig) -> Option<Pose2> {
+    /// The refinement, if its orientation is well determined, within the tolerated
+    /// orientation error of the prior, and its door centre near the tracked hypothesis.
+    fn refined(
+        &self,
+        tracked: Pose2,
+        centre_in_door: Point2,
+        cfg: &VdtConfig,
+    ) -> Option<refine::Refined> {
         if !cfg.estimate_orientation || self.refiner.len() < cfg.min_bearings {
             return None;
         }
@@ -413,7 +423,7 @@ impl Local {
         let ok = r.theta_std_rad <= cfg.max_theta_std_rad
             && correction.abs() <= cfg.max_orientation_correction_rad
             && moved <= cfg.max_refined_shift_m;
-        ok.then_some(r.odom_from_door)
+        ok.then_some(r)
     }
 
     /// The opening's two edges on the face the camera at `camera_in_odom` looks at, door
@@ -483,6 +493,7 @@ fn edge_bearings(
                 point_in_door: edge.model_point_in_door,
                 origin,
                 direction,
+                tangent: (u - k.cx) / k.fx,
             })
         })
         .collect()

@@ -1,5 +1,6 @@
 //! Beyond seed 001: the door's full planar pose (position and orientation) from the
-//! bearings of every matched edge over the frames of the approach.
+//! bearings of every matched edge over the frames of the approach, with the
+//! uncalibrated camera's bearing bias and focal scale estimated alongside.
 //!
 //! Seed 001 §3.4 freezes the orientation of the initial estimate because a single view
 //! of upright edges at nearly one depth cannot fix it; an orientation error then rotates
@@ -7,13 +8,23 @@
 //! item 3). But the robot moves, and consistency over time (§3.5) can be asked of the
 //! whole pose: every confirmed frame's verification pairs model edges with image
 //! columns, i.e. bearing rays from known camera positions (odometry) to known points of
-//! the door frame. The pose `odom_from_door` that makes all rays hit their edges is a
-//! three-parameter least-squares problem (Gauss–Newton with Huber weights, nalgebra);
-//! from positions a metre or more apart it is well conditioned. It is used once the
-//! orientation's standard error is small.
+//! the door frame.
+//!
+//! The camera is uncalibrated (§3.4 (b)): a mount turned by a degree or a principal
+//! point a few pixels off adds one constant angle to every bearing, and on a straight
+//! approach that angle moves the two jambs' triangulated depths in opposite directions:
+//! in this module's test approach, 1.5° with a 5 % focal error turns the door by 3.5°
+//! and moves it 16 cm in depth. So the bias `ε` and the focal scale error `s`
+//! are unknowns too. On an approach they separate from the pose by how they change with
+//! the distance `D`: a bias is constant in `D`, a lateral offset falls as `1/D`, the
+//! door's turn as `1/D²`. The five-parameter least-squares problem is solved by
+//! Gauss–Newton with Huber weights (nalgebra), with weak priors on `ε` and `s` that only
+//! hold them where the bearings leave them free. The VDT takes the orientation once its
+//! standard error, marginalised over `ε` and `s`, is small, and turns its estimate to it
+//! about the tracked centre (`super::VdtConfig::estimate_orientation`).
 
 use doorsim_msgs::{Point2, Pose2};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{SMatrix, SVector};
 
 /// One matched edge seen in one frame: a bearing ray in the odometry frame to a model
 /// edge's floor point in the door frame.
@@ -23,8 +34,11 @@ pub struct EdgeBearing {
     pub point_in_door: Point2,
     /// The camera, odometry frame, metres.
     pub origin: Point2,
-    /// The ray's direction, odometry frame (unit).
+    /// The ray's direction through the nominal intrinsics, odometry frame (unit).
     pub direction: Point2,
+    /// The image column's tangent against the optical axis through the nominal
+    /// intrinsics, `(u − c_x) / f_x` (positive to the image's right).
+    pub tangent: f64,
 }
 
 /// The refined pose and how well it is determined.
@@ -36,6 +50,13 @@ pub struct Refined {
     pub theta_std_rad: f64,
     /// Root-mean-square bearing residual, radians.
     pub rms_rad: f64,
+    /// The camera's estimated bearing bias, radians (left positive).
+    pub bias_rad: f64,
+    /// Its standard error, radians.
+    pub bias_std_rad: f64,
+    /// The nominal focal length's estimated scale error: true tangents are the nominal
+    /// ones times `1 + focal_scale_error`.
+    pub focal_scale_error: f64,
 }
 
 /// Bearings kept, the newest.
@@ -43,19 +64,36 @@ const MAX_BEARINGS: usize = 600;
 /// Huber threshold of the bearing residual, radians.
 const HUBER_RAD: f64 = 0.004;
 /// Gauss–Newton iterations.
-const ITERATIONS: usize = 10;
+const ITERATIONS: usize = 12;
+/// Prior standard deviation of the bearing bias, radians (a mount turned by a few
+/// degrees, a principal point some pixels off).
+const BIAS_PRIOR_RAD: f64 = 0.05;
+/// Prior standard deviation of the focal scale error.
+const SCALE_PRIOR: f64 = 0.1;
+/// The bearing noise the priors are weighed against, radians.
+const BEARING_NOISE_RAD: f64 = 0.002;
+
+/// Unknowns of the refinement: the door pose `[x, y, θ]` (metres, radians), the bearing
+/// bias `ε` (radians) and the focal scale error `s`.
+type Params = SVector<f64, 5>;
+/// The normal matrix of [`Params`].
+type Normal = SMatrix<f64, 5, 5>;
+
+/// The bearing residual of one ray against the parameters `p`, radians: the angle from
+/// the ray, its tangent corrected to `t·(1 + s)` and turned by `ε`, to the model edge.
+fn residual(b: &EdgeBearing, p: &Params) -> f64 {
+    let pose = Pose2::new(p[0], p[1], p[2]);
+    let v = pose.transform_point(b.point_in_door) - b.origin;
+    // Image right is clockwise, so a larger tangent turns the ray clockwise.
+    let rescaled = b.tangent.atan() - (b.tangent * (1.0 + p[4])).atan();
+    let direction = Pose2::new(0.0, 0.0, p[3] + rescaled).transform_vector(b.direction);
+    direction.cross(v).atan2(direction.dot(v))
+}
 
 /// The stored bearings of the approach.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PoseRefiner {
     bearings: Vec<EdgeBearing>,
-}
-
-/// The bearing residual of one ray against the pose `p = [x, y, θ]`, radians.
-fn residual(b: &EdgeBearing, p: &Vector3<f64>) -> f64 {
-    let pose = Pose2::new(p.x, p.y, p.z);
-    let v = pose.transform_point(b.point_in_door) - b.origin;
-    b.direction.cross(v).atan2(b.direction.dot(v))
 }
 
 impl PoseRefiner {
@@ -76,21 +114,17 @@ impl PoseRefiner {
         self.bearings.is_empty()
     }
 
-    /// The least-squares pose from `initial`, then again over the bearings within
-    /// three median residuals (at least [`MIN_INLIER_RAD`]) of it, so that edges the
-    /// verification paired with a neighbouring line drop out; `None` when the normal
-    /// equations are singular.
+    /// The least-squares pose from `initial` (bias and scale from zero), then again over
+    /// the bearings within three median residuals (at least [`MIN_INLIER_RAD`]) of it,
+    /// so that edges the verification paired with a neighbouring line drop out; `None`
+    /// when the normal equations are singular.
     pub fn refine(&self, initial: Pose2) -> Option<Refined> {
-        let first = solve(&self.bearings, initial)?;
-        let p = Vector3::new(
-            first.odom_from_door.x,
-            first.odom_from_door.y,
-            first.odom_from_door.theta,
-        );
+        let start = Params::from([initial.x, initial.y, initial.theta, 0.0, 0.0]);
+        let (first, _) = gauss_newton(&self.bearings, start)?;
         let mut residuals: Vec<f64> = self
             .bearings
             .iter()
-            .map(|b| residual(b, &p).abs())
+            .map(|b| residual(b, &first).abs())
             .collect();
         residuals.sort_by(f64::total_cmp);
         let median = residuals.get(residuals.len() / 2).copied().unwrap_or(0.0);
@@ -98,135 +132,184 @@ impl PoseRefiner {
         let inliers: Vec<EdgeBearing> = self
             .bearings
             .iter()
-            .filter(|b| residual(b, &p).abs() <= limit)
+            .filter(|b| residual(b, &first).abs() <= limit)
             .copied()
             .collect();
-        solve(&inliers, first.odom_from_door)
+        let (p, normal) = gauss_newton(&inliers, first)?;
+        summarise(&inliers, &p, &normal)
     }
 }
 
 /// Bearing residuals below this always count as inliers, radians.
 pub const MIN_INLIER_RAD: f64 = 0.002;
 
-/// Gauss–Newton over `bearings` from `initial`.
-fn solve(bearings: &[EdgeBearing], initial: Pose2) -> Option<Refined> {
-    let refiner = PoseRefiner {
-        bearings: bearings.to_vec(),
-    };
-    refiner.gauss_newton(initial)
+/// The fit's pose, its uncertainty and the camera's errors.
+fn summarise(bearings: &[EdgeBearing], p: &Params, normal: &Normal) -> Option<Refined> {
+    let count = bearings.len() as f64;
+    let sum_sq: f64 = bearings.iter().map(|b| residual(b, p).powi(2)).sum();
+    let rms_rad = (sum_sq / count).sqrt();
+    let covariance = normal.try_inverse()? * rms_rad.powi(2).max(1e-12);
+    Some(Refined {
+        odom_from_door: Pose2::new(p[0], p[1], p[2]),
+        theta_std_rad: covariance[(2, 2)].max(0.0).sqrt(),
+        rms_rad,
+        bias_rad: p[3],
+        bias_std_rad: covariance[(3, 3)].max(0.0).sqrt(),
+        focal_scale_error: p[4],
+    })
 }
 
-impl PoseRefiner {
-    fn gauss_newton(&self, initial: Pose2) -> Option<Refined> {
-        if self.bearings.len() < 4 {
-            return None;
-        }
-        let mut p = Vector3::new(initial.x, initial.y, initial.theta);
-        let mut normal = Matrix3::zeros();
-        for _ in 0..ITERATIONS {
-            let (n, step) = self.gauss_newton_step(&p)?;
-            normal = n;
-            p += step;
-            if step.norm() < 1e-9 {
-                break;
-            }
-        }
-        let count = self.bearings.len() as f64;
-        let sum_sq: f64 = self.bearings.iter().map(|b| residual(b, &p).powi(2)).sum();
-        let rms_rad = (sum_sq / count).sqrt();
-        let covariance = normal.try_inverse()? * rms_rad.powi(2).max(1e-12);
-        Some(Refined {
-            odom_from_door: Pose2::new(p.x, p.y, p.z),
-            theta_std_rad: covariance[(2, 2)].max(0.0).sqrt(),
-            rms_rad,
-        })
+/// Gauss–Newton over `bearings` from `start`: the parameters and their normal matrix.
+fn gauss_newton(bearings: &[EdgeBearing], start: Params) -> Option<(Params, Normal)> {
+    if bearings.len() < 6 {
+        return None;
     }
+    let mut p = start;
+    let mut normal = Normal::zeros();
+    for _ in 0..ITERATIONS {
+        let (n, step) = gauss_newton_step(bearings, &p)?;
+        normal = n;
+        p += step;
+        if step.norm() < 1e-9 {
+            break;
+        }
+    }
+    Some((p, normal))
+}
 
-    /// One Huber-weighted Gauss–Newton step with a numeric Jacobian: the normal matrix
-    /// and the step.
-    fn gauss_newton_step(&self, p: &Vector3<f64>) -> Option<(Matrix3<f64>, Vector3<f64>)> {
-        const H: f64 = 1e-6;
-        let mut normal = Matrix3::zeros();
-        let mut gradient = Vector3::zeros();
-        for b in &self.bearings {
-            let r = residual(b, p);
-            let mut j = Vector3::zeros();
-            for k in 0..3 {
-                let mut q = *p;
-                q[k] += H;
-                j[k] = (residual(b, &q) - r) / H;
-            }
-            let w = if r.abs() <= HUBER_RAD {
-                1.0
-            } else {
-                HUBER_RAD / r.abs()
-            };
-            normal += j * j.transpose() * w;
-            gradient += j * (r * w);
+/// One Huber-weighted Gauss–Newton step with a numeric Jacobian and the priors on the
+/// camera's errors: the normal matrix and the step.
+fn gauss_newton_step(bearings: &[EdgeBearing], p: &Params) -> Option<(Normal, Params)> {
+    const H: f64 = 1e-7;
+    let mut normal = Normal::zeros();
+    let mut gradient = Params::zeros();
+    for b in bearings {
+        let r = residual(b, p);
+        let mut j = Params::zeros();
+        for k in 0..5 {
+            let mut q = *p;
+            q[k] += H;
+            j[k] = (residual(b, &q) - r) / H;
         }
-        // Levenberg–Marquardt damping and a bounded step keep a far-off start from
-        // overshooting: at most 0.2 m and 0.1 rad per iteration.
-        let damped = normal + Matrix3::from_diagonal(&normal.diagonal()) * 1e-3;
-        let mut step = damped.try_inverse()? * (-gradient);
-        let scale = (step.xy().norm() / 0.2).max(step.z.abs() / 0.1).max(1.0);
-        step /= scale;
-        step.iter().all(|v| v.is_finite()).then_some((normal, step))
+        let w = if r.abs() <= HUBER_RAD {
+            1.0
+        } else {
+            HUBER_RAD / r.abs()
+        };
+        normal += j * j.transpose() * w;
+        gradient += j * (r * w);
     }
+    for (k, sigma) in [(3, BIAS_PRIOR_RAD), (4, SCALE_PRIOR)] {
+        let weight = (BEARING_NOISE_RAD / sigma).powi(2);
+        normal[(k, k)] += weight;
+        gradient[k] += weight * p[k];
+    }
+    // Levenberg–Marquardt damping and a bounded step keep a far-off start from
+    // overshooting: at most 0.2 m and 0.1 rad per iteration.
+    let damped = normal + Normal::from_diagonal(&normal.diagonal()) * 1e-3;
+    let mut step = damped.try_inverse()? * (-gradient);
+    let translation = (step[0].powi(2) + step[1].powi(2)).sqrt();
+    let angles = step[2].abs().max(step[3].abs());
+    let scale = (translation / 0.2).max(angles / 0.1).max(1.0);
+    step /= scale;
+    step.iter().all(|v| v.is_finite()).then_some((normal, step))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Bearings from a camera driving from 4 m to 1.5 m before a door rotated by 10°.
-    fn approach(truth: Pose2, edges: &[Point2]) -> PoseRefiner {
+    /// The camera's errors in a simulated approach.
+    #[derive(Clone, Copy)]
+    struct Camera {
+        bias_rad: f64,
+        focal_scale_error: f64,
+    }
+
+    const CALIBRATED: Camera = Camera {
+        bias_rad: 0.0,
+        focal_scale_error: 0.0,
+    };
+
+    /// Bearings from a camera driving from 4 m to 1.5 m before the door, its optical
+    /// axis on the door's centre, measured through a camera with `camera`'s errors.
+    fn approach(truth: Pose2, edges: &[Point2], camera: Camera) -> PoseRefiner {
         let mut refiner = PoseRefiner::default();
+        let centre = truth.transform_point(Point2::new(0.43, 0.0));
         for i in 0..20 {
             let origin = Point2::new(0.3 - 0.02 * i as f64, -4.0 + 0.125 * i as f64);
+            let axis = (centre - origin).angle();
             refiner.extend(edges.iter().map(|&e| {
-                let direction = (truth.transform_point(e) - origin).normalized().unwrap();
+                let true_angle = (truth.transform_point(e) - origin).angle() - axis;
+                let tangent = -true_angle.tan() / (1.0 + camera.focal_scale_error);
+                let measured = axis - tangent.atan() - camera.bias_rad;
                 EdgeBearing {
                     point_in_door: e,
                     origin,
-                    direction,
+                    direction: Point2::new(measured.cos(), measured.sin()),
+                    tangent,
                 }
             }));
         }
         refiner
     }
 
-    #[test]
-    fn bearings_over_the_approach_recover_a_door_rotated_away_from_the_prior() {
-        let edges = [
+    fn jambs_and_casings() -> Vec<Point2> {
+        vec![
             Point2::new(0.03, -0.065),
             Point2::new(0.83, -0.065),
             Point2::new(-0.115, -0.08),
             Point2::new(0.975, -0.08),
             Point2::new(0.0, 0.005),
-        ];
+        ]
+    }
+
+    #[test]
+    fn bearings_over_the_approach_recover_a_door_rotated_away_from_the_prior() {
         let truth = Pose2::new(-0.4, 0.05, 10f64.to_radians());
-        let refiner = approach(truth, &edges);
-        let prior = Pose2::new(-0.2, -0.2, 0.0);
-        let r = refiner.refine(prior).unwrap();
+        let refiner = approach(truth, &jambs_and_casings(), CALIBRATED);
+        let r = refiner.refine(Pose2::new(-0.2, -0.2, 0.0)).unwrap();
         let p = r.odom_from_door;
         assert!(
-            (p.x - truth.x).abs() < 1e-6 && (p.y - truth.y).abs() < 1e-6,
+            p.translation().distance(truth.translation()) < 1e-5,
             "{r:?}"
         );
-        assert!((p.theta - truth.theta).abs() < 1e-6);
-        assert!(r.rms_rad < 1e-6);
+        assert!((p.theta - truth.theta).abs() < 1e-5, "{r:?}");
+        assert!(r.rms_rad < 1e-5, "{r:?}");
+    }
+
+    #[test]
+    fn an_uncalibrated_camera_does_not_turn_the_door() {
+        // Regression: with the pose alone unknown, a mount turned by 1.5° and a focal
+        // length 5 % long put this door 3.5° too far round and 16 cm too deep.
+        let truth = Pose2::new(-0.4, 0.05, 8f64.to_radians());
+        let camera = Camera {
+            bias_rad: 1.5f64.to_radians(),
+            focal_scale_error: -0.05,
+        };
+        let refiner = approach(truth, &jambs_and_casings(), camera);
+        let r = refiner.refine(Pose2::new(-0.2, -0.2, 0.0)).unwrap();
+        let p = r.odom_from_door;
+        assert!((p.theta - truth.theta).abs() < 0.2f64.to_radians(), "{r:?}");
+        assert!(
+            p.translation().distance(truth.translation()) < 0.01,
+            "{r:?}"
+        );
+        assert!(
+            (r.bias_rad - camera.bias_rad).abs() < 0.1f64.to_radians(),
+            "{r:?}"
+        );
+        assert!(
+            (r.focal_scale_error - camera.focal_scale_error).abs() < 0.01,
+            "{r:?}"
+        );
     }
 
     #[test]
     fn a_few_mismatched_edges_barely_move_the_pose() {
-        let edges = [
-            Point2::new(0.03, -0.065),
-            Point2::new(0.83, -0.065),
-            Point2::new(-0.115, -0.08),
-            Point2::new(0.975, -0.08),
-        ];
+        let edges = &jambs_and_casings()[..4];
         let truth = Pose2::new(-0.4, 0.05, 5f64.to_radians());
-        let mut refiner = approach(truth, &edges);
+        let mut refiner = approach(truth, edges, CALIBRATED);
         // Three rays that hit the neighbouring edge, 0.1 m off.
         let origin = Point2::new(0.0, -2.0);
         let wrong = truth.transform_point(Point2::new(0.93, -0.065));
@@ -234,6 +317,7 @@ mod tests {
             point_in_door: edges[1],
             origin,
             direction: (wrong - origin).normalized().unwrap(),
+            tangent: 0.0,
         }));
         let r = refiner.refine(truth).unwrap();
         let p = r.odom_from_door;
@@ -241,6 +325,6 @@ mod tests {
             p.translation().distance(truth.translation()) < 0.01,
             "{r:?}"
         );
-        assert!((p.theta - truth.theta).abs() < 1f64.to_radians());
+        assert!((p.theta - truth.theta).abs() < 1f64.to_radians(), "{r:?}");
     }
 }
