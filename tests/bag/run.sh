@@ -21,7 +21,12 @@ trap 'rm -rf "$tmp"' EXIT
 vdt_bag="$tmp/bags/seed001_short_range__vdt__trial00002.mcap"
 "$venv/bin/python" tests/bag/check_bag.py "$vdt_bag" --expect-camera
 # Through ROS messages the camera mount is a quaternion and times are nanoseconds: the
-# replayed base commands agree with the live ones to rounding, not bit for bit.
+# replayed base commands agree with the live ones to rounding, not bit for bit. The VDT's
+# multi-view refinement (perception/src/vdt/refine.rs) solves for the door pose with the
+# camera's bias and focal scale, directions the first frames barely fix, and it magnifies
+# that rounding about a million times: 1.5e-14 rad/s with the orientation frozen, 3.0e-8
+# rad/s with it refined (seed001_short_range trial 2). So the bound here is 1e-6, not the
+# laser replays' 1e-9 (tests/e2e/bag.rs).
 line=$("$doorsim" replay "$vdt_bag")
 echo "$line"
 "$venv/bin/python" - "$line" <<'PY'
@@ -30,6 +35,6 @@ line = sys.argv[1]
 if ": 0 differ from the log" in line:
     sys.exit(0)
 m = re.search(r"largest base difference (\S+) m/s, (\S+) rad/s", line)
-if not m or max(float(m[1]), float(m[2])) > 1e-9:
+if not m or max(float(m[1]), float(m[2])) > 1e-6:
     sys.exit(f"the replayed VDT commands differ from the bag's: {line}")
 PY
