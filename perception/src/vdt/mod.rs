@@ -398,18 +398,13 @@ impl Local {
         let tracked = about_centre(self.odom_from_door.theta);
         self.odom_from_door = self
             .refined(tracked, centre_in_door, cfg)
-            .map_or(tracked, |r| about_centre(r.odom_from_door.theta));
+            .map_or(tracked, |r| about_centre(r.theta));
         self.corrected = true;
     }
 
-    /// The refinement, if its orientation is well determined, within the tolerated
+    /// The refined pose, if its orientation is well determined, within the tolerated
     /// orientation error of the prior, and its door centre near the tracked hypothesis.
-    fn refined(
-        &self,
-        tracked: Pose2,
-        centre_in_door: Point2,
-        cfg: &VdtConfig,
-    ) -> Option<refine::Refined> {
+    fn refined(&self, tracked: Pose2, centre_in_door: Point2, cfg: &VdtConfig) -> Option<Pose2> {
         if !cfg.estimate_orientation || self.refiner.len() < cfg.min_bearings {
             return None;
         }
@@ -423,7 +418,7 @@ impl Local {
         let ok = r.theta_std_rad <= cfg.max_theta_std_rad
             && correction.abs() <= cfg.max_orientation_correction_rad
             && moved <= cfg.max_refined_shift_m;
-        ok.then_some(r)
+        ok.then_some(r.odom_from_door)
     }
 
     /// The opening's two edges on the face the camera at `camera_in_odom` looks at, door

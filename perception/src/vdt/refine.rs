@@ -52,8 +52,6 @@ pub struct Refined {
     pub rms_rad: f64,
     /// The camera's estimated bearing bias, radians (left positive).
     pub bias_rad: f64,
-    /// Its standard error, radians.
-    pub bias_std_rad: f64,
     /// The nominal focal length's estimated scale error: true tangents are the nominal
     /// ones times `1 + focal_scale_error`.
     pub focal_scale_error: f64,
@@ -154,7 +152,6 @@ fn summarise(bearings: &[EdgeBearing], p: &Params, normal: &Normal) -> Option<Re
         theta_std_rad: covariance[(2, 2)].max(0.0).sqrt(),
         rms_rad,
         bias_rad: p[3],
-        bias_std_rad: covariance[(3, 3)].max(0.0).sqrt(),
         focal_scale_error: p[4],
     })
 }
