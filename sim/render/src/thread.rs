@@ -209,10 +209,22 @@ impl Renderer {
 }
 
 impl Drop for Renderer {
-    /// Frees the GPU side on the render thread, without waiting.
+    /// Frees the GPU side on the render thread and waits until it is freed: a drop left
+    /// queued when `main` returns ran while the process's exit terminated the EGL
+    /// display (`make_current` → `BadDisplay`, a panic on the render thread, then a
+    /// corrupted heap and an abort after every result had been written).
     fn drop(&mut self) {
-        if let (Some(gpu), Ok(jobs)) = (self.gpu.take(), jobs()) {
-            let _ = jobs.send(Box::new(move || drop(gpu)));
+        let (Some(gpu), Ok(jobs)) = (self.gpu.take(), jobs()) else {
+            return;
+        };
+        let (done, freed) = sync_channel::<()>(1);
+        let job: Job = Box::new(move || {
+            // A panic while freeing is not resumed: this runs in a destructor.
+            let _ = catch_unwind(AssertUnwindSafe(move || drop(gpu)));
+            let _ = done.send(());
+        });
+        if jobs.send(job).is_ok() {
+            let _ = freed.recv();
         }
     }
 }
