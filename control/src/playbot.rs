@@ -185,7 +185,11 @@ impl PlaybotBehaviour {
         match self.stage {
             Stage::Look { .. } | Stage::Done => StageName::Look,
             Stage::Approach { .. } => StageName::Approach,
-            Stage::Failed(StageFailure::Timeout(s) | StageFailure::RetriesExhausted(s)) => s,
+            Stage::Failed(
+                StageFailure::Timeout(s)
+                | StageFailure::RetriesExhausted(s)
+                | StageFailure::ControllerFailed(s),
+            ) => s,
         }
     }
 

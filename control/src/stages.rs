@@ -196,6 +196,10 @@ pub enum StageFailure {
     /// A stage was retried as often as allowed and failed again.
     #[error("retries_exhausted:{0}")]
     RetriesExhausted(StageName),
+    /// The controller itself failed in this stage (a hosted controller raised, answered
+    /// nonsense or exited); its message is on stderr.
+    #[error("controller_failed:{0}")]
+    ControllerFailed(StageName),
 }
 
 /// Where the traversal stands after a tick.

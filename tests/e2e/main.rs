@@ -8,6 +8,7 @@ mod camera;
 mod fuzz;
 mod import;
 mod laser;
+mod python;
 mod record;
 mod replay;
 mod rgbd;

@@ -42,6 +42,53 @@ def test_a_camera_episode_observes_the_grey_image():
     assert obs["image"].std() > 5.0  # a rendered room, not the zeros of no frame
 
 
+def test_a_depth_episode_observes_metric_depth_and_the_head():
+    scenario = str(ROOT / "scenarios/suites/camera/depth_partly_open.toml")
+    env = gym.make("doorsim/DoorTraversal-v0", scenario=scenario, sensors="depth")
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):
+        obs, *_ = env.step([0.0, 0.0])
+    assert "image" not in obs  # the depth pipeline reads no grey images
+    valid = obs["depth"][obs["depth"] > 0.0]
+    assert valid.size > 0.5 * obs["depth"].size
+    # A room a few metres across, in metres along the optical axis.
+    assert 0.3 < np.median(valid) < 15.0 and valid.max() < 30.0
+    assert obs["head"].shape == (2,)
+
+
+def test_the_head_follows_pan_targets_at_its_speed_limit_and_stays_in_its_limits():
+    scenario = str(ROOT / "scenarios/suites/seed001/seed001_short_range.toml")
+    env = gym.make("doorsim/DoorTraversal-v0", scenario=scenario, sensors="vdt", control_head=True)
+    check_env(env.unwrapped, skip_render_check=True)
+    low, high = env.action_space.low, env.action_space.high
+    assert env.action_space.shape == (4,)
+    obs, _ = env.reset(seed=1)
+    pans = [obs["head"][0]]
+    for _ in range(40):
+        obs, *_ = env.step([0.0, 0.0, 10.0, 0.0])  # far past the pan limit: clipped
+        pans.append(obs["head"][0])
+    assert all(b >= a - 1e-12 for a, b in zip(pans, pans[1:]))  # turns one way, never back
+    assert pans[1] > pans[0] and pans[-1] == pytest.approx(high[2], abs=1e-6)
+    assert low[2] < 0.0 < high[2]
+
+
+def test_the_arm_follows_joint_targets_where_the_robot_has_one():
+    scenario = str(ROOT / "scenarios/suites/smoke/open_latched_door.toml")
+    with pytest.raises(ValueError, match="no arm"):
+        gym.make("doorsim/DoorTraversal-v0", scenario=WIDE, control_arm=True)
+    env = gym.make("doorsim/DoorTraversal-v0", scenario=scenario, control_arm=True)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert env.action_space.shape == (5,)
+    obs, _ = env.reset(seed=0)
+    target = obs["arm"].copy()
+    target[0] += 0.3  # the waist 0.3 rad to the left
+    for _ in range(60):
+        obs, *_ = env.step([0.0, 0.0, *target])
+    assert obs["arm"][0] == pytest.approx(target[0], abs=0.02)
+    assert obs["arm_force_n"][0] >= 0.0
+
+
 def test_an_episode_replayed_with_the_same_seed_and_actions_is_identical():
     def episode():
         env = gym.make("doorsim/DoorTraversal-v0", scenario=WIDE)
@@ -124,4 +171,29 @@ def test_the_example_controller_scores_on_the_clis_trials():
     spec.loader.exec_module(example)
     outcomes = example.score(WIDE, 3)
     assert len(outcomes) == 3
-    assert all(o in ("success", "failure") for o, _ in outcomes)
+    assert all(o in ("success", "failure") for o, _, _ in outcomes)
+
+
+def test_the_cli_scoring_a_python_controller_gives_the_environments_trials(tmp_path):
+    import sys
+
+    examples = ROOT / "scenarios/python/examples"
+    env = dict(os.environ, PYTHONPATH=str(examples), DOORSIM_PYTHON=sys.executable)
+    subprocess.run([DOORSIM, "run", WIDE, "--pipeline", "python:door_pursuit:DoorPursuit", "--trials", "4",
+                    "--jobs", "2", "--out", str(tmp_path)], check=True, capture_output=True, text=True, env=env)
+    cli_rows = [json.loads(l) for l in (tmp_path / "results.jsonl").read_text().splitlines()]
+    spec = importlib_spec(examples / "door_pursuit.py")
+    stepped = [result for _, _, result in spec.score(WIDE, 4)]
+    for row in cli_rows + stepped:
+        row.pop("wall_time_s")
+        row.pop("pipeline")
+    assert cli_rows == stepped
+
+
+def importlib_spec(path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -227,7 +227,7 @@ fn draw_targets(canvas: &mut dyn Canvas, t: &doorsim_control::TrackedTargets) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use doorsim_control::{StageName, StageStatus, StageTimeouts, TraversalGains};
     use doorsim_msgs::hal::{FakeOdometry, Localiser, WheelOdometer};
@@ -258,7 +258,7 @@ mod tests {
     }
 
     /// Observations from fake odometry, with ground truth when `truth` is set.
-    fn observations(odometry: &FakeOdometry, truth: bool) -> Observations {
+    pub(crate) fn observations(odometry: &FakeOdometry, truth: bool) -> Observations {
         let door = door();
         let angle = std::f64::consts::FRAC_PI_2;
         let map_from_base = odometry.map_from_odom() * odometry.odom_from_base();
@@ -301,7 +301,7 @@ mod tests {
         })
     }
 
-    fn two_metres_before_the_door() -> FakeOdometry {
+    pub(crate) fn two_metres_before_the_door() -> FakeOdometry {
         FakeOdometry {
             odom_from_base: Pose2::new(0.45, -2.0, std::f64::consts::FRAC_PI_2),
             map_from_odom: Pose2::default(),

@@ -12,6 +12,7 @@ pub mod log;
 mod pipeline;
 mod playbot_handle;
 mod playbot_stack;
+mod python_stack;
 pub mod replay;
 mod sonar_fusion;
 mod stack;
@@ -20,5 +21,8 @@ mod vdt_stack;
 pub use door_stack::DoorStack;
 pub use pipeline::{CameraNeeds, Pipeline, Rate, SensorNeeds};
 pub use playbot_stack::PlaybotStack;
+pub use python_stack::{
+    PYTHON_MAX_SPEED_MPS, PYTHON_MAX_YAW_RATE_RADPS, PythonController, PythonStack,
+};
 pub use stack::{RobotStack, StackConfig, StackStatus};
 pub use vdt_stack::VdtStack;

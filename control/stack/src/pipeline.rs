@@ -3,6 +3,7 @@
 
 use crate::door_stack::DoorStack;
 use crate::playbot_stack::PlaybotStack;
+use crate::python_stack::{PythonController, PythonStack};
 use crate::stack::{RobotStack, StackConfig};
 use crate::vdt_stack::VdtStack;
 use doorsim_learned::{CnnDoorDetector, PointNetDoorDetector};
@@ -12,45 +13,41 @@ use doorsim_perception::{
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-/// How the robot perceives the door: which estimator feeds the controller.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+/// How the robot perceives the door: which estimator feeds the controller. Written and
+/// read (scenario files, results) by its command-line [`name`](Self::name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Pipeline {
     /// Ground-truth door pose: the upper bound.
-    #[serde(rename = "oracle")]
     Oracle,
     /// The door database seen through the believed pose (localisation + odometry).
-    #[serde(rename = "dead-reckoning")]
     DeadReckoning,
     /// Seed 000's heuristic laser door detector with its geometric-median filter, on the
     /// LiDAR scans and the door database seen through the believed pose.
-    #[serde(rename = "laser")]
     Laser,
     /// Seed 000 §5.3's 1D-CNN (the committed model) on the same scans and prior, with the
     /// same geometric-median filter (§6).
-    #[serde(rename = "laser-cnn")]
     LaserCnn,
     /// Seed 000 §5.2's DoorPointNet (the committed model) on the same scans and prior,
     /// with the same filter.
-    #[serde(rename = "laser-pointnet")]
     LaserPointNet,
     /// The same detector and filter on a virtual scan from the scenario's depth camera
     /// (seed 000 §6): the horizon rows of its depth image, at the camera's rate.
-    #[serde(rename = "depth")]
     Depth,
     /// Seed 001's vision-based door traversal: line segments of the pan-tilt camera's
     /// grey images, indexing, consistency over time and the five-state behaviour.
-    #[serde(rename = "vdt")]
     Vdt,
     /// Seed 002's Playbot: pan-tilt sweeps of the grey camera in four phases, the
     /// multiscale door-frame search on each, then the arm opens the door.
-    #[serde(rename = "playbot")]
     Playbot,
+    /// A controller class written in Python (`python:MODULE:CLASS`), hosted in a child
+    /// process: it reads the LiDAR, odometry and door database and answers the base twist.
+    Python(PythonController),
 }
 
 impl Pipeline {
-    /// All pipelines.
+    /// All registered pipelines (Python controllers are named by the user instead).
     pub const ALL: [Pipeline; 8] = [
         Pipeline::Oracle,
         Pipeline::DeadReckoning,
@@ -73,18 +70,47 @@ impl Pipeline {
             Pipeline::Depth => "depth",
             Pipeline::Vdt => "vdt",
             Pipeline::Playbot => "playbot",
+            Pipeline::Python(controller) => controller.name(),
         }
     }
 
-    /// Parses a name; the error lists the known ones.
+    /// Parses a name (a registered one or `python:MODULE:CLASS`); the error lists the
+    /// known ones.
     pub fn parse(name: &str) -> Result<Self, String> {
+        if let Some(controller) = PythonController::parse(name) {
+            return controller.map(Pipeline::Python);
+        }
         Self::ALL
             .into_iter()
             .find(|p| p.name() == name)
             .ok_or_else(|| {
                 let known: Vec<_> = Self::ALL.iter().map(|p| p.name()).collect();
-                format!("unknown pipeline '{name}' (known: {})", known.join(", "))
+                format!(
+                    "unknown pipeline '{name}' (known: {}, python:MODULE:CLASS)",
+                    known.join(", ")
+                )
             })
+    }
+
+    /// The Python controller, for a `python:MODULE:CLASS` pipeline.
+    pub fn python(self) -> Option<PythonController> {
+        match self {
+            Pipeline::Python(controller) => Some(controller),
+            _ => None,
+        }
+    }
+}
+
+impl Serialize for Pipeline {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Pipeline {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        Pipeline::parse(&name).map_err(serde::de::Error::custom)
     }
 }
 
@@ -176,6 +202,7 @@ impl Pipeline {
                 }),
                 sonar: None,
             },
+            Pipeline::Python(controller) => controller.needs(),
         }
     }
 
@@ -206,7 +233,7 @@ impl Pipeline {
                 VirtualScanConfig::default(),
                 LaserEstimator::new(LaserEstimatorConfig::default(), rng()),
             )),
-            Pipeline::Vdt | Pipeline::Playbot => return None,
+            Pipeline::Vdt | Pipeline::Playbot | Pipeline::Python(_) => return None,
         })
     }
 
@@ -215,6 +242,7 @@ impl Pipeline {
         match (self, self.estimator(config)) {
             (_, Some(estimator)) => Box::new(DoorStack::new(self, estimator, config)),
             (Pipeline::Playbot, None) => Box::new(PlaybotStack::new(config)),
+            (Pipeline::Python(controller), None) => Box::new(PythonStack::new(controller)),
             (_, None) => Box::new(VdtStack::new(config)),
         }
     }

@@ -15,7 +15,7 @@ use doorsim_runner::{
 use doorsim_scenario::{InputError, Pipeline, Scenario};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -519,6 +519,21 @@ pub fn apply_overrides(
             "--record-trials",
             format!("trial {t} is beyond every scenario's trials (at most {most}, indices from 0)"),
         ));
+    }
+    check_python_controllers(scenarios)
+}
+
+/// Builds each Python controller the scenarios name once, before any trial runs: a
+/// missing module or a failing constructor is bad input, not a batch of failed trials.
+fn check_python_controllers(scenarios: &[Scenario]) -> Result<(), InputError> {
+    let controllers: BTreeSet<_> = scenarios
+        .iter()
+        .flat_map(|s| s.pipelines.iter().filter_map(|p| p.python()))
+        .collect();
+    for controller in controllers {
+        controller
+            .check()
+            .map_err(|m| InputError::new("--pipeline", m))?;
     }
     Ok(())
 }

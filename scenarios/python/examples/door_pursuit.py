@@ -7,14 +7,15 @@ shows something within ``stop_m`` straight ahead. Usage:
 
     python door_pursuit.py SCENARIO.toml [TRIALS]
 
-prints a success table like ``doorsim run``'s.
+steps it through the Gymnasium environment and prints a success table like
+``doorsim run``'s. The CLI scores the same class as a pipeline of its own (it needs only
+numpy, not the doorsim package):
+
+    PYTHONPATH=scenarios/python/examples doorsim run SCENARIO.toml --pipeline python:door_pursuit:DoorPursuit
 """
 import sys
 
-import gymnasium as gym
 import numpy as np
-
-import doorsim  # noqa: F401  (registers doorsim/DoorTraversal-v0)
 
 
 class DoorPursuit:
@@ -52,6 +53,11 @@ class DoorPursuit:
 
 
 def score(scenario, trials):
+    """``[(outcome, reason, result)]`` of trials 0..trials, stepped through the environment."""
+    import gymnasium as gym
+
+    import doorsim  # noqa: F401  (registers doorsim/DoorTraversal-v0)
+
     env = gym.make("doorsim/DoorTraversal-v0", scenario=scenario)
     controller = DoorPursuit()
     outcomes = []
@@ -61,7 +67,7 @@ def score(scenario, trials):
         while True:
             obs, _reward, terminated, truncated, info = env.step(controller.act(obs))
             if terminated or truncated:
-                outcomes.append((info["outcome"], info["reason"]))
+                outcomes.append((info["outcome"], info["reason"], info["result"]))
                 break
     return outcomes
 
@@ -70,9 +76,9 @@ if __name__ == "__main__":
     scenario = sys.argv[1]
     trials = int(sys.argv[2]) if len(sys.argv) > 2 else 20
     outcomes = score(scenario, trials)
-    successes = sum(o == "success" for o, _ in outcomes)
+    successes = sum(o == "success" for o, _, _ in outcomes)
     reasons = {}
-    for o, r in outcomes:
+    for o, r, _ in outcomes:
         if o != "success":
             reasons[r] = reasons.get(r, 0) + 1
     print(f"{'scenario':<40} {'controller':<12} trials success  failures")

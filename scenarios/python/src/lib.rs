@@ -7,11 +7,13 @@
 //! `[x, y, theta]`.
 
 use doorsim_batch::batch::{RunConfig, run_batch as batch_run};
-use doorsim_msgs::{Commands, Observations, Pose2, Twist2};
+use doorsim_msgs::{ARM_JOINTS, ArmCommand, Commands, HeadCommand, Observations, Pose2, Twist2};
 use doorsim_runner::Trial;
 use doorsim_scenario::presets::Presets;
+use doorsim_scenario::scenario::CameraConfig;
 use doorsim_scenario::suite::load_inputs;
 use doorsim_scenario::{Pipeline, Scenario};
+use doorsim_stack::CameraNeeds;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::borrow::Cow;
@@ -89,21 +91,37 @@ fn run_batch(
         .map_err(|e| PyRuntimeError::new_err(format!("{}: {e}", summary.display())))
 }
 
-/// What the controller sees at a control tick: `(stamp_s, scan ranges (metres, the
-/// latest scan; `inf`: no return), odom_from_base, believed map_from_base, true
-/// map_from_base, goal in the map, the door's [hinge x, hinge y, lock x, lock y] in the
-/// map as the door database has it, the grey image of a camera frame that arrived this
-/// tick (row-major, [`Episode::image_size`]))`.
-type Seen = (
-    f64,
-    Vec<f32>,
-    [f64; 3],
-    [f64; 3],
-    [f64; 3],
-    [f64; 2],
-    [f64; 4],
-    Option<Cow<'static, [u8]>>,
-);
+/// What the controller sees at a control tick, a dict in Python. Frames: `odom` is
+/// `odom_from_base`, the poses and points are in the map; metres, radians, seconds.
+#[derive(IntoPyObject)]
+struct Seen {
+    /// Time of the tick, seconds.
+    stamp_s: f64,
+    /// The latest scan's ranges, metres (`inf`: no return).
+    scan: Vec<f32>,
+    /// `odom_from_base` `[x, y, theta]` (wheel odometry).
+    odom: [f64; 3],
+    /// `map_from_base` as the robot believes it.
+    believed_pose: [f64; 3],
+    /// The true `map_from_base`.
+    true_pose: [f64; 3],
+    /// The goal in the map.
+    goal: [f64; 2],
+    /// The door database's `[hinge x, hinge y, lock x, lock y]` in the map.
+    door: [f64; 4],
+    /// The grey image of a camera frame that arrived this tick (row-major,
+    /// [`Episode::image_size`]), as `bytes`, not a list of 300 000 ints.
+    grey: Option<Cow<'static, [u8]>>,
+    /// The depth image of a camera frame that arrived this tick: row-major `f32` metres
+    /// along the optical axis (0: no return), little-endian `bytes`.
+    depth: Option<Cow<'static, [u8]>>,
+    /// The head's measured `[pan, tilt]`, radians, when the episode reads the camera.
+    head: Option<[f64; 2]>,
+    /// The arm's measured joints, radians, when the robot has an arm.
+    arm: Option<Vec<f64>>,
+    /// The arm's contact force, newtons, when the robot has an arm.
+    arm_force_n: Option<f64>,
+}
 
 /// How a step ended: `(seen, over, outcome, reason)`; `outcome` is `"success"` or
 /// `"failure"` once over, `reason` the failure's as in `results.jsonl` (`timeout`,
@@ -167,13 +185,39 @@ impl Episode {
         self.scenario.lidar.beam_count()
     }
 
-    /// `(width, height)` of the grey images, pixels, when the episode's sensing reads the
-    /// camera; `None` otherwise.
+    /// `(width, height)` of the camera's images, pixels, when the episode's sensing reads
+    /// the camera; `None` otherwise.
     #[getter]
     fn image_size(&self) -> Option<(u32, u32)> {
-        let reads = self.pipeline.needs().camera.is_some();
-        let camera = self.scenario.camera.as_ref().filter(|_| reads)?;
+        let camera = self.camera()?;
         Some((camera.intrinsics.width, camera.intrinsics.height))
+    }
+
+    /// Whether the episode's sensing reads grey images.
+    #[getter]
+    fn grey(&self) -> bool {
+        self.camera_needs().is_some_and(|c| c.grey)
+    }
+
+    /// Whether the episode's sensing reads depth images.
+    #[getter]
+    fn depth(&self) -> bool {
+        self.camera_needs().is_some_and(|c| c.depth)
+    }
+
+    /// The head's `[[pan lo, pan hi], [tilt lo, tilt hi]]` joint limits, radians, when the
+    /// episode reads the camera (its pan-tilt head then takes targets); `None` otherwise.
+    #[getter]
+    fn head_limits_rad(&self) -> Option<[[f64; 2]; 2]> {
+        let head = &self.camera()?.head;
+        Some([head.pan_limits_rad, head.tilt_limits_rad])
+    }
+
+    /// The arm's joint limits `[lo, hi]` (waist, shoulder, elbow), radians, when the robot
+    /// has an arm; `None` otherwise.
+    #[getter]
+    fn arm_limits_rad(&self) -> Option<Vec<[f64; 2]>> {
+        Some(self.scenario.arm.as_ref()?.limits_rad.to_vec())
     }
 
     /// The LiDAR's largest range, metres.
@@ -207,17 +251,23 @@ impl Episode {
     }
 
     /// Drives the base at `v_mps` (m/s forward) and `omega_radps` (rad/s, counter-
-    /// clockwise) until the next control tick.
-    fn step(&mut self, v_mps: f64, omega_radps: f64) -> PyResult<Stepped> {
+    /// clockwise) until the next control tick; `head` is a `(pan, tilt)` target (radians,
+    /// the head clamps it to its limits and moves at its own speed), `arm` joint targets
+    /// (radians, waist, shoulder, elbow; the arm moves each at its own speed limit).
+    /// `None` leaves the head or arm as it is going.
+    #[pyo3(signature = (v_mps, omega_radps, head=None, arm=None))]
+    fn step(
+        &mut self,
+        v_mps: f64,
+        omega_radps: f64,
+        head: Option<(f64, f64)>,
+        arm: Option<Vec<f64>>,
+    ) -> PyResult<Stepped> {
+        let commands = self.commands(Twist2 { v_mps, omega_radps }, head, arm)?;
         let Self { trial, scan, .. } = self;
         let trial = trial
             .as_mut()
             .ok_or_else(|| PyRuntimeError::new_err("step() before reset()"))?;
-        let commands = Commands {
-            base: Twist2 { v_mps, omega_radps },
-            head: None,
-            arm: None,
-        };
         trial.answer(&commands);
         // Once over, what the controller saw at the last tick stands.
         let over = trial.next_observations().is_none();
@@ -250,6 +300,64 @@ impl Episode {
     }
 }
 
+impl Episode {
+    /// The scenario's camera, when the episode's sensing reads it.
+    fn camera(&self) -> Option<&CameraConfig> {
+        self.camera_needs()?;
+        self.scenario.camera.as_ref()
+    }
+
+    /// What the episode's sensing wants of the camera.
+    fn camera_needs(&self) -> Option<CameraNeeds> {
+        self.pipeline.needs().camera
+    }
+
+    /// The commands of one step, the head and arm targets checked against what the robot
+    /// has.
+    fn commands(
+        &self,
+        base: Twist2,
+        head: Option<(f64, f64)>,
+        arm: Option<Vec<f64>>,
+    ) -> PyResult<Commands> {
+        let head = match (head, self.camera()) {
+            (None, _) => None,
+            (Some(_), None) => {
+                return Err(bad_input(
+                    "head: this episode has no pan-tilt head (its sensing reads no camera)",
+                ));
+            }
+            (Some((pan_rad, tilt_rad)), Some(_)) => Some(HeadCommand {
+                pan_rad,
+                tilt_rad,
+                max_rate_radps: None,
+            }),
+        };
+        let arm = match (arm, self.scenario.arm.as_ref()) {
+            (None, _) => None,
+            (Some(_), None) => return Err(bad_input("arm: the robot has no arm")),
+            (Some(targets), Some(spec)) if targets.len() == ARM_JOINTS => {
+                Some(ArmCommand::Joints {
+                    targets,
+                    max_rate: spec.max_speed_radps.iter().copied().fold(0.0, f64::max),
+                })
+            }
+            (Some(targets), Some(_)) => {
+                return Err(bad_input(format!(
+                    "arm: {} joint targets given, the arm has {ARM_JOINTS}",
+                    targets.len()
+                )));
+            }
+        };
+        Ok(Commands { base, head, arm })
+    }
+}
+
+/// `f32` values as their little-endian bytes (numpy's `frombuffer(..., "<f4")`).
+fn f32_bytes(values: &[f32]) -> Cow<'static, [u8]> {
+    Cow::Owned(values.iter().flat_map(|v| v.to_le_bytes()).collect())
+}
+
 /// What the controller sees in `o`, `scan` (the latest ranges) updated by its scan.
 fn seen(scan: &mut Vec<f32>, o: &Observations) -> Seen {
     if let Some(new) = &o.scan {
@@ -259,20 +367,25 @@ fn seen(scan: &mut Vec<f32>, o: &Observations) -> Seen {
         .truth
         .as_ref()
         .map_or(Pose2::IDENTITY, |t| t.map_from_base);
-    (
-        o.stamp_s,
-        scan.clone(),
-        pose(o.odom_from_base),
-        pose(o.believed_map_from_base()),
-        pose(truth),
-        [o.goal_in_map.x, o.goal_in_map.y],
-        [o.door.hinge.x, o.door.hinge.y, o.door.lock.x, o.door.lock.y],
-        // As `bytes`, not a list of 300 000 ints.
-        o.camera
-            .as_ref()
+    let frame = o.camera.as_ref();
+    Seen {
+        stamp_s: o.stamp_s,
+        scan: scan.clone(),
+        odom: pose(o.odom_from_base),
+        believed_pose: pose(o.believed_map_from_base()),
+        true_pose: pose(truth),
+        goal: [o.goal_in_map.x, o.goal_in_map.y],
+        door: [o.door.hinge.x, o.door.hinge.y, o.door.lock.x, o.door.lock.y],
+        grey: frame
             .and_then(|f| f.grey.as_ref())
             .map(|g| Cow::Owned(g.grey.clone())),
-    )
+        depth: frame
+            .and_then(|f| f.depth.as_ref())
+            .map(|d| f32_bytes(&d.depth_m)),
+        head: o.head.map(|h| [h.pan_rad, h.tilt_rad]),
+        arm: o.arm.as_ref().map(|a| a.joints.clone()),
+        arm_force_n: o.arm.as_ref().map(|a| a.force_n),
+    }
 }
 
 /// The native module.

@@ -71,11 +71,14 @@ impl std::str::FromStr for FailureReason {
         let stages = doorsim_control::StageName::ALL.map(|s| Self::Stage(StageFailure::Timeout(s)));
         let retries =
             doorsim_control::StageName::ALL.map(|s| Self::Stage(StageFailure::RetriesExhausted(s)));
+        let controllers =
+            doorsim_control::StageName::ALL.map(|s| Self::Stage(StageFailure::ControllerFailed(s)));
         simple
             .into_iter()
             .chain(surfaces)
             .chain(stages)
             .chain(retries)
+            .chain(controllers)
             .find(|r| r.to_string() == text)
             .ok_or_else(|| format!("unknown failure reason '{text}'"))
     }

@@ -7,11 +7,13 @@
 //! occupied cells become axis-aligned rectangles — runs along each image row, merged with
 //! identical runs in the rows below — each written as one `[[walls]]` segment along its
 //! longer side with its shorter side as thickness. Cell (column i, row j) of a W × H image
-//! covers map x ∈ origin.x + [i, i + 1)·resolution and y ∈ origin.y + [H − 1 − j, H − j)·
-//! resolution (row 0 is the top, as in nav2). The rest of the scenario — doors, robot,
-//! task — comes from the user's TOML, copied as written.
+//! covers x ∈ [i, i + 1)·resolution and y ∈ [H − 1 − j, H − j)·resolution of the grid frame
+//! (row 0 is the top, as in nav2), whose origin is the lower-left pixel's lower-left corner
+//! and which the map server's `origin: [x, y, yaw]` places in the map (`map_from_grid`:
+//! yaw turns the grid counter-clockwise about that corner). The rest of the scenario —
+//! doors, robot, task — comes from the user's TOML, copied as written, in the map frame.
 
-use doorsim_msgs::Point2;
+use doorsim_msgs::{Point2, Pose2};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use yaml_rust2::{Yaml, YamlLoader};
@@ -49,8 +51,9 @@ pub struct MapYaml {
     pub image: PathBuf,
     /// Metres per cell.
     pub resolution_m: f64,
-    /// Map position of the lower-left pixel's lower-left corner, metres.
-    pub origin: Point2,
+    /// The grid in the map: the lower-left pixel's lower-left corner (metres) and the
+    /// grid's counter-clockwise turn (radians), the map server's `origin: [x, y, yaw]`.
+    pub map_from_grid: Pose2,
     /// Whether white is occupied.
     pub negate: bool,
     /// Occupancy above which a cell is occupied, in [0, 1].
@@ -86,18 +89,21 @@ impl MapYaml {
         let resolution_m = number("resolution")?
             .filter(|r| r.is_finite() && *r > 0.0)
             .ok_or_else(|| error(place("resolution"), "must be a number of metres > 0"))?;
-        let origin = match doc["origin"].as_vec().map(|v| v.as_slice()) {
+        let map_from_grid = match doc["origin"].as_vec().map(|v| v.as_slice()) {
             Some([x, y, yaw]) => {
                 let f = |v: &Yaml| v.as_f64().or(v.as_i64().map(|i| i as f64));
                 match (f(x), f(y), f(yaw)) {
-                    (Some(x), Some(y), Some(0.0)) => Point2::new(x, y),
-                    (Some(_), Some(_), Some(_)) => {
+                    (Some(x), Some(y), Some(yaw))
+                        if x.is_finite() && y.is_finite() && yaw.is_finite() =>
+                    {
+                        Pose2::new(x, y, yaw)
+                    }
+                    _ => {
                         return Err(error(
                             place("origin"),
-                            "a turned map (yaw ≠ 0) is not supported",
+                            "must be [x, y, yaw] finite numbers (metres, metres, radians)",
                         ));
                     }
-                    _ => return Err(error(place("origin"), "must be [x, y, yaw] numbers")),
                 }
             }
             _ => return Err(error(place("origin"), "must be [x, y, yaw]")),
@@ -128,7 +134,7 @@ impl MapYaml {
         Ok(Self {
             image: folder.join(image),
             resolution_m,
-            origin,
+            map_from_grid,
             negate,
             occupied_thresh,
             mode,
@@ -163,8 +169,9 @@ pub struct Grid {
     pub occupied: Vec<bool>,
     /// Metres per cell.
     pub resolution_m: f64,
-    /// Map position of the lower-left corner of the bottom-left cell, metres.
-    pub origin: Point2,
+    /// The grid frame (origin at the lower-left corner of the bottom-left cell, x along
+    /// the rows) in the map frame.
+    pub map_from_grid: Pose2,
 }
 
 impl Grid {
@@ -180,22 +187,32 @@ impl Grid {
             height,
             occupied: image.pixels().map(|p| yaml.occupied(p.0[0])).collect(),
             resolution_m: yaml.resolution_m,
-            origin: yaml.origin,
+            map_from_grid: yaml.map_from_grid,
         })
     }
 
     /// The centre of cell (`column`, `row`), map frame, metres.
     pub fn cell_centre(&self, column: usize, row: usize) -> Point2 {
+        self.map_from_grid
+            .transform_point(self.cell_centre_in_grid(column, row))
+    }
+
+    /// The centre of cell (`column`, `row`), grid frame, metres.
+    fn cell_centre_in_grid(&self, column: usize, row: usize) -> Point2 {
         let r = self.resolution_m;
         Point2::new(
-            self.origin.x + (column as f64 + 0.5) * r,
-            self.origin.y + ((self.height - 1 - row) as f64 + 0.5) * r,
+            (column as f64 + 0.5) * r,
+            ((self.height - 1 - row) as f64 + 0.5) * r,
         )
     }
 
-    /// Frees the cells whose centres lie in the opening from `hinge` to `lock` (map,
-    /// metres), up to `half_depth_m` either side of the line: the door's frame goes there.
-    pub fn clear_opening(&mut self, hinge: Point2, lock: Point2, half_depth_m: f64) {
+    /// Frees the cells whose centres lie in the opening from `hinge_in_map` to
+    /// `lock_in_map` (metres), up to `half_depth_m` either side of the line: the door's
+    /// frame goes there.
+    pub fn clear_opening(&mut self, hinge_in_map: Point2, lock_in_map: Point2, half_depth_m: f64) {
+        let grid_from_map = self.map_from_grid.inverse();
+        let hinge = grid_from_map.transform_point(hinge_in_map);
+        let lock = grid_from_map.transform_point(lock_in_map);
         let Some(along) = (lock - hinge).normalized() else {
             return;
         };
@@ -206,7 +223,7 @@ impl Grid {
         let [columns, rows] = self.cells_under(&corners);
         for row in rows {
             for column in columns.clone() {
-                let d = self.cell_centre(column, row) - hinge;
+                let d = self.cell_centre_in_grid(column, row) - hinge;
                 let s = d.dot(along);
                 if (0.0..=width_m).contains(&s) && d.cross(along).abs() <= half_depth_m {
                     self.occupied[row * self.width + column] = false;
@@ -216,7 +233,7 @@ impl Grid {
     }
 
     /// The column and row ranges of the cells whose centres may lie in the bounding box
-    /// of `points` (map frame, metres), clamped to the grid.
+    /// of `points` (grid frame, metres), clamped to the grid.
     fn cells_under(&self, points: &[Point2]) -> [std::ops::Range<usize>; 2] {
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         for p in points {
@@ -225,10 +242,10 @@ impl Grid {
         }
         let r = self.resolution_m;
         let cell = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n);
-        let (x0, x1) = ((lo[0] - self.origin.x) / r, (hi[0] - self.origin.x) / r);
+        let (x0, x1) = (lo[0] / r, hi[0] / r);
         // Rows count down from the top edge.
         let top = self.height as f64;
-        let (y0, y1) = ((lo[1] - self.origin.y) / r, (hi[1] - self.origin.y) / r);
+        let (y0, y1) = (lo[1] / r, hi[1] / r);
         [
             cell(x0, self.width)..cell(x1 + 1.0, self.width),
             cell(top - y1, self.height)..cell(top - y0 + 1.0, self.height),
@@ -283,17 +300,21 @@ impl Grid {
     /// thickness (map frame, metres).
     pub fn wall(&self, [column, row, columns, rows]: [usize; 4]) -> ([Point2; 2], f64) {
         let r = self.resolution_m;
-        let x0 = self.origin.x + column as f64 * r;
+        let x0 = column as f64 * r;
         let x1 = x0 + columns as f64 * r;
-        let y1 = self.origin.y + (self.height - row) as f64 * r;
+        let y1 = (self.height - row) as f64 * r;
         let y0 = y1 - rows as f64 * r;
-        if columns >= rows {
+        let (ends_in_grid, thickness) = if columns >= rows {
             let y = 0.5 * (y0 + y1);
             ([Point2::new(x0, y), Point2::new(x1, y)], y1 - y0)
         } else {
             let x = 0.5 * (x0 + x1);
             ([Point2::new(x, y0), Point2::new(x, y1)], x1 - x0)
-        }
+        };
+        (
+            ends_in_grid.map(|p| self.map_from_grid.transform_point(p)),
+            thickness,
+        )
     }
 }
 
@@ -348,24 +369,23 @@ impl Grid {
         self.occupied[row * self.width + column]
     }
 
-    /// The doorway between cells `[from, to)` along a wall of `size` cells from `band`.
+    /// The doorway between cells `[from, to)` along a wall of `size` cells from `band`, in
+    /// the map frame.
     fn doorway(&self, along_x: bool, band: usize, size: usize, [from, to]: [usize; 2]) -> Doorway {
         let r = self.resolution_m;
-        if along_x {
-            let y = self.origin.y + (self.height as f64 - band as f64 - 0.5 * size as f64) * r;
-            let x = |c: usize| self.origin.x + c as f64 * r;
-            Doorway {
-                hinge: Point2::new(x(from), y),
-                lock: Point2::new(x(to), y),
-            }
+        let [hinge, lock] = if along_x {
+            let y = (self.height as f64 - band as f64 - 0.5 * size as f64) * r;
+            let x = |c: usize| c as f64 * r;
+            [Point2::new(x(from), y), Point2::new(x(to), y)]
         } else {
-            let x = self.origin.x + (band as f64 + 0.5 * size as f64) * r;
+            let x = (band as f64 + 0.5 * size as f64) * r;
             // Rows count down from the top: the gap's upper end is row `from`.
-            let y = |row: usize| self.origin.y + (self.height - row) as f64 * r;
-            Doorway {
-                hinge: Point2::new(x, y(to)),
-                lock: Point2::new(x, y(from)),
-            }
+            let y = |row: usize| (self.height - row) as f64 * r;
+            [Point2::new(x, y(to)), Point2::new(x, y(from))]
+        };
+        Doorway {
+            hinge: self.map_from_grid.transform_point(hinge),
+            lock: self.map_from_grid.transform_point(lock),
         }
     }
 }
@@ -481,7 +501,7 @@ mod tests {
                 .flat_map(|r| r.chars().map(|c| c == '#'))
                 .collect(),
             resolution_m: 0.1,
-            origin: Point2::new(-1.0, -2.0),
+            map_from_grid: Pose2::new(-1.0, -2.0, 0.0),
         }
     }
 
@@ -494,7 +514,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(yaml.image, Path::new("maps/office.pgm"));
-        assert_eq!(yaml.origin, Point2::new(-10.0, -5.0));
+        assert_eq!(yaml.map_from_grid, Pose2::new(-10.0, -5.0, 0.0));
         // p = (255 − v) / 255: black (0) occupied, white free, 89 → p = 0.651 occupied,
         // 90 → p = 0.647 not.
         assert!(yaml.occupied(0) && yaml.occupied(89));
@@ -522,7 +542,7 @@ mod tests {
             "m.yaml: origin"
         );
         assert_eq!(
-            bad("image: a.pgm\nresolution: 0.05\norigin: [0, 0, 0.3]\n"),
+            bad("image: a.pgm\nresolution: 0.05\norigin: [0, 0, .nan]\n"),
             "m.yaml: origin"
         );
         let mode = "image: a.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n";
@@ -565,10 +585,11 @@ mod tests {
 
     #[test]
     fn a_door_opening_is_cleared_before_the_walls_are_made() {
-        // A wall across the middle row; a door from x = −0.75 to −0.45 on it.
+        // A wall across the middle row; a door from x = −0.76 to −0.46 on it (cell centres
+        // −0.75, −0.65, −0.55 inside, none on its ends).
         let mut g = grid(&["......", "######", "......"]);
         let y = g.cell_centre(0, 1).y;
-        g.clear_opening(Point2::new(-0.75, y), Point2::new(-0.45, y), 0.05);
+        g.clear_opening(Point2::new(-0.76, y), Point2::new(-0.46, y), 0.05);
         let row: String = (0..6)
             .map(|c| if g.occupied[6 + c] { '#' } else { '.' })
             .collect();
@@ -606,6 +627,39 @@ mod tests {
         assert!(
             (along_y.hinge.y - (-1.9)).abs() < 1e-12 && (along_y.lock.y - (-1.0)).abs() < 1e-12
         );
+    }
+
+    #[test]
+    fn a_turned_map_turns_its_walls_doorways_and_openings_about_its_origin() {
+        // The map server's origin [−1, −2, 90°]: the grid's x axis points along the map's
+        // y, its y axis along the map's −x.
+        let rows = [
+            "#######........###",
+            "..................",
+            "..................",
+        ];
+        let mut turned = grid(&rows);
+        turned.map_from_grid = Pose2::new(-1.0, -2.0, std::f64::consts::FRAC_PI_2);
+        let grid_point = |x: f64, y: f64| Point2::new(-1.0 - y, -2.0 + x);
+        let close = |a: Point2, b: Point2| a.distance(b) < 1e-12;
+        // The first wall: grid x 0..0.7 at grid y 0.25 (the top row of 3).
+        let ([a, b], t) = turned.wall([0, 0, 7, 1]);
+        assert!(
+            close(a, grid_point(0.0, 0.25)) && close(b, grid_point(0.7, 0.25)),
+            "{a:?} {b:?}"
+        );
+        assert!((t - 0.1).abs() < 1e-12);
+        let found = turned.doorways(DOORWAY_WIDTH_M);
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert!(close(found[0].hinge, grid_point(0.7, 0.25)), "{found:?}");
+        assert!(close(found[0].lock, grid_point(1.5, 0.25)), "{found:?}");
+        // An opening given in map coordinates clears the grid cells under it.
+        turned.clear_opening(grid_point(0.18, 0.25), grid_point(0.48, 0.25), 0.05);
+        let top: String = (0..7)
+            .map(|c| if turned.occupied[c] { '#' } else { '.' })
+            .collect();
+        assert_eq!(top, "##...##");
+        assert!(close(turned.cell_centre(0, 0), grid_point(0.05, 0.25)));
     }
 
     #[test]
