@@ -63,14 +63,19 @@ def test_the_head_follows_pan_targets_at_its_speed_limit_and_stays_in_its_limits
     check_env(env.unwrapped, skip_render_check=True)
     low, high = env.action_space.low, env.action_space.high
     assert env.action_space.shape == (4,)
-    obs, _ = env.reset(seed=1)
-    pans = [obs["head"][0]]
-    for _ in range(40):
-        obs, *_ = env.step([0.0, 0.0, 10.0, 0.0])  # far past the pan limit: clipped
+    obs, info = env.reset(seed=1)
+    pans, stamps = [obs["head"][0]], [info["stamp_s"]]
+    for _ in range(60):
+        obs, _, _, _, info = env.step([0.0, 0.0, 10.0, 0.0])  # past the pan limit: clipped
         pans.append(obs["head"][0])
+        stamps.append(info["stamp_s"])
     assert all(b >= a - 1e-12 for a, b in zip(pans, pans[1:]))  # turns one way, never back
-    assert pans[1] > pans[0] and pans[-1] == pytest.approx(high[2], abs=1e-6)
-    assert low[2] < 0.0 < high[2]
+    assert pans[-1] == pytest.approx(high[2], abs=1e-6) and low[2] < 0.0 < high[2]
+    # Never faster than the head's speed limit (1.5 rad/s for this head); the measured
+    # angle is the one of the latest camera frame.
+    moving = [i for i in range(len(pans)) if pans[i] < high[2] - 1e-6]
+    rate = (pans[moving[-1]] - pans[0]) / (stamps[moving[-1]] - stamps[0])
+    assert 0.5 < rate <= 1.5 + 1e-9
 
 
 def test_the_arm_follows_joint_targets_where_the_robot_has_one():
@@ -133,7 +138,7 @@ def test_episode_k_driven_by_the_clis_commands_is_the_clis_trial_k(tmp_path):
     assert result["time_s"] == live["time_s"] and result["path_length_m"] == live["path_length_m"]
     env_scans = []
     for s in seen:
-        scan = np.asarray(s[1], dtype=np.float32)
+        scan = np.asarray(s["scan"], dtype=np.float32)
         if not env_scans or not np.array_equal(env_scans[-1], scan):
             env_scans.append(scan)
     env_scans = [s for s in env_scans if np.isfinite(s).any()]

@@ -382,7 +382,7 @@ fn cm(v: Option<f64>) -> String {
 }
 
 /// A readable table of the summaries, with real-time factors from `timing` when given. The
-/// scenario column is as wide as the longest name; `passed` counts the trials that passed
+/// scenario and pipeline columns are as wide as their longest names; `passed` counts the trials that passed
 /// the door, which the deviation (mean) and clearance (minimum) columns are over; a row
 /// with no trials (an interrupted run) says so.
 pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
@@ -392,8 +392,14 @@ pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
         .chain([28])
         .max()
         .unwrap_or(28);
+    let pipeline_width = rows
+        .iter()
+        .map(|r| r.pipeline.name().chars().count())
+        .chain([15])
+        .max()
+        .unwrap_or(15);
     let mut out = format!(
-        "{:<width$} {:<15} {:>7} {:>7} {:>19} {:>7} {:>12} {:>13} {:>8}  {}\n",
+        "{:<width$} {:<pipeline_width$} {:>7} {:>7} {:>19} {:>7} {:>12} {:>13} {:>8}  {}\n",
         "scenario",
         "pipeline",
         "trials",
@@ -408,7 +414,7 @@ pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
     for r in rows {
         if r.trials == 0 {
             out.push_str(&format!(
-                "{:<width$} {:<15} {:>7}  not run (the run was interrupted first)\n",
+                "{:<width$} {:<pipeline_width$} {:>7}  not run (the run was interrupted first)\n",
                 r.name,
                 r.pipeline.name(),
                 0
@@ -423,7 +429,7 @@ pub fn table(rows: &[ScenarioSummary], timing: Option<&RunTiming>) -> String {
             })
             .map_or_else(|| "-".to_string(), |t| format!("{:.0}×", t.realtime_factor));
         out.push_str(&format!(
-            "{:<width$} {:<15} {:>7} {:>6.1}% {:>8.1}%–{:>6.1}%  {:>7} {:>12} {:>13} {:>8}  {}\n",
+            "{:<width$} {:<pipeline_width$} {:>7} {:>6.1}% {:>8.1}%–{:>6.1}%  {:>7} {:>12} {:>13} {:>8}  {}\n",
             r.name,
             r.pipeline.name(),
             r.trials,
@@ -574,5 +580,25 @@ pub(crate) mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(column(lines[1]), column(lines[2]), "{text}");
         assert_eq!(lines[0].find("pipeline"), column(lines[1]), "{text}");
+    }
+
+    #[test]
+    fn regression_table_keeps_its_columns_for_long_python_pipeline_names() {
+        let python = Pipeline::parse("python:a_long_module.name:AControllerClass").unwrap();
+        let mut a = trial("done", None);
+        a.pipeline = python;
+        let b = trial("done", None);
+        let order = [
+            (a.scenario.clone(), python),
+            (b.scenario.clone(), Pipeline::Oracle),
+        ];
+        let text = table(&summarize(&order, &[a, b]), None);
+        let lines: Vec<&str> = text.lines().collect();
+        let success = |line: &str| line.find('%');
+        assert_eq!(success(lines[1]), success(lines[2]), "{text}");
+        assert!(
+            lines[1].contains("python:a_long_module.name:AControllerClass "),
+            "{text}"
+        );
     }
 }

@@ -281,12 +281,11 @@ fn reproduce_command(f: &FailedTrial, inputs: &[String], config: &RunConfig) -> 
     if let Some(seed) = config.seed {
         cmd.push_str(&format!(" --seed {seed}"));
     }
+    // A Python pipeline's name has colons: not in a folder name a shell user types.
+    let pipeline_in_path = f.pipeline.name().replace(':', "_");
     cmd.push_str(&format!(
-        " --record-trials {} --out repro-{}-{}-{}",
-        f.trial,
-        f.scenario,
-        f.pipeline.name(),
-        f.trial
+        " --record-trials {} --out repro-{}-{pipeline_in_path}-{}",
+        f.trial, f.scenario, f.trial
     ));
     cmd
 }
