@@ -69,19 +69,16 @@ class DoorTraversalEnv(gym.Env):
         self.observation_space = spaces.Dict(self._observation_fields(episode))
         self._images = {}
         low, high = [-max_speed_mps, -max_yaw_rate_radps], [max_speed_mps, max_yaw_rate_radps]
-        self._head = self._arm = False
-        if control_head:
-            if episode.head_limits_rad is None:
-                raise ValueError(f"control_head: the episode has no pan-tilt head (sensors={sensors!r} reads no camera)")
-            low += [lo for lo, _ in episode.head_limits_rad]
-            high += [hi for _, hi in episode.head_limits_rad]
-            self._head = True
-        if control_arm:
-            if episode.arm_limits_rad is None:
-                raise ValueError(f"control_arm: the robot of {scenario} has no arm")
-            low += [lo for lo, _ in episode.arm_limits_rad]
-            high += [hi for _, hi in episode.arm_limits_rad]
-            self._arm = True
+        self._head, self._arm = bool(control_head), bool(control_arm)
+        for wanted, limits, missing in (
+            (control_head, episode.head_limits_rad, f"control_head: the episode has no pan-tilt head (sensors={sensors!r} reads no camera)"),
+            (control_arm, episode.arm_limits_rad, f"control_arm: the robot of {scenario} has no arm"),
+        ):
+            if wanted and limits is None:
+                raise ValueError(missing)
+            if wanted:
+                low += [lo for lo, _ in limits]
+                high += [hi for _, hi in limits]
         self.action_space = spaces.Box(np.array(low), np.array(high), dtype=np.float64)
         self._next_trial = 0
         self._distance = None
