@@ -122,9 +122,10 @@ class DoorTraversalEnv(gym.Env):
         # Images hold their last frame between frames.
         for key, new, dtype in (("image", seen["grey"], np.uint8), ("depth", seen["depth"], "<f4")):
             if key in self.observation_space.spaces:
+                space = self.observation_space[key]
                 if new is not None:
-                    shape = self.observation_space[key].shape
-                    self._images[key] = np.frombuffer(new, dtype=dtype).reshape(shape).astype(self.observation_space[key].dtype)
+                    # No copy on a little-endian machine: `obs` gets the one copy below.
+                    self._images[key] = np.frombuffer(new, dtype=dtype).reshape(space.shape).astype(space.dtype, copy=False)
                 obs[key] = self._images[key].copy()
         if "head" in self.observation_space.spaces:
             obs["head"] = np.asarray(seen["head"], dtype=np.float64)
