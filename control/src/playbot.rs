@@ -185,11 +185,7 @@ impl PlaybotBehaviour {
         match self.stage {
             Stage::Look { .. } | Stage::Done => StageName::Look,
             Stage::Approach { .. } => StageName::Approach,
-            Stage::Failed(
-                StageFailure::Timeout(s)
-                | StageFailure::RetriesExhausted(s)
-                | StageFailure::ControllerFailed(s),
-            ) => s,
+            Stage::Failed(failure) => failure.stage(),
         }
     }
 

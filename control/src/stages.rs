@@ -200,6 +200,40 @@ pub enum StageFailure {
     /// nonsense or exited); its message is on stderr.
     #[error("controller_failed:{0}")]
     ControllerFailed(StageName),
+    /// The door was recognised closed and the robot, with no arm to open it, stopped
+    /// before it in this stage (seed 003's gating).
+    #[error("door_closed:{0}")]
+    DoorClosed(StageName),
+    /// A flight of stairs was recognised in the way and the robot stopped short of it in
+    /// this stage (seed 003's gating: stairs are a hazard the base must not approach).
+    #[error("stairs_ahead:{0}")]
+    StairsAhead(StageName),
+}
+
+impl StageFailure {
+    /// Every failure of every stage, for parsing names back.
+    pub fn all() -> impl Iterator<Item = StageFailure> {
+        StageName::ALL.into_iter().flat_map(|s| {
+            [
+                StageFailure::Timeout(s),
+                StageFailure::RetriesExhausted(s),
+                StageFailure::ControllerFailed(s),
+                StageFailure::DoorClosed(s),
+                StageFailure::StairsAhead(s),
+            ]
+        })
+    }
+
+    /// The stage that failed.
+    pub fn stage(self) -> StageName {
+        match self {
+            StageFailure::Timeout(s)
+            | StageFailure::RetriesExhausted(s)
+            | StageFailure::ControllerFailed(s)
+            | StageFailure::DoorClosed(s)
+            | StageFailure::StairsAhead(s) => s,
+        }
+    }
 }
 
 /// Where the traversal stands after a tick.

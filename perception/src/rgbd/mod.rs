@@ -7,10 +7,12 @@
 //! hulls, Hoppe normals, the band-pass filter and the edge points ([`edges`]). Stage 2,
 //! recognition (§3, Fig. 5): projection, cluster travelling, jump classification and the
 //! final recognition ([`recognise`]), the clusters placed by the smoothed-ℓ0 mode of
-//! Algorithm 1 ([`sl0`]).
+//! Algorithm 1 ([`sl0`]). In the loop, [`estimator`] corrects the door database's pose with
+//! the recognised door and gates the traversal by its state and by stairs.
 
 pub mod cloud;
 pub mod edges;
+pub mod estimator;
 pub mod planes;
 pub mod recognise;
 pub mod sl0;
@@ -20,6 +22,7 @@ mod tests;
 
 pub use cloud::{Cell, NarrowDownFilter, OrganisedCloud, levelled_from_optical};
 pub use edges::{EdgeConfig, EdgeKind, EdgePoint, edge_points};
+pub use estimator::{RgbdDoorEstimator, RgbdEstimatorConfig, RgbdGate, face_centre_in_door};
 pub use planes::{Plane, RansacConfig, major_planes};
 pub use recognise::{Cluster, ClusterShape, Jump, Landmark, RecogniseConfig, Recognition};
 pub use sl0::{Sl0Params, sl0, sparse_mode};

@@ -140,6 +140,13 @@ pub struct Recognition {
     /// Its centroid on the floor plane, levelled sensor frame: lateral x and depth z,
     /// metres.
     pub centroid_m: Option<[f64; 2]>,
+    /// A recognised door's jambs on the floor plane, levelled sensor frame (x, z),
+    /// metres, the one with the smaller x first: the door jump the centroid lies
+    /// between, which also gives the wall's direction.
+    pub opening_m: Option<[[f64; 2]; 2]>,
+    /// A semi-open door's leaf angle to its wall, radians, when the leaf's plane was
+    /// found in the opening (a leaf seen only by its edge gives none).
+    pub leaf_angle_rad: Option<f64>,
     /// The clusters travelled.
     pub clusters: Vec<Cluster>,
     /// The classified jumps.
@@ -384,7 +391,8 @@ fn door_jumps(clusters: &[Cluster], planes: &[Plane], config: &RecogniseConfig) 
     jumps
 }
 
-/// The door's state from the planes and dots in the opening between `a` and `b` of `wall`.
+/// The door's state from the planes and dots in the opening between `a` and `b` of `wall`,
+/// and a semi-open leaf's angle to the wall (radians) when its plane was seen.
 fn door_state(
     planes: &[Plane],
     wall: usize,
@@ -392,7 +400,7 @@ fn door_state(
     a: [f64; 2],
     b: [f64; 2],
     cloud_point: &dyn Fn(usize) -> [f64; 3],
-) -> Landmark {
+) -> (Landmark, Option<f64>) {
     let w = &planes[wall];
     let along = [(b[0] - a[0]), (b[1] - a[1])];
     let width = along[0].hypot(along[1]).max(1e-9);
@@ -419,10 +427,10 @@ fn door_state(
             span(&mut ts)
         };
         if angle < 10.0 && covered >= 0.5 {
-            return Landmark::ClosedDoor;
+            return (Landmark::ClosedDoor, None);
         }
         if (10.0..=75.0).contains(&angle) {
-            return Landmark::SemiOpenDoor;
+            return (Landmark::SemiOpenDoor, Some(angle.to_radians()));
         }
     }
     let leaf_edge = clusters.iter().any(|c| {
@@ -430,11 +438,12 @@ fn door_state(
             && (0.15..=0.85).contains(&t(c.centre_m))
             && behind(c.centre_m) > 0.1
     });
-    if leaf_edge {
+    let state = if leaf_edge {
         Landmark::SemiOpenDoor
     } else {
         Landmark::OpenDoor
-    }
+    };
+    (state, None)
 }
 
 /// The jambs' mid-point moved onto the wall's face when the pair `a`, `b` are corners behind
@@ -507,6 +516,8 @@ pub fn recognise(
         return Recognition {
             landmark: Some(Landmark::Stairs),
             centroid_m: Some(centroid),
+            opening_m: None,
+            leaf_angle_rad: None,
             clusters,
             jumps,
         };
@@ -526,6 +537,8 @@ pub fn recognise(
         return Recognition {
             landmark: None,
             centroid_m: None,
+            opening_m: None,
+            leaf_angle_rad: None,
             clusters,
             jumps,
         };
@@ -536,15 +549,18 @@ pub fn recognise(
     );
     let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-    let (state, centroid) = wall_of(planes, a, b).map_or((Landmark::OpenDoor, mid), |(wall, _)| {
-        (
-            door_state(planes, wall, &clusters, a, b, cloud_point),
-            on_wall_face(planes, wall, a, b, cloud_point),
-        )
-    });
+    let ((state, leaf_angle_rad), centroid) =
+        wall_of(planes, a, b).map_or(((Landmark::OpenDoor, None), mid), |(wall, _)| {
+            (
+                door_state(planes, wall, &clusters, a, b, cloud_point),
+                on_wall_face(planes, wall, a, b, cloud_point),
+            )
+        });
     Recognition {
         landmark: Some(state),
         centroid_m: Some(centroid),
+        opening_m: Some([a, b]),
+        leaf_angle_rad,
         clusters,
         jumps,
     }

@@ -5,12 +5,12 @@ use super::*;
 use doorsim_msgs::image::Intrinsics;
 
 /// The sensor's height above the floor, metres.
-const H: f64 = 0.45;
+pub(super) const H: f64 = 0.45;
 
 /// A box in the levelled sensor frame (x right, y down, z forward): centre, half-sizes
 /// and yaw about the vertical (y) axis.
 #[derive(Clone, Copy)]
-struct Box3 {
+pub(super) struct Box3 {
     centre: [f64; 3],
     half: [f64; 3],
     yaw_rad: f64,
@@ -18,7 +18,7 @@ struct Box3 {
 
 impl Box3 {
     /// The box spanning `x`, `y`, `z` (levelled frame).
-    fn span(x: [f64; 2], y: [f64; 2], z: [f64; 2]) -> Self {
+    pub(super) fn span(x: [f64; 2], y: [f64; 2], z: [f64; 2]) -> Self {
         Self {
             centre: [
                 0.5 * (x[0] + x[1]),
@@ -58,7 +58,7 @@ impl Box3 {
 }
 
 /// The depth image of `boxes` from a level sensor at the origin (Kinect intrinsics).
-fn depth_of(boxes: &[Box3]) -> DepthImage {
+pub(super) fn depth_of(boxes: &[Box3]) -> DepthImage {
     let k = Intrinsics::KINECT_V1;
     let mut depth_m = Vec::with_capacity((k.width * k.height) as usize);
     for v in 0..k.height {
@@ -80,7 +80,7 @@ fn depth_of(boxes: &[Box3]) -> DepthImage {
 }
 
 /// The optical frame of a camera looking along the base's +x, 0.45 m up.
-fn mount() -> Pose3 {
+pub(super) fn mount() -> Pose3 {
     Pose3 {
         rotation: [[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
         translation_m: [0.0, 0.0, H],
@@ -89,7 +89,7 @@ fn mount() -> Pose3 {
 
 /// The floor, and a 20 cm wall whose face is 1.5 m ahead with an opening of `width`
 /// centred on x = 0, 2.1 m high.
-fn wall_with_opening(width: f64) -> Vec<Box3> {
+pub(super) fn wall_with_opening(width: f64) -> Vec<Box3> {
     let top = H - 2.1;
     vec![
         Box3::span([-4.0, 4.0], [H, H + 0.1], [0.0, 8.0]),
@@ -100,7 +100,7 @@ fn wall_with_opening(width: f64) -> Vec<Box3> {
 }
 
 /// A leaf hinged at the right jamb's back edge, turned `angle_deg` away from the sensor.
-fn leaf(width: f64, angle_deg: f64) -> Box3 {
+pub(super) fn leaf(width: f64, angle_deg: f64) -> Box3 {
     let a = angle_deg.to_radians();
     let (hx, hz) = (0.5 * width, 1.7);
     // The leaf runs from the hinge towards −x when closed; turned, it swings into +z.

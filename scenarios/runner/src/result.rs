@@ -68,17 +68,10 @@ impl std::str::FromStr for FailureReason {
             Self::Unfinished,
         ];
         let surfaces = SurfaceKind::ALL.map(Self::Collision);
-        let stages = doorsim_control::StageName::ALL.map(|s| Self::Stage(StageFailure::Timeout(s)));
-        let retries =
-            doorsim_control::StageName::ALL.map(|s| Self::Stage(StageFailure::RetriesExhausted(s)));
-        let controllers =
-            doorsim_control::StageName::ALL.map(|s| Self::Stage(StageFailure::ControllerFailed(s)));
         simple
             .into_iter()
             .chain(surfaces)
-            .chain(stages)
-            .chain(retries)
-            .chain(controllers)
+            .chain(StageFailure::all().map(Self::Stage))
             .find(|r| r.to_string() == text)
             .ok_or_else(|| format!("unknown failure reason '{text}'"))
     }

@@ -1,0 +1,462 @@
+//! Seed 003 in the loop: the recogniser's door and centroid correct the door database's
+//! pose seen through the believed pose, and its door state and stairs gate the traversal.
+//!
+//! Seed 003 recognises natural landmarks to localise a robot (§1: the purpose is the
+//! correction of accumulated odometry error). Each depth frame is recognised (§2–3); a
+//! door whose centroid lies within a gate of where the prior puts the database door's
+//! opening, whose jambs run along the prior's wall and are the database's width apart, is
+//! taken as that door. Its centroid (the mid-point of the opening's front, on the wall's
+//! face towards the sensor, §3.3) and its jambs' direction place the door in the odometry
+//! frame; the placements are averaged, weighted by the inverse square of their depth (the
+//! Kinect's depth noise grows with z², seed 003 §4, Table 4). The door's state is the
+//! majority of the latest accepted recognitions; stairs recognised anywhere are remembered
+//! in the odometry frame as hazards (their nosings' segments).
+
+use super::{Landmark, RgbdConfig, RgbdResult, recognise_depth};
+use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
+use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
+use doorsim_msgs::{CameraFrame, DoorEntry, Point2, Pose2};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+
+/// Settings of the in-loop RGB-D door estimator.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RgbdEstimatorConfig {
+    /// The recogniser.
+    pub recogniser: RgbdConfig,
+    /// A recognised door is the database's only with its centroid within this of where
+    /// the prior puts it, metres.
+    pub gate_m: f64,
+    /// … its jambs' line within this of the prior's wall direction, radians.
+    pub gate_rad: f64,
+    /// … and its jambs within this of the database's opening width, metres.
+    pub width_tolerance_m: f64,
+    /// The door's state is voted on by this many latest accepted recognitions.
+    pub votes: usize,
+    /// A state needs at least this many of those votes.
+    pub quorum: usize,
+    /// Stairs segments remembered, at most (the oldest are forgotten first).
+    pub max_hazards: usize,
+    /// Opening angle assumed for a door recognised open (or not yet recognised), radians.
+    pub open_angle_rad: f64,
+    /// Opening angle assumed for a semi-open door whose leaf plane was not seen, radians.
+    pub semi_open_angle_rad: f64,
+}
+
+impl Default for RgbdEstimatorConfig {
+    fn default() -> Self {
+        Self {
+            recogniser: RgbdConfig::default(),
+            gate_m: 0.6,
+            gate_rad: 20f64.to_radians(),
+            width_tolerance_m: 0.15,
+            votes: 5,
+            quorum: 3,
+            max_hazards: 64,
+            open_angle_rad: std::f64::consts::FRAC_PI_2,
+            semi_open_angle_rad: 45f64.to_radians(),
+        }
+    }
+}
+
+/// What the recogniser says the traversal must respect.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RgbdGate {
+    /// The door's state by majority of the latest accepted recognitions (none before a
+    /// quorum).
+    pub door: Option<Landmark>,
+    /// Stairs nosings recognised so far, as segments in the base frame, metres.
+    pub stairs_in_base: Vec<[Point2; 2]>,
+}
+
+/// A door recognised in one frame, in the base frame at the frame's tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sighting {
+    state: Landmark,
+    /// The opening's front mid-point, base frame, metres.
+    centroid_in_base: Point2,
+    /// Unit direction of the jambs' line, base frame.
+    wall_in_base: Point2,
+    /// Jamb to jamb, metres.
+    width_m: f64,
+    /// The centroid's depth in the sensor frame, metres.
+    depth_m: f64,
+    leaf_angle_rad: Option<f64>,
+}
+
+/// Weighted sums of the door's placements in the odometry frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Fused {
+    weight: f64,
+    hinge: Point2,
+    axis: Point2,
+}
+
+impl Fused {
+    fn add(&mut self, odom_from_door: Pose2, weight: f64) {
+        self.weight += weight;
+        self.hinge = self.hinge + odom_from_door.translation().scale(weight);
+        self.axis = self.axis + odom_from_door.x_axis().scale(weight);
+    }
+
+    fn odom_from_door(&self) -> Option<Pose2> {
+        let axis = self.axis.normalized()?;
+        (self.weight > 0.0).then(|| {
+            Pose2::from_parts(self.hinge.scale(1.0 / self.weight), axis.angle())
+        })
+    }
+}
+
+/// Seed 003's recogniser as a door estimator (see the module docs).
+#[derive(Debug, Clone)]
+pub struct RgbdDoorEstimator {
+    config: RgbdEstimatorConfig,
+    fused: Fused,
+    votes: VecDeque<Landmark>,
+    leaf_angle_rad: Option<f64>,
+    hazards_in_odom: VecDeque<[Point2; 2]>,
+    odom_from_base: Pose2,
+    latest: Option<Latest>,
+}
+
+/// The latest frame's stages, for recordings.
+#[derive(Debug, Clone)]
+struct Latest {
+    stamp_s: f64,
+    base_from_sensor: Pose2,
+    result: RgbdResult,
+    accepted: bool,
+}
+
+impl RgbdDoorEstimator {
+    /// An estimator with nothing recognised yet.
+    pub fn new(config: RgbdEstimatorConfig) -> Self {
+        Self {
+            config,
+            fused: Fused::default(),
+            votes: VecDeque::new(),
+            leaf_angle_rad: None,
+            hazards_in_odom: VecDeque::new(),
+            odom_from_base: Pose2::IDENTITY,
+            latest: None,
+        }
+    }
+
+    /// The door state and stairs, in the base frame of the latest tick.
+    pub fn gate(&self) -> RgbdGate {
+        let base_from_odom = self.odom_from_base.inverse();
+        RgbdGate {
+            door: self.door_state(),
+            stairs_in_base: self
+                .hazards_in_odom
+                .iter()
+                .map(|s| s.map(|p| base_from_odom.transform_point(p)))
+                .collect(),
+        }
+    }
+
+    /// The state at least a quorum of the latest votes agree on.
+    fn door_state(&self) -> Option<Landmark> {
+        Landmark::ALL.into_iter().find(|l| {
+            self.votes.iter().filter(|v| *v == l).count() >= self.config.quorum.max(1)
+        })
+    }
+
+    /// Recognises a new frame: remembers its stairs and, when it shows the database door,
+    /// fuses its placement and state.
+    fn update(&mut self, frame: &CameraFrame, input: &EstimatorInput<'_>) {
+        let Some(depth) = frame.depth.as_ref() else {
+            return;
+        };
+        if self.latest.as_ref().is_some_and(|l| l.stamp_s >= frame.stamp_s) {
+            return;
+        }
+        let result = recognise_depth(depth, &frame.base_from_optical, &self.config.recogniser);
+        let base_from_sensor = frame.base_from_optical.optical_axis_on_floor();
+        let to_base = |c: [f64; 2]| base_from_sensor.transform_point(Point2::new(c[1], -c[0]));
+        self.remember_stairs(&result, &to_base, input.odom_from_base);
+        let sighting = sighting(&result, &to_base);
+        let prior = prior_door_from_base(input);
+        let accepted = sighting.filter(|s| self.matches(s, input.door, prior));
+        if let Some(s) = accepted {
+            self.fuse(&s, input);
+        }
+        self.latest = Some(Latest {
+            stamp_s: frame.stamp_s,
+            base_from_sensor,
+            result,
+            accepted: accepted.is_some(),
+        });
+    }
+
+    fn remember_stairs(
+        &mut self,
+        result: &RgbdResult,
+        to_base: &dyn Fn([f64; 2]) -> Point2,
+        odom_from_base: Pose2,
+    ) {
+        let r = &result.recognition;
+        if r.landmark != Some(Landmark::Stairs) {
+            return;
+        }
+        let lines = r.jumps.iter().filter(|j| j.stairs).flat_map(|j| j.between);
+        let mut seen: Vec<usize> = Vec::new();
+        for i in lines {
+            if seen.contains(&i) {
+                continue;
+            }
+            seen.push(i);
+            let c = &r.clusters[i];
+            let half = [c.axis[0] * 0.5 * c.length_m, c.axis[1] * 0.5 * c.length_m];
+            let ends = [
+                [c.centre_m[0] - half[0], c.centre_m[1] - half[1]],
+                [c.centre_m[0] + half[0], c.centre_m[1] + half[1]],
+            ];
+            self.hazards_in_odom
+                .push_back(ends.map(|e| odom_from_base.transform_point(to_base(e))));
+        }
+        while self.hazards_in_odom.len() > self.config.max_hazards {
+            self.hazards_in_odom.pop_front();
+        }
+    }
+
+    /// Whether a sighting is the database door where the prior puts it.
+    fn matches(&self, s: &Sighting, door: &DoorEntry, door_from_base: Pose2) -> bool {
+        let base_from_door = door_from_base.inverse();
+        let predicted = base_from_door.transform_point(face_centre_in_door(door, door_from_base));
+        let axis = base_from_door.transform_vector(Point2::new(1.0, 0.0));
+        let misalignment = s.wall_in_base.cross(axis).abs().asin();
+        s.centroid_in_base.distance(predicted) <= self.config.gate_m
+            && misalignment <= self.config.gate_rad
+            && (s.width_m - door.width()).abs() <= self.config.width_tolerance_m
+    }
+
+    /// Adds a sighting's placement of the door to the average and its state to the votes.
+    fn fuse(&mut self, s: &Sighting, input: &EstimatorInput<'_>) {
+        let prior = prior_door_from_base(input);
+        let base_from_prior_door = prior.inverse();
+        // The jambs' line points along the prior's +x.
+        let prior_axis = base_from_prior_door.transform_vector(Point2::new(1.0, 0.0));
+        let axis = if s.wall_in_base.dot(prior_axis) >= 0.0 {
+            s.wall_in_base
+        } else {
+            s.wall_in_base.scale(-1.0)
+        };
+        let face = face_centre_in_door(input.door, prior);
+        // door_from_base with the door turned to `axis` and moved so its face centre is
+        // the centroid: base_from_door maps `face` onto the centroid.
+        let base_from_door_rot = Pose2::from_parts(Point2::ZERO, axis.angle());
+        let origin = s.centroid_in_base - base_from_door_rot.transform_vector(face);
+        let base_from_door = Pose2::from_parts(origin, axis.angle());
+        let odom_from_door = input.odom_from_base * base_from_door;
+        let weight = 1.0 / s.depth_m.max(0.5).powi(2);
+        self.fused.add(odom_from_door, weight);
+        self.votes.push_back(s.state);
+        while self.votes.len() > self.config.votes.max(1) {
+            self.votes.pop_front();
+        }
+        if s.state == Landmark::SemiOpenDoor {
+            self.leaf_angle_rad = s.leaf_angle_rad.or(self.leaf_angle_rad);
+        }
+    }
+
+    /// The opening angle the estimate reports, from the voted state.
+    fn opening_angle_rad(&self) -> f64 {
+        match self.door_state() {
+            Some(Landmark::ClosedDoor) => 0.0,
+            Some(Landmark::SemiOpenDoor) => self
+                .leaf_angle_rad
+                .unwrap_or(self.config.semi_open_angle_rad),
+            _ => self.config.open_angle_rad,
+        }
+    }
+}
+
+/// The door seen through the believed pose, `door_from_base` (the database entry's frame).
+fn prior_door_from_base(input: &EstimatorInput<'_>) -> Pose2 {
+    input.door.map_from_door().inverse() * input.believed_map_from_base
+}
+
+/// Where the recogniser's centroid lies on `door` seen from a base at `door_from_base`:
+/// the opening's mid-point on the frame's face towards the base, door frame, metres.
+pub fn face_centre_in_door(door: &DoorEntry, door_from_base: Pose2) -> Point2 {
+    let g = &door.geometry;
+    // The door frame's +y is the baseline's left normal; canonical +y the swing side.
+    let swing_in_door = door.swing_sign();
+    let base_on_swing_side = door_from_base.y * swing_in_door > 0.0;
+    let canonical_y = if base_on_swing_side {
+        g.frame_inside_y()
+    } else {
+        g.frame_outside_y()
+    };
+    Point2::new(0.5 * door.width(), canonical_y * swing_in_door)
+}
+
+/// A frame's door, if it recognised one with its jambs, in the base frame.
+fn sighting(result: &RgbdResult, to_base: &dyn Fn([f64; 2]) -> Point2) -> Option<Sighting> {
+    let r = &result.recognition;
+    let state = r.landmark.filter(|l| *l != Landmark::Stairs)?;
+    let centroid = r.centroid_m?;
+    let [a, b] = r.opening_m?;
+    let along = to_base(b) - to_base(a);
+    Some(Sighting {
+        state,
+        centroid_in_base: to_base(centroid),
+        wall_in_base: along.normalized()?,
+        width_m: along.norm(),
+        depth_m: centroid[1],
+        leaf_angle_rad: r.leaf_angle_rad,
+    })
+}
+
+impl DoorEstimator for RgbdDoorEstimator {
+    fn name(&self) -> &'static str {
+        "rgbd"
+    }
+
+    fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
+        self.odom_from_base = input.odom_from_base;
+        if let Some(frame) = input.camera {
+            self.update(frame, input);
+        }
+        let door_from_base = match self.fused.odom_from_door() {
+            Some(odom_from_door) => odom_from_door.inverse() * input.odom_from_base,
+            None => prior_door_from_base(input),
+        };
+        // The base pose in the map that puts the database door where it is estimated.
+        let map_from_base = input.door.map_from_door() * door_from_base;
+        Ok(DoorEstimate::from_map_pose(
+            input.stamp_s,
+            input.door,
+            map_from_base,
+            self.opening_angle_rad(),
+        ))
+    }
+
+    fn draw(&self, canvas: &mut dyn Canvas) {
+        if let Some(latest) = &self.latest {
+            draw_stages(canvas, latest);
+        }
+        let hazards = self.gate().stairs_in_base;
+        if !hazards.is_empty() {
+            canvas.draw(
+                DrawFrame::Base,
+                "rgbd/stairs_hazards",
+                Shape::Lines {
+                    strips: hazards.into_iter().map(|s| s.to_vec()).collect(),
+                    colour: Rgba::RED,
+                },
+            );
+        }
+        let state = self.door_state().map_or("none", Landmark::name);
+        canvas.draw(
+            DrawFrame::Base,
+            "rgbd/door_state",
+            Shape::Text(format!("door state (vote): {state}")),
+        );
+    }
+}
+
+/// The latest frame's stages on the floor plane, base frame: the cloud in the filter's
+/// box, each plane's inliers, the edge points, the clusters, the jumps and the landmark.
+fn draw_stages(canvas: &mut dyn Canvas, latest: &Latest) {
+    let s = latest.base_from_sensor;
+    let to_base = |p: [f64; 3]| s.transform_point(Point2::new(p[2], -p[0]));
+    let r = &latest.result;
+    let cloud: Vec<Point2> = r
+        .cloud
+        .cells
+        .iter()
+        .filter_map(|c| c.point())
+        .step_by(7)
+        .map(to_base)
+        .collect();
+    let points = |points: Vec<Point2>, colour: Rgba, radius_m: f64, labels: Vec<String>| {
+        Shape::Points {
+            points,
+            colour,
+            radius_m,
+            labels,
+        }
+    };
+    canvas.draw(
+        DrawFrame::Base,
+        "rgbd/cloud_ndf",
+        points(cloud, Rgba::GREY, 0.004, Vec::new()),
+    );
+    for (k, plane) in r.planes.iter().enumerate() {
+        let inliers = plane
+            .inliers
+            .iter()
+            .step_by(5)
+            .filter_map(|&i| r.cloud.cells[i].point())
+            .map(to_base)
+            .collect();
+        let colour = [Rgba::BLUE, Rgba::GREEN, Rgba::CYAN, Rgba::MAGENTA][k % 4];
+        canvas.draw(
+            DrawFrame::Base,
+            &format!("rgbd/planes/{k}"),
+            points(inliers, colour, 0.006, Vec::new()),
+        );
+    }
+    let edges = r.edges.iter().map(|e| to_base(e.p)).collect();
+    canvas.draw(
+        DrawFrame::Base,
+        "rgbd/edge_points",
+        points(edges, Rgba::ORANGE, 0.008, Vec::new()),
+    );
+    draw_recognition(canvas, latest, &to_base);
+}
+
+/// The clusters (labelled dot or line), the jumps and the recognised landmark.
+fn draw_recognition(canvas: &mut dyn Canvas, latest: &Latest, to_base: &dyn Fn([f64; 3]) -> Point2) {
+    let r = &latest.result.recognition;
+    let on_floor = |c: [f64; 2]| to_base([c[0], 0.0, c[1]]);
+    let centres = r.clusters.iter().map(|c| on_floor(c.centre_m)).collect();
+    let labels = r
+        .clusters
+        .iter()
+        .map(|c| format!("{:?}", c.shape).to_lowercase())
+        .collect();
+    canvas.draw(
+        DrawFrame::Base,
+        "rgbd/clusters",
+        Shape::Points {
+            points: centres,
+            colour: Rgba::MAGENTA,
+            radius_m: 0.03,
+            labels,
+        },
+    );
+    let jumps = r
+        .jumps
+        .iter()
+        .map(|j| j.between.map(|i| on_floor(r.clusters[i].centre_m)).to_vec())
+        .collect();
+    canvas.draw(
+        DrawFrame::Base,
+        "rgbd/jumps",
+        Shape::Lines {
+            strips: jumps,
+            colour: Rgba::MAGENTA,
+        },
+    );
+    if let (Some(landmark), Some(c)) = (r.landmark, r.centroid_m) {
+        let verdict = if latest.accepted { "" } else { " (not the door)" };
+        canvas.draw(
+            DrawFrame::Base,
+            "rgbd/landmark",
+            Shape::Points {
+                points: vec![on_floor(c)],
+                colour: Rgba::RED,
+                radius_m: 0.05,
+                labels: vec![format!("{}{verdict}", landmark.name())],
+            },
+        );
+    }
+}
+
+#[cfg(test)]
+#[path = "estimator_tests.rs"]
+mod tests;
