@@ -193,7 +193,7 @@ pub(crate) fn estimator_input(obs: &Observations) -> EstimatorInput<'_> {
 
 /// The pre-door pose (a point and a 0.3 m heading line) and the tracked centre line, in
 /// the base frame through the estimate they were computed with.
-fn draw_targets(canvas: &mut dyn Canvas, t: &doorsim_control::TrackedTargets) {
+pub(crate) fn draw_targets(canvas: &mut dyn Canvas, t: &doorsim_control::TrackedTargets) {
     let base_from_door = t.door_from_base.inverse();
     let to_base = |p: Point2| base_from_door.transform_point(p);
     let pre = t.pre_door_in_door;

@@ -13,6 +13,7 @@ mod pipeline;
 mod playbot_handle;
 mod playbot_stack;
 mod python_stack;
+mod rgbd_stack;
 pub mod replay;
 mod sonar_fusion;
 mod stack;
@@ -24,5 +25,6 @@ pub use playbot_stack::PlaybotStack;
 pub use python_stack::{
     PYTHON_MAX_SPEED_MPS, PYTHON_MAX_YAW_RATE_RADPS, PythonController, PythonStack,
 };
+pub use rgbd_stack::{RgbdStack, StairsGuard};
 pub use stack::{RobotStack, StackConfig, StackStatus};
 pub use vdt_stack::VdtStack;

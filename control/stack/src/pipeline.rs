@@ -4,6 +4,7 @@
 use crate::door_stack::DoorStack;
 use crate::playbot_stack::PlaybotStack;
 use crate::python_stack::{PythonController, PythonStack};
+use crate::rgbd_stack::RgbdStack;
 use crate::stack::{RobotStack, StackConfig};
 use crate::vdt_stack::VdtStack;
 use doorsim_learned::{CnnDoorDetector, PointNetDoorDetector};
@@ -41,6 +42,10 @@ pub enum Pipeline {
     /// Seed 002's Playbot: pan-tilt sweeps of the grey camera in four phases, the
     /// multiscale door-frame search on each, then the arm opens the door.
     Playbot,
+    /// Seed 003's RGB-D recogniser on the depth camera: the recognised door corrects the
+    /// database's pose, a door recognised closed stops a robot without an arm before it
+    /// (`door_closed`), recognised stairs are kept off (`stairs_ahead`).
+    Rgbd,
     /// A controller class written in Python (`python:MODULE:CLASS`), hosted in a child
     /// process: it reads the LiDAR, odometry and door database and answers the base twist.
     Python(PythonController),
@@ -48,7 +53,7 @@ pub enum Pipeline {
 
 impl Pipeline {
     /// All registered pipelines (Python controllers are named by the user instead).
-    pub const ALL: [Pipeline; 8] = [
+    pub const ALL: [Pipeline; 9] = [
         Pipeline::Oracle,
         Pipeline::DeadReckoning,
         Pipeline::Laser,
@@ -57,6 +62,7 @@ impl Pipeline {
         Pipeline::Depth,
         Pipeline::Vdt,
         Pipeline::Playbot,
+        Pipeline::Rgbd,
     ];
 
     /// Name as on the command line.
@@ -70,6 +76,7 @@ impl Pipeline {
             Pipeline::Depth => "depth",
             Pipeline::Vdt => "vdt",
             Pipeline::Playbot => "playbot",
+            Pipeline::Rgbd => "rgbd",
             Pipeline::Python(controller) => controller.name(),
         }
     }
@@ -202,6 +209,16 @@ impl Pipeline {
                 }),
                 sonar: None,
             },
+            Pipeline::Rgbd => SensorNeeds {
+                lidar: None,
+                camera: Some(CameraNeeds {
+                    depth: true,
+                    grey: false,
+                    level: false,
+                    rate: Rate::Native,
+                }),
+                sonar: None,
+            },
             Pipeline::Python(controller) => controller.needs(),
         }
     }
@@ -233,7 +250,9 @@ impl Pipeline {
                 VirtualScanConfig::default(),
                 LaserEstimator::new(LaserEstimatorConfig::default(), rng()),
             )),
-            Pipeline::Vdt | Pipeline::Playbot | Pipeline::Python(_) => return None,
+            Pipeline::Vdt | Pipeline::Playbot | Pipeline::Rgbd | Pipeline::Python(_) => {
+                return None;
+            }
         })
     }
 
@@ -242,6 +261,7 @@ impl Pipeline {
         match (self, self.estimator(config)) {
             (_, Some(estimator)) => Box::new(DoorStack::new(self, estimator, config)),
             (Pipeline::Playbot, None) => Box::new(PlaybotStack::new(config)),
+            (Pipeline::Rgbd, None) => Box::new(RgbdStack::new(config)),
             (Pipeline::Python(controller), None) => Box::new(PythonStack::new(controller)),
             (_, None) => Box::new(VdtStack::new(config)),
         }

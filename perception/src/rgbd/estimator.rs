@@ -8,7 +8,8 @@
 //! taken as that door. Its centroid (the mid-point of the opening's front, on the wall's
 //! face towards the sensor, §3.3) and its jambs' direction place the door in the odometry
 //! frame; the placements are averaged, weighted by the inverse square of their depth (the
-//! Kinect's depth noise grows with z², seed 003 §4, Table 4). The door's state is the
+//! Kinect's depth noise grows with z², seed 003 §4, Table 4), earlier ones forgotten
+//! geometrically as odometry drifts. The door's state is the
 //! majority of the latest accepted recognitions; stairs recognised anywhere are remembered
 //! in the odometry frame as hazards (their nosings' segments).
 
@@ -36,6 +37,9 @@ pub struct RgbdEstimatorConfig {
     pub votes: usize,
     /// A state needs at least this many of those votes.
     pub quorum: usize,
+    /// Each new placement of the door multiplies the weight of the earlier ones by this
+    /// (odometry drifts as the base drives: later, nearer sightings count most).
+    pub forget: f64,
     /// Stairs segments remembered, at most (the oldest are forgotten first).
     pub max_hazards: usize,
     /// Opening angle assumed for a door recognised open (or not yet recognised), radians.
@@ -53,6 +57,7 @@ impl Default for RgbdEstimatorConfig {
             width_tolerance_m: 0.15,
             votes: 5,
             quorum: 3,
+            forget: 0.8,
             max_hazards: 64,
             open_angle_rad: std::f64::consts::FRAC_PI_2,
             semi_open_angle_rad: 45f64.to_radians(),
@@ -94,8 +99,10 @@ struct Fused {
 }
 
 impl Fused {
-    fn add(&mut self, odom_from_door: Pose2, weight: f64) {
-        self.weight += weight;
+    fn add(&mut self, odom_from_door: Pose2, weight: f64, forget: f64) {
+        self.weight = self.weight * forget + weight;
+        self.hinge = self.hinge.scale(forget);
+        self.axis = self.axis.scale(forget);
         self.hinge = self.hinge + odom_from_door.translation().scale(weight);
         self.axis = self.axis + odom_from_door.x_axis().scale(weight);
     }
@@ -251,7 +258,8 @@ impl RgbdDoorEstimator {
         let base_from_door = Pose2::from_parts(origin, axis.angle());
         let odom_from_door = input.odom_from_base * base_from_door;
         let weight = 1.0 / s.depth_m.max(0.5).powi(2);
-        self.fused.add(odom_from_door, weight);
+        self.fused
+            .add(odom_from_door, weight, self.config.forget.clamp(0.0, 1.0));
         self.votes.push_back(s.state);
         while self.votes.len() > self.config.votes.max(1) {
             self.votes.pop_front();

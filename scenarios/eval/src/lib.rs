@@ -1,8 +1,9 @@
 //! Evaluations that reproduce the seeds' experiments in the simulator, and the speed
 //! bench: `laser_eval` (seed 000's LaserDoors protocol, data sets, and §6's depth-camera
 //! virtual scan), `seed001` (seed 001 §4's 150 traversals: safe passages, clearances,
-//! centring, beside the paper's figures), `bench` (LiDAR, physics, whole trials, detector,
-//! camera).
+//! centring, beside the paper's figures), `seed002` (seed 002 §5's door opening), `rgbd`
+//! (seed 003's Tables 2–5 on rendered frames), `seed003` (seed 003's recogniser in the
+//! loop: passages and gating), `bench` (LiDAR, physics, whole trials, detector, camera).
 
 pub mod bench;
 pub mod handle_data;
@@ -11,3 +12,4 @@ pub mod playbot_bench;
 pub mod rgbd;
 pub mod seed001;
 pub mod seed002;
+pub mod seed003;

@@ -177,7 +177,7 @@ fn tally(pipeline: &str, scenario: &str, trials: &[&TrialResult]) -> Seed001Row 
 }
 
 /// Names in the order `results` first mentions them.
-fn first_seen<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
+pub(crate) fn first_seen<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
     let mut seen: Vec<String> = Vec::new();
     for name in names {
         if !seen.iter().any(|s| s == name) {

@@ -249,8 +249,8 @@ pub struct CameraFile {
     /// Exposure: a gain (1 = nominal) or `"auto"`.
     #[serde(default)]
     pub exposure: ExposureFile,
-    /// Pan-tilt head preset: `playbot` (on the base) or `playbot_waist` (on the arm's
-    /// waist, seed 002).
+    /// Pan-tilt head preset: `playbot` (on the base), `playbot_waist` (on the arm's
+    /// waist, seed 002) or `turtlebot_kinect` (fixed, 0.45 m up, seed 003).
     #[serde(default = "default_head")]
     pub head: String,
     /// Waist angle of the arm, degrees (left positive), for heads on a waist.

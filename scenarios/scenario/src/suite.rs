@@ -54,6 +54,27 @@ const SEED002: Files = &[
     ),
 ];
 
+/// Seed 003 in the loop: a TurtleBot-2-like base with a Kinect before an open, a
+/// semi-open and a closed door and an open door with stairs across the way beyond it.
+const SEED003: Files = &[
+    (
+        "seed003_open",
+        include_str!("../../suites/seed003/seed003_open.toml"),
+    ),
+    (
+        "seed003_semi_open",
+        include_str!("../../suites/seed003/seed003_semi_open.toml"),
+    ),
+    (
+        "seed003_closed",
+        include_str!("../../suites/seed003/seed003_closed.toml"),
+    ),
+    (
+        "seed003_stairs_ahead",
+        include_str!("../../suites/seed003/seed003_stairs_ahead.toml"),
+    ),
+];
+
 /// The faults suite: seed 000's wide open door under each injected fault.
 const FAULTS: Files = &[
     (
@@ -123,7 +144,8 @@ pub const REGRESSION_TRIALS: u64 = 60;
 /// `regression` is the smoke scenarios with more trials, compared against the committed
 /// baseline `scenarios/baselines/regression.json` by CI; `faults` runs each injected fault;
 /// `seed001` is seed 001 §4's experiment (`doorsim eval seed001`); `seed002` seed 002
-/// §5's door opening.
+/// §5's door opening; `seed003` seed 003's recogniser in the loop (`doorsim eval
+/// seed003`).
 const BUILTIN: &[(&str, Files, Option<u64>)] = &[
     ("smoke", SMOKE, None),
     ("regression", SMOKE, Some(REGRESSION_TRIALS)),
@@ -131,6 +153,7 @@ const BUILTIN: &[(&str, Files, Option<u64>)] = &[
     ("seed001", SEED001, None),
     ("seed001_integrated", SEED001_INTEGRATED, None),
     ("seed002", SEED002, None),
+    ("seed003", SEED003, None),
 ];
 
 /// Names of the built-in suites.

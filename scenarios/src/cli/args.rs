@@ -392,6 +392,12 @@ pub enum EvalCommand {
     /// the first try, opened without a retry, passages — per pipeline and scenario, beside
     /// the paper's figures (seed002_report.md and .json in --out).
     Seed002(EvalSuiteArgs),
+    /// Seed 003 in the loop: run the built-in `seed003` suite (or read a run of it with
+    /// --from) — a TurtleBot with a Kinect before open, semi-open and closed doors and
+    /// stairs — and tally passages, right outcomes (through, `door_closed`,
+    /// `stairs_ahead`), collisions and the door estimate's error as the pass began
+    /// (seed003_report.md and .json in --out).
+    Seed003(EvalSuiteArgs),
     /// Seed 003 §4: doors (open, semi-open, closed) and stairs in rendered Kinect-v1 depth
     /// frames at 0° and 45°, recognised from clouds of 3D edge points; Tables 2–5 beside
     /// the paper's (rgbd_report.md and .json, frames.csv in --out).
@@ -418,7 +424,8 @@ pub struct EvalRgbdArgs {
     pub jobs: Option<usize>,
 }
 
-/// Arguments of `doorsim eval seed001` and `eval seed002`: a seed's built-in suite run
+/// Arguments of `doorsim eval seed001`, `eval seed002` and `eval seed003`: a seed's
+/// built-in suite run
 /// (or read back) and reported.
 #[derive(Debug, clap::Args)]
 pub struct EvalSuiteArgs {
@@ -431,7 +438,7 @@ pub struct EvalSuiteArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Trials per scenario, replacing each file's count (seed001: 40, 35, 25, 30, 10,
-    /// 10; seed002: 25).
+    /// 10; seed002: 25; seed003: 20).
     #[arg(long)]
     pub trials: Option<u64>,
     /// Only these scenarios of the suite (comma-separated), e.g. seed001_short_range.

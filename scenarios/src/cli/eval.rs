@@ -1,4 +1,5 @@
-//! `eval laser`, `eval depth`, `eval seed001`, `dataset laser` and `bench`.
+//! `eval laser`, `eval depth`, `eval seed001`/`seed002`/`seed003`, `eval rgbd`, `dataset
+//! laser` and `bench`.
 
 use super::args::{
     BenchArgs, DatasetLaserArgs, EvalDepthArgs, EvalLaserArgs, EvalRgbdArgs, EvalSuiteArgs,
@@ -9,7 +10,7 @@ use super::{
 };
 use doorsim_batch::batch::{Progress, RunConfig, apply_overrides, run_batch};
 use doorsim_eval::laser_eval::{LaserEvalReport, LaserMethod};
-use doorsim_eval::{seed001, seed002};
+use doorsim_eval::{seed001, seed002, seed003};
 use doorsim_runner::TrialResult;
 use doorsim_scenario::presets::Presets;
 use doorsim_scenario::{InputError, MAX_TRIALS, check};
@@ -328,6 +329,16 @@ pub(crate) fn eval_seed002(args: EvalSuiteArgs, presets: &Presets) -> Result<(),
     let report = seed002::evaluate(&results);
     let [md, json] = seed002::write_report(&out_dir, &report)?;
     print!("{}", seed002::table(&report));
+    println!("wrote {} and {}", md.display(), json.display());
+    finished(complete)
+}
+
+/// `eval seed003`: the suite run (or a run read back), its report written and printed.
+pub(crate) fn eval_seed003(args: EvalSuiteArgs, presets: &Presets) -> Result<(), CliError> {
+    let (out_dir, results, complete) = suite_results(seed003::SUITE, args, presets)?;
+    let report = seed003::evaluate(&results);
+    let [md, json] = seed003::write_report(&out_dir, &report)?;
+    print!("{}", seed003::table(&report));
     println!("wrote {} and {}", md.display(), json.display());
     finished(complete)
 }

@@ -204,6 +204,9 @@ pub fn execute(cli: Cli) -> Result<(), CliError> {
             what: EvalCommand::Seed002(args),
         } => eval::eval_seed002(args, &presets),
         Command::Eval {
+            what: EvalCommand::Seed003(args),
+        } => eval::eval_seed003(args, &presets),
+        Command::Eval {
             what: EvalCommand::Rgbd(args),
         } => eval::eval_rgbd(args),
         Command::Dataset {

@@ -464,6 +464,10 @@ pub(crate) fn list(presets: &Presets) -> Result<(), CliError> {
         "  {:<16} the same unit on the arm's waist (seed 002)",
         "playbot_waist"
     );
+    println!(
+        "  {:<16} fixed Kinect mount 0.45 m up, level (seed 003's TurtleBot 2)",
+        "turtlebot_kinect"
+    );
     Ok(())
 }
 

@@ -83,13 +83,34 @@ impl PanTiltSpec {
         }
     }
 
-    /// A head preset by name: `playbot` (on the base) or `playbot_waist`.
+    /// A TurtleBot-2-like fixed Kinect mount (seed 003 §4): no pan or tilt, the optical
+    /// centre 0.45 m above the floor and 0.08 m ahead of the base centre, level.
+    pub fn turtlebot_kinect() -> Self {
+        Self {
+            waist: None,
+            base_from_pan_m: [0.08, 0.0, 0.45],
+            base_from_pan_yaw_rad: 0.0,
+            pan_from_tilt_z_m: 0.0,
+            tilt_from_camera_m: [0.0, 0.0, 0.0],
+            pan_limits_rad: [0.0, 0.0],
+            tilt_limits_rad: [0.0, 0.0],
+            max_speed_radps: 0.0,
+        }
+    }
+
+    /// Every head preset's name.
+    pub const PRESETS: [&'static str; 3] = ["playbot", "playbot_waist", "turtlebot_kinect"];
+
+    /// A head preset by name: `playbot` (on the base), `playbot_waist` or
+    /// `turtlebot_kinect`.
     pub fn preset(name: &str) -> Result<Self, String> {
         match name {
             "playbot" => Ok(Self::playbot_like()),
             "playbot_waist" => Ok(Self::playbot_waist()),
+            "turtlebot_kinect" => Ok(Self::turtlebot_kinect()),
             other => Err(format!(
-                "unknown head '{other}' (known: playbot, playbot_waist)"
+                "unknown head '{other}' (known: {})",
+                Self::PRESETS.join(", ")
             )),
         }
     }
