@@ -7,6 +7,10 @@
 //! - A door voted closed stops a robot without an arm before it: the trial ends as
 //!   `door_closed:STAGE`. A robot with an arm hands over to the unlatch and push stages,
 //!   as for every closed door it estimates.
+//! - The base lines up on the door's centre line [`LINE_UP_DISTANCE_M`] before it, facing
+//!   it, so that its last sightings on the way in hold both jambs: a fixed Kinect's 62°
+//!   view loses the jambs of a 1.1 m door within about 0.9 m, and Table 1's box (±0.6 m)
+//!   holds them only when the door is nearly straight ahead.
 //! - Stairs recognised in the base's path are a hazard: forward motion that would bring the
 //!   footprint within [`StairsGuard::keep_out_m`] of a nosing is refused (turning is not),
 //!   and a base held that way for [`StairsGuard::hold_s`] ends as `stairs_ahead:STAGE`.
@@ -14,11 +18,14 @@
 use crate::door_stack::{Aim, draw_targets, estimator_input, goal_in_door};
 use crate::pipeline::{Pipeline, SensorNeeds};
 use crate::stack::{RobotStack, StackConfig, StackStatus};
-use doorsim_control::{StageFailure, StageName, StageStatus, TraversalMachine};
+use doorsim_control::{DoorView, StageFailure, StageName, StageStatus, TraversalMachine};
 use doorsim_msgs::draw::Canvas;
 use doorsim_msgs::{Commands, Observations, Point2, Twist2};
 use doorsim_perception::rgbd::{Landmark, RgbdDoorEstimator, RgbdEstimatorConfig};
 use doorsim_perception::{DoorEstimate, DoorEstimator};
+
+/// How far before the door plane the base lines up on the centre line, metres.
+pub const LINE_UP_DISTANCE_M: f64 = 1.4;
 
 /// How the base keeps off stairs it has recognised.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -144,7 +151,11 @@ impl RobotStack for RgbdStack {
         let goal_in_door = goal_in_door(obs);
         let view = self
             .estimate
-            .map(|e| self.aim.view(&obs.door, goal_in_door, &e));
+            .map(|e| self.aim.view(&obs.door, goal_in_door, &e))
+            .map(|v| DoorView {
+                approach_distance_m: v.approach_distance_m.max(LINE_UP_DISTANCE_M),
+                ..v
+            });
         let out = self
             .machine
             .tick(obs.stamp_s, view.as_ref(), obs.arm.as_ref());

@@ -301,20 +301,18 @@ pub fn face_centre_in_door(door: &DoorEntry, door_from_base: Pose2) -> Point2 {
     Point2::new(0.5 * door.width(), canonical_y * swing_in_door)
 }
 
-/// A frame's door, if it recognised one with its jambs, in the base frame.
+/// A frame's door, if it recognised one (also behind stairs), in the base frame.
 fn sighting(result: &RgbdResult, to_base: &dyn Fn([f64; 2]) -> Point2) -> Option<Sighting> {
-    let r = &result.recognition;
-    let state = r.landmark.filter(|l| *l != Landmark::Stairs)?;
-    let centroid = r.centroid_m?;
-    let [a, b] = r.opening_m?;
+    let door = result.recognition.door?;
+    let [a, b] = door.jambs_m;
     let along = to_base(b) - to_base(a);
     Some(Sighting {
-        state,
-        centroid_in_base: to_base(centroid),
+        state: door.state,
+        centroid_in_base: to_base(door.centroid_m),
         wall_in_base: along.normalized()?,
         width_m: along.norm(),
-        depth_m: centroid[1],
-        leaf_angle_rad: r.leaf_angle_rad,
+        depth_m: door.centroid_m[1],
+        leaf_angle_rad: door.leaf_angle_rad,
     })
 }
 

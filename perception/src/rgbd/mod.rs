@@ -24,7 +24,9 @@ pub use cloud::{Cell, NarrowDownFilter, OrganisedCloud, levelled_from_optical};
 pub use edges::{EdgeConfig, EdgeKind, EdgePoint, edge_points};
 pub use estimator::{RgbdDoorEstimator, RgbdEstimatorConfig, RgbdGate, face_centre_in_door};
 pub use planes::{Plane, RansacConfig, major_planes};
-pub use recognise::{Cluster, ClusterShape, Jump, Landmark, RecogniseConfig, Recognition};
+pub use recognise::{
+    Cluster, ClusterShape, Jump, Landmark, RecognisedDoor, RecogniseConfig, Recognition,
+};
 pub use sl0::{Sl0Params, sl0, sparse_mode};
 
 use doorsim_msgs::Pose3;

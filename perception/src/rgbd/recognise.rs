@@ -140,17 +140,30 @@ pub struct Recognition {
     /// Its centroid on the floor plane, levelled sensor frame: lateral x and depth z,
     /// metres.
     pub centroid_m: Option<[f64; 2]>,
-    /// A recognised door's jambs on the floor plane, levelled sensor frame (x, z),
-    /// metres, the one with the smaller x first: the door jump the centroid lies
-    /// between, which also gives the wall's direction.
-    pub opening_m: Option<[[f64; 2]; 2]>,
-    /// A semi-open door's leaf angle to its wall, radians, when the leaf's plane was
-    /// found in the opening (a leaf seen only by its edge gives none).
-    pub leaf_angle_rad: Option<f64>,
+    /// The door nearest the sensor, also when stairs won the frame (§3.3's final
+    /// recognition names one landmark; a robot passing a door with stairs beyond it
+    /// needs both).
+    pub door: Option<RecognisedDoor>,
     /// The clusters travelled.
     pub clusters: Vec<Cluster>,
     /// The classified jumps.
     pub jumps: Vec<Jump>,
+}
+
+/// A door the recognition found: its state, centroid and jambs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RecognisedDoor {
+    /// Open, semi-open or closed.
+    pub state: Landmark,
+    /// The opening's front mid-point on the floor plane, levelled sensor frame (x, z),
+    /// metres.
+    pub centroid_m: [f64; 2],
+    /// Its jambs on the floor plane (x, z), metres, the one with the smaller x first:
+    /// the door jump, which also gives the wall's direction.
+    pub jambs_m: [[f64; 2]; 2],
+    /// A semi-open leaf's angle to its wall, radians, when the leaf's plane was found in
+    /// the opening (a leaf seen only by its edge gives none).
+    pub leaf_angle_rad: Option<f64>,
 }
 
 /// The 5th–95th percentile span of `values`.
@@ -391,6 +404,10 @@ fn door_jumps(clusters: &[Cluster], planes: &[Plane], config: &RecogniseConfig) 
     jumps
 }
 
+/// A plane in a door's opening is its leaf only if its points there span at least this
+/// height, metres (Table 1's band is 0.8 m tall; a stair's riser 0.2 m).
+const LEAF_MIN_HEIGHT_M: f64 = 0.4;
+
 /// The door's state from the planes and dots in the opening between `a` and `b` of `wall`,
 /// and a semi-open leaf's angle to the wall (radians) when its plane was seen.
 fn door_state(
@@ -411,16 +428,23 @@ fn door_state(
     // The plane the jambs lie in counts too: when the pair is the leaf's corners (the
     // wall's face beside them out of the filter's box), the leaf is that plane.
     for p in planes.iter().filter(|p| p.is_vertical()) {
-        let in_opening: Vec<[f64; 2]> = p
+        let in_opening_3d: Vec<[f64; 3]> = p
             .inliers
             .iter()
             .map(|&i| cloud_point(i))
-            .map(|q| [q[0], q[2]])
-            .filter(|q| (0.05..=0.95).contains(&t(*q)) && (-0.05..=1.3).contains(&behind(*q)))
+            .filter(|q| {
+                let q = [q[0], q[2]];
+                (0.05..=0.95).contains(&t(q)) && (-0.05..=1.3).contains(&behind(q))
+            })
             .collect();
-        if in_opening.len() < 30 {
+        // A leaf stands as tall as the filter's band; a stair's riser behind an open door
+        // (0.2 m) does not.
+        let tall = span(&mut in_opening_3d.iter().map(|q| q[1]).collect::<Vec<_>>())
+            >= LEAF_MIN_HEIGHT_M;
+        if in_opening_3d.len() < 30 || !tall {
             continue;
         }
+        let in_opening: Vec<[f64; 2]> = in_opening_3d.iter().map(|q| [q[0], q[2]]).collect();
         let angle = angle_between(p.normal, w.normal).to_degrees();
         let covered = {
             let mut ts: Vec<f64> = in_opening.iter().map(|q| t(*q)).collect();
@@ -502,66 +526,67 @@ pub fn recognise(
     let doors = door_jumps(&clusters, planes, config);
     let mut jumps = stairs.clone();
     jumps.extend(doors.iter().copied());
-    if !stairs.is_empty() {
-        let lines: Vec<[f64; 2]> = stairs
-            .iter()
-            .flat_map(|j| j.between)
-            .map(|i| clusters[i].centre_m)
-            .collect();
-        let n = lines.len() as f64;
-        let centroid = [
-            lines.iter().map(|c| c[0]).sum::<f64>() / n,
-            lines.iter().map(|c| c[1]).sum::<f64>() / n,
-        ];
-        return Recognition {
-            landmark: Some(Landmark::Stairs),
-            centroid_m: Some(centroid),
-            opening_m: None,
-            leaf_angle_rad: None,
-            clusters,
-            jumps,
-        };
-    }
-    // The opening's front: the pair of jambs nearest the sensor.
-    let best = doors.iter().min_by(|x, y| {
-        let range = |j: &Jump| {
-            let (a, b) = (
-                clusters[j.between[0]].centre_m,
-                clusters[j.between[1]].centre_m,
-            );
-            a[0].hypot(a[1]) + b[0].hypot(b[1])
-        };
-        range(x).total_cmp(&range(y))
-    });
-    let Some(door) = best else {
-        return Recognition {
-            landmark: None,
-            centroid_m: None,
-            opening_m: None,
-            leaf_angle_rad: None,
-            clusters,
-            jumps,
-        };
+    let door = nearest_door(&doors, &clusters, planes, cloud_point);
+    let (landmark, centroid_m) = if stairs.is_empty() {
+        (door.map(|d| d.state), door.map(|d| d.centroid_m))
+    } else {
+        (Some(Landmark::Stairs), Some(stairs_centroid(&stairs, &clusters)))
     };
+    Recognition {
+        landmark,
+        centroid_m,
+        door,
+        clusters,
+        jumps,
+    }
+}
+
+/// The mean of the stairs jumps' lines.
+fn stairs_centroid(stairs: &[Jump], clusters: &[Cluster]) -> [f64; 2] {
+    let lines: Vec<[f64; 2]> = stairs
+        .iter()
+        .flat_map(|j| j.between)
+        .map(|i| clusters[i].centre_m)
+        .collect();
+    let n = lines.len().max(1) as f64;
+    [
+        lines.iter().map(|c| c[0]).sum::<f64>() / n,
+        lines.iter().map(|c| c[1]).sum::<f64>() / n,
+    ]
+}
+
+/// The door of the jump nearest the sensor (the opening's front), its state and centroid.
+fn nearest_door(
+    doors: &[Jump],
+    clusters: &[Cluster],
+    planes: &[Plane],
+    cloud_point: &dyn Fn(usize) -> [f64; 3],
+) -> Option<RecognisedDoor> {
+    let range = |j: &Jump| {
+        let (a, b) = (
+            clusters[j.between[0]].centre_m,
+            clusters[j.between[1]].centre_m,
+        );
+        a[0].hypot(a[1]) + b[0].hypot(b[1])
+    };
+    let door = doors.iter().min_by(|x, y| range(x).total_cmp(&range(y)))?;
     let (a, b) = (
         clusters[door.between[0]].centre_m,
         clusters[door.between[1]].centre_m,
     );
     let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-    let ((state, leaf_angle_rad), centroid) =
+    let ((state, leaf_angle_rad), centroid_m) =
         wall_of(planes, a, b).map_or(((Landmark::OpenDoor, None), mid), |(wall, _)| {
             (
-                door_state(planes, wall, &clusters, a, b, cloud_point),
+                door_state(planes, wall, clusters, a, b, cloud_point),
                 on_wall_face(planes, wall, a, b, cloud_point),
             )
         });
-    Recognition {
-        landmark: Some(state),
-        centroid_m: Some(centroid),
-        opening_m: Some([a, b]),
+    Some(RecognisedDoor {
+        state,
+        centroid_m,
+        jambs_m: [a, b],
         leaf_angle_rad,
-        clusters,
-        jumps,
-    }
+    })
 }
