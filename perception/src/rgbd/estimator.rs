@@ -186,6 +186,11 @@ impl RgbdDoorEstimator {
         let sighting = sighting(&result, &to_base);
         let prior = prior_door_from_base(input);
         let accepted = sighting.filter(|s| self.matches(s, input.door, prior));
+        if std::env::var_os("RGBD_DEBUG").is_some() {
+            let truth = input.truth.map(|t| (input.door.map_from_door().inverse() * t.map_from_base, t.door.opening_angle_rad.to_degrees()));
+            let fused = self.fused.odom_from_door().map(|o| o.inverse() * input.odom_from_base);
+            eprintln!("t={:.1} rec={:?} door={:?} sighting={:?} acc={} fused={:?} truth={:?}", frame.stamp_s, result.recognition.landmark, result.recognition.door.map(|d| (d.state, d.centroid_m, d.leaf_angle_rad.map(f64::to_degrees))), sighting.map(|s| (s.centroid_in_base, s.width_m)), accepted.is_some(), fused, truth);
+        }
         if let Some(s) = accepted {
             self.fuse(&s, input);
         }
@@ -306,10 +311,25 @@ fn sighting(result: &RgbdResult, to_base: &dyn Fn([f64; 2]) -> Point2) -> Option
     let door = result.recognition.door?;
     let [a, b] = door.jambs_m;
     let along = to_base(b) - to_base(a);
+    // The wall's direction from its plane where one was found (its normal turned a
+    // quarter towards b), else from the jambs.
+    let wall = door
+        .wall_normal
+        .map(|n| {
+            let origin = to_base([0.0, 0.0]);
+            let normal = to_base(n) - origin;
+            let tangent = normal.perp();
+            if tangent.dot(along) >= 0.0 {
+                tangent
+            } else {
+                tangent.scale(-1.0)
+            }
+        })
+        .unwrap_or(along);
     Some(Sighting {
         state: door.state,
         centroid_in_base: to_base(door.centroid_m),
-        wall_in_base: along.normalized()?,
+        wall_in_base: wall.normalized()?,
         width_m: along.norm(),
         depth_m: door.centroid_m[1],
         leaf_angle_rad: door.leaf_angle_rad,

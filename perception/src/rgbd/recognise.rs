@@ -161,6 +161,9 @@ pub struct RecognisedDoor {
     /// Its jambs on the floor plane (x, z), metres, the one with the smaller x first:
     /// the door jump, which also gives the wall's direction.
     pub jambs_m: [[f64; 2]; 2],
+    /// The unit normal (x, z) of the wall plane the jambs stand in, towards the sensor,
+    /// when one was found: the wall's direction from thousands of points, not two.
+    pub wall_normal: Option<[f64; 2]>,
     /// A semi-open leaf's angle to its wall, radians, when the leaf's plane was found in
     /// the opening (a leaf seen only by its edge gives none).
     pub leaf_angle_rad: Option<f64>,
@@ -576,8 +579,13 @@ fn nearest_door(
     );
     let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+    let wall = wall_of(planes, a, b);
+    let wall_normal = wall.and_then(|(_, p)| {
+        let n = p.normal[0].hypot(p.normal[2]);
+        (n > 1e-9).then(|| [p.normal[0] / n, p.normal[2] / n])
+    });
     let ((state, leaf_angle_rad), centroid_m) =
-        wall_of(planes, a, b).map_or(((Landmark::OpenDoor, None), mid), |(wall, _)| {
+        wall.map_or(((Landmark::OpenDoor, None), mid), |(wall, _)| {
             (
                 door_state(planes, wall, clusters, a, b, cloud_point),
                 on_wall_face(planes, wall, a, b, cloud_point),
@@ -587,6 +595,7 @@ fn nearest_door(
         state,
         centroid_m,
         jambs_m: [a, b],
+        wall_normal,
         leaf_angle_rad,
     })
 }
