@@ -84,6 +84,10 @@ impl RgbdStack {
         let estimator_config = RgbdEstimatorConfig {
             recogniser: doorsim_perception::rgbd::RgbdConfig {
                 seed: config.perception_seed,
+                ndf: doorsim_perception::rgbd::NarrowDownFilter {
+                    x_m: [-0.8, 0.8],
+                    ..Default::default()
+                },
                 ..Default::default()
             },
             ..Default::default()

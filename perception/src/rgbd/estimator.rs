@@ -26,11 +26,16 @@ use std::collections::VecDeque;
 pub struct RgbdEstimatorConfig {
     /// The recogniser.
     pub recogniser: RgbdConfig,
-    /// A recognised door is the database's only with its centroid within this of where
-    /// the prior puts it, metres.
+    /// Before the first sighting, a recognised door is the database's only with its
+    /// centroid within this of where the prior puts it, metres.
     pub gate_m: f64,
-    /// … its jambs' line within this of the prior's wall direction, radians.
+    /// … and its wall within this of the prior's wall direction, radians.
     pub gate_rad: f64,
+    /// Once sighted, a recognised door is the same only within this of the estimate,
+    /// metres (the far room through an open door, a leaf's plane, are not the door)…
+    pub tracking_gate_m: f64,
+    /// … and its wall within this of the estimate's, radians.
+    pub tracking_gate_rad: f64,
     /// … and its jambs within this of the database's opening width, metres.
     pub width_tolerance_m: f64,
     /// The door's state is voted on by this many latest accepted recognitions.
@@ -54,6 +59,8 @@ impl Default for RgbdEstimatorConfig {
             recogniser: RgbdConfig::default(),
             gate_m: 0.6,
             gate_rad: 20f64.to_radians(),
+            tracking_gate_m: 0.25,
+            tracking_gate_rad: 8f64.to_radians(),
             width_tolerance_m: 0.15,
             votes: 5,
             quorum: 3,
@@ -87,30 +94,39 @@ struct Sighting {
     width_m: f64,
     /// The centroid's depth in the sensor frame, metres.
     depth_m: f64,
+    /// Points of the wall plane the direction came from (0: from the jambs).
+    wall_support: usize,
     leaf_angle_rad: Option<f64>,
 }
 
-/// Weighted sums of the door's placements in the odometry frame.
+/// Weighted sums of the door's sightings in the odometry frame: the centroids, and the
+/// wall's direction apart (weighted by how many points its plane holds).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Fused {
     weight: f64,
-    hinge: Point2,
+    centroid: Point2,
+    axis_weight: f64,
     axis: Point2,
+    /// Where the centroid lies in the door frame.
+    face_in_door: Point2,
 }
 
 impl Fused {
-    fn add(&mut self, odom_from_door: Pose2, weight: f64, forget: f64) {
-        self.weight = self.weight * forget + weight;
-        self.hinge = self.hinge.scale(forget);
-        self.axis = self.axis.scale(forget);
-        self.hinge = self.hinge + odom_from_door.translation().scale(weight);
-        self.axis = self.axis + odom_from_door.x_axis().scale(weight);
+    /// Adds a centroid and a wall direction (odometry frame), the earlier sums scaled by
+    /// `forget`.
+    fn add(&mut self, centroid: Point2, axis: Point2, weights: [f64; 2], forget: f64) {
+        self.weight = self.weight * forget + weights[0];
+        self.centroid = self.centroid.scale(forget) + centroid.scale(weights[0]);
+        self.axis_weight = self.axis_weight * forget + weights[1];
+        self.axis = self.axis.scale(forget) + axis.scale(weights[1]);
     }
 
     fn odom_from_door(&self) -> Option<Pose2> {
         let axis = self.axis.normalized()?;
         (self.weight > 0.0).then(|| {
-            Pose2::from_parts(self.hinge.scale(1.0 / self.weight), axis.angle())
+            let turn = Pose2::from_parts(Point2::ZERO, axis.angle());
+            let centroid = self.centroid.scale(1.0 / self.weight);
+            Pose2::from_parts(centroid - turn.transform_vector(self.face_in_door), axis.angle())
         })
     }
 }
@@ -184,13 +200,7 @@ impl RgbdDoorEstimator {
         let to_base = |c: [f64; 2]| base_from_sensor.transform_point(Point2::new(c[1], -c[0]));
         self.remember_stairs(&result, &to_base, input.odom_from_base);
         let sighting = sighting(&result, &to_base);
-        let prior = prior_door_from_base(input);
-        let accepted = sighting.filter(|s| self.matches(s, input.door, prior));
-        if std::env::var_os("RGBD_DEBUG").is_some() {
-            let truth = input.truth.map(|t| (input.door.map_from_door().inverse() * t.map_from_base, t.door.opening_angle_rad.to_degrees()));
-            let fused = self.fused.odom_from_door().map(|o| o.inverse() * input.odom_from_base);
-            eprintln!("t={:.1} rec={:?} door={:?} sighting={:?} acc={} fused={:?} truth={:?}", frame.stamp_s, result.recognition.landmark, result.recognition.door.map(|d| (d.state, d.centroid_m, d.leaf_angle_rad.map(f64::to_degrees))), sighting.map(|s| (s.centroid_in_base, s.width_m)), accepted.is_some(), fused, truth);
-        }
+        let accepted = sighting.filter(|s| self.matches(s, input));
         if let Some(s) = accepted {
             self.fuse(&s, input);
         }
@@ -233,14 +243,31 @@ impl RgbdDoorEstimator {
         }
     }
 
-    /// Whether a sighting is the database door where the prior puts it.
-    fn matches(&self, s: &Sighting, door: &DoorEntry, door_from_base: Pose2) -> bool {
+    /// The door estimate, `door_from_base`: the fused placements, else the prior.
+    fn door_from_base(&self, input: &EstimatorInput<'_>) -> Pose2 {
+        match self.fused.odom_from_door() {
+            Some(odom_from_door) => odom_from_door.inverse() * input.odom_from_base,
+            None => prior_door_from_base(input),
+        }
+    }
+
+    /// Whether a sighting is the database door where the estimate puts it, ahead of the
+    /// base: within the prior's gates before the first sighting, the tracking gates after.
+    fn matches(&self, s: &Sighting, input: &EstimatorInput<'_>) -> bool {
+        let door = input.door;
+        let door_from_base = self.door_from_base(input);
+        let (gate_m, gate_rad) = if self.fused.weight > 0.0 {
+            (self.config.tracking_gate_m, self.config.tracking_gate_rad)
+        } else {
+            (self.config.gate_m, self.config.gate_rad)
+        };
         let base_from_door = door_from_base.inverse();
         let predicted = base_from_door.transform_point(face_centre_in_door(door, door_from_base));
         let axis = base_from_door.transform_vector(Point2::new(1.0, 0.0));
         let misalignment = s.wall_in_base.cross(axis).abs().asin();
-        s.centroid_in_base.distance(predicted) <= self.config.gate_m
-            && misalignment <= self.config.gate_rad
+        predicted.x > 0.0
+            && s.centroid_in_base.distance(predicted) <= gate_m
+            && misalignment <= gate_rad
             && (s.width_m - door.width()).abs() <= self.config.width_tolerance_m
     }
 
@@ -255,16 +282,20 @@ impl RgbdDoorEstimator {
         } else {
             s.wall_in_base.scale(-1.0)
         };
-        let face = face_centre_in_door(input.door, prior);
-        // door_from_base with the door turned to `axis` and moved so its face centre is
-        // the centroid: base_from_door maps `face` onto the centroid.
-        let base_from_door_rot = Pose2::from_parts(Point2::ZERO, axis.angle());
-        let origin = s.centroid_in_base - base_from_door_rot.transform_vector(face);
-        let base_from_door = Pose2::from_parts(origin, axis.angle());
-        let odom_from_door = input.odom_from_base * base_from_door;
-        let weight = 1.0 / s.depth_m.max(0.5).powi(2);
-        self.fused
-            .add(odom_from_door, weight, self.config.forget.clamp(0.0, 1.0));
+        let odom = input.odom_from_base;
+        self.fused.face_in_door = face_centre_in_door(input.door, prior);
+        // Centroids weigh by the inverse square of their depth (the Kinect's noise grows
+        // with z²); a wall direction by its plane's points (two jambs count as 50).
+        let weights = [
+            1.0 / s.depth_m.max(0.5).powi(2),
+            (s.wall_support as f64).max(50.0),
+        ];
+        self.fused.add(
+            odom.transform_point(s.centroid_in_base),
+            odom.transform_vector(axis),
+            weights,
+            self.config.forget.clamp(0.0, 1.0),
+        );
         self.votes.push_back(s.state);
         while self.votes.len() > self.config.votes.max(1) {
             self.votes.pop_front();
@@ -332,6 +363,11 @@ fn sighting(result: &RgbdResult, to_base: &dyn Fn([f64; 2]) -> Point2) -> Option
         wall_in_base: wall.normalized()?,
         width_m: along.norm(),
         depth_m: door.centroid_m[1],
+        wall_support: if door.wall_normal.is_some() {
+            door.wall_inliers
+        } else {
+            0
+        },
         leaf_angle_rad: door.leaf_angle_rad,
     })
 }
@@ -346,10 +382,7 @@ impl DoorEstimator for RgbdDoorEstimator {
         if let Some(frame) = input.camera {
             self.update(frame, input);
         }
-        let door_from_base = match self.fused.odom_from_door() {
-            Some(odom_from_door) => odom_from_door.inverse() * input.odom_from_base,
-            None => prior_door_from_base(input),
-        };
+        let door_from_base = self.door_from_base(input);
         // The base pose in the map that puts the database door where it is estimated.
         let map_from_base = input.door.map_from_door() * door_from_base;
         Ok(DoorEstimate::from_map_pose(

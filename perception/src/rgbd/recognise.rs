@@ -164,6 +164,8 @@ pub struct RecognisedDoor {
     /// The unit normal (x, z) of the wall plane the jambs stand in, towards the sensor,
     /// when one was found: the wall's direction from thousands of points, not two.
     pub wall_normal: Option<[f64; 2]>,
+    /// The wall plane's inliers (0 without one): how well its normal is known.
+    pub wall_inliers: usize,
     /// A semi-open leaf's angle to its wall, radians, when the leaf's plane was found in
     /// the opening (a leaf seen only by its edge gives none).
     pub leaf_angle_rad: Option<f64>,
@@ -596,6 +598,7 @@ fn nearest_door(
         centroid_m,
         jambs_m: [a, b],
         wall_normal,
+        wall_inliers: wall.map_or(0, |(_, p)| p.inliers.len()),
         leaf_angle_rad,
     })
 }
