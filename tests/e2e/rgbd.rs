@@ -51,3 +51,51 @@ fn eval_rgbd_refuses_zero_frames_and_names_the_flag() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--frames"), "{}", stderr(&o));
 }
+
+/// A scenario of the built-in `seed003` suite, by file name.
+fn seed003(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("suites/seed003/{name}.toml"))
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn the_rgbd_pipeline_stops_before_a_closed_door_and_eval_seed003_counts_it_right() {
+    let out = tempfile::tempdir().unwrap();
+    let run = out.path().join("run");
+    let o = doorsim(&[
+        "run",
+        &seed003("seed003_closed"),
+        "--pipeline",
+        "rgbd",
+        "--trials",
+        "2",
+        "--trial",
+        "1",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let results = std::fs::read_to_string(run.join("results.jsonl")).unwrap();
+    let trial: serde_json::Value = serde_json::from_str(results.lines().next().unwrap()).unwrap();
+    let reason = trial["reason"].as_str().unwrap_or_default();
+    assert!(reason.starts_with("door_closed:"), "{trial}");
+    assert!(trial["collision"].is_null(), "{trial}");
+    let report = out.path().join("report");
+    let o = doorsim(&[
+        "eval",
+        "seed003",
+        "--from",
+        run.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("rgbd") && l.contains("closed"));
+    assert!(row.is_some_and(|r| r.contains("1/1 (100.0 %)")), "{table}");
+    assert!(report.join("seed003_report.md").exists());
+}

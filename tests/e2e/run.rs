@@ -186,6 +186,9 @@ fn list_and_validate() {
         "playbot_manus",
         "seed002_laser_tiago",
         "open_latched_door",
+        "turtlebot2",
+        "turtlebot_kinect",
+        "seed003_stairs_ahead",
     ] {
         assert!(text.contains(name), "list lacks {name}");
     }

@@ -111,7 +111,10 @@ impl RgbdStack {
     fn stops_for_closed_door(&self, stage: StageName) -> bool {
         !self.has_arm
             && self.estimator.gate().door == Some(Landmark::ClosedDoor)
-            && matches!(stage, StageName::Detect | StageName::Align | StageName::Pass)
+            && matches!(
+                stage,
+                StageName::Detect | StageName::Align | StageName::Pass
+            )
     }
 
     /// `twist` with forward motion refused towards recognised stairs; ends the trial when

@@ -126,7 +126,10 @@ impl Fused {
         (self.weight > 0.0).then(|| {
             let turn = Pose2::from_parts(Point2::ZERO, axis.angle());
             let centroid = self.centroid.scale(1.0 / self.weight);
-            Pose2::from_parts(centroid - turn.transform_vector(self.face_in_door), axis.angle())
+            Pose2::from_parts(
+                centroid - turn.transform_vector(self.face_in_door),
+                axis.angle(),
+            )
         })
     }
 }
@@ -181,9 +184,9 @@ impl RgbdDoorEstimator {
 
     /// The state at least a quorum of the latest votes agree on.
     fn door_state(&self) -> Option<Landmark> {
-        Landmark::ALL.into_iter().find(|l| {
-            self.votes.iter().filter(|v| *v == l).count() >= self.config.quorum.max(1)
-        })
+        Landmark::ALL
+            .into_iter()
+            .find(|l| self.votes.iter().filter(|v| *v == l).count() >= self.config.quorum.max(1))
     }
 
     /// Recognises a new frame: remembers its stairs and, when it shows the database door,
@@ -192,7 +195,11 @@ impl RgbdDoorEstimator {
         let Some(depth) = frame.depth.as_ref() else {
             return;
         };
-        if self.latest.as_ref().is_some_and(|l| l.stamp_s >= frame.stamp_s) {
+        if self
+            .latest
+            .as_ref()
+            .is_some_and(|l| l.stamp_s >= frame.stamp_s)
+        {
             return;
         }
         let result = recognise_depth(depth, &frame.base_from_optical, &self.config.recogniser);
@@ -431,14 +438,13 @@ fn draw_stages(canvas: &mut dyn Canvas, latest: &Latest) {
         .step_by(7)
         .map(to_base)
         .collect();
-    let points = |points: Vec<Point2>, colour: Rgba, radius_m: f64, labels: Vec<String>| {
-        Shape::Points {
+    let points =
+        |points: Vec<Point2>, colour: Rgba, radius_m: f64, labels: Vec<String>| Shape::Points {
             points,
             colour,
             radius_m,
             labels,
-        }
-    };
+        };
     canvas.draw(
         DrawFrame::Base,
         "rgbd/cloud_ndf",
@@ -469,7 +475,11 @@ fn draw_stages(canvas: &mut dyn Canvas, latest: &Latest) {
 }
 
 /// The clusters (labelled dot or line), the jumps and the recognised landmark.
-fn draw_recognition(canvas: &mut dyn Canvas, latest: &Latest, to_base: &dyn Fn([f64; 3]) -> Point2) {
+fn draw_recognition(
+    canvas: &mut dyn Canvas,
+    latest: &Latest,
+    to_base: &dyn Fn([f64; 3]) -> Point2,
+) {
     let r = &latest.result.recognition;
     let on_floor = |c: [f64; 2]| to_base([c[0], 0.0, c[1]]);
     let centres = r.clusters.iter().map(|c| on_floor(c.centre_m)).collect();
@@ -502,7 +512,11 @@ fn draw_recognition(canvas: &mut dyn Canvas, latest: &Latest, to_base: &dyn Fn([
         },
     );
     if let (Some(landmark), Some(c)) = (r.landmark, r.centroid_m) {
-        let verdict = if latest.accepted { "" } else { " (not the door)" };
+        let verdict = if latest.accepted {
+            ""
+        } else {
+            " (not the door)"
+        };
         canvas.draw(
             DrawFrame::Base,
             "rgbd/landmark",

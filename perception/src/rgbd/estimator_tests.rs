@@ -82,7 +82,13 @@ fn a_recognised_closed_door_corrects_a_localisation_error_and_votes_closed() {
     let believed = Pose2::new(0.0, 0.2, 5f64.to_radians());
     let mut estimator = RgbdDoorEstimator::new(RgbdEstimatorConfig::default());
     let prior = tick(&mut estimator, &door, believed, None, 0.0);
-    assert!(prior.door_from_base.translation().distance(truth.translation()) > 0.1);
+    assert!(
+        prior
+            .door_from_base
+            .translation()
+            .distance(truth.translation())
+            > 0.1
+    );
     let boxes = closed_door();
     let mut estimate = prior;
     for k in 0..3 {
@@ -114,7 +120,13 @@ fn a_door_far_from_where_the_prior_puts_it_is_not_the_database_door() {
     let mut estimate = None;
     for k in 0..3 {
         let f = frame(&boxes, 0.2 * f64::from(k + 1));
-        estimate = Some(tick(&mut estimator, &door, Pose2::IDENTITY, Some(&f), f.stamp_s));
+        estimate = Some(tick(
+            &mut estimator,
+            &door,
+            Pose2::IDENTITY,
+            Some(&f),
+            f.stamp_s,
+        ));
     }
     let prior = door.map_from_door().inverse();
     let e = estimate.map(|e| e.door_from_base);
@@ -127,7 +139,11 @@ fn stairs_ahead_are_remembered_and_move_with_the_base() {
     let mut boxes = vec![Box3::span([-4.0, 4.0], [H, H + 0.1], [0.0, 8.0])];
     for k in 0..5 {
         let top = H - 0.2 * f64::from(k + 1);
-        boxes.push(Box3::span([-0.6, 0.6], [top, H], [1.2 + 0.3 * f64::from(k), 3.0]));
+        boxes.push(Box3::span(
+            [-0.6, 0.6],
+            [top, H],
+            [1.2 + 0.3 * f64::from(k), 3.0],
+        ));
     }
     let door = door();
     let mut estimator = RgbdDoorEstimator::new(RgbdEstimatorConfig::default());

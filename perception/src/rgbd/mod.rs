@@ -25,7 +25,7 @@ pub use edges::{EdgeConfig, EdgeKind, EdgePoint, edge_points};
 pub use estimator::{RgbdDoorEstimator, RgbdEstimatorConfig, RgbdGate, face_centre_in_door};
 pub use planes::{Plane, RansacConfig, major_planes};
 pub use recognise::{
-    Cluster, ClusterShape, Jump, Landmark, RecognisedDoor, RecogniseConfig, Recognition,
+    Cluster, ClusterShape, Jump, Landmark, RecogniseConfig, RecognisedDoor, Recognition,
 };
 pub use sl0::{Sl0Params, sl0, sparse_mode};
 

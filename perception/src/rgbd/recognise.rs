@@ -444,8 +444,8 @@ fn door_state(
             .collect();
         // A leaf stands as tall as the filter's band; a stair's riser behind an open door
         // (0.2 m) does not.
-        let tall = span(&mut in_opening_3d.iter().map(|q| q[1]).collect::<Vec<_>>())
-            >= LEAF_MIN_HEIGHT_M;
+        let tall =
+            span(&mut in_opening_3d.iter().map(|q| q[1]).collect::<Vec<_>>()) >= LEAF_MIN_HEIGHT_M;
         if in_opening_3d.len() < 30 || !tall {
             continue;
         }
@@ -535,7 +535,10 @@ pub fn recognise(
     let (landmark, centroid_m) = if stairs.is_empty() {
         (door.map(|d| d.state), door.map(|d| d.centroid_m))
     } else {
-        (Some(Landmark::Stairs), Some(stairs_centroid(&stairs, &clusters)))
+        (
+            Some(Landmark::Stairs),
+            Some(stairs_centroid(&stairs, &clusters)),
+        )
     };
     Recognition {
         landmark,

@@ -200,7 +200,10 @@ fn failures_cell(row: &Seed003Row) -> String {
 fn cells(row: &Seed003Row) -> [String; 7] {
     [
         row.pipeline.clone(),
-        row.scenario.strip_prefix("seed003_").unwrap_or(&row.scenario).into(),
+        row.scenario
+            .strip_prefix("seed003_")
+            .unwrap_or(&row.scenario)
+            .into(),
         share(row.right_outcome, row.trials),
         share(row.passages, row.trials),
         row.collisions.to_string(),
@@ -315,7 +318,11 @@ mod tests {
             90.0,
         );
         assert!(!Expected::of(&wrong).met_by(&wrong));
-        let stairs = stopped(STAIRS_AHEAD, StageFailure::StairsAhead(StageName::Clear), 90.0);
+        let stairs = stopped(
+            STAIRS_AHEAD,
+            StageFailure::StairsAhead(StageName::Clear),
+            90.0,
+        );
         assert!(Expected::of(&stairs).met_by(&stairs));
     }
 

@@ -93,7 +93,14 @@ macro_rules! embedded {
 
 const ROBOTS: &[(&str, &str)] = embedded!(
     "robots",
-    ["nomad200", "playbot", "scitos_g5", "tiago", "tiago_base", "turtlebot2"]
+    [
+        "nomad200",
+        "playbot",
+        "scitos_g5",
+        "tiago",
+        "tiago_base",
+        "turtlebot2"
+    ]
 );
 const ARMS: &[(&str, &str)] = embedded!("arms", ["playbot_manus", "tiago"]);
 const LIDARS: &[(&str, &str)] = embedded!("sensors", ["sick_s300", "tim571"]);
