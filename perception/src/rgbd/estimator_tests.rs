@@ -2,7 +2,7 @@
 //! 1.5 m ahead of the base with a 0.9 m opening centred on the base's x axis.
 
 use super::*;
-use crate::rgbd::tests::{Box3, H, depth_of, leaf, mount, wall_with_opening};
+use crate::rgbd::tests::{Box3, depth_of, leaf, mount, stairs, wall_with_opening};
 use doorsim_msgs::image::Intrinsics;
 use doorsim_msgs::{DoorGeometry, OpeningDirection};
 
@@ -136,15 +136,7 @@ fn a_door_far_from_where_the_prior_puts_it_is_not_the_database_door() {
 
 #[test]
 fn stairs_ahead_are_remembered_and_move_with_the_base() {
-    let mut boxes = vec![Box3::span([-4.0, 4.0], [H, H + 0.1], [0.0, 8.0])];
-    for k in 0..5 {
-        let top = H - 0.2 * f64::from(k + 1);
-        boxes.push(Box3::span(
-            [-0.6, 0.6],
-            [top, H],
-            [1.2 + 0.3 * f64::from(k), 3.0],
-        ));
-    }
+    let boxes = stairs();
     let door = door();
     let mut estimator = RgbdDoorEstimator::new(RgbdEstimatorConfig::default());
     let f = frame(&boxes, 0.1);

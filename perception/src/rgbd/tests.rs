@@ -116,6 +116,21 @@ pub(super) fn leaf(width: f64, angle_deg: f64) -> Box3 {
     }
 }
 
+/// The floor and five steps of 0.2 m rise and 0.3 m run, 1.2 m wide, the first riser
+/// 1.2 m ahead.
+pub(super) fn stairs() -> Vec<Box3> {
+    let mut boxes = vec![Box3::span([-4.0, 4.0], [H, H + 0.1], [0.0, 8.0])];
+    for k in 0..5 {
+        let top = H - 0.2 * f64::from(k + 1);
+        boxes.push(Box3::span(
+            [-0.6, 0.6],
+            [top, H],
+            [1.2 + 0.3 * f64::from(k), 3.0],
+        ));
+    }
+    boxes
+}
+
 fn recognised(boxes: &[Box3]) -> RgbdResult {
     recognise_depth(&depth_of(boxes), &mount(), &RgbdConfig::default())
 }
@@ -224,17 +239,7 @@ fn a_closed_semi_open_and_open_door_and_stairs_are_told_apart_with_their_centroi
             "{angle}°: {x} {z}"
         );
     }
-    // Five steps of 0.2 m rise and 0.3 m run, the first riser 1.2 m ahead.
-    let mut boxes = vec![Box3::span([-4.0, 4.0], [H, H + 0.1], [0.0, 8.0])];
-    for k in 0..5 {
-        let top = H - 0.2 * f64::from(k + 1);
-        boxes.push(Box3::span(
-            [-0.6, 0.6],
-            [top, H],
-            [1.2 + 0.3 * f64::from(k), 3.0],
-        ));
-    }
-    let r = recognised(&boxes);
+    let r = recognised(&stairs());
     assert_eq!(
         r.recognition.landmark,
         Some(Landmark::Stairs),

@@ -177,7 +177,7 @@ fn tally(pipeline: &str, scenario: &str, trials: &[&TrialResult]) -> Seed001Row 
 }
 
 /// Names in the order `results` first mentions them.
-pub(crate) fn first_seen<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
+fn first_seen<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
     let mut seen: Vec<String> = Vec::new();
     for name in names {
         if !seen.iter().any(|s| s == name) {
@@ -187,8 +187,13 @@ pub(crate) fn first_seen<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String
     seen
 }
 
-/// Tallies the trial results (any order of trials within a row; rows in first-seen order).
-pub fn evaluate(results: &[TrialResult]) -> Seed001Report {
+/// The results grouped per pipeline, then per scenario with a [`TOTAL`] row last, each
+/// group tallied by `tally(pipeline, scenario, trials)`; pipelines and scenarios in
+/// first-seen order (any order of trials within a group).
+pub(crate) fn grouped<R>(
+    results: &[TrialResult],
+    tally: impl Fn(&str, &str, &[&TrialResult]) -> R,
+) -> (Vec<String>, Vec<String>, Vec<R>) {
     let pipelines = first_seen(results.iter().map(|r| r.pipeline.name()));
     let scenarios = first_seen(results.iter().map(|r| r.scenario.as_str()));
     let mut rows = Vec::new();
@@ -209,6 +214,12 @@ pub fn evaluate(results: &[TrialResult]) -> Seed001Report {
         }
         rows.push(tally(pipeline, TOTAL, &of_pipeline));
     }
+    (pipelines, scenarios, rows)
+}
+
+/// Tallies the trial results (any order of trials within a row; rows in first-seen order).
+pub fn evaluate(results: &[TrialResult]) -> Seed001Report {
+    let (pipelines, scenarios, rows) = grouped(results, tally);
     Seed001Report {
         safety_distance_m: SAFETY_DISTANCE_M,
         centering_tolerance_m: CENTERING_TOLERANCE_M,

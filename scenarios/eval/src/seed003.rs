@@ -9,7 +9,7 @@
 //! short of stairs across the way (`stairs_ahead`). [`evaluate`] is pure; [`markdown`] and
 //! [`table`] format it.
 
-use crate::seed001::{first_seen, percent, write_files};
+use crate::seed001::{grouped, percent, write_files};
 use doorsim_batch::batch::BatchError;
 use doorsim_control::StageFailure;
 use doorsim_runner::{FailureReason, Outcome, TrialResult};
@@ -28,8 +28,7 @@ pub const REPORT_JSON: &str = "seed003_report.json";
 pub const STAIRS_AHEAD: &str = "seed003_stairs_ahead";
 /// A door opened less than this at the start is closed, degrees.
 const CLOSED_BELOW_DEG: f64 = 1.0;
-/// The row over all scenarios of a pipeline.
-pub const TOTAL: &str = "all";
+pub use crate::seed001::TOTAL;
 
 /// How a trial should end.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -138,26 +137,7 @@ pub struct Seed003Report {
 
 /// Tallies the trial results per pipeline and scenario.
 pub fn evaluate(results: &[TrialResult]) -> Seed003Report {
-    let pipelines = first_seen(results.iter().map(|r| r.pipeline.name()));
-    let scenarios = first_seen(results.iter().map(|r| r.scenario.as_str()));
-    let mut rows = Vec::new();
-    for pipeline in &pipelines {
-        let mine: Vec<&TrialResult> = results
-            .iter()
-            .filter(|r| r.pipeline.name() == pipeline)
-            .collect();
-        for scenario in &scenarios {
-            let of: Vec<&TrialResult> = mine
-                .iter()
-                .copied()
-                .filter(|r| &r.scenario == scenario)
-                .collect();
-            if !of.is_empty() {
-                rows.push(tally(pipeline, scenario, &of));
-            }
-        }
-        rows.push(tally(pipeline, TOTAL, &mine));
-    }
+    let (pipelines, scenarios, rows) = grouped(results, tally);
     Seed003Report {
         pipelines,
         scenarios,
