@@ -63,7 +63,7 @@ pub enum RgbdEvalError {
     Render(String),
 }
 
-fn uniform<R: Rng>(rng: &mut R, [lo, hi]: [f64; 2]) -> f64 {
+pub(crate) fn uniform<R: Rng>(rng: &mut R, [lo, hi]: [f64; 2]) -> f64 {
     if hi > lo {
         rng.random_range(lo..hi)
     } else {
@@ -74,7 +74,7 @@ fn uniform<R: Rng>(rng: &mut R, [lo, hi]: [f64; 2]) -> f64 {
 /// A door `width_m` wide whose leaf stands `recess_m` behind the wall's inside face (+y, the
 /// robot's side), its hinge at the origin and lock along +x; it swings open away from the
 /// robot (towards −y).
-fn recessed_door(width_m: f64, recess_m: f64) -> DoorEntry {
+pub(crate) fn recessed_door(width_m: f64, recess_m: f64) -> DoorEntry {
     let leaf = width_m - 0.008;
     DoorEntry {
         id: "seed003".into(),
@@ -100,8 +100,26 @@ fn recessed_door(width_m: f64, recess_m: f64) -> DoorEntry {
     }
 }
 
+/// `door` in the world, its leaf opened `angle_deg` (latched when closed), no closer.
+pub(crate) fn door_spec(door: DoorEntry, angle_deg: f64) -> DoorSpec {
+    DoorSpec {
+        entry: door,
+        dynamics: DoorDynamics {
+            leaf_mass_kg: 25.0,
+            hinge_damping_nms_per_rad: 0.0,
+            hinge_friction_nm: 0.0,
+            closer_stiffness_nm_per_rad: 0.0,
+            max_opening_deg: 110.0,
+            has_latch: true,
+            handle: Default::default(),
+        },
+        opening_angle_rad: angle_deg.to_radians(),
+        latched: angle_deg == 0.0,
+    }
+}
+
 /// The door's wall (its thickness the frame's) and a closed room 3 m about it.
-fn walls_about(door: &DoorEntry) -> Vec<WallSpec> {
+pub(crate) fn walls_about(door: &DoorEntry) -> Vec<WallSpec> {
     let g = &door.geometry;
     let (y_in, y_out) = (g.frame_inside_y(), g.frame_outside_y());
     let v = 0.5 * (y_in + y_out);
@@ -151,14 +169,16 @@ fn clutter<R: Rng>(centre: Point2, towards_robot: f64, rng: &mut R) -> ObstacleS
 
 /// One scene: its world, its stairs (if any) and the landmark's reference point (map,
 /// metres, at floor level) and facing direction (the unit normal towards the robot).
-struct Scene {
-    world: WorldSpec,
-    stairs: Option<Stairs>,
+pub(crate) struct Scene {
+    pub(crate) world: WorldSpec,
+    pub(crate) stairs: Option<Stairs>,
     /// The landmark's centroid in the map, metres (x, y, height).
-    centroid: DVec3,
+    pub(crate) centroid: DVec3,
     /// The robot's side of the landmark: +1 for +y, −1 for −y.
-    towards_robot: f64,
-    clutter: bool,
+    pub(crate) towards_robot: f64,
+    pub(crate) clutter: bool,
+    /// How far the camera stands from the centroid, metres (Table 3: 1.2–1.8).
+    pub(crate) distance_m: [f64; 2],
 }
 
 /// Stairs ascending towards +y from y = 0, `width_m` wide, six steps.
@@ -215,20 +235,7 @@ fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
             let y_in = door.geometry.frame_inside_y();
             let world = WorldSpec {
                 walls: walls_about(&door),
-                doors: vec![DoorSpec {
-                    entry: door,
-                    dynamics: DoorDynamics {
-                        leaf_mass_kg: 25.0,
-                        hinge_damping_nms_per_rad: 0.0,
-                        hinge_friction_nm: 0.0,
-                        closer_stiffness_nm_per_rad: 0.0,
-                        max_opening_deg: 110.0,
-                        has_latch: true,
-                        handle: Default::default(),
-                    },
-                    opening_angle_rad: angle_deg.to_radians(),
-                    latched: angle_deg == 0.0,
-                }],
+                doors: vec![door_spec(door, angle_deg)],
                 obstacles: Vec::new(),
             };
             (world, None, DVec3::new(0.5 * width, y_in, 0.0), 1.0)
@@ -247,18 +254,21 @@ fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
         centroid,
         towards_robot,
         clutter: with_clutter,
+        distance_m: [1.2, 1.8],
     }
 }
 
-/// The camera 1.2–1.8 m from `centroid` at `angle_deg` off the landmark's normal on the
-/// robot's side (`towards_robot`), looking at it, level, with the jitter drawn from `rng`.
+/// The camera `distance_m` (drawn from the range) from `centroid` at `angle_deg` off the
+/// landmark's normal on the robot's side (`towards_robot`), looking at it, level, with
+/// the jitter drawn from `rng`.
 fn camera_pose<R: Rng>(
     centroid: DVec3,
     towards_robot: f64,
     angle_deg: u32,
+    distance_m: [f64; 2],
     rng: &mut R,
 ) -> (Pose2, DAffine3) {
-    let distance = uniform(rng, [1.2, 1.8]);
+    let distance = uniform(rng, distance_m);
     let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
     let bearing =
         towards_robot * std::f64::consts::FRAC_PI_2 + side * f64::from(angle_deg).to_radians();
@@ -325,8 +335,20 @@ pub fn render_frame(
     frame: &mut Frame,
 ) -> Result<RenderedFrame, RgbdEvalError> {
     let mut rng = frame_rng(seed, truth, angle_deg, index);
-    let mut s = scene(truth, &mut rng);
-    let (base, world_from_optical) = camera_pose(s.centroid, s.towards_robot, angle_deg, &mut rng);
+    let s = scene(truth, &mut rng);
+    render_scene(s, angle_deg, &mut rng, renderer, frame)
+}
+
+/// Renders scene `s` from a camera at `angle_deg` to it, drawn from `rng`.
+pub(crate) fn render_scene(
+    mut s: Scene,
+    angle_deg: u32,
+    rng: &mut ChaCha8Rng,
+    renderer: &mut Renderer,
+    frame: &mut Frame,
+) -> Result<RenderedFrame, RgbdEvalError> {
+    let (base, world_from_optical) =
+        camera_pose(s.centroid, s.towards_robot, angle_deg, s.distance_m, rng);
     let robot = RobotSpec {
         footprint: Footprint::Circle { radius_m: 0.05 },
         mass_kg: 1.0,
@@ -359,7 +381,7 @@ pub fn render_frame(
     renderer
         .render_into(world_from_optical, &k, &scene_config.lighting, 1.0, frame)
         .map_err(|e| RgbdEvalError::Render(e.to_string()))?;
-    CameraNoise::KINECT_V1.apply(frame, &k, &mut rng);
+    CameraNoise::KINECT_V1.apply(frame, &k, rng);
     let truth_in_optical = world_from_optical.inverse().transform_point3(s.centroid);
     Ok(RenderedFrame {
         depth: DepthImage {

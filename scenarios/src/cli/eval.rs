@@ -234,19 +234,31 @@ pub(crate) fn eval_rgbd(args: EvalRgbdArgs) -> Result<(), CliError> {
     doorsim_scenario::check::count(frames as u64, super::MAX_SAMPLES as u64)
         .map_err(|m| InputError::new("--frames", m))?;
     use doorsim_eval::rgbd;
-    let total = frames * rgbd::ANGLES_DEG.len() * 4;
+    use doorsim_eval::rgbd_hard;
+    let total = frames * (rgbd::ANGLES_DEG.len() * 4 + rgbd_hard::HardCase::ALL.len());
     let bar = progress_bar(total, "eval rgbd");
     let config = rgbd::RgbdConfig::default();
-    let results = thread_pool(jobs)?
+    let pool = thread_pool(jobs)?;
+    let results = pool
         .install(|| rgbd::evaluate(frames, seed, &config, backend, || bar.inc(1)))
+        .map_err(|e| CliError::Other(anyhow::anyhow!(e)))?;
+    let hard = pool
+        .install(|| rgbd_hard::evaluate_hard(frames, seed, &config, backend, || bar.inc(1)))
         .map_err(|e| CliError::Other(anyhow::anyhow!(e)))?;
     bar.finish_and_clear();
     let rows = rgbd::report(&results);
-    let markdown = rgbd::markdown(&rows, seed);
+    let hard_rows = rgbd_hard::hard_report(&hard);
+    let markdown = rgbd::markdown(&rows, seed) + &rgbd_hard::hard_markdown(&hard_rows);
     std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     write_json(
         &out.join("rgbd_report.json"),
-        &serde_json::json!({ "seed": seed, "frames": frames, "config": config, "rows": rows }),
+        &serde_json::json!({
+            "seed": seed,
+            "frames": frames,
+            "config": config,
+            "rows": rows,
+            "hard_cases": hard_rows,
+        }),
     )?;
     let md_path = out.join("rgbd_report.md");
     std::fs::write(&md_path, &markdown)
