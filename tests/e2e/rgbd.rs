@@ -23,6 +23,12 @@ fn eval_rgbd_writes_tables_2_to_5_beside_the_paper_and_is_a_function_of_its_seed
     assert!(stdout.contains("## Table 2 at 45°"), "{stdout}");
     // The paper's stairs row at 0° in brackets beside ours.
     assert!(stdout.contains("| stairs | 0 (0) | 0 (0) |"), "{stdout}");
+    // The hard cases, each its own row of three frames.
+    assert!(stdout.contains("## Hard cases"), "{stdout}");
+    assert!(
+        stdout.contains("| straight corridor | none | 3 |"),
+        "{stdout}"
+    );
     for file in ["rgbd_report.md", "rgbd_report.json", "frames.csv"] {
         assert!(a.path().join(file).exists(), "{file}");
     }
@@ -35,6 +41,23 @@ fn eval_rgbd_writes_tables_2_to_5_beside_the_paper_and_is_a_function_of_its_seed
         csv,
         std::fs::read_to_string(b.path().join("frames.csv")).unwrap()
     );
+}
+
+#[test]
+fn eval_rgbd_refuses_a_box_of_no_width_and_names_the_flag() {
+    let out = tempfile::tempdir().unwrap();
+    let o = doorsim(&[
+        "eval",
+        "rgbd",
+        "--frames",
+        "1",
+        "--box-half-width-m",
+        "0",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--box-half-width-m"), "{}", stderr(&o));
 }
 
 #[test]

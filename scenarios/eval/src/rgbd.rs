@@ -15,7 +15,7 @@ use doorsim_camera::SceneConfig;
 use doorsim_msgs::image::DepthImage;
 use doorsim_msgs::{DoorEntry, DoorGeometry, OpeningDirection, Point2, Pose2};
 use doorsim_perception::rgbd::recognise_depth;
-pub use doorsim_perception::rgbd::{Landmark, RgbdConfig};
+pub use doorsim_perception::rgbd::{Landmark, NarrowDownFilter, RgbdConfig};
 use doorsim_render::{Backend, CameraNoise, Fixtures, Frame, Intrinsics, Renderer, Stairs};
 use doorsim_sim::{
     DoorDynamics, DoorSpec, Footprint, ObstacleShape, ObstacleSpec, RobotSpec, Sim, WallSpec,

@@ -416,6 +416,9 @@ pub struct EvalRgbdArgs {
     /// Seed of the scenes.
     #[arg(long, default_value_t = 3)]
     pub seed: u64,
+    /// Half-width of the Narrow Down Filter's box, metres (Table 1: 0.6).
+    #[arg(long, default_value_t = 0.6)]
+    pub box_half_width_m: f64,
     /// Graphics backend: auto, gl or vulkan.
     #[arg(long, default_value = "auto")]
     pub backend: String,

@@ -225,10 +225,18 @@ pub(crate) fn eval_rgbd(args: EvalRgbdArgs) -> Result<(), CliError> {
         out,
         frames,
         seed,
+        box_half_width_m,
         backend,
         jobs,
     } = args;
     let jobs = validate_jobs(jobs)?;
+    if !(box_half_width_m.is_finite() && (0.1..=3.0).contains(&box_half_width_m)) {
+        return Err(InputError::new(
+            "--box-half-width-m",
+            format!("must be within 0.1–3 m, got {box_half_width_m}"),
+        )
+        .into());
+    }
     let backend =
         doorsim_render::Backend::parse(&backend).map_err(|m| InputError::new("--backend", m))?;
     doorsim_scenario::check::count(frames as u64, super::MAX_SAMPLES as u64)
@@ -237,7 +245,14 @@ pub(crate) fn eval_rgbd(args: EvalRgbdArgs) -> Result<(), CliError> {
     use doorsim_eval::rgbd_hard;
     let total = frames * (rgbd::ANGLES_DEG.len() * 4 + rgbd_hard::HardCase::ALL.len());
     let bar = progress_bar(total, "eval rgbd");
-    let config = rgbd::RgbdConfig::default();
+    let defaults = rgbd::RgbdConfig::default();
+    let config = rgbd::RgbdConfig {
+        ndf: rgbd::NarrowDownFilter {
+            x_m: [-box_half_width_m, box_half_width_m],
+            ..defaults.ndf
+        },
+        ..defaults
+    };
     let pool = thread_pool(jobs)?;
     let results = pool
         .install(|| rgbd::evaluate(frames, seed, &config, backend, || bar.inc(1)))
