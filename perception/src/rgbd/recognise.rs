@@ -413,6 +413,10 @@ fn door_jumps(clusters: &[Cluster], planes: &[Plane], config: &RecogniseConfig) 
 /// height, metres (Table 1's band is 0.8 m tall; a stair's riser 0.2 m).
 const LEAF_MIN_HEIGHT_M: f64 = 0.4;
 
+/// … and reach across at least this fraction of the opening (a leaf at 75° spans a
+/// quarter of it).
+const LEAF_MIN_ACROSS: f64 = 0.2;
+
 /// The door's state from the planes and dots in the opening between `a` and `b` of `wall`,
 /// and a semi-open leaf's angle to the wall (radians) when its plane was seen.
 fn door_state(
@@ -458,7 +462,9 @@ fn door_state(
         if angle < 10.0 && covered >= 0.5 {
             return (Landmark::ClosedDoor, None);
         }
-        if (10.0..=75.0).contains(&angle) {
+        // A leaf reaches across the opening; a jamb's reveal (its noisy, narrow strip
+        // often fitted 20–50° off) hugs one side.
+        if (10.0..=75.0).contains(&angle) && covered >= LEAF_MIN_ACROSS {
             return (Landmark::SemiOpenDoor, Some(angle.to_radians()));
         }
     }
@@ -604,4 +610,67 @@ fn nearest_door(
         wall_inliers: wall.map_or(0, |(_, p)| p.inliers.len()),
         leaf_angle_rad,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points on a vertical plane through `from`–`to` (x, z), 0.6 m tall, 12 × 10.
+    fn strip(from: [f64; 2], to: [f64; 2]) -> Vec<[f64; 3]> {
+        (0..12)
+            .flat_map(|i| {
+                let t = f64::from(i) / 11.0;
+                let (x, z) = (
+                    from[0] + t * (to[0] - from[0]),
+                    from[1] + t * (to[1] - from[1]),
+                );
+                (0..10).map(move |k| [x, -0.5 + 0.07 * f64::from(k), z])
+            })
+            .collect()
+    }
+
+    /// The plane through `strip(from, to)`, facing the sensor.
+    fn plane_of(from: [f64; 2], to: [f64; 2], first: usize) -> Plane {
+        let along = [to[0] - from[0], to[1] - from[1]];
+        let n = along[0].hypot(along[1]);
+        let mut normal = [along[1] / n, 0.0, -along[0] / n];
+        let mut d = normal[0] * from[0] + normal[2] * from[1];
+        if d > 0.0 {
+            normal = normal.map(|v| -v);
+            d = -d;
+        }
+        Plane {
+            normal,
+            d,
+            inliers: (first..first + 120).collect(),
+        }
+    }
+
+    #[test]
+    fn regression_a_jambs_reveal_fitted_askew_made_an_open_door_semi_open() {
+        let (a, b) = ([-0.4, 1.5], [0.4, 1.5]);
+        let wall = Plane {
+            normal: [0.0, 0.0, -1.0],
+            d: -1.5,
+            inliers: Vec::new(),
+        };
+        // A reveal's narrow strip at the lock-side jamb, fitted 40° off the wall.
+        let reveal = ([0.30, 1.56], [0.36, 1.63]);
+        // A leaf at 40° from the hinge at b, across the opening.
+        let leaf = ([0.4, 1.5], [0.4 - 0.7 * 0.766, 1.5 + 0.7 * 0.643]);
+        let mut points = strip(reveal.0, reveal.1);
+        points.extend(strip(leaf.0, leaf.1));
+        let point = |i: usize| points[i];
+        let askew = [wall.clone(), plane_of(reveal.0, reveal.1, 0)];
+        let state = door_state(&askew, 0, &[], a, b, &point);
+        assert_eq!(state.0, Landmark::OpenDoor);
+        let swung = [wall, plane_of(leaf.0, leaf.1, 120)];
+        let (state, angle) = door_state(&swung, 0, &[], a, b, &point);
+        assert_eq!(state, Landmark::SemiOpenDoor);
+        assert!(
+            angle.is_some_and(|a| (a.to_degrees() - 40.0).abs() < 1.0),
+            "{angle:?}"
+        );
+    }
 }
