@@ -106,8 +106,9 @@ pub struct RunArgs {
     /// Output folder for results.jsonl, summary.json, timing.json and plan.json.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Run only these pipelines (comma-separated): oracle, dead-reckoning, laser, depth
-    /// (needs a level scenario camera), vdt or playbot (need a scenario camera).
+    /// Run only these pipelines (comma-separated): oracle, dead-reckoning, laser,
+    /// laser-cnn, laser-pointnet, depth (needs a level scenario camera), vdt, playbot or
+    /// rgbd (need a scenario camera), or python:MODULE:CLASS.
     #[arg(long, value_name = "P,Q", value_delimiter = ',')]
     pub pipeline: Option<Vec<String>>,
     /// Run only the scenarios of these names (comma-separated), e.g. one of a suite.
