@@ -21,7 +21,7 @@ use crate::stack::{RobotStack, StackConfig, StackStatus};
 use doorsim_control::{DoorView, StageFailure, StageName, StageStatus, TraversalMachine};
 use doorsim_msgs::draw::Canvas;
 use doorsim_msgs::{Commands, Observations, Point2, Twist2};
-use doorsim_perception::rgbd::{Landmark, RgbdDoorEstimator, RgbdEstimatorConfig};
+use doorsim_perception::rgbd::{Landmark, RgbdDoorEstimator, RgbdEstimatorConfig, RgbdGate};
 use doorsim_perception::{DoorEstimate, DoorEstimator};
 
 /// How far before the door plane the base lines up on the centre line, metres.
@@ -106,22 +106,27 @@ impl RgbdStack {
         }
     }
 
-    /// Whether a closed door must stop the robot in `stage`: it has no arm and is still
-    /// before the door.
-    fn stops_for_closed_door(&self, stage: StageName) -> bool {
+    /// Whether a closed door (as `gate` has it) must stop the robot in `stage`: it has no
+    /// arm and is still before the door.
+    fn stops_for_closed_door(&self, gate: &RgbdGate, stage: StageName) -> bool {
         !self.has_arm
-            && self.estimator.gate().door == Some(Landmark::ClosedDoor)
+            && gate.door == Some(Landmark::ClosedDoor)
             && matches!(
                 stage,
                 StageName::Detect | StageName::Align | StageName::Pass
             )
     }
 
-    /// `twist` with forward motion refused towards recognised stairs; ends the trial when
-    /// the base has been held too long.
-    fn guard_stairs(&mut self, twist: Twist2, stamp_s: f64, stage: StageName) -> Twist2 {
-        let stairs = self.estimator.gate().stairs_in_base;
-        if twist.v_mps <= 0.0 || !self.guard.blocks(&stairs, self.robot_radius_m) {
+    /// `twist` with forward motion refused towards the stairs `gate` holds; ends the trial
+    /// when the base has been held too long.
+    fn guard_stairs(
+        &mut self,
+        gate: &RgbdGate,
+        twist: Twist2,
+        stamp_s: f64,
+        stage: StageName,
+    ) -> Twist2 {
+        if twist.v_mps <= 0.0 || !self.guard.blocks(&gate.stairs_in_base, self.robot_radius_m) {
             self.held_since_s = None;
             return twist;
         }
@@ -150,8 +155,9 @@ impl RobotStack for RgbdStack {
         if self.stopped.is_some() {
             return Commands::default();
         }
+        let gate = self.estimator.gate();
         let stage = self.machine.stage();
-        if self.stops_for_closed_door(stage) {
+        if self.stops_for_closed_door(&gate, stage) {
             self.stopped = Some(StageFailure::DoorClosed(stage));
             return Commands::default();
         }
@@ -166,7 +172,7 @@ impl RobotStack for RgbdStack {
         let out = self
             .machine
             .tick(obs.stamp_s, view.as_ref(), obs.arm.as_ref());
-        let base = self.guard_stairs(out.twist, obs.stamp_s, self.machine.stage());
+        let base = self.guard_stairs(&gate, out.twist, obs.stamp_s, self.machine.stage());
         if self.stopped.is_some() {
             return Commands::default();
         }

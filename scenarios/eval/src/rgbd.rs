@@ -437,6 +437,19 @@ pub fn evaluate(
                 .flat_map(move |&c| (0..frames).map(move |i| (c, a, i)))
         })
         .collect();
+    render_each(jobs, backend, progress, |job, renderer, frame| {
+        one_frame(seed, job, renderer, frame, config)
+    })
+}
+
+/// `f` on each of `jobs` on the current rayon pool, each worker with its own renderer on
+/// `backend` and pixel buffers; results in job order, `progress` called after each.
+pub(crate) fn render_each<J: Send, R: Send>(
+    jobs: Vec<J>,
+    backend: Backend,
+    progress: impl Fn() + Sync,
+    f: impl Fn(J, &mut Renderer, &mut Frame) -> Result<R, RgbdEvalError> + Sync,
+) -> Result<Vec<R>, RgbdEvalError> {
     let per_job = jobs.len().div_ceil(4 * rayon::current_num_threads()).max(1);
     jobs.into_par_iter()
         .with_min_len(per_job)
@@ -451,7 +464,7 @@ pub fn evaluate(
                 let renderer = renderer
                     .as_mut()
                     .map_err(|e| RgbdEvalError::Render(e.clone()))?;
-                let r = one_frame(seed, job, renderer, frame, config)?;
+                let r = f(job, renderer, frame)?;
                 progress();
                 Ok(r)
             },

@@ -6,8 +6,8 @@
 //! pure function of (seed, case, index).
 
 use crate::rgbd::{
-    RenderedFrame, RgbdEvalError, Scene, door_spec, recessed_door, render_scene, sensor_mount,
-    uniform, walls_about,
+    RenderedFrame, RgbdEvalError, Scene, door_spec, recessed_door, render_each, render_scene,
+    sensor_mount, uniform, walls_about,
 };
 use doorsim_msgs::Point2;
 use doorsim_perception::rgbd::{Landmark, RgbdConfig, recognise_depth};
@@ -16,7 +16,6 @@ use doorsim_sim::{WallSpec, WorldSpec};
 use glam::DVec3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -242,24 +241,9 @@ pub fn evaluate_hard(
         .iter()
         .flat_map(|&c| (0..frames).map(move |i| (c, i)))
         .collect();
-    jobs.into_par_iter()
-        .map_init(
-            || {
-                (
-                    Renderer::new(backend).map_err(|e| e.to_string()),
-                    Frame::default(),
-                )
-            },
-            |(renderer, frame), job| {
-                let renderer = renderer
-                    .as_mut()
-                    .map_err(|e| RgbdEvalError::Render(e.clone()))?;
-                let r = one_frame(seed, job, renderer, frame, config)?;
-                progress();
-                Ok(r)
-            },
-        )
-        .collect()
+    render_each(jobs, backend, progress, |job, renderer, frame| {
+        one_frame(seed, job, renderer, frame, config)
+    })
 }
 
 /// One hard case's tally.
