@@ -3,6 +3,7 @@
 
 use crate::cnn::DoorCnn;
 use crate::example::NetInputs;
+use crate::inference::ScanRunner;
 use crate::model_file::{LearnedModel, LearnedNet};
 use crate::pointnet::DoorPointNet;
 use doorsim_msgs::{DoorEntry, LaserScan, Pose2};
@@ -11,15 +12,23 @@ use doorsim_perception::laser::{
     DoorKeypointDetector, LaserDoorDetection, LaserNotFound, detection_from_keypoints,
 };
 use rand::RngCore;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
-/// A trained network behind the detector interface.
-#[derive(Debug, Clone)]
-pub struct LearnedDoorDetector<N> {
+/// A trained network behind the detector interface, run in its one-scan form.
+#[derive(Debug)]
+pub struct LearnedDoorDetector<N: LearnedNet> {
     /// The network, or `None` when the committed model could not be loaded (every
     /// detection then fails as [`LaserNotFound::ModelFailed`]; `LearnedModel::committed`
     /// names the cause, and a test keeps each committed file loadable).
-    net: Option<N>,
+    net: Option<Arc<N::Runner>>,
+}
+
+impl<N: LearnedNet> Clone for LearnedDoorDetector<N> {
+    fn clone(&self) -> Self {
+        Self {
+            net: self.net.clone(),
+        }
+    }
 }
 
 /// The 1D-CNN of §5.3 as a detector.
@@ -29,26 +38,36 @@ pub type PointNetDoorDetector = LearnedDoorDetector<DoorPointNet>;
 
 impl<N: LearnedNet> LearnedDoorDetector<N> {
     /// A detector running `net`.
-    pub fn new(net: N) -> Self {
-        Self { net: Some(net) }
+    pub fn new(net: &N) -> candle_core::Result<Self> {
+        Ok(Self {
+            net: Some(Arc::new(net.runner()?)),
+        })
+    }
+
+    /// The committed model's runner, or `None` when it cannot be loaded.
+    fn load_committed() -> Option<Arc<N::Runner>> {
+        let model = LearnedModel::<N>::committed().ok()?;
+        model.net.runner().ok().map(Arc::new)
     }
 }
 
 impl CnnDoorDetector {
     /// A detector running the committed 1D-CNN, loaded once per process.
     pub fn committed() -> Self {
-        static MODEL: OnceLock<Option<DoorCnn>> = OnceLock::new();
-        let net = MODEL.get_or_init(|| LearnedModel::committed().ok().map(|m| m.net));
-        Self { net: net.clone() }
+        static MODEL: OnceLock<Option<Arc<crate::CnnRunner>>> = OnceLock::new();
+        Self {
+            net: MODEL.get_or_init(Self::load_committed).clone(),
+        }
     }
 }
 
 impl PointNetDoorDetector {
     /// A detector running the committed DoorPointNet, loaded once per process.
     pub fn committed() -> Self {
-        static MODEL: OnceLock<Option<DoorPointNet>> = OnceLock::new();
-        let net = MODEL.get_or_init(|| LearnedModel::committed().ok().map(|m| m.net));
-        Self { net: net.clone() }
+        static MODEL: OnceLock<Option<Arc<crate::PointNetRunner>>> = OnceLock::new();
+        Self {
+            net: MODEL.get_or_init(Self::load_committed).clone(),
+        }
     }
 }
 
@@ -65,9 +84,7 @@ impl<N: LearnedNet> DoorKeypointDetector for LearnedDoorDetector<N> {
         if inputs.histogram.points == 0 {
             return Err(LaserNotFound::TooFewPoints { points: 0 });
         }
-        let out = net
-            .predict_one(&inputs)
-            .map_err(|_| LaserNotFound::ModelFailed)?;
+        let out = net.run(&inputs);
         let keypoints = decode_keypoints(&out, &inputs.frame);
         Ok(detection_from_keypoints(
             keypoints,

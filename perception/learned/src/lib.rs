@@ -9,6 +9,7 @@
 mod cnn;
 mod detector;
 mod example;
+mod inference;
 mod model_file;
 mod params;
 mod pointnet;
@@ -18,12 +19,15 @@ mod unsupervised;
 pub use cnn::{CnnConfig, DoorCnn};
 pub use detector::{CnnDoorDetector, LearnedDoorDetector, PointNetDoorDetector};
 pub use example::{LaserExample, NetInputs};
+pub use inference::{CnnRunner, PointNetRunner, ScanRunner};
 pub use model_file::{
     CnnModel, LearnedModel, LearnedNet, ModelFileError, PointNetModel, TrainingRecord,
 };
 pub use params::{Params, linear, uniform_init};
 pub use pointnet::{DoorPointNet, PointNetConfig};
-pub use train::{Batch, EpochRecord, KeypointNet, Split, TrainConfig, evaluate, train};
+pub use train::{
+    Batch, EpochRecord, KeypointNet, Split, TrainConfig, evaluate, train, train_drawing,
+};
 pub use unsupervised::{
     DISTANCE_MARGIN_M, KeypointSpread, PairEpochRecord, UNSUPERVISED_OUTPUTS, UnsupervisedCnn,
     ViewGroup, keypoint_spread, train_unsupervised, unsupervised_config,

@@ -3,11 +3,10 @@
 //! validation error it reached), so a loaded model can be checked against its record.
 
 use crate::cnn::DoorCnn;
-use crate::example::NetInputs;
+use crate::inference::{CnnRunner, PointNetRunner, ScanRunner};
 use crate::params::Params;
 use crate::pointnet::DoorPointNet;
 use crate::train::KeypointNet;
-use doorsim_perception::laser::histogram::KEYPOINT_OUTPUTS;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -26,8 +25,10 @@ pub trait LearnedNet: KeypointNet + Clone + Sized + Send + Sync + 'static {
     fn params(&self) -> &Params;
     /// Weights checked against `config`'s shapes.
     fn from_params(config: Self::Config, params: Params) -> candle_core::Result<Self>;
-    /// One scan's six outputs.
-    fn predict_one(&self, inputs: &NetInputs) -> candle_core::Result<[f32; KEYPOINT_OUTPUTS]>;
+    /// Its one-scan form (plain matrices, for the detector).
+    type Runner: ScanRunner;
+    /// Its weights copied into [`Self::Runner`].
+    fn runner(&self) -> candle_core::Result<Self::Runner>;
 }
 
 impl LearnedNet for DoorCnn {
@@ -43,8 +44,9 @@ impl LearnedNet for DoorCnn {
     fn from_params(config: Self::Config, params: Params) -> candle_core::Result<Self> {
         DoorCnn::from_params(config, params)
     }
-    fn predict_one(&self, inputs: &NetInputs) -> candle_core::Result<[f32; KEYPOINT_OUTPUTS]> {
-        self.predict(&inputs.histogram.values, &inputs.aux.to_vec())
+    type Runner = CnnRunner;
+    fn runner(&self) -> candle_core::Result<CnnRunner> {
+        CnnRunner::new(self)
     }
 }
 
@@ -62,8 +64,9 @@ impl LearnedNet for DoorPointNet {
     fn from_params(config: Self::Config, params: Params) -> candle_core::Result<Self> {
         DoorPointNet::from_params(config, params)
     }
-    fn predict_one(&self, inputs: &NetInputs) -> candle_core::Result<[f32; KEYPOINT_OUTPUTS]> {
-        self.predict(&inputs.points.values, &inputs.aux.to_vec())
+    type Runner = PointNetRunner;
+    fn runner(&self) -> candle_core::Result<PointNetRunner> {
+        PointNetRunner::new(self)
     }
 }
 
@@ -87,6 +90,11 @@ pub struct TrainingRecord {
     pub data_seed: u64,
     /// The door family left out, if any.
     pub excluded_family: Option<String>,
+    /// Whether every epoch after the first trained on its own fresh draw of as many
+    /// samples as the training split, from index `data_samples` on (validation and test
+    /// stay in `0..data_samples`).
+    #[serde(default)]
+    pub fresh_draws: bool,
     /// The training settings.
     pub train: crate::train::TrainConfig,
     /// The split is `Split::new(examples, train.seed)`.

@@ -180,30 +180,46 @@ pub fn train(
     examples: &[LaserExample],
     split: &Split,
     config: &TrainConfig,
-    mut on_epoch: impl FnMut(&EpochRecord),
+    on_epoch: impl FnMut(&EpochRecord),
 ) -> Result<Vec<EpochRecord>> {
+    train_drawing(net, examples, split, config, |_| Ok(None), on_epoch)
+}
+
+/// [`train`], where `draw(epoch)` may hand an epoch (1-based) its own freshly drawn
+/// training examples instead of `split.train` (`None`): a simulator's generator is free,
+/// so every epoch can see new samples and the network cannot learn the training set by
+/// heart. Validation stays on `split.validation`.
+pub fn train_drawing<E: From<candle_core::Error>>(
+    net: &impl KeypointNet,
+    examples: &[LaserExample],
+    split: &Split,
+    config: &TrainConfig,
+    mut draw: impl FnMut(usize) -> std::result::Result<Option<Vec<LaserExample>>, E>,
+    mut on_epoch: impl FnMut(&EpochRecord),
+) -> std::result::Result<Vec<EpochRecord>, E> {
     let mut opt = adamw(net.vars(), config)?;
-    let mut order = split.train.clone();
+    let mut split_order = split.train.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0xba7c_4000);
     let mut records = Vec::with_capacity(config.epochs);
     for epoch in 1..=config.epochs {
         let started = std::time::Instant::now();
         opt.set_learning_rate(cosine_lr(config, epoch));
+        let fresh = draw(epoch)?;
+        let mut fresh_order: Vec<usize>;
+        let (set, order) = match &fresh {
+            Some(v) => {
+                fresh_order = (0..v.len()).collect();
+                (v.as_slice(), &mut fresh_order)
+            }
+            None => (examples, &mut split_order),
+        };
         order.shuffle(&mut rng);
-        let mut loss_sum = 0.0;
-        let mut batches = 0;
-        for chunk in order.chunks(config.batch_size.max(1)) {
-            let b = Batch::of(examples, chunk)?;
-            let loss = net.forward_batch(&b)?.sub(&b.target)?.sqr()?.mean_all()?;
-            opt.backward_step(&loss)?;
-            loss_sum += f64::from(loss.to_scalar::<f32>()?);
-            batches += 1;
-        }
+        let train_loss = train_epoch(net, &mut opt, set, order, config.batch_size)?;
         let (validation_loss, validation_error_m) =
             evaluate(net, examples, &split.validation, 512)?;
         let record = EpochRecord {
             epoch,
-            train_loss: loss_sum / f64::from(batches.max(1)),
+            train_loss,
             validation_loss,
             validation_error_m,
             seconds: started.elapsed().as_secs_f64(),
@@ -212,6 +228,26 @@ pub fn train(
         records.push(record);
     }
     Ok(records)
+}
+
+/// One pass over `examples` in `order`, in batches of `batch_size`: the mean batch MSE, m².
+fn train_epoch(
+    net: &impl KeypointNet,
+    opt: &mut AdamW,
+    examples: &[LaserExample],
+    order: &[usize],
+    batch_size: usize,
+) -> Result<f64> {
+    let mut loss_sum = 0.0;
+    let mut batches = 0;
+    for chunk in order.chunks(batch_size.max(1)) {
+        let b = Batch::of(examples, chunk)?;
+        let loss = net.forward_batch(&b)?.sub(&b.target)?.sqr()?.mean_all()?;
+        opt.backward_step(&loss)?;
+        loss_sum += f64::from(loss.to_scalar::<f32>()?);
+        batches += 1;
+    }
+    Ok(loss_sum / f64::from(batches.max(1)))
 }
 
 /// AdamW over `vars` with `config`'s initial step size and weight decay.

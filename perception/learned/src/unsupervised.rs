@@ -8,14 +8,12 @@
 //! coordinates over the views of one door (Table 4).
 
 use crate::cnn::{CnnConfig, DoorCnn};
-use crate::example::{LaserExample, NetInputs};
+use crate::example::LaserExample;
 use crate::model_file::LearnedNet;
 use crate::train::{Batch, KeypointNet, Split, TrainConfig, adamw, cosine_lr};
 use candle_core::{D, Device, Result, Tensor};
 use candle_nn::Optimizer;
-use doorsim_perception::laser::histogram::{
-    AUX_INPUTS, HISTOGRAM_BINS, HISTOGRAM_CHANNELS, KEYPOINT_OUTPUTS,
-};
+use doorsim_perception::laser::histogram::{AUX_INPUTS, HISTOGRAM_BINS, HISTOGRAM_CHANNELS};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -64,9 +62,9 @@ impl LearnedNet for UnsupervisedCnn {
     fn from_params(config: CnnConfig, params: crate::params::Params) -> Result<Self> {
         DoorCnn::from_params(config, params).map(Self)
     }
-    fn predict_one(&self, inputs: &NetInputs) -> Result<[f32; KEYPOINT_OUTPUTS]> {
-        self.0
-            .predict(&inputs.histogram.values, &inputs.aux.to_vec())
+    type Runner = crate::inference::CnnRunner;
+    fn runner(&self) -> Result<crate::inference::CnnRunner> {
+        crate::inference::CnnRunner::new(&self.0)
     }
 }
 

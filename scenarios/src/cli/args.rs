@@ -282,6 +282,10 @@ pub struct TrainLaserArgs {
     /// Passes over the training split.
     #[arg(long, default_value_t = 30)]
     pub epochs: usize,
+    /// Every epoch after the first trains on as many freshly drawn samples (indices from
+    /// --samples on) instead of the training split again (cnn and pointnet).
+    #[arg(long)]
+    pub fresh_samples: bool,
     /// Examples per optimiser step.
     #[arg(long, default_value_t = 64)]
     pub batch_size: usize,

@@ -111,23 +111,23 @@ fn eval_laser_method(
     let results = match method {
         LaserMethod::Cnn => {
             let net = load_model::<doorsim_learned::DoorCnn>(model)?.net;
-            pool.install(|| {
-                evaluate_suite_with(
-                    suite,
-                    || doorsim_learned::CnnDoorDetector::new(net.clone()),
-                    || bar.inc(1),
-                )
-            })
+            let detector = doorsim_learned::CnnDoorDetector::new(&net).map_err(|e| {
+                CliError::Other(anyhow::anyhow!(
+                    "the {} model: {e}",
+                    laser_method_dir(method)
+                ))
+            })?;
+            pool.install(|| evaluate_suite_with(suite, || detector.clone(), || bar.inc(1)))
         }
         LaserMethod::PointNet => {
             let net = load_model::<doorsim_learned::DoorPointNet>(model)?.net;
-            pool.install(|| {
-                evaluate_suite_with(
-                    suite,
-                    || doorsim_learned::PointNetDoorDetector::new(net.clone()),
-                    || bar.inc(1),
-                )
-            })
+            let detector = doorsim_learned::PointNetDoorDetector::new(&net).map_err(|e| {
+                CliError::Other(anyhow::anyhow!(
+                    "the {} model: {e}",
+                    laser_method_dir(method)
+                ))
+            })?;
+            pool.install(|| evaluate_suite_with(suite, || detector.clone(), || bar.inc(1)))
         }
         _ => pool.install(|| evaluate_suite(suite, &suite.detector, || bar.inc(1))),
     }

@@ -145,7 +145,8 @@ pub(crate) fn train_laser(args: TrainLaserArgs) -> Result<(), CliError> {
         std::path::PathBuf::from(format!("assets/models/laser_{}.safetensors", args.model))
     });
     let pool = thread_pool(jobs)?;
-    let (set, source) = laser_examples(&settings, &pool)?;
+    let suite = le::EvalSuite::builtin()?;
+    let (set, source) = laser_examples(&suite, &settings, &pool)?;
     eprintln!("training the {} on {source}", args.model);
     if args.model == "unsupervised" {
         return train_unsupervised(&set, source, &settings, &pool, &out);
@@ -169,12 +170,12 @@ pub(crate) fn train_laser(args: TrainLaserArgs) -> Result<(), CliError> {
     let failed = |e: le::LearnedError| CliError::Other(anyhow::anyhow!(e));
     let (bytes, record, records) = if args.model == "pointnet" {
         let (m, r) = pool
-            .install(|| le::train_pointnet(&examples, source, &settings, on_epoch))
+            .install(|| le::train_pointnet(&suite, &examples, source, &settings, on_epoch))
             .map_err(failed)?;
         (m.to_bytes(), m.record, r)
     } else {
         let (m, r) = pool
-            .install(|| le::train_cnn(&examples, source, &settings, on_epoch))
+            .install(|| le::train_cnn(&suite, &examples, source, &settings, on_epoch))
             .map_err(failed)?;
         (m.to_bytes(), m.record, r)
     };
@@ -247,16 +248,16 @@ fn train_unsupervised(
 
 /// The labelled examples `settings` asks for, and where they came from in words.
 fn laser_examples(
+    suite: &doorsim_eval::laser_eval::EvalSuite,
     settings: &doorsim_eval::laser_eval::LaserTrainSettings,
     pool: &rayon::ThreadPool,
 ) -> Result<(doorsim_eval::laser_eval::TrainingSet, String), CliError> {
     use doorsim_eval::laser_eval as le;
-    let suite = le::EvalSuite::builtin()?;
     let bar = progress_bar(settings.samples, "drawing samples");
     let examples = pool
         .install(|| {
             le::training_examples(
-                &suite,
+                suite,
                 settings.samples,
                 settings.data_seed,
                 settings.exclude_class,
@@ -265,8 +266,13 @@ fn laser_examples(
         })
         .map_err(|e| InputError::new(suite.origin.clone(), e.to_string()))?;
     bar.finish_and_clear();
+    let fresh = if settings.fresh_draws {
+        ", each later epoch on fresh samples from there on"
+    } else {
+        ""
+    };
     let source = format!(
-        "{} samples 0..{} of the built-in LaserDoors-like suite, seed {}{}",
+        "{} samples 0..{} of the built-in LaserDoors-like suite, seed {}{}{fresh}",
         examples.examples.len(),
         settings.samples,
         settings.data_seed,
@@ -345,10 +351,17 @@ fn validate_laser(
             ));
         }
     };
+    if args.fresh_samples && args.model == "unsupervised" {
+        return Err(InputError::new(
+            "--fresh-samples",
+            "the unsupervised model trains on pairs of views of the split; fresh draws are for cnn and pointnet",
+        ));
+    }
     Ok(LaserTrainSettings {
         samples: args.samples,
         data_seed: args.data_seed,
         exclude_class,
+        fresh_draws: args.fresh_samples,
         train: doorsim_learned::TrainConfig {
             epochs: args.epochs,
             batch_size: args.batch_size,

@@ -8,7 +8,7 @@ use super::suite::{DoorClass, EvalSuite};
 use doorsim_learned::{
     CnnConfig, DoorCnn, DoorPointNet, EpochRecord, KeypointSpread, LaserExample, LearnedModel,
     LearnedNet, PairEpochRecord, PointNetConfig, Split, TrainConfig, TrainingRecord,
-    UnsupervisedCnn, ViewGroup, evaluate, keypoint_spread, train, train_unsupervised,
+    UnsupervisedCnn, ViewGroup, evaluate, keypoint_spread, train_drawing, train_unsupervised,
     unsupervised_config,
 };
 use doorsim_msgs::{DoorState, ViewSide};
@@ -24,6 +24,9 @@ pub struct LaserTrainSettings {
     pub data_seed: u64,
     /// Door family left out of training (a generalisation row), if any.
     pub exclude_class: Option<DoorClass>,
+    /// Each epoch after the first trains on its own fresh draw (samples from index
+    /// `samples` on) instead of the training split again.
+    pub fresh_draws: bool,
     /// Optimiser settings; its seed also initialises the weights.
     pub train: TrainConfig,
 }
@@ -61,9 +64,20 @@ pub fn training_examples(
     exclude: Option<DoorClass>,
     progress: impl Fn() + Sync,
 ) -> Result<TrainingSet, SampleError> {
+    training_examples_in(suite, 0..samples, seed, exclude, progress)
+}
+
+/// [`training_examples`] of the samples with indices in `range`.
+pub fn training_examples_in(
+    suite: &EvalSuite,
+    range: std::ops::Range<usize>,
+    seed: u64,
+    exclude: Option<DoorClass>,
+    progress: impl Fn() + Sync,
+) -> Result<TrainingSet, SampleError> {
     let mut suite = suite.clone();
     suite.settings.seed = seed;
-    let drawn: Vec<Option<(LaserExample, ViewGroup)>> = (0..samples)
+    let drawn: Vec<Option<(LaserExample, ViewGroup)>> = range
         .into_par_iter()
         .map(|i| {
             let s = generate(&suite, i)?;
@@ -87,12 +101,13 @@ pub fn training_examples(
 
 /// Trains a fresh 1D-CNN (§5.3.2's sizes) on `examples`; see [`train_model`].
 pub fn train_cnn(
+    suite: &EvalSuite,
     examples: &[LaserExample],
     source: String,
     settings: &LaserTrainSettings,
     on_epoch: impl FnMut(&EpochRecord),
 ) -> Result<(LearnedModel<DoorCnn>, Vec<EpochRecord>), LearnedError> {
-    train_model(examples, source, settings, on_epoch, |rng| {
+    train_model(suite, examples, source, settings, on_epoch, |rng| {
         DoorCnn::new(CnnConfig::default(), rng)
     })
 }
@@ -100,19 +115,24 @@ pub fn train_cnn(
 /// Trains a fresh DoorPointNet (§5.2, narrowed: [`PointNetConfig::default`]) on
 /// `examples`; see [`train_model`].
 pub fn train_pointnet(
+    suite: &EvalSuite,
     examples: &[LaserExample],
     source: String,
     settings: &LaserTrainSettings,
     on_epoch: impl FnMut(&EpochRecord),
 ) -> Result<(LearnedModel<DoorPointNet>, Vec<EpochRecord>), LearnedError> {
-    train_model(examples, source, settings, on_epoch, |rng| {
+    train_model(suite, examples, source, settings, on_epoch, |rng| {
         DoorPointNet::new(PointNetConfig::default(), rng)
     })
 }
 
 /// Trains the network `init` draws from the training seed on `examples` (split 60/20/20
-/// by that seed) and records how; `on_epoch` sees each epoch.
+/// by that seed) and records how; `on_epoch` sees each epoch. With
+/// `settings.fresh_draws`, epoch `e ≥ 2` trains on samples
+/// `samples + (e − 2)·n .. samples + (e − 1)·n` of `suite` instead (`n` the training
+/// split's size), all drawn with the data seed and none of them validated or tested on.
 pub fn train_model<N: LearnedNet>(
+    suite: &EvalSuite,
     examples: &[LaserExample],
     source: String,
     settings: &LaserTrainSettings,
@@ -125,8 +145,24 @@ pub fn train_model<N: LearnedNet>(
     let config = settings.train;
     let net = init(&mut rand_chacha::ChaCha8Rng::seed_from_u64(config.seed))?;
     let split = Split::new(examples.len(), config.seed);
+    let per_epoch = split.train.len();
+    let draw = |epoch: usize| -> Result<Option<Vec<LaserExample>>, LearnedError> {
+        if !settings.fresh_draws || epoch < 2 {
+            return Ok(None);
+        }
+        let start = settings.samples + (epoch - 2) * per_epoch;
+        let range = start..start + per_epoch;
+        let set = training_examples_in(
+            suite,
+            range,
+            settings.data_seed,
+            settings.exclude_class,
+            || (),
+        )?;
+        Ok(Some(set.examples))
+    };
     let started = std::time::Instant::now();
-    let epochs = train(&net, examples, &split, &config, on_epoch)?;
+    let epochs = train_drawing(&net, examples, &split, &config, draw, on_epoch)?;
     let train_seconds = started.elapsed().as_secs_f64();
     let (validation_loss, validation_error_m) = evaluate(&net, examples, &split.validation, 512)?;
     let (_, test_error_m) = evaluate(&net, examples, &split.test, 512)?;
@@ -139,6 +175,7 @@ pub fn train_model<N: LearnedNet>(
         excluded_family: settings
             .exclude_class
             .map(|c| format!("{c:?}").to_lowercase()),
+        fresh_draws: settings.fresh_draws,
         train: config,
         validation_loss,
         validation_error_m,
@@ -187,6 +224,7 @@ pub fn train_unsupervised_cnn(
         excluded_family: settings
             .exclude_class
             .map(|c| format!("{c:?}").to_lowercase()),
+        fresh_draws: false,
         train: config,
         validation_loss: validation.mean_abs_m().powi(2),
         validation_error_m: validation.mean_abs_m(),
@@ -292,6 +330,7 @@ mod tests {
             samples,
             data_seed,
             exclude_class: None,
+            fresh_draws: false,
             train: TrainConfig {
                 epochs,
                 ..TrainConfig::default()
@@ -306,6 +345,7 @@ mod tests {
         seed: u64,
         epochs: usize,
         train: impl FnOnce(
+            &EvalSuite,
             &[LaserExample],
             &LaserTrainSettings,
         ) -> Result<(LearnedModel<N>, Vec<EpochRecord>), LearnedError>,
@@ -315,7 +355,7 @@ mod tests {
             .unwrap()
             .examples;
         let settings = settings(samples, seed, epochs);
-        let (model, records) = train(&examples, &settings).unwrap();
+        let (model, records) = train(&suite, &examples, &settings).unwrap();
         let split = Split::new(examples.len(), settings.train.seed);
         let baseline = prior_only_error(&examples, &split.test);
         (model.record.test_error_m, baseline, records)
@@ -323,8 +363,9 @@ mod tests {
 
     #[test]
     fn a_few_epochs_on_a_small_set_beat_the_prior_alone() {
-        let (error, prior, epochs) =
-            trained_against_prior(2000, 1, 6, |e, s| train_cnn(e, "test".into(), s, |_| ()));
+        let (error, prior, epochs) = trained_against_prior(2000, 1, 6, |u, e, s| {
+            train_cnn(u, e, "test".into(), s, |_| ())
+        });
         assert!(
             error < 0.6 * prior,
             "test split {error:.4} m, prior alone {prior:.4} m"
@@ -338,13 +379,22 @@ mod tests {
         let examples = training_examples(&suite, 300, 3, None, || ())
             .unwrap()
             .examples;
-        let settings = settings(300, 3, 2);
-        let run = || {
-            let (m, e) = train_cnn(&examples, "t".into(), &settings, |_| ()).unwrap();
+        let run = |fresh_draws: bool| {
+            let settings = LaserTrainSettings {
+                fresh_draws,
+                ..settings(300, 3, 2)
+            };
+            let (m, e) = train_cnn(&suite, &examples, "t".into(), &settings, |_| ()).unwrap();
             let losses: Vec<f64> = e.iter().map(|r| r.validation_loss).collect();
             (m.record.test_error_m, losses)
         };
-        assert_eq!(run(), run());
+        assert_eq!(run(false), run(false));
+        let (fresh, again) = (run(true), run(true));
+        assert_eq!(fresh, again);
+        // The first epoch trains on the split either way; the second on new samples.
+        let split = run(false);
+        assert_eq!(fresh.1[0], split.1[0]);
+        assert_ne!(fresh.1[1], split.1[1]);
     }
 
     #[test]
@@ -415,8 +465,8 @@ mod tests {
 
     #[test]
     fn a_few_epochs_of_pointnet_beat_the_prior_alone() {
-        let (error, prior, _) = trained_against_prior(1500, 2, 4, |e, s| {
-            train_pointnet(e, "test".into(), s, |_| ())
+        let (error, prior, _) = trained_against_prior(1500, 2, 4, |u, e, s| {
+            train_pointnet(u, e, "test".into(), s, |_| ())
         });
         assert!(
             error < 0.8 * prior,
