@@ -287,3 +287,91 @@ fn a_model_of_the_wrong_family_is_bad_input_naming_the_file() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--model"), "{}", stderr(&o));
 }
+
+/// `train laser --data` trains on a `dataset laser` file and records it; a bad line is
+/// bad input naming the file, line and column, and leaves no model.
+#[test]
+fn train_laser_reads_a_dataset_file_and_names_a_bad_line() {
+    let out = tempfile::tempdir().unwrap();
+    let data = out.path().join("d.jsonl");
+    let o = doorsim(&[
+        "dataset",
+        "laser",
+        "--samples",
+        "120",
+        "--seed",
+        "9",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let model = out.path().join("m.safetensors");
+    let train = |data: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "train",
+            "laser",
+            "--data",
+            data.to_str().unwrap(),
+            "--epochs",
+            "1",
+            "--out",
+            model.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        doorsim(&args)
+    };
+    let o = train(&data, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&model).unwrap();
+    let header = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]).into_owned();
+    assert!(
+        header.contains("d.jsonl"),
+        "the record does not name the file"
+    );
+    std::fs::remove_file(&model).unwrap();
+
+    let text = std::fs::read_to_string(&data).unwrap();
+    let bad: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 4 {
+                l.replacen("\"ranges\":[", "\"ranges\":[\"far\",", 1)
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect();
+    let bad_path = out.path().join("bad.jsonl");
+    std::fs::write(&bad_path, bad.join("\n")).unwrap();
+    let o = train(&bad_path, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("bad.jsonl:5:"), "{}", stderr(&o));
+    assert!(!model.exists());
+    let o = train(&data, &["--fresh-samples"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// `--fresh-samples` draws each later epoch anew: two epochs still write one row each.
+#[test]
+fn train_laser_with_fresh_samples_records_them() {
+    let out = tempfile::tempdir().unwrap();
+    let model = out.path().join("f.safetensors");
+    let o = doorsim(&[
+        "train",
+        "laser",
+        "--samples",
+        "100",
+        "--epochs",
+        "2",
+        "--fresh-samples",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(model.with_extension("csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    let bytes = std::fs::read(&model).unwrap();
+    let header = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]).into_owned();
+    assert!(header.contains("fresh_draws\\\":true"), "{header}");
+}

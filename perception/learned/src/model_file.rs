@@ -95,6 +95,9 @@ pub struct TrainingRecord {
     /// stay in `0..data_samples`).
     #[serde(default)]
     pub fresh_draws: bool,
+    /// The data set file trained on, when not the generator.
+    #[serde(default)]
+    pub data_file: Option<String>,
     /// The training settings.
     pub train: crate::train::TrainConfig,
     /// The split is `Split::new(examples, train.seed)`.

@@ -286,6 +286,11 @@ pub struct TrainLaserArgs {
     /// --samples on) instead of the training split again (cnn and pointnet).
     #[arg(long)]
     pub fresh_samples: bool,
+    /// Train on a `doorsim dataset laser` file (JSON Lines; a robot's own labelled scans
+    /// in the same fields work too) instead of drawing samples; --samples and
+    /// --data-seed then do not apply.
+    #[arg(long, value_name = "FILE", conflicts_with = "fresh_samples")]
+    pub data: Option<PathBuf>,
     /// Examples per optimiser step.
     #[arg(long, default_value_t = 64)]
     pub batch_size: usize,

@@ -140,13 +140,13 @@ fn builtin_scenario(name: &str, presets: &Presets) -> Result<Scenario, InputErro
 pub(crate) fn train_laser(args: TrainLaserArgs) -> Result<(), CliError> {
     use doorsim_eval::laser_eval as le;
     let jobs = validate_jobs(args.jobs)?;
-    let settings = validate_laser(&args)?;
+    let mut settings = validate_laser(&args)?;
     let out = args.out.clone().unwrap_or_else(|| {
         std::path::PathBuf::from(format!("assets/models/laser_{}.safetensors", args.model))
     });
     let pool = thread_pool(jobs)?;
     let suite = le::EvalSuite::builtin()?;
-    let (set, source) = laser_examples(&suite, &settings, &pool)?;
+    let (set, source) = laser_examples(&suite, &mut settings, &pool)?;
     eprintln!("training the {} on {source}", args.model);
     if args.model == "unsupervised" {
         return train_unsupervised(&set, source, &settings, &pool, &out);
@@ -249,10 +249,26 @@ fn train_unsupervised(
 /// The labelled examples `settings` asks for, and where they came from in words.
 fn laser_examples(
     suite: &doorsim_eval::laser_eval::EvalSuite,
-    settings: &doorsim_eval::laser_eval::LaserTrainSettings,
+    settings: &mut doorsim_eval::laser_eval::LaserTrainSettings,
     pool: &rayon::ThreadPool,
 ) -> Result<(doorsim_eval::laser_eval::TrainingSet, String), CliError> {
     use doorsim_eval::laser_eval as le;
+    if let Some(path) = &settings.data_file {
+        let (set, lines) = le::read_dataset(path, settings.exclude_class)
+            .map_err(|e| InputError::new(e.place, e.message))?;
+        let source = format!(
+            "{} examples of the {lines} lines of {}{}",
+            set.examples.len(),
+            path.display(),
+            settings
+                .exclude_class
+                .map_or(String::new(), |c: le::DoorClass| format!(
+                    ", without {c:?} doors"
+                ))
+        );
+        settings.samples = lines;
+        return Ok((set, source));
+    }
     let bar = progress_bar(settings.samples, "drawing samples");
     let examples = pool
         .install(|| {
@@ -362,6 +378,7 @@ fn validate_laser(
         data_seed: args.data_seed,
         exclude_class,
         fresh_draws: args.fresh_samples,
+        data_file: args.data.clone(),
         train: doorsim_learned::TrainConfig {
             epochs: args.epochs,
             batch_size: args.batch_size,

@@ -27,6 +27,9 @@ pub struct LaserTrainSettings {
     /// Each epoch after the first trains on its own fresh draw (samples from index
     /// `samples` on) instead of the training split again.
     pub fresh_draws: bool,
+    /// The `dataset laser` file trained on instead of the generator (then `samples` is
+    /// its line count and `data_seed` unused).
+    pub data_file: Option<std::path::PathBuf>,
     /// Optimiser settings; its seed also initialises the weights.
     pub train: TrainConfig,
 }
@@ -176,6 +179,7 @@ pub fn train_model<N: LearnedNet>(
             .exclude_class
             .map(|c| format!("{c:?}").to_lowercase()),
         fresh_draws: settings.fresh_draws,
+        data_file: data_file_name(settings),
         train: config,
         validation_loss,
         validation_error_m,
@@ -183,6 +187,11 @@ pub fn train_model<N: LearnedNet>(
         train_seconds,
     };
     Ok((LearnedModel { net, record }, epochs))
+}
+
+/// The data file's name for a record.
+fn data_file_name(settings: &LaserTrainSettings) -> Option<String> {
+    settings.data_file.as_ref().map(|p| p.display().to_string())
 }
 
 /// Table 4: the unsupervised keypoints' spread in door coordinates on the test split.
@@ -225,6 +234,7 @@ pub fn train_unsupervised_cnn(
             .exclude_class
             .map(|c| format!("{c:?}").to_lowercase()),
         fresh_draws: false,
+        data_file: data_file_name(settings),
         train: config,
         validation_loss: validation.mean_abs_m().powi(2),
         validation_error_m: validation.mean_abs_m(),
@@ -331,6 +341,7 @@ mod tests {
             data_seed,
             exclude_class: None,
             fresh_draws: false,
+            data_file: None,
             train: TrainConfig {
                 epochs,
                 ..TrainConfig::default()

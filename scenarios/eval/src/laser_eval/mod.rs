@@ -9,7 +9,7 @@ mod learned;
 mod output;
 mod suite;
 
-pub use dataset::{DatasetError, DatasetRecord, write_dataset};
+pub use dataset::{DatasetError, DatasetReadError, DatasetRecord, read_dataset, write_dataset};
 pub use depth::{
     DepthEvalError, DepthRow, DepthScanSetup, PairedResult, S300_RESOLUTION_DEG, depth_markdown,
     depth_report, evaluate_depth, horizon_rows,
