@@ -208,21 +208,27 @@ pub fn read_dataset(
                 continue;
             }
         }
-        let door = line.door_type.as_ref().map_or(u32::MAX, |t| {
-            let id = door_ids.iter().position(|d| d == t).unwrap_or_else(|| {
-                door_ids.push(t.clone());
-                door_ids.len() - 1
-            });
-            u32::try_from(id).unwrap_or(u32::MAX)
-        });
-        set.groups.push(doorsim_learned::ViewGroup {
-            door,
-            inside: line.side == Some(ViewSide::Inside),
-            closed: line.state == Some(DoorState::Closed),
-        });
+        set.groups.push(group_of(&line, &mut door_ids));
         set.examples.push(example_of(&line, i + 1));
     }
     Ok((set, lines))
+}
+
+/// The line's view group; `door_ids` numbers the door types in order of appearance
+/// (a line without one is a door of its own kind, as the generator's unknown types).
+fn group_of(line: &DatasetLine, door_ids: &mut Vec<String>) -> doorsim_learned::ViewGroup {
+    let door = line.door_type.as_ref().map_or(u32::MAX, |t| {
+        let id = door_ids.iter().position(|d| d == t).unwrap_or_else(|| {
+            door_ids.push(t.clone());
+            door_ids.len() - 1
+        });
+        u32::try_from(id).unwrap_or(u32::MAX)
+    });
+    doorsim_learned::ViewGroup {
+        door,
+        inside: line.side == Some(ViewSide::Inside),
+        closed: line.state == Some(DoorState::Closed),
+    }
 }
 
 /// serde_json's message without its trailing " at line L column C" (the place says it).
