@@ -98,6 +98,10 @@ pub struct TrainingRecord {
     /// The data set file trained on, when not the generator.
     #[serde(default)]
     pub data_file: Option<String>,
+    /// The generator's suite file, when not the built-in one (relative to the
+    /// repository root for the committed models).
+    #[serde(default)]
+    pub suite: Option<String>,
     /// The training settings.
     pub train: crate::train::TrainConfig,
     /// The split is `Split::new(examples, train.seed)`.

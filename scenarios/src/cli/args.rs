@@ -262,6 +262,9 @@ pub enum TrainCommand {
 /// Arguments of `doorsim train laser`.
 #[derive(Debug, clap::Args)]
 pub struct TrainLaserArgs {
+    /// Suite file whose generator draws the samples (`[eval]` settings, `[[door]]`
+    /// types; e.g. assets/laserdoors_approach.toml); default: the built-in catalogue.
+    pub suite: Option<PathBuf>,
     /// The network: cnn (seed 000 §5.3.2), pointnet (§5.2) or unsupervised (§5.3.4).
     #[arg(long, default_value = "cnn")]
     pub model: String,

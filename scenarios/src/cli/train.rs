@@ -145,7 +145,11 @@ pub(crate) fn train_laser(args: TrainLaserArgs) -> Result<(), CliError> {
         std::path::PathBuf::from(format!("assets/models/laser_{}.safetensors", args.model))
     });
     let pool = thread_pool(jobs)?;
-    let suite = le::EvalSuite::builtin()?;
+    let suite = match &args.suite {
+        Some(path) => le::EvalSuite::from_file(path)?,
+        None => le::EvalSuite::builtin()?,
+    };
+    settings.suite_file = args.suite.clone();
     let (set, source) = laser_examples(&suite, &mut settings, &pool)?;
     eprintln!("training the {} on {source}", args.model);
     if args.model == "unsupervised" {
@@ -288,9 +292,10 @@ fn laser_examples(
         ""
     };
     let source = format!(
-        "{} samples 0..{} of the built-in LaserDoors-like suite, seed {}{}{fresh}",
+        "{} samples 0..{} of the LaserDoors-like suite {}, seed {}{}{fresh}",
         examples.examples.len(),
         settings.samples,
+        suite.origin,
         settings.data_seed,
         settings
             .exclude_class
@@ -379,6 +384,7 @@ fn validate_laser(
         exclude_class,
         fresh_draws: args.fresh_samples,
         data_file: args.data.clone(),
+        suite_file: None,
         train: doorsim_learned::TrainConfig {
             epochs: args.epochs,
             batch_size: args.batch_size,

@@ -31,8 +31,11 @@ pub enum RecordingPosition {
 const PLACEMENT_ATTEMPTS: usize = 32;
 /// How much further back each new placement attempt starts, metres.
 const PLACEMENT_BACKOFF_M: f64 = 0.05;
-/// Half size of the room on each side of the door wall, metres.
+/// Half size of the room on each side of the door wall, metres (at least: it grows with
+/// `distance_max_m`).
 const ROOM_HALF_M: f64 = 3.0;
+/// Room left behind the farthest scanner position, metres.
+const ROOM_BEHIND_SCANNER_M: f64 = 1.5;
 
 /// Everything drawn for one sample, and its label.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -115,13 +118,18 @@ pub fn detector_rng(seed: u64, index: usize) -> ChaCha8Rng {
 /// A closed rectangular room pair split by the door wall, the wall flush with the frame
 /// faces on both sides (so a flush leaf is flush with the wall too), in canonical door
 /// coordinates mapped to the map.
-fn world_for(door: &DoorEntry, angle_rad: f64, obstacles: Vec<ObstacleSpec>) -> WorldSpec {
+fn world_for(
+    door: &DoorEntry,
+    angle_rad: f64,
+    obstacles: Vec<ObstacleSpec>,
+    room_half_m: f64,
+) -> WorldSpec {
     let g = &door.geometry;
     let w = door.width();
     let (y_in, y_out) = (g.frame_inside_y(), g.frame_outside_y());
     let wall_v = 0.5 * (y_in + y_out);
     let c = |u: f64, v: f64| door.to_map(Point2::new(u, v));
-    let (u0, u1) = (-ROOM_HALF_M, w + ROOM_HALF_M);
+    let (u0, u1) = (-room_half_m, w + room_half_m);
     WorldSpec {
         walls: vec![
             WallSpec {
@@ -131,10 +139,10 @@ fn world_for(door: &DoorEntry, angle_rad: f64, obstacles: Vec<ObstacleSpec>) -> 
             },
             WallSpec {
                 points: vec![
-                    c(u0, -ROOM_HALF_M),
-                    c(u1, -ROOM_HALF_M),
-                    c(u1, ROOM_HALF_M),
-                    c(u0, ROOM_HALF_M),
+                    c(u0, -room_half_m),
+                    c(u1, -room_half_m),
+                    c(u1, room_half_m),
+                    c(u0, room_half_m),
                 ],
                 thickness_m: 0.15,
                 closed: true,
@@ -215,8 +223,16 @@ pub fn generate_with_sim(
         ViewSide::Inside => 1.0,
         ViewSide::Outside => -1.0,
     };
-    let obstacles = furniture(&door, &mut rng);
-    let world = world_for(&door, angle_rad, obstacles);
+    let room_half_m = s.distance_max_m.map_or(ROOM_HALF_M, |d| {
+        (d + ROOM_BEHIND_SCANNER_M).max(ROOM_HALF_M)
+    });
+    let obstacles = furniture(&door, room_half_m - ROOM_HALF_M, &mut rng);
+    let world = world_for(&door, angle_rad, obstacles, room_half_m);
+    // Only a suite with a distance range draws one, so §4's samples stay as they were.
+    let base_distance_m = match s.distance_max_m {
+        Some(hi) => uniform(&mut rng, [s.distance_m, hi]),
+        None => s.distance_m,
+    };
     let robot = RobotSpec {
         footprint: Footprint::Circle { radius_m: 0.03 },
         mass_kg: 1.0,
@@ -229,7 +245,7 @@ pub fn generate_with_sim(
     for attempt in 0..PLACEMENT_ATTEMPTS {
         // A scanner that would sit in an opened leaf (a wide leaf reaches past 1 m) is
         // drawn again, each time a little further back.
-        let distance = s.distance_m + PLACEMENT_BACKOFF_M * attempt as f64;
+        let distance = base_distance_m + PLACEMENT_BACKOFF_M * attempt as f64;
         let laser_c = Point2::new(
             u_nominal + symmetric(&mut rng, s.origin_offset_m),
             v_sign * distance + symmetric(&mut rng, s.origin_offset_m),
@@ -303,14 +319,15 @@ fn perturbed<R: Rng>(door: &DoorEntry, offset_m: f64, yaw_deg: f64, rng: &mut R)
 }
 
 /// Zero to two boxes or cylinders (cabinets, bins, persons) in each room, away from the
-/// door's crop region and the scanner.
-fn furniture<R: Rng>(door: &DoorEntry, rng: &mut R) -> Vec<ObstacleSpec> {
+/// door's crop region and the scanner: 1.9–2.5 m from the door wall, `further_m` more in
+/// a grown room.
+fn furniture<R: Rng>(door: &DoorEntry, further_m: f64, rng: &mut R) -> Vec<ObstacleSpec> {
     let w = door.width();
     let mut out = Vec::new();
     for v_sign in [1.0, -1.0] {
         for _ in 0..rng.random_range(0..=2) {
             let u = uniform(rng, [-2.4, w + 2.4]);
-            let v = v_sign * uniform(rng, [1.9, 2.5]);
+            let v = v_sign * (uniform(rng, [1.9, 2.5]) + further_m);
             let shape = if rng.random_bool(0.5) {
                 ObstacleShape::Box {
                     size_m: [uniform(rng, [0.3, 0.9]), uniform(rng, [0.3, 0.6])],

@@ -30,6 +30,8 @@ pub struct LaserTrainSettings {
     /// The `dataset laser` file trained on instead of the generator (then `samples` is
     /// its line count and `data_seed` unused).
     pub data_file: Option<std::path::PathBuf>,
+    /// The suite file the samples are drawn from, when not the built-in one.
+    pub suite_file: Option<std::path::PathBuf>,
     /// Optimiser settings; its seed also initialises the weights.
     pub train: TrainConfig,
 }
@@ -180,6 +182,10 @@ pub fn train_model<N: LearnedNet>(
             .map(|c| format!("{c:?}").to_lowercase()),
         fresh_draws: settings.fresh_draws,
         data_file: data_file_name(settings),
+        suite: settings
+            .suite_file
+            .as_ref()
+            .map(|p| p.display().to_string()),
         train: config,
         validation_loss,
         validation_error_m,
@@ -235,6 +241,10 @@ pub fn train_unsupervised_cnn(
             .map(|c| format!("{c:?}").to_lowercase()),
         fresh_draws: false,
         data_file: data_file_name(settings),
+        suite: settings
+            .suite_file
+            .as_ref()
+            .map(|p| p.display().to_string()),
         train: config,
         validation_loss: validation.mean_abs_m().powi(2),
         validation_error_m: validation.mean_abs_m(),
@@ -342,6 +352,7 @@ mod tests {
             exclude_class: None,
             fresh_draws: false,
             data_file: None,
+            suite_file: None,
             train: TrainConfig {
                 epochs,
                 ..TrainConfig::default()
@@ -426,14 +437,22 @@ mod tests {
     /// committed models share it).
     fn committed_training_set(r: &TrainingRecord) -> std::sync::Arc<TrainingSet> {
         use std::sync::{Arc, Mutex};
-        type Cache = Mutex<Vec<((usize, u64), Arc<TrainingSet>)>>;
+        type Cache = Mutex<Vec<((usize, u64, Option<String>), Arc<TrainingSet>)>>;
         static SETS: Cache = Mutex::new(Vec::new());
-        let key = (r.data_samples, r.data_seed);
+        let key = (r.data_samples, r.data_seed, r.suite.clone());
         let mut sets = SETS.lock().unwrap();
         if let Some((_, s)) = sets.iter().find(|(k, _)| *k == key) {
             return s.clone();
         }
-        let suite = EvalSuite::builtin().unwrap();
+        let suite = match &r.suite {
+            Some(path) => EvalSuite::from_file(
+                &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("../..")
+                    .join(path),
+            )
+            .unwrap(),
+            None => EvalSuite::builtin().unwrap(),
+        };
         let set = Arc::new(training_examples(&suite, key.0, key.1, None, || ()).unwrap());
         sets.push((key, set.clone()));
         set
@@ -441,8 +460,8 @@ mod tests {
 
     /// A committed model, loaded, gives the validation error its header records on the
     /// examples that the record names (regenerated from the suite and the seeds), and
-    /// that error is at most `guard_m` — a floor against committing a worse model, not
-    /// Table 5's 2 cm, which neither committed model reaches yet (README).
+    /// that error is at most `guard_m`, a floor against committing a worse model (Table
+    /// 5's 2 cm for the CNN; the committed DoorPointNet does not reach it yet, README).
     fn committed_model_reproduces_its_record<N: LearnedNet>(guard_m: f64) {
         let model = LearnedModel::<N>::committed().unwrap();
         let r = &model.record;
@@ -461,11 +480,10 @@ mod tests {
         assert!(error <= guard_m, "{error}");
     }
 
-    /// The guard: below the heuristic's 3.16 cm over all 5000 samples with each miss as
-    /// 20 cm, which a detector that always answers has to beat to be worth running.
+    /// The guard: Table 5's 2 cm for the supervised 1D-CNN.
     #[test]
     fn the_committed_cnn_reproduces_its_recorded_validation_error() {
-        committed_model_reproduces_its_record::<DoorCnn>(0.0316);
+        committed_model_reproduces_its_record::<DoorCnn>(0.02);
     }
 
     /// The guard: below seed 000's heuristic Table 5 row, 4 cm.

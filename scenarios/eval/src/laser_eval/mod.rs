@@ -142,4 +142,26 @@ mod tests {
         let c = strip(evaluate_suite(&suite, &suite.detector, || ()).unwrap());
         assert_ne!(a, c);
     }
+
+    /// A distance range spreads the scanner over it, in a room grown to hold it.
+    #[test]
+    fn a_distance_range_draws_views_from_near_to_far() {
+        let approach = EvalSuite::from_file(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../assets/laserdoors_approach.toml"),
+        )
+        .unwrap();
+        let distances: Vec<f64> = (0..96)
+            .map(|i| {
+                let s = generate(&approach, i).unwrap();
+                let laser_c = s.door.from_map(s.map_from_laser.translation());
+                laser_c.y.abs()
+            })
+            .collect();
+        let (lo, hi) = distances
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &d| (a.min(d), b.max(d)));
+        assert!(lo >= 0.3 && lo < 1.0, "nearest {lo} m");
+        assert!(hi > 3.0 && hi <= 4.1, "farthest {hi} m");
+    }
 }

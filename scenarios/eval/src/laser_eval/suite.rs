@@ -56,6 +56,10 @@ pub struct EvalSettings {
     pub seed: u64,
     /// Recording distance in front of the door plane, metres (§4: about 1 m).
     pub distance_m: f64,
+    /// When set, the distance is drawn uniformly from `distance_m` to this, metres: the
+    /// views of a robot approaching the door, beyond §4's protocol (the rooms grow to
+    /// fit).
+    pub distance_max_m: Option<f64>,
     /// Virtual scanner origin offset, uniform in ± this per axis, metres (§4: 0.2).
     pub origin_offset_m: f64,
     /// Virtual scanner heading offset, uniform in ± this, degrees (§4: 10).
@@ -86,6 +90,7 @@ impl Default for EvalSettings {
             samples: 5000,
             seed: 0,
             distance_m: 1.0,
+            distance_max_m: None,
             origin_offset_m: 0.2,
             origin_yaw_deg: 10.0,
             prior_offset_m: 0.1,
@@ -186,6 +191,17 @@ impl EvalSuite {
                 format!("must be at least 0.3 m, got {}", s.distance_m),
             );
         }
+        if let Some(hi) = s.distance_max_m
+            && !(hi.is_finite() && hi >= s.distance_m && hi <= 10.0)
+        {
+            return bad(
+                "eval.distance_max_m",
+                format!(
+                    "must lie between eval.distance_m ({}) and 10 m, got {hi}",
+                    s.distance_m
+                ),
+            );
+        }
         if s.resolutions_deg.is_empty() {
             return bad(
                 "eval.resolutions_deg",
@@ -278,5 +294,10 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("x.toml:2:1"), "{err}");
+        let err =
+            EvalSuite::from_text("x.toml", "[eval]\ndistance_m = 1.0\ndistance_max_m = 0.5\n")
+                .unwrap_err()
+                .to_string();
+        assert!(err.contains("eval.distance_max_m"), "{err}");
     }
 }
