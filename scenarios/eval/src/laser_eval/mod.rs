@@ -161,7 +161,7 @@ mod tests {
         let (lo, hi) = distances
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &d| (a.min(d), b.max(d)));
-        assert!(lo >= 0.3 && lo < 1.0, "nearest {lo} m");
+        assert!((0.3..1.0).contains(&lo), "nearest {lo} m");
         assert!(hi > 3.0 && hi <= 4.1, "farthest {hi} m");
     }
 }
