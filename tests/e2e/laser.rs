@@ -375,3 +375,39 @@ fn train_laser_with_fresh_samples_records_them() {
     let header = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]).into_owned();
     assert!(header.contains("fresh_draws\\\":true"), "{header}");
 }
+
+/// `--init` continues from a model: the record names it; the unsupervised model refuses.
+#[test]
+fn train_laser_continues_from_a_model_with_init() {
+    let out = tempfile::tempdir().unwrap();
+    let first = out.path().join("first.safetensors");
+    let second = out.path().join("second.safetensors");
+    let train = |extra: &[&str], to: &std::path::Path| {
+        let mut args = vec!["train", "laser", "--samples", "80", "--epochs", "1"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", to.to_str().unwrap()]);
+        doorsim(&args)
+    };
+    let o = train(&[], &first);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = train(&["--init", first.to_str().unwrap()], &second);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&second).unwrap();
+    let header = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]).into_owned();
+    assert!(header.contains("first.safetensors"), "{header}");
+    let o = train(
+        &["--model", "pointnet", "--init", first.to_str().unwrap()],
+        &second,
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a cnn is not a pointnet: {}",
+        stderr(&o)
+    );
+    let o = train(
+        &["--model", "unsupervised", "--init", first.to_str().unwrap()],
+        &second,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

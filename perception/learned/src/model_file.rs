@@ -102,6 +102,9 @@ pub struct TrainingRecord {
     /// repository root for the committed models).
     #[serde(default)]
     pub suite: Option<String>,
+    /// The model file training started from, when not fresh weights.
+    #[serde(default)]
+    pub initial_model: Option<String>,
     /// The training settings.
     pub train: crate::train::TrainConfig,
     /// The split is `Split::new(examples, train.seed)`.

@@ -294,6 +294,10 @@ pub struct TrainLaserArgs {
     /// --data-seed then do not apply.
     #[arg(long, value_name = "FILE", conflicts_with = "fresh_samples")]
     pub data: Option<PathBuf>,
+    /// Start from this model's weights (same family and sizes) instead of fresh ones:
+    /// more epochs on a model, or fine-tuning it on --data.
+    #[arg(long, value_name = "MODEL")]
+    pub init: Option<PathBuf>,
     /// Examples per optimiser step.
     #[arg(long, default_value_t = 64)]
     pub batch_size: usize,

@@ -172,15 +172,32 @@ pub(crate) fn train_laser(args: TrainLaserArgs) -> Result<(), CliError> {
         bar.inc(1);
     };
     let failed = |e: le::LearnedError| CliError::Other(anyhow::anyhow!(e));
+    let init = args.init.as_deref();
     let (bytes, record, records) = if args.model == "pointnet" {
-        let (m, r) = pool
-            .install(|| le::train_pointnet(&suite, &examples, source, &settings, on_epoch))
-            .map_err(failed)?;
+        let (m, r) = match init {
+            Some(path) => {
+                let start = super::eval::load_model::<doorsim_learned::DoorPointNet>(Some(path))?;
+                pool.install(|| {
+                    le::train_from(start.net, &suite, &examples, source, &settings, on_epoch)
+                })
+            }
+            None => {
+                pool.install(|| le::train_pointnet(&suite, &examples, source, &settings, on_epoch))
+            }
+        }
+        .map_err(failed)?;
         (m.to_bytes(), m.record, r)
     } else {
-        let (m, r) = pool
-            .install(|| le::train_cnn(&suite, &examples, source, &settings, on_epoch))
-            .map_err(failed)?;
+        let (m, r) = match init {
+            Some(path) => {
+                let start = super::eval::load_model::<doorsim_learned::DoorCnn>(Some(path))?;
+                pool.install(|| {
+                    le::train_from(start.net, &suite, &examples, source, &settings, on_epoch)
+                })
+            }
+            None => pool.install(|| le::train_cnn(&suite, &examples, source, &settings, on_epoch)),
+        }
+        .map_err(failed)?;
         (m.to_bytes(), m.record, r)
     };
     bar.finish_and_clear();
@@ -372,6 +389,12 @@ fn validate_laser(
             ));
         }
     };
+    if args.init.is_some() && args.model == "unsupervised" {
+        return Err(InputError::new(
+            "--init",
+            "continuing from a model is for cnn and pointnet",
+        ));
+    }
     if args.fresh_samples && args.model == "unsupervised" {
         return Err(InputError::new(
             "--fresh-samples",
@@ -385,6 +408,7 @@ fn validate_laser(
         fresh_draws: args.fresh_samples,
         data_file: args.data.clone(),
         suite_file: None,
+        initial_model: args.init.clone(),
         train: doorsim_learned::TrainConfig {
             epochs: args.epochs,
             batch_size: args.batch_size,

@@ -32,6 +32,9 @@ pub struct LaserTrainSettings {
     pub data_file: Option<std::path::PathBuf>,
     /// The suite file the samples are drawn from, when not the built-in one.
     pub suite_file: Option<std::path::PathBuf>,
+    /// The model file whose weights training starts from, when not fresh ones (the
+    /// caller loads it; this names it in the record).
+    pub initial_model: Option<std::path::PathBuf>,
     /// Optimiser settings; its seed also initialises the weights.
     pub train: TrainConfig,
 }
@@ -117,6 +120,19 @@ pub fn train_cnn(
     })
 }
 
+/// Trains `start` further on `examples` (`settings.initial_model` names its file); see
+/// [`train_model`].
+pub fn train_from<N: LearnedNet>(
+    start: N,
+    suite: &EvalSuite,
+    examples: &[LaserExample],
+    source: String,
+    settings: &LaserTrainSettings,
+    on_epoch: impl FnMut(&EpochRecord),
+) -> Result<(LearnedModel<N>, Vec<EpochRecord>), LearnedError> {
+    train_model(suite, examples, source, settings, on_epoch, |_| Ok(start))
+}
+
 /// Trains a fresh DoorPointNet (§5.2, narrowed: [`PointNetConfig::default`]) on
 /// `examples`; see [`train_model`].
 pub fn train_pointnet(
@@ -186,6 +202,10 @@ pub fn train_model<N: LearnedNet>(
             .suite_file
             .as_ref()
             .map(|p| p.display().to_string()),
+        initial_model: settings
+            .initial_model
+            .as_ref()
+            .map(|p| p.display().to_string()),
         train: config,
         validation_loss,
         validation_error_m,
@@ -243,6 +263,10 @@ pub fn train_unsupervised_cnn(
         data_file: data_file_name(settings),
         suite: settings
             .suite_file
+            .as_ref()
+            .map(|p| p.display().to_string()),
+        initial_model: settings
+            .initial_model
             .as_ref()
             .map(|p| p.display().to_string()),
         train: config,
@@ -353,6 +377,7 @@ mod tests {
             fresh_draws: false,
             data_file: None,
             suite_file: None,
+            initial_model: None,
             train: TrainConfig {
                 epochs,
                 ..TrainConfig::default()

@@ -23,7 +23,8 @@ pub use generate::{
 };
 pub use learned::{
     LaserTrainSettings, LearnedError, Table4, TrainingSet, table4, table4_markdown, train_cnn,
-    train_model, train_pointnet, train_unsupervised_cnn, training_examples, training_examples_in,
+    train_from, train_model, train_pointnet, train_unsupervised_cnn, training_examples,
+    training_examples_in,
 };
 pub use output::{
     histogram_csv, markdown, pair_training_csv, samples_csv, summary_text, table5_markdown,
