@@ -110,23 +110,11 @@ fn eval_laser_method(
     };
     let results = match method {
         LaserMethod::Cnn => {
-            let net = load_model::<doorsim_learned::DoorCnn>(model)?.net;
-            let detector = doorsim_learned::CnnDoorDetector::new(&net).map_err(|e| {
-                CliError::Other(anyhow::anyhow!(
-                    "the {} model: {e}",
-                    laser_method_dir(method)
-                ))
-            })?;
+            let detector = learned_detector::<doorsim_learned::DoorCnn>(model)?;
             pool.install(|| evaluate_suite_with(suite, || detector.clone(), || bar.inc(1)))
         }
         LaserMethod::PointNet => {
-            let net = load_model::<doorsim_learned::DoorPointNet>(model)?.net;
-            let detector = doorsim_learned::PointNetDoorDetector::new(&net).map_err(|e| {
-                CliError::Other(anyhow::anyhow!(
-                    "the {} model: {e}",
-                    laser_method_dir(method)
-                ))
-            })?;
+            let detector = learned_detector::<doorsim_learned::DoorPointNet>(model)?;
             pool.install(|| evaluate_suite_with(suite, || detector.clone(), || bar.inc(1)))
         }
         _ => pool.install(|| evaluate_suite(suite, &suite.detector, || bar.inc(1))),
@@ -144,6 +132,15 @@ fn eval_laser_method(
 }
 
 /// The `N` model in `path`, or the committed one.
+/// The detector running `model` (default: the committed one of its family).
+fn learned_detector<N: doorsim_learned::LearnedNet>(
+    model: Option<&std::path::Path>,
+) -> Result<doorsim_learned::LearnedDoorDetector<N>, CliError> {
+    let net = load_model::<N>(model)?.net;
+    doorsim_learned::LearnedDoorDetector::new(&net)
+        .map_err(|e| CliError::Other(anyhow::anyhow!("the {} model: {e}", N::FAMILY)))
+}
+
 pub(crate) fn load_model<N: doorsim_learned::LearnedNet>(
     path: Option<&std::path::Path>,
 ) -> Result<doorsim_learned::LearnedModel<N>, CliError> {

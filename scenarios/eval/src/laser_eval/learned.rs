@@ -188,8 +188,27 @@ pub fn train_model<N: LearnedNet>(
     let (validation_loss, validation_error_m) = evaluate(&net, examples, &split.validation, 512)?;
     let (_, test_error_m) = evaluate(&net, examples, &split.test, 512)?;
     let record = TrainingRecord {
-        model: N::FAMILY.into(),
-        examples: examples.len(),
+        validation_loss,
+        validation_error_m,
+        test_error_m,
+        train_seconds,
+        ..record_of(N::FAMILY, examples.len(), source, settings)
+    };
+    Ok((LearnedModel { net, record }, epochs))
+}
+
+/// The record of training `family` on `examples` examples from `source` with
+/// `settings`, its results still zero.
+fn record_of(
+    family: &str,
+    examples: usize,
+    source: String,
+    settings: &LaserTrainSettings,
+) -> TrainingRecord {
+    let name = |p: &Option<std::path::PathBuf>| p.as_ref().map(|p| p.display().to_string());
+    TrainingRecord {
+        model: family.into(),
+        examples,
         source,
         data_samples: settings.samples,
         data_seed: settings.data_seed,
@@ -197,27 +216,15 @@ pub fn train_model<N: LearnedNet>(
             .exclude_class
             .map(|c| format!("{c:?}").to_lowercase()),
         fresh_draws: settings.fresh_draws,
-        data_file: data_file_name(settings),
-        suite: settings
-            .suite_file
-            .as_ref()
-            .map(|p| p.display().to_string()),
-        initial_model: settings
-            .initial_model
-            .as_ref()
-            .map(|p| p.display().to_string()),
-        train: config,
-        validation_loss,
-        validation_error_m,
-        test_error_m,
-        train_seconds,
-    };
-    Ok((LearnedModel { net, record }, epochs))
-}
-
-/// The data file's name for a record.
-fn data_file_name(settings: &LaserTrainSettings) -> Option<String> {
-    settings.data_file.as_ref().map(|p| p.display().to_string())
+        data_file: name(&settings.data_file),
+        suite: name(&settings.suite_file),
+        initial_model: name(&settings.initial_model),
+        train: settings.train,
+        validation_loss: 0.0,
+        validation_error_m: 0.0,
+        test_error_m: 0.0,
+        train_seconds: 0.0,
+    }
 }
 
 /// Table 4: the unsupervised keypoints' spread in door coordinates on the test split.
@@ -251,29 +258,12 @@ pub fn train_unsupervised_cnn(
     let validation = keypoint_spread(&net, &set.examples, &set.groups, &split.validation)?;
     let table4 = table4(&net, set, &split.test)?;
     let record = TrainingRecord {
-        model: "unsupervised".into(),
-        examples: set.examples.len(),
-        source,
-        data_samples: settings.samples,
-        data_seed: settings.data_seed,
-        excluded_family: settings
-            .exclude_class
-            .map(|c| format!("{c:?}").to_lowercase()),
         fresh_draws: false,
-        data_file: data_file_name(settings),
-        suite: settings
-            .suite_file
-            .as_ref()
-            .map(|p| p.display().to_string()),
-        initial_model: settings
-            .initial_model
-            .as_ref()
-            .map(|p| p.display().to_string()),
-        train: config,
         validation_loss: validation.mean_abs_m().powi(2),
         validation_error_m: validation.mean_abs_m(),
         test_error_m: table4.overall_m,
         train_seconds,
+        ..record_of("unsupervised", set.examples.len(), source, settings)
     };
     Ok((
         LearnedModel {
