@@ -237,7 +237,7 @@ impl Pipeline {
             Pipeline::LaserCnn => Box::new(LaserEstimator::with_detector(
                 "laser-cnn",
                 LaserEstimatorConfig::default(),
-                CnnDoorDetector::committed(),
+                CnnDoorDetector::committed_live(),
                 rng(),
             )),
             Pipeline::LaserPointNet => Box::new(LaserEstimator::with_detector(

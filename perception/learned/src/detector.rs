@@ -61,6 +61,25 @@ impl CnnDoorDetector {
     }
 }
 
+impl CnnDoorDetector {
+    /// A detector running the committed 1D-CNN trained for the loop
+    /// (`assets/models/laser_cnn_live.safetensors`: approach views 0.8–3.5 m out and
+    /// door priors off by up to 0.25 m and 15°, as a robot on its way believes them),
+    /// loaded once per process. [`Self::committed`] is trained on seed 000 §4's protocol
+    /// and is the one Table 5 scores.
+    pub fn committed_live() -> Self {
+        static MODEL: OnceLock<Option<Arc<crate::CnnRunner>>> = OnceLock::new();
+        let net = MODEL.get_or_init(|| {
+            let model = LearnedModel::<DoorCnn>::from_bytes(LIVE_CNN).ok()?;
+            model.net.runner().ok().map(Arc::new)
+        });
+        Self { net: net.clone() }
+    }
+}
+
+/// The committed 1D-CNN for the loop.
+pub const LIVE_CNN: &[u8] = include_bytes!("../../../assets/models/laser_cnn_live.safetensors");
+
 impl PointNetDoorDetector {
     /// A detector running the committed DoorPointNet, loaded once per process.
     pub fn committed() -> Self {

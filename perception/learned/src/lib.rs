@@ -17,7 +17,7 @@ mod train;
 mod unsupervised;
 
 pub use cnn::{CnnConfig, DoorCnn};
-pub use detector::{CnnDoorDetector, LearnedDoorDetector, PointNetDoorDetector};
+pub use detector::{CnnDoorDetector, LIVE_CNN, LearnedDoorDetector, PointNetDoorDetector};
 pub use example::{LaserExample, NetInputs};
 pub use inference::{CnnRunner, PointNetRunner, ScanRunner};
 pub use model_file::{

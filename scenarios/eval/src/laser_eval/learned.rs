@@ -478,7 +478,11 @@ mod tests {
     /// that error is at most `guard_m`, a floor against committing a worse model (Table
     /// 5's 2 cm for the CNN; the committed DoorPointNet does not reach it yet, README).
     fn committed_model_reproduces_its_record<N: LearnedNet>(guard_m: f64) {
-        let model = LearnedModel::<N>::committed().unwrap();
+        reproduces_its_record(&LearnedModel::<N>::committed().unwrap(), guard_m);
+    }
+
+    /// `model` gives its recorded validation error, at most `guard_m`.
+    fn reproduces_its_record<N: LearnedNet>(model: &LearnedModel<N>, guard_m: f64) {
         let r = &model.record;
         assert_eq!(r.excluded_family, None);
         let set = committed_training_set(r);
@@ -499,6 +503,18 @@ mod tests {
     #[test]
     fn the_committed_cnn_reproduces_its_recorded_validation_error() {
         committed_model_reproduces_its_record::<DoorCnn>(0.02);
+    }
+
+    /// The loop's CNN, on its own (harder) live views: below the paper's 5 cm for the
+    /// unsupervised variant, a floor against committing a worse one.
+    #[test]
+    fn the_committed_live_cnn_reproduces_its_recorded_validation_error() {
+        let model = LearnedModel::<DoorCnn>::from_bytes(doorsim_learned::LIVE_CNN).unwrap();
+        assert_eq!(
+            model.record.suite.as_deref(),
+            Some("assets/laserdoors_live.toml")
+        );
+        reproduces_its_record(&model, 0.05);
     }
 
     /// The guard: below seed 000's heuristic Table 5 row, 4 cm.
