@@ -44,9 +44,9 @@ impl<N: LearnedNet> LearnedDoorDetector<N> {
         })
     }
 
-    /// The committed model's runner, or `None` when it cannot be loaded.
-    fn load_committed() -> Option<Arc<N::Runner>> {
-        let model = LearnedModel::<N>::committed().ok()?;
+    /// The runner of the model file `bytes`, or `None` when it cannot be loaded.
+    fn load(bytes: &[u8]) -> Option<Arc<N::Runner>> {
+        let model = LearnedModel::<N>::from_bytes(bytes).ok()?;
         model.net.runner().ok().map(Arc::new)
     }
 }
@@ -56,7 +56,7 @@ impl CnnDoorDetector {
     pub fn committed() -> Self {
         static MODEL: OnceLock<Option<Arc<crate::CnnRunner>>> = OnceLock::new();
         Self {
-            net: MODEL.get_or_init(Self::load_committed).clone(),
+            net: MODEL.get_or_init(|| Self::load(DoorCnn::COMMITTED)).clone(),
         }
     }
 }
@@ -69,11 +69,9 @@ impl CnnDoorDetector {
     /// and is the one Table 5 scores.
     pub fn committed_live() -> Self {
         static MODEL: OnceLock<Option<Arc<crate::CnnRunner>>> = OnceLock::new();
-        let net = MODEL.get_or_init(|| {
-            let model = LearnedModel::<DoorCnn>::from_bytes(LIVE_CNN).ok()?;
-            model.net.runner().ok().map(Arc::new)
-        });
-        Self { net: net.clone() }
+        Self {
+            net: MODEL.get_or_init(|| Self::load(LIVE_CNN)).clone(),
+        }
     }
 }
 
@@ -85,7 +83,9 @@ impl PointNetDoorDetector {
     pub fn committed() -> Self {
         static MODEL: OnceLock<Option<Arc<crate::PointNetRunner>>> = OnceLock::new();
         Self {
-            net: MODEL.get_or_init(Self::load_committed).clone(),
+            net: MODEL
+                .get_or_init(|| Self::load(DoorPointNet::COMMITTED))
+                .clone(),
         }
     }
 }

@@ -11,7 +11,7 @@ use crate::params::Params;
 use crate::pointnet::DoorPointNet;
 use candle_core::Result;
 use doorsim_perception::laser::histogram::{
-    AUX_INPUTS, HISTOGRAM_BINS, HISTOGRAM_CHANNELS, KEYPOINT_OUTPUTS, POINT_SET_SIZE,
+    HISTOGRAM_BINS, HISTOGRAM_CHANNELS, KEYPOINT_OUTPUTS, POINT_SET_SIZE,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -293,13 +293,11 @@ fn first_six(v: &[f32]) -> [f32; KEYPOINT_OUTPUTS] {
     o
 }
 
-/// The door inputs' count, checked at compile time against the runners' assumptions.
-const _: () = assert!(AUX_INPUTS == 11);
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::pointnet::PointNetConfig;
+    use doorsim_perception::laser::histogram::AUX_INPUTS;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 

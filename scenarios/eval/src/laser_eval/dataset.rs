@@ -8,6 +8,7 @@ use doorsim_msgs::{
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
 
 /// Samples rendered per parallel batch before writing, bounding memory.
@@ -185,7 +186,7 @@ pub fn read_dataset(
         message: e.to_string(),
     })?;
     let mut set = super::TrainingSet::default();
-    let mut door_ids: Vec<String> = Vec::new();
+    let mut door_ids = BTreeMap::new();
     let mut lines = 0;
     for (i, text) in std::io::BufReader::new(file).lines().enumerate() {
         let at = |column: usize, message: String| DatasetReadError {
@@ -216,13 +217,13 @@ pub fn read_dataset(
 
 /// The line's view group; `door_ids` numbers the door types in order of appearance
 /// (a line without one is a door of its own kind, as the generator's unknown types).
-fn group_of(line: &DatasetLine, door_ids: &mut Vec<String>) -> doorsim_learned::ViewGroup {
+fn group_of(
+    line: &DatasetLine,
+    door_ids: &mut BTreeMap<String, u32>,
+) -> doorsim_learned::ViewGroup {
     let door = line.door_type.as_ref().map_or(u32::MAX, |t| {
-        let id = door_ids.iter().position(|d| d == t).unwrap_or_else(|| {
-            door_ids.push(t.clone());
-            door_ids.len() - 1
-        });
-        u32::try_from(id).unwrap_or(u32::MAX)
+        let next = u32::try_from(door_ids.len()).unwrap_or(u32::MAX);
+        *door_ids.entry(t.clone()).or_insert(next)
     });
     doorsim_learned::ViewGroup {
         door,

@@ -166,6 +166,22 @@ fn world_for(
     }
 }
 
+/// Half size of each room: [`ROOM_HALF_M`], or more to hold the farthest scanner.
+fn room_half_m(s: &super::suite::EvalSettings) -> f64 {
+    s.distance_max_m.map_or(ROOM_HALF_M, |d| {
+        (d + ROOM_BEHIND_SCANNER_M).max(ROOM_HALF_M)
+    })
+}
+
+/// The scanner's nominal distance in front of the door plane, metres. Only a suite with
+/// a distance range draws one, so §4's samples stay as they were.
+fn scanner_distance_m<R: Rng>(s: &super::suite::EvalSettings, rng: &mut R) -> f64 {
+    match s.distance_max_m {
+        Some(hi) => uniform(rng, [s.distance_m, hi]),
+        None => s.distance_m,
+    }
+}
+
 /// Draws and renders sample `index` of `suite`.
 pub fn generate(suite: &EvalSuite, index: usize) -> Result<LaserSample, SampleError> {
     generate_with_sim(suite, index).map(|(sample, _)| sample)
@@ -223,16 +239,10 @@ pub fn generate_with_sim(
         ViewSide::Inside => 1.0,
         ViewSide::Outside => -1.0,
     };
-    let room_half_m = s.distance_max_m.map_or(ROOM_HALF_M, |d| {
-        (d + ROOM_BEHIND_SCANNER_M).max(ROOM_HALF_M)
-    });
+    let room_half_m = room_half_m(s);
     let obstacles = furniture(&door, room_half_m - ROOM_HALF_M, &mut rng);
     let world = world_for(&door, angle_rad, obstacles, room_half_m);
-    // Only a suite with a distance range draws one, so §4's samples stay as they were.
-    let base_distance_m = match s.distance_max_m {
-        Some(hi) => uniform(&mut rng, [s.distance_m, hi]),
-        None => s.distance_m,
-    };
+    let base_distance_m = scanner_distance_m(s, &mut rng);
     let robot = RobotSpec {
         footprint: Footprint::Circle { radius_m: 0.03 },
         mass_kg: 1.0,
