@@ -2,6 +2,12 @@
 //! first, each refined by a least-squares fit (nalgebra) over its inliers. Planes with
 //! fewer inliers than the configured minimum — movable objects such as a chair (Fig. 2) —
 //! are not taken.
+//!
+//! A point is an inlier when it lies near the plane *and* its own surface normal (a
+//! least-squares fit over a small window of the organised grid, [`grid_normals`]) agrees
+//! with the plane's, as PCL's `SACSegmentationFromNormals` does. Distance alone lets one
+//! plane run diagonally through a jamb: its wall face, reveal and stop are strips of
+//! 5–15 cm, which an L-shape of them fits within a 2 cm band at 20–45° to both.
 
 use super::cloud::{Cell, OrganisedCloud};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
@@ -26,6 +32,23 @@ pub struct RansacConfig {
     /// A hypothesis's second and third points lie within this many grid cells of its
     /// first.
     pub sample_window: usize,
+    /// A point whose surface normal is known is an inlier only if it lies within this
+    /// angle of the plane's normal, degrees.
+    #[serde(default = "default_normal_max_deg")]
+    pub normal_max_deg: f64,
+    /// The window each point's surface normal is fitted over: this many grid cells to
+    /// either side along a row, and along a column (narrow across, tall along: the
+    /// strips of a door frame are upright and a few cells wide).
+    #[serde(default = "default_normal_window")]
+    pub normal_window: [usize; 2],
+}
+
+fn default_normal_max_deg() -> f64 {
+    25.0
+}
+
+fn default_normal_window() -> [usize; 2] {
+    [1, 4]
 }
 
 impl Default for RansacConfig {
@@ -37,6 +60,8 @@ impl Default for RansacConfig {
             min_inliers: 120,
             max_planes: 8,
             sample_window: 12,
+            normal_max_deg: default_normal_max_deg(),
+            normal_window: default_normal_window(),
         }
     }
 }
@@ -123,6 +148,41 @@ pub fn fit_plane(points: impl Iterator<Item = [f64; 3]>) -> Option<([f64; 3], f6
     })
 }
 
+/// Each cell's surface normal (unit, facing the sensor): the least-squares plane of the
+/// points within `window` = [columns, rows] cells of it whose range differs from its own by
+/// at most `step_m` (so no fit spans an occluding edge); `None` for cells without a point
+/// or with fewer than six such neighbours.
+pub fn grid_normals(
+    cloud: &OrganisedCloud,
+    window: [usize; 2],
+    step_m: f64,
+) -> Vec<Option<[f64; 3]>> {
+    let range = |p: [f64; 3]| dot(p, p).sqrt();
+    (0..cloud.cells.len())
+        .map(|i| {
+            let p = cloud.cells[i].point()?;
+            let (c, r) = (i % cloud.cols, i / cloud.cols);
+            let (c0, c1) = (
+                c.saturating_sub(window[0]),
+                (c + window[0]).min(cloud.cols - 1),
+            );
+            let (r0, r1) = (
+                r.saturating_sub(window[1]),
+                (r + window[1]).min(cloud.rows - 1),
+            );
+            let near: Vec<[f64; 3]> = (r0..=r1)
+                .flat_map(|rr| (c0..=c1).map(move |cc| rr * cloud.cols + cc))
+                .filter_map(|j| cloud.cells[j].point())
+                .filter(|q| (range(*q) - range(p)).abs() <= step_m)
+                .collect();
+            if near.len() < 6 {
+                return None;
+            }
+            fit_plane(near.into_iter()).map(|(n, _)| n)
+        })
+        .collect()
+}
+
 /// Three points of the pool for a hypothesis: one drawn from the pool, two from the pool
 /// cells within `window` cells of it on the grid (sampling near each other, as NAPSAC does,
 /// finds a plane that holds few of the points — a jamb's strip of wall — as readily as a
@@ -170,6 +230,12 @@ pub fn major_planes<R: Rng + ?Sized>(
         Cell::Point(p) => p,
         _ => [0.0; 3],
     };
+    let normals = grid_normals(cloud, config.normal_window, 2.0 * config.distance_m);
+    let cos_max = config.normal_max_deg.to_radians().cos();
+    let near = |n: [f64; 3], d: f64, i: usize| {
+        (dot(n, point(i)) - d).abs() <= config.distance_m
+            && normals[i].is_none_or(|m| dot(n, m).abs() >= cos_max)
+    };
     let mut planes = Vec::new();
     while planes.len() < config.max_planes && pool.len() >= config.min_inliers.max(3) {
         let subset: Vec<usize> = pool
@@ -186,17 +252,12 @@ pub fn major_planes<R: Rng + ?Sized>(
             let Some((n, d)) = through(point(s[0]), point(s[1]), point(s[2])) else {
                 continue;
             };
-            let score = subset
-                .iter()
-                .filter(|&&i| (dot(n, point(i)) - d).abs() <= config.distance_m)
-                .count();
+            let score = subset.iter().filter(|&&i| near(n, d, i)).count();
             if best.is_none_or(|b| score > b.0) {
                 best = Some((score, n, d));
             }
         }
         let Some((_, n, d)) = best else { break };
-        let near =
-            |n: [f64; 3], d: f64, i: usize| (dot(n, point(i)) - d).abs() <= config.distance_m;
         let first: Vec<usize> = pool.iter().copied().filter(|&i| near(n, d, i)).collect();
         let Some((n, d)) = fit_plane(first.iter().map(|&i| point(i))) else {
             break;
@@ -212,7 +273,44 @@ pub fn major_planes<R: Rng + ?Sized>(
             inliers,
         });
     }
+    absorb_seams(cloud, &mut planes, &pool, config.distance_m);
     planes
+}
+
+/// Gives the points left between planes — within a cell or two of a crease, where the
+/// normal's window spans both surfaces and so agrees with neither — to the plane they touch
+/// on the grid and lie nearest within `distance_m`, so that the planes' outlines meet at
+/// their crease. The planes' fits are kept: only their membership grows.
+fn absorb_seams(cloud: &OrganisedCloud, planes: &mut [Plane], left: &[usize], distance_m: f64) {
+    let mut label: Vec<Option<usize>> = vec![None; cloud.cells.len()];
+    for (k, p) in planes.iter().enumerate() {
+        p.inliers.iter().for_each(|&i| label[i] = Some(k));
+    }
+    let mut left: Vec<usize> = left.to_vec();
+    for _ in 0..2 {
+        let taken: Vec<(usize, usize)> = left
+            .iter()
+            .filter_map(|&i| {
+                let p = cloud.cells[i].point()?;
+                cloud
+                    .neighbours4(i)
+                    .filter_map(|j| label[j])
+                    .map(|k| (k, planes[k].distance(p).abs()))
+                    .filter(|&(_, e)| e <= distance_m)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(k, _)| (i, k))
+            })
+            .collect();
+        if taken.is_empty() {
+            break;
+        }
+        for &(i, k) in &taken {
+            label[i] = Some(k);
+            planes[k].inliers.push(i);
+        }
+        left.retain(|&i| label[i].is_none());
+    }
+    planes.iter_mut().for_each(|p| p.inliers.sort_unstable());
 }
 
 /// The angle between two planes' normals, radians in [0, π/2].

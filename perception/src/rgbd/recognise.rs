@@ -181,6 +181,18 @@ fn span(values: &mut [f64]) -> f64 {
     at(0.95) - at(0.05)
 }
 
+/// The fraction of the opening that positions `ts` (0 at one jamb, 1 at the other) cover,
+/// in bins of a twentieth: a leaf covers its part of the opening without gaps, where the
+/// two jambs' stops, in one plane parallel to the wall, hold only its two ends.
+fn coverage(ts: impl Iterator<Item = f64>) -> f64 {
+    const BINS: usize = 20;
+    let mut count = [0usize; BINS];
+    for t in ts.filter(|t| (0.0..1.0).contains(t)) {
+        count[((t * BINS as f64) as usize).min(BINS - 1)] += 1;
+    }
+    count.iter().filter(|&&n| n >= 2).count() as f64 / BINS as f64
+}
+
 /// At most 48 evenly spaced values of `values` (Algorithm 1's pseudo-inverse is cubic).
 fn thinned(values: &[f64]) -> Vec<f64> {
     let step = values.len().div_ceil(48).max(1);
@@ -455,10 +467,7 @@ fn door_state(
         }
         let in_opening: Vec<[f64; 2]> = in_opening_3d.iter().map(|q| [q[0], q[2]]).collect();
         let angle = angle_between(p.normal, w.normal).to_degrees();
-        let covered = {
-            let mut ts: Vec<f64> = in_opening.iter().map(|q| t(*q)).collect();
-            span(&mut ts)
-        };
+        let covered = coverage(in_opening.iter().map(|q| t(*q)));
         if angle < 10.0 && covered >= 0.5 {
             return (Landmark::ClosedDoor, None);
         }
