@@ -72,6 +72,11 @@ pub struct EdgePoint {
     pub other: Option<usize>,
     /// How it makes an edge.
     pub kind: EdgeKind,
+    /// Whether its edge runs upright in the image: its plane ends towards a left or right
+    /// neighbour only, not one above or below. A level sensor sees a vertical edge (a
+    /// jamb, a stair's side) upright and a horizontal one (a nosing) across.
+    #[serde(default)]
+    pub upright: bool,
 }
 
 /// What the hull step found at a hull cell.
@@ -87,39 +92,59 @@ fn range(p: [f64; 3]) -> f64 {
     (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()
 }
 
+/// A hull cell: its index, its plane, what lies beyond it, and whether its edge runs
+/// upright in the image (see [`EdgePoint::upright`]).
+type HullCell = (usize, usize, HullKind, bool);
+
 /// Each plane's hull cells and what lies beyond them (`label[i]`: the plane of cell `i`).
 fn hull_cells(
     cloud: &OrganisedCloud,
     label: &[Option<usize>],
     config: &EdgeConfig,
-) -> Vec<(usize, usize, HullKind)> {
+) -> Vec<HullCell> {
     let mut hull = Vec::new();
     for (i, plane) in label.iter().enumerate() {
         let (Some(plane), Cell::Point(p)) = (*plane, cloud.cells[i]) else {
             continue;
         };
         let mut kind = None;
+        let (mut across_row, mut across_column) = (false, false);
         for j in cloud.neighbours4(i) {
             if label[j] == Some(plane) {
                 continue;
             }
-            match cloud.cells[j] {
-                Cell::NoReturn => kind = Some(HullKind::Occluding),
-                Cell::OutsideBox => {}
+            let beyond = match cloud.cells[j] {
+                Cell::NoReturn => Some(HullKind::Occluding),
+                Cell::OutsideBox => None,
                 Cell::Point(q) => {
                     let step = range(q) - range(p);
                     if step > config.step_m {
-                        kind = Some(HullKind::Occluding);
-                    } else if step >= -config.step_m
-                        && matches!(kind, None | Some(HullKind::Meets(None)))
-                    {
-                        kind = Some(HullKind::Meets(label[j]));
+                        Some(HullKind::Occluding)
+                    } else if step >= -config.step_m {
+                        Some(HullKind::Meets(label[j]))
+                    } else {
+                        None
                     }
                 }
+            };
+            let Some(beyond) = beyond else { continue };
+            if j + 1 == i || i + 1 == j {
+                across_row = true;
+            } else {
+                across_column = true;
             }
+            kind = match (kind, beyond) {
+                (_, HullKind::Occluding) | (Some(HullKind::Occluding), _) => {
+                    Some(HullKind::Occluding)
+                }
+                (Some(HullKind::Meets(Some(k))), HullKind::Meets(_)) => {
+                    Some(HullKind::Meets(Some(k)))
+                }
+                (_, meets) => Some(meets),
+            };
         }
         if let Some(kind) = kind {
-            hull.push((i, plane, kind));
+            hull.push((i, plane, kind, across_row && !across_column));
         }
     }
     hull
@@ -129,7 +154,7 @@ fn hull_cells(
 fn local_normals(
     cloud: &OrganisedCloud,
     planes: &[Plane],
-    hull: &[(usize, usize, HullKind)],
+    hull: &[HullCell],
     k: usize,
 ) -> Vec<Option<[f64; 3]>> {
     let point = |i: usize| cloud.cells[i].point().unwrap_or([0.0; 3]);
@@ -143,7 +168,7 @@ fn local_normals(
         .collect();
     let k = NonZero::new(k.max(3)).unwrap_or(NonZero::<usize>::MIN);
     hull.iter()
-        .map(|&(i, plane, _)| {
+        .map(|&(i, plane, _, _)| {
             let (pts, tree) = &trees[plane];
             let near = tree.nearest_n::<SquaredEuclidean>(&point(i), k);
             fit_plane(near.iter().map(|n| pts[n.item as usize])).map(|(n, _)| n)
@@ -167,19 +192,19 @@ pub fn edge_points(
     let hull = hull_cells(cloud, &label, config);
     let normals = local_normals(cloud, planes, &hull, config.normal_neighbours);
     // The band-pass filter.
-    let kept: Vec<(usize, usize, HullKind, [f64; 3])> = hull
+    let kept: Vec<(HullCell, [f64; 3])> = hull
         .iter()
         .zip(&normals)
-        .filter_map(|(&(i, plane, kind), n)| {
+        .filter_map(|(&cell, n)| {
             let n = (*n)?;
-            let cos = angle_between(n, planes[plane].normal).cos();
-            (1.0 - cos <= config.band_pass_sigma_min).then_some((i, plane, kind, n))
+            let cos = angle_between(n, planes[cell.1].normal).cos();
+            (1.0 - cos <= config.band_pass_sigma_min).then_some((cell, n))
         })
         .collect();
     let crease = config.crease_deg.to_radians();
     let edges = kept
         .iter()
-        .filter_map(|&(i, plane, kind, n)| {
+        .filter_map(|&((i, plane, kind, upright), n)| {
             let (edge, other) = match kind {
                 HullKind::Occluding => Some((EdgeKind::Occluding, None)),
                 HullKind::Meets(Some(other)) => (angle_between(n, planes[other].normal) > crease)
@@ -192,6 +217,7 @@ pub fn edge_points(
                 plane,
                 other,
                 kind: edge,
+                upright,
             })
         })
         .collect();

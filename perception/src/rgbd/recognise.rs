@@ -199,9 +199,10 @@ fn thinned(values: &[f64]) -> Vec<f64> {
     values.iter().step_by(step).copied().collect()
 }
 
-/// Travels the projected points: clusters grown through neighbours within the radius,
-/// visited in the points' order; those with fewer than the warm-up count are dropped.
-fn travel(xz: &[[f64; 2]], config: &RecogniseConfig) -> Vec<Vec<usize>> {
+/// Travels the projected points: clusters grown through neighbours within the radius and
+/// of the same `group`, visited in the points' order; those with fewer than the warm-up
+/// count are dropped.
+fn travel(xz: &[[f64; 2]], group: &[usize], config: &RecogniseConfig) -> Vec<Vec<usize>> {
     if xz.is_empty() {
         return Vec::new();
     }
@@ -222,7 +223,7 @@ fn travel(xz: &[[f64; 2]], config: &RecogniseConfig) -> Vec<Vec<usize>> {
             next += 1;
             for n in tree.within_unsorted::<SquaredEuclidean>(&xz[p], r2) {
                 let q = n.item as usize;
-                if cluster_of[q] == usize::MAX {
+                if cluster_of[q] == usize::MAX && group[q] == group[p] {
                     cluster_of[q] = id;
                     members.push(q);
                 }
@@ -538,7 +539,15 @@ pub fn recognise(
     config: &RecogniseConfig,
 ) -> Recognition {
     let xz: Vec<[f64; 2]> = edges.iter().map(|e| [e.p[0], e.p[2]]).collect();
-    let clusters: Vec<Cluster> = travel(&xz, config)
+    // Upright edges (jambs, a stair's sides) travel together; a horizontal edge only with
+    // the others of its own plane. On the floor plane a flight's side meets every nosing
+    // and its top outline runs from one nosing to the next: one cluster would take them
+    // all.
+    let group: Vec<usize> = edges
+        .iter()
+        .map(|e| if e.upright { usize::MAX } else { e.plane })
+        .collect();
+    let clusters: Vec<Cluster> = travel(&xz, &group, config)
         .iter()
         .map(|members| describe(edges, members, planes, config))
         .collect();

@@ -70,17 +70,23 @@ fn main() {
         stages.hull_points,
         stages.edges.len()
     );
-    let mut kinds = std::collections::BTreeMap::new();
+    let mut kinds: std::collections::BTreeMap<String, Vec<[f64; 3]>> = Default::default();
     for e in &stages.edges {
-        *kinds
+        kinds
             .entry(format!(
-                "{:?} plane {} other {:?}",
-                e.kind, e.plane, e.other
+                "{:?} plane {} other {:?} upright {}",
+                e.kind, e.plane, e.other, e.upright
             ))
-            .or_insert(0) += 1;
+            .or_default()
+            .push(e.p);
     }
-    for (k, n) in kinds {
-        println!("  {k}: {n}");
+    for (k, v) in kinds {
+        let r = |i: usize| {
+            let lo = v.iter().map(|q| q[i]).fold(f64::INFINITY, f64::min);
+            let hi = v.iter().map(|q| q[i]).fold(f64::NEG_INFINITY, f64::max);
+            format!("{lo:.2}..{hi:.2}")
+        };
+        println!("  {k}: {} x {} y {} z {}", v.len(), r(0), r(1), r(2));
     }
     for (i, c) in stages.recognition.clusters.iter().enumerate() {
         println!(
