@@ -37,8 +37,9 @@ pub struct RansacConfig {
     #[serde(default = "default_normal_max_deg")]
     pub normal_max_deg: f64,
     /// The window each point's surface normal is fitted over: this many grid cells to
-    /// either side along a row, and along a column (narrow across, tall along: the
-    /// strips of a door frame are upright and a few cells wide).
+    /// either side along a row, and along a column. Only cells whose range is near the
+    /// centre's take part, so on a surface seen edge-on (a jamb's reveal, a few cells
+    /// wide) the fit keeps to the surface.
     #[serde(default = "default_normal_window")]
     pub normal_window: [usize; 2],
 }
@@ -48,7 +49,7 @@ fn default_normal_max_deg() -> f64 {
 }
 
 fn default_normal_window() -> [usize; 2] {
-    [1, 4]
+    [2, 4]
 }
 
 impl Default for RansacConfig {
@@ -183,18 +184,24 @@ pub fn grid_normals(
         .collect()
 }
 
-/// Three points of the pool for a hypothesis: one drawn from the pool, two from the pool
-/// cells within `window` cells of it on the grid (sampling near each other, as NAPSAC does,
-/// finds a plane that holds few of the points — a jamb's strip of wall — as readily as a
-/// large one); `None` when the neighbourhood is empty.
-fn local_sample<R: Rng + ?Sized>(
+/// A plane hypothesis from the pool: through a point drawn from it along that point's own
+/// surface normal where it has one (one sample suffices, so a jamb's strip of a few cells
+/// is hit as often as its share of the pool), else through it and two pool points within
+/// `window` grid cells of it (NAPSAC-style local sampling); `None` when that neighbourhood
+/// is empty or the three are collinear.
+fn hypothesis<R: Rng + ?Sized>(
     cloud: &OrganisedCloud,
     pool: &[usize],
     in_pool: &[bool],
+    normals: &[Option<[f64; 3]>],
     window: usize,
     rng: &mut R,
-) -> Option<[usize; 3]> {
+) -> Option<([f64; 3], f64)> {
     let &first = pool.choose(rng)?;
+    let p = cloud.cells[first].point()?;
+    if let Some(n) = normals[first] {
+        return Some((n, dot(n, p)));
+    }
     let (c, r) = ((first % cloud.cols) as i64, (first / cloud.cols) as i64);
     let w = window.max(1) as i64;
     let mut picked = [first; 3];
@@ -210,7 +217,8 @@ fn local_sample<R: Rng + ?Sized>(
             picked[found] = j;
             found += 1;
             if found == 3 {
-                return Some(picked);
+                let q = picked.map(|k| cloud.cells[k].point().unwrap_or([0.0; 3]));
+                return through(q[0], q[1], q[2]);
             }
         }
     }
@@ -246,10 +254,9 @@ pub fn major_planes<R: Rng + ?Sized>(
         pool.iter().for_each(|&i| in_pool[i] = true);
         let mut best: Option<(usize, [f64; 3], f64)> = None;
         for _ in 0..config.iterations {
-            let Some(s) = local_sample(cloud, &pool, &in_pool, config.sample_window, rng) else {
-                continue;
-            };
-            let Some((n, d)) = through(point(s[0]), point(s[1]), point(s[2])) else {
+            let Some((n, d)) =
+                hypothesis(cloud, &pool, &in_pool, &normals, config.sample_window, rng)
+            else {
                 continue;
             };
             let score = subset.iter().filter(|&&i| near(n, d, i)).count();

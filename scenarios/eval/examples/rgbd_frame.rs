@@ -108,13 +108,19 @@ fn main() {
     if let Ok(row) = std::env::var("ROW") {
         let row: usize = row.parse().unwrap();
         let cols = stages.cloud.cols;
+        let normals = doorsim_perception::rgbd::planes::grid_normals(&stages.cloud, [3, 4], 0.04);
         for c in 0..cols {
             if let Some(p) = stages.cloud.cells[row * cols + c].point() {
                 let plane = stages
                     .planes
                     .iter()
                     .position(|pl| pl.inliers.contains(&(row * cols + c)));
-                println!("col {c}: x {:.3} z {:.3} plane {:?}", p[0], p[2], plane);
+                let n =
+                    normals[row * cols + c].map(|n| format!("{:.2} {:.2} {:.2}", n[0], n[1], n[2]));
+                println!(
+                    "col {c}: x {:.3} z {:.3} plane {:?} normal {:?}",
+                    p[0], p[2], plane, n
+                );
             }
         }
     }
