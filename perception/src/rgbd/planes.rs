@@ -122,6 +122,14 @@ fn through(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<([f64; 3], f64)> {
 /// The least-squares plane of `points` (the covariance's smallest eigenvector through
 /// their mean: Hoppe et al.'s local fit), facing the sensor; `None` for fewer than three.
 pub fn fit_plane(points: impl Iterator<Item = [f64; 3]>) -> Option<([f64; 3], f64)> {
+    fit_plane_with_curvature(points).map(|(n, d, _)| (n, d))
+}
+
+/// [`fit_plane`] and the points' surface variation λ₀ / (λ₀ + λ₁ + λ₂) (Pauly et al.; 0 on
+/// a plane, up to ⅓ where the points spread evenly in 3D, as across a corner).
+fn fit_plane_with_curvature(
+    points: impl Iterator<Item = [f64; 3]>,
+) -> Option<([f64; 3], f64, f64)> {
     let (mut sum, mut outer, mut n) = (Vector3::zeros(), Matrix3::zeros(), 0usize);
     for p in points {
         let v = Vector3::from(p);
@@ -135,24 +143,32 @@ pub fn fit_plane(points: impl Iterator<Item = [f64; 3]>) -> Option<([f64; 3], f6
     let mean = sum / n as f64;
     let cov = outer / n as f64 - mean * mean.transpose();
     let eig = SymmetricEigen::new(cov);
-    let (k, _) = eig
+    let (k, &smallest) = eig
         .eigenvalues
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))?;
+    let total = eig.eigenvalues.iter().map(|l| l.max(0.0)).sum::<f64>();
+    let curvature = if total > 0.0 { smallest.max(0.0) / total } else { 0.0 };
     let normal: [f64; 3] = eig.eigenvectors.column(k).into_owned().into();
     let d = dot(normal, mean.into());
     Some(if d > 0.0 {
-        (normal.map(|x| -x), -d)
+        (normal.map(|x| -x), -d, curvature)
     } else {
-        (normal, d)
+        (normal, d, curvature)
     })
 }
 
+/// A window whose points vary more than this off their plane (surface variation) spans a
+/// crease: its normal belongs to neither surface. Kinect-v1 noise on a flat wall at 2 m
+/// gives a few hundredths.
+const MAX_SURFACE_VARIATION: f64 = 0.05;
+
 /// Each cell's surface normal (unit, facing the sensor): the least-squares plane of the
 /// points within `window` = [columns, rows] cells of it whose range differs from its own by
-/// at most `step_m` (so no fit spans an occluding edge); `None` for cells without a point
-/// or with fewer than six such neighbours.
+/// at most `step_m` (so no fit spans an occluding edge); `None` for cells without a point,
+/// with fewer than six such neighbours, or whose window spans a crease (its points vary
+/// more than [`MAX_SURFACE_VARIATION`] off their plane).
 pub fn grid_normals(
     cloud: &OrganisedCloud,
     window: [usize; 2],
@@ -179,7 +195,9 @@ pub fn grid_normals(
             if near.len() < 6 {
                 return None;
             }
-            fit_plane(near.into_iter()).map(|(n, _)| n)
+            fit_plane_with_curvature(near.into_iter())
+                .filter(|&(_, _, curvature)| curvature <= MAX_SURFACE_VARIATION)
+                .map(|(n, _, _)| n)
         })
         .collect()
 }
@@ -196,11 +214,11 @@ fn hypothesis<R: Rng + ?Sized>(
     normals: &[Option<[f64; 3]>],
     window: usize,
     rng: &mut R,
-) -> Option<([f64; 3], f64)> {
+) -> Option<([f64; 3], f64, usize)> {
     let &first = pool.choose(rng)?;
     let p = cloud.cells[first].point()?;
     if let Some(n) = normals[first] {
-        return Some((n, dot(n, p)));
+        return Some((n, dot(n, p), first));
     }
     let (c, r) = ((first % cloud.cols) as i64, (first / cloud.cols) as i64);
     let w = window.max(1) as i64;
@@ -218,7 +236,7 @@ fn hypothesis<R: Rng + ?Sized>(
             found += 1;
             if found == 3 {
                 let q = picked.map(|k| cloud.cells[k].point().unwrap_or([0.0; 3]));
-                return through(q[0], q[1], q[2]);
+                return through(q[0], q[1], q[2]).map(|(n, d)| (n, d, first));
             }
         }
     }
@@ -252,21 +270,24 @@ pub fn major_planes<R: Rng + ?Sized>(
             .collect();
         let mut in_pool = vec![false; cloud.cells.len()];
         pool.iter().for_each(|&i| in_pool[i] = true);
-        let mut best: Option<(usize, [f64; 3], f64)> = None;
+        let mut best: Option<(usize, [f64; 3], f64, usize)> = None;
         for _ in 0..config.iterations {
-            let Some((n, d)) =
+            let Some((n, d, seed)) =
                 hypothesis(cloud, &pool, &in_pool, &normals, config.sample_window, rng)
             else {
                 continue;
             };
             let score = subset.iter().filter(|&&i| near(n, d, i)).count();
             if best.is_none_or(|b| score > b.0) {
-                best = Some((score, n, d));
+                best = Some((score, n, d, seed));
             }
         }
-        let Some((_, n, d)) = best else { break };
+        let Some((_, n, d, seed)) = best else { break };
         let first: Vec<usize> = pool.iter().copied().filter(|&i| near(n, d, i)).collect();
-        let Some((n, d)) = fit_plane(first.iter().map(|&i| point(i))) else {
+        // Refitted on the surface the seed lies on: two parallel strips a few centimetres
+        // apart (a jamb's reveal and its stop's side) would pull the fit askew between them.
+        let surface = connected_from(cloud, &first, seed);
+        let Some((n, d)) = fit_plane(surface.iter().map(|&i| point(i))) else {
             break;
         };
         let inliers: Vec<usize> = pool.iter().copied().filter(|&i| near(n, d, i)).collect();
@@ -282,6 +303,30 @@ pub fn major_planes<R: Rng + ?Sized>(
     }
     absorb_seams(cloud, &mut planes, &pool, config.distance_m);
     planes
+}
+
+/// The cells of `members` 4-connected to `seed` on the grid through other members (all of
+/// `members` when the seed is not one).
+fn connected_from(cloud: &OrganisedCloud, members: &[usize], seed: usize) -> Vec<usize> {
+    let mut member = vec![false; cloud.cells.len()];
+    members.iter().for_each(|&i| member[i] = true);
+    if !member[seed] {
+        return members.to_vec();
+    }
+    let mut reached = vec![seed];
+    member[seed] = false;
+    let mut next = 0;
+    while next < reached.len() {
+        let i = reached[next];
+        next += 1;
+        for j in cloud.neighbours4(i) {
+            if member[j] {
+                member[j] = false;
+                reached.push(j);
+            }
+        }
+    }
+    reached
 }
 
 /// Gives the points left between planes — within a cell or two of a crease, where the

@@ -169,6 +169,11 @@ pub struct RecognisedDoor {
     /// A semi-open leaf's angle to its wall, radians, when the leaf's plane was found in
     /// the opening (a leaf seen only by its edge gives none).
     pub leaf_angle_rad: Option<f64>,
+    /// Whether the door's far jamb lies beyond the Narrow Down Filter's box: `jambs_m`
+    /// then holds the one jamb seen and where its wall leaves the box, and the centroid
+    /// assumes the middle of the widths the door can have (see [`recognise`]).
+    #[serde(default)]
+    pub cut_by_box: bool,
 }
 
 /// The 5th–95th percentile span of `values`.
@@ -536,6 +541,7 @@ pub fn recognise(
     edges: &[EdgePoint],
     planes: &[Plane],
     cloud_point: &dyn Fn(usize) -> [f64; 3],
+    box_x_m: [f64; 2],
     config: &RecogniseConfig,
 ) -> Recognition {
     let xz: Vec<[f64; 2]> = edges.iter().map(|e| [e.p[0], e.p[2]]).collect();
@@ -555,7 +561,8 @@ pub fn recognise(
     let doors = door_jumps(&clusters, planes, config);
     let mut jumps = stairs.clone();
     jumps.extend(doors.iter().copied());
-    let door = nearest_door(&doors, &clusters, planes, cloud_point);
+    let door = nearest_door(&doors, &clusters, planes, cloud_point)
+        .or_else(|| cut_door(&clusters, planes, cloud_point, box_x_m, config));
     let (landmark, centroid_m) = if stairs.is_empty() {
         (door.map(|d| d.state), door.map(|d| d.centroid_m))
     } else {
@@ -627,8 +634,113 @@ fn nearest_door(
         wall_normal,
         wall_inliers: wall.map_or(0, |(_, p)| p.inliers.len()),
         leaf_angle_rad,
+        cut_by_box: false,
     })
 }
+
+/// A jamb's dot stands on the wall's face if it lies within this of the wall plane, metres.
+const ON_FACE_M: f64 = 0.03;
+
+/// The door whose far jamb the Narrow Down Filter's box cuts off (`box_x_m`: its lateral
+/// limits, levelled sensor frame): a dot on the face of an upright wall plane, the wall
+/// continuing on one side of it and open or recessed on the other up to the box's edge, at
+/// least [`RecogniseConfig::door_width_m`]'s lower end and at most its upper end away. A
+/// door 1.15 m wide seen from 1.5 m leaves a few centimetres of wall beside each jamb
+/// inside Table 1's 1.2 m box, or none; §4's doors are 0.60–1.15 m wide. Its width is
+/// taken as the middle of those it can have (from the box's edge to the widest door), so
+/// the centroid's lateral error is at most a quarter of that range.
+fn cut_door(
+    clusters: &[Cluster],
+    planes: &[Plane],
+    cloud_point: &dyn Fn(usize) -> [f64; 3],
+    box_x_m: [f64; 2],
+    config: &RecogniseConfig,
+) -> Option<RecognisedDoor> {
+    let mut dots: Vec<&Cluster> = clusters
+        .iter()
+        .filter(|c| c.shape == ClusterShape::Dot)
+        .collect();
+    dots.sort_by(|a, b| {
+        let r = |c: &Cluster| c.centre_m[0].hypot(c.centre_m[1]);
+        r(a).total_cmp(&r(b))
+    });
+    dots.iter()
+        .find_map(|dot| cut_door_at(dot.centre_m, clusters, planes, cloud_point, box_x_m, config))
+}
+
+/// [`cut_door`] at the dot `jamb`, trying the wall planes it stands on and both sides.
+fn cut_door_at(
+    jamb: [f64; 2],
+    clusters: &[Cluster],
+    planes: &[Plane],
+    cloud_point: &dyn Fn(usize) -> [f64; 3],
+    box_x_m: [f64; 2],
+    config: &RecogniseConfig,
+) -> Option<RecognisedDoor> {
+    let [w_min, w_max] = config.door_width_m;
+    for (k, wall) in planes.iter().enumerate() {
+        if !wall.is_vertical() || wall.distance([jamb[0], 0.0, jamb[1]]).abs() > ON_FACE_M {
+            continue;
+        }
+        let n = wall.normal[0].hypot(wall.normal[2]).max(1e-9);
+        let (nx, nz) = (wall.normal[0] / n, wall.normal[2] / n);
+        for side in [-1.0, 1.0] {
+            // Along the wall's trace, towards the side of the box's edge `side`.
+            let along = [side * -nz, side * nx];
+            if along[0].abs() < 0.3 {
+                continue;
+            }
+            let edge_x = if along[0] > 0.0 { box_x_m[1] } else { box_x_m[0] };
+            let open_m = (edge_x - jamb[0]) / along[0];
+            if !(w_min..=w_max).contains(&open_m) {
+                continue;
+            }
+            let edge = [jamb[0] + open_m * along[0], jamb[1] + open_m * along[1]];
+            let at = |q: [f64; 3]| (q[0] - jamb[0]) * along[0] + (q[2] - jamb[1]) * along[1];
+            let wall_at: Vec<f64> = wall
+                .inliers
+                .iter()
+                .map(|&i| at(cloud_point(i)))
+                .collect();
+            // The wall goes on behind the jamb and leaves the opening free to the edge.
+            let behind = wall_at.iter().filter(|&&t| (-0.15..-0.005).contains(&t)).count();
+            let across = coverage(wall_at.iter().map(|t| (t / open_m - 0.05) / 0.95));
+            if behind < 30 || across > 0.1 {
+                continue;
+            }
+            let (a, b) = if jamb[0] <= edge[0] { (jamb, edge) } else { (edge, jamb) };
+            let (state, leaf_angle_rad) = door_state(planes, k, clusters, a, b, cloud_point);
+            let width = 0.5 * (open_m.max(0.6) + w_max.min(1.15));
+            // The wall's direction from the largest plane parallel to it (a closed leaf
+            // holds far more points than a strip of wall beside a jamb).
+            let along = planes
+                .iter()
+                .filter(|p| p.is_vertical() && angle_between(p.normal, wall.normal) < 0.17)
+                .max_by_key(|p| p.inliers.len())
+                .map_or(along, |p| {
+                    let n = p.normal[0].hypot(p.normal[2]).max(1e-9);
+                    let d = [-p.normal[2] / n, p.normal[0] / n];
+                    let s = (d[0] * along[0] + d[1] * along[1]).signum();
+                    [s * d[0], s * d[1]]
+                });
+            let centroid_m = [
+                jamb[0] + 0.5 * width * along[0],
+                jamb[1] + 0.5 * width * along[1],
+            ];
+            return Some(RecognisedDoor {
+                state,
+                centroid_m,
+                jambs_m: [a, b],
+                wall_normal: Some([nx, nz]),
+                wall_inliers: wall.inliers.len(),
+                leaf_angle_rad,
+                cut_by_box: true,
+            });
+        }
+    }
+    None
+}
+
 
 #[cfg(test)]
 mod tests {

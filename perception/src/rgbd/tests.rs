@@ -2,6 +2,7 @@
 //! level at a wall 1.5 m ahead with a door opening, or at a flight of stairs.
 
 use super::*;
+use crate::rgbd::planes::angle_between;
 use doorsim_msgs::image::Intrinsics;
 
 /// The sensor's height above the floor, metres.
@@ -253,4 +254,84 @@ fn a_blank_wall_is_no_landmark() {
     let r = recognised(&[Box3::span([-4.0, 4.0], [H - 2.6, H], [1.5, 1.7])]);
     assert_eq!(r.recognition.landmark, None);
     assert!(r.edges.is_empty());
+}
+
+/// The floor and a 20 cm wall 1.5 m ahead whose opening runs from `left` to `right` (x),
+/// each jamb with a stop: a 5 cm strip parallel to the wall 10 cm behind its face.
+fn wall_with_stopped_opening(left: f64, right: f64) -> Vec<Box3> {
+    let mut boxes = vec![
+        Box3::span([-4.0, 4.0], [H, H + 0.1], [0.0, 8.0]),
+        Box3::span([-4.0, left], [H - 2.6, H], [1.5, 1.7]),
+        Box3::span([right, 4.0], [H - 2.6, H], [1.5, 1.7]),
+        Box3::span([left, right], [H - 2.6, H - 2.1], [1.5, 1.7]),
+    ];
+    boxes.push(Box3::span([left, left + 0.05], [H - 2.1, H], [1.6, 1.7]));
+    boxes.push(Box3::span([right - 0.05, right], [H - 2.1, H], [1.6, 1.7]));
+    boxes
+}
+
+#[test]
+fn regression_a_plane_ran_diagonally_through_a_jambs_face_reveal_and_stop() {
+    // Each jamb is an L of two narrow strips (the 10 cm reveal, the 5 cm stop): within a
+    // 2 cm band by distance alone, one plane 20–45° off both could take the L.
+    let r = recognised(&wall_with_stopped_opening(-0.45, 0.45));
+    let wall = [0.0, 0.0, -1.0];
+    for p in r.planes.iter().filter(|p| p.is_vertical()) {
+        let off = angle_between(p.normal, wall).to_degrees();
+        let xs: Vec<f64> = p.inliers.iter().map(|&i| r.cloud.cells[i].point().unwrap()[0]).collect();
+        let zs: Vec<f64> = p.inliers.iter().map(|&i| r.cloud.cells[i].point().unwrap()[2]).collect();
+        eprintln!("DBG {:?} {} x {:?} z {:?}", p.normal, p.d, xs.iter().copied().fold(f64::INFINITY, f64::min)..xs.iter().copied().fold(f64::NEG_INFINITY, f64::max), zs.iter().copied().fold(f64::INFINITY, f64::min)..zs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        assert!(
+            !(10.0..80.0).contains(&off),
+            "a plane {off:.0}° off the wall with {} inliers",
+            p.inliers.len()
+        );
+    }
+    assert_eq!(r.recognition.landmark, Some(Landmark::OpenDoor));
+    let [x, z] = r.recognition.centroid_m.unwrap();
+    assert!(x.abs() < 0.01 && (z - 1.5).abs() < 0.02, "{x} {z}");
+}
+
+#[test]
+fn a_closed_door_whose_far_jamb_lies_beyond_the_box_is_still_a_door() {
+    // Jambs at x = −0.45 and +0.65 (1.10 m): Table 1's box ends at +0.6, inside the opening.
+    let (left, right) = (-0.45, 0.65);
+    let mut boxes = wall_with_opening(0.0);
+    boxes.truncate(1);
+    boxes.extend([
+        Box3::span([-4.0, left], [H - 2.6, H], [1.5, 1.7]),
+        Box3::span([right, 4.0], [H - 2.6, H], [1.5, 1.7]),
+        Box3::span([left, right], [H - 2.6, H - 2.1], [1.5, 1.7]),
+        // The closed leaf 12 cm behind the wall's face.
+        Box3::span([left, right], [H - 2.1, H], [1.62, 1.66]),
+    ]);
+    let r = recognised(&boxes);
+    let door = r.recognition.door.expect("a door");
+    assert_eq!(r.recognition.landmark, Some(Landmark::ClosedDoor));
+    assert!(door.cut_by_box);
+    // The width is taken as the middle of the 1.05–1.15 m it can have: 1.10 m.
+    let [x, z] = door.centroid_m;
+    let true_x = 0.5 * (left + right);
+    assert!((x - true_x).abs() < 0.03 && (z - 1.5).abs() < 0.02, "{x} {z}");
+    // With both jambs in the box, the two-jamb door is found, not a cut one.
+    let r = recognised(&wall_with_stopped_opening(-0.45, 0.45));
+    assert!(!r.recognition.door.unwrap().cut_by_box);
+}
+
+#[test]
+fn grid_normals_follow_each_surface_and_skip_depth_steps() {
+    let r = recognised(&wall_with_opening(0.9));
+    let normals = planes::grid_normals(&r.cloud, [2, 4], 0.04);
+    let mut wall = 0;
+    for (i, n) in normals.iter().enumerate() {
+        let (Some(n), Some(p)) = (n, r.cloud.cells[i].point()) else {
+            continue;
+        };
+        // Well inside the wall's face (away from the jambs): the face's normal.
+        if (p[2] - 1.5).abs() < 0.01 && p[0].abs() > 0.52 {
+            assert!(n[2] < -0.999, "{n:?} at {p:?}");
+            wall += 1;
+        }
+    }
+    assert!(wall > 500, "{wall} wall cells");
 }

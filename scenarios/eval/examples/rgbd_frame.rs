@@ -105,6 +105,27 @@ fn main() {
         println!("jump {:?}", j);
     }
     println!("door {:?}", stages.recognition.door);
+    if std::env::var("NOISE").is_ok() {
+        let normals = doorsim_perception::rgbd::planes::grid_normals(&stages.cloud, [2, 4], 0.04);
+        for (k, pl) in stages.planes.iter().enumerate() {
+            let mut a: Vec<f64> = (0..stages.cloud.cells.len())
+                .filter_map(|i| {
+                    let p = stages.cloud.cells[i].point()?;
+                    (pl.distance(p).abs() < 0.01).then_some(i)
+                })
+                .filter_map(|i| normals[i])
+                .map(|n| {
+                    let c = (n[0] * pl.normal[0] + n[1] * pl.normal[1] + n[2] * pl.normal[2]).abs();
+                    c.min(1.0).acos().to_degrees()
+                })
+                .collect();
+            a.sort_by(f64::total_cmp);
+            if a.len() > 100 {
+                let q = |f: f64| a[((a.len() - 1) as f64 * f) as usize];
+                println!("plane {k} normal angle p50 {:.1} p90 {:.1} p95 {:.1} p99 {:.1} n {}", q(0.5), q(0.9), q(0.95), q(0.99), a.len());
+            }
+        }
+    }
     if let Ok(row) = std::env::var("ROW") {
         let row: usize = row.parse().unwrap();
         let cols = stages.cloud.cols;

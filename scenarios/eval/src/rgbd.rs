@@ -50,6 +50,9 @@ pub struct FrameResult {
     pub centroid_truth_m: [f64; 2],
     /// The recogniser's, if any.
     pub centroid_m: Option<[f64; 2]>,
+    /// What the scene held.
+    #[serde(default)]
+    pub scene: SceneFacts,
 }
 
 /// Why the evaluation could not run.
@@ -179,6 +182,10 @@ pub(crate) struct Scene {
     pub(crate) clutter: bool,
     /// How far the camera stands from the centroid, metres (Table 3: 1.2–1.8).
     pub(crate) distance_m: [f64; 2],
+    /// The landmark's width: the door's opening or the flight's, metres.
+    pub(crate) size_m: f64,
+    /// The leaf's opening angle, degrees (0 for closed doors and stairs).
+    pub(crate) leaf_deg: f64,
 }
 
 /// Stairs ascending towards +y from y = 0, `width_m` wide, six steps.
@@ -204,7 +211,7 @@ fn stairs_scene(width_m: f64) -> (Stairs, DVec3) {
 
 fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
     let with_clutter = rng.random_bool(1.0 / 3.0);
-    let (mut world, stairs, centroid, towards_robot) = match truth {
+    let (mut world, stairs, centroid, towards_robot, [size_m, leaf_deg]) = match truth {
         Landmark::Stairs => {
             let (stairs, centroid) = stairs_scene(uniform(rng, [0.8, 1.8]));
             let room = WallSpec {
@@ -222,7 +229,7 @@ fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
                 doors: Vec::new(),
                 obstacles: Vec::new(),
             };
-            (world, Some(stairs), centroid, -1.0)
+            (world, Some(stairs), centroid, -1.0, [stairs.width_m, 0.0])
         }
         door_state => {
             let width = uniform(rng, [0.60, 1.15]);
@@ -238,7 +245,8 @@ fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
                 doors: vec![door_spec(door, angle_deg)],
                 obstacles: Vec::new(),
             };
-            (world, None, DVec3::new(0.5 * width, y_in, 0.0), 1.0)
+            let centroid = DVec3::new(0.5 * width, y_in, 0.0);
+            (world, None, centroid, 1.0, [width, angle_deg])
         }
     };
     if with_clutter {
@@ -255,19 +263,22 @@ fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
         towards_robot,
         clutter: with_clutter,
         distance_m: [1.2, 1.8],
+        size_m,
+        leaf_deg,
     }
 }
 
 /// The camera `distance_m` (drawn from the range) from `centroid` at `angle_deg` off the
 /// landmark's normal on the robot's side (`towards_robot`), looking at it, level, with
-/// the jitter drawn from `rng`.
+/// the jitter drawn from `rng`; also the side it stands on (+1: towards the landmark's +x,
+/// a door's lock side).
 fn camera_pose<R: Rng>(
     centroid: DVec3,
     towards_robot: f64,
     angle_deg: u32,
     distance_m: [f64; 2],
     rng: &mut R,
-) -> (Pose2, DAffine3) {
+) -> (Pose2, DAffine3, f64) {
     let distance = uniform(rng, distance_m);
     let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
     let bearing =
@@ -284,6 +295,7 @@ fn camera_pose<R: Rng>(
     (
         Pose2::from_parts(Point2::new(at.x, at.y), yaw),
         world_from_optical,
+        side,
     )
 }
 
@@ -317,6 +329,21 @@ pub struct RenderedFrame {
     pub centroid_truth_m: [f64; 2],
     /// Whether a chair or a person stood beside the landmark.
     pub clutter: bool,
+    /// The scene: the landmark's width (m), the leaf's opening (degrees) and the camera's
+    /// side (+1 on the landmark's +x, a door's lock side).
+    pub scene: SceneFacts,
+}
+
+/// What a frame's scene held, for triage (frames.csv).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct SceneFacts {
+    /// The landmark's width: the door's opening or the flight's, metres.
+    pub size_m: f64,
+    /// The leaf's opening angle, degrees (0 for closed doors and stairs).
+    pub leaf_deg: f64,
+    /// The camera's side of the landmark's normal: +1 on its +x (a door's lock side), −1
+    /// on the other.
+    pub camera_side: f64,
 }
 
 /// The sensor's mount on the robot: level, [`CAMERA_HEIGHT_M`] up, looking along +x.
@@ -347,7 +374,7 @@ pub(crate) fn render_scene(
     renderer: &mut Renderer,
     frame: &mut Frame,
 ) -> Result<RenderedFrame, RgbdEvalError> {
-    let (base, world_from_optical) =
+    let (base, world_from_optical, camera_side) =
         camera_pose(s.centroid, s.towards_robot, angle_deg, s.distance_m, rng);
     let robot = RobotSpec {
         footprint: Footprint::Circle { radius_m: 0.05 },
@@ -391,6 +418,11 @@ pub(crate) fn render_scene(
         },
         centroid_truth_m: [truth_in_optical.x, truth_in_optical.z],
         clutter: s.clutter,
+        scene: SceneFacts {
+            size_m: s.size_m,
+            leaf_deg: s.leaf_deg,
+            camera_side,
+        },
     })
 }
 
@@ -415,6 +447,7 @@ pub fn frame_with_stages(
             predicted: result.recognition.landmark,
             centroid_truth_m: rendered.centroid_truth_m,
             centroid_m: result.recognition.centroid_m,
+            scene: rendered.scene,
         },
         result,
     ))
@@ -713,10 +746,10 @@ fn class_row(at: &[&FrameResult], class: Landmark, angle_deg: u32) -> ClassRow {
 }
 
 /// Every frame as CSV: truth, angle, index, clutter, prediction, true and recognised
-/// centroid (x, z).
+/// centroid (x, z), and the scene's landmark width, leaf angle and camera side.
 pub fn frames_csv(results: &[FrameResult]) -> String {
     let mut out =
-        String::from("truth,angle_deg,index,clutter,predicted,truth_x_m,truth_z_m,x_m,z_m\n");
+        String::from("truth,angle_deg,index,clutter,predicted,truth_x_m,truth_z_m,x_m,z_m,size_m,leaf_deg,camera_side\n");
     for r in results {
         let name = |l: Option<Landmark>| l.map_or("none", |l| l.name());
         let (x, z) = r
@@ -726,7 +759,7 @@ pub fn frames_csv(results: &[FrameResult]) -> String {
             });
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{:.4},{:.4},{x},{z}",
+            "{},{},{},{},{},{:.4},{:.4},{x},{z},{:.3},{:.1},{}",
             r.truth.name(),
             r.angle_deg,
             r.index,
@@ -734,6 +767,9 @@ pub fn frames_csv(results: &[FrameResult]) -> String {
             name(r.predicted),
             r.centroid_truth_m[0],
             r.centroid_truth_m[1],
+            r.scene.size_m,
+            r.scene.leaf_deg,
+            r.scene.camera_side,
         );
     }
     out

@@ -89,8 +89,9 @@ fn two_doors<R: rand::Rng>(rng: &mut R) -> Scene {
     second.id = "second".into();
     let y_in = first.geometry.frame_inside_y();
     let walls = walls_about(&first);
+    let leaf_deg = uniform(rng, [85.0, 100.0]);
     let doors = vec![
-        door_spec(first, uniform(rng, [85.0, 100.0])),
+        door_spec(first, leaf_deg),
         door_spec(second, uniform(rng, [85.0, 100.0])),
     ];
     Scene {
@@ -104,6 +105,8 @@ fn two_doors<R: rand::Rng>(rng: &mut R) -> Scene {
         towards_robot: 1.0,
         clutter: false,
         distance_m: [1.2, 1.8],
+        size_m: width,
+        leaf_deg,
     }
 }
 
@@ -146,6 +149,8 @@ fn corridor<R: rand::Rng>(rng: &mut R) -> Scene {
         towards_robot: 1.0,
         clutter: false,
         distance_m: [2.5, 3.5],
+        size_m: 2.0 * half,
+        leaf_deg: 0.0,
     }
 }
 
@@ -173,6 +178,8 @@ fn double_doors<R: rand::Rng>(rng: &mut R) -> Scene {
         towards_robot: 1.0,
         clutter: false,
         distance_m: [1.2, 1.8],
+        size_m: 2.0 * leaf,
+        leaf_deg: 0.0,
     }
 }
 
