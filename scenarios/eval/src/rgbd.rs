@@ -186,6 +186,10 @@ pub(crate) struct Scene {
     pub(crate) size_m: f64,
     /// The leaf's opening angle, degrees (0 for closed doors and stairs).
     pub(crate) leaf_deg: f64,
+    /// Whether the door is semi-open (its leaf must be in view to tell).
+    pub(crate) semi_open: bool,
+    /// The side the camera must stand on (the sign of its x less the centroid's), if any.
+    pub(crate) camera_side: Option<f64>,
 }
 
 /// Stairs ascending towards +y from y = 0, `width_m` wide, six steps.
@@ -265,24 +269,33 @@ fn scene<R: Rng>(truth: Landmark, rng: &mut R) -> Scene {
         distance_m: [1.2, 1.8],
         size_m,
         leaf_deg,
+        semi_open: truth == Landmark::SemiOpenDoor,
+        camera_side: None,
     }
 }
 
 /// The camera `distance_m` (drawn from the range) from `centroid` at `angle_deg` off the
-/// landmark's normal on the robot's side (`towards_robot`), looking at it, level, with
-/// the jitter drawn from `rng`; also the side it stands on (+1: towards the landmark's +x,
-/// a door's lock side).
+/// landmark's normal on the robot's side (`towards_robot`), on a side drawn from `rng`
+/// unless that is `hidden_from` (the sign of the camera's x less the centroid's, map
+/// frame, from which the landmark's state cannot be seen), looking at it, level, with the
+/// jitter drawn from `rng`; also the sign of its x less the centroid's.
 fn camera_pose<R: Rng>(
     centroid: DVec3,
     towards_robot: f64,
     angle_deg: u32,
     distance_m: [f64; 2],
+    hidden_from: Option<f64>,
     rng: &mut R,
 ) -> (Pose2, DAffine3, f64) {
     let distance = uniform(rng, distance_m);
-    let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-    let bearing =
-        towards_robot * std::f64::consts::FRAC_PI_2 + side * f64::from(angle_deg).to_radians();
+    let mut side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    let bearing_of = |side: f64| {
+        towards_robot * std::f64::consts::FRAC_PI_2 + side * f64::from(angle_deg).to_radians()
+    };
+    if angle_deg > 0 && hidden_from == Some(bearing_of(side).cos().signum()) {
+        side = -side;
+    }
+    let bearing = bearing_of(side);
     let at = DVec3::new(
         centroid.x + distance * bearing.cos() + uniform(rng, [-0.05, 0.05]),
         centroid.y + distance * bearing.sin() + uniform(rng, [-0.05, 0.05]),
@@ -295,7 +308,7 @@ fn camera_pose<R: Rng>(
     (
         Pose2::from_parts(Point2::new(at.x, at.y), yaw),
         world_from_optical,
-        side,
+        bearing.cos().signum(),
     )
 }
 
@@ -330,7 +343,7 @@ pub struct RenderedFrame {
     /// Whether a chair or a person stood beside the landmark.
     pub clutter: bool,
     /// The scene: the landmark's width (m), the leaf's opening (degrees) and the camera's
-    /// side (+1 on the landmark's +x, a door's lock side).
+    /// side.
     pub scene: SceneFacts,
 }
 
@@ -341,8 +354,8 @@ pub struct SceneFacts {
     pub size_m: f64,
     /// The leaf's opening angle, degrees (0 for closed doors and stairs).
     pub leaf_deg: f64,
-    /// The camera's side of the landmark's normal: +1 on its +x (a door's lock side), −1
-    /// on the other.
+    /// The camera's side of the landmark's normal: +1 where its x exceeds the centroid's
+    /// (a door's lock side), −1 on the other (the hinge side).
     pub camera_side: f64,
 }
 
@@ -374,8 +387,20 @@ pub(crate) fn render_scene(
     renderer: &mut Renderer,
     frame: &mut Frame,
 ) -> Result<RenderedFrame, RgbdEvalError> {
-    let (base, world_from_optical, camera_side) =
-        camera_pose(s.centroid, s.towards_robot, angle_deg, s.distance_m, rng);
+    // A leaf swung away further than the viewing angle lies behind the hinge side's wall
+    // as seen from that side (the hinge is at x = 0, the centroid at +x): the frame would
+    // show an open door. Such views are taken from the lock side.
+    let hidden_from = s.camera_side.map(|side| -side).or_else(|| {
+        (s.semi_open && s.leaf_deg > f64::from(angle_deg)).then_some(-1.0)
+    });
+    let (base, world_from_optical, camera_side) = camera_pose(
+        s.centroid,
+        s.towards_robot,
+        angle_deg,
+        s.distance_m,
+        hidden_from,
+        rng,
+    );
     let robot = RobotSpec {
         footprint: Footprint::Circle { radius_m: 0.05 },
         mass_kg: 1.0,

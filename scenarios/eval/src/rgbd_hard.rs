@@ -3,7 +3,8 @@
 //! closed door, and double doors (§4: "the only two exceptions for doors are double doors
 //! and sliding doors, which will be treated in future works"). Frames are rendered as in
 //! [`crate::rgbd`] (a Kinect v1 0.45 m up, its noise model on, seen square on) and are a
-//! pure function of (seed, case, index).
+//! pure function of (seed, case, index). A fourth row is the view the main table avoids:
+//! a semi-open leaf hidden behind its own wall.
 
 use crate::rgbd::{
     RenderedFrame, RgbdEvalError, Scene, door_spec, recessed_door, render_each, render_scene,
@@ -33,14 +34,19 @@ pub enum HardCase {
     /// lock-side jamb, so a 10 cm mullion stands between the leaves). Right: a closed door
     /// at the middle.
     DoubleDoors,
+    /// A semi-open door 0.75–1.0 m wide, its leaf swung away 50–60°, seen at 45° from the
+    /// hinge side: the leaf lies behind the hinge side's wall, out of view (the main table
+    /// takes such views from the lock side). Right: a semi-open door.
+    HiddenLeaf,
 }
 
 impl HardCase {
     /// Every case, in report order.
-    pub const ALL: [HardCase; 3] = [
+    pub const ALL: [HardCase; 4] = [
         HardCase::TwoDoorsAndPillar,
         HardCase::StraightCorridor,
         HardCase::DoubleDoors,
+        HardCase::HiddenLeaf,
     ];
 
     /// The row's name.
@@ -49,6 +55,7 @@ impl HardCase {
             HardCase::TwoDoorsAndPillar => "two doors and a pillar",
             HardCase::StraightCorridor => "straight corridor",
             HardCase::DoubleDoors => "double doors (closed)",
+            HardCase::HiddenLeaf => "semi-open leaf hidden behind its wall (45°, hinge side)",
         }
     }
 
@@ -58,6 +65,15 @@ impl HardCase {
             HardCase::TwoDoorsAndPillar => Some(Landmark::OpenDoor),
             HardCase::StraightCorridor => None,
             HardCase::DoubleDoors => Some(Landmark::ClosedDoor),
+            HardCase::HiddenLeaf => Some(Landmark::SemiOpenDoor),
+        }
+    }
+
+    /// The viewing angle, degrees.
+    pub fn angle_deg(self) -> u32 {
+        match self {
+            HardCase::HiddenLeaf => 45,
+            _ => 0,
         }
     }
 }
@@ -107,6 +123,8 @@ fn two_doors<R: rand::Rng>(rng: &mut R) -> Scene {
         distance_m: [1.2, 1.8],
         size_m: width,
         leaf_deg,
+        semi_open: false,
+        camera_side: None,
     }
 }
 
@@ -151,6 +169,8 @@ fn corridor<R: rand::Rng>(rng: &mut R) -> Scene {
         distance_m: [2.5, 3.5],
         size_m: 2.0 * half,
         leaf_deg: 0.0,
+        semi_open: false,
+        camera_side: None,
     }
 }
 
@@ -180,6 +200,8 @@ fn double_doors<R: rand::Rng>(rng: &mut R) -> Scene {
         distance_m: [1.2, 1.8],
         size_m: 2.0 * leaf,
         leaf_deg: 0.0,
+        semi_open: false,
+        camera_side: None,
     }
 }
 
@@ -188,6 +210,32 @@ fn scene(case: HardCase, rng: &mut ChaCha8Rng) -> Scene {
         HardCase::TwoDoorsAndPillar => two_doors(rng),
         HardCase::StraightCorridor => corridor(rng),
         HardCase::DoubleDoors => double_doors(rng),
+        HardCase::HiddenLeaf => hidden_leaf(rng),
+    }
+}
+
+/// A semi-open door with its leaf swung away 50–60°, to be seen from the hinge side.
+fn hidden_leaf<R: rand::Rng>(rng: &mut R) -> Scene {
+    let width = uniform(rng, [0.75, 1.0]);
+    let door = recessed_door(width, uniform(rng, [0.10, 0.15]));
+    let leaf_deg = uniform(rng, [50.0, 60.0]);
+    let y_in = door.geometry.frame_inside_y();
+    Scene {
+        world: WorldSpec {
+            walls: walls_about(&door),
+            doors: vec![door_spec(door, leaf_deg)],
+            obstacles: Vec::new(),
+        },
+        stairs: None,
+        centroid: DVec3::new(0.5 * width, y_in, 0.0),
+        towards_robot: 1.0,
+        clutter: false,
+        distance_m: [1.2, 1.8],
+        size_m: width,
+        leaf_deg,
+        semi_open: true,
+        // The hinge (x = 0) side.
+        camera_side: Some(-1.0),
     }
 }
 
@@ -198,7 +246,7 @@ fn frame_rng(seed: u64, case: HardCase, index: usize) -> ChaCha8Rng {
     )
 }
 
-/// Renders frame `index` of `case` square on.
+/// Renders frame `index` of `case` at its viewing angle.
 pub fn render_hard_frame(
     seed: u64,
     (case, index): (HardCase, usize),
@@ -207,7 +255,7 @@ pub fn render_hard_frame(
 ) -> Result<RenderedFrame, RgbdEvalError> {
     let mut rng = frame_rng(seed, case, index);
     let s = scene(case, &mut rng);
-    render_scene(s, 0, &mut rng, renderer, frame)
+    render_scene(s, case.angle_deg(), &mut rng, renderer, frame)
 }
 
 fn one_frame(
