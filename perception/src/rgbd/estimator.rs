@@ -344,11 +344,9 @@ pub fn face_centre_in_door(door: &DoorEntry, door_from_base: Pose2) -> Point2 {
     Point2::new(0.5 * door.width(), canonical_y * swing_in_door)
 }
 
-/// A frame's door, if it recognised one (also behind stairs), in the base frame. A door
-/// cut by the filter's box is no sighting: its centroid rests on an assumed width, and the
-/// database knows the real one.
+/// A frame's door, if it recognised one (also behind stairs), in the base frame.
 fn sighting(result: &RgbdResult, to_base: &dyn Fn([f64; 2]) -> Point2) -> Option<Sighting> {
-    let door = result.recognition.door.filter(|d| !d.cut_by_box)?;
+    let door = result.recognition.door?;
     let [a, b] = door.jambs_m;
     let along = to_base(b) - to_base(a);
     // The wall's direction from its plane where one was found (its normal turned a
