@@ -93,7 +93,8 @@ pub fn recognise_depth(
     let planes = major_planes(&cloud, &config.ransac, &mut rng);
     let (hull_points, edges) = edge_points(&cloud, &planes, &config.edges);
     let point = |i: usize| cloud.cells[i].point().unwrap_or([0.0; 3]);
-    let recognition = recognise::recognise(&edges, &planes, &point, config.ndf.x_m, &config.recognise);
+    let recognition =
+        recognise::recognise(&edges, &planes, &point, config.ndf.x_m, &config.recognise);
     RgbdResult {
         cloud,
         planes,

@@ -149,7 +149,11 @@ fn fit_plane_with_curvature(
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))?;
     let total = eig.eigenvalues.iter().map(|l| l.max(0.0)).sum::<f64>();
-    let curvature = if total > 0.0 { smallest.max(0.0) / total } else { 0.0 };
+    let curvature = if total > 0.0 {
+        smallest.max(0.0) / total
+    } else {
+        0.0
+    };
     let normal: [f64; 3] = eig.eigenvectors.column(k).into_owned().into();
     let d = dot(normal, mean.into());
     Some(if d > 0.0 {

@@ -690,25 +690,32 @@ fn cut_door_at(
             if along[0].abs() < 0.3 {
                 continue;
             }
-            let edge_x = if along[0] > 0.0 { box_x_m[1] } else { box_x_m[0] };
+            let edge_x = if along[0] > 0.0 {
+                box_x_m[1]
+            } else {
+                box_x_m[0]
+            };
             let open_m = (edge_x - jamb[0]) / along[0];
             if !(w_min..=w_max).contains(&open_m) {
                 continue;
             }
             let edge = [jamb[0] + open_m * along[0], jamb[1] + open_m * along[1]];
             let at = |q: [f64; 3]| (q[0] - jamb[0]) * along[0] + (q[2] - jamb[1]) * along[1];
-            let wall_at: Vec<f64> = wall
-                .inliers
-                .iter()
-                .map(|&i| at(cloud_point(i)))
-                .collect();
+            let wall_at: Vec<f64> = wall.inliers.iter().map(|&i| at(cloud_point(i))).collect();
             // The wall goes on behind the jamb and leaves the opening free to the edge.
-            let behind = wall_at.iter().filter(|&&t| (-0.15..-0.005).contains(&t)).count();
+            let behind = wall_at
+                .iter()
+                .filter(|&&t| (-0.15..-0.005).contains(&t))
+                .count();
             let across = coverage(wall_at.iter().map(|t| (t / open_m - 0.05) / 0.95));
             if behind < 30 || across > 0.1 {
                 continue;
             }
-            let (a, b) = if jamb[0] <= edge[0] { (jamb, edge) } else { (edge, jamb) };
+            let (a, b) = if jamb[0] <= edge[0] {
+                (jamb, edge)
+            } else {
+                (edge, jamb)
+            };
             let (state, leaf_angle_rad) = door_state(planes, k, clusters, a, b, cloud_point);
             let width = 0.5 * (open_m.max(0.6) + w_max.min(1.15));
             // The wall's direction from the largest plane parallel to it (a closed leaf
@@ -740,7 +747,6 @@ fn cut_door_at(
     }
     None
 }
-
 
 #[cfg(test)]
 mod tests {

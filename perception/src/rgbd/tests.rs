@@ -278,9 +278,25 @@ fn regression_a_plane_ran_diagonally_through_a_jambs_face_reveal_and_stop() {
     let wall = [0.0, 0.0, -1.0];
     for p in r.planes.iter().filter(|p| p.is_vertical()) {
         let off = angle_between(p.normal, wall).to_degrees();
-        let xs: Vec<f64> = p.inliers.iter().map(|&i| r.cloud.cells[i].point().unwrap()[0]).collect();
-        let zs: Vec<f64> = p.inliers.iter().map(|&i| r.cloud.cells[i].point().unwrap()[2]).collect();
-        eprintln!("DBG {:?} {} x {:?} z {:?}", p.normal, p.d, xs.iter().copied().fold(f64::INFINITY, f64::min)..xs.iter().copied().fold(f64::NEG_INFINITY, f64::max), zs.iter().copied().fold(f64::INFINITY, f64::min)..zs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let xs: Vec<f64> = p
+            .inliers
+            .iter()
+            .map(|&i| r.cloud.cells[i].point().unwrap()[0])
+            .collect();
+        let zs: Vec<f64> = p
+            .inliers
+            .iter()
+            .map(|&i| r.cloud.cells[i].point().unwrap()[2])
+            .collect();
+        eprintln!(
+            "DBG {:?} {} x {:?} z {:?}",
+            p.normal,
+            p.d,
+            xs.iter().copied().fold(f64::INFINITY, f64::min)
+                ..xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            zs.iter().copied().fold(f64::INFINITY, f64::min)
+                ..zs.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        );
         assert!(
             !(10.0..80.0).contains(&off),
             "a plane {off:.0}° off the wall with {} inliers",
@@ -312,7 +328,10 @@ fn a_closed_door_whose_far_jamb_lies_beyond_the_box_is_still_a_door() {
     // The width is taken as the middle of the 1.05–1.15 m it can have: 1.10 m.
     let [x, z] = door.centroid_m;
     let true_x = 0.5 * (left + right);
-    assert!((x - true_x).abs() < 0.03 && (z - 1.5).abs() < 0.02, "{x} {z}");
+    assert!(
+        (x - true_x).abs() < 0.03 && (z - 1.5).abs() < 0.02,
+        "{x} {z}"
+    );
     // With both jambs in the box, the two-jamb door is found, not a cut one.
     let r = recognised(&wall_with_stopped_opening(-0.45, 0.45));
     assert!(!r.recognition.door.unwrap().cut_by_box);

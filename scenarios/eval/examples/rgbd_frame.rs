@@ -122,7 +122,14 @@ fn main() {
             a.sort_by(f64::total_cmp);
             if a.len() > 100 {
                 let q = |f: f64| a[((a.len() - 1) as f64 * f) as usize];
-                println!("plane {k} normal angle p50 {:.1} p90 {:.1} p95 {:.1} p99 {:.1} n {}", q(0.5), q(0.9), q(0.95), q(0.99), a.len());
+                println!(
+                    "plane {k} normal angle p50 {:.1} p90 {:.1} p95 {:.1} p99 {:.1} n {}",
+                    q(0.5),
+                    q(0.9),
+                    q(0.95),
+                    q(0.99),
+                    a.len()
+                );
             }
         }
     }

@@ -390,9 +390,10 @@ pub(crate) fn render_scene(
     // A leaf swung away further than the viewing angle lies behind the hinge side's wall
     // as seen from that side (the hinge is at x = 0, the centroid at +x): the frame would
     // show an open door. Such views are taken from the lock side.
-    let hidden_from = s.camera_side.map(|side| -side).or_else(|| {
-        (s.semi_open && s.leaf_deg > f64::from(angle_deg)).then_some(-1.0)
-    });
+    let hidden_from = s
+        .camera_side
+        .map(|side| -side)
+        .or_else(|| (s.semi_open && s.leaf_deg > f64::from(angle_deg)).then_some(-1.0));
     let (base, world_from_optical, camera_side) = camera_pose(
         s.centroid,
         s.towards_robot,
@@ -773,8 +774,9 @@ fn class_row(at: &[&FrameResult], class: Landmark, angle_deg: u32) -> ClassRow {
 /// Every frame as CSV: truth, angle, index, clutter, prediction, true and recognised
 /// centroid (x, z), and the scene's landmark width, leaf angle and camera side.
 pub fn frames_csv(results: &[FrameResult]) -> String {
-    let mut out =
-        String::from("truth,angle_deg,index,clutter,predicted,truth_x_m,truth_z_m,x_m,z_m,size_m,leaf_deg,camera_side\n");
+    let mut out = String::from(
+        "truth,angle_deg,index,clutter,predicted,truth_x_m,truth_z_m,x_m,z_m,size_m,leaf_deg,camera_side\n",
+    );
     for r in results {
         let name = |l: Option<Landmark>| l.map_or("none", |l| l.name());
         let (x, z) = r

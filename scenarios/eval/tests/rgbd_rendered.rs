@@ -33,3 +33,44 @@ fn rendered_stairs_at_0_degrees_are_recognised_with_their_centroid() {
         z_error / f64::from(hits)
     );
 }
+
+/// Every class at both of §4's angles, 30 rendered frames each: at least 24 right (the
+/// table's recall is 86–100 % on 250 frames, and 30 frames vary; the paper's is
+/// 99.5–100 %), a door's median centroid within 2 cm in depth (the required
+/// error). The stairs' centroid misses that (median 2–4 cm, README): for them this
+/// guards the 5 cm they hold today, not the requirement.
+#[test]
+fn rendered_doors_and_stairs_at_0_and_45_degrees_are_recognised_with_their_centroids() {
+    let mut renderer = Renderer::new(Backend::Auto).expect("a renderer");
+    let mut frame = Frame::default();
+    let config = RgbdConfig::default();
+    for angle in [0, 45] {
+        for class in Landmark::ALL {
+            let mut z_errors = Vec::new();
+            for i in 0..30 {
+                let (r, _) =
+                    frame_with_stages(5, (class, angle, i), &mut renderer, &mut frame, &config)
+                        .unwrap();
+                if r.predicted == Some(class) {
+                    z_errors.push((r.centroid_m.unwrap()[1] - r.centroid_truth_m[1]).abs());
+                }
+            }
+            assert!(
+                z_errors.len() >= 24,
+                "{class:?} at {angle}°: {} of 30",
+                z_errors.len()
+            );
+            z_errors.sort_by(f64::total_cmp);
+            let median = z_errors[z_errors.len() / 2];
+            let bound = if class == Landmark::Stairs {
+                0.05
+            } else {
+                0.02
+            };
+            assert!(
+                median < bound,
+                "{class:?} at {angle}°: median z error {median}"
+            );
+        }
+    }
+}
