@@ -354,3 +354,45 @@ fn grid_normals_follow_each_surface_and_skip_depth_steps() {
     }
     assert!(wall > 500, "{wall} wall cells");
 }
+
+#[test]
+fn the_closed_form_normal_matches_the_iterative_fit() {
+    // Points on tilted planes with small off-plane scatter, and a corner's two faces.
+    let sets: Vec<Vec<[f64; 3]>> = vec![
+        (0..45)
+            .map(|i| {
+                let (u, v) = (f64::from(i % 5) * 0.01, f64::from(i / 5) * 0.01);
+                let e = 0.001 * (f64::from(i) * 1.7).sin();
+                [u, v, 1.5 + 0.3 * u - 0.1 * v + e]
+            })
+            .collect(),
+        (0..40)
+            .map(|i| {
+                let t = f64::from(i % 10) * 0.01;
+                let h = f64::from(i / 10) * 0.05;
+                if i % 2 == 0 {
+                    [t, h, 1.5]
+                } else {
+                    [0.0, h, 1.5 + t]
+                }
+            })
+            .collect(),
+    ];
+    for pts in sets {
+        let (n_ref, _, curv_ref) = planes::fit_plane_with_curvature(pts.iter().copied()).unwrap();
+        let k = pts.len() as f64;
+        let mean = [0, 1, 2].map(|a| pts.iter().map(|p| p[a]).sum::<f64>() / k);
+        let cov = [0, 1, 2].map(|a| {
+            [0, 1, 2].map(|b| {
+                pts.iter()
+                    .map(|p| (p[a] - mean[a]) * (p[b] - mean[b]))
+                    .sum::<f64>()
+                    / k
+            })
+        });
+        let (n, curv) = planes::smallest_eigenvector(cov).unwrap();
+        let c = (n[0] * n_ref[0] + n[1] * n_ref[1] + n[2] * n_ref[2]).abs();
+        assert!(c > 1.0 - 1e-9, "{n:?} vs {n_ref:?}");
+        assert!((curv - curv_ref).abs() < 1e-9, "{curv} vs {curv_ref}");
+    }
+}
