@@ -171,7 +171,7 @@ pub(crate) fn fit_plane_with_curvature(
 pub(crate) fn smallest_eigenvector(cov: [[f64; 3]; 3]) -> Option<([f64; 3], f64)> {
     let a = cov;
     let trace = a[0][0] + a[1][1] + a[2][2];
-    if !(trace > 0.0) {
+    if trace.is_nan() || trace <= 0.0 {
         return None;
     }
     let p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
@@ -194,7 +194,7 @@ pub(crate) fn smallest_eigenvector(cov: [[f64; 3]; 3]) -> Option<([f64; 3], f64)
         .into_iter()
         .max_by(|x, y| dot(*x, *x).total_cmp(&dot(*y, *y)))?;
     let len = dot(best, best).sqrt();
-    if !(len > 0.0) {
+    if len.is_nan() || len <= 0.0 {
         return None;
     }
     Some((best.map(|x| x / len), smallest.max(0.0) / trace))
@@ -236,7 +236,9 @@ pub fn grid_normals(
             // Moments about the centre point (better conditioned than about the origin).
             let (mut sum, mut outer, mut n) = ([0.0; 3], [[0.0; 3]; 3], 0usize);
             for j in (r0..=r1).flat_map(|rr| (c0..=c1).map(move |cc| rr * cloud.cols + cc)) {
-                if !((ranges[j] - ranges[i]).abs() <= step_m) {
+                // NaN (no point) fails the comparison and is skipped.
+                let near = (ranges[j] - ranges[i]).abs() <= step_m;
+                if !near {
                     continue;
                 }
                 let Some(q) = cloud.cells[j].point() else {
