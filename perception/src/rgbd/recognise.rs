@@ -668,6 +668,22 @@ fn cut_door(
         .find_map(|dot| cut_door_at(dot.centre_m, clusters, planes, cloud_point, box_x_m, config))
 }
 
+/// The direction along `wall` on the floor plane (the sense of `along`) from the largest
+/// upright plane parallel to it within 10°: a closed leaf holds far more points than a
+/// strip of wall beside a jamb.
+fn wall_direction(planes: &[Plane], wall: &Plane, along: [f64; 2]) -> [f64; 2] {
+    planes
+        .iter()
+        .filter(|p| p.is_vertical() && angle_between(p.normal, wall.normal) < 0.17)
+        .max_by_key(|p| p.inliers.len())
+        .map_or(along, |p| {
+            let n = p.normal[0].hypot(p.normal[2]).max(1e-9);
+            let d = [-p.normal[2] / n, p.normal[0] / n];
+            let s = (d[0] * along[0] + d[1] * along[1]).signum();
+            [s * d[0], s * d[1]]
+        })
+}
+
 /// [`cut_door`] at the dot `jamb`, trying the wall planes it stands on and both sides.
 fn cut_door_at(
     jamb: [f64; 2],
@@ -718,18 +734,7 @@ fn cut_door_at(
             };
             let (state, leaf_angle_rad) = door_state(planes, k, clusters, a, b, cloud_point);
             let width = 0.5 * (open_m.max(0.6) + w_max.min(1.15));
-            // The wall's direction from the largest plane parallel to it (a closed leaf
-            // holds far more points than a strip of wall beside a jamb).
-            let along = planes
-                .iter()
-                .filter(|p| p.is_vertical() && angle_between(p.normal, wall.normal) < 0.17)
-                .max_by_key(|p| p.inliers.len())
-                .map_or(along, |p| {
-                    let n = p.normal[0].hypot(p.normal[2]).max(1e-9);
-                    let d = [-p.normal[2] / n, p.normal[0] / n];
-                    let s = (d[0] * along[0] + d[1] * along[1]).signum();
-                    [s * d[0], s * d[1]]
-                });
+            let along = wall_direction(planes, wall, along);
             let centroid_m = [
                 jamb[0] + 0.5 * width * along[0],
                 jamb[1] + 0.5 * width * along[1],
