@@ -215,12 +215,13 @@ pub fn grid_normals(
     window: [usize; 2],
     step_m: f64,
 ) -> Vec<Option<[f64; 3]>> {
-    // Ranges once per cell (NaN where there is no point).
-    let ranges: Vec<f64> = cloud
+    // Points and ranges once per cell, contiguous (NaN where there is no point).
+    let points: Vec<[f64; 3]> = cloud
         .cells
         .iter()
-        .map(|c| c.point().map_or(f64::NAN, |p| dot(p, p).sqrt()))
+        .map(|c| c.point().unwrap_or([f64::NAN; 3]))
         .collect();
+    let ranges: Vec<f64> = points.iter().map(|p| dot(*p, *p).sqrt()).collect();
     (0..cloud.cells.len())
         .map(|i| {
             let p = cloud.cells[i].point()?;
@@ -233,26 +234,33 @@ pub fn grid_normals(
                 r.saturating_sub(window[1]),
                 (r + window[1]).min(cloud.rows - 1),
             );
-            // Moments about the centre point (better conditioned than about the origin).
-            let (mut sum, mut outer, mut n) = ([0.0; 3], [[0.0; 3]; 3], 0usize);
-            for j in (r0..=r1).flat_map(|rr| (c0..=c1).map(move |cc| rr * cloud.cols + cc)) {
-                // NaN (no point) fails the comparison and is skipped.
-                let near = (ranges[j] - ranges[i]).abs() <= step_m;
-                if !near {
-                    continue;
-                }
-                let Some(q) = cloud.cells[j].point() else {
-                    continue;
-                };
-                let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-                for a in 0..3 {
-                    sum[a] += d[a];
-                    for b in 0..3 {
-                        outer[a][b] += d[a] * d[b];
+            // Moments about the centre point (better conditioned than about the origin):
+            // sums of d and of d dᵀ's six distinct entries.
+            let (mut sum, mut outer, mut n) = ([0.0; 3], [0.0; 6], 0usize);
+            for rr in r0..=r1 {
+                for j in rr * cloud.cols + c0..=rr * cloud.cols + c1 {
+                    // NaN (no point) fails the comparison and is skipped.
+                    let near = (ranges[j] - ranges[i]).abs() <= step_m;
+                    if !near {
+                        continue;
                     }
+                    let q = points[j];
+                    let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+                    sum = [sum[0] + d[0], sum[1] + d[1], sum[2] + d[2]];
+                    outer[0] += d[0] * d[0];
+                    outer[1] += d[0] * d[1];
+                    outer[2] += d[0] * d[2];
+                    outer[3] += d[1] * d[1];
+                    outer[4] += d[1] * d[2];
+                    outer[5] += d[2] * d[2];
+                    n += 1;
                 }
-                n += 1;
             }
+            let outer = [
+                [outer[0], outer[1], outer[2]],
+                [outer[1], outer[3], outer[4]],
+                [outer[2], outer[4], outer[5]],
+            ];
             if n < 6 {
                 return None;
             }
