@@ -84,6 +84,12 @@ impl Plane {
         dot(self.normal, p) - self.d
     }
 
+    /// Its unit normal on the floor plane (x, z), `None` for a level plane.
+    pub fn floor_normal(&self) -> Option<[f64; 2]> {
+        let n = self.normal[0].hypot(self.normal[2]);
+        (n > 1e-9).then(|| [self.normal[0] / n, self.normal[2] / n])
+    }
+
     /// Whether the plane stands upright (its normal within 20° of horizontal).
     pub fn is_vertical(&self) -> bool {
         self.normal[1].abs() < 20f64.to_radians().sin()
@@ -122,14 +128,6 @@ fn through(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<([f64; 3], f64)> {
 /// The least-squares plane of `points` (the covariance's smallest eigenvector through
 /// their mean: Hoppe et al.'s local fit), facing the sensor; `None` for fewer than three.
 pub fn fit_plane(points: impl Iterator<Item = [f64; 3]>) -> Option<([f64; 3], f64)> {
-    fit_plane_with_curvature(points).map(|(n, d, _)| (n, d))
-}
-
-/// [`fit_plane`] and the points' surface variation λ₀ / (λ₀ + λ₁ + λ₂) (Pauly et al.; 0 on
-/// a plane, up to ⅓ where the points spread evenly in 3D, as across a corner).
-pub(crate) fn fit_plane_with_curvature(
-    points: impl Iterator<Item = [f64; 3]>,
-) -> Option<([f64; 3], f64, f64)> {
     let (mut sum, mut outer, mut n) = (Vector3::zeros(), Matrix3::zeros(), 0usize);
     for p in points {
         let v = Vector3::from(p);
@@ -143,23 +141,17 @@ pub(crate) fn fit_plane_with_curvature(
     let mean = sum / n as f64;
     let cov = outer / n as f64 - mean * mean.transpose();
     let eig = SymmetricEigen::new(cov);
-    let (k, &smallest) = eig
+    let (k, _) = eig
         .eigenvalues
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))?;
-    let total = eig.eigenvalues.iter().map(|l| l.max(0.0)).sum::<f64>();
-    let curvature = if total > 0.0 {
-        smallest.max(0.0) / total
-    } else {
-        0.0
-    };
     let normal: [f64; 3] = eig.eigenvectors.column(k).into_owned().into();
     let d = dot(normal, mean.into());
     Some(if d > 0.0 {
-        (normal.map(|x| -x), -d, curvature)
+        (normal.map(|x| -x), -d)
     } else {
-        (normal, d, curvature)
+        (normal, d)
     })
 }
 

@@ -616,10 +616,7 @@ fn nearest_door(
     let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
     let wall = wall_of(planes, a, b);
-    let wall_normal = wall.and_then(|(_, p)| {
-        let n = p.normal[0].hypot(p.normal[2]);
-        (n > 1e-9).then(|| [p.normal[0] / n, p.normal[2] / n])
-    });
+    let wall_normal = wall.and_then(|(_, p)| p.floor_normal());
     let ((state, leaf_angle_rad), centroid_m) =
         wall.map_or(((Landmark::OpenDoor, None), mid), |(wall, _)| {
             (
@@ -676,11 +673,10 @@ fn wall_direction(planes: &[Plane], wall: &Plane, along: [f64; 2]) -> [f64; 2] {
         .iter()
         .filter(|p| p.is_vertical() && angle_between(p.normal, wall.normal) < 0.17)
         .max_by_key(|p| p.inliers.len())
-        .map_or(along, |p| {
-            let n = p.normal[0].hypot(p.normal[2]).max(1e-9);
-            let d = [-p.normal[2] / n, p.normal[0] / n];
-            let s = (d[0] * along[0] + d[1] * along[1]).signum();
-            [s * d[0], s * d[1]]
+        .and_then(Plane::floor_normal)
+        .map_or(along, |[nx, nz]| {
+            let s = (-nz * along[0] + nx * along[1]).signum();
+            [-s * nz, s * nx]
         })
 }
 
@@ -698,8 +694,9 @@ fn cut_door_at(
         if !wall.is_vertical() || wall.distance([jamb[0], 0.0, jamb[1]]).abs() > ON_FACE_M {
             continue;
         }
-        let n = wall.normal[0].hypot(wall.normal[2]).max(1e-9);
-        let (nx, nz) = (wall.normal[0] / n, wall.normal[2] / n);
+        let Some([nx, nz]) = wall.floor_normal() else {
+            continue;
+        };
         for side in [-1.0, 1.0] {
             // Along the wall's trace, towards the side of the box's edge `side`.
             let along = [side * -nz, side * nx];

@@ -379,7 +379,7 @@ fn the_closed_form_normal_matches_the_iterative_fit() {
             .collect(),
     ];
     for pts in sets {
-        let (n_ref, _, curv_ref) = planes::fit_plane_with_curvature(pts.iter().copied()).unwrap();
+        let (n_ref, _) = planes::fit_plane(pts.iter().copied()).unwrap();
         let k = pts.len() as f64;
         let mean = [0, 1, 2].map(|a| pts.iter().map(|p| p[a]).sum::<f64>() / k);
         let cov = [0, 1, 2].map(|a| {
@@ -391,6 +391,8 @@ fn the_closed_form_normal_matches_the_iterative_fit() {
             })
         });
         let (n, curv) = planes::smallest_eigenvector(cov).unwrap();
+        let eig = nalgebra::SymmetricEigen::new(nalgebra::Matrix3::from_fn(|a, b| cov[a][b]));
+        let curv_ref = eig.eigenvalues.min().max(0.0) / eig.eigenvalues.sum();
         let c = (n[0] * n_ref[0] + n[1] * n_ref[1] + n[2] * n_ref[2]).abs();
         assert!(c > 1.0 - 1e-9, "{n:?} vs {n_ref:?}");
         assert!((curv - curv_ref).abs() < 1e-9, "{curv} vs {curv_ref}");
