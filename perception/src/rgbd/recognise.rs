@@ -387,9 +387,15 @@ fn stairs_jumps(clusters: &[Cluster], config: &RecogniseConfig) -> Vec<Jump> {
 }
 
 /// The wall a pair of dots stands in: of the upright planes passing within 15 cm of both
-/// (at the sensor's height), the one they lie nearest (a closed leaf recessed 10–15 cm
-/// behind the jambs passes near them too).
-fn wall_of(planes: &[Plane], a: [f64; 2], b: [f64; 2]) -> Option<(usize, &Plane)> {
+/// (at the sensor's height) that run on beside the opening ([`runs_on_beside`]), the one
+/// they lie nearest (a closed leaf recessed 10–15 cm behind the jambs passes near them
+/// too).
+fn wall_of<'p>(
+    planes: &'p [Plane],
+    a: [f64; 2],
+    b: [f64; 2],
+    view: &View<'_>,
+) -> Option<(usize, &'p Plane)> {
     let off = |p: &Plane| {
         [a, b]
             .iter()
@@ -400,11 +406,94 @@ fn wall_of(planes: &[Plane], a: [f64; 2], b: [f64; 2]) -> Option<(usize, &Plane)
         .iter()
         .enumerate()
         .filter(|(_, p)| p.is_vertical() && off(p) < 0.15)
+        .filter(|(_, p)| runs_on_beside(p, a, b, view))
         .min_by(|x, y| off(x.1).total_cmp(&off(y.1)))
 }
 
+/// Beside an opening its wall runs on past a jamb for at least this, metres, or to the
+/// Narrow Down Filter box's edge: more than a reveal's depth (§4's walls are 0.10–0.15 m
+/// thick).
+const WALL_BESIDE_M: f64 = 0.2;
+
+/// Whether `wall` goes on past jamb `a` or `b`, away from the other, for
+/// [`WALL_BESIDE_M`] or to within 3 cm of the box's edge. A jamb the box leaves under 8 cm
+/// beside cannot tell (its reveal may fill them); with neither able to, the wall is taken. A jamb's reveal, or an open leaf seen edge-on in line with
+/// it, ends a door's width from the far dot: two dots at its ends are no door.
+fn runs_on_beside(wall: &Plane, a: [f64; 2], b: [f64; 2], view: &View<'_>) -> bool {
+    let width = (b[0] - a[0]).hypot(b[1] - a[1]).max(1e-9);
+    let u = [(b[0] - a[0]) / width, (b[1] - a[1]) / width];
+    // Metres past `jamb` along `dir` of each (thinned) inlier beyond it.
+    let past = |jamb: [f64; 2], dir: [f64; 2]| -> Vec<f64> {
+        wall.inliers
+            .iter()
+            .step_by(3)
+            .map(|&i| view.cloud_point(i))
+            .map(|q| (q[0] - jamb[0]) * dir[0] + (q[2] - jamb[1]) * dir[1])
+            .filter(|&t| t > 0.01)
+            .collect()
+    };
+    let mut told = [(a, [-u[0], -u[1]]), (b, u)]
+        .into_iter()
+        .map(|(jamb, dir)| {
+            (
+                jamb,
+                dir,
+                WALL_BESIDE_M.min(view.room_from(jamb, dir) - 0.03),
+            )
+        })
+        .filter(|&(_, _, need)| need > 0.05)
+        .peekable();
+    told.peek().is_none()
+        || told.any(|(jamb, dir, need)| {
+            let mut beyond = past(jamb, dir);
+            beyond.len() >= 10 && span_to(&mut beyond, 0.98) >= need
+        })
+}
+
+/// The `q`-quantile of `values` (sorted in place), 0 for none.
+fn span_to(values: &mut [f64], q: f64) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values
+        .get(((values.len().max(1) - 1) as f64 * q) as usize)
+        .copied()
+        .unwrap_or(0.0)
+}
+
+/// What the recognition sees beyond the edge points: the cloud's cells and the Narrow
+/// Down Filter box's lateral limits.
+pub(crate) struct View<'a> {
+    /// The position of a cloud cell, levelled sensor frame, metres.
+    pub cloud_point: &'a dyn Fn(usize) -> [f64; 3],
+    /// The box's lateral limits (x), metres.
+    pub box_x_m: [f64; 2],
+}
+
+impl View<'_> {
+    /// The position of cloud cell `i`, levelled sensor frame, metres.
+    fn cloud_point(&self, i: usize) -> [f64; 3] {
+        (self.cloud_point)(i)
+    }
+
+    /// Metres from `at` along the floor-plane unit `dir` to the box's lateral edge
+    /// (infinite when `dir` runs parallel to it).
+    fn room_from(&self, at: [f64; 2], dir: [f64; 2]) -> f64 {
+        if dir[0] > 1e-3 {
+            (self.box_x_m[1] - at[0]) / dir[0]
+        } else if dir[0] < -1e-3 {
+            (self.box_x_m[0] - at[0]) / dir[0]
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// Door jumps: pairs of dots a door's width apart in one wall.
-fn door_jumps(clusters: &[Cluster], planes: &[Plane], config: &RecogniseConfig) -> Vec<Jump> {
+fn door_jumps(
+    clusters: &[Cluster],
+    planes: &[Plane],
+    view: &View<'_>,
+    config: &RecogniseConfig,
+) -> Vec<Jump> {
     let dots: Vec<usize> = (0..clusters.len())
         .filter(|&i| clusters[i].shape == ClusterShape::Dot)
         .collect();
@@ -414,7 +503,7 @@ fn door_jumps(clusters: &[Cluster], planes: &[Plane], config: &RecogniseConfig) 
             let (a, b) = (clusters[i].centre_m, clusters[j].centre_m);
             let d = (a[0] - b[0]).hypot(a[1] - b[1]);
             if (config.door_width_m[0]..=config.door_width_m[1]).contains(&d)
-                && wall_of(planes, a, b).is_some()
+                && wall_of(planes, a, b, view).is_some()
             {
                 jumps.push(Jump {
                     between: [i, j],
@@ -443,7 +532,7 @@ fn door_state(
     clusters: &[Cluster],
     a: [f64; 2],
     b: [f64; 2],
-    cloud_point: &dyn Fn(usize) -> [f64; 3],
+    view: &View<'_>,
 ) -> (Landmark, Option<f64>) {
     let w = &planes[wall];
     let along = [(b[0] - a[0]), (b[1] - a[1])];
@@ -458,7 +547,7 @@ fn door_state(
         let in_opening_3d: Vec<[f64; 3]> = p
             .inliers
             .iter()
-            .map(|&i| cloud_point(i))
+            .map(|&i| view.cloud_point(i))
             .filter(|q| {
                 let q = [q[0], q[2]];
                 (0.05..=0.95).contains(&t(q)) && (-0.05..=1.3).contains(&behind(q))
@@ -504,7 +593,7 @@ fn on_wall_face(
     wall: usize,
     a: [f64; 2],
     b: [f64; 2],
-    cloud_point: &dyn Fn(usize) -> [f64; 3],
+    view: &View<'_>,
 ) -> [f64; 2] {
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
     let w = &planes[wall];
@@ -522,17 +611,63 @@ fn on_wall_face(
         .filter(|p| {
             p.inliers
                 .iter()
-                .map(|&i| cloud_point(i))
+                .map(|&i| view.cloud_point(i))
                 .filter(|q| !(-0.02..=1.02).contains(&t([q[0], q[2]])))
                 .count()
                 >= 30
         })
         .min_by(|x, y| in_front(y).total_cmp(&in_front(x)));
-    face.map_or(mid, |p| {
+    match face {
         // Along the plane's normal (towards the sensor) onto the plane.
-        let d = -in_front(p);
-        [mid[0] + d * p.normal[0], mid[1] + d * p.normal[2]]
-    })
+        Some(p) => {
+            let d = -in_front(p);
+            [mid[0] + d * p.normal[0], mid[1] + d * p.normal[2]]
+        }
+        None => forward_to_reveals_front(planes, wall, [a, b], mid, view),
+    }
+}
+
+/// `mid` moved along `wall`'s normal (towards the sensor) to the front of the jambs'
+/// reveals when the wall's face beside the opening is out of the box: the reveals, upright
+/// planes across the wall at a jamb, run from the jamb's back corner to the face, the
+/// wall's thickness (§4: 0.10–0.15 m) in front of it. Unmoved without a reveal in front.
+fn forward_to_reveals_front(
+    planes: &[Plane],
+    wall: usize,
+    jambs: [[f64; 2]; 2],
+    mid: [f64; 2],
+    view: &View<'_>,
+) -> [f64; 2] {
+    let w = &planes[wall];
+    let Some([nx, nz]) = w.floor_normal() else {
+        return mid;
+    };
+    let along = [-nz, nx];
+    let front = planes
+        .iter()
+        .filter(|p| p.is_vertical() && angle_between(p.normal, w.normal) > 70f64.to_radians())
+        .filter_map(|p| {
+            let mut ahead: Vec<f64> = p
+                .inliers
+                .iter()
+                .step_by(2)
+                .map(|&i| view.cloud_point(i))
+                .filter(|q| {
+                    jambs
+                        .iter()
+                        .any(|j| ((q[0] - j[0]) * along[0] + (q[2] - j[1]) * along[1]).abs() < 0.06)
+                })
+                .map(|q| w.distance(q))
+                .filter(|&d| (-0.05..=0.35).contains(&d))
+                .collect();
+            (ahead.len() >= 20).then(|| span_to(&mut ahead, 0.95))
+        })
+        .fold(0.0, f64::max);
+    if (0.02..=0.3).contains(&front) {
+        [mid[0] + front * nx, mid[1] + front * nz]
+    } else {
+        mid
+    }
 }
 
 /// §3: the landmark in `edges` (levelled sensor frame) among `planes`; `cloud_point`
@@ -558,11 +693,15 @@ pub fn recognise(
         .map(|members| describe(edges, members, planes, config))
         .collect();
     let stairs = stairs_jumps(&clusters, config);
-    let doors = door_jumps(&clusters, planes, config);
+    let view = View {
+        cloud_point,
+        box_x_m,
+    };
+    let doors = door_jumps(&clusters, planes, &view, config);
     let mut jumps = stairs.clone();
     jumps.extend(doors.iter().copied());
-    let door = nearest_door(&doors, &clusters, planes, cloud_point)
-        .or_else(|| cut_door(&clusters, planes, cloud_point, box_x_m, config));
+    let door = nearest_door(&doors, &clusters, planes, &view)
+        .or_else(|| cut_door(&clusters, planes, &view, config));
     let (landmark, centroid_m) = if stairs.is_empty() {
         (door.map(|d| d.state), door.map(|d| d.centroid_m))
     } else {
@@ -599,7 +738,7 @@ fn nearest_door(
     doors: &[Jump],
     clusters: &[Cluster],
     planes: &[Plane],
-    cloud_point: &dyn Fn(usize) -> [f64; 3],
+    view: &View<'_>,
 ) -> Option<RecognisedDoor> {
     let range = |j: &Jump| {
         let (a, b) = (
@@ -615,13 +754,13 @@ fn nearest_door(
     );
     let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-    let wall = wall_of(planes, a, b);
+    let wall = wall_of(planes, a, b, view);
     let wall_normal = wall.and_then(|(_, p)| p.floor_normal());
     let ((state, leaf_angle_rad), centroid_m) =
         wall.map_or(((Landmark::OpenDoor, None), mid), |(wall, _)| {
             (
-                door_state(planes, wall, clusters, a, b, cloud_point),
-                on_wall_face(planes, wall, a, b, cloud_point),
+                door_state(planes, wall, clusters, a, b, view),
+                on_wall_face(planes, wall, a, b, view),
             )
         });
     Some(RecognisedDoor {
@@ -649,8 +788,7 @@ const ON_FACE_M: f64 = 0.03;
 fn cut_door(
     clusters: &[Cluster],
     planes: &[Plane],
-    cloud_point: &dyn Fn(usize) -> [f64; 3],
-    box_x_m: [f64; 2],
+    view: &View<'_>,
     config: &RecogniseConfig,
 ) -> Option<RecognisedDoor> {
     let mut dots: Vec<&Cluster> = clusters
@@ -662,7 +800,7 @@ fn cut_door(
         r(a).total_cmp(&r(b))
     });
     dots.iter()
-        .find_map(|dot| cut_door_at(dot.centre_m, clusters, planes, cloud_point, box_x_m, config))
+        .find_map(|dot| cut_door_at(dot.centre_m, clusters, planes, view, config))
 }
 
 /// The direction along `wall` on the floor plane (the sense of `along`) from the largest
@@ -685,8 +823,7 @@ fn cut_door_at(
     jamb: [f64; 2],
     clusters: &[Cluster],
     planes: &[Plane],
-    cloud_point: &dyn Fn(usize) -> [f64; 3],
-    box_x_m: [f64; 2],
+    view: &View<'_>,
     config: &RecogniseConfig,
 ) -> Option<RecognisedDoor> {
     let [w_min, w_max] = config.door_width_m;
@@ -704,9 +841,9 @@ fn cut_door_at(
                 continue;
             }
             let edge_x = if along[0] > 0.0 {
-                box_x_m[1]
+                view.box_x_m[1]
             } else {
-                box_x_m[0]
+                view.box_x_m[0]
             };
             let open_m = (edge_x - jamb[0]) / along[0];
             if !(w_min..=w_max).contains(&open_m) {
@@ -714,7 +851,11 @@ fn cut_door_at(
             }
             let edge = [jamb[0] + open_m * along[0], jamb[1] + open_m * along[1]];
             let at = |q: [f64; 3]| (q[0] - jamb[0]) * along[0] + (q[2] - jamb[1]) * along[1];
-            let wall_at: Vec<f64> = wall.inliers.iter().map(|&i| at(cloud_point(i))).collect();
+            let wall_at: Vec<f64> = wall
+                .inliers
+                .iter()
+                .map(|&i| at(view.cloud_point(i)))
+                .collect();
             // The wall goes on behind the jamb and leaves the opening free to the edge.
             let behind = wall_at
                 .iter()
@@ -729,13 +870,19 @@ fn cut_door_at(
             } else {
                 (edge, jamb)
             };
-            let (state, leaf_angle_rad) = door_state(planes, k, clusters, a, b, cloud_point);
+            let (state, leaf_angle_rad) = door_state(planes, k, clusters, a, b, view);
             let width = 0.5 * (open_m.max(0.6) + w_max.min(1.15));
             let along = wall_direction(planes, wall, along);
-            let centroid_m = [
-                jamb[0] + 0.5 * width * along[0],
-                jamb[1] + 0.5 * width * along[1],
-            ];
+            let centroid_m = forward_to_reveals_front(
+                planes,
+                k,
+                [jamb, jamb],
+                [
+                    jamb[0] + 0.5 * width * along[0],
+                    jamb[1] + 0.5 * width * along[1],
+                ],
+                view,
+            );
             return Some(RecognisedDoor {
                 state,
                 centroid_m,
@@ -800,15 +947,100 @@ mod tests {
         let mut points = strip(reveal.0, reveal.1);
         points.extend(strip(leaf.0, leaf.1));
         let point = |i: usize| points[i];
+        let view = View {
+            cloud_point: &point,
+            box_x_m: [-0.6, 0.6],
+        };
         let askew = [wall.clone(), plane_of(reveal.0, reveal.1, 0)];
-        let state = door_state(&askew, 0, &[], a, b, &point);
+        let state = door_state(&askew, 0, &[], a, b, &view);
         assert_eq!(state.0, Landmark::OpenDoor);
         let swung = [wall, plane_of(leaf.0, leaf.1, 120)];
-        let (state, angle) = door_state(&swung, 0, &[], a, b, &point);
+        let (state, angle) = door_state(&swung, 0, &[], a, b, &view);
         assert_eq!(state, Landmark::SemiOpenDoor);
         assert!(
             angle.is_some_and(|a| (a.to_degrees() - 40.0).abs() < 1.0),
             "{angle:?}"
         );
+    }
+
+    #[test]
+    fn regression_an_open_leaf_seen_edge_on_in_line_with_a_reveal_made_a_closed_door() {
+        // The hinge jamb's reveal (13 cm, the wall's depth) and the leaf swung to 90° run
+        // in one line; its dots are the reveal's back corner and the leaf's free edge, a
+        // door's width apart.
+        let (a, b) = ([0.45, 2.9], [0.45, 1.78]);
+        let reveal = ([0.45, 1.78], [0.45, 1.65]);
+        let points = strip(reveal.0, reveal.1);
+        let point = |i: usize| points[i];
+        let view = View {
+            cloud_point: &point,
+            box_x_m: [-0.6, 0.6],
+        };
+        assert!(!runs_on_beside(
+            &plane_of(reveal.0, reveal.1, 0),
+            a,
+            b,
+            &view
+        ));
+    }
+
+    #[test]
+    fn a_doors_wall_runs_on_beside_a_jamb_or_the_box_leaves_no_room_to_tell() {
+        let (a, b) = ([-0.45, 1.5], [0.45, 1.5]);
+        let beside = ([0.45, 1.5], [0.9, 1.5]);
+        let points = strip(beside.0, beside.1);
+        let point = |i: usize| points[i];
+        let wall = plane_of(beside.0, beside.1, 0);
+        let wide = View {
+            cloud_point: &point,
+            box_x_m: [-1.0, 1.0],
+        };
+        assert!(runs_on_beside(&wall, a, b, &wide));
+        // Only 8 cm of wall beside the jamb before the box's edge.
+        let short = ([0.45, 1.5], [0.53, 1.5]);
+        let points = strip(short.0, short.1);
+        let point = |i: usize| points[i];
+        let wide = View {
+            cloud_point: &point,
+            box_x_m: [-1.0, 1.0],
+        };
+        assert!(!runs_on_beside(&plane_of(short.0, short.1, 0), a, b, &wide));
+        let narrow = View {
+            cloud_point: &point,
+            box_x_m: [-0.5, 0.5],
+        };
+        assert!(runs_on_beside(
+            &plane_of(short.0, short.1, 0),
+            a,
+            b,
+            &narrow
+        ));
+    }
+
+    #[test]
+    fn a_doors_centroid_comes_forward_to_its_reveals_front_when_the_face_is_out_of_the_box() {
+        // Jambs at the back corners (z 1.42); the reveals run 13 cm towards the sensor to
+        // the wall's face (z 1.29), the face itself beyond the box.
+        let (a, b) = ([-0.55, 1.42], [0.55, 1.42]);
+        let back = plane_of([-0.55, 1.42], [0.55, 1.42], 0);
+        let (left, right) = (([-0.56, 1.42], [-0.56, 1.29]), ([0.56, 1.42], [0.56, 1.29]));
+        let mut points = strip([-0.55, 1.42], [0.55, 1.42]);
+        points.extend(strip(left.0, left.1));
+        points.extend(strip(right.0, right.1));
+        let point = |i: usize| points[i];
+        let view = View {
+            cloud_point: &point,
+            box_x_m: [-0.6, 0.6],
+        };
+        let planes = [
+            back,
+            plane_of(left.0, left.1, 120),
+            plane_of(right.0, right.1, 240),
+        ];
+        let c = forward_to_reveals_front(&planes, 0, [a, b], [0.0, 1.42], &view);
+        assert!(c[0].abs() < 1e-9 && (c[1] - 1.29).abs() < 0.005, "{c:?}");
+        // Without reveals it stays.
+        let c = forward_to_reveals_front(&planes[..1], 0, [a, b], [0.0, 1.42], &view);
+        assert_eq!(c, [0.0, 1.42]);
     }
 }
