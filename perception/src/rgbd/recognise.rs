@@ -13,7 +13,7 @@
 //! closed, a leaf at 10–75° to the wall or a leaf edge inside the opening semi-open, none
 //! open.
 
-use super::edges::EdgePoint;
+use super::edges::{EdgeKind, EdgePoint};
 use super::planes::{Plane, angle_between};
 use super::sl0::{Sl0Params, sparse_mode};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
@@ -119,6 +119,11 @@ pub struct Cluster {
     pub points: usize,
     /// Its shape.
     pub shape: ClusterShape,
+    /// The share of its points on an occluding edge (a plane ending before a farther
+    /// surface), 0–1: a leaf's free edge against the room beyond, not a crease of the
+    /// frame.
+    #[serde(default)]
+    pub occluding: f64,
 }
 
 /// A jump between two clusters that §3.3 classifies.
@@ -341,6 +346,11 @@ fn describe(
             .unwrap_or(mode_centre),
         _ => mode_centre,
     };
+    let occluding = members
+        .iter()
+        .filter(|&&i| edges[i].kind == EdgeKind::Occluding)
+        .count() as f64
+        / n;
     Cluster {
         centre_m,
         axis,
@@ -348,6 +358,7 @@ fn describe(
         height_m,
         points: members.len(),
         shape,
+        occluding,
     }
 }
 
@@ -524,6 +535,17 @@ const LEAF_MIN_HEIGHT_M: f64 = 0.4;
 /// quarter of it).
 const LEAF_MIN_ACROSS: f64 = 0.2;
 
+/// A leaf's free edge lies at least this far behind the wall's face, metres: deeper than
+/// the frame's corners (§4: 0.10–0.15 m deep, and the stop a leaf's thickness more); a
+/// 0.6 m leaf at 25° reaches 0.25 m.
+const LEAF_EDGE_MIN_BEHIND_M: f64 = 0.22;
+
+/// A leaf edge seen behind the opening at least this steeply from its hinge is an open
+/// leaf's, radians: §4's semi-open leaves stand at 25–60°, its open ones at 85–100°,
+/// and seen from the wall's face corner (a stop's width before the hinge) an open leaf's
+/// edge lies 5–10° flatter.
+const LEAF_EDGE_OPEN_RAD: f64 = 70.0 * std::f64::consts::PI / 180.0;
+
 /// The door's state from the planes and dots in the opening between `a` and `b` of `wall`,
 /// and a semi-open leaf's angle to the wall (radians) when its plane was seen.
 fn door_state(
@@ -572,10 +594,20 @@ fn door_state(
             return (Landmark::SemiOpenDoor, Some(angle.to_radians()));
         }
     }
+    // A leaf seen only by its free edge: a dot behind the opening, at an angle short of
+    // an open leaf's from the hinge (the jamb about a leaf's width from it).
     let leaf_edge = clusters.iter().any(|c| {
+        let (t, behind) = (t(c.centre_m), behind(c.centre_m));
+        let from = |j: [f64; 2]| (c.centre_m[0] - j[0]).hypot(c.centre_m[1] - j[1]);
+        let beside_m = if (from(a) - width).abs() <= (from(b) - width).abs() {
+            t * width
+        } else {
+            (1.0 - t) * width
+        };
         c.shape == ClusterShape::Dot
-            && (0.15..=0.85).contains(&t(c.centre_m))
-            && behind(c.centre_m) > 0.1
+            && (0.15..=0.85).contains(&t)
+            && behind > LEAF_EDGE_MIN_BEHIND_M
+            && behind.atan2(beside_m.abs()) < LEAF_EDGE_OPEN_RAD
     });
     let state = if leaf_edge {
         Landmark::SemiOpenDoor
