@@ -1075,4 +1075,44 @@ mod tests {
         let c = forward_to_reveals_front(&planes[..1], 0, [a, b], [0.0, 1.42], &view);
         assert_eq!(c, [0.0, 1.42]);
     }
+
+    #[test]
+    fn a_leaf_seen_by_its_edge_alone_is_semi_open_only_between_the_frame_and_an_open_leaf() {
+        // A wall 0.9 m opening at z 1.5; only edges behind it, no leaf plane.
+        let (a, b) = ([-0.45, 1.5], [0.45, 1.5]);
+        let wall = Plane {
+            normal: [0.0, 0.0, -1.0],
+            d: -1.5,
+            inliers: Vec::new(),
+        };
+        let no_points = |_: usize| [0.0; 3];
+        let view = View {
+            cloud_point: &no_points,
+            box_x_m: [-0.6, 0.6],
+        };
+        let dot = |x: f64, z: f64| Cluster {
+            centre_m: [x, z],
+            axis: [1.0, 0.0],
+            length_m: 0.01,
+            height_m: 0.7,
+            points: 100,
+            shape: ClusterShape::Dot,
+            occluding: 1.0,
+        };
+        let state = |c: Cluster| door_state(std::slice::from_ref(&wall), 0, &[c], a, b, &view).0;
+        // Hinge at b, leaf 0.85 m: at 40° its edge is 0.55 m behind, 0.65 m across.
+        let (s40, c40) = (40f64.to_radians().sin(), 40f64.to_radians().cos());
+        assert_eq!(
+            state(dot(0.4 - 0.85 * c40, 1.6 + 0.85 * s40)),
+            Landmark::SemiOpenDoor
+        );
+        // At 88° the edge is almost straight behind the hinge.
+        let (s88, c88) = (88f64.to_radians().sin(), 88f64.to_radians().cos());
+        assert_eq!(
+            state(dot(0.4 - 0.85 * c88, 1.6 + 0.85 * s88)),
+            Landmark::OpenDoor
+        );
+        // A stop's back corner, 0.19 m behind the face, is the frame, not a leaf.
+        assert_eq!(state(dot(-0.3, 1.69)), Landmark::OpenDoor);
+    }
 }
