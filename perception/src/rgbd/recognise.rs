@@ -417,8 +417,24 @@ fn wall_of<'p>(
         .iter()
         .enumerate()
         .filter(|(_, p)| p.is_vertical() && off(p) < 0.15)
+        .filter(|(_, p)| faces_sensor(p, [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]))
         .filter(|(_, p)| runs_on_beside(p, a, b, view))
         .min_by(|x, y| off(x.1).total_cmp(&off(y.1)))
+}
+
+/// A door's wall is seen at most this far off its normal, radians: further, its face is
+/// a grazing streak of depth noise, and what stands there edge-on is a reveal, a leaf
+/// opened towards the sensor's line of sight or the side of a chair.
+const WALL_MAX_INCIDENCE_RAD: f64 = 70.0 * std::f64::consts::PI / 180.0;
+
+/// Whether `wall` faces the sensor at `at` (floor plane, metres) within
+/// [`WALL_MAX_INCIDENCE_RAD`].
+fn faces_sensor(wall: &Plane, at: [f64; 2]) -> bool {
+    let Some([nx, nz]) = wall.floor_normal() else {
+        return false;
+    };
+    let r = at[0].hypot(at[1]).max(1e-9);
+    ((nx * at[0] + nz * at[1]) / r).abs() >= WALL_MAX_INCIDENCE_RAD.cos()
 }
 
 /// Beside an opening its wall runs on past a jamb for at least this, metres, or to the
@@ -860,7 +876,10 @@ fn cut_door_at(
 ) -> Option<RecognisedDoor> {
     let [w_min, w_max] = config.door_width_m;
     for (k, wall) in planes.iter().enumerate() {
-        if !wall.is_vertical() || wall.distance([jamb[0], 0.0, jamb[1]]).abs() > ON_FACE_M {
+        if !wall.is_vertical()
+            || wall.distance([jamb[0], 0.0, jamb[1]]).abs() > ON_FACE_M
+            || !faces_sensor(wall, jamb)
+        {
             continue;
         }
         let Some([nx, nz]) = wall.floor_normal() else {
@@ -1114,5 +1133,15 @@ mod tests {
         );
         // A stop's back corner, 0.19 m behind the face, is the frame, not a leaf.
         assert_eq!(state(dot(-0.3, 1.69)), Landmark::OpenDoor);
+    }
+
+    #[test]
+    fn a_wall_seen_edge_on_is_no_doors_wall() {
+        let facing = plane_of([-0.5, 1.5], [0.5, 1.5], 0);
+        let at_45 = plane_of([-0.5, 1.0], [0.5, 2.0], 0);
+        let reveal = plane_of([0.45, 1.4], [0.45, 1.6], 0);
+        assert!(faces_sensor(&facing, [0.0, 1.5]));
+        assert!(faces_sensor(&at_45, [0.0, 1.5]));
+        assert!(!faces_sensor(&reveal, [0.45, 1.5]));
     }
 }

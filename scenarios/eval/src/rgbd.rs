@@ -312,6 +312,22 @@ fn camera_pose<R: Rng>(
     )
 }
 
+/// Clutter stands at least this far from the camera, metres: a robot does not look at a
+/// landmark with its Kinect against a chair (a Kinect v1 measures nothing nearer than
+/// about 0.5 m), and seed 003's frames show the chair beside the landmark (Fig. 2).
+const CLUTTER_CLEARANCE_M: f64 = 0.6;
+
+/// The distance from `at` (map, metres) to the circle about `obstacle` that holds its
+/// footprint, metres (negative inside).
+fn clearance_m(obstacle: &ObstacleSpec, at: Point2) -> f64 {
+    let reach = match obstacle.shape {
+        ObstacleShape::Box { size_m } => 0.5 * size_m[0].hypot(size_m[1]),
+        ObstacleShape::Cylinder { radius_m } => radius_m,
+    };
+    let c = obstacle.map_from_obstacle.translation();
+    (c.x - at.x).hypot(c.y - at.y) - reach
+}
+
 /// The frame's random stream.
 fn frame_rng(seed: u64, truth: Landmark, angle_deg: u32, index: usize) -> ChaCha8Rng {
     let class = Landmark::ALL.iter().position(|l| *l == truth).unwrap_or(0) as u64;
@@ -410,7 +426,17 @@ pub(crate) fn render_scene(
         max_wheel_accel_mps2: 0.1,
         traction: 0.5,
     };
-    // A chair or person drawn where the robot stands is left out.
+    // A chair or person drawn where the robot stands, or so near that it fills the
+    // Kinect's view, is left out.
+    if s.clutter
+        && s.world
+            .obstacles
+            .iter()
+            .any(|o| clearance_m(o, base.translation()) < CLUTTER_CLEARANCE_M)
+    {
+        s.world.obstacles.clear();
+        s.clutter = false;
+    }
     let sim = match Sim::new(&s.world, &robot, base, 0.01) {
         Err(_) if s.clutter => {
             s.world.obstacles.clear();
