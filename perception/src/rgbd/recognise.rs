@@ -847,8 +847,73 @@ fn cut_door(
         let r = |c: &Cluster| c.centre_m[0].hypot(c.centre_m[1]);
         r(a).total_cmp(&r(b))
     });
-    dots.iter()
-        .find_map(|dot| cut_door_at(dot.centre_m, clusters, planes, view, config))
+    dots.iter().find_map(|dot| {
+        cut_door_at(dot.centre_m, clusters, planes, view, config)
+            .or_else(|| revealed_door_at(dot.centre_m, clusters, planes, view, config))
+    })
+}
+
+/// The door at the dot `jamb` whose wall's face the box cuts off beside it: a jamb's
+/// reveal (an upright plane across the leaf's, 5–30 cm deep towards the sensor) meets a
+/// leaf or stop plane there, and that plane runs on from the jamb to the box's edge, a
+/// door's width or less away. The state comes from the planes in that opening, the
+/// centroid from the door's assumed width (as [`cut_door`]'s) at the reveal's front.
+fn revealed_door_at(
+    jamb: [f64; 2],
+    clusters: &[Cluster],
+    planes: &[Plane],
+    view: &View<'_>,
+    config: &RecogniseConfig,
+) -> Option<RecognisedDoor> {
+    let [w_min, w_max] = config.door_width_m;
+    let on = |p: &Plane| p.distance([jamb[0], 0.0, jamb[1]]).abs() <= ON_FACE_M;
+    let (k, back) = planes
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.is_vertical() && on(p) && faces_sensor(p, jamb))
+        .max_by_key(|(_, p)| p.inliers.len())?;
+    let [nx, nz] = back.floor_normal()?;
+    let front = forward_to_reveals_front(planes, k, [jamb, jamb], jamb, view);
+    let depth_m = (front[0] - jamb[0]).hypot(front[1] - jamb[1]);
+    if depth_m < 0.05 {
+        return None;
+    }
+    // The opening runs along the back plane on the side its points lie.
+    let at = |q: [f64; 3]| (q[0] - jamb[0]) * -nz + (q[2] - jamb[1]) * nx;
+    let ahead = back
+        .inliers
+        .iter()
+        .step_by(3)
+        .filter(|&&i| at(view.cloud_point(i)) > 0.05)
+        .count();
+    let behind = back.inliers.len() / 3 - ahead;
+    let side = if ahead >= behind { 1.0 } else { -1.0 };
+    let along = [side * -nz, side * nx];
+    let open_m = view.room_from(jamb, along);
+    if !(w_min..=w_max).contains(&open_m) {
+        return None;
+    }
+    let edge = [jamb[0] + open_m * along[0], jamb[1] + open_m * along[1]];
+    let (a, b) = if jamb[0] <= edge[0] {
+        (jamb, edge)
+    } else {
+        (edge, jamb)
+    };
+    let (state, leaf_angle_rad) = door_state(planes, k, clusters, a, b, view);
+    let width = 0.5 * (open_m.max(0.6) + w_max.min(1.15));
+    let centroid_m = [
+        front[0] + 0.5 * width * along[0],
+        front[1] + 0.5 * width * along[1],
+    ];
+    Some(RecognisedDoor {
+        state,
+        centroid_m,
+        jambs_m: [a, b],
+        wall_normal: Some([nx, nz]),
+        wall_inliers: back.inliers.len(),
+        leaf_angle_rad,
+        cut_by_box: true,
+    })
 }
 
 /// The direction along `wall` on the floor plane (the sense of `along`) from the largest
@@ -1143,5 +1208,60 @@ mod tests {
         assert!(faces_sensor(&facing, [0.0, 1.5]));
         assert!(faces_sensor(&at_45, [0.0, 1.5]));
         assert!(!faces_sensor(&reveal, [0.45, 1.5]));
+    }
+
+    #[test]
+    fn a_closed_leaf_filling_the_box_beside_one_reveal_is_a_closed_door() {
+        // A 1.1 m door from 1.3 m: the leaf (z 1.43) fills the box, the wall's face
+        // (z 1.30) lies beyond it; only the left jamb's reveal shows.
+        let (leaf, halves) = (
+            ([-0.58, 1.43], [0.6, 1.43]),
+            [([-0.58, 1.43], [0.0, 1.43]), ([0.01, 1.43], [0.6, 1.43])],
+        );
+        let reveal = ([-0.585, 1.43], [-0.585, 1.30]);
+        let mut points = strip(halves[0].0, halves[0].1);
+        points.extend(strip(halves[1].0, halves[1].1));
+        points.extend(strip(reveal.0, reveal.1));
+        let point = |i: usize| points[i];
+        let view = View {
+            cloud_point: &point,
+            box_x_m: [-0.6, 0.6],
+        };
+        let leaf_plane = Plane {
+            inliers: (0..240).collect(),
+            ..plane_of(leaf.0, leaf.1, 0)
+        };
+        let planes = [leaf_plane, plane_of(reveal.0, reveal.1, 240)];
+        let door = revealed_door_at(
+            [-0.58, 1.43],
+            &[],
+            &planes,
+            &view,
+            &RecogniseConfig::default(),
+        );
+        let door = door.expect("a door");
+        assert_eq!(door.state, Landmark::ClosedDoor);
+        assert!(door.cut_by_box);
+        assert!(
+            (door.centroid_m[1] - 1.30).abs() < 0.01,
+            "{:?}",
+            door.centroid_m
+        );
+        assert!(
+            door.centroid_m[0] > -0.1 && door.centroid_m[0] < 0.1,
+            "{:?}",
+            door.centroid_m
+        );
+        // Without the reveal the leaf alone is no door.
+        assert!(
+            revealed_door_at(
+                [-0.58, 1.43],
+                &[],
+                &planes[..1],
+                &view,
+                &RecogniseConfig::default()
+            )
+            .is_none()
+        );
     }
 }
