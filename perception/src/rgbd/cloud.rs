@@ -16,8 +16,13 @@ use doorsim_msgs::image::DepthImage;
 pub enum Cell {
     /// No depth return (nothing within range, a specular or grazing surface).
     NoReturn,
-    /// A point outside the Narrow Down Filter's box (kept for the hull: not an edge).
-    OutsideBox,
+    /// A point outside the Narrow Down Filter's box, kept for the hull: the box's side
+    /// cutting a surface is no edge, but a surface ending before a farther one outside the
+    /// box is.
+    OutsideBox {
+        /// Its range from the optical centre, metres.
+        range_m: f64,
+    },
     /// A point inside the box, levelled sensor frame, metres.
     Point([f64; 3]),
 }
@@ -119,7 +124,9 @@ impl OrganisedCloud {
                 cells.push(if ndf.contains(p) {
                     Cell::Point(p)
                 } else {
-                    Cell::OutsideBox
+                    Cell::OutsideBox {
+                        range_m: (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt(),
+                    }
                 });
             }
         }

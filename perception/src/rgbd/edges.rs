@@ -115,10 +115,14 @@ fn hull_cells(
             }
             let beyond = match cloud.cells[j] {
                 Cell::NoReturn => Some(HullKind::Occluding),
-                Cell::OutsideBox => None,
+                Cell::OutsideBox { range_m } => {
+                    (range_m - range(p) > config.step_m).then_some(HullKind::Occluding)
+                }
                 Cell::Point(q) => {
                     let step = range(q) - range(p);
-                    if step > config.step_m {
+                    if step > config.step_m
+                        || (label[j].is_none() && steps_past(cloud, i, j, config))
+                    {
                         Some(HullKind::Occluding)
                     } else if step >= -config.step_m {
                         Some(HullKind::Meets(label[j]))
@@ -148,6 +152,38 @@ fn hull_cells(
         }
     }
     hull
+}
+
+/// Cells at a depth step this many deep beyond a hull cell may belong to no plane: their
+/// normal windows straddle the step, and the Kinect's mixed pixels lie between the two
+/// surfaces.
+const STEP_BAND_CELLS: usize = 3;
+
+/// Whether the range steps up by more than the configured step within
+/// [`STEP_BAND_CELLS`] cells past hull cell `i`, in the direction of its neighbour `j`
+/// (an unlabelled cell within a step of it): the plane then ends before a farther
+/// surface, and `j` is the band at that step, not a surface it meets.
+fn steps_past(cloud: &OrganisedCloud, i: usize, j: usize, config: &EdgeConfig) -> bool {
+    let Some(p) = cloud.cells[i].point() else {
+        return false;
+    };
+    let (ci, ri) = ((i % cloud.cols) as isize, (i / cloud.cols) as isize);
+    let (dc, dr) = (
+        (j % cloud.cols) as isize - ci,
+        (j / cloud.cols) as isize - ri,
+    );
+    let rows = (cloud.cells.len() / cloud.cols.max(1)) as isize;
+    (2..=STEP_BAND_CELLS as isize).any(|k| {
+        let (c, r) = (ci + k * dc, ri + k * dr);
+        if c < 0 || r < 0 || c >= cloud.cols as isize || r >= rows {
+            return false;
+        }
+        match cloud.at(c as usize, r as usize) {
+            Cell::Point(q) => range(q) - range(p) > config.step_m,
+            Cell::NoReturn => true,
+            Cell::OutsideBox { range_m } => range_m - range(p) > config.step_m,
+        }
+    })
 }
 
 /// Hoppe normals of `cells` from the k nearest inliers of their plane, per plane.

@@ -398,3 +398,25 @@ fn the_closed_form_normal_matches_the_iterative_fit() {
         assert!((curv - curv_ref).abs() < 1e-9, "{curv} vs {curv_ref}");
     }
 }
+
+#[test]
+fn a_wall_ending_before_a_farther_surface_outside_the_box_is_an_occluding_edge() {
+    // A wall's face 1.2 m ahead ends at x = −0.45 (too thin for its end to show); past its edge the sensor sees a
+    // wall 3 m ahead, where the rays have left Table 1's box (x < −0.6). The edge is the
+    // wall's, not the box's.
+    let boxes = vec![
+        Box3::span([-4.0, 4.0], [H, H + 0.1], [0.0, 8.0]),
+        Box3::span([-4.0, -0.45], [H - 2.6, H], [1.2, 1.201]),
+        Box3::span([-4.0, 4.0], [H - 2.6, H], [3.0, 3.2]),
+    ];
+    let r = recognised(&boxes);
+    let at_edge = r
+        .edges
+        .iter()
+        .filter(|e| e.kind == EdgeKind::Occluding && (e.p[0] + 0.45).abs() < 0.03)
+        .count();
+    assert!(
+        at_edge > 20,
+        "{at_edge} occluding edge points at the wall's end"
+    );
+}
