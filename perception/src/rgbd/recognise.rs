@@ -893,27 +893,60 @@ fn revealed_door_at(
     if !(w_min..=w_max).contains(&open_m) {
         return None;
     }
-    let edge = [jamb[0] + open_m * along[0], jamb[1] + open_m * along[1]];
-    let (a, b) = if jamb[0] <= edge[0] {
-        (jamb, edge)
-    } else {
-        (edge, jamb)
+    let opening = CutOpening {
+        plane: k,
+        jamb,
+        along,
+        open_m,
+        centre_along: along,
     };
-    let (state, leaf_angle_rad) = door_state(planes, k, clusters, a, b, view);
-    let width = 0.5 * (open_m.max(0.6) + w_max.min(1.15));
-    let centroid_m = [
-        front[0] + 0.5 * width * along[0],
-        front[1] + 0.5 * width * along[1],
-    ];
-    Some(RecognisedDoor {
-        state,
-        centroid_m,
-        jambs_m: [a, b],
-        wall_normal: Some([nx, nz]),
-        wall_inliers: back.inliers.len(),
-        leaf_angle_rad,
-        cut_by_box: true,
-    })
+    Some(opening.door(planes, clusters, view, w_max))
+}
+
+/// An opening the box cuts off: from the dot `jamb` on `plane` along the floor-plane unit
+/// `along` for `open_m` to the box's edge; the centroid lies half the door's assumed
+/// width from the jamb along `centre_along` (the wall's direction).
+struct CutOpening {
+    plane: usize,
+    jamb: [f64; 2],
+    along: [f64; 2],
+    open_m: f64,
+    centre_along: [f64; 2],
+}
+
+impl CutOpening {
+    /// The door: its state from the planes in the opening; its width the middle of those it
+    /// can have (from the box's edge to the widest of `w_max` and 1.15 m, §4's widest), the
+    /// centroid moved forward to the reveals' front.
+    fn door(
+        &self,
+        planes: &[Plane],
+        clusters: &[Cluster],
+        view: &View<'_>,
+        w_max: f64,
+    ) -> RecognisedDoor {
+        let (jamb, along, open_m) = (self.jamb, self.along, self.open_m);
+        let edge = [jamb[0] + open_m * along[0], jamb[1] + open_m * along[1]];
+        let (a, b) = if jamb[0] <= edge[0] {
+            (jamb, edge)
+        } else {
+            (edge, jamb)
+        };
+        let (state, leaf_angle_rad) = door_state(planes, self.plane, clusters, a, b, view);
+        let width = 0.5 * (open_m.max(0.6) + w_max.min(1.15));
+        let c = self.centre_along;
+        let centre = [jamb[0] + 0.5 * width * c[0], jamb[1] + 0.5 * width * c[1]];
+        let wall = &planes[self.plane];
+        RecognisedDoor {
+            state,
+            centroid_m: forward_to_reveals_front(planes, self.plane, [jamb, jamb], centre, view),
+            jambs_m: [a, b],
+            wall_normal: wall.floor_normal(),
+            wall_inliers: wall.inliers.len(),
+            leaf_angle_rad,
+            cut_by_box: true,
+        }
+    }
 }
 
 /// The direction along `wall` on the floor plane (the sense of `along`) from the largest
@@ -965,7 +998,6 @@ fn cut_door_at(
             if !(w_min..=w_max).contains(&open_m) {
                 continue;
             }
-            let edge = [jamb[0] + open_m * along[0], jamb[1] + open_m * along[1]];
             let at = |q: [f64; 3]| (q[0] - jamb[0]) * along[0] + (q[2] - jamb[1]) * along[1];
             let wall_at: Vec<f64> = wall
                 .inliers
@@ -981,33 +1013,14 @@ fn cut_door_at(
             if behind < 30 || across > 0.1 {
                 continue;
             }
-            let (a, b) = if jamb[0] <= edge[0] {
-                (jamb, edge)
-            } else {
-                (edge, jamb)
+            let opening = CutOpening {
+                plane: k,
+                jamb,
+                along,
+                open_m,
+                centre_along: wall_direction(planes, wall, along),
             };
-            let (state, leaf_angle_rad) = door_state(planes, k, clusters, a, b, view);
-            let width = 0.5 * (open_m.max(0.6) + w_max.min(1.15));
-            let along = wall_direction(planes, wall, along);
-            let centroid_m = forward_to_reveals_front(
-                planes,
-                k,
-                [jamb, jamb],
-                [
-                    jamb[0] + 0.5 * width * along[0],
-                    jamb[1] + 0.5 * width * along[1],
-                ],
-                view,
-            );
-            return Some(RecognisedDoor {
-                state,
-                centroid_m,
-                jambs_m: [a, b],
-                wall_normal: Some([nx, nz]),
-                wall_inliers: wall.inliers.len(),
-                leaf_angle_rad,
-                cut_by_box: true,
-            });
+            return Some(opening.door(planes, clusters, view, w_max));
         }
     }
     None
