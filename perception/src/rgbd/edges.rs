@@ -172,10 +172,9 @@ fn steps_past(cloud: &OrganisedCloud, i: usize, j: usize, config: &EdgeConfig) -
         (j % cloud.cols) as isize - ci,
         (j / cloud.cols) as isize - ri,
     );
-    let rows = (cloud.cells.len() / cloud.cols.max(1)) as isize;
     (2..=STEP_BAND_CELLS as isize).any(|k| {
         let (c, r) = (ci + k * dc, ri + k * dr);
-        if c < 0 || r < 0 || c >= cloud.cols as isize || r >= rows {
+        if c < 0 || r < 0 || c >= cloud.cols as isize || r >= cloud.rows as isize {
             return false;
         }
         match cloud.at(c as usize, r as usize) {

@@ -13,7 +13,7 @@
 //! closed, a leaf at 10–75° to the wall or a leaf edge inside the opening semi-open, none
 //! open.
 
-use super::edges::{EdgeKind, EdgePoint};
+use super::edges::EdgePoint;
 use super::planes::{Plane, angle_between};
 use super::sl0::{Sl0Params, sparse_mode};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
@@ -119,11 +119,6 @@ pub struct Cluster {
     pub points: usize,
     /// Its shape.
     pub shape: ClusterShape,
-    /// The share of its points on an occluding edge (a plane ending before a farther
-    /// surface), 0–1: a leaf's free edge against the room beyond, not a crease of the
-    /// frame.
-    #[serde(default)]
-    pub occluding: f64,
 }
 
 /// A jump between two clusters that §3.3 classifies.
@@ -346,11 +341,6 @@ fn describe(
             .unwrap_or(mode_centre),
         _ => mode_centre,
     };
-    let occluding = members
-        .iter()
-        .filter(|&&i| edges[i].kind == EdgeKind::Occluding)
-        .count() as f64
-        / n;
     Cluster {
         centre_m,
         axis,
@@ -358,7 +348,6 @@ fn describe(
         height_m,
         points: members.len(),
         shape,
-        occluding,
     }
 }
 
@@ -444,8 +433,9 @@ const WALL_BESIDE_M: f64 = 0.2;
 
 /// Whether `wall` goes on past jamb `a` or `b`, away from the other, for
 /// [`WALL_BESIDE_M`] or to within 3 cm of the box's edge. A jamb the box leaves under 8 cm
-/// beside cannot tell (its reveal may fill them); with neither able to, the wall is taken. A jamb's reveal, or an open leaf seen edge-on in line with
-/// it, ends a door's width from the far dot: two dots at its ends are no door.
+/// beside cannot tell (its reveal may fill them); with neither able to, the wall is taken.
+/// A jamb's reveal, or an open leaf seen edge-on in line with it, ends a door's width
+/// from the far dot: two dots at its ends are no door.
 fn runs_on_beside(wall: &Plane, a: [f64; 2], b: [f64; 2], view: &View<'_>) -> bool {
     let width = (b[0] - a[0]).hypot(b[1] - a[1]).max(1e-9);
     let u = [(b[0] - a[0]) / width, (b[1] - a[1]) / width];
@@ -473,12 +463,12 @@ fn runs_on_beside(wall: &Plane, a: [f64; 2], b: [f64; 2], view: &View<'_>) -> bo
     told.peek().is_none()
         || told.any(|(jamb, dir, need)| {
             let mut beyond = past(jamb, dir);
-            beyond.len() >= 10 && span_to(&mut beyond, 0.98) >= need
+            beyond.len() >= 10 && quantile(&mut beyond, 0.98) >= need
         })
 }
 
 /// The `q`-quantile of `values` (sorted in place), 0 for none.
-fn span_to(values: &mut [f64], q: f64) -> f64 {
+fn quantile(values: &mut [f64], q: f64) -> f64 {
     values.sort_by(f64::total_cmp);
     values
         .get(((values.len().max(1) - 1) as f64 * q) as usize)
@@ -686,10 +676,25 @@ fn forward_to_reveals_front(
     mid: [f64; 2],
     view: &View<'_>,
 ) -> [f64; 2] {
+    match (
+        reveals_depth_m(planes, wall, jambs, view),
+        planes[wall].floor_normal(),
+    ) {
+        (Some(front), Some([nx, nz])) => [mid[0] + front * nx, mid[1] + front * nz],
+        _ => mid,
+    }
+}
+
+/// How far the jambs' reveals reach in front of `wall` (along its normal, towards the
+/// sensor), metres, when that is 2–30 cm: the wall's thickness.
+fn reveals_depth_m(
+    planes: &[Plane],
+    wall: usize,
+    jambs: [[f64; 2]; 2],
+    view: &View<'_>,
+) -> Option<f64> {
     let w = &planes[wall];
-    let Some([nx, nz]) = w.floor_normal() else {
-        return mid;
-    };
+    let [nx, nz] = w.floor_normal()?;
     let along = [-nz, nx];
     let front = planes
         .iter()
@@ -708,14 +713,10 @@ fn forward_to_reveals_front(
                 .map(|q| w.distance(q))
                 .filter(|&d| (-0.05..=0.35).contains(&d))
                 .collect();
-            (ahead.len() >= 20).then(|| span_to(&mut ahead, 0.95))
+            (ahead.len() >= 20).then(|| quantile(&mut ahead, 0.95))
         })
         .fold(0.0, f64::max);
-    if (0.02..=0.3).contains(&front) {
-        [mid[0] + front * nx, mid[1] + front * nz]
-    } else {
-        mid
-    }
+    (0.02..=0.3).contains(&front).then_some(front)
 }
 
 /// §3: the landmark in `edges` (levelled sensor frame) among `planes`; `cloud_point`
@@ -847,24 +848,23 @@ fn cut_door(
         let r = |c: &Cluster| c.centre_m[0].hypot(c.centre_m[1]);
         r(a).total_cmp(&r(b))
     });
-    dots.iter().find_map(|dot| {
-        cut_door_at(dot.centre_m, clusters, planes, view, config)
-            .or_else(|| revealed_door_at(dot.centre_m, clusters, planes, view, config))
-    })
+    let opening = dots.iter().find_map(|dot| {
+        cut_opening_at(dot.centre_m, planes, view, config)
+            .or_else(|| revealed_opening_at(dot.centre_m, planes, view, config))
+    })?;
+    Some(opening.door(planes, clusters, view, config.door_width_m[1]))
 }
 
-/// The door at the dot `jamb` whose wall's face the box cuts off beside it: a jamb's
+/// The opening at the dot `jamb` whose wall's face the box cuts off beside it: a jamb's
 /// reveal (an upright plane across the leaf's, 5–30 cm deep towards the sensor) meets a
 /// leaf or stop plane there, and that plane runs on from the jamb to the box's edge, a
-/// door's width or less away. The state comes from the planes in that opening, the
-/// centroid from the door's assumed width (as [`cut_door`]'s) at the reveal's front.
-fn revealed_door_at(
+/// door's width or less away ([`CutOpening::door`] reads its state and centroid).
+fn revealed_opening_at(
     jamb: [f64; 2],
-    clusters: &[Cluster],
     planes: &[Plane],
     view: &View<'_>,
     config: &RecogniseConfig,
-) -> Option<RecognisedDoor> {
+) -> Option<CutOpening> {
     let [w_min, w_max] = config.door_width_m;
     let on = |p: &Plane| p.distance([jamb[0], 0.0, jamb[1]]).abs() <= ON_FACE_M;
     let (k, back) = planes
@@ -873,34 +873,31 @@ fn revealed_door_at(
         .filter(|(_, p)| p.is_vertical() && on(p) && faces_sensor(p, jamb))
         .max_by_key(|(_, p)| p.inliers.len())?;
     let [nx, nz] = back.floor_normal()?;
-    let front = forward_to_reveals_front(planes, k, [jamb, jamb], jamb, view);
-    let depth_m = (front[0] - jamb[0]).hypot(front[1] - jamb[1]);
-    if depth_m < 0.05 {
+    if reveals_depth_m(planes, k, [jamb, jamb], view)? < 0.05 {
         return None;
     }
-    // The opening runs along the back plane on the side its points lie.
+    // The opening runs along the back plane on the side most of its points lie.
     let at = |q: [f64; 3]| (q[0] - jamb[0]) * -nz + (q[2] - jamb[1]) * nx;
-    let ahead = back
+    let (ahead, all) = back
         .inliers
         .iter()
         .step_by(3)
-        .filter(|&&i| at(view.cloud_point(i)) > 0.05)
-        .count();
-    let behind = back.inliers.len() / 3 - ahead;
-    let side = if ahead >= behind { 1.0 } else { -1.0 };
+        .fold((0usize, 0usize), |(ahead, all), &i| {
+            (ahead + usize::from(at(view.cloud_point(i)) > 0.05), all + 1)
+        });
+    let side = if 2 * ahead >= all { 1.0 } else { -1.0 };
     let along = [side * -nz, side * nx];
     let open_m = view.room_from(jamb, along);
     if !(w_min..=w_max).contains(&open_m) {
         return None;
     }
-    let opening = CutOpening {
+    Some(CutOpening {
         plane: k,
         jamb,
         along,
         open_m,
         centre_along: along,
-    };
-    Some(opening.door(planes, clusters, view, w_max))
+    })
 }
 
 /// An opening the box cuts off: from the dot `jamb` on `plane` along the floor-plane unit
@@ -916,8 +913,8 @@ struct CutOpening {
 
 impl CutOpening {
     /// The door: its state from the planes in the opening; its width the middle of those it
-    /// can have (from the box's edge to the widest of `w_max` and 1.15 m, §4's widest), the
-    /// centroid moved forward to the reveals' front.
+    /// can have (from the box's edge to the narrower of `w_max` and §4's widest, 1.15 m),
+    /// the centroid moved forward to the reveals' front.
     fn door(
         &self,
         planes: &[Plane],
@@ -964,14 +961,14 @@ fn wall_direction(planes: &[Plane], wall: &Plane, along: [f64; 2]) -> [f64; 2] {
         })
 }
 
-/// [`cut_door`] at the dot `jamb`, trying the wall planes it stands on and both sides.
-fn cut_door_at(
+/// [`cut_door`]'s opening at the dot `jamb` on a wall's face, trying the wall planes it
+/// stands on and both sides.
+fn cut_opening_at(
     jamb: [f64; 2],
-    clusters: &[Cluster],
     planes: &[Plane],
     view: &View<'_>,
     config: &RecogniseConfig,
-) -> Option<RecognisedDoor> {
+) -> Option<CutOpening> {
     let [w_min, w_max] = config.door_width_m;
     for (k, wall) in planes.iter().enumerate() {
         if !wall.is_vertical()
@@ -1013,268 +1010,18 @@ fn cut_door_at(
             if behind < 30 || across > 0.1 {
                 continue;
             }
-            let opening = CutOpening {
+            return Some(CutOpening {
                 plane: k,
                 jamb,
                 along,
                 open_m,
                 centre_along: wall_direction(planes, wall, along),
-            };
-            return Some(opening.door(planes, clusters, view, w_max));
+            });
         }
     }
     None
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Points on a vertical plane through `from`–`to` (x, z), 0.6 m tall, 12 × 10.
-    fn strip(from: [f64; 2], to: [f64; 2]) -> Vec<[f64; 3]> {
-        (0..12)
-            .flat_map(|i| {
-                let t = f64::from(i) / 11.0;
-                let (x, z) = (
-                    from[0] + t * (to[0] - from[0]),
-                    from[1] + t * (to[1] - from[1]),
-                );
-                (0..10).map(move |k| [x, -0.5 + 0.07 * f64::from(k), z])
-            })
-            .collect()
-    }
-
-    /// The plane through `strip(from, to)`, facing the sensor.
-    fn plane_of(from: [f64; 2], to: [f64; 2], first: usize) -> Plane {
-        let along = [to[0] - from[0], to[1] - from[1]];
-        let n = along[0].hypot(along[1]);
-        let mut normal = [along[1] / n, 0.0, -along[0] / n];
-        let mut d = normal[0] * from[0] + normal[2] * from[1];
-        if d > 0.0 {
-            normal = normal.map(|v| -v);
-            d = -d;
-        }
-        Plane {
-            normal,
-            d,
-            inliers: (first..first + 120).collect(),
-        }
-    }
-
-    #[test]
-    fn regression_a_jambs_reveal_fitted_askew_made_an_open_door_semi_open() {
-        let (a, b) = ([-0.4, 1.5], [0.4, 1.5]);
-        let wall = Plane {
-            normal: [0.0, 0.0, -1.0],
-            d: -1.5,
-            inliers: Vec::new(),
-        };
-        // A reveal's narrow strip at the lock-side jamb, fitted 40° off the wall.
-        let reveal = ([0.30, 1.56], [0.36, 1.63]);
-        // A leaf at 40° from the hinge at b, across the opening.
-        let leaf = ([0.4, 1.5], [0.4 - 0.7 * 0.766, 1.5 + 0.7 * 0.643]);
-        let mut points = strip(reveal.0, reveal.1);
-        points.extend(strip(leaf.0, leaf.1));
-        let point = |i: usize| points[i];
-        let view = View {
-            cloud_point: &point,
-            box_x_m: [-0.6, 0.6],
-        };
-        let askew = [wall.clone(), plane_of(reveal.0, reveal.1, 0)];
-        let state = door_state(&askew, 0, &[], a, b, &view);
-        assert_eq!(state.0, Landmark::OpenDoor);
-        let swung = [wall, plane_of(leaf.0, leaf.1, 120)];
-        let (state, angle) = door_state(&swung, 0, &[], a, b, &view);
-        assert_eq!(state, Landmark::SemiOpenDoor);
-        assert!(
-            angle.is_some_and(|a| (a.to_degrees() - 40.0).abs() < 1.0),
-            "{angle:?}"
-        );
-    }
-
-    #[test]
-    fn regression_an_open_leaf_seen_edge_on_in_line_with_a_reveal_made_a_closed_door() {
-        // The hinge jamb's reveal (13 cm, the wall's depth) and the leaf swung to 90° run
-        // in one line; its dots are the reveal's back corner and the leaf's free edge, a
-        // door's width apart.
-        let (a, b) = ([0.45, 2.9], [0.45, 1.78]);
-        let reveal = ([0.45, 1.78], [0.45, 1.65]);
-        let points = strip(reveal.0, reveal.1);
-        let point = |i: usize| points[i];
-        let view = View {
-            cloud_point: &point,
-            box_x_m: [-0.6, 0.6],
-        };
-        assert!(!runs_on_beside(
-            &plane_of(reveal.0, reveal.1, 0),
-            a,
-            b,
-            &view
-        ));
-    }
-
-    #[test]
-    fn a_doors_wall_runs_on_beside_a_jamb_or_the_box_leaves_no_room_to_tell() {
-        let (a, b) = ([-0.45, 1.5], [0.45, 1.5]);
-        let beside = ([0.45, 1.5], [0.9, 1.5]);
-        let points = strip(beside.0, beside.1);
-        let point = |i: usize| points[i];
-        let wall = plane_of(beside.0, beside.1, 0);
-        let wide = View {
-            cloud_point: &point,
-            box_x_m: [-1.0, 1.0],
-        };
-        assert!(runs_on_beside(&wall, a, b, &wide));
-        // Only 8 cm of wall beside the jamb before the box's edge.
-        let short = ([0.45, 1.5], [0.53, 1.5]);
-        let points = strip(short.0, short.1);
-        let point = |i: usize| points[i];
-        let wide = View {
-            cloud_point: &point,
-            box_x_m: [-1.0, 1.0],
-        };
-        assert!(!runs_on_beside(&plane_of(short.0, short.1, 0), a, b, &wide));
-        let narrow = View {
-            cloud_point: &point,
-            box_x_m: [-0.5, 0.5],
-        };
-        assert!(runs_on_beside(
-            &plane_of(short.0, short.1, 0),
-            a,
-            b,
-            &narrow
-        ));
-    }
-
-    #[test]
-    fn a_doors_centroid_comes_forward_to_its_reveals_front_when_the_face_is_out_of_the_box() {
-        // Jambs at the back corners (z 1.42); the reveals run 13 cm towards the sensor to
-        // the wall's face (z 1.29), the face itself beyond the box.
-        let (a, b) = ([-0.55, 1.42], [0.55, 1.42]);
-        let back = plane_of([-0.55, 1.42], [0.55, 1.42], 0);
-        let (left, right) = (([-0.56, 1.42], [-0.56, 1.29]), ([0.56, 1.42], [0.56, 1.29]));
-        let mut points = strip([-0.55, 1.42], [0.55, 1.42]);
-        points.extend(strip(left.0, left.1));
-        points.extend(strip(right.0, right.1));
-        let point = |i: usize| points[i];
-        let view = View {
-            cloud_point: &point,
-            box_x_m: [-0.6, 0.6],
-        };
-        let planes = [
-            back,
-            plane_of(left.0, left.1, 120),
-            plane_of(right.0, right.1, 240),
-        ];
-        let c = forward_to_reveals_front(&planes, 0, [a, b], [0.0, 1.42], &view);
-        assert!(c[0].abs() < 1e-9 && (c[1] - 1.29).abs() < 0.005, "{c:?}");
-        // Without reveals it stays.
-        let c = forward_to_reveals_front(&planes[..1], 0, [a, b], [0.0, 1.42], &view);
-        assert_eq!(c, [0.0, 1.42]);
-    }
-
-    #[test]
-    fn a_leaf_seen_by_its_edge_alone_is_semi_open_only_between_the_frame_and_an_open_leaf() {
-        // A wall 0.9 m opening at z 1.5; only edges behind it, no leaf plane.
-        let (a, b) = ([-0.45, 1.5], [0.45, 1.5]);
-        let wall = Plane {
-            normal: [0.0, 0.0, -1.0],
-            d: -1.5,
-            inliers: Vec::new(),
-        };
-        let no_points = |_: usize| [0.0; 3];
-        let view = View {
-            cloud_point: &no_points,
-            box_x_m: [-0.6, 0.6],
-        };
-        let dot = |x: f64, z: f64| Cluster {
-            centre_m: [x, z],
-            axis: [1.0, 0.0],
-            length_m: 0.01,
-            height_m: 0.7,
-            points: 100,
-            shape: ClusterShape::Dot,
-            occluding: 1.0,
-        };
-        let state = |c: Cluster| door_state(std::slice::from_ref(&wall), 0, &[c], a, b, &view).0;
-        // Hinge at b, leaf 0.85 m: at 40° its edge is 0.55 m behind, 0.65 m across.
-        let (s40, c40) = (40f64.to_radians().sin(), 40f64.to_radians().cos());
-        assert_eq!(
-            state(dot(0.4 - 0.85 * c40, 1.6 + 0.85 * s40)),
-            Landmark::SemiOpenDoor
-        );
-        // At 88° the edge is almost straight behind the hinge.
-        let (s88, c88) = (88f64.to_radians().sin(), 88f64.to_radians().cos());
-        assert_eq!(
-            state(dot(0.4 - 0.85 * c88, 1.6 + 0.85 * s88)),
-            Landmark::OpenDoor
-        );
-        // A stop's back corner, 0.19 m behind the face, is the frame, not a leaf.
-        assert_eq!(state(dot(-0.3, 1.69)), Landmark::OpenDoor);
-    }
-
-    #[test]
-    fn a_wall_seen_edge_on_is_no_doors_wall() {
-        let facing = plane_of([-0.5, 1.5], [0.5, 1.5], 0);
-        let at_45 = plane_of([-0.5, 1.0], [0.5, 2.0], 0);
-        let reveal = plane_of([0.45, 1.4], [0.45, 1.6], 0);
-        assert!(faces_sensor(&facing, [0.0, 1.5]));
-        assert!(faces_sensor(&at_45, [0.0, 1.5]));
-        assert!(!faces_sensor(&reveal, [0.45, 1.5]));
-    }
-
-    #[test]
-    fn a_closed_leaf_filling_the_box_beside_one_reveal_is_a_closed_door() {
-        // A 1.1 m door from 1.3 m: the leaf (z 1.43) fills the box, the wall's face
-        // (z 1.30) lies beyond it; only the left jamb's reveal shows.
-        let (leaf, halves) = (
-            ([-0.58, 1.43], [0.6, 1.43]),
-            [([-0.58, 1.43], [0.0, 1.43]), ([0.01, 1.43], [0.6, 1.43])],
-        );
-        let reveal = ([-0.585, 1.43], [-0.585, 1.30]);
-        let mut points = strip(halves[0].0, halves[0].1);
-        points.extend(strip(halves[1].0, halves[1].1));
-        points.extend(strip(reveal.0, reveal.1));
-        let point = |i: usize| points[i];
-        let view = View {
-            cloud_point: &point,
-            box_x_m: [-0.6, 0.6],
-        };
-        let leaf_plane = Plane {
-            inliers: (0..240).collect(),
-            ..plane_of(leaf.0, leaf.1, 0)
-        };
-        let planes = [leaf_plane, plane_of(reveal.0, reveal.1, 240)];
-        let door = revealed_door_at(
-            [-0.58, 1.43],
-            &[],
-            &planes,
-            &view,
-            &RecogniseConfig::default(),
-        );
-        let door = door.expect("a door");
-        assert_eq!(door.state, Landmark::ClosedDoor);
-        assert!(door.cut_by_box);
-        assert!(
-            (door.centroid_m[1] - 1.30).abs() < 0.01,
-            "{:?}",
-            door.centroid_m
-        );
-        assert!(
-            door.centroid_m[0] > -0.1 && door.centroid_m[0] < 0.1,
-            "{:?}",
-            door.centroid_m
-        );
-        // Without the reveal the leaf alone is no door.
-        assert!(
-            revealed_door_at(
-                [-0.58, 1.43],
-                &[],
-                &planes[..1],
-                &view,
-                &RecogniseConfig::default()
-            )
-            .is_none()
-        );
-    }
-}
+#[path = "recognise_tests.rs"]
+mod tests;

@@ -116,7 +116,7 @@ fn print_edges(stages: &RgbdResult) {
 fn print_recognition(stages: &RgbdResult) {
     for (i, c) in stages.recognition.clusters.iter().enumerate() {
         println!(
-            "cluster {i}: {:?} at ({:.3}, {:.3}) axis ({:.2}, {:.2}) length {:.3} height {:.3} points {} occluding {:.2}",
+            "cluster {i}: {:?} at ({:.3}, {:.3}) axis ({:.2}, {:.2}) length {:.3} height {:.3} points {}",
             c.shape,
             c.centre_m[0],
             c.centre_m[1],
@@ -124,8 +124,7 @@ fn print_recognition(stages: &RgbdResult) {
             c.axis[1],
             c.length_m,
             c.height_m,
-            c.points,
-            c.occluding
+            c.points
         );
     }
     for j in &stages.recognition.jumps {

@@ -428,24 +428,18 @@ pub(crate) fn render_scene(
     };
     // A chair or person drawn where the robot stands, or so near that it fills the
     // Kinect's view, is left out.
-    if s.clutter
-        && s.world
-            .obstacles
-            .iter()
-            .any(|o| clearance_m(o, base.translation()) < CLUTTER_CLEARANCE_M)
-    {
+    let too_near = s
+        .world
+        .obstacles
+        .iter()
+        .any(|o| clearance_m(o, base.translation()) < CLUTTER_CLEARANCE_M);
+    let mut sim = Sim::new(&s.world, &robot, base, 0.01);
+    if s.clutter && (too_near || sim.is_err()) {
         s.world.obstacles.clear();
         s.clutter = false;
+        sim = Sim::new(&s.world, &robot, base, 0.01);
     }
-    let sim = match Sim::new(&s.world, &robot, base, 0.01) {
-        Err(_) if s.clutter => {
-            s.world.obstacles.clear();
-            s.clutter = false;
-            Sim::new(&s.world, &robot, base, 0.01)
-        }
-        sim => sim,
-    }
-    .map_err(|e| RgbdEvalError::Scene(e.to_string()))?;
+    let sim = sim.map_err(|e| RgbdEvalError::Scene(e.to_string()))?;
     let scene_config = SceneConfig {
         fixtures: Fixtures {
             windows: Vec::new(),
