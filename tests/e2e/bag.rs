@@ -303,7 +303,7 @@ fn a_bag_from_another_recorder_replays_with_the_door_and_stack_of_a_scenario() {
     // Without doorsim's record the scan geometry is the message's float32: the replay
     // agrees with the live trial to that rounding.
     assert!(
-        stdout.contains("replayed 216 ticks of laser_partly_open trial 0"),
+        stdout.contains("replayed 215 ticks of laser_partly_open trial 0"),
         "{stdout}"
     );
     assert_replays_within(&stdout, 1e-4);

@@ -236,13 +236,13 @@ impl Pipeline {
             }
             Pipeline::LaserCnn => Box::new(LaserEstimator::with_detector(
                 "laser-cnn",
-                LaserEstimatorConfig::default(),
+                LaserEstimatorConfig::learned(),
                 CnnDoorDetector::committed_live(),
                 rng(),
             )),
             Pipeline::LaserPointNet => Box::new(LaserEstimator::with_detector(
                 "laser-pointnet",
-                LaserEstimatorConfig::default(),
+                LaserEstimatorConfig::learned(),
                 PointNetDoorDetector::committed(),
                 rng(),
             )),

@@ -5,6 +5,7 @@
 //! swing side. Results are returned in the laser frame.
 
 use super::line::{Line2, Run, RunningStats, longest_run_in_scan};
+use super::profile;
 use doorsim_msgs::{DoorEntry, DoorKeypoints, DoorState, LaserScan, Point2, Pose2, ViewSide};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -70,6 +71,10 @@ pub struct LaserDoorParams {
     pub min_sigma_m: f64,
     /// Skipped beams after which a leaf edge counts as an end of returns.
     pub max_beam_gap: usize,
+    /// Place a closed leaf along its line by the frame's whole depth profile (a matched
+    /// filter, [`super::profile`]) instead of §5.1.2's first outliers, wherever that
+    /// profile has relief on the side seen; `false` is §5.1.2's rule.
+    pub closed_profile_fit: bool,
     /// Below this angle to the baseline the leaf counts as closed: both leaf edges are
     /// used and the opening angle is reported as measured, radians.
     pub closed_max_rad: f64,
@@ -99,6 +104,7 @@ impl Default for LaserDoorParams {
             confirm_outliers: true,
             min_sigma_m: 0.0015,
             max_beam_gap: 3,
+            closed_profile_fit: false,
             closed_max_rad: 2f64.to_radians(),
             ajar_max_rad: 15f64.to_radians(),
         }
@@ -224,6 +230,10 @@ struct Edge {
     /// Coordinate along the door line, metres.
     s_m: f64,
 }
+
+/// Returns within this distance of the door line take part in the profile fit, metres:
+/// more than a frame's relief.
+const PROFILE_BAND_M: f64 = 0.1;
 
 /// The heuristic detector, with scratch buffers reused across scans.
 #[derive(Debug, Clone, Default)]
@@ -485,6 +495,23 @@ impl HeuristicDoorDetector {
         } else {
             0.0
         };
+        let profiled = (closed && self.params.closed_profile_fit)
+            .then(|| self.closed_by_profile(door, &line, laser_in_door, side))
+            .flatten();
+        if let Some(located) = profiled {
+            return located.map(|hinge| Located {
+                hinge,
+                lock: hinge + baseline_dir.scale(door.width()),
+                corner: hinge + line.direction.scale(reach * line.direction.x.signum()),
+                opening,
+                confidence: 1.0,
+                ends: [
+                    line.at(line.along(self.points[run.first])),
+                    line.at(line.along(self.points[run.last])),
+                ],
+                baseline,
+            });
+        }
         let edges = self.leaf_edges(&line, &run, tolerance, crop, face_offset);
         let mut estimates = Vec::with_capacity(2);
         let mut expected = 0;
@@ -519,6 +546,38 @@ impl HeuristicDoorDetector {
             ],
             baseline,
         })
+    }
+
+    /// The closed leaf's hinge placed by the frame's depth profile: `None` where the profile
+    /// seen from `side` is flat (then §5.1.2's walk decides), else the hinge, or
+    /// [`LaserNotFound::NoLeafEdge`] when the returns do not show the profile clearly.
+    fn closed_by_profile(
+        &mut self,
+        door: &DoorEntry,
+        line: &Line2,
+        laser_in_door: Point2,
+        side: ViewSide,
+    ) -> Option<Result<Point2, LaserNotFound>> {
+        let pieces = profile::profile(&door.geometry, &door.frame_rects(), side);
+        if !profile::has_relief(&pieces) {
+            return None;
+        }
+        let near: Vec<Point2> = self
+            .points
+            .iter()
+            .copied()
+            .filter(|&p| line.offset(p).abs() <= PROFILE_BAND_M)
+            .collect();
+        let noise = self.range_noise();
+        let fit = profile::fit_closed_profile(
+            &near,
+            line,
+            laser_in_door,
+            &pieces,
+            noise,
+            &profile::ProfileSettings::default(),
+        );
+        Some(fit.map(|f| f.hinge).ok_or(LaserNotFound::NoLeafEdge))
     }
 
     /// Removes the inliers of `line` within `run` from the cropped points.
@@ -946,6 +1005,67 @@ mod tests {
         assert!(error < 0.01, "mean keypoint error {error} m: {found:?}");
         assert_eq!(found.side, ViewSide::Outside);
         assert_eq!(found.state, DoorState::Closed);
+    }
+
+    #[test]
+    fn regression_a_closed_leaf_recessed_behind_its_stops_slid_along_the_wall_in_noise() {
+        // Seen from the stops' side, the leaf lies 2.5 cm behind the frame's faces; with
+        // 1 cm range noise §5.1.2's first outlier was often noise, and the door slid along
+        // the wall by up to a leaf's width (seed002_laser_tiago: 7 of 25 unlatches
+        // failed). The profile fit places it by all returns together.
+        use rand::Rng;
+        let door = door();
+        let map_from_laser = Pose2::new(1.3, -1.4, 110f64.to_radians());
+        // The believed pose puts the database door 0.35 m along and 2° off.
+        let prior = DoorEntry {
+            hinge: Point2::new(0.35, 0.0),
+            lock: Point2::new(
+                0.35 + 0.9 * 2f64.to_radians().cos(),
+                0.9 * 2f64.to_radians().sin(),
+            ),
+            ..door.clone()
+        };
+        let live = crate::laser::LaserEstimatorConfig::default().detector;
+        assert!(live.closed_profile_fit);
+        let truth = door
+            .keypoints_in_map(0.0)
+            .transformed(&map_from_laser.inverse());
+        let clean = scan_of_boxes(&closed_door_world(), map_from_laser);
+        // Hinge errors over 20 noisy scans, metres.
+        let errors = |closed_profile_fit: bool| -> Vec<f64> {
+            let params = LaserDoorParams {
+                closed_profile_fit,
+                ..live.clone()
+            };
+            let mut detector = HeuristicDoorDetector::new(params);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+            let mut errors = Vec::new();
+            for _ in 0..20 {
+                let mut scan = clean.clone();
+                for r in &mut scan.ranges {
+                    // Box–Muller: 1 cm standard deviation.
+                    let (u, v): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());
+                    let n = 0.01 * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+                    *r += n as f32;
+                }
+                if let Ok(d) = detector.detect(&scan, &prior, map_from_laser, &mut rng) {
+                    errors.push(d.keypoints_in_laser.hinge.distance(truth.hinge));
+                }
+            }
+            errors
+        };
+        let fitted = errors(true);
+        let mean = fitted.iter().sum::<f64>() / fitted.len().max(1) as f64;
+        let worst = fitted.iter().copied().fold(0.0, f64::max);
+        assert!(fitted.len() >= 18, "found in {} of 20 scans", fitted.len());
+        assert!(
+            mean < 0.02 && worst < 0.06,
+            "mean {mean} m, worst {worst} m"
+        );
+        // §5.1.2's first outliers on the same scans: many doors a decimetre or more off.
+        let walked = errors(false);
+        let slid = walked.iter().filter(|&&e| e > 0.1).count();
+        assert!(4 * slid >= walked.len(), "{walked:?}");
     }
 
     #[test]

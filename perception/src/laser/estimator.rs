@@ -25,6 +25,10 @@ pub struct LaserEstimatorConfig {
     /// Once the filter holds estimates, a detection whose hinge lies further than this from
     /// the filtered hinge is rejected as an outlier, metres.
     pub max_jump_m: f64,
+    /// Once the filter is steady, crop each scan around the filtered door instead of the
+    /// database prior (the believed pose's heading error and odometry drift move the door
+    /// away from the prior by more than the crop's margin on a long approach).
+    pub track_estimate: bool,
     /// The detector runs only while the laser is at least this far from the door plane;
     /// closer, the leaf and frame are seen edge-on and the last estimate is kept, metres.
     pub min_plane_distance_m: f64,
@@ -37,15 +41,30 @@ impl Default for LaserEstimatorConfig {
                 // Live use starts further away than the data set's 1 m, so the believed
                 // pose's heading error moves the door further: allow more, and steady the
                 // baseline with a metre of wall each side.
-                max_prior_offset_m: 0.45,
-                crop_margin_along_m: 0.5,
+                max_prior_offset_m: 0.7,
+                crop_margin_along_m: 0.75,
+                crop_behind_m: 0.6,
                 baseline_margin_m: 1.0,
+                closed_profile_fit: true,
                 ..LaserDoorParams::default()
             },
             window: 5,
             passes: 2,
             max_jump_m: 0.2,
+            track_estimate: true,
             min_plane_distance_m: 0.6,
+        }
+    }
+}
+
+impl LaserEstimatorConfig {
+    /// The settings for a learned detector: crops around the database prior only, the
+    /// input distribution the networks were trained on (seed 000 §5.2–5.4); tracking the
+    /// estimate measured worse with them (the regression suite's laser-cnn rows).
+    pub fn learned() -> Self {
+        Self {
+            track_estimate: false,
+            ..Self::default()
         }
     }
 }
@@ -87,6 +106,10 @@ pub struct LaserEstimator<R, D = HeuristicDoorDetector> {
     /// Time of the latest observations, seconds.
     now_s: f64,
 }
+
+/// Detections in the filter after which it is steady: a later detection further than
+/// [`LaserEstimatorConfig::max_jump_m`] is rejected.
+const STEADY_DETECTIONS: usize = 3;
 
 /// A detection older than this is not drawn: the overlay shows what the latest scans see,
 /// not what one saw before the door was passed, seconds.
@@ -136,12 +159,23 @@ impl<R: RngCore, D: DoorKeypointDetector> LaserEstimator<R, D> {
         self.stats
     }
 
+    /// The filtered estimate once the filter holds enough detections to reject a jump.
+    fn steady(&self) -> Option<(DoorKeypoints, f64)> {
+        self.filtered
+            .filter(|_| self.filter.len() >= STEADY_DETECTIONS)
+    }
+
     fn detect(&mut self, input: &EstimatorInput<'_>, map_from_laser: Pose2) {
         let Some(scan) = input.scan else { return };
         self.stats.scans += 1;
-        // Always crop around the database door seen through the believed pose: cropping
-        // around the last estimate would feed an error back into the next scan.
+        // Crop around the database door seen through the believed pose, or, with
+        // `track_estimate`, around the filtered door once the filter is steady: the
+        // believed pose drifts with odometry while the door stays put.
         let mut prior = input.door.clone();
+        if let (true, Some((k, _))) = (self.config.track_estimate, self.steady()) {
+            prior.hinge = k.hinge;
+            prior.lock = k.lock;
+        }
         let mut result = Err(LaserNotFound::NoDoorLine);
         for _ in 0..self.config.passes.max(1) {
             result = self
@@ -167,10 +201,7 @@ impl<R: RngCore, D: DoorKeypointDetector> LaserEstimator<R, D> {
         match &result {
             Ok(detection) => {
                 let in_map = detection.keypoints_in_laser.transformed(&map_from_laser);
-                let jump = self
-                    .filtered
-                    .filter(|_| self.filter.len() >= 3)
-                    .map(|(k, _)| k.hinge.distance(in_map.hinge));
+                let jump = self.steady().map(|(k, _)| k.hinge.distance(in_map.hinge));
                 if jump.is_some_and(|j| j > self.config.max_jump_m) {
                     self.stats.rejected += 1;
                 } else {

@@ -8,6 +8,7 @@ mod filter;
 pub mod histogram;
 mod keypoint_detector;
 mod line;
+mod profile;
 #[cfg(test)]
 mod test_support;
 
