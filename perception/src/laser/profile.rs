@@ -256,15 +256,34 @@ mod tests {
         }
     }
 
+    /// `office()`'s frame pieces as `DoorEntry::frame_rects` builds them: the jambs and
+    /// the stops, canonical `[x0, x1, y0, y1]`, metres.
+    const OFFICE_FRAME: [[f64; 4]; 4] = [
+        [-0.05, 0.0, -0.065, 0.0],
+        [0.95, 1.0, -0.065, 0.0],
+        [0.0, 0.024, -0.065, -0.047],
+        [0.926, 0.95, -0.065, -0.047],
+    ];
+
     #[test]
     fn the_outside_profile_of_a_flush_office_door_is_a_leaf_recessed_between_its_stops() {
         let g = office();
-        let rects = [
-            [-0.05, 0.0, -0.065, 0.0],
-            [0.95, 1.0, -0.065, 0.0],
-            [0.0, 0.024, -0.065, -0.047],
-            [0.926, 0.95, -0.065, -0.047],
-        ];
+        let door = doorsim_msgs::DoorEntry {
+            id: "office".into(),
+            hinge: Point2::new(0.0, 0.0),
+            lock: Point2::new(0.95, 0.0),
+            direction: doorsim_msgs::OpeningDirection::Left,
+            geometry: g.clone(),
+        };
+        let built = door.frame_rects();
+        assert_eq!(built.len(), OFFICE_FRAME.len());
+        for (b, o) in built.iter().zip(&OFFICE_FRAME) {
+            assert!(
+                b.iter().zip(o).all(|(x, y)| (x - y).abs() < 1e-9),
+                "{b:?} vs {o:?}"
+            );
+        }
+        let rects = OFFICE_FRAME;
         let p = profile(&g, &rects, ViewSide::Outside);
         let heights: Vec<(f64, f64, f64)> =
             p.iter().map(|p| (p.x0_m, p.x1_m, p.height_m)).collect();
@@ -311,12 +330,7 @@ mod tests {
     #[test]
     fn a_recessed_leaf_in_one_centimetre_noise_is_placed_within_a_centimetre() {
         let g = office();
-        let rects = [
-            [-0.05, 0.0, -0.065, 0.0],
-            [0.95, 1.0, -0.065, 0.0],
-            [0.0, 0.024, -0.065, -0.047],
-            [0.926, 0.95, -0.065, -0.047],
-        ];
+        let rects = OFFICE_FRAME;
         let pieces = profile(&g, &rects, ViewSide::Outside);
         let line = Line2 {
             point: Point2::new(0.0, -0.05),
