@@ -176,12 +176,15 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
         Ok(fresh) => vdt_bench(&fresh, &scenario.doors[scenario.task.door_index].entry, 40),
         Err(_) => [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]],
     };
-    let playbot = build().ok().and_then(|fresh| {
-        crate::playbot_bench::run(
-            &fresh,
-            &scenario.doors[scenario.task.door_index].entry,
-            REPEATS,
-        )
+    let playbot = [1, 2, 3].map(|phase| {
+        build().ok().and_then(|fresh| {
+            crate::playbot_bench::run(
+                &fresh,
+                &scenario.doors[scenario.task.door_index].entry,
+                phase,
+                REPEATS,
+            )
+        })
     });
     std::hint::black_box(checksum);
     let [render_moving, render_static, render_points] = render;
@@ -245,7 +248,10 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
             None,
         ),
     ]);
-    figures.extend(playbot_figures(playbot));
+    let [phase_one, phase_two, phase_three] = playbot;
+    figures.extend(playbot_figures(phase_one));
+    figures.extend(later_phase_figures(2, phase_two));
+    figures.extend(later_phase_figures(3, phase_three));
     figures.push(Figure::of(
         "seed 003 RGB-D recogniser on a 640×480 Kinect-v1 depth frame, one core, rendering excluded",
         "frames/s",
@@ -295,6 +301,49 @@ fn playbot_figures(bench: Option<crate::playbot_bench::PlaybotBench>) -> Vec<Fig
         ),
         Figure::of(
             "its door centre's distance from the truth (3 m out, 0.5 m aside)",
+            "cm",
+            error,
+            Some(Target::AtMost(5.0)),
+        ),
+    ]
+}
+
+/// Seed 002's later-phase figures: the search time of phase `phase` (2 or 3) and its
+/// corners (NaN, so not met, without a renderer).
+fn later_phase_figures(
+    phase: u32,
+    bench: Option<crate::playbot_bench::PlaybotBench>,
+) -> Vec<Figure> {
+    let (time, corners, error) = match bench {
+        Some(b) => (
+            b.search_s,
+            vec![b.stats.corners as f64],
+            vec![b.error_m * 100.0],
+        ),
+        None => (vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]),
+    };
+    let (name, out) = if phase == 2 {
+        ("II", "2.5 m")
+    } else {
+        ("III", "2 m")
+    };
+    vec![
+        Figure::of(
+            format!(
+                "seed 002 phase-{name} door localisation: three views from {out}, the search about a door 10 cm and 5° off (2 cores; paper ≈ 5 s on 4)"
+            ),
+            "s",
+            time,
+            Some(Target::AtMost(5.0)),
+        ),
+        Figure::of(
+            "its corners over the three views (paper ≈ 4,000)",
+            "corners",
+            corners,
+            None,
+        ),
+        Figure::of(
+            format!("its door centre's distance from the truth ({out} out)"),
             "cm",
             error,
             Some(Target::AtMost(5.0)),

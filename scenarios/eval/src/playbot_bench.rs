@@ -1,7 +1,10 @@
-//! Seed 002's phase-I door search timed on rendered views: the bench room's door seen
-//! from 3 m before it and 0.5 m aside through the Bumblebee-like camera on the Playbot
-//! head, five views at (−20…20° pan, 20° up) as §5 takes them; corners, Canny lines and
-//! the multiscale search of §3.3–3.4 on both cores (rayon), as the stack runs them.
+//! Seed 002's door search of each phase timed on rendered views of the bench room's door
+//! through the Bumblebee-like camera on the Playbot head, as §5 takes them: phase I from
+//! 3 m before the door and 0.5 m aside, five views at (−20…20° pan, 20° up), searched in
+//! the first region; phases II and III from 2.5 m and 2 m (the 2 m visibility horizon,
+//! §3.5), three tilts (26°, 10°, −6° up) at the pan that centres the door, searched about
+//! a previous phase's door 10 cm and 5° off. Corners, Canny lines and the multiscale search
+//! of §3.3–3.4 on both cores (rayon), as the stack runs them.
 
 use doorsim_camera::{CameraState, Exposure, capture};
 use doorsim_msgs::image::GreyImage;
@@ -26,14 +29,27 @@ pub struct PlaybotBench {
     pub error_m: f64,
 }
 
-/// The phase-I bench, repeated `repeats` times; `None` without a renderer.
-pub fn run(sim: &Sim, door: &DoorEntry, repeats: usize) -> Option<PlaybotBench> {
-    let map_from_base = viewpoint(door);
-    let frames = render_views(sim, map_from_base)?;
+/// Phase `phase`'s (1, 2 or 3) bench, repeated `repeats` times; `None` without a
+/// renderer.
+pub fn run(sim: &Sim, door: &DoorEntry, phase: u32, repeats: usize) -> Option<PlaybotBench> {
+    let map_from_base = viewpoint(door, phase);
+    let truth = truth_in_base(door, map_from_base);
+    let frames = render_views(sim, map_from_base, &views_deg(phase, truth))?;
     let face = face_seen(door, map_from_base);
     let model = FrameModel::for_door(door, face, 2.05, 0.05);
-    let phase = PhaseSearch::phase_one();
-    let region = phase.first_region(&model);
+    let (settings, region) = match phase {
+        1 => {
+            let s = PhaseSearch::phase_one();
+            let r = s.first_region(&model);
+            (s, r)
+        }
+        _ => {
+            let s = PhaseSearch::later_phase(if phase == 2 { 0.005 } else { 0.0025 });
+            let r = s.region_about(previous_estimate(&model, truth), PREVIOUS_YAW_ERROR_RAD);
+            (s, r)
+        }
+    };
+    let phase = settings;
     let features = FeatureConfig::default();
     let mut search_s = Vec::with_capacity(repeats);
     let mut last = None;
@@ -48,7 +64,6 @@ pub fn run(sim: &Sim, door: &DoorEntry, repeats: usize) -> Option<PlaybotBench> 
         last = Some(result);
     }
     let (found, stats) = last?;
-    let truth = truth_in_base(door, map_from_base);
     let error_m = found.map_or(f64::NAN, |h| {
         let [x, y, _] = h.centre_in_base_m;
         truth.distance(Point2::new(x, y))
@@ -60,12 +75,46 @@ pub fn run(sim: &Sim, door: &DoorEntry, repeats: usize) -> Option<PlaybotBench> 
     })
 }
 
-/// 3 m before the door centre on the side the leaf does not swing to, 0.5 m aside,
-/// facing the wall.
-fn viewpoint(door: &DoorEntry) -> Pose2 {
+/// A previous phase's door error for the later phases' regions: along and across the
+/// door (the base frame's y and x here), metres, …
+const PREVIOUS_ERROR_M: [f64; 2] = [0.1, 0.1];
+/// … and in yaw, radians.
+const PREVIOUS_YAW_ERROR_RAD: f64 = 0.0873;
+
+/// Before the door centre on the side the leaf does not swing to, facing the wall: phase
+/// I 3 m out and 0.5 m aside, phase II 2.5 m out and 0.25 m aside, phase III at the 2 m
+/// horizon on the door's normal.
+fn viewpoint(door: &DoorEntry, phase: u32) -> Pose2 {
+    let (out_m, aside_m) = match phase {
+        1 => (3.0, 0.5),
+        2 => (2.5, 0.25),
+        _ => (2.0, 0.0),
+    };
     let outward = door.swing_normal().scale(-1.0);
-    let at = door.to_map(Point2::new(0.5 * door.width() + 0.5, 0.0)) + outward.scale(3.0);
+    let at = door.to_map(Point2::new(0.5 * door.width() + aside_m, 0.0)) + outward.scale(out_m);
     Pose2::from_parts(at, outward.scale(-1.0).angle())
+}
+
+/// The phase's views as (pan left, tilt up), degrees: phase I's five (§5), or the later
+/// phases' three tilts at the pan of the door centre `truth` (base frame).
+fn views_deg(phase: u32, truth: Point2) -> Vec<[f64; 2]> {
+    let gains = doorsim_control::PlaybotGains::default();
+    if phase == 1 {
+        return gains.first_views_deg.to_vec();
+    }
+    let pan_deg = truth.angle().to_degrees();
+    gains
+        .later_tilts_up_deg
+        .iter()
+        .map(|&up| [pan_deg, up])
+        .collect()
+}
+
+/// The door centre a previous phase left: the model centre's height over `truth` (base
+/// frame) moved by [`PREVIOUS_ERROR_M`], metres.
+fn previous_estimate(model: &FrameModel, truth: Point2) -> [f64; 3] {
+    let [along, across] = PREVIOUS_ERROR_M;
+    [truth.x + across, truth.y + along, model.centre().z]
 }
 
 /// The door centre (the mean of the model's corners) in the base frame.
@@ -74,8 +123,9 @@ fn truth_in_base(door: &DoorEntry, map_from_base: Pose2) -> Point2 {
     map_from_base.inverse().transform_point(centre)
 }
 
-/// Phase I's five grey frames from `map_from_base`, with the Kinect-like grey noise.
-fn render_views(sim: &Sim, map_from_base: Pose2) -> Option<Vec<CameraFrame>> {
+/// The grey frames of `views` (pan left, tilt up, degrees) from `map_from_base`, with the
+/// Kinect-like grey noise.
+fn render_views(sim: &Sim, map_from_base: Pose2, views: &[[f64; 2]]) -> Option<Vec<CameraFrame>> {
     let mut renderer = Renderer::new(Backend::Auto).ok()?;
     let scene = doorsim_camera::SceneConfig::default();
     renderer
@@ -91,7 +141,7 @@ fn render_views(sim: &Sim, map_from_base: Pose2) -> Option<Vec<CameraFrame>> {
     let world_from_base = doorsim_camera::world_from_base(map_from_base);
     let mut head = PanTilt::new(PanTiltSpec::playbot_waist());
     let mut frames = Vec::new();
-    for [pan_deg, up_deg] in doorsim_control::PlaybotGains::default().first_views_deg {
+    for &[pan_deg, up_deg] in views {
         head.command(pan_deg.to_radians(), -up_deg.to_radians());
         for _ in 0..200 {
             head.step(0.01);

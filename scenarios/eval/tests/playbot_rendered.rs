@@ -14,7 +14,7 @@ fn a_rendered_door_three_metres_out_is_localised_to_within_five_centimetres() {
     let sim =
         doorsim_sim::Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s).unwrap();
     let door = &scenario.doors[scenario.task.door_index].entry;
-    let bench = doorsim_eval::playbot_bench::run(&sim, door, 1).expect("a renderer");
+    let bench = doorsim_eval::playbot_bench::run(&sim, door, 1, 1).expect("a renderer");
     assert!(
         bench.error_m < 0.05,
         "{} m ({:?})",
@@ -25,6 +25,32 @@ fn a_rendered_door_three_metres_out_is_localised_to_within_five_centimetres() {
     assert_eq!(h.len(), 5);
     assert!(h.windows(2).all(|w| w[1] < 2 * w[0]), "{h:?}");
     assert!(bench.stats.corners > 100, "{:?}", bench.stats);
+}
+
+/// Phases II and III (§5): three tilts at the pan of the door from 2.5 m and 2 m, searched
+/// about a previous phase's door 10 cm and 5° off, find the door within the 5 cm the arm
+/// needs.
+#[test]
+fn a_rendered_door_in_the_later_phases_views_is_localised_to_within_five_centimetres() {
+    let presets = Presets::builtin().unwrap();
+    let scenario = doorsim_eval::bench::default_scenario(&presets).unwrap();
+    let setup = scenario.sample(0).unwrap();
+    let door = &scenario.doors[scenario.task.door_index].entry;
+    for phase in [2, 3] {
+        let sim = doorsim_sim::Sim::new(&setup.world, &scenario.robot, setup.start, scenario.dt_s)
+            .unwrap();
+        let bench = doorsim_eval::playbot_bench::run(&sim, door, phase, 1).expect("a renderer");
+        eprintln!(
+            "phase {phase}: {} m, {:?}, {:?} s",
+            bench.error_m, bench.stats, bench.search_s
+        );
+        assert!(
+            bench.error_m < 0.05,
+            "phase {phase}: {} m ({:?})",
+            bench.error_m,
+            bench.stats
+        );
+    }
 }
 
 /// Seed 002 §4.1 on rendered close views the committed cascade never saw (a seed of its
