@@ -20,7 +20,7 @@
 use crate::seed001::{percent, write_files};
 use doorsim_batch::batch::BatchError;
 use doorsim_perception::playbot::PhaseSearch;
-use doorsim_runner::{Outcome, StageTime, TrialResult};
+use doorsim_runner::{EstimateError, Outcome, StageTime, TrialResult};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -107,13 +107,21 @@ pub struct Seed002Report {
     pub rows: Vec<Seed002Row>,
 }
 
-/// Whether a stage entry's door estimate was within the localisation tolerance.
+/// Whether the door's own position is off by at most `limit_m`: its centre as the robot
+/// sees it, where the result has it, else the robot's position in the door frame (which
+/// adds the yaw error times the distance).
+fn door_within(e: &EstimateError, limit_m: f64) -> bool {
+    e.door_centre_m.map_or_else(
+        || e.along_m.abs() <= limit_m && e.across_m.abs() <= limit_m,
+        |d| d <= limit_m,
+    )
+}
+
+/// Whether a stage entry's door estimate was within the localisation tolerance: the door
+/// centre within [`LOCALISED_M`], the yaw within [`LOCALISED_RAD`].
 fn within_tolerance(s: &StageTime) -> bool {
-    s.estimate_error.is_some_and(|e| {
-        e.along_m.abs() <= LOCALISED_M
-            && e.across_m.abs() <= LOCALISED_M
-            && e.yaw_rad.abs() <= LOCALISED_RAD
-    })
+    s.estimate_error
+        .is_some_and(|e| door_within(&e, LOCALISED_M) && e.yaw_rad.abs() <= LOCALISED_RAD)
 }
 
 /// Whether a trial's stack entered the unlatch with its door estimate within tolerance.
@@ -129,9 +137,8 @@ fn localised(r: &TrialResult) -> bool {
 fn within_next_region(s: &StageTime) -> bool {
     let next = PhaseSearch::later_phase(0.005);
     let [zvar, xvar, _] = next.centre_var_m;
-    s.estimate_error.is_some_and(|e| {
-        e.along_m.abs() <= xvar && e.across_m.abs() <= zvar && e.yaw_rad.abs() <= next.yaw_var_rad
-    })
+    s.estimate_error
+        .is_some_and(|e| door_within(&e, zvar.min(xvar)) && e.yaw_rad.abs() <= next.yaw_var_rad)
 }
 
 /// A phased approach's searches (looks), those that localised the door within the
@@ -353,6 +360,7 @@ mod tests {
                 along_m: error_m,
                 across_m: 0.0,
                 yaw_rad: 0.0,
+                door_centre_m: None,
             }),
         }
     }
@@ -412,6 +420,26 @@ mod tests {
     }
 
     #[test]
+    fn a_door_localised_is_judged_by_its_centre_not_by_the_robot_in_its_frame() {
+        // From 2 m, 1.5° of yaw puts the robot 5.2 cm off along the door while the door's
+        // centre is 1 cm off: localised. Older results without the centre fall back.
+        let stage = |door_centre_m| StageTime {
+            stage: "approach".into(),
+            entered_s: 0.0,
+            duration_s: 1.0,
+            estimate_error: Some(EstimateError {
+                along_m: 0.052,
+                across_m: 0.01,
+                yaw_rad: 1.5f64.to_radians(),
+                door_centre_m,
+            }),
+        };
+        assert!(within_tolerance(&stage(Some(0.01))));
+        assert!(!within_tolerance(&stage(Some(0.06))));
+        assert!(!within_tolerance(&stage(None)));
+    }
+
+    #[test]
     fn each_look_of_a_phased_approach_is_a_localisation_judged_as_its_approach_begins() {
         let phased = [
             "look", "approach", "look", "approach", "look", "approach", "align", "unlatch",
@@ -424,6 +452,7 @@ mod tests {
             along_m: 0.08,
             across_m: 0.0,
             yaw_rad: 0.0,
+            door_centre_m: None,
         });
         poor.stage_times.truncate(5);
         let report = evaluate(&[good, poor]);

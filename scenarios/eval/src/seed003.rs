@@ -317,6 +317,7 @@ mod tests {
                 along_m: -0.02,
                 across_m: 0.04,
                 yaw_rad: 0.01,
+                door_centre_m: None,
             }),
         }];
         let b = stopped(

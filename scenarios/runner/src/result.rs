@@ -132,15 +132,24 @@ pub struct EstimateError {
     pub across_m: f64,
     /// Estimated minus true base heading, radians in (−π, π].
     pub yaw_rad: f64,
+    /// Distance between the estimated and the true opening centre as the robot sees them
+    /// (base frame), metres: the door's own position error. `along_m` and `across_m` are
+    /// the robot's position in the door's frame, so they add the yaw error times the
+    /// distance to the door (1° from 2 m is 3.5 cm). Absent in older files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub door_centre_m: Option<f64>,
 }
 
 impl EstimateError {
-    /// The error of `estimated` against `truth`, both `door_from_base`.
-    pub fn of(estimated: Pose2, truth: Pose2) -> Self {
+    /// The error of `estimated` against `truth`, both `door_from_base`, with the opening's
+    /// centre at `centre_in_door` (door frame, metres).
+    pub fn of(estimated: Pose2, truth: Pose2, centre_in_door: Point2) -> Self {
+        let seen = |door_from_base: Pose2| door_from_base.inverse().transform_point(centre_in_door);
         Self {
             along_m: estimated.x - truth.x,
             across_m: estimated.y - truth.y,
             yaw_rad: doorsim_msgs::normalize_angle(estimated.theta - truth.theta),
+            door_centre_m: Some(seen(estimated).distance(seen(truth))),
         }
     }
 }
@@ -204,4 +213,33 @@ pub struct TrialResult {
     pub faults: Vec<crate::faults::FaultEvent>,
     /// Wall-clock time of the trial, seconds (the only non-deterministic field).
     pub wall_time_s: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_door_turned_about_its_centre_is_off_along_by_the_distance_but_not_in_its_centre() {
+        let centre = Point2::new(0.45, 0.0);
+        // The robot 2 m before the opening's centre, facing it.
+        let truth = Pose2::new(0.45, -2.0, std::f64::consts::FRAC_PI_2);
+        // The estimate turns the door by 1° about its centre: in the door frame the robot
+        // turns by −1° about the centre.
+        let turn = Pose2::from_parts(centre, 0.0)
+            * Pose2::new(0.0, 0.0, -1f64.to_radians())
+            * Pose2::from_parts(-centre, 0.0);
+        let e = EstimateError::of(turn * truth, truth, centre);
+        assert!(
+            (e.along_m.abs() - 2.0 * 1f64.to_radians()).abs() < 1e-3,
+            "{e:?}"
+        );
+        assert!(e.door_centre_m.is_some_and(|d| d < 1e-9), "{e:?}");
+        // Turned about the robot instead, the door's centre moves by the same 3.5 cm.
+        let turned = truth * Pose2::new(0.0, 0.0, 1f64.to_radians());
+        let e = EstimateError::of(turned, truth, centre);
+        assert!(e.along_m.abs() < 1e-9, "{e:?}");
+        let d = e.door_centre_m.unwrap_or(f64::NAN);
+        assert!((d - 2.0 * 1f64.to_radians()).abs() < 1e-3, "{e:?}");
+    }
 }

@@ -263,8 +263,10 @@ impl<'a> Trial<'a> {
 
     /// The error of an estimated `door_from_base` against the true one now.
     fn estimate_error(&self, door_from_base: Pose2) -> EstimateError {
-        let truth = self.task_door().map_from_door().inverse() * self.sim.robot_pose();
-        EstimateError::of(door_from_base, truth)
+        let door = self.task_door();
+        let truth = door.map_from_door().inverse() * self.sim.robot_pose();
+        let centre = doorsim_msgs::Point2::new(0.5 * door.width(), 0.0);
+        EstimateError::of(door_from_base, truth, centre)
     }
 
     /// The stage the stack reported at its latest tick.
