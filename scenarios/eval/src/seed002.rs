@@ -124,12 +124,20 @@ fn within_tolerance(s: &StageTime) -> bool {
         .is_some_and(|e| door_within(&e, LOCALISED_M) && e.yaw_rad.abs() <= LOCALISED_RAD)
 }
 
-/// Whether a trial's stack entered the unlatch with its door estimate within tolerance.
+/// Whether a trial's stack entered the unlatch with its door estimate within tolerance:
+/// the robot's position in the door frame within [`LOCALISED_M`] (0.55 m before the
+/// handle, that is the error at the handle; the opening's centre lies half a door away
+/// and turns with the yaw), the yaw within [`LOCALISED_RAD`].
 fn localised(r: &TrialResult) -> bool {
     r.stage_times
         .iter()
         .find(|s| s.stage == "unlatch")
-        .is_some_and(within_tolerance)
+        .and_then(|s| s.estimate_error)
+        .is_some_and(|e| {
+            e.along_m.abs() <= LOCALISED_M
+                && e.across_m.abs() <= LOCALISED_M
+                && e.yaw_rad.abs() <= LOCALISED_RAD
+        })
 }
 
 /// Whether a stage entry's door estimate was inside the region phases II and III search
@@ -250,7 +258,7 @@ fn lines(row: &Seed002Row) -> Vec<[String; 3]> {
     let mut lines = Vec::new();
     if row.phases > 0 {
         lines.push([
-            "door frame localised per phase (within 5 cm, 3° as each approach begins)".into(),
+            "door frame localised per phase (its centre within 5 cm, yaw within 3°, as each approach begins)".into(),
             share(p.door_localised, p.door_phases),
             share(row.phases_localised, row.phases),
         ]);
@@ -462,7 +470,7 @@ mod tests {
         assert_eq!(row.phases_in_next_region, 5);
         let md = markdown(&report);
         assert!(
-            md.contains("| door frame localised per phase (within 5 cm, 3° as each approach begins) | 75/75 (100.0 %) | 4/6 (66.7 %) |"),
+            md.contains("| door frame localised per phase (its centre within 5 cm, yaw within 3°, as each approach begins) | 75/75 (100.0 %) | 4/6 (66.7 %) |"),
             "{md}"
         );
         assert!(
