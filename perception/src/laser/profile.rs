@@ -184,9 +184,9 @@ fn explained(sums: &Sums, pieces: &[Piece], a: f64, viewer: f64) -> Option<(f64,
 }
 
 /// The closed door placed along `line` by its depth profile `pieces` ([`profile`]), from
-/// the returns `points` (canonical frame) and the laser at `laser` (canonical frame); `noise_m` is the range
-/// noise's standard deviation. `None` when the profile explains too little or a rival
-/// placement explains nearly as much.
+/// the returns `points` and the laser at `laser` (both canonical frame, metres); `noise_m`
+/// is the range noise's standard deviation, metres. `None` when the profile explains too
+/// little or a rival placement explains nearly as much.
 pub(crate) fn fit_closed_profile(
     points: &[Point2],
     line: &Line2,
