@@ -163,21 +163,12 @@ impl PlaybotStack {
         }
     }
 
-    /// The search settings of `phase` (§5: grains 1 / 0.5 / 0.25 cm).
-    fn phase_search(phase: u32) -> PhaseSearch {
-        match phase {
-            1 => PhaseSearch::phase_one(),
-            2 => PhaseSearch::later_phase(0.005),
-            _ => PhaseSearch::later_phase(0.0025),
-        }
-    }
-
     /// Searches the kept views for `phase` and hands the result to the behaviour.
     fn search(&mut self, obs: &Observations, phase: u32) {
         let believed = obs.believed_map_from_base();
         let face = face_seen(&obs.door, believed);
         let model = FrameModel::for_door(&obs.door, face, OPENING_HEIGHT_M, HEAD_M);
-        let settings = Self::phase_search(phase);
+        let settings = PhaseSearch::of_phase(phase);
         let region = match self.localised {
             Some(l) if phase > 1 => {
                 let expected = l.in_base(obs.odom_from_base);

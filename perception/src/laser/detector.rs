@@ -495,21 +495,23 @@ impl HeuristicDoorDetector {
         } else {
             0.0
         };
+        let ends = [run.first, run.last].map(|k| line.at(line.along(self.points[k])));
+        let located = |hinge: Point2, corner: Point2, confidence: f64| Located {
+            hinge,
+            lock: hinge + baseline_dir.scale(door.width()),
+            corner,
+            opening,
+            confidence,
+            ends,
+            baseline,
+        };
         let profiled = (closed && self.params.closed_profile_fit)
             .then(|| self.closed_by_profile(door, &line, laser_in_door, side))
             .flatten();
-        if let Some(located) = profiled {
-            return located.map(|hinge| Located {
-                hinge,
-                lock: hinge + baseline_dir.scale(door.width()),
-                corner: hinge + line.direction.scale(reach * line.direction.x.signum()),
-                opening,
-                confidence: 1.0,
-                ends: [
-                    line.at(line.along(self.points[run.first])),
-                    line.at(line.along(self.points[run.last])),
-                ],
-                baseline,
+        if let Some(hinge) = profiled {
+            return hinge.map(|hinge| {
+                let corner = hinge + line.direction.scale(reach * line.direction.x.signum());
+                located(hinge, corner, 1.0)
             });
         }
         let edges = self.leaf_edges(&line, &run, tolerance, crop, face_offset);
@@ -534,18 +536,8 @@ impl HeuristicDoorDetector {
         let inside_face = |s: f64| line.at(s) + line.direction.perp().scale(face_shift);
         let hinge = inside_face(hinge_s);
         let coverage = (run.length_m / (0.5 * g.width_inside)).min(1.0);
-        Ok(Located {
-            hinge,
-            lock: hinge + baseline_dir.scale(door.width()),
-            corner: inside_face(hinge_s + reach),
-            opening,
-            confidence: coverage * estimates.len() as f64 / f64::from(expected),
-            ends: [
-                line.at(line.along(self.points[run.first])),
-                line.at(line.along(self.points[run.last])),
-            ],
-            baseline,
-        })
+        let confidence = coverage * estimates.len() as f64 / f64::from(expected);
+        Ok(located(hinge, inside_face(hinge_s + reach), confidence))
     }
 
     /// The closed leaf's hinge placed by the frame's depth profile: `None` where the profile
@@ -1013,7 +1005,7 @@ mod tests {
         // 1 cm range noise §5.1.2's first outlier was often noise, and the door slid along
         // the wall by up to a leaf's width (seed002_laser_tiago: 7 of 25 unlatches
         // failed). The profile fit places it by all returns together.
-        use rand::Rng;
+        use crate::laser::test_support::gaussian;
         let door = door();
         let map_from_laser = Pose2::new(1.3, -1.4, 110f64.to_radians());
         // The believed pose puts the database door 0.35 m along and 2° off.
@@ -1043,10 +1035,7 @@ mod tests {
             for _ in 0..20 {
                 let mut scan = clean.clone();
                 for r in &mut scan.ranges {
-                    // Box–Muller: 1 cm standard deviation.
-                    let (u, v): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());
-                    let n = 0.01 * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos();
-                    *r += n as f32;
+                    *r += gaussian(&mut rng, 0.01) as f32;
                 }
                 if let Ok(d) = detector.detect(&scan, &prior, map_from_laser, &mut rng) {
                     errors.push(d.keypoints_in_laser.hinge.distance(truth.hinge));

@@ -35,8 +35,6 @@ pub(crate) struct ProfileFit {
     pub hinge: Point2,
     /// The line offset of the leaf's inside face (canonical y = 0), metres.
     pub face_offset_m: f64,
-    /// The returns' variance the profile explains, in units of the range noise variance.
-    pub energy: f64,
 }
 
 /// What the fit needs beyond the returns.
@@ -230,14 +228,14 @@ pub(crate) fn fit_closed_profile(
         hinge_s_m: a,
         hinge: line.at(a) + line.direction.perp().scale(c),
         face_offset_m: c,
-        energy: energy / variance,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{Rng, SeedableRng};
+    use crate::laser::test_support::gaussian;
+    use rand::SeedableRng;
 
     fn office() -> DoorGeometry {
         DoorGeometry {
@@ -309,11 +307,6 @@ mod tests {
     /// `hinge_x`, orthographic, every 6 mm, with 1 cm noise.
     fn returns(pieces: &[Piece], hinge_x: f64, seed: u64) -> Vec<Point2> {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        // Box–Muller: 1 cm standard deviation.
-        let mut noise = || {
-            let (u, v): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());
-            0.01 * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-        };
         let mut points = Vec::new();
         let mut x = -1.0;
         while x < 2.0 {
@@ -321,7 +314,7 @@ mod tests {
                 .iter()
                 .find(|p| p.x0_m <= x - hinge_x && x - hinge_x < p.x1_m)
                 .map_or(0.05, |p| p.height_m);
-            points.push(Point2::new(x, -h + noise()));
+            points.push(Point2::new(x, -h + gaussian(&mut rng, 0.01)));
             x += 0.006;
         }
         points

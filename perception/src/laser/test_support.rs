@@ -1,6 +1,13 @@
-//! Test fixtures: a door entry and a noise-free box ray caster.
+//! Test fixtures: a door entry, a noise-free box ray caster and normal noise.
 
 use doorsim_msgs::{DoorEntry, DoorGeometry, LaserScan, OpeningDirection, Point2, Pose2};
+use rand::Rng;
+
+/// A normal draw of standard deviation `sigma` (Box–Muller), in `sigma`'s unit.
+pub(crate) fn gaussian(rng: &mut impl Rng, sigma: f64) -> f64 {
+    let (u, v): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());
+    sigma * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+}
 
 pub(crate) fn door() -> DoorEntry {
     DoorEntry {

@@ -71,6 +71,15 @@ impl PhaseSearch {
         }
     }
 
+    /// The settings of phase `phase` (1, 2, later; §5: grains 1 / 0.5 / 0.25 cm).
+    pub fn of_phase(phase: u32) -> Self {
+        match phase {
+            1 => Self::phase_one(),
+            2 => Self::later_phase(0.005),
+            _ => Self::later_phase(0.0025),
+        }
+    }
+
     /// Phase I's region: Zmean = 3 m ahead, Xmean = 0, Ymean = the model centre's
     /// height, degreeMean = 0.
     pub fn first_region(&self, model: &FrameModel) -> SearchRegion {

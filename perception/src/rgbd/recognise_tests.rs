@@ -33,14 +33,19 @@ fn plane_of(from: [f64; 2], to: [f64; 2], first: usize) -> Plane {
     }
 }
 
+/// A wall facing the sensor at depth `z_m`, metres, with no inliers.
+fn facing_wall(z_m: f64) -> Plane {
+    Plane {
+        normal: [0.0, 0.0, -1.0],
+        d: -z_m,
+        inliers: Vec::new(),
+    }
+}
+
 #[test]
 fn regression_a_jambs_reveal_fitted_askew_made_an_open_door_semi_open() {
     let (a, b) = ([-0.4, 1.5], [0.4, 1.5]);
-    let wall = Plane {
-        normal: [0.0, 0.0, -1.0],
-        d: -1.5,
-        inliers: Vec::new(),
-    };
+    let wall = facing_wall(1.5);
     // A reveal's narrow strip at the lock-side jamb, fitted 40° off the wall.
     let reveal = ([0.30, 1.56], [0.36, 1.63]);
     // A leaf at 40° from the hinge at b, across the opening.
@@ -149,11 +154,7 @@ fn a_doors_centroid_comes_forward_to_its_reveals_front_when_the_face_is_out_of_t
 fn a_leaf_seen_by_its_edge_alone_is_semi_open_only_between_the_frame_and_an_open_leaf() {
     // A wall 0.9 m opening at z 1.5; only edges behind it, no leaf plane.
     let (a, b) = ([-0.45, 1.5], [0.45, 1.5]);
-    let wall = Plane {
-        normal: [0.0, 0.0, -1.0],
-        d: -1.5,
-        inliers: Vec::new(),
-    };
+    let wall = facing_wall(1.5);
     let no_points = |_: usize| [0.0; 3];
     let view = View {
         cloud_point: &no_points,

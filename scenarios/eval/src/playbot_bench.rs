@@ -37,19 +37,12 @@ pub fn run(sim: &Sim, door: &DoorEntry, phase: u32, repeats: usize) -> Option<Pl
     let frames = render_views(sim, map_from_base, &views_deg(phase, truth))?;
     let face = face_seen(door, map_from_base);
     let model = FrameModel::for_door(door, face, 2.05, 0.05);
-    let (settings, region) = match phase {
-        1 => {
-            let s = PhaseSearch::phase_one();
-            let r = s.first_region(&model);
-            (s, r)
-        }
-        _ => {
-            let s = PhaseSearch::later_phase(if phase == 2 { 0.005 } else { 0.0025 });
-            let r = s.region_about(previous_estimate(&model, truth), PREVIOUS_YAW_ERROR_RAD);
-            (s, r)
-        }
+    let settings = PhaseSearch::of_phase(phase);
+    let region = if phase == 1 {
+        settings.first_region(&model)
+    } else {
+        settings.region_about(previous_estimate(&model, truth), PREVIOUS_YAW_ERROR_RAD)
     };
-    let phase = settings;
     let features = FeatureConfig::default();
     let mut search_s = Vec::with_capacity(repeats);
     let mut last = None;
@@ -59,7 +52,7 @@ pub fn run(sim: &Sim, door: &DoorEntry, phase: u32, repeats: usize) -> Option<Pl
             .iter()
             .filter_map(|f| View::from_frame(f, &features))
             .collect();
-        let result = search(&views, &model, &region, &phase.params);
+        let result = search(&views, &model, &region, &settings.params);
         search_s.push(started.elapsed().as_secs_f64());
         last = Some(result);
     }

@@ -111,10 +111,14 @@ pub struct Seed002Report {
 /// sees it, where the result has it, else the robot's position in the door frame (which
 /// adds the yaw error times the distance).
 fn door_within(e: &EstimateError, limit_m: f64) -> bool {
-    e.door_centre_m.map_or_else(
-        || e.along_m.abs() <= limit_m && e.across_m.abs() <= limit_m,
-        |d| d <= limit_m,
-    )
+    e.door_centre_m
+        .map_or_else(|| robot_within(e, limit_m), |d| d <= limit_m)
+}
+
+/// Whether the robot's position in the door frame is off by at most `limit_m` along and
+/// across the door.
+fn robot_within(e: &EstimateError, limit_m: f64) -> bool {
+    e.along_m.abs() <= limit_m && e.across_m.abs() <= limit_m
 }
 
 /// Whether a stage entry's door estimate was within the localisation tolerance: the door
@@ -133,11 +137,7 @@ fn localised(r: &TrialResult) -> bool {
         .iter()
         .find(|s| s.stage == "unlatch")
         .and_then(|s| s.estimate_error)
-        .is_some_and(|e| {
-            e.along_m.abs() <= LOCALISED_M
-                && e.across_m.abs() <= LOCALISED_M
-                && e.yaw_rad.abs() <= LOCALISED_RAD
-        })
+        .is_some_and(|e| robot_within(&e, LOCALISED_M) && e.yaw_rad.abs() <= LOCALISED_RAD)
 }
 
 /// Whether a stage entry's door estimate was inside the region phases II and III search
