@@ -20,6 +20,7 @@ pub mod pose;
 pub mod refine;
 pub mod segments;
 pub mod temporal;
+pub mod upright;
 
 use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
@@ -75,6 +76,11 @@ pub struct VdtConfig {
     pub max_orientation_correction_rad: f64,
     /// Largest distance between the refined and the tracked door centre, metres.
     pub max_refined_shift_m: f64,
+    /// A frame's matches are kept for the refinement when its top hypothesis lies this
+    /// close to the estimate, metres …
+    pub bearing_gate_m: f64,
+    /// … plus this fraction of the distance from the camera.
+    pub bearing_gate_fraction: f64,
 }
 
 impl Default for VdtConfig {
@@ -98,6 +104,8 @@ impl Default for VdtConfig {
             max_theta_std_rad: 2.5f64.to_radians(),
             max_orientation_correction_rad: 25f64.to_radians(),
             max_refined_shift_m: 0.25,
+            bearing_gate_m: 0.03,
+            bearing_gate_fraction: 0.015,
         }
     }
 }
@@ -357,18 +365,31 @@ impl Local {
         let in_view = |c: Point2| opening_in_image(odom_from_optical, k, c, along);
         self.tracker
             .update(&new, camera_in_odom, in_view, &cfg.temporal);
-        let t = &cfg.temporal;
-        let confirmed = match (self.tracker.best(), report.centres_in_odom.first()) {
-            (Some(best), Some(c)) => {
-                let gate = t.gate_m + t.gate_fraction * c.distance(camera_in_odom);
-                best.centre_in_odom.distance(*c) < gate
-            }
-            _ => false,
-        };
+        // The bearings are the frame's top hypothesis's matches: they are kept only
+        // once vision has corrected the prior and where that hypothesis is the estimate.
+        let estimate = self
+            .odom_from_door
+            .transform_point(self.model_centre(camera_in_odom));
+        let confirmed = self.corrected
+            && report.centres_in_odom.first().is_some_and(|c| {
+                let gate =
+                    cfg.bearing_gate_m + cfg.bearing_gate_fraction * c.distance(camera_in_odom);
+                estimate.distance(*c) < gate
+            });
         if confirmed {
             self.refiner.extend(bearings);
         }
         self.correct(camera_in_odom, cfg);
+        let moved = self
+            .odom_from_door
+            .transform_point(self.model_centre(camera_in_odom))
+            .distance(estimate);
+        if moved
+            > cfg.bearing_gate_m + cfg.bearing_gate_fraction * estimate.distance(camera_in_odom)
+        {
+            // Another hypothesis won: the stored matches were the old one's.
+            self.refiner.clear();
+        }
     }
 
     /// The estimate from the tracked hypothesis (its centre, the prior's frozen

@@ -102,6 +102,12 @@ impl PoseRefiner {
         self.bearings.drain(..excess);
     }
 
+    /// Forgets every bearing (the estimate moved to another hypothesis: the stored
+    /// matches belong to the old one).
+    pub fn clear(&mut self) {
+        self.bearings.clear();
+    }
+
     /// Number of stored bearings.
     pub fn len(&self) -> usize {
         self.bearings.len()
@@ -118,7 +124,11 @@ impl PoseRefiner {
     /// when the normal equations are singular.
     pub fn refine(&self, initial: Pose2) -> Option<Refined> {
         let start = Params::from([initial.x, initial.y, initial.theta, 0.0, 0.0]);
-        let (first, _) = gauss_newton(&self.bearings, start)?;
+        // The pose alone first, with the camera's terms held at zero: from a start
+        // 15° off, a free focal scale can run to the degenerate −1 (every ray on the
+        // optical axis) before the pose has come near.
+        let (pose_only, _) = gauss_newton(&self.bearings, start, false)?;
+        let (first, _) = gauss_newton(&self.bearings, pose_only, true)?;
         let mut residuals: Vec<f64> = self
             .bearings
             .iter()
@@ -133,10 +143,16 @@ impl PoseRefiner {
             .filter(|b| residual(b, &first).abs() <= limit)
             .copied()
             .collect();
-        let (p, normal) = gauss_newton(&inliers, first)?;
-        summarise(&inliers, &p, &normal)
+        let (p, normal) = gauss_newton(&inliers, first, true)?;
+        let plausible = p[3].abs() <= MAX_BIAS_RAD && p[4].abs() <= MAX_SCALE_ERROR;
+        summarise(&inliers, &p, &normal).filter(|_| plausible)
     }
 }
+
+/// Largest bearing bias a fit may end at, radians: four prior standard deviations.
+const MAX_BIAS_RAD: f64 = 4.0 * BIAS_PRIOR_RAD;
+/// Largest focal scale error a fit may end at.
+const MAX_SCALE_ERROR: f64 = 2.0 * SCALE_PRIOR;
 
 /// Bearing residuals below this always count as inliers, radians.
 pub const MIN_INLIER_RAD: f64 = 0.002;
@@ -156,15 +172,20 @@ fn summarise(bearings: &[EdgeBearing], p: &Params, normal: &Normal) -> Option<Re
     })
 }
 
-/// Gauss–Newton over `bearings` from `start`: the parameters and their normal matrix.
-fn gauss_newton(bearings: &[EdgeBearing], start: Params) -> Option<(Params, Normal)> {
+/// Gauss–Newton over `bearings` from `start`, the camera's terms free or held: the
+/// parameters and their normal matrix.
+fn gauss_newton(
+    bearings: &[EdgeBearing],
+    start: Params,
+    camera_free: bool,
+) -> Option<(Params, Normal)> {
     if bearings.len() < 6 {
         return None;
     }
     let mut p = start;
     let mut normal = Normal::zeros();
     for _ in 0..ITERATIONS {
-        let (n, step) = gauss_newton_step(bearings, &p)?;
+        let (n, step) = gauss_newton_step(bearings, &p, camera_free)?;
         normal = n;
         p += step;
         if step.norm() < 1e-9 {
@@ -176,7 +197,11 @@ fn gauss_newton(bearings: &[EdgeBearing], start: Params) -> Option<(Params, Norm
 
 /// One Huber-weighted Gauss–Newton step with a numeric Jacobian and the priors on the
 /// camera's errors: the normal matrix and the step.
-fn gauss_newton_step(bearings: &[EdgeBearing], p: &Params) -> Option<(Normal, Params)> {
+fn gauss_newton_step(
+    bearings: &[EdgeBearing],
+    p: &Params,
+    camera_free: bool,
+) -> Option<(Normal, Params)> {
     const H: f64 = 1e-7;
     let mut normal = Normal::zeros();
     let mut gradient = Params::zeros();
@@ -197,7 +222,13 @@ fn gauss_newton_step(bearings: &[EdgeBearing], p: &Params) -> Option<(Normal, Pa
         gradient += j * (r * w);
     }
     for (k, sigma) in [(3, BIAS_PRIOR_RAD), (4, SCALE_PRIOR)] {
-        let weight = (BEARING_NOISE_RAD / sigma).powi(2);
+        // Held terms get a prior a million bearings strong.
+        let held = if camera_free {
+            1.0
+        } else {
+            1e6 * bearings.len() as f64
+        };
+        let weight = held * (BEARING_NOISE_RAD / sigma).powi(2);
         normal[(k, k)] += weight;
         gradient[k] += weight * p[k];
     }
@@ -300,6 +331,34 @@ mod tests {
             (r.focal_scale_error - camera.focal_scale_error).abs() < 0.01,
             "{r:?}"
         );
+    }
+
+    /// Regression (`seed001_short_range` trial 5): bearings that no door pose explains
+    /// (here every ray turned by its own 5–15°) ran the free focal scale to −0.94, every
+    /// ray onto the optical axis, and the door 60° round. A fit whose camera terms end
+    /// far outside their priors is no fit.
+    #[test]
+    fn regression_a_fit_whose_focal_scale_ran_to_minus_one_is_refused() {
+        let truth = Pose2::new(-0.4, 0.05, 0.0);
+        let mut refiner = PoseRefiner::default();
+        let scrambled = approach(truth, &jambs_and_casings(), CALIBRATED);
+        refiner.extend(scrambled.bearings.iter().enumerate().map(|(i, b)| {
+            let turn =
+                (5.0 + (i * 7 % 11) as f64).to_radians() * if i % 2 == 0 { 1.0 } else { -1.0 };
+            EdgeBearing {
+                direction: Pose2::new(0.0, 0.0, turn).transform_vector(b.direction),
+                ..*b
+            }
+        }));
+        let start = Pose2::new(-0.4, 0.05, -15f64.to_radians());
+        if let Some(r) = refiner.refine(start) {
+            assert!(r.focal_scale_error.abs() <= MAX_SCALE_ERROR, "{r:?}");
+            assert!(r.bias_rad.abs() <= MAX_BIAS_RAD, "{r:?}");
+        }
+        // The clean approach from the same start is still refined.
+        let clean = approach(truth, &jambs_and_casings(), CALIBRATED);
+        let r = clean.refine(start).unwrap();
+        assert!(r.odom_from_door.theta.abs() < 1e-4, "{r:?}");
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! of one edge that LSD broke apart (noise, an occluder, a texture seam) are joined again
 //! so that the length filter of §3.3 judges whole edges.
 
+use super::upright;
 use doorsim_msgs::image::GreyImage;
 
 /// A line segment in image coordinates (pixels; u right, v down), ends ordered top to
@@ -62,7 +63,9 @@ impl ImageSegment {
 /// LSD's working scale: it first shrinks the image by this factor against noise.
 const LSD_SCALE: f64 = 0.8;
 
-/// The line segments of a grey image, pixels, in LSD's order (by decreasing gradient).
+/// The line segments of a grey image, pixels: LSD's (by decreasing gradient), then the
+/// faint near-upright edges only [`upright`](super::upright) finds. Segments along the
+/// border of the region the lens left without data are dropped.
 pub fn extract(image: &GreyImage) -> Vec<ImageSegment> {
     let (w, h) = (
         image.intrinsics.width as usize,
@@ -71,10 +74,58 @@ pub fn extract(image: &GreyImage) -> Vec<ImageSegment> {
     let stretched = stretch_contrast(&image.grey);
     // The only failure is a buffer of the wrong size: then there is nothing to extract.
     let found = lsdetect::detect(&stretched, w, h, LSD_SCALE).unwrap_or_default();
-    found
+    let mut segments: Vec<ImageSegment> = found
         .iter()
         .map(|s| ImageSegment::new([s.x1, s.y1], [s.x2, s.y2]))
-        .collect()
+        .filter(|s| !along_no_data(&image.grey, w, s))
+        .collect();
+    let faint = upright::extract_upright(&image.grey, w, h, &upright::UprightConfig::default());
+    // Where LSD's pieces cover most of an edge its sub-pixel ends are kept (the pieces
+    // are joined later); the band detector's columns are whole pixels on a sharp step.
+    // Where they cover less, the band detector's whole edge replaces them.
+    for f in faint {
+        let rows = (f.bottom[1] - f.top[1]).max(1.0);
+        let covered: f64 = segments
+            .iter()
+            .filter(|s| along(&f, s))
+            .map(|s| f.row_overlap(s))
+            .sum();
+        if covered >= 0.5 * rows {
+            continue;
+        }
+        segments.retain(|s| !along(&f, s));
+        segments.push(f);
+    }
+    segments
+}
+
+/// Whether some of `b` lies within [`SAME_EDGE_PX`] of `a`'s line, at rows both span.
+fn along(a: &ImageSegment, b: &ImageSegment) -> bool {
+    if a.row_overlap(b) <= 0.0 {
+        return false;
+    }
+    let v = 0.5 * (a.top[1].max(b.top[1]) + a.bottom[1].min(b.bottom[1]));
+    (a.u_at(v) - b.u_at(v)).abs() < SAME_EDGE_PX
+}
+
+/// Two segments closer than this are one edge, pixels.
+const SAME_EDGE_PX: f64 = 2.5;
+
+/// Whether both ends of `s` lie within [`SAME_EDGE_PX`] of the border of the region
+/// without data (exact zeros reaching the image's side, as a barrel-distorted image's
+/// corners are): the lens's border, not the scene's.
+fn along_no_data(grey: &[u8], width: usize, s: &ImageSegment) -> bool {
+    let near = |p: [f64; 2]| {
+        let v = (p[1].round().max(0.0) as usize).min(grey.len() / width.max(1) - 1);
+        let row = &grey[v * width..(v + 1) * width];
+        let lo = row.iter().position(|&g| g != 0).unwrap_or(width) as f64;
+        let hi = row
+            .iter()
+            .rposition(|&g| g != 0)
+            .map_or(lo, |i| i as f64 + 1.0);
+        (p[0] - lo).abs() < SAME_EDGE_PX || (p[0] - hi).abs() < SAME_EDGE_PX
+    };
+    near(s.top) && near(s.bottom)
 }
 
 /// Fraction of the pixels left out at each end of the grey range when it is stretched.
@@ -207,6 +258,50 @@ mod tests {
         let joined = |found: &[ImageSegment]| join_collinear(found, 0.035, 2.5, 25.0);
         assert_eq!(long(&joined(&raw)), 0);
         assert_eq!(long(&joined(&extract(&image))), 2);
+    }
+
+    /// A rendered `seed001_short_range` frame, measured: the lock jamb stood 5 grey
+    /// levels darker than the wall beside it in 3.4 levels of pixel noise, and LSD found
+    /// nothing there; the barrel-distorted image's black corners gave two edges the height
+    /// of the image.
+    #[test]
+    fn a_jamb_five_levels_off_its_wall_in_camera_noise_is_extracted_and_the_lens_border_is_not() {
+        let mut image = image_with_vertical_bars(&[(400, 640, 116)], 121);
+        let mut rng = 2024u64;
+        for (i, g) in image.grey.iter_mut().enumerate() {
+            if i % 640 >= 634 {
+                *g = 0;
+                continue;
+            }
+            // The sum of four uniform draws: σ ≈ 3.5 levels.
+            let mut n = 0.0;
+            for _ in 0..4 {
+                rng = rng.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                n += (rng >> 40) as f64 / (1u64 << 24) as f64 - 0.5;
+            }
+            *g = (f64::from(*g) + 6.0 * n).round().clamp(1.0, 255.0) as u8;
+        }
+        let long = |found: &[ImageSegment]| -> Vec<f64> {
+            found
+                .iter()
+                .filter(|s| s.length() > 300.0 && s.tilt_rad().abs() < 0.02)
+                .map(|s| s.mid_u())
+                .collect()
+        };
+        let lsd: Vec<ImageSegment> =
+            lsdetect::detect(&stretch_contrast(&image.grey), 640, 480, LSD_SCALE)
+                .unwrap_or_default()
+                .iter()
+                .map(|s| ImageSegment::new([s.x1, s.y1], [s.x2, s.y2]))
+                .collect();
+        let joined = |found: &[ImageSegment]| join_collinear(found, 0.035, 2.5, 25.0);
+        assert!(
+            long(&joined(&lsd)).iter().all(|u| (u - 400.0).abs() > 3.0),
+            "LSD alone finds the jamb: the test no longer shows the gain"
+        );
+        let found = long(&joined(&extract(&image)));
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert!((found[0] - 400.0).abs() < 1.0, "{found:?}");
     }
 
     #[test]
