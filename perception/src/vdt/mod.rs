@@ -76,6 +76,12 @@ pub struct VdtConfig {
     pub max_orientation_correction_rad: f64,
     /// Largest distance between the refined and the tracked door centre, metres.
     pub max_refined_shift_m: f64,
+    /// Before vision first corrects the prior, the accepted hypothesis must have this
+    /// many times the probability of each rival …
+    pub dominance: f64,
+    /// … a hypothesis further than this to the side of the line of sight through it,
+    /// metres.
+    pub rival_distance_m: f64,
     /// A frame's matches are kept for the refinement when its top hypothesis lies this
     /// close to the estimate, metres …
     pub bearing_gate_m: f64,
@@ -104,6 +110,8 @@ impl Default for VdtConfig {
             max_theta_std_rad: 2.5f64.to_radians(),
             max_orientation_correction_rad: 25f64.to_radians(),
             max_refined_shift_m: 0.25,
+            dominance: 2.0,
+            rival_distance_m: 0.25,
             bearing_gate_m: 0.03,
             bearing_gate_fraction: 0.015,
         }
@@ -408,6 +416,9 @@ impl Local {
         }) else {
             return;
         };
+        if !self.corrected && !dominates(self.tracker.hypotheses(), best, camera_in_odom, cfg) {
+            return;
+        }
         let centre_in_door = self.model_centre(camera_in_odom);
         let about_centre = |theta: f64| {
             let rotated = Pose2::new(0.0, 0.0, theta).transform_vector(centre_in_door);
@@ -477,6 +488,30 @@ impl Local {
             base_from_odom: input.odom_from_base.inverse(),
         }
     }
+}
+
+/// Whether `best` outweighs every rival door position in `tracked` by
+/// [`VdtConfig::dominance`]: §3.4's rejection by relative probability, asked of the
+/// hypotheses over time before the first one replaces the prior. In the stationary
+/// initial search a second opening a door's width over (a jamb paired with the next
+/// upright) collects confirmations as fast as the true one, and the first to three
+/// confirmations had won. A rival lies more than [`VdtConfig::rival_distance_m`] to the
+/// side of the line from the camera (`camera_in_odom`) through `best`: hypotheses along
+/// that line read one frame side at different scales (seed 001 §4's occluded side), steer
+/// the robot the same way and are told apart by the motion (§3.5).
+fn dominates(
+    tracked: &[temporal::TrackedHypothesis],
+    best: &temporal::TrackedHypothesis,
+    camera_in_odom: Point2,
+    cfg: &VdtConfig,
+) -> bool {
+    let Some(sight) = (best.centre_in_odom - camera_in_odom).normalized() else {
+        return true;
+    };
+    tracked
+        .iter()
+        .filter(|h| sight.cross(h.centre_in_odom - camera_in_odom).abs() > cfg.rival_distance_m)
+        .all(|h| best.p >= cfg.dominance * h.p)
 }
 
 /// The opening's centre on the baseline, door frame, metres.

@@ -19,7 +19,10 @@
 //! the distance `D`: a bias is constant in `D`, a lateral offset falls as `1/D`, the
 //! door's turn as `1/D²`. The five-parameter least-squares problem is solved by
 //! Gauss–Newton with Huber weights (nalgebra), with weak priors on `ε` and `s` that only
-//! hold them where the bearings leave them free. The VDT takes the orientation once its
+//! hold them where the bearings leave them free. The pose is fitted first with the camera
+//! terms held at zero, and a fit whose terms end beyond [`MAX_BIAS_RAD`] or
+//! [`MAX_SCALE_ERROR`] is refused: bearings that no pose explains had run a free focal
+//! scale to −1 (every ray on the optical axis). The VDT takes the orientation once its
 //! standard error, marginalised over `ε` and `s`, is small, and turns its estimate to it
 //! about the tracked centre (`super::VdtConfig::estimate_orientation`).
 
@@ -150,9 +153,9 @@ impl PoseRefiner {
 }
 
 /// Largest bearing bias a fit may end at, radians: four prior standard deviations.
-const MAX_BIAS_RAD: f64 = 4.0 * BIAS_PRIOR_RAD;
+pub const MAX_BIAS_RAD: f64 = 4.0 * BIAS_PRIOR_RAD;
 /// Largest focal scale error a fit may end at.
-const MAX_SCALE_ERROR: f64 = 2.0 * SCALE_PRIOR;
+pub const MAX_SCALE_ERROR: f64 = 2.0 * SCALE_PRIOR;
 
 /// Bearing residuals below this always count as inliers, radians.
 pub const MIN_INLIER_RAD: f64 = 0.002;

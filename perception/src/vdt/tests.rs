@@ -213,3 +213,33 @@ fn an_opening_with_one_edge_out_of_the_image_is_not_in_view() {
     assert!(in_image(&odom_from_optical, &k, centre));
     assert!(!opening_in_image(&odom_from_optical, &k, centre, half));
 }
+
+/// Regression (`seed001_short_range` trial 3): in the stationary initial search the true
+/// opening (P 5.3, three frames) and one 0.8 m over (P 6.0, three frames) grew together;
+/// the first to three confirmations replaced the prior, the gates shrank around it and
+/// the robot drove into the wall. A rival door position holds the first correction back
+/// until one outweighs the other; a hypothesis of the same opening does not.
+#[test]
+fn regression_a_rival_opening_a_door_width_over_held_back_the_first_correction() {
+    let cfg = VdtConfig::default();
+    let at = |x: f64, p: f64| temporal::TrackedHypothesis {
+        centre_in_odom: Point2::new(x, 1.6),
+        p,
+        confirmations: 3,
+    };
+    let camera = Point2::new(0.4, 0.0);
+    let wrong = at(0.82, 6.0);
+    let truth = at(0.0, 5.3);
+    assert!(!dominates(&[wrong, truth], &wrong, camera, &cfg));
+    let later = at(0.0, 13.0);
+    assert!(dominates(&[later, wrong], &later, camera, &cfg));
+    // A hypothesis of the same opening 5 cm over (its casing's edges) is no rival, and
+    // nor is one on the line of sight, 0.5 m deeper (one side read at another scale).
+    assert!(dominates(&[wrong, at(0.87, 5.9)], &wrong, camera, &cfg));
+    let deeper = wrong.centre_in_odom + (wrong.centre_in_odom - camera).scale(0.5 / 1.65);
+    let on_sight = temporal::TrackedHypothesis {
+        centre_in_odom: deeper,
+        ..wrong
+    };
+    assert!(dominates(&[wrong, on_sight], &wrong, camera, &cfg));
+}
