@@ -236,7 +236,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
             Some(Target::AtLeast(50.0)),
         ),
         Figure::of(
-            "its line-segment extraction alone (LSD)",
+            "its line-segment extraction alone (LSD and the band-summed upright edges)",
             "frames/s",
             lsd_fps,
             None,
