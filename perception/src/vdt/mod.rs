@@ -119,6 +119,12 @@ impl Default for VdtConfig {
 }
 
 impl VdtConfig {
+    /// How close a frame's top hypothesis must lie to the estimate for its matches to be
+    /// kept, at `range_m` from the camera, metres.
+    fn bearing_gate_at(&self, range_m: f64) -> f64 {
+        self.bearing_gate_m + self.bearing_gate_fraction * range_m
+    }
+
     /// §3.3's gates for this frame. Until vision has corrected the prior the region of
     /// interest and the centre-shift gate widen by the tolerated initial error
     /// (`search_fraction` of the predicted object's width); once it has, the tolerated pose
@@ -375,26 +381,17 @@ impl Local {
             .update(&new, camera_in_odom, in_view, &cfg.temporal);
         // The bearings are the frame's top hypothesis's matches: they are kept only
         // once vision has corrected the prior and where that hypothesis is the estimate.
-        let estimate = self
-            .odom_from_door
-            .transform_point(self.model_centre(camera_in_odom));
+        let estimate = self.centre_in_odom(camera_in_odom);
         let confirmed = self.corrected
             && report.centres_in_odom.first().is_some_and(|c| {
-                let gate =
-                    cfg.bearing_gate_m + cfg.bearing_gate_fraction * c.distance(camera_in_odom);
-                estimate.distance(*c) < gate
+                estimate.distance(*c) < cfg.bearing_gate_at(c.distance(camera_in_odom))
             });
         if confirmed {
             self.refiner.extend(bearings);
         }
         self.correct(camera_in_odom, cfg);
-        let moved = self
-            .odom_from_door
-            .transform_point(self.model_centre(camera_in_odom))
-            .distance(estimate);
-        if moved
-            > cfg.bearing_gate_m + cfg.bearing_gate_fraction * estimate.distance(camera_in_odom)
-        {
+        let moved = self.centre_in_odom(camera_in_odom).distance(estimate);
+        if moved > cfg.bearing_gate_at(estimate.distance(camera_in_odom)) {
             // Another hypothesis won: the stored matches were the old one's.
             self.refiner.clear();
         }
@@ -467,6 +464,13 @@ impl Local {
     fn opening_width_m(&self, camera_in_odom: Point2) -> f64 {
         let [a, b] = self.opening_seen_from(camera_in_odom);
         a.distance(b)
+    }
+
+    /// The estimated centre of the opening the camera at `camera_in_odom` faces, odometry
+    /// frame, metres.
+    fn centre_in_odom(&self, camera_in_odom: Point2) -> Point2 {
+        self.odom_from_door
+            .transform_point(self.model_centre(camera_in_odom))
     }
 
     /// The centre of the opening the camera at `camera_in_odom` faces, door frame.

@@ -117,13 +117,8 @@ const SAME_EDGE_PX: f64 = 2.5;
 fn along_no_data(grey: &[u8], width: usize, s: &ImageSegment) -> bool {
     let near = |p: [f64; 2]| {
         let v = (p[1].round().max(0.0) as usize).min(grey.len() / width.max(1) - 1);
-        let row = &grey[v * width..(v + 1) * width];
-        let lo = row.iter().position(|&g| g != 0).unwrap_or(width) as f64;
-        let hi = row
-            .iter()
-            .rposition(|&g| g != 0)
-            .map_or(lo, |i| i as f64 + 1.0);
-        (p[0] - lo).abs() < SAME_EDGE_PX || (p[0] - hi).abs() < SAME_EDGE_PX
+        let (lo, hi) = upright::valid_span(&grey[v * width..(v + 1) * width]);
+        (p[0] - lo as f64).abs() < SAME_EDGE_PX || (p[0] - hi as f64).abs() < SAME_EDGE_PX
     };
     near(s.top) && near(s.bottom)
 }

@@ -100,7 +100,7 @@ fn band_profile(grey: &[u8], width: usize, first_row: usize, rows: usize) -> (Ve
 
 /// The row's columns with data: from the first to past the last that is not a zero run
 /// reaching the border.
-fn valid_span(row: &[u8]) -> (usize, usize) {
+pub(super) fn valid_span(row: &[u8]) -> (usize, usize) {
     let lo = row.iter().position(|&g| g != 0).unwrap_or(row.len());
     let hi = row.iter().rposition(|&g| g != 0).map_or(lo, |i| i + 1);
     (lo, hi)
