@@ -83,6 +83,11 @@ pub struct Seed001Row {
     pub success_ci95: [f64; 2],
     /// Failed trials by the traversal stage they ended in, stage names ascending.
     pub failures_by_stage: BTreeMap<String, u64>,
+    /// Median over the failed trials of how far along the door plane the estimated
+    /// opening centre was off as the stage they failed in began, metres (`None`: no
+    /// failed trial has one). Seen against the clear passage's few centimetres a side,
+    /// it tells a perception failure from a control one.
+    pub failed_centre_lateral_m: Option<f64>,
     /// Mean wall-clock time per trial, seconds.
     pub mean_wall_time_s: f64,
 }
@@ -145,6 +150,11 @@ fn tally(pipeline: &str, scenario: &str, trials: &[&TrialResult]) -> Seed001Row 
     for r in trials.iter().filter(|r| r.outcome == Outcome::Failure) {
         *failures_by_stage.entry(r.stage.clone()).or_insert(0) += 1;
     }
+    let failed_lateral: Vec<f64> = trials
+        .iter()
+        .filter(|r| r.outcome == Outcome::Failure)
+        .filter_map(|r| failed_stage_lateral_m(r))
+        .collect();
     let n = trials.len() as u64;
     Seed001Row {
         pipeline: pipeline.to_string(),
@@ -168,11 +178,31 @@ fn tally(pipeline: &str, scenario: &str, trials: &[&TrialResult]) -> Seed001Row 
         },
         success_ci95: wilson_ci95(successes, n),
         failures_by_stage,
+        failed_centre_lateral_m: median(failed_lateral),
         mean_wall_time_s: if n == 0 {
             0.0
         } else {
             trials.iter().map(|r| r.wall_time_s).sum::<f64>() / n as f64
         },
+    }
+}
+
+/// How far along the door plane the estimated centre was off as the trial's last stage
+/// began (the stage it ended in), metres, absolute.
+fn failed_stage_lateral_m(r: &TrialResult) -> Option<f64> {
+    let last = r.stage_times.iter().rev().find(|s| s.stage == r.stage)?;
+    let lateral = last.estimate_error?.door_centre_lateral_m?;
+    lateral.is_finite().then_some(lateral.abs())
+}
+
+/// The median of `values` (`None` when empty).
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(values[n / 2]),
+        _ => Some(0.5 * (values[n / 2 - 1] + values[n / 2])),
     }
 }
 
@@ -250,7 +280,7 @@ struct MetricLine {
 /// The figures of the report's tables, one line per metric.
 fn metrics(rows: &[&Seed001Row], paper: &PaperFigures, paper_ci: [f64; 2]) -> Vec<MetricLine> {
     type Cell = fn(&Seed001Row) -> String;
-    let lines: [(&str, Cell, String); 8] = [
+    let lines: [(&str, Cell, String); 9] = [
         ("trials", |r| r.trials.to_string(), paper.trials.to_string()),
         (
             "safe passages (through, no collision)",
@@ -311,6 +341,11 @@ fn metrics(rows: &[&Seed001Row], paper: &PaperFigures, paper_ci: [f64; 2]) -> Ve
                 }
             },
             format!("{} (the contact)", paper.trials - paper.safe_passages),
+        ),
+        (
+            "failed trials: door centre off along the plane as their stage began (median)",
+            |r| r.failed_centre_lateral_m.map_or("—".into(), centimetres),
+            "—".into(),
         ),
         (
             "mean wall time per trial",
@@ -587,6 +622,46 @@ pub(crate) mod tests {
         let [lo, hi] = total.success_ci95;
         assert!(lo < 2.0 / 7.0 && 2.0 / 7.0 < hi);
         assert!((total.mean_wall_time_s - 120.0 / 7.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn failed_trials_report_the_median_lateral_centre_error_their_last_stage_began_with() {
+        use doorsim_runner::{EstimateError, StageTime};
+        let with = |stage: &str, lateral: Option<f64>| {
+            let mut r = fail("a", stage, FailureReason::Collision(SurfaceKind::Frame));
+            let at = |name: &str, lateral_m: Option<f64>| StageTime {
+                stage: name.into(),
+                entered_s: 0.0,
+                duration_s: 1.0,
+                estimate_error: Some(EstimateError {
+                    along_m: 0.0,
+                    across_m: 0.0,
+                    yaw_rad: 0.0,
+                    door_centre_m: None,
+                    door_centre_lateral_m: lateral_m,
+                    door_centre_depth_m: None,
+                }),
+            };
+            // The earlier stage's error is not the one the trial failed with.
+            r.stage_times = vec![at("servo", Some(0.5)), at(stage, lateral)];
+            r
+        };
+        let results = vec![
+            with("blind_traversal", Some(-0.08)),
+            with("blind_traversal", Some(0.02)),
+            with("blind_traversal", Some(0.05)),
+            with("blind_traversal", None),
+            pass("a", 0.1, 0.0),
+        ];
+        let report = evaluate(&results);
+        let total = report.row("vdt", TOTAL).unwrap();
+        let median = total.failed_centre_lateral_m.unwrap();
+        assert!((median - 0.05).abs() < 1e-12, "{median}");
+        let none = evaluate(&[pass("a", 0.1, 0.0)]);
+        assert_eq!(
+            none.row("vdt", TOTAL).unwrap().failed_centre_lateral_m,
+            None
+        );
     }
 
     #[test]

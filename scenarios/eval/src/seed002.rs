@@ -369,6 +369,8 @@ mod tests {
                 across_m: 0.0,
                 yaw_rad: 0.0,
                 door_centre_m: None,
+                door_centre_lateral_m: None,
+                door_centre_depth_m: None,
             }),
         }
     }
@@ -440,6 +442,8 @@ mod tests {
                 across_m: 0.01,
                 yaw_rad: 1.5f64.to_radians(),
                 door_centre_m,
+                door_centre_lateral_m: None,
+                door_centre_depth_m: None,
             }),
         };
         assert!(within_tolerance(&stage(Some(0.01))));
@@ -461,6 +465,8 @@ mod tests {
             across_m: 0.0,
             yaw_rad: 0.0,
             door_centre_m: None,
+            door_centre_lateral_m: None,
+            door_centre_depth_m: None,
         });
         poor.stage_times.truncate(5);
         let report = evaluate(&[good, poor]);

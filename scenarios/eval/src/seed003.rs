@@ -318,6 +318,8 @@ mod tests {
                 across_m: 0.04,
                 yaw_rad: 0.01,
                 door_centre_m: None,
+                door_centre_lateral_m: None,
+                door_centre_depth_m: None,
             }),
         }];
         let b = stopped(

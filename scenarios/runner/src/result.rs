@@ -138,6 +138,16 @@ pub struct EstimateError {
     /// distance to the door (1° from 2 m is 3.5 cm). Absent in older files.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub door_centre_m: Option<f64>,
+    /// The estimated opening centre's error along the true door plane (+x to the lock),
+    /// metres: where the robot steering on the estimate crosses the plane, against the
+    /// middle of the opening. Absent in older files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub door_centre_lateral_m: Option<f64>,
+    /// The estimated opening centre's error along the true door normal (+y), metres: a
+    /// depth error, which moves where the robot stops but not where it crosses. Absent
+    /// in older files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub door_centre_depth_m: Option<f64>,
 }
 
 impl EstimateError {
@@ -145,11 +155,15 @@ impl EstimateError {
     /// centre at `centre_in_door` (door frame, metres).
     pub fn of(estimated: Pose2, truth: Pose2, centre_in_door: Point2) -> Self {
         let seen = |door_from_base: Pose2| door_from_base.inverse().transform_point(centre_in_door);
+        // The estimated centre, as the robot sees it, put into the true door frame.
+        let in_true_door = truth.transform_point(seen(estimated)) - centre_in_door;
         Self {
             along_m: estimated.x - truth.x,
             across_m: estimated.y - truth.y,
             yaw_rad: doorsim_msgs::normalize_angle(estimated.theta - truth.theta),
             door_centre_m: Some(seen(estimated).distance(seen(truth))),
+            door_centre_lateral_m: Some(in_true_door.x),
+            door_centre_depth_m: Some(in_true_door.y),
         }
     }
 }
@@ -241,5 +255,28 @@ mod tests {
         assert!(e.along_m.abs() < 1e-9, "{e:?}");
         let d = e.door_centre_m.unwrap_or(f64::NAN);
         assert!((d - 2.0 * 1f64.to_radians()).abs() < 1e-3, "{e:?}");
+        // Facing the door from 2 m, that is along the plane, not in depth.
+        let lateral = e.door_centre_lateral_m.unwrap_or(f64::NAN);
+        assert!((lateral.abs() - d).abs() < 1e-4, "{e:?}");
+        assert!(
+            e.door_centre_depth_m.is_some_and(|y| y.abs() < 1e-3),
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn the_centre_error_splits_into_lateral_and_depth_in_the_true_door_frame() {
+        let centre = Point2::new(0.45, 0.0);
+        let truth = Pose2::new(0.45, -2.0, std::f64::consts::FRAC_PI_2);
+        // The robot believes itself 3 cm nearer the lock and 10 cm nearer the door: it
+        // sees the opening 3 cm further towards the hinge and 10 cm nearer.
+        let estimated = Pose2::new(0.48, -1.9, std::f64::consts::FRAC_PI_2);
+        let e = EstimateError::of(estimated, truth, centre);
+        let lateral = e.door_centre_lateral_m.unwrap_or(f64::NAN);
+        let depth = e.door_centre_depth_m.unwrap_or(f64::NAN);
+        assert!((lateral + 0.03).abs() < 1e-9, "{e:?}");
+        assert!((depth + 0.10).abs() < 1e-9, "{e:?}");
+        let d = e.door_centre_m.unwrap_or(f64::NAN);
+        assert!((d - lateral.hypot(depth)).abs() < 1e-9, "{e:?}");
     }
 }
