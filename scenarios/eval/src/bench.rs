@@ -52,16 +52,7 @@ impl Figure {
     ) -> Self {
         let mut sorted: Vec<f64> = samples.iter().copied().filter(|v| v.is_finite()).collect();
         sorted.sort_by(f64::total_cmp);
-        let median = if sorted.is_empty() {
-            f64::NAN
-        } else {
-            let n = sorted.len();
-            if n % 2 == 1 {
-                sorted[n / 2]
-            } else {
-                0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-            }
-        };
+        let median = crate::stats::median_of_sorted(&sorted).unwrap_or(f64::NAN);
         let met = match target {
             _ if median.is_nan() => false,
             None => true,

@@ -150,11 +150,12 @@ fn tally(pipeline: &str, scenario: &str, trials: &[&TrialResult]) -> Seed001Row 
     for r in trials.iter().filter(|r| r.outcome == Outcome::Failure) {
         *failures_by_stage.entry(r.stage.clone()).or_insert(0) += 1;
     }
-    let failed_lateral: Vec<f64> = trials
+    let mut failed_lateral: Vec<f64> = trials
         .iter()
         .filter(|r| r.outcome == Outcome::Failure)
         .filter_map(|r| failed_stage_lateral_m(r))
         .collect();
+    failed_lateral.sort_by(f64::total_cmp);
     let n = trials.len() as u64;
     Seed001Row {
         pipeline: pipeline.to_string(),
@@ -178,7 +179,7 @@ fn tally(pipeline: &str, scenario: &str, trials: &[&TrialResult]) -> Seed001Row 
         },
         success_ci95: wilson_ci95(successes, n),
         failures_by_stage,
-        failed_centre_lateral_m: median(failed_lateral),
+        failed_centre_lateral_m: crate::stats::median_of_sorted(&failed_lateral),
         mean_wall_time_s: if n == 0 {
             0.0
         } else {
@@ -193,17 +194,6 @@ fn failed_stage_lateral_m(r: &TrialResult) -> Option<f64> {
     let last = r.stage_times.iter().rev().find(|s| s.stage == r.stage)?;
     let lateral = last.estimate_error?.door_centre_lateral_m?;
     lateral.is_finite().then_some(lateral.abs())
-}
-
-/// The median of `values` (`None` when empty).
-fn median(mut values: Vec<f64>) -> Option<f64> {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    match n {
-        0 => None,
-        _ if n % 2 == 1 => Some(values[n / 2]),
-        _ => Some(0.5 * (values[n / 2 - 1] + values[n / 2])),
-    }
 }
 
 /// Names in the order `results` first mentions them.

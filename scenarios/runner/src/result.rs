@@ -155,13 +155,14 @@ impl EstimateError {
     /// centre at `centre_in_door` (door frame, metres).
     pub fn of(estimated: Pose2, truth: Pose2, centre_in_door: Point2) -> Self {
         let seen = |door_from_base: Pose2| door_from_base.inverse().transform_point(centre_in_door);
+        let (believed, actual) = (seen(estimated), seen(truth));
         // The estimated centre, as the robot sees it, put into the true door frame.
-        let in_true_door = truth.transform_point(seen(estimated)) - centre_in_door;
+        let in_true_door = truth.transform_point(believed) - centre_in_door;
         Self {
             along_m: estimated.x - truth.x,
             across_m: estimated.y - truth.y,
             yaw_rad: doorsim_msgs::normalize_angle(estimated.theta - truth.theta),
-            door_centre_m: Some(seen(estimated).distance(seen(truth))),
+            door_centre_m: Some(believed.distance(actual)),
             door_centre_lateral_m: Some(in_true_door.x),
             door_centre_depth_m: Some(in_true_door.y),
         }
