@@ -205,10 +205,36 @@ fn local_normals(
     hull.iter()
         .map(|&(i, plane, _, _)| {
             let (pts, tree) = &trees[plane];
-            let near = tree.nearest_n::<SquaredEuclidean>(&point(i), k);
+            let near = k_nearest(tree, &point(i), k);
             fit_plane(near.iter().map(|n| pts[n.item as usize])).map(|(n, _)| n)
         })
         .collect()
+}
+
+/// The search radius for the `k` nearest inliers, as a fraction of the query's range: the
+/// grid's cells lie about range × stride / f apart (0.4 % of the range for the Kinect's
+/// 525 px at stride 2), so a radius of 4 % holds some 330 cells of a surface square on and
+/// still more than 48 of one seen at 60°.
+const NEAREST_RADIUS_FRACTION: f64 = 0.04;
+
+/// The `k` nearest points of `tree` to `query` (squared distance and index, in no order):
+/// every point within [`NEAREST_RADIUS_FRACTION`] of the query's range, where the search
+/// prunes every farther branch from the start, cut to the `k` nearest; over the whole tree
+/// where fewer than `k` lie that close. The answer is always the exact `k` nearest (up to
+/// ties at the `k`-th distance).
+fn k_nearest(
+    tree: &ImmutableKdTree<f64, 3>,
+    query: &[f64; 3],
+    k: NonZero<usize>,
+) -> Vec<kiddo::NearestNeighbour<f64, u64>> {
+    let radius = NEAREST_RADIUS_FRACTION * range(*query);
+    let mut near = tree.nearest_n_within::<SquaredEuclidean>(query, radius * radius, k, false);
+    if near.len() < k.get() {
+        return tree.nearest_n::<SquaredEuclidean>(query, k);
+    }
+    near.select_nth_unstable_by(k.get() - 1, |a, b| a.distance.total_cmp(&b.distance));
+    near.truncate(k.get());
+    near
 }
 
 /// The edge points of `planes` in `cloud`: the hull, its normals, the band-pass filter,

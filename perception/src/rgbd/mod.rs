@@ -13,6 +13,7 @@
 pub mod cloud;
 pub mod edges;
 pub mod estimator;
+pub mod normals;
 pub mod planes;
 pub mod recognise;
 pub mod sl0;

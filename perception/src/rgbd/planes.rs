@@ -10,6 +10,7 @@
 //! 5–15 cm, which an L-shape of them fits within a 2 cm band at 20–45° to both.
 
 use super::cloud::{Cell, OrganisedCloud};
+use super::normals::grid_normals;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use rand::Rng;
 use rand::seq::IndexedRandom;
@@ -96,7 +97,7 @@ impl Plane {
     }
 }
 
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
@@ -195,81 +196,7 @@ pub(crate) fn smallest_eigenvector(cov: [[f64; 3]; 3]) -> Option<([f64; 3], f64)
 /// A window whose points vary more than this off their plane (surface variation) spans a
 /// crease: its normal belongs to neither surface. Kinect-v1 noise on a flat wall at 2 m
 /// gives a few hundredths.
-const MAX_SURFACE_VARIATION: f64 = 0.05;
-
-/// Each cell's surface normal (unit, facing the sensor): the least-squares plane of the
-/// points within `window` = [columns, rows] cells of it whose range differs from its own by
-/// at most `step_m` (so no fit spans an occluding edge); `None` for cells without a point,
-/// with fewer than six such neighbours, or whose window spans a crease (its points vary
-/// more than [`MAX_SURFACE_VARIATION`] off their plane).
-pub fn grid_normals(
-    cloud: &OrganisedCloud,
-    window: [usize; 2],
-    step_m: f64,
-) -> Vec<Option<[f64; 3]>> {
-    // Points and ranges once per cell, contiguous (NaN where there is no point).
-    let points: Vec<[f64; 3]> = cloud
-        .cells
-        .iter()
-        .map(|c| c.point().unwrap_or([f64::NAN; 3]))
-        .collect();
-    let ranges: Vec<f64> = points.iter().map(|p| dot(*p, *p).sqrt()).collect();
-    (0..cloud.cells.len())
-        .map(|i| {
-            let p = cloud.cells[i].point()?;
-            let (c, r) = (i % cloud.cols, i / cloud.cols);
-            let (c0, c1) = (
-                c.saturating_sub(window[0]),
-                (c + window[0]).min(cloud.cols - 1),
-            );
-            let (r0, r1) = (
-                r.saturating_sub(window[1]),
-                (r + window[1]).min(cloud.rows - 1),
-            );
-            // Moments about the centre point (better conditioned than about the origin):
-            // sums of d and of d dᵀ's six distinct entries.
-            let (mut sum, mut outer, mut n) = ([0.0; 3], [0.0; 6], 0usize);
-            for rr in r0..=r1 {
-                for j in rr * cloud.cols + c0..=rr * cloud.cols + c1 {
-                    // NaN (no point) fails the comparison and is skipped.
-                    let near = (ranges[j] - ranges[i]).abs() <= step_m;
-                    if !near {
-                        continue;
-                    }
-                    let q = points[j];
-                    let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-                    sum = [sum[0] + d[0], sum[1] + d[1], sum[2] + d[2]];
-                    outer[0] += d[0] * d[0];
-                    outer[1] += d[0] * d[1];
-                    outer[2] += d[0] * d[2];
-                    outer[3] += d[1] * d[1];
-                    outer[4] += d[1] * d[2];
-                    outer[5] += d[2] * d[2];
-                    n += 1;
-                }
-            }
-            let outer = [
-                [outer[0], outer[1], outer[2]],
-                [outer[1], outer[3], outer[4]],
-                [outer[2], outer[4], outer[5]],
-            ];
-            if n < 6 {
-                return None;
-            }
-            let k = n as f64;
-            let cov =
-                [0, 1, 2].map(|a| [0, 1, 2].map(|b| outer[a][b] / k - sum[a] * sum[b] / (k * k)));
-            let (normal, curvature) = smallest_eigenvector(cov)?;
-            // Facing the sensor (at the origin): n · p < 0.
-            let normal = if dot(normal, p) > 0.0 {
-                normal.map(|x| -x)
-            } else {
-                normal
-            };
-            (curvature <= MAX_SURFACE_VARIATION).then_some(normal)
-        })
-        .collect()
-}
+pub(crate) const MAX_SURFACE_VARIATION: f64 = 0.05;
 
 /// A plane hypothesis from the pool: through a point drawn from it along that point's own
 /// surface normal where it has one (one sample suffices, so a jamb's strip of a few cells

@@ -340,7 +340,7 @@ fn a_closed_door_whose_far_jamb_lies_beyond_the_box_is_still_a_door() {
 #[test]
 fn grid_normals_follow_each_surface_and_skip_depth_steps() {
     let r = recognised(&wall_with_opening(0.9));
-    let normals = planes::grid_normals(&r.cloud, [2, 4], 0.04);
+    let normals = normals::grid_normals(&r.cloud, [2, 4], 0.04);
     let mut wall = 0;
     for (i, n) in normals.iter().enumerate() {
         let (Some(n), Some(p)) = (n, r.cloud.cells[i].point()) else {
