@@ -768,19 +768,72 @@ pub fn recognise(
     }
 }
 
-/// The mean of the stairs jumps' lines.
+/// The stairs' centroid: on the mean of the nosings' lines, midway between the flight's
+/// ends.
+///
+/// An end is the flight's side where it is seen: a line across the nosings (a side face's
+/// or stringer's sloping edge, in the floor projection a line along the flight) at the end
+/// of their extent. Elsewhere it is where the union of the nosings' extents stops. The field of view and Table 1's box cut each nosing elsewhere, the
+/// nearer ones shorter, so at 45° the mean of each nosing's own midpoint slid towards the
+/// side the near nosings keep and came some 4 cm too close; one end seen on one nosing is
+/// that end on all. The nosings' own ends read a few centimetres off at 45° (the one by
+/// the visible side face runs on past it, the far one stops short of its occluding edge),
+/// which the side's line does not.
 fn stairs_centroid(stairs: &[Jump], clusters: &[Cluster]) -> [f64; 2] {
-    let lines: Vec<[f64; 2]> = stairs
+    let mut nosings: Vec<usize> = stairs.iter().flat_map(|j| j.between).collect();
+    nosings.sort_unstable();
+    nosings.dedup();
+    let Some(&first) = nosings.first() else {
+        return [0.0, 0.0];
+    };
+    let along = clusters[first].axis;
+    let across = [-along[1], along[0]];
+    let dot = |p: [f64; 2], q: [f64; 2]| p[0] * q[0] + p[1] * q[1];
+    let (mut lo, mut hi, mut offsets) = (f64::INFINITY, f64::NEG_INFINITY, Vec::new());
+    for &i in &nosings {
+        let line = &clusters[i];
+        let u = dot(line.centre_m, along);
+        // Half its whole extent along the common axis (the nosings are parallel within
+        // 15°): the 5th to 95th percentile spans nine tenths of evenly spread points.
+        let half = 0.5 * line.length_m / 0.9 * dot(line.axis, along).abs();
+        lo = lo.min(u - half);
+        hi = hi.max(u + half);
+        offsets.push(dot(line.centre_m, across));
+    }
+    let v = offsets.iter().sum::<f64>() / offsets.len() as f64;
+    let (v_lo, v_hi) = offsets
         .iter()
-        .flat_map(|j| j.between)
-        .map(|i| clusters[i].centre_m)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &o| {
+            (a.min(o), b.max(o))
+        });
+    // Lines across the nosings that span at least half their depth: the flight's sides.
+    let sides: Vec<f64> = clusters
+        .iter()
+        .filter(|c| {
+            c.shape == ClusterShape::Line && dot(c.axis, across).abs() > 15f64.to_radians().cos()
+        })
+        .filter(|c| {
+            let o = dot(c.centre_m, across);
+            let half = 0.5 * c.length_m;
+            (o + half).min(v_hi) - (o - half).max(v_lo) >= 0.5 * (v_hi - v_lo)
+        })
+        .map(|c| dot(c.centre_m, along))
         .collect();
-    let n = lines.len().max(1) as f64;
-    [
-        lines.iter().map(|c| c[0]).sum::<f64>() / n,
-        lines.iter().map(|c| c[1]).sum::<f64>() / n,
-    ]
+    let side_near = |end: f64| {
+        sides
+            .iter()
+            .copied()
+            .filter(|u| (u - end).abs() <= SIDE_REACH_M)
+            .min_by(|a, b| (a - end).abs().total_cmp(&(b - end).abs()))
+            .unwrap_or(end)
+    };
+    let u = 0.5 * (side_near(lo) + side_near(hi));
+    [u * along[0] + v * across[0], u * along[1] + v * across[1]]
 }
+
+/// A line across the nosings is the flight's side when it lies this close to the end of
+/// their extent, metres.
+const SIDE_REACH_M: f64 = 0.1;
 
 /// The door of the jump nearest the sensor (the opening's front), its state and centroid.
 fn nearest_door(

@@ -236,3 +236,60 @@ fn a_closed_leaf_filling_the_box_beside_one_reveal_is_a_closed_door() {
     // Without the reveal the leaf alone is no door.
     assert!(revealed_opening_at([-0.58, 1.43], &planes[..1], &view, &config).is_none());
 }
+
+/// A line cluster centred on `centre` (x, z) along unit `axis`, its 5th–95th percentile
+/// extent `length_m`.
+fn line(centre: [f64; 2], axis: [f64; 2], length_m: f64) -> Cluster {
+    Cluster {
+        centre_m: centre,
+        axis,
+        length_m,
+        height_m: 0.01,
+        points: 100,
+        shape: ClusterShape::Line,
+    }
+}
+
+/// Regression: at 45° the mean of each nosing's own midpoint came 2–12 cm too close, as
+/// the field of view cut the near nosings on one side and the far ones on the other.
+#[test]
+fn regression_a_flight_seen_at_45_degrees_cut_differently_on_each_nosing_is_centred() {
+    let (s, c) = (45f64.to_radians().sin(), 45f64.to_radians().cos());
+    let along = [c, s];
+    let across = [-s, c];
+    // A 1.2 m flight: its centre line meets the nosings' mean at (0.1, 1.5); four nosings
+    // 0.3 m apart along `across`, each seen over its own part [u0, u1] of [−0.6, 0.6].
+    let centre = [0.1, 1.5];
+    let at = |u: f64, v: f64| {
+        [
+            centre[0] + u * along[0] + v * across[0],
+            centre[1] + u * along[1] + v * across[1],
+        ]
+    };
+    let seen = [
+        (-0.45, -0.6, 0.2),
+        (-0.15, -0.6, 0.45),
+        (0.15, -0.3, 0.6),
+        (0.45, -0.1, 0.6),
+    ];
+    let mut clusters: Vec<Cluster> = seen
+        .iter()
+        .map(|&(v, u0, u1)| line(at(0.5 * (u0 + u1), v), along, 0.9 * (u1 - u0)))
+        .collect();
+    let jumps: Vec<Jump> = (0..3)
+        .map(|k| Jump {
+            between: [k, k + 1],
+            stairs: true,
+            distance_m: 0.3,
+        })
+        .collect();
+    let close = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) < 1e-9;
+    assert!(close(stairs_centroid(&jumps, &clusters), centre));
+    // The flight's side seen at the −u end (its stringer's edge, along `across`) is that
+    // end, where the nosing beside it ran on 3 cm past it.
+    clusters[0] = line(at(-0.215, -0.45), along, 0.9 * 0.83);
+    let side = line(at(-0.6, 0.0), across, 0.85);
+    assert!(!close(stairs_centroid(&jumps, &clusters), centre));
+    clusters.push(side);
+    assert!(close(stairs_centroid(&jumps, &clusters), centre));
+}

@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stdout)]
 
 use doorsim_eval::rgbd::{Landmark, RgbdConfig, frame_with_stages};
-use doorsim_perception::rgbd::planes::grid_normals;
+use doorsim_perception::rgbd::normals::grid_normals;
 use doorsim_perception::rgbd::{OrganisedCloud, RgbdResult};
 use doorsim_render::{Backend, Frame, Renderer};
 use std::collections::BTreeMap;

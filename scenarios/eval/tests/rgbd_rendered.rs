@@ -36,9 +36,9 @@ fn rendered_stairs_at_0_degrees_are_recognised_with_their_centroid() {
 
 /// Every class at both of §4's angles, 30 rendered frames each: at least 24 right (the
 /// table's recall is 86–100 % on 250 frames, and 30 frames vary; the paper's is
-/// 99.5–100 %), a door's median centroid within 2 cm in depth (the required
-/// error). The stairs' centroid misses that (median 2–4 cm, README): for them this
-/// guards the 5 cm they hold today, not the requirement.
+/// 99.5–100 %), the median centroid within 2 cm in depth (the required error);
+/// the stairs' too, now that their ends are read from the union of the nosings and the
+/// flight's side (it was 2–4 cm at 45°).
 #[test]
 fn rendered_doors_and_stairs_at_0_and_45_degrees_are_recognised_with_their_centroids() {
     let mut renderer = Renderer::new(Backend::Auto).expect("a renderer");
@@ -62,13 +62,8 @@ fn rendered_doors_and_stairs_at_0_and_45_degrees_are_recognised_with_their_centr
             );
             z_errors.sort_by(f64::total_cmp);
             let median = z_errors[z_errors.len() / 2];
-            let bound = if class == Landmark::Stairs {
-                0.05
-            } else {
-                0.02
-            };
             assert!(
-                median < bound,
+                median < 0.02,
                 "{class:?} at {angle}°: median z error {median}"
             );
         }
