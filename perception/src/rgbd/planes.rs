@@ -259,6 +259,7 @@ pub fn major_planes<R: Rng + ?Sized>(
             && normals[i].is_none_or(|m| dot(n, m).abs() >= cos_max)
     };
     let mut planes = Vec::new();
+    let mut refused = 0;
     while planes.len() < config.max_planes && pool.len() >= config.min_inliers.max(3) {
         let subset: Vec<usize> = pool
             .choose_multiple(rng, config.score_points.min(pool.len()))
@@ -283,13 +284,22 @@ pub fn major_planes<R: Rng + ?Sized>(
         // Refitted on the surface the seed lies on: two parallel strips a few centimetres
         // apart (a jamb's reveal and its stop's side) would pull the fit askew between them.
         let surface = connected_from(cloud, &first, seed);
-        let Some((n, d)) = fit_plane(surface.iter().map(|&i| point(i))) else {
-            break;
+        let refit = fit_plane(surface.iter().map(|&i| point(i)));
+        let inliers: Vec<usize> = refit.map_or_else(Vec::new, |(n, d)| {
+            pool.iter().copied().filter(|&i| near(n, d, i)).collect()
+        });
+        let Some((n, d)) = refit.filter(|_| inliers.len() >= config.min_inliers) else {
+            // The best-scoring hypothesis was scattered points (the depth layers a wall's
+            // quantised returns leave beside its plane) whose connected surface holds too
+            // few: they leave the pool, and a smaller real surface (a jamb's reveal seen
+            // at 45°) still gets its turn.
+            refused += 1;
+            if refused > MAX_REFUSED {
+                break;
+            }
+            pool.retain(|i| first.binary_search(i).is_err());
+            continue;
         };
-        let inliers: Vec<usize> = pool.iter().copied().filter(|&i| near(n, d, i)).collect();
-        if inliers.len() < config.min_inliers {
-            break;
-        }
         pool.retain(|&i| !near(n, d, i));
         planes.push(Plane {
             normal: n,
@@ -300,6 +310,9 @@ pub fn major_planes<R: Rng + ?Sized>(
     absorb_seams(cloud, &mut planes, &pool, config.distance_m);
     planes
 }
+
+/// Hypotheses whose surface is too small that [`major_planes`] passes over before it stops.
+const MAX_REFUSED: usize = 3;
 
 /// The cells of `members` 4-connected to `seed` on the grid through other members (all of
 /// `members` when the seed is not one).

@@ -67,7 +67,12 @@ pub struct RecogniseConfig {
     pub dot_min_height_m: f64,
     /// A line is at least this long, metres.
     pub line_min_m: f64,
-    /// Door widths (§4: 0.60–1.15 m), metres, with the tolerance of an edge's position.
+    /// Distances between a door's two jamb edges, metres: §4's doors are 0.60–1.15 m
+    /// wide, and the edges lie that far apart where they are the frame's inner corners,
+    /// but up to a jamb's width (5 cm) further out on each side where they are the wall's
+    /// own corners (the near jamb seen at 45° occludes its frame), with a few centimetres
+    /// of tolerance for an edge's position. With 1.22 every door wider than 1.10 m seen at
+    /// 45° had gone unrecognised.
     pub door_width_m: [f64; 2],
     /// Distances between consecutive nosings along their normal that make a stairs jump,
     /// metres (§4: runs of about 0.3 m).
@@ -84,7 +89,7 @@ impl Default for RecogniseConfig {
             dot_max_m: 0.12,
             dot_min_height_m: 0.3,
             line_min_m: 0.3,
-            door_width_m: [0.55, 1.22],
+            door_width_m: [0.55, 1.30],
             stair_run_m: [0.18, 0.5],
             sl0: Sl0Params::default(),
         }

@@ -69,3 +69,38 @@ fn rendered_doors_and_stairs_at_0_and_45_degrees_are_recognised_with_their_centr
         }
     }
 }
+
+/// The recognition of one `eval rgbd` frame of seed 3.
+fn recognised(class: Landmark, angle: u32, index: usize) -> Option<Landmark> {
+    let mut renderer = Renderer::new(Backend::Auto).expect("a renderer");
+    let mut frame = Frame::default();
+    let config = RgbdConfig::default();
+    let (r, _) =
+        frame_with_stages(3, (class, angle, index), &mut renderer, &mut frame, &config).unwrap();
+    r.predicted
+}
+
+/// Regression (`eval rgbd` closed door at 45°, frame 30: a 1.11 m door): after the leaf
+/// and the wall, the best-scoring hypothesis was the depth layers the wall's quantised
+/// returns leave beside its plane, too few of them connected to be a plane, and RANSAC
+/// stopped there; the far jamb's reveal, seen at 45°, never became a plane, and with no
+/// crease at that jamb there was no door.
+#[test]
+fn regression_ransac_stopped_at_a_scattered_hypothesis_before_a_reveal_seen_at_45_degrees() {
+    assert_eq!(
+        recognised(Landmark::ClosedDoor, 45, 30),
+        Some(Landmark::ClosedDoor)
+    );
+}
+
+/// Regression (`eval rgbd` closed door at 45°, frame 66: a 1.13 m door): the near jamb
+/// seen at 45° is the wall's own corner, a jamb's width outside the frame's, so the two
+/// jamb edges lay 1.23 m apart, beyond the widest door the recogniser allowed (1.22 m).
+/// All ten closed doors missed at 45° in 250 frames were wider than 1.10 m.
+#[test]
+fn regression_a_wide_door_seen_at_45_degrees_measured_wider_than_the_widest_door() {
+    assert_eq!(
+        recognised(Landmark::ClosedDoor, 45, 66),
+        Some(Landmark::ClosedDoor)
+    );
+}
