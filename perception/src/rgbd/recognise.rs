@@ -436,6 +436,12 @@ fn faces_sensor(wall: &Plane, at: [f64; 2]) -> bool {
 /// thick).
 const WALL_BESIDE_M: f64 = 0.2;
 
+/// Beside a jamb the wall must hold at least this fraction of its own inliers per metre:
+/// the few stray cells by a semi-open leaf's hinge that fit the leaf's plane are no wall
+/// running on, and the leaf between its hinge jamb and its free edge had read as a closed
+/// door in its own plane.
+const WALL_BESIDE_DENSITY: f64 = 0.3;
+
 /// Whether `wall` goes on past jamb `a` or `b`, away from the other, for
 /// [`WALL_BESIDE_M`] or to within 3 cm of the box's edge. A jamb the box leaves under 8 cm
 /// beside cannot tell (its reveal may fill them); with neither able to, the wall is taken.
@@ -465,10 +471,20 @@ fn runs_on_beside(wall: &Plane, a: [f64; 2], b: [f64; 2], view: &View<'_>) -> bo
         })
         .filter(|&(_, _, need)| need > 0.05)
         .peekable();
+    // The wall's (thinned) inliers per metre along the opening's line.
+    let along: Vec<f64> = wall
+        .inliers
+        .iter()
+        .step_by(3)
+        .map(|&i| view.cloud_point(i))
+        .map(|q| q[0] * u[0] + q[2] * u[1])
+        .collect();
+    let per_m = along.len() as f64 / span(&mut along.clone()).max(0.05);
     told.peek().is_none()
         || told.any(|(jamb, dir, need)| {
             let mut beyond = past(jamb, dir);
-            beyond.len() >= 10 && quantile(&mut beyond, 0.98) >= need
+            let dense = beyond.len() as f64 >= (WALL_BESIDE_DENSITY * per_m * need).max(10.0);
+            dense && quantile(&mut beyond, 0.98) >= need
         })
 }
 

@@ -104,3 +104,16 @@ fn regression_a_wide_door_seen_at_45_degrees_measured_wider_than_the_widest_door
         Some(Landmark::ClosedDoor)
     );
 }
+
+/// Regression (`eval rgbd` semi-open door at 0°, frame 170: a 1.11 m door, its leaf at
+/// 52°, the wall's face beside it outside Table 1's box): the leaf's plane, between its
+/// hinge jamb and its free edge, was taken as the door's wall, because a few stray cells by
+/// the hinge that fit it counted as the wall running on past the jamb; the door in it read
+/// closed. Seven of the nine semi-open doors read as closed at 0° in 250 frames were this.
+#[test]
+fn regression_a_semi_open_leaf_was_taken_for_the_wall_of_a_closed_door() {
+    assert_eq!(
+        recognised(Landmark::SemiOpenDoor, 0, 170),
+        Some(Landmark::SemiOpenDoor)
+    );
+}
