@@ -573,6 +573,9 @@ const LEAF_EDGE_MIN_BEHIND_M: f64 = 0.22;
 /// edge lies 5–10° flatter.
 const LEAF_EDGE_OPEN_RAD: f64 = 70.0 * std::f64::consts::PI / 180.0;
 
+/// A dot within this of an open leaf's plane is that leaf's edge, metres.
+const OPEN_LEAF_EDGE_M: f64 = 0.03;
+
 /// The door's state from the planes and dots in the opening between `a` and `b` of `wall`,
 /// and a semi-open leaf's angle to the wall (radians) when its plane was seen.
 fn door_state(
@@ -592,6 +595,7 @@ fn door_state(
     let behind = |p: [f64; 2]| -w.distance([p[0], 0.0, p[1]]);
     // The plane the jambs lie in counts too: when the pair is the leaf's corners (the
     // wall's face beside them out of the filter's box), the leaf is that plane.
+    let mut open_leaves = Vec::new();
     for p in planes.iter().filter(|p| p.is_vertical()) {
         let in_opening_3d: Vec<[f64; 3]> = p
             .inliers
@@ -620,9 +624,20 @@ fn door_state(
         if (10.0..=75.0).contains(&angle) && covered >= LEAF_MIN_ACROSS {
             return (Landmark::SemiOpenDoor, Some(angle.to_radians()));
         }
+        if angle > 75.0 {
+            open_leaves.push(p);
+        }
     }
     // A leaf seen only by its free edge: a dot behind the opening, at an angle short of
-    // an open leaf's from the hinge (the jamb about a leaf's width from it).
+    // an open leaf's from the hinge (the jamb about a leaf's width from it), and not on a
+    // plane standing open across the wall in the opening (an open leaf's own edge: where
+    // a rail or its far end cuts it, a dot on it lies nearer its hinge than a leaf's width,
+    // and against the other jamb it had looked like a semi-open leaf's free edge).
+    let on_open_leaf = |c: [f64; 2]| {
+        open_leaves
+            .iter()
+            .any(|p| p.distance([c[0], 0.0, c[1]]).abs() <= OPEN_LEAF_EDGE_M)
+    };
     let leaf_edge = clusters.iter().any(|c| {
         let (t, behind) = (t(c.centre_m), behind(c.centre_m));
         let from = |j: [f64; 2]| (c.centre_m[0] - j[0]).hypot(c.centre_m[1] - j[1]);
@@ -635,6 +650,7 @@ fn door_state(
             && (0.15..=0.85).contains(&t)
             && behind > LEAF_EDGE_MIN_BEHIND_M
             && behind.atan2(beside_m.abs()) < LEAF_EDGE_OPEN_RAD
+            && !on_open_leaf(c.centre_m)
     });
     let state = if leaf_edge {
         Landmark::SemiOpenDoor

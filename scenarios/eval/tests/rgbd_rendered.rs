@@ -117,3 +117,16 @@ fn regression_a_semi_open_leaf_was_taken_for_the_wall_of_a_closed_door() {
         Some(Landmark::SemiOpenDoor)
     );
 }
+
+/// Regression (`eval rgbd` open door at 0°, frame 110: a 0.66 m door, its leaf at 87°):
+/// an edge partway along the open leaf's own plane lay nearer its hinge than a leaf's
+/// width, so it was measured from the other jamb and looked like a semi-open leaf's free
+/// edge. A dot on a plane standing open across the wall in the opening is that leaf's.
+/// Five of the seven open doors read as semi-open at 0° in 250 frames were this.
+#[test]
+fn regression_an_open_leafs_own_edge_was_taken_for_a_semi_open_leafs_free_edge() {
+    assert_eq!(
+        recognised(Landmark::OpenDoor, 0, 110),
+        Some(Landmark::OpenDoor)
+    );
+}
