@@ -70,14 +70,18 @@ fn rendered_doors_and_stairs_at_0_and_45_degrees_are_recognised_with_their_centr
     }
 }
 
-/// The recognition of one `eval rgbd` frame of seed 3.
-fn recognised(class: Landmark, angle: u32, index: usize) -> Option<Landmark> {
+/// Asserts that one `eval rgbd` frame of seed 3 is recognised as its own class.
+fn assert_recognised(class: Landmark, angle: u32, index: usize) {
     let mut renderer = Renderer::new(Backend::Auto).expect("a renderer");
     let mut frame = Frame::default();
     let config = RgbdConfig::default();
     let (r, _) =
         frame_with_stages(3, (class, angle, index), &mut renderer, &mut frame, &config).unwrap();
-    r.predicted
+    assert_eq!(
+        r.predicted,
+        Some(class),
+        "{class:?} at {angle}°, frame {index}"
+    );
 }
 
 /// Regression (`eval rgbd` closed door at 45°, frame 30: a 1.11 m door): after the leaf
@@ -87,10 +91,7 @@ fn recognised(class: Landmark, angle: u32, index: usize) -> Option<Landmark> {
 /// crease at that jamb there was no door.
 #[test]
 fn regression_ransac_stopped_at_a_scattered_hypothesis_before_a_reveal_seen_at_45_degrees() {
-    assert_eq!(
-        recognised(Landmark::ClosedDoor, 45, 30),
-        Some(Landmark::ClosedDoor)
-    );
+    assert_recognised(Landmark::ClosedDoor, 45, 30);
 }
 
 /// Regression (`eval rgbd` closed door at 45°, frame 66: a 1.13 m door): the near jamb
@@ -99,10 +100,7 @@ fn regression_ransac_stopped_at_a_scattered_hypothesis_before_a_reveal_seen_at_4
 /// All ten closed doors missed at 45° in 250 frames were wider than 1.10 m.
 #[test]
 fn regression_a_wide_door_seen_at_45_degrees_measured_wider_than_the_widest_door() {
-    assert_eq!(
-        recognised(Landmark::ClosedDoor, 45, 66),
-        Some(Landmark::ClosedDoor)
-    );
+    assert_recognised(Landmark::ClosedDoor, 45, 66);
 }
 
 /// Regression (`eval rgbd` semi-open door at 0°, frame 170: a 1.11 m door, its leaf at
@@ -112,10 +110,7 @@ fn regression_a_wide_door_seen_at_45_degrees_measured_wider_than_the_widest_door
 /// closed. Seven of the nine semi-open doors read as closed at 0° in 250 frames were this.
 #[test]
 fn regression_a_semi_open_leaf_was_taken_for_the_wall_of_a_closed_door() {
-    assert_eq!(
-        recognised(Landmark::SemiOpenDoor, 0, 170),
-        Some(Landmark::SemiOpenDoor)
-    );
+    assert_recognised(Landmark::SemiOpenDoor, 0, 170);
 }
 
 /// Regression (`eval rgbd` open door at 0°, frame 110: a 0.66 m door, its leaf at 87°):
@@ -125,8 +120,5 @@ fn regression_a_semi_open_leaf_was_taken_for_the_wall_of_a_closed_door() {
 /// Five of the seven open doors read as semi-open at 0° in 250 frames were this.
 #[test]
 fn regression_an_open_leafs_own_edge_was_taken_for_a_semi_open_leafs_free_edge() {
-    assert_eq!(
-        recognised(Landmark::OpenDoor, 0, 110),
-        Some(Landmark::OpenDoor)
-    );
+    assert_recognised(Landmark::OpenDoor, 0, 110);
 }
