@@ -146,7 +146,7 @@ pub fn grid_normals(
     };
     let grid = Grid::new(cloud, &crop, window);
     for (k, i) in crop.cells().enumerate() {
-        normals[i] = grid.normal_at(k, window, step_m);
+        normals[i] = grid.normal_at(k, step_m);
     }
     normals
 }
@@ -162,6 +162,8 @@ struct Grid {
     /// The point the moments are taken about.
     origin: [f64; 3],
     table: MomentTable,
+    /// The window, cells to either side: [columns, rows].
+    window: [usize; 2],
     /// Each window's least and greatest range.
     extremes: Vec<[f64; 2]>,
 }
@@ -178,6 +180,7 @@ impl Grid {
         Self {
             table: MomentTable::new(&points, cols, origin),
             extremes: window_range_extremes(&ranges, cols, window),
+            window,
             rows: points.len() / cols,
             points,
             ranges,
@@ -188,8 +191,8 @@ impl Grid {
 
     /// The normal of cell `i` (see [`grid_normals`]): its window's moments from the table
     /// when every point in it is near its range, else point by point.
-    fn normal_at(&self, i: usize, window: [usize; 2], step_m: f64) -> Option<[f64; 3]> {
-        let p = self.points[i];
+    fn normal_at(&self, i: usize, step_m: f64) -> Option<[f64; 3]> {
+        let (p, window) = (self.points[i], self.window);
         if p[0].is_nan() {
             return None;
         }

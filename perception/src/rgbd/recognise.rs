@@ -356,6 +356,10 @@ fn describe(
     }
 }
 
+/// A flight's nosings run parallel within this, radians; its side lines lie this close to
+/// their normal.
+const NOSINGS_PARALLEL_RAD: f64 = 15.0 * std::f64::consts::PI / 180.0;
+
 /// Stairs jumps: consecutive parallel lines, ordered along their normal, a run apart.
 fn stairs_jumps(clusters: &[Cluster], config: &RecogniseConfig) -> Vec<Jump> {
     let lines: Vec<usize> = (0..clusters.len())
@@ -368,7 +372,7 @@ fn stairs_jumps(clusters: &[Cluster], config: &RecogniseConfig) -> Vec<Jump> {
     let normal = [-a[1], a[0]];
     let parallel = |i: usize| {
         let b = clusters[i].axis;
-        (a[0] * b[0] + a[1] * b[1]).abs() > 15f64.to_radians().cos()
+        (a[0] * b[0] + a[1] * b[1]).abs() > NOSINGS_PARALLEL_RAD.cos()
     };
     let offset = |i: usize| {
         let c = clusters[i].centre_m;
@@ -450,13 +454,19 @@ const WALL_BESIDE_DENSITY: f64 = 0.3;
 fn runs_on_beside(wall: &Plane, a: [f64; 2], b: [f64; 2], view: &View<'_>) -> bool {
     let width = (b[0] - a[0]).hypot(b[1] - a[1]).max(1e-9);
     let u = [(b[0] - a[0]) / width, (b[1] - a[1]) / width];
-    // Metres past `jamb` along `dir` of each (thinned) inlier beyond it.
+    // The wall's inliers (thinned) on the floor plane, once.
+    let floor: Vec<[f64; 2]> = wall
+        .inliers
+        .iter()
+        .step_by(3)
+        .map(|&i| view.cloud_point(i))
+        .map(|q| [q[0], q[2]])
+        .collect();
+    // Metres past `jamb` along `dir` of each inlier beyond it.
     let past = |jamb: [f64; 2], dir: [f64; 2]| -> Vec<f64> {
-        wall.inliers
+        floor
             .iter()
-            .step_by(3)
-            .map(|&i| view.cloud_point(i))
-            .map(|q| (q[0] - jamb[0]) * dir[0] + (q[2] - jamb[1]) * dir[1])
+            .map(|q| (q[0] - jamb[0]) * dir[0] + (q[1] - jamb[1]) * dir[1])
             .filter(|&t| t > 0.01)
             .collect()
     };
@@ -472,14 +482,8 @@ fn runs_on_beside(wall: &Plane, a: [f64; 2], b: [f64; 2], view: &View<'_>) -> bo
         .filter(|&(_, _, need)| need > 0.05)
         .peekable();
     // The wall's (thinned) inliers per metre along the opening's line.
-    let along: Vec<f64> = wall
-        .inliers
-        .iter()
-        .step_by(3)
-        .map(|&i| view.cloud_point(i))
-        .map(|q| q[0] * u[0] + q[2] * u[1])
-        .collect();
-    let per_m = along.len() as f64 / span(&mut along.clone()).max(0.05);
+    let mut along: Vec<f64> = floor.iter().map(|q| q[0] * u[0] + q[1] * u[1]).collect();
+    let per_m = floor.len() as f64 / span(&mut along).max(0.05);
     told.peek().is_none()
         || told.any(|(jamb, dir, need)| {
             let mut beyond = past(jamb, dir);
@@ -810,12 +814,13 @@ pub fn recognise(
 ///
 /// An end is the flight's side where it is seen: a line across the nosings (a side face's
 /// or stringer's sloping edge, in the floor projection a line along the flight) at the end
-/// of their extent. Elsewhere it is where the union of the nosings' extents stops. The field of view and Table 1's box cut each nosing elsewhere, the
-/// nearer ones shorter, so at 45° the mean of each nosing's own midpoint slid towards the
-/// side the near nosings keep and came some 4 cm too close; one end seen on one nosing is
-/// that end on all. The nosings' own ends read a few centimetres off at 45° (the one by
-/// the visible side face runs on past it, the far one stops short of its occluding edge),
-/// which the side's line does not.
+/// of their extent. Elsewhere it is where the union of the nosings' extents stops. The
+/// field of view and Table 1's box cut each nosing elsewhere, the nearer ones shorter, so
+/// at 45° the mean of each nosing's own midpoint slid towards the side the near nosings
+/// keep and came some 4 cm too close; one end seen on one nosing is that end on all. The
+/// nosings' own ends read a few centimetres off at 45° (the one by the visible side face
+/// runs on past it, the far one stops short of its occluding edge), which the side's line
+/// does not.
 fn stairs_centroid(stairs: &[Jump], clusters: &[Cluster]) -> [f64; 2] {
     let mut nosings: Vec<usize> = stairs.iter().flat_map(|j| j.between).collect();
     nosings.sort_unstable();
@@ -831,7 +836,8 @@ fn stairs_centroid(stairs: &[Jump], clusters: &[Cluster]) -> [f64; 2] {
         let line = &clusters[i];
         let u = dot(line.centre_m, along);
         // Half its whole extent along the common axis (the nosings are parallel within
-        // 15°): the 5th to 95th percentile spans nine tenths of evenly spread points.
+        // `NOSINGS_PARALLEL_RAD`): the 5th to 95th percentile spans nine tenths of evenly
+        // spread points.
         let half = 0.5 * line.length_m / 0.9 * dot(line.axis, along).abs();
         lo = lo.min(u - half);
         hi = hi.max(u + half);
@@ -847,7 +853,7 @@ fn stairs_centroid(stairs: &[Jump], clusters: &[Cluster]) -> [f64; 2] {
     let sides: Vec<f64> = clusters
         .iter()
         .filter(|c| {
-            c.shape == ClusterShape::Line && dot(c.axis, across).abs() > 15f64.to_radians().cos()
+            c.shape == ClusterShape::Line && dot(c.axis, across).abs() > NOSINGS_PARALLEL_RAD.cos()
         })
         .filter(|c| {
             let o = dot(c.centre_m, across);
