@@ -24,4 +24,4 @@ pub use stages::{
     DoorView, StageFailure, StageName, StageOutput, StageStatus, StageTimeouts, TrackedTargets,
     TraversalGains, TraversalMachine,
 };
-pub use vdt::{VDT_TIMEOUTS, VdtBehaviour, VdtGains, VdtInput, VdtOutput};
+pub use vdt::{VDT_TIMEOUTS, VdtBehaviour, VdtGains, VdtInput, VdtOutput, VisionUse};

@@ -57,6 +57,10 @@ pub enum StageName {
     Servo,
     /// Seed 001 §3.1 state 4: at the traverse point, a last estimate and correction.
     FinalCorrection,
+    /// Beyond seed 001: close before the door, the head looks at each jamb and the
+    /// estimate is shifted onto them (the uncalibrated camera's bearing error, read at
+    /// about half the distance), then the base turns to face the passage.
+    NearCorrection,
     /// Seed 001 §3.1 state 5 / §3.7: through the door on dead reckoning alone.
     BlindTraversal,
     /// Seed 002 §3.5: standing still, the pan-tilt head takes a phase's views and the
@@ -69,7 +73,7 @@ pub enum StageName {
 
 impl StageName {
     /// Every stage, in traversal order.
-    pub const ALL: [StageName; 14] = [
+    pub const ALL: [StageName; 15] = [
         StageName::Detect,
         StageName::Align,
         StageName::Unlatch,
@@ -81,6 +85,7 @@ impl StageName {
         StageName::InitialSearch,
         StageName::Servo,
         StageName::FinalCorrection,
+        StageName::NearCorrection,
         StageName::BlindTraversal,
         StageName::Look,
         StageName::Approach,
@@ -100,6 +105,7 @@ impl StageName {
             StageName::InitialSearch => "initial_search",
             StageName::Servo => "servo",
             StageName::FinalCorrection => "final_correction",
+            StageName::NearCorrection => "near_correction",
             StageName::BlindTraversal => "blind_traversal",
             StageName::Look => "look",
             StageName::Approach => "approach",
@@ -137,6 +143,8 @@ pub struct StageTimeouts {
     pub servo: Option<f64>,
     /// VDT final pose correction.
     pub final_correction: Option<f64>,
+    /// VDT near correction.
+    pub near_correction: Option<f64>,
     /// VDT blind traversal.
     pub blind_traversal: Option<f64>,
     /// Playbot: one phase's views and search.
@@ -168,6 +176,7 @@ impl StageTimeouts {
             StageName::InitialSearch => self.initial_search,
             StageName::Servo => self.servo,
             StageName::FinalCorrection => self.final_correction,
+            StageName::NearCorrection => self.near_correction,
             StageName::BlindTraversal => self.blind_traversal,
             StageName::Look => self.look,
             StageName::Approach => self.approach,

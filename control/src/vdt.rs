@@ -1,6 +1,8 @@
 //! Seed 001's door-traversal behaviour (§3.1) as five stages — initialisation, initial
 //! search, servo to the traverse point, final pose correction, blind traversal — and
-//! the pan-tilt servo of §3.6.
+//! the pan-tilt servo of §3.6, with one stage beyond the paper between the last two: the
+//! near correction, where the head looks at each jamb from close by
+//! (`doorsim_perception::vdt::near`).
 //!
 //! Everything is in the door frame of the current estimate (origin at the hinge, +x to
 //! the lock, +y the baseline's left normal) and the base frame; the perception side
@@ -46,6 +48,11 @@ pub struct VdtGains {
     /// Heading error at the traverse point that the final correction turns away,
     /// radians.
     pub final_heading_tolerance_rad: f64,
+    /// Where the near correction stops, metres before the door plane (base origin);
+    /// `None` drives blind from the traverse point, as seed 001 does.
+    pub near_distance_m: Option<f64>,
+    /// The near stop counts as reached this close, metres.
+    pub near_tolerance_m: f64,
 }
 
 impl Default for VdtGains {
@@ -67,6 +74,8 @@ impl Default for VdtGains {
             pan_limits_rad: [-150f64.to_radians(), 150f64.to_radians()],
             head_rate_radps: 1.5,
             final_heading_tolerance_rad: 2f64.to_radians(),
+            near_distance_m: Some(0.75),
+            near_tolerance_m: 0.02,
         }
     }
 }
@@ -83,6 +92,7 @@ pub const VDT_TIMEOUTS: StageTimeouts = StageTimeouts {
     initial_search: Some(20.0),
     servo: Some(60.0),
     final_correction: Some(10.0),
+    near_correction: Some(20.0),
     blind_traversal: Some(30.0),
     look: None,
     approach: None,
@@ -96,6 +106,20 @@ enum Look {
     CounterClockwise,
 }
 
+/// Where the near correction stands: looking at each jamb from the traverse point
+/// (`near: false`), driving on the corrected estimate to the near stop, looking at each
+/// jamb again from there (`near: true`). A look is at the jamb at the passage's low
+/// (`jamb` 0) or high x end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Near {
+    Look {
+        near: bool,
+        jamb: usize,
+        frames: u32,
+    },
+    Drive,
+}
+
 /// A stage and its own data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Stage {
@@ -103,6 +127,7 @@ enum Stage {
     InitialSearch { look: Look, frames: u32 },
     Servo,
     FinalCorrection { frames: u32 },
+    NearCorrection(Near),
     BlindTraversal { beyond_plane: bool },
     Done,
 }
@@ -114,6 +139,7 @@ impl Stage {
             Stage::InitialSearch { .. } => StageName::InitialSearch,
             Stage::Servo => StageName::Servo,
             Stage::FinalCorrection { .. } => StageName::FinalCorrection,
+            Stage::NearCorrection(_) => StageName::NearCorrection,
             Stage::BlindTraversal { .. } => StageName::BlindTraversal,
             Stage::Done => StageName::Done,
         }
@@ -137,6 +163,20 @@ pub struct VdtInput {
     pub camera_in_base: Point2,
 }
 
+/// What vision is to do with the next frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VisionUse {
+    /// Index and track them (§3.3–3.5).
+    Track,
+    /// Near correction: the head is on its way to a jamb; keep the looks' matches but
+    /// take no frame.
+    NearSettling,
+    /// Near correction: match the frames edge by edge.
+    NearLook,
+    /// Blind: take no frame (§3.7). Leaving the near looks applies their shift.
+    Frozen,
+}
+
 /// What the behaviour asks for in one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VdtOutput {
@@ -144,8 +184,8 @@ pub struct VdtOutput {
     pub twist: Twist2,
     /// Head target.
     pub head: Option<HeadCommand>,
-    /// Whether vision must stop updating the estimate (blind traversal).
-    pub freeze_vision: bool,
+    /// What vision does with the next frames.
+    pub vision: VisionUse,
     /// Where the behaviour stands.
     pub status: StageStatus,
 }
@@ -202,7 +242,7 @@ impl VdtBehaviour {
     /// One tick.
     pub fn tick(&mut self, input: &VdtInput) -> VdtOutput {
         if self.failure.is_some() {
-            return self.stopped(false);
+            return self.stopped(VisionUse::Track);
         }
         let side = *self
             .side
@@ -223,11 +263,11 @@ impl VdtBehaviour {
         self.check_timeout(input.stamp_s, output)
     }
 
-    fn stopped(&self, freeze_vision: bool) -> VdtOutput {
+    fn stopped(&self, vision: VisionUse) -> VdtOutput {
         VdtOutput {
             twist: Twist2::default(),
             head: None,
-            freeze_vision,
+            vision,
             status: self.status(),
         }
     }
@@ -240,7 +280,7 @@ impl VdtBehaviour {
             return output;
         };
         self.failure = Some(failure);
-        self.stopped(output.freeze_vision)
+        self.stopped(output.vision)
     }
 
     /// The stage that follows this tick, if the current one hands over.
@@ -276,14 +316,21 @@ impl VdtBehaviour {
             Stage::FinalCorrection { frames } => {
                 let frames = counted(frames);
                 let aligned = g.heading_error_rad().abs() < self.gains.final_heading_tolerance_rad;
-                Some(if enough(frames) && aligned {
-                    Stage::BlindTraversal {
-                        beyond_plane: false,
-                    }
-                } else {
-                    Stage::FinalCorrection { frames }
-                })
+                Some(
+                    match (enough(frames) && aligned, self.gains.near_distance_m) {
+                        (false, _) => Stage::FinalCorrection { frames },
+                        (true, Some(_)) => Stage::NearCorrection(Near::Look {
+                            near: false,
+                            jamb: 0,
+                            frames: 0,
+                        }),
+                        (true, None) => Stage::BlindTraversal {
+                            beyond_plane: false,
+                        },
+                    },
+                )
             }
+            Stage::NearCorrection(near) => Some(self.near_transition(near, input, g)),
             Stage::BlindTraversal { beyond_plane } => {
                 let exit = self.gains.traversal.exit_distance_m;
                 let beyond = beyond_plane || -g.before_plane > exit;
@@ -298,6 +345,36 @@ impl VdtBehaviour {
                 })
             }
             Stage::Done => None,
+        }
+    }
+
+    /// The near correction's next phase: each jamb's looks from the traverse point, the
+    /// drive to the near stop, each jamb's looks from there, then the blind traversal.
+    fn near_transition(&self, near: Near, input: &VdtInput, g: &Geometry) -> Stage {
+        let settled = input.new_frame && self.settled(input, g);
+        let look = |near, jamb| {
+            Stage::NearCorrection(Near::Look {
+                near,
+                jamb,
+                frames: 0,
+            })
+        };
+        match near {
+            Near::Drive if g.to_near_stop_m() > self.gains.near_tolerance_m => {
+                Stage::NearCorrection(near)
+            }
+            Near::Drive => look(true, 0),
+            Near::Look { near, jamb, frames } => {
+                let frames = frames + u32::from(settled);
+                match (frames >= self.gains.frames_per_look, jamb, near) {
+                    (false, _, _) => Stage::NearCorrection(Near::Look { near, jamb, frames }),
+                    (true, 0, _) => look(near, 1),
+                    (true, _, false) => Stage::NearCorrection(Near::Drive),
+                    (true, _, true) => Stage::BlindTraversal {
+                        beyond_plane: false,
+                    },
+                }
+            }
         }
     }
 
@@ -324,6 +401,8 @@ impl VdtBehaviour {
                 look: Look::CounterClockwise,
                 ..
             } => towards + offset,
+            Stage::NearCorrection(Near::Look { jamb, .. }) => g.jamb_bearing(input, jamb),
+            Stage::NearCorrection(Near::Drive) => 0.0,
             Stage::BlindTraversal { .. } | Stage::Done => 0.0,
             _ => towards,
         };
@@ -348,6 +427,8 @@ impl VdtBehaviour {
             Stage::Initialize | Stage::InitialSearch { .. } | Stage::Done => Twist2::default(),
             Stage::Servo => self.servo_twist(g),
             Stage::FinalCorrection { .. } => turn_towards(t, g.heading_error_rad()),
+            Stage::NearCorrection(Near::Drive) => self.drive_to(g, g.near_stop()),
+            Stage::NearCorrection(Near::Look { .. }) => Twist2::default(),
             Stage::BlindTraversal { beyond_plane } => {
                 if beyond_plane {
                     let goal = Pose2::from_parts(input.view.goal_in_door, g.toward_door);
@@ -360,21 +441,38 @@ impl VdtBehaviour {
         VdtOutput {
             twist,
             head,
-            freeze_vision: matches!(self.stage, Stage::BlindTraversal { .. } | Stage::Done),
+            vision: self.vision_use(input, g),
             status: self.status(),
+        }
+    }
+
+    fn vision_use(&self, input: &VdtInput, g: &Geometry) -> VisionUse {
+        match self.stage {
+            Stage::NearCorrection(Near::Look { .. }) if self.settled(input, g) => {
+                VisionUse::NearLook
+            }
+            Stage::NearCorrection(Near::Look { .. }) => VisionUse::NearSettling,
+            Stage::NearCorrection(Near::Drive) => VisionUse::Frozen,
+            Stage::BlindTraversal { .. } | Stage::Done => VisionUse::Frozen,
+            _ => VisionUse::Track,
         }
     }
 
     /// To the traverse point, slowing down within `slow_down_m` of it.
     fn servo_twist(&self, g: &Geometry) -> Twist2 {
+        self.drive_to(g, g.traverse_point())
+    }
+
+    /// To `target` (door frame), slowing down within `slow_down_m` of it.
+    fn drive_to(&self, g: &Geometry, target: Pose2) -> Twist2 {
         let gains = &self.gains;
-        let distance = g.to_traverse_point_m();
+        let distance = g.pose.translation().distance(target.translation());
         let speed = gains.servo_speed_mps * (distance / gains.slow_down_m).clamp(0.15, 1.0);
         let limited = TraversalGains {
             approach_speed_mps: speed,
             ..gains.traversal
         };
-        goto(&limited, 0.0, None, g.pose, g.traverse_point())
+        goto(&limited, 0.0, None, g.pose, target)
     }
 }
 
@@ -394,7 +492,9 @@ struct Geometry {
     center_x: f64,
     toward_door: f64,
     traverse_distance_m: f64,
+    near_distance_m: f64,
     centre_in_base: Point2,
+    passage_x_m: [f64; 2],
 }
 
 impl Geometry {
@@ -408,7 +508,9 @@ impl Geometry {
             center_x,
             toward_door: -side * std::f64::consts::FRAC_PI_2,
             traverse_distance_m: gains.traverse_distance_m.max(view.approach_distance_m),
+            near_distance_m: gains.near_distance_m.unwrap_or(0.0),
             centre_in_base: pose.inverse().transform_point(Point2::new(center_x, 0.0)),
+            passage_x_m: view.passage_x_m,
         }
     }
 
@@ -418,6 +520,29 @@ impl Geometry {
             self.side * self.traverse_distance_m,
             self.toward_door,
         )
+    }
+
+    /// The pan that points the camera at the jamb at the passage's low (`jamb` 0) or
+    /// high x end, radians.
+    fn jamb_bearing(&self, input: &VdtInput, jamb: usize) -> f64 {
+        let x = self.passage_x_m[jamb.min(1)];
+        let jamb_in_base = self.pose.inverse().transform_point(Point2::new(x, 0.0));
+        (jamb_in_base - input.camera_in_base).angle()
+    }
+
+    /// The near correction's stop on the centre line, facing the door.
+    fn near_stop(&self) -> Pose2 {
+        Pose2::new(
+            self.center_x,
+            self.side * self.near_distance_m,
+            self.toward_door,
+        )
+    }
+
+    fn to_near_stop_m(&self) -> f64 {
+        self.pose
+            .translation()
+            .distance(self.near_stop().translation())
     }
 
     fn to_traverse_point_m(&self) -> f64 {

@@ -84,26 +84,86 @@ fn a_frame_taken_while_the_head_still_turns_does_not_count() {
     assert_eq!(b.stage(), StageName::InitialSearch);
 }
 
+/// The paper's behaviour: blind from the traverse point, no near correction.
+fn seed_001_gains() -> VdtGains {
+    VdtGains {
+        near_distance_m: None,
+        ..VdtGains::default()
+    }
+}
+
 #[test]
 fn servo_reaches_the_traverse_point_then_corrects_then_drives_blind_to_the_goal() {
-    let mut b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    let mut b = VdtBehaviour::new(seed_001_gains(), StageTimeouts::default());
     run_search(&mut b, Pose2::new(0.43, -3.0, FACING));
     assert_eq!(b.stage(), StageName::Servo);
     // At the traverse point, 1.4 m before the plane, facing the door.
     let at_point = Pose2::new(0.43, -1.4, FACING);
     let out = b.tick(&input(3.0, at_point, 0.0, false));
     assert_eq!(b.stage(), StageName::FinalCorrection);
-    assert!(!out.freeze_vision);
+    assert_eq!(out.vision, VisionUse::Track);
     for i in 0..4 {
         b.tick(&input(3.1 + 0.1 * i as f64, at_point, 0.0, true));
     }
     assert_eq!(b.stage(), StageName::BlindTraversal);
     let out = b.tick(&input(4.0, Pose2::new(0.43, -0.5, FACING), 0.0, false));
-    assert!(out.freeze_vision && out.twist.v_mps > 0.0, "{out:?}");
+    assert!(
+        out.vision == VisionUse::Frozen && out.twist.v_mps > 0.0,
+        "{out:?}"
+    );
     assert_eq!(out.head.map(|h| h.pan_rad), Some(0.0));
     b.tick(&input(8.0, Pose2::new(0.43, 0.9, FACING), 0.0, false));
     b.tick(&input(9.0, Pose2::new(0.43, 1.6, FACING), 0.0, false));
     assert_eq!(b.status(), StageStatus::Done);
+}
+
+/// Ticks at `at` with the head on its last target, one frame per tick, until the stage
+/// changes; returns the pans asked for and the vision uses, tick by tick.
+fn look_until_next_stage(b: &mut VdtBehaviour, at: Pose2, t0: f64) -> Vec<(f64, VisionUse)> {
+    let stage = b.stage();
+    let mut pan = 0.0;
+    let mut seen = Vec::new();
+    for i in 0..40 {
+        let out = b.tick(&input(t0 + 0.1 * i as f64, at, pan, true));
+        pan = out.head.map_or(pan, |h| h.pan_rad);
+        seen.push((pan, out.vision));
+        if b.stage() != stage {
+            break;
+        }
+    }
+    seen
+}
+
+#[test]
+fn the_near_correction_looks_at_each_jamb_from_the_traverse_point_and_from_close_by() {
+    let mut b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    run_search(&mut b, Pose2::new(0.43, -3.0, FACING));
+    let at_point = Pose2::new(0.43, -1.4, FACING);
+    b.tick(&input(3.0, at_point, 0.0, false));
+    look_until_next_stage(&mut b, at_point, 3.1);
+    assert_eq!(b.stage(), StageName::NearCorrection);
+    // From the traverse point: the hinge jamb (low x: left, positive pan), then the lock
+    // jamb; frames are matched only with the head on a jamb.
+    let far = look_until_next_stage(&mut b, at_point, 4.0);
+    let hinge = (0.4f64).atan2(1.4 - 0.15);
+    let looked = |seen: &[(f64, VisionUse)], pan: f64| {
+        seen.iter()
+            .any(|(p, v)| (p - pan).abs() < 1e-6 && *v == VisionUse::NearLook)
+    };
+    assert!(looked(&far, hinge) && looked(&far, -hinge), "{far:?}");
+    assert_eq!(far.last().map(|s| s.1), Some(VisionUse::Frozen), "{far:?}");
+    // Driving to the near stop: vision frozen (which applies the looks), head ahead.
+    let out = b.tick(&input(6.0, Pose2::new(0.43, -1.2, FACING), 0.0, false));
+    assert!(
+        out.twist.v_mps > 0.0 && out.vision == VisionUse::Frozen,
+        "{out:?}"
+    );
+    let at_stop = Pose2::new(0.43, -0.75, FACING);
+    b.tick(&input(8.0, at_stop, 0.0, false));
+    let near = look_until_next_stage(&mut b, at_stop, 8.1);
+    let hinge = (0.4f64).atan2(0.75 - 0.15);
+    assert!(looked(&near, hinge) && looked(&near, -hinge), "{near:?}");
+    assert_eq!(b.stage(), StageName::BlindTraversal);
 }
 
 #[test]

@@ -103,7 +103,10 @@ impl SonarFusion {
         let pose = view.door_from_base;
         if !matches!(
             stage,
-            StageName::Servo | StageName::FinalCorrection | StageName::BlindTraversal
+            StageName::Servo
+                | StageName::FinalCorrection
+                | StageName::NearCorrection
+                | StageName::BlindTraversal
         ) {
             return vision;
         }

@@ -6,7 +6,7 @@ use crate::door_stack::{Aim, estimator_input, goal_in_door};
 use crate::pipeline::{Pipeline, SensorNeeds};
 use crate::sonar_fusion::SonarFusion;
 use crate::stack::{RobotStack, StackConfig, StackStatus};
-use doorsim_control::{StageStatus, VdtBehaviour, VdtGains, VdtInput};
+use doorsim_control::{StageStatus, VdtBehaviour, VdtGains, VdtInput, VisionUse};
 use doorsim_msgs::draw::{Canvas, DrawFrame, Shape};
 use doorsim_msgs::{Commands, Observations, Point2};
 use doorsim_perception::{DoorEstimate, DoorEstimator, VdtConfig, VdtEstimator};
@@ -19,7 +19,8 @@ pub struct VdtStack {
     estimate: Option<DoorEstimate>,
     /// Where the camera sat on the base in the latest frame, metres.
     camera_in_base: Point2,
-    freeze_vision: bool,
+    /// What the behaviour asked vision to do with the frames of this tick.
+    vision: VisionUse,
     /// The sonar door traverser fused in near the door, when the robot has a ring.
     sonar: Option<SonarFusion>,
 }
@@ -33,7 +34,7 @@ impl VdtStack {
             aim: Aim::of(config),
             estimate: None,
             camera_in_base: Point2::new(0.15, 0.0),
-            freeze_vision: false,
+            vision: VisionUse::Track,
             sonar: config
                 .has_sonar
                 .then(|| SonarFusion::new(config.robot_radius_m)),
@@ -51,7 +52,12 @@ impl RobotStack for VdtStack {
     }
 
     fn tick(&mut self, obs: &Observations) -> Commands {
-        self.estimator.freeze(self.freeze_vision);
+        let near = matches!(self.vision, VisionUse::NearSettling | VisionUse::NearLook);
+        self.estimator.near_look(near);
+        self.estimator.freeze(matches!(
+            self.vision,
+            VisionUse::Frozen | VisionUse::NearSettling
+        ));
         self.estimate = self.estimator.estimate(&estimator_input(obs)).ok();
         if let Some(sonar) = &mut self.sonar {
             sonar.observe(obs.sonar.as_ref());
@@ -67,7 +73,7 @@ impl RobotStack for VdtStack {
             stamp_s: obs.stamp_s,
             view: self.aim.view(&obs.door, goal_in_door(obs), &estimate),
             head: obs.head,
-            new_frame: obs.camera.is_some() && !self.freeze_vision,
+            new_frame: obs.camera.is_some() && self.vision != VisionUse::Frozen,
             converged: self.estimator.converged(),
             camera_in_base: self.camera_in_base,
         };
@@ -77,7 +83,7 @@ impl RobotStack for VdtStack {
         {
             out.twist = sonar.fuse(self.behaviour.stage(), &input.view, side, out.twist);
         }
-        self.freeze_vision = out.freeze_vision;
+        self.vision = out.vision;
         Commands {
             base: out.twist,
             head: out.head,

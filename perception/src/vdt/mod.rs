@@ -16,6 +16,7 @@
 
 pub mod indexing;
 pub mod model;
+pub mod near;
 pub mod pose;
 pub mod refine;
 pub mod segments;
@@ -87,6 +88,8 @@ pub struct VdtConfig {
     pub bearing_gate_m: f64,
     /// … plus this fraction of the distance from the camera.
     pub bearing_gate_fraction: f64,
+    /// The near correction's gates ([`near`]).
+    pub near: near::NearConfig,
 }
 
 impl Default for VdtConfig {
@@ -114,6 +117,7 @@ impl Default for VdtConfig {
             rival_distance_m: 0.25,
             bearing_gate_m: 0.03,
             bearing_gate_fraction: 0.015,
+            near: near::NearConfig::default(),
         }
     }
 }
@@ -180,6 +184,10 @@ pub struct VdtEstimator {
     state: Option<Local>,
     report: FrameReport,
     frozen: bool,
+    /// The near looks' matches while they last ([`near`]).
+    near: Option<near::NearCorrector>,
+    /// The latest near correction taken, if any.
+    near_shift: Option<near::NearShift>,
 }
 
 /// The local frame fixed at initialisation.
@@ -208,7 +216,39 @@ impl VdtEstimator {
             state: None,
             report: FrameReport::default(),
             frozen: false,
+            near: None,
+            near_shift: None,
         }
+    }
+
+    /// Starts (`true`) or ends the near looks ([`near`]): while they last, frames are
+    /// matched edge by edge instead of indexed; when they end, the estimate moves by the
+    /// shift both jambs agree on, if they agree.
+    pub fn near_look(&mut self, on: bool) {
+        match (on, self.near.take()) {
+            (true, corrector) => self.near = Some(corrector.unwrap_or_default()),
+            (false, Some(corrector)) => self.apply_near(&corrector),
+            (false, None) => {}
+        }
+    }
+
+    /// The latest near correction taken: the door's shift in the door frame, metres.
+    pub fn near_shift(&self) -> Option<near::NearShift> {
+        self.near_shift
+    }
+
+    fn apply_near(&mut self, corrector: &near::NearCorrector) {
+        let Some(local) = self.state.as_mut() else {
+            return;
+        };
+        let Some(shift) = corrector.shift(&self.cfg.near) else {
+            return;
+        };
+        let Some(centre) = corrector.centre() else {
+            return;
+        };
+        local.odom_from_door = local.odom_from_door * shift.door_in_estimate(centre);
+        self.near_shift = Some(shift);
     }
 
     /// Stops (`true`) or resumes vision updates: the blind traversal of §3.7 drives on
@@ -250,6 +290,44 @@ impl VdtEstimator {
         let height_m = self.cfg.model_height_m;
         self.state
             .get_or_insert_with(|| Local::new(input, height_m))
+    }
+
+    /// Adds one near look's frame ([`near`]) with the base at `odom_from_base`.
+    fn process_near(&mut self, frame: &CameraFrame, odom_from_base: Pose2) {
+        let (Some(local), Some(corrector), Some(grey)) =
+            (self.state.as_ref(), self.near.as_mut(), frame.grey.as_ref())
+        else {
+            return;
+        };
+        let k = frame.intrinsics;
+        let odom_from_optical =
+            isometry_planar(odom_from_base) * isometry(&frame.base_from_optical);
+        let door_from_optical = isometry_planar(local.odom_from_door).inverse() * odom_from_optical;
+        let cam = odom_from_optical.translation.vector;
+        let centre = local.model_centre(Point2::new(cam.x, cam.y));
+        let Some(prediction) = predict(&local.model, &door_from_optical, &k, 0.0) else {
+            return;
+        };
+        let extracted = segments::join_collinear(
+            &segments::extract(grey),
+            self.cfg.join_tilt_rad,
+            self.cfg.join_offset_px,
+            self.cfg.join_gap_px,
+        );
+        corrector.add_frame(
+            &prediction,
+            &extracted,
+            &door_from_optical,
+            &k,
+            centre,
+            &self.cfg.near,
+        );
+        self.report = FrameReport {
+            stamp_s: frame.stamp_s,
+            predicted: prediction.edges.iter().map(|e| e.segment).collect(),
+            extracted,
+            ..FrameReport::default()
+        };
     }
 
     /// Runs one frame (§3.2–3.5) with the base at `odom_from_base`.
@@ -656,8 +734,10 @@ impl DoorEstimator for VdtEstimator {
 
     fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
         self.initialise(input).base_from_odom = input.odom_from_base.inverse();
-        if let (Some(frame), false) = (input.camera, self.frozen) {
-            self.process(frame, input.odom_from_base, input.door);
+        match (input.camera, self.frozen, self.near.is_some()) {
+            (Some(frame), false, true) => self.process_near(frame, input.odom_from_base),
+            (Some(frame), false, false) => self.process(frame, input.odom_from_base, input.door),
+            _ => {}
         }
         let odom_from_door = self.initialise(input).odom_from_door;
         // The door as the estimate places it: its database entry moved rigidly.

@@ -12,18 +12,29 @@ const FACING: f64 = std::f64::consts::FRAC_PI_2;
 
 /// Base → optical for a level camera 1.2 m up, 0.15 m ahead of the base.
 fn base_from_optical() -> Pose3 {
+    panned(0.0)
+}
+
+/// The same camera panned by `pan` radians (left positive) about its own vertical.
+fn panned(pan: f64) -> Pose3 {
+    let (s, c) = pan.sin_cos();
     Pose3 {
-        rotation: [[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+        rotation: [[s, 0.0, c], [-c, 0.0, s], [0.0, -1.0, 0.0]],
         translation_m: [0.15, 0.0, 1.2],
     }
 }
 
-/// A grey image of upright lines at `lines_in_map` (2.05 m tall): the columns between
-/// successive lines alternate between two grey levels, with pixel noise.
-fn image(map_from_base: Pose2, lines_in_map: &[Point2], seed: u64) -> GreyImage {
+/// A grey image, from a camera at `base_from_optical`, of upright lines at `lines_in_map`
+/// (2.05 m tall): the columns between successive lines alternate between two grey
+/// levels, with pixel noise.
+fn image_from(
+    map_from_base: Pose2,
+    base_from_optical: &Pose3,
+    lines_in_map: &[Point2],
+    seed: u64,
+) -> GreyImage {
     let k = Intrinsics::LENS_6MM;
-    let optical_from_map =
-        (isometry_planar(map_from_base) * isometry(&base_from_optical())).inverse();
+    let optical_from_map = (isometry_planar(map_from_base) * isometry(base_from_optical)).inverse();
     let mut columns: Vec<(f64, f64, f64)> = lines_in_map
         .iter()
         .filter_map(|p| {
@@ -88,11 +99,23 @@ impl Run {
 
     /// One frame with the base truly at `map_from_base` (odometry exact).
     fn frame(&mut self, map_from_base: Pose2, lines: &[Point2], seed: u64) -> DoorEstimate {
+        self.frame_panned(map_from_base, 0.0, lines, seed)
+    }
+
+    /// [`Self::frame`] with the head panned by `pan` radians.
+    fn frame_panned(
+        &mut self,
+        map_from_base: Pose2,
+        pan: f64,
+        lines: &[Point2],
+        seed: u64,
+    ) -> DoorEstimate {
+        let optical = panned(pan);
         let frame = CameraFrame {
             stamp_s: seed as f64 * 0.2,
             intrinsics: Intrinsics::LENS_6MM,
-            base_from_optical: base_from_optical(),
-            grey: Some(image(map_from_base, lines, seed)),
+            grey: Some(image_from(map_from_base, &optical, lines, seed)),
+            base_from_optical: optical,
             depth: None,
             right: None,
             colour: None,
@@ -178,6 +201,45 @@ fn a_permanently_occluded_frame_side_still_gives_the_door() {
     }
     let error = e.map(|e| run.centre_error_m(&e, at));
     assert!(error.is_some_and(|m| m < 0.08), "{error:?}");
+}
+
+/// How far the estimated door is turned from the true one, radians.
+fn yaw_error_rad(run: &Run, e: &DoorEstimate, map_from_base: Pose2) -> f64 {
+    let truth = run.entry.map_from_door().inverse() * map_from_base;
+    doorsim_msgs::normalize_angle(e.door_from_base.theta - truth.theta)
+}
+
+#[test]
+fn the_near_looks_move_the_estimate_onto_both_jambs() {
+    // The estimate 6 cm to the side, 4 cm deep and 4° turned, 0.75 m before the plane.
+    let mut run = Run::new(Pose2::new(0.06, -0.04, 4f64.to_radians()));
+    let lines = door_lines(&run.entry);
+    let at = Pose2::new(0.0, -0.75, FACING);
+    let pan = 0.43f64.atan2(0.6);
+    run.estimator.near_look(true);
+    let before = run.frame_panned(at, pan, &lines, 400);
+    for (seed, pan) in [
+        (401, pan),
+        (402, pan),
+        (403, -pan),
+        (404, -pan),
+        (405, -pan),
+    ] {
+        run.frame_panned(at, pan, &lines, seed);
+    }
+    run.estimator.near_look(false);
+    run.estimator.freeze(true);
+    let after = run.frame(at, &lines, 406);
+    assert!(run.centre_error_m(&before, at) > 0.06);
+    let (centre, yaw) = (
+        run.centre_error_m(&after, at),
+        yaw_error_rad(&run, &after, at),
+    );
+    assert!(
+        centre < 0.01 && yaw.abs() < 1f64.to_radians(),
+        "{centre} m, {yaw} rad"
+    );
+    assert!(run.estimator.near_shift().is_some());
 }
 
 #[test]

@@ -2,8 +2,9 @@
 //!
 //! The `seed001_short_range` scenario (an 0.86 m low-contrast door, the uncalibrated
 //! 6 mm camera, a pose estimate up to 15° and 25 % of the distance off) runs with the real
-//! renderer; an observer compares the stack's door estimate with ground truth when the
-//! final pose correction hands over to the blind traversal.
+//! renderer; an observer compares the stack's door estimate with ground truth as the
+//! blind traversal begins (one tick after the stage is entered: the near correction's
+//! last looks move the estimate when vision stops taking them).
 
 use doorsim_control::StageName;
 use doorsim_msgs::{Point2, Pose2};
@@ -20,17 +21,18 @@ type Errors = Arc<Mutex<Option<(f64, f64)>>>;
 
 struct AtBlindStart {
     errors: Errors,
-    last_stage: Option<StageName>,
+    blind_ticks: usize,
 }
 
 impl TrialObserver for AtBlindStart {
     fn scene(&mut self, _scene: &SceneView<'_>) {}
 
     fn tick(&mut self, view: &TickView<'_>, stack: &dyn RobotStack) {
-        let entering = view.stage == StageName::BlindTraversal
-            && self.last_stage != Some(StageName::BlindTraversal);
-        self.last_stage = Some(view.stage);
-        let Some(estimate) = stack.status().estimate.filter(|_| entering) else {
+        if view.stage == StageName::BlindTraversal {
+            self.blind_ticks += 1;
+        }
+        let begun = view.stage == StageName::BlindTraversal && self.blind_ticks == 2;
+        let Some(estimate) = stack.status().estimate.filter(|_| begun) else {
             return;
         };
         let door = &view.observations.door;
@@ -71,7 +73,7 @@ fn the_rendered_door_is_localised_within_a_few_centimetres_and_degrees_before_th
         let factory = |_: &doorsim_runner::Trial<'_>| {
             let observer: Box<dyn TrialObserver> = Box::new(AtBlindStart {
                 errors: errors.clone(),
-                last_stage: None,
+                blind_ticks: 0,
             });
             vec![Ok(observer)]
         };
