@@ -55,10 +55,10 @@ impl TrialObserver for AtBlindStart {
     }
 }
 
+/// Measured: 1.6, 1.4 and 1.5 cm and 0.9, 1.1 and 0.9° in trials 0–2 with the near
+/// correction; 6.7, 4.2 and 6.5 cm and 6.5, 4.0 and 3.6° without it (and 81, 76 and 6 cm
+/// before the band-summed upright edges).
 #[test]
-#[ignore = "target not met yet (issue 13): on this low-contrast door the VDT's estimate at the blind \
-            drive was 0.067, 0.042 and 0.065 m and 6.5, 4.0 and 3.6 degrees off in trials 0-2 (it was \
-            0.81, 0.76 and 0.06 m before the band-summed upright edges); run with --ignored to measure"]
 fn the_rendered_door_is_localised_within_a_few_centimetres_and_degrees_before_the_blind_drive() {
     let presets = Presets::builtin().unwrap();
     let scenario = load_inputs(&["seed001".to_string()], &presets)
