@@ -123,6 +123,16 @@ impl Default for VdtConfig {
 }
 
 impl VdtConfig {
+    /// A frame's line segments, pieces of one edge joined, pixels.
+    fn segments(&self, grey: &doorsim_msgs::image::GreyImage) -> Vec<ImageSegment> {
+        segments::join_collinear(
+            &segments::extract(grey),
+            self.join_tilt_rad,
+            self.join_offset_px,
+            self.join_gap_px,
+        )
+    }
+
     /// How close a frame's top hypothesis must lie to the estimate for its matches to be
     /// kept, at `range_m` from the camera, metres.
     fn bearing_gate_at(&self, range_m: f64) -> f64 {
@@ -300,20 +310,12 @@ impl VdtEstimator {
             return;
         };
         let k = frame.intrinsics;
-        let odom_from_optical =
-            isometry_planar(odom_from_base) * isometry(&frame.base_from_optical);
-        let door_from_optical = isometry_planar(local.odom_from_door).inverse() * odom_from_optical;
-        let cam = odom_from_optical.translation.vector;
-        let centre = local.model_centre(Point2::new(cam.x, cam.y));
+        let (_, door_from_optical, camera_in_odom) = local.camera_poses(frame, odom_from_base);
+        let centre = local.model_centre(camera_in_odom);
         let Some(prediction) = predict(&local.model, &door_from_optical, &k, 0.0) else {
             return;
         };
-        let extracted = segments::join_collinear(
-            &segments::extract(grey),
-            self.cfg.join_tilt_rad,
-            self.cfg.join_offset_px,
-            self.cfg.join_gap_px,
-        );
+        let extracted = self.cfg.segments(grey);
         corrector.add_frame(
             &prediction,
             &extracted,
@@ -340,11 +342,8 @@ impl VdtEstimator {
             return;
         };
         let k = frame.intrinsics;
-        let odom_from_optical =
-            isometry_planar(odom_from_base) * isometry(&frame.base_from_optical);
-        let door_from_optical = isometry_planar(local.odom_from_door).inverse() * odom_from_optical;
-        let cam = odom_from_optical.translation.vector;
-        let camera_in_odom = Point2::new(cam.x, cam.y);
+        let (odom_from_optical, door_from_optical, camera_in_odom) =
+            local.camera_poses(frame, odom_from_base);
         let distance = local
             .odom_from_door
             .transform_point(door_centre(door))
@@ -364,13 +363,7 @@ impl VdtEstimator {
             stamp_s: frame.stamp_s,
             ..FrameReport::default()
         };
-        let extracted = segments::extract(grey);
-        report.extracted = segments::join_collinear(
-            &extracted,
-            cfg.join_tilt_rad,
-            cfg.join_offset_px,
-            cfg.join_gap_px,
-        );
+        report.extracted = cfg.segments(grey);
         let mut bearings = Vec::new();
         if let Some(prediction) = predict(&local.model, &door_from_optical, &k, margin) {
             let gates = cfg.gates(local.corrected, search_px / prediction.object_w_px.max(1.0));
@@ -394,6 +387,25 @@ impl VdtEstimator {
 }
 
 impl Local {
+    /// Where `frame`'s camera was with the base at `odom_from_base`: `odom_from_optical`,
+    /// `door_from_optical` (the current estimate's door) and the camera in the odometry
+    /// frame, metres.
+    fn camera_poses(
+        &self,
+        frame: &CameraFrame,
+        odom_from_base: Pose2,
+    ) -> (Isometry3<f64>, Isometry3<f64>, Point2) {
+        let odom_from_optical =
+            isometry_planar(odom_from_base) * isometry(&frame.base_from_optical);
+        let door_from_optical = isometry_planar(self.odom_from_door).inverse() * odom_from_optical;
+        let cam = odom_from_optical.translation.vector;
+        (
+            odom_from_optical,
+            door_from_optical,
+            Point2::new(cam.x, cam.y),
+        )
+    }
+
     /// §3.3–3.4 on one frame against its prediction: fills `report` with the segments,
     /// the hypotheses and their door centres (eqs. 9–10, odometry frame); returns the
     /// bearings of the edges matched to the top hypothesis.
