@@ -6,10 +6,13 @@
 //! angle (the mount's yaw, the principal point's offset). One view cannot tell that
 //! angle from a lateral offset of the door, so the estimate at the traverse point is off
 //! to the side by the angle times the distance (4–6 cm at 1.4 m for a 2° error), which is
-//! most of the clearance a 0.65 m robot has in a 0.80 m passage. The same bearing error
-//! read at half the distance is half the offset. The jambs no longer fit one view there,
-//! so no pair of parallel edges (§3.3) spans the opening: each edge is matched alone,
-//! and only a shift that both jambs agree on is taken.
+//! most of the clearance a 0.65 m robot has in a 0.80 m passage. Read closer, the same
+//! bearing error is a smaller offset: a jamb `x` to the side of a camera `D` before it
+//! moves by `b·(D + x²/D)` along the door (0.87 m at the 0.75 m stop against 1.51 m at
+//! the traverse point). The jambs no longer fit one view there, so no pair of parallel
+//! edges (§3.3) spans the opening: each edge is matched alone, and only a move that
+//! both jambs agree on is taken (or, with one jamb hidden, one that its own nested edges
+//! agree on, the estimate's turn kept).
 //!
 //! Geometry: the door frame of the estimate (origin at the hinge, +x to the lock, +y the
 //! baseline's left normal), metres. A predicted edge at model point `m` matches an
@@ -55,6 +58,8 @@ pub struct NearConfig {
     pub turn_step_rad: f64,
     /// Pairs of matches (one per jamb) drawn to propose shifts.
     pub proposals: usize,
+    /// Matches needed on the one jamb seen for a correction from it alone.
+    pub min_one_jamb: usize,
 }
 
 impl Default for NearConfig {
@@ -69,6 +74,7 @@ impl Default for NearConfig {
             max_turn_rad: 15f64.to_radians(),
             turn_step_rad: 1f64.to_radians(),
             proposals: 1500,
+            min_one_jamb: 6,
         }
     }
 }
@@ -204,17 +210,25 @@ impl NearCorrector {
 
     /// The move most matches agree on: for each turn searched, each pair of matches
     /// from opposite jambs proposes a shift; the proposal with most inliers is refitted
-    /// on them by least squares (turn included). `None` unless both jambs give at least
-    /// [`NearConfig::min_per_side`] inliers.
+    /// on them by least squares (turn included), and taken if both jambs give at least
+    /// [`NearConfig::min_per_side`] inliers. Where only one jamb shows (a panel in front
+    /// of the other), its own nested edges fix its place and the door is shifted onto it
+    /// with the estimate's turn kept, if that jamb gives at least
+    /// [`NearConfig::min_one_jamb`] inliers.
     pub fn shift(&self, cfg: &NearConfig) -> Option<NearShift> {
-        let proposal = self.best_proposal(cfg)?;
-        let mut fitted = proposal;
-        for _ in 0..2 {
-            fitted = solve(&self.inliers(&fitted, cfg)).filter(|m| within(m, cfg))?;
-        }
-        let inliers = self.inliers(&fitted, cfg);
-        let count = |side: f64| inliers.iter().filter(|c| c.side == side).count();
-        let per_side = [count(-1.0), count(1.0)];
+        self.both_jambs(cfg).or_else(|| {
+            [-1.0, 1.0]
+                .iter()
+                .filter_map(|&side| self.one_jamb(side, cfg))
+                .max_by_key(|s| s.inliers[0] + s.inliers[1])
+        })
+    }
+
+    fn both_jambs(&self, cfg: &NearConfig) -> Option<NearShift> {
+        let (hinge, lock) = (self.on_side(-1.0), self.on_side(1.0));
+        let turns = (cfg.max_turn_rad / cfg.turn_step_rad).round() as i32;
+        let proposal = self.best_proposal(&hinge, &lock, turns, cfg)?;
+        let (fitted, per_side) = self.refit(proposal, true, cfg)?;
         (per_side.iter().all(|&n| n >= cfg.min_per_side)).then_some(NearShift {
             shift_in_door: Point2::new(fitted.x, fitted.y),
             turn_rad: fitted.z,
@@ -222,28 +236,63 @@ impl NearCorrector {
         })
     }
 
+    fn one_jamb(&self, side: f64, cfg: &NearConfig) -> Option<NearShift> {
+        let jamb = self.on_side(side);
+        let proposal = self.best_proposal(&jamb, &jamb, 0, cfg)?;
+        let (fitted, per_side) = self.refit(proposal, false, cfg)?;
+        let seen = if side < 0.0 { per_side[0] } else { per_side[1] };
+        (seen >= cfg.min_one_jamb).then_some(NearShift {
+            shift_in_door: Point2::new(fitted.x, fitted.y),
+            turn_rad: 0.0,
+            inliers: per_side,
+        })
+    }
+
+    /// The candidates on the hinge (−1) or lock (+1) jamb.
+    fn on_side(&self, side: f64) -> Vec<&Candidate> {
+        self.groups
+            .iter()
+            .flatten()
+            .filter(|c| c.side == side)
+            .collect()
+    }
+
+    /// `proposal` refitted twice on its inliers (the turn too where `fit_turn`), and the
+    /// inliers per jamb.
+    fn refit(
+        &self,
+        proposal: Move,
+        fit_turn: bool,
+        cfg: &NearConfig,
+    ) -> Option<(Move, [usize; 2])> {
+        let mut fitted = proposal;
+        for _ in 0..2 {
+            fitted = solve(&self.inliers(&fitted, cfg), fit_turn).filter(|m| within(m, cfg))?;
+        }
+        let inliers = self.inliers(&fitted, cfg);
+        let count = |side: f64| inliers.iter().filter(|c| c.side == side).count();
+        Some((fitted, [count(-1.0), count(1.0)]))
+    }
+
     /// The proposal with most inliers (ties: the smaller move), from
-    /// [`NearConfig::proposals`] pairs drawn with a fixed seed, each at every turn
-    /// searched.
-    fn best_proposal(&self, cfg: &NearConfig) -> Option<Move> {
-        let side = |want: f64| -> Vec<&Candidate> {
-            self.groups
-                .iter()
-                .flatten()
-                .filter(|c| c.side == want)
-                .collect()
-        };
-        let (hinge, lock) = (side(-1.0), side(1.0));
-        if hinge.is_empty() || lock.is_empty() {
+    /// [`NearConfig::proposals`] pairs drawn from `first` and `second` with a fixed seed,
+    /// each at every turn of `-turns..=turns` steps.
+    fn best_proposal(
+        &self,
+        first: &[&Candidate],
+        second: &[&Candidate],
+        turns: i32,
+        cfg: &NearConfig,
+    ) -> Option<Move> {
+        if first.is_empty() || second.is_empty() {
             return None;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(PROPOSAL_SEED);
-        let steps = (cfg.max_turn_rad / cfg.turn_step_rad).round() as i32;
         let mut best: Option<(usize, f64, Move)> = None;
         for _ in 0..cfg.proposals {
-            let a = hinge[rng.random_range(0..hinge.len())];
-            let b = lock[rng.random_range(0..lock.len())];
-            for step in -steps..=steps {
+            let a = first[rng.random_range(0..first.len())];
+            let b = second[rng.random_range(0..second.len())];
+            for step in -turns..=turns {
                 let turn = f64::from(step) * cfg.turn_step_rad;
                 let Some(m) = solve_shift(a, b, turn).filter(|m| within(m, cfg)) else {
                     continue;
@@ -309,15 +358,21 @@ fn solve_shift(a: &Candidate, b: &Candidate, turn: f64) -> Option<Move> {
     Some(Move::new(s.x, s.y, turn))
 }
 
-/// Least squares of `a·m + b = 0` over the candidates' rows (nalgebra); `None` when they
-/// do not fix the move.
-fn solve(candidates: &[&Candidate]) -> Option<Move> {
+/// Least squares of `a·m + b = 0` over the candidates' rows (nalgebra), the turn held at
+/// 0 unless `fit_turn`; `None` when they do not fix the move.
+fn solve(candidates: &[&Candidate], fit_turn: bool) -> Option<Move> {
     let mut normal = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
     for c in candidates {
-        let (a, b) = c.row();
+        let (mut a, b) = c.row();
+        if !fit_turn {
+            a.z = 0.0;
+        }
         normal += a * a.transpose();
         rhs -= a * b;
+    }
+    if !fit_turn {
+        normal[(2, 2)] = 1.0;
     }
     if normal.determinant().abs() < 1e-12 {
         return None;
@@ -446,8 +501,22 @@ mod tests {
     }
 
     #[test]
-    fn one_jamb_alone_gives_no_correction() {
-        let near = corrector(&truth(Point2::new(0.05, 0.0), 0.0), 0.0, true);
+    fn one_jamb_alone_places_the_door_by_that_jamb_with_the_turn_kept() {
+        let door = truth(Point2::new(0.05, -0.03), 0.0);
+        let shift = corrector(&door, 0.0, true)
+            .shift(&NearConfig::default())
+            .expect("the lock jamb seen");
+        assert_eq!(shift.inliers[0], 0, "{shift:?}");
+        assert_eq!(shift.turn_rad, 0.0);
+        assert!(
+            (shift.shift_in_door - door.shift_in_door).norm() < 0.005,
+            "{shift:?}"
+        );
+    }
+
+    #[test]
+    fn no_jamb_gives_no_correction() {
+        let near = NearCorrector::default();
         assert_eq!(near.shift(&NearConfig::default()), None);
     }
 }
