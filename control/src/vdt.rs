@@ -425,7 +425,7 @@ impl VdtBehaviour {
         let t = &self.gains.traversal;
         let twist = match self.stage {
             Stage::Initialize | Stage::InitialSearch { .. } | Stage::Done => Twist2::default(),
-            Stage::Servo => self.servo_twist(g),
+            Stage::Servo => self.drive_to(g, g.traverse_point()),
             Stage::FinalCorrection { .. } => turn_towards(t, g.heading_error_rad()),
             Stage::NearCorrection(Near::Drive) => self.drive_to(g, g.near_stop()),
             Stage::NearCorrection(Near::Look { .. }) => Twist2::default(),
@@ -456,11 +456,6 @@ impl VdtBehaviour {
             Stage::BlindTraversal { .. } | Stage::Done => VisionUse::Frozen,
             _ => VisionUse::Track,
         }
-    }
-
-    /// To the traverse point, slowing down within `slow_down_m` of it.
-    fn servo_twist(&self, g: &Geometry) -> Twist2 {
-        self.drive_to(g, g.traverse_point())
     }
 
     /// To `target` (door frame), slowing down within `slow_down_m` of it.

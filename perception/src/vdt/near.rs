@@ -79,19 +79,16 @@ impl Default for NearConfig {
     }
 }
 
-/// One possible match: a predicted edge's model point and the ray of a segment near it.
+/// One possible match: a predicted edge's model point and the ray of a segment near it,
+/// as its linear equation in the door's move, `residual(m) = a·m + b`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Candidate {
-    /// The model edge, door frame, metres.
-    point_in_door: Point2,
-    /// The camera, door frame, metres.
-    origin: Point2,
-    /// The ray's horizontal direction, door frame (unit).
-    direction: Point2,
+    /// `a`: metres per metre of shift, metres per radian of turn.
+    a: Vector3<f64>,
+    /// `b`: the residual of the unmoved door, metres.
+    b: f64,
     /// −1 on the hinge jamb, +1 on the lock jamb.
     side: f64,
-    /// The opening's centre the turn is about, door frame, metres.
-    centre: Point2,
 }
 
 /// A door move: shift `(x, y)` in metres, turn `z` in radians about the opening's
@@ -99,21 +96,22 @@ struct Candidate {
 type Move = Vector3<f64>;
 
 impl Candidate {
+    /// The match of the model edge at `point_in_door` to the ray from the camera at
+    /// `origin` along the unit `direction`, the turn about `centre` (door frame,
+    /// metres).
+    fn new(point_in_door: Point2, origin: Point2, direction: Point2, centre: Point2) -> Self {
+        let arm = (point_in_door - centre).perp();
+        Self {
+            a: Vector3::new(-direction.y, direction.x, direction.cross(arm)),
+            b: direction.cross(point_in_door - origin),
+            side: (point_in_door.x - centre.x).signum(),
+        }
+    }
+
     /// Distance of the moved edge from the ray, across it, metres (signed), the turn
     /// linearised.
     fn residual(&self, m: &Move) -> f64 {
-        let (a, b) = self.row();
-        a.dot(m) + b
-    }
-
-    /// `residual(m) = a·m + b`.
-    fn row(&self) -> (Vector3<f64>, f64) {
-        let d = self.direction;
-        let arm = (self.point_in_door - self.centre).perp();
-        (
-            Vector3::new(-d.y, d.x, d.cross(arm)),
-            d.cross(self.point_in_door - self.origin),
-        )
+        self.a.dot(m) + self.b
     }
 }
 
@@ -144,7 +142,6 @@ impl NearShift {
 pub struct NearCorrector {
     /// The candidates of each (frame, predicted edge): at most one of a group counts.
     groups: Vec<Vec<Candidate>>,
-    frames: usize,
     centre: Option<Point2>,
 }
 
@@ -162,7 +159,6 @@ impl NearCorrector {
         centre: Point2,
         cfg: &NearConfig,
     ) {
-        self.frames += 1;
         self.centre.get_or_insert(centre);
         let cam = door_from_optical.translation.vector;
         let origin = Point2::new(cam.x, cam.y);
@@ -179,13 +175,7 @@ impl NearCorrector {
                 let Some(direction) = Point2::new(d.x, d.y).normalized() else {
                     continue;
                 };
-                let c = Candidate {
-                    point_in_door: edge.model_point_in_door,
-                    origin,
-                    direction,
-                    side: (edge.model_point_in_door.x - centre.x).signum(),
-                    centre,
-                };
+                let c = Candidate::new(edge.model_point_in_door, origin, direction, centre);
                 if let Some(s) = solve_x_only(&c)
                     && s.abs() <= cfg.max_shift_x_m + cfg.max_shift_y_m
                 {
@@ -196,11 +186,6 @@ impl NearCorrector {
                 self.groups.push(group);
             }
         }
-    }
-
-    /// Frames added so far.
-    pub fn frames(&self) -> usize {
-        self.frames
     }
 
     /// The opening's centre the first frame gave, door frame, metres.
@@ -343,15 +328,14 @@ fn within(m: &Move, cfg: &NearConfig) -> bool {
 /// The lateral shift alone that puts `c`'s edge on its ray, metres (`None` for a ray
 /// along the door).
 fn solve_x_only(c: &Candidate) -> Option<f64> {
-    let (a, b) = c.row();
-    (a.x.abs() > 1e-6).then(|| -b / a.x)
+    (c.a.x.abs() > 1e-6).then(|| -c.b / c.a.x)
 }
 
 /// The shift that puts both candidates' edges on their rays with the door turned by
 /// `turn` radians (nalgebra's 2×2 solve).
 fn solve_shift(a: &Candidate, b: &Candidate, turn: f64) -> Option<Move> {
-    let (ra, ba) = a.row();
-    let (rb, bb) = b.row();
+    let (ra, ba) = (a.a, a.b);
+    let (rb, bb) = (b.a, b.b);
     let m = Matrix2::new(ra.x, ra.y, rb.x, rb.y);
     let rhs = Vector2::new(-(ba + ra.z * turn), -(bb + rb.z * turn));
     let s = m.lu().solve(&rhs)?;
@@ -364,7 +348,7 @@ fn solve(candidates: &[&Candidate], fit_turn: bool) -> Option<Move> {
     let mut normal = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
     for c in candidates {
-        let (mut a, b) = c.row();
+        let (mut a, b) = (c.a, c.b);
         if !fit_turn {
             a.z = 0.0;
         }
