@@ -157,7 +157,9 @@ pub struct VdtInput {
     pub head: Option<HeadState>,
     /// Whether a new camera frame was processed this tick.
     pub new_frame: bool,
-    /// Whether vision has corrected the prior estimate (the search repeats until it has).
+    /// Whether vision has found the door: it has corrected the prior estimate or, during
+    /// the initial search, holds a hypothesis that replaces the prior when the search ends
+    /// (the search repeats until it does).
     pub converged: bool,
     /// The camera's position in the base frame (its pan origin is close enough), metres.
     pub camera_in_base: Point2,
@@ -166,6 +168,10 @@ pub struct VdtInput {
 /// What vision is to do with the next frames.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VisionUse {
+    /// The initial search: index them and fuse their hypotheses over the looks, but keep
+    /// the prior until the search ends (§3.1 state 2: "the pose estimations from these
+    /// three searches are fused afterwards").
+    Search,
     /// Index and track them (§3.3–3.5).
     Track,
     /// Near correction: the head is on its way to a jamb; keep the looks' matches but
@@ -454,6 +460,7 @@ impl VdtBehaviour {
             Stage::NearCorrection(Near::Look { .. }) => VisionUse::NearSettling,
             Stage::NearCorrection(Near::Drive) => VisionUse::Frozen,
             Stage::BlindTraversal { .. } | Stage::Done => VisionUse::Frozen,
+            Stage::InitialSearch { .. } => VisionUse::Search,
             _ => VisionUse::Track,
         }
     }

@@ -32,14 +32,15 @@ fn input(stamp_s: f64, at: Pose2, pan_rad: f64, new_frame: bool) -> VdtInput {
 
 const FACING: f64 = std::f64::consts::FRAC_PI_2;
 
-/// Ticks with the head always on its last target, one frame per tick.
-fn run_search(b: &mut VdtBehaviour, at: Pose2) -> Vec<(StageName, f64)> {
+/// Ticks with the head always on its last target, one frame per tick: the stage, pan
+/// and vision use after each.
+fn run_search(b: &mut VdtBehaviour, at: Pose2) -> Vec<(StageName, f64, VisionUse)> {
     let mut pan = 0.0;
     let mut seen = Vec::new();
     for i in 0..20 {
         let out = b.tick(&input(0.1 * i as f64, at, pan, true));
         pan = out.head.map_or(pan, |h| h.pan_rad);
-        seen.push((b.stage(), pan));
+        seen.push((b.stage(), pan, out.vision));
     }
     seen
 }
@@ -53,9 +54,16 @@ fn the_initial_search_looks_straight_then_clockwise_then_counter_clockwise_then_
     let seen = run_search(&mut b, at);
     let pans: Vec<f64> = seen
         .iter()
-        .filter(|(s, _)| *s == StageName::InitialSearch)
-        .map(|(_, p)| *p)
+        .filter(|(s, _, _)| *s == StageName::InitialSearch)
+        .map(|(_, p, _)| *p)
         .collect();
+    // Vision fuses the looks and commits only when the search ends (§3.1 state 2).
+    let uses: Vec<(StageName, VisionUse)> = seen.iter().map(|(s, _, v)| (*s, *v)).collect();
+    assert!(
+        uses.iter()
+            .all(|(s, v)| (*s == StageName::InitialSearch) == (*v == VisionUse::Search)),
+        "{uses:?}"
+    );
     // Straight (0), then cw (negative), then ccw (positive); offset 15° + 0.3 / 2.85 rad.
     let offset = 15f64.to_radians() + 0.3 / (3.0 - 0.15f64);
     assert!(pans.iter().any(|p| p.abs() < 1e-3));

@@ -54,6 +54,7 @@ impl RobotStack for VdtStack {
     fn tick(&mut self, obs: &Observations) -> Commands {
         let near = matches!(self.vision, VisionUse::NearSettling | VisionUse::NearLook);
         self.estimator.near_look(near);
+        self.estimator.search(self.vision == VisionUse::Search);
         self.estimator.freeze(matches!(
             self.vision,
             VisionUse::Frozen | VisionUse::NearSettling
@@ -74,7 +75,7 @@ impl RobotStack for VdtStack {
             view: self.aim.view(&obs.door, goal_in_door(obs), &estimate),
             head: obs.head,
             new_frame: obs.camera.is_some() && self.vision != VisionUse::Frozen,
-            converged: self.estimator.converged(),
+            converged: self.estimator.door_found(),
             camera_in_base: self.camera_in_base,
         };
         let mut out = self.behaviour.tick(&input);

@@ -53,6 +53,10 @@ pub struct IndexingConfig {
     pub verify_tolerance_fraction: f64,
     /// Fewest matched edges a verified hypothesis needs.
     pub min_verified_edges: usize,
+    /// A segment matches a predicted edge only if it ends no lower in the image than the
+    /// edge's floor point at the hypothesis's depth, plus this fraction of the edge's
+    /// image length (beyond seed 001: the ground-plane constraint; see [`verify`]).
+    pub floor_tolerance_fraction: f64,
 }
 
 impl Default for IndexingConfig {
@@ -77,6 +81,7 @@ impl Default for IndexingConfig {
             verify_tolerance_px: 3.0,
             verify_tolerance_fraction: 0.01,
             min_verified_edges: 3,
+            floor_tolerance_fraction: 0.1,
         }
     }
 }
@@ -369,6 +374,14 @@ pub fn fuse_image_hypotheses(
 /// the nearest preselected segment within a tolerance, and the hypothesis is refitted to
 /// the matches by least squares (nalgebra), so that every edge of the door, not only one
 /// pair, sets its centre and width.
+///
+/// Beyond seed 001, whose matching uses columns alone, a match must also respect the
+/// ground plane: the hypothesis puts the door at the prediction's depth divided by its
+/// scale `s`, where an upright edge's floor point lies on row `v' = c_y + s·(v − c_y)`. A
+/// segment reaching further down than that (by more than
+/// [`IndexingConfig::floor_tolerance_fraction`] of the edge's length) would stand
+/// beneath the floor: it belongs to something nearer than the door, such as a person whose
+/// silhouette has the width of a door further away.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Verified {
     /// The refitted hypothesis; its `p` is `P(fin)` times the fraction of predicted edges
@@ -391,24 +404,27 @@ pub fn verify(
     preselected: &[ImageSegment],
     cy: f64,
     tolerance_px: f64,
+    floor_tolerance_fraction: f64,
 ) -> Verified {
     let x_obj = prediction.object_u_px;
     let scale = h.w_px / prediction.object_w_px.max(1.0);
-    let us: Vec<f64> = preselected.iter().map(|s| u_of(s, cy)).collect();
+    let us: Vec<(f64, f64)> = preselected
+        .iter()
+        .map(|s| (u_of(s, cy), s.bottom[1]))
+        .collect();
     let mut pairs: Vec<(f64, f64)> = Vec::new();
     let mut matches = Vec::new();
     for (i, e) in prediction.edges.iter().enumerate() {
         let mapped = h.x_px + scale * (e.u_px - x_obj);
+        let lowest = e.floor_v_px.map_or(f64::INFINITY, |v| {
+            cy + scale * (v - cy) + floor_tolerance_fraction * scale * e.segment.length()
+        });
         let nearest = us
             .iter()
-            .map(|u| (u - mapped).abs())
-            .fold(f64::INFINITY, f64::min);
-        if nearest <= tolerance_px {
-            let u = us
-                .iter()
-                .copied()
-                .min_by(|a, b| (a - mapped).abs().total_cmp(&(b - mapped).abs()))
-                .unwrap_or(mapped);
+            .filter(|(_, bottom)| *bottom <= lowest)
+            .map(|(u, _)| *u)
+            .min_by(|a, b| (a - mapped).abs().total_cmp(&(b - mapped).abs()));
+        if let Some(u) = nearest.filter(|u| (u - mapped).abs() <= tolerance_px) {
             pairs.push((e.u_px - x_obj, u));
             matches.push((i, u));
         }
@@ -470,6 +486,7 @@ mod tests {
                     segment: upright(u),
                     u_px: u,
                     model_point_in_door: doorsim_msgs::Point2::new(0.0, 0.0),
+                    floor_v_px: None,
                 })
                 .collect(),
             object_u_px: 0.5 * (object[0] + object[1]),
@@ -541,12 +558,47 @@ mod tests {
             p: 1.0,
             a: 1.0,
         };
-        let v_right = verify(&right, &pred, &seen, 240.0, 4.0);
-        let v_wrong = verify(&wrong, &pred, &seen, 240.0, 4.0);
+        let v_right = verify(&right, &pred, &seen, 240.0, 4.0, 0.1);
+        let v_wrong = verify(&wrong, &pred, &seen, 240.0, 4.0, 0.1);
         assert_eq!(v_right.matched, 6);
         assert!(v_wrong.matched < 6, "{v_wrong:?}");
         assert!((v_right.hypothesis.w_px - 209.0).abs() < 0.5, "{v_right:?}");
         assert!((v_right.hypothesis.x_px - 205.0).abs() < 0.5);
+    }
+
+    #[test]
+    fn a_segment_reaching_below_the_floor_at_the_hypothesised_depth_does_not_match() {
+        // Three edges whose floor points are on row 400; the hypothesis keeps the scale.
+        let mut pred = prediction(&[200.0, 300.0, 400.0], [200.0, 400.0]);
+        for e in &mut pred.edges {
+            e.floor_v_px = Some(400.0);
+        }
+        let h = ImageHypothesis {
+            x_px: 300.0,
+            w_px: 200.0,
+            p: 1.0,
+            a: 1.0,
+        };
+        // A nearer object's edge ends 100 px lower, a door edge 20 px lower (within 10 %
+        // of its 350 px).
+        let seen = [
+            ImageSegment::new([200.0, 50.0], [200.0, 500.0]),
+            ImageSegment::new([300.0, 50.0], [300.0, 420.0]),
+            upright(400.0),
+        ];
+        let v = verify(&h, &pred, &seen, 240.0, 4.0, 0.1);
+        let matched: Vec<f64> = v.matches.iter().map(|m| m.1).collect();
+        assert_eq!(matched, vec![300.0, 400.0], "{v:?}");
+        // Half the scale puts the door twice as far: its floor row moves up to 320, and
+        // an edge ending at 380 no longer fits.
+        let far = ImageHypothesis { w_px: 100.0, ..h };
+        let seen_far = [
+            ImageSegment::new([250.0, 100.0], [250.0, 380.0]),
+            ImageSegment::new([300.0, 100.0], [300.0, 320.0]),
+        ];
+        let v = verify(&far, &pred, &seen_far, 240.0, 4.0, 0.1);
+        let matched: Vec<f64> = v.matches.iter().map(|m| m.1).collect();
+        assert_eq!(matched, vec![300.0], "{v:?}");
     }
 
     #[test]

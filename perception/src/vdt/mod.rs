@@ -56,8 +56,10 @@ pub struct VdtConfig {
     /// … and this many frames confirmed it (consistency over time, §3.5).
     pub accept_confirmations: u32,
     /// Hypotheses further from the prior than this fraction of the distance to the door
-    /// (plus [`Self::prior_error_m`]) are outside the tolerated initial error (seed 001
-    /// §4: up to 25 % of the distance) and are not accepted.
+    /// (plus [`Self::prior_error_m`], plus what the tolerated orientation error of eq. 4
+    /// moves the door by: [`VdtConfig::tolerated_prior_error_m`]) are outside the
+    /// tolerated initial error (seed 001 §4: up to 15° and 25 % of the distance) and are
+    /// not accepted.
     pub prior_error_fraction: f64,
     /// Absolute part of the tolerated prior error, metres.
     pub prior_error_m: f64,
@@ -133,6 +135,16 @@ impl VdtConfig {
         )
     }
 
+    /// How far from the prior's door centre, `distance_m` from the camera, the true one
+    /// may lie, metres: the position error ([`Self::prior_error_m`] plus
+    /// [`Self::prior_error_fraction`] of the distance) plus the chord `2 d sin(ε_φ / 2)`
+    /// that the tolerated orientation error `ε_φ` of eq. 4 swings the door through about
+    /// the robot (seed 001 §4 deteriorates both at once).
+    fn tolerated_prior_error_m(&self, distance_m: f64) -> f64 {
+        let swing = 2.0 * (0.5 * self.indexing.eps_phi_rad).sin();
+        self.prior_error_m + (self.prior_error_fraction + swing) * distance_m
+    }
+
     /// How close a frame's top hypothesis must lie to the estimate for its matches to be
     /// kept, at `range_m` from the camera, metres.
     fn bearing_gate_at(&self, range_m: f64) -> f64 {
@@ -194,6 +206,9 @@ pub struct VdtEstimator {
     state: Option<Local>,
     report: FrameReport,
     frozen: bool,
+    /// Whether the initial search is under way: hypotheses are gathered over its looks
+    /// but none replaces the prior until it ends (§3.1 state 2).
+    searching: bool,
     /// The near looks' matches while they last ([`near`]).
     near: Option<near::NearCorrector>,
     /// The latest near correction taken, if any.
@@ -212,6 +227,8 @@ struct Local {
     tracker: Tracker,
     /// Whether vision has corrected the prior.
     corrected: bool,
+    /// The camera at the latest frame, odometry frame, metres.
+    camera_in_odom: Point2,
     /// The bearings of the matched edges over the approach.
     refiner: refine::PoseRefiner,
     /// The base at the latest call, for drawing in the base frame.
@@ -226,6 +243,7 @@ impl VdtEstimator {
             state: None,
             report: FrameReport::default(),
             frozen: false,
+            searching: false,
             near: None,
             near_shift: None,
         }
@@ -240,6 +258,27 @@ impl VdtEstimator {
             (false, Some(corrector)) => self.apply_near(&corrector),
             (false, None) => {}
         }
+    }
+
+    /// Starts (`true`) or ends the initial search (§3.1 state 2): while it lasts, every
+    /// frame is indexed with the gates of the uncorrected prior and its hypotheses fused
+    /// over time, but none replaces the prior — "the pose estimations from these three
+    /// searches are fused afterwards". When it ends, the best tracked hypothesis replaces
+    /// the prior if [`Self::door_found`] would say so.
+    pub fn search(&mut self, on: bool) {
+        let ended = self.searching && !on;
+        self.searching = on;
+        if let (true, Some(local)) = (ended, self.state.as_mut()) {
+            local.correct_keeping_bearings(local.camera_in_odom, &self.cfg);
+        }
+    }
+
+    /// Whether vision has corrected the prior or, during the initial search, holds a
+    /// hypothesis that would replace it when the search ends.
+    pub fn door_found(&self) -> bool {
+        self.state
+            .as_ref()
+            .is_some_and(|s| s.corrected || s.accepted(s.camera_in_odom, &self.cfg).is_some())
     }
 
     /// The latest near correction taken: the door's shift in the door frame, metres.
@@ -344,6 +383,7 @@ impl VdtEstimator {
         let k = frame.intrinsics;
         let (odom_from_optical, door_from_optical, camera_in_odom) =
             local.camera_poses(frame, odom_from_base);
+        local.camera_in_odom = camera_in_odom;
         let distance = local
             .odom_from_door
             .transform_point(door_centre(door))
@@ -374,14 +414,12 @@ impl VdtEstimator {
             };
             bearings = local.interpret(&prediction, &poses, &gates, &mut report);
         }
-        local.integrate(
-            &report,
-            bearings,
-            camera_in_odom,
-            &odom_from_optical,
-            &k,
-            &cfg,
-        );
+        let poses = FramePoses {
+            door_from_optical: &door_from_optical,
+            odom_from_optical: &odom_from_optical,
+            k: &k,
+        };
+        local.integrate(&report, bearings, &poses, &cfg, !self.searching);
         self.report = report;
     }
 }
@@ -447,15 +485,17 @@ impl Local {
 
     /// §3.5 and the refinement: the frame's hypotheses into the tracker, the bearings into
     /// the refiner when the frame confirmed the best hypothesis, then the estimate.
+    /// While `commit` is false (the initial search) the estimate keeps the prior.
     fn integrate(
         &mut self,
         report: &FrameReport,
         bearings: Vec<refine::EdgeBearing>,
-        camera_in_odom: Point2,
-        odom_from_optical: &Isometry3<f64>,
-        k: &Intrinsics,
+        poses: &FramePoses<'_>,
         cfg: &VdtConfig,
+        commit: bool,
     ) {
+        let (odom_from_optical, k) = (poses.odom_from_optical, poses.k);
+        let camera_in_odom = self.camera_in_odom;
         let new: Vec<(Point2, f64)> = report
             .centres_in_odom
             .iter()
@@ -467,45 +507,68 @@ impl Local {
         let along = Pose2::new(0.0, 0.0, self.odom_from_door.theta)
             .transform_vector(Point2::new(0.5 * self.opening_width_m(camera_in_odom), 0.0));
         let in_view = |c: Point2| opening_in_image(odom_from_optical, k, c, along);
+        let before = self.anchor(camera_in_odom);
+        let temporal = if self.corrected {
+            cfg.temporal
+        } else {
+            TemporalConfig {
+                decay_out_of_view: 1.0,
+                ..cfg.temporal
+            }
+        };
         self.tracker
-            .update(&new, camera_in_odom, in_view, &cfg.temporal);
-        // The bearings are the frame's top hypothesis's matches: they are kept only
-        // once vision has corrected the prior and where that hypothesis is the estimate.
-        let estimate = self.centre_in_odom(camera_in_odom);
-        let confirmed = self.corrected
-            && report.centres_in_odom.first().is_some_and(|c| {
-                estimate.distance(*c) < cfg.bearing_gate_at(c.distance(camera_in_odom))
-            });
+            .update(&new, camera_in_odom, in_view, &temporal);
+        self.keep_bearings_of(before, camera_in_odom, cfg);
+        // The bearings are the frame's top hypothesis's matches: they are kept only once
+        // vision has corrected the prior and where that hypothesis is the estimate.
+        let confirmed = self
+            .anchor(camera_in_odom)
+            .zip(report.centres_in_odom.first())
+            .is_some_and(|(a, c)| a.distance(*c) < cfg.bearing_gate_at(c.distance(camera_in_odom)));
         if confirmed {
             self.refiner.extend(bearings);
         }
-        self.correct(camera_in_odom, cfg);
-        let moved = self.centre_in_odom(camera_in_odom).distance(estimate);
-        if moved > cfg.bearing_gate_at(estimate.distance(camera_in_odom)) {
-            // Another hypothesis won: the stored matches were the old one's.
+        if commit || self.corrected {
+            self.correct_keeping_bearings(camera_in_odom, cfg);
+        }
+    }
+
+    /// The door centre the stored bearings belong to, odometry frame: the estimate, once
+    /// vision has corrected the prior (before, no frame's matches are kept).
+    fn anchor(&self, camera_in_odom: Point2) -> Option<Point2> {
+        self.corrected.then(|| self.centre_in_odom(camera_in_odom))
+    }
+
+    /// Forgets the stored bearings when the anchor moved off `before`: another hypothesis
+    /// won, and the matches were the old one's.
+    fn keep_bearings_of(
+        &mut self,
+        before: Option<Point2>,
+        camera_in_odom: Point2,
+        cfg: &VdtConfig,
+    ) {
+        let (Some(before), Some(now)) = (before, self.anchor(camera_in_odom)) else {
+            return;
+        };
+        if now.distance(before) > cfg.bearing_gate_at(before.distance(camera_in_odom)) {
             self.refiner.clear();
         }
+    }
+
+    /// [`Self::correct`], keeping the stored bearings only if the anchor stays.
+    fn correct_keeping_bearings(&mut self, camera_in_odom: Point2, cfg: &VdtConfig) {
+        let before = self.anchor(camera_in_odom);
+        self.correct(camera_in_odom, cfg);
+        self.keep_bearings_of(before, camera_in_odom, cfg);
     }
 
     /// The estimate from the tracked hypothesis (its centre, the prior's frozen
     /// orientation: §3.4), or from the refined pose once the approach has fixed the
     /// orientation ([`refine`]).
     fn correct(&mut self, camera_in_odom: Point2, cfg: &VdtConfig) {
-        let prior_centre = self
-            .odom_from_door_prior
-            .transform_point(self.model_centre(camera_in_odom));
-        let tolerated =
-            cfg.prior_error_m + cfg.prior_error_fraction * prior_centre.distance(camera_in_odom);
-        let Some(best) = self.tracker.hypotheses().iter().find(|h| {
-            h.p >= cfg.accept_p
-                && h.confirmations >= cfg.accept_confirmations
-                && h.centre_in_odom.distance(prior_centre) <= tolerated
-        }) else {
+        let Some(best) = self.accepted(camera_in_odom, cfg).copied() else {
             return;
         };
-        if !self.corrected && !dominates(self.tracker.hypotheses(), best, camera_in_odom, cfg) {
-            return;
-        }
         let centre_in_door = self.model_centre(camera_in_odom);
         let about_centre = |theta: f64| {
             let rotated = Pose2::new(0.0, 0.0, theta).transform_vector(centre_in_door);
@@ -519,6 +582,40 @@ impl Local {
             .refined(tracked, centre_in_door, cfg)
             .map_or(tracked, |r| about_centre(r.theta));
         self.corrected = true;
+    }
+
+    /// The tracked hypothesis the estimate takes: of those probable and confirmed enough
+    /// and within the tolerated error of the prior, the most probable. Before vision first
+    /// corrects the prior, it must dominate its rivals; after, it replaces the hypothesis
+    /// the estimate follows (within [`VdtConfig::rival_distance_m`]) only if it dominates
+    /// that one — the search's wide gates leave rivals in the tracker.
+    fn accepted(
+        &self,
+        camera_in_odom: Point2,
+        cfg: &VdtConfig,
+    ) -> Option<&temporal::TrackedHypothesis> {
+        let prior_centre = self
+            .odom_from_door_prior
+            .transform_point(self.model_centre(camera_in_odom));
+        let tolerated = cfg.tolerated_prior_error_m(prior_centre.distance(camera_in_odom));
+        let hypotheses = self.tracker.hypotheses();
+        let mut candidates = hypotheses.iter().filter(|h| {
+            h.p >= cfg.accept_p
+                && h.confirmations >= cfg.accept_confirmations
+                && h.centre_in_odom.distance(prior_centre) <= tolerated
+        });
+        let best = candidates.next()?;
+        if !self.corrected {
+            return dominates(hypotheses, best, camera_in_odom, cfg).then_some(best);
+        }
+        let estimate = self.centre_in_odom(camera_in_odom);
+        let followed = std::iter::once(best)
+            .chain(candidates)
+            .find(|h| h.centre_in_odom.distance(estimate) <= cfg.rival_distance_m);
+        match followed {
+            Some(f) if best.p < cfg.dominance * f.p => Some(f),
+            _ => Some(best),
+        }
     }
 
     /// The refined pose, if its orientation is well determined, within the tolerated
@@ -579,6 +676,7 @@ impl Local {
             tracker: Tracker::default(),
             refiner: refine::PoseRefiner::default(),
             corrected: false,
+            camera_in_odom: input.odom_from_base.translation(),
             base_from_odom: input.odom_from_base.inverse(),
         }
     }
@@ -624,7 +722,14 @@ fn edge_bearings(
     cfg: &IndexingConfig,
 ) -> Vec<refine::EdgeBearing> {
     let tolerance = cfg.verify_tolerance_px + cfg.verify_tolerance_fraction * top.w_px;
-    let v = indexing::verify(top, prediction, preselected, k.cy, tolerance);
+    let v = indexing::verify(
+        top,
+        prediction,
+        preselected,
+        k.cy,
+        tolerance,
+        cfg.floor_tolerance_fraction,
+    );
     let cam = odom_from_optical.translation.vector;
     let origin = Point2::new(cam.x, cam.y);
     v.matches
@@ -710,7 +815,14 @@ fn verified(
         .take(cfg.max_verified)
         .map(|h| {
             let tolerance = cfg.verify_tolerance_px + cfg.verify_tolerance_fraction * h.w_px;
-            indexing::verify(h, prediction, preselected, cy, tolerance)
+            indexing::verify(
+                h,
+                prediction,
+                preselected,
+                cy,
+                tolerance,
+                cfg.floor_tolerance_fraction,
+            )
         })
         .collect();
     let best = checked.iter().map(|v| v.matched).max().unwrap_or(0);

@@ -194,6 +194,9 @@ pub struct PredictedEdge {
     pub u_px: f64,
     /// The model edge's floor point, door frame, metres.
     pub model_point_in_door: Point2,
+    /// The image row of that floor point, pixels; `None` where it lies behind the near
+    /// clipping plane.
+    pub floor_v_px: Option<f64>,
 }
 
 /// The predicted view of the door (seed 001 §3.2).
@@ -285,6 +288,7 @@ fn project_edge(
         segment,
         u_px: segment.u_at(k.cy),
         model_point_in_door: e.at_in_door,
+        floor_v_px: (lo.z >= NEAR_M).then(|| uv(lo)[1]),
     })
 }
 

@@ -20,6 +20,10 @@ pub struct TemporalConfig {
     pub gate_fraction: f64,
     /// Probability kept per frame by a stored hypothesis the frame confirmed.
     pub decay_fused: f64,
+    /// Probability kept per frame by one out of view: an old hypothesis the camera no
+    /// longer looks at must not outweigh the one it follows for ever. (The initial search,
+    /// which fuses looks in different directions, keeps them: 1.)
+    pub decay_out_of_view: f64,
     /// Probability kept per frame by one in view that the frame did not confirm.
     pub decay_unfused: f64,
     /// Hypotheses below this probability are dropped.
@@ -34,6 +38,7 @@ impl Default for TemporalConfig {
             gate_m: 0.08,
             gate_fraction: 0.04,
             decay_fused: 0.85,
+            decay_out_of_view: 0.85,
             decay_unfused: 0.5,
             min_p: 0.2,
             max_hypotheses: 12,
@@ -101,11 +106,13 @@ impl Tracker {
         }
         for (i, h) in self.hypotheses.iter_mut().enumerate() {
             let is_new = i >= confirmed.len();
-            if confirmed.get(i).copied().unwrap_or(false) || is_new {
-                h.p *= cfg.decay_fused;
+            h.p *= if is_new || confirmed.get(i).copied().unwrap_or(false) {
+                cfg.decay_fused
             } else if in_view(h.centre_in_odom) {
-                h.p *= cfg.decay_unfused;
-            }
+                cfg.decay_unfused
+            } else {
+                cfg.decay_out_of_view
+            };
         }
         self.hypotheses.retain(|h| h.p >= cfg.min_p);
         self.hypotheses.sort_by(|a, b| b.p.total_cmp(&a.p));
@@ -152,7 +159,7 @@ mod tests {
     }
 
     #[test]
-    fn hypotheses_out_of_view_keep_their_probability() {
+    fn regression_a_hypothesis_out_of_view_kept_its_probability_and_took_over_later() {
         let cfg = TemporalConfig::default();
         let mut tracker = Tracker::default();
         tracker.update(
@@ -162,9 +169,11 @@ mod tests {
             &cfg,
         );
         let before = tracker.best().unwrap().p;
+        // Out of view it ages; in view and not seen, faster.
         tracker.update(&[], Point2::new(0.0, -3.0), |_| false, &cfg);
-        assert_eq!(tracker.best().unwrap().p, before);
+        let aged = before * cfg.decay_out_of_view;
+        assert_eq!(tracker.best().unwrap().p, aged);
         tracker.update(&[], Point2::new(0.0, -3.0), |_| true, &cfg);
-        assert_eq!(tracker.best().unwrap().p, before * cfg.decay_unfused);
+        assert_eq!(tracker.best().unwrap().p, aged * cfg.decay_unfused);
     }
 }

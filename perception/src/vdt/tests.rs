@@ -166,6 +166,29 @@ fn a_door_seen_from_a_mislocalised_pose_is_found_within_a_few_centimetres() {
 }
 
 #[test]
+fn the_initial_search_keeps_the_prior_until_it_ends_then_takes_the_door() {
+    let mut run = Run::new(Pose2::new(0.3, -0.4, 5f64.to_radians()));
+    let at = Pose2::new(0.0, -3.0, FACING);
+    let lines = door_lines(&run.entry);
+    run.estimator.search(true);
+    let errors: Vec<f64> = (1..8)
+        .map(|seed| {
+            let e = run.frame(at, &lines, seed);
+            run.centre_error_m(&e, at)
+        })
+        .collect();
+    assert!(errors.iter().all(|m| *m > 0.3), "{errors:?}");
+    assert!(!run.estimator.converged());
+    assert!(run.estimator.door_found());
+    run.estimator.search(false);
+    run.estimator.freeze(true);
+    let e = run.frame(at, &lines, 8);
+    assert!(run.estimator.converged());
+    let after = run.centre_error_m(&e, at);
+    assert!(after < 0.04, "the estimate is {after} m off");
+}
+
+#[test]
 fn a_shelf_of_upright_lines_beside_the_door_does_not_pull_the_estimate_once_the_robot_moves() {
     let mut run = Run::new(Pose2::new(-0.2, 0.3, -4f64.to_radians()));
     let mut lines = door_lines(&run.entry);
