@@ -269,7 +269,7 @@ impl VdtEstimator {
         let ended = self.searching && !on;
         self.searching = on;
         if let (true, Some(local)) = (ended, self.state.as_mut()) {
-            local.correct_keeping_bearings(local.camera_in_odom, &self.cfg);
+            local.correct(local.camera_in_odom, &self.cfg);
         }
     }
 
@@ -507,7 +507,6 @@ impl Local {
         let along = Pose2::new(0.0, 0.0, self.odom_from_door.theta)
             .transform_vector(Point2::new(0.5 * self.opening_width_m(camera_in_odom), 0.0));
         let in_view = |c: Point2| opening_in_image(odom_from_optical, k, c, along);
-        let before = self.anchor(camera_in_odom);
         let temporal = if self.corrected {
             cfg.temporal
         } else {
@@ -518,48 +517,25 @@ impl Local {
         };
         self.tracker
             .update(&new, camera_in_odom, in_view, &temporal);
-        self.keep_bearings_of(before, camera_in_odom, cfg);
         // The bearings are the frame's top hypothesis's matches: they are kept only once
         // vision has corrected the prior and where that hypothesis is the estimate.
-        let confirmed = self
-            .anchor(camera_in_odom)
-            .zip(report.centres_in_odom.first())
-            .is_some_and(|(a, c)| a.distance(*c) < cfg.bearing_gate_at(c.distance(camera_in_odom)));
+        let estimate = self.centre_in_odom(camera_in_odom);
+        let confirmed = self.corrected
+            && report.centres_in_odom.first().is_some_and(|c| {
+                estimate.distance(*c) < cfg.bearing_gate_at(c.distance(camera_in_odom))
+            });
         if confirmed {
             self.refiner.extend(bearings);
         }
-        if commit || self.corrected {
-            self.correct_keeping_bearings(camera_in_odom, cfg);
-        }
-    }
-
-    /// The door centre the stored bearings belong to, odometry frame: the estimate, once
-    /// vision has corrected the prior (before, no frame's matches are kept).
-    fn anchor(&self, camera_in_odom: Point2) -> Option<Point2> {
-        self.corrected.then(|| self.centre_in_odom(camera_in_odom))
-    }
-
-    /// Forgets the stored bearings when the anchor moved off `before`: another hypothesis
-    /// won, and the matches were the old one's.
-    fn keep_bearings_of(
-        &mut self,
-        before: Option<Point2>,
-        camera_in_odom: Point2,
-        cfg: &VdtConfig,
-    ) {
-        let (Some(before), Some(now)) = (before, self.anchor(camera_in_odom)) else {
+        if !commit && !self.corrected {
             return;
-        };
-        if now.distance(before) > cfg.bearing_gate_at(before.distance(camera_in_odom)) {
+        }
+        self.correct(camera_in_odom, cfg);
+        let moved = self.centre_in_odom(camera_in_odom).distance(estimate);
+        if moved > cfg.bearing_gate_at(estimate.distance(camera_in_odom)) {
+            // Another hypothesis won: the stored matches were the old one's.
             self.refiner.clear();
         }
-    }
-
-    /// [`Self::correct`], keeping the stored bearings only if the anchor stays.
-    fn correct_keeping_bearings(&mut self, camera_in_odom: Point2, cfg: &VdtConfig) {
-        let before = self.anchor(camera_in_odom);
-        self.correct(camera_in_odom, cfg);
-        self.keep_bearings_of(before, camera_in_odom, cfg);
     }
 
     /// The estimate from the tracked hypothesis (its centre, the prior's frozen
