@@ -10,6 +10,7 @@ pub mod depth_scan;
 mod estimator;
 pub mod laser;
 mod map_prior;
+pub mod odometry_drift;
 mod oracle;
 pub mod playbot;
 pub mod rgbd;

@@ -12,9 +12,18 @@
 //! geometrically as odometry drifts. The door's state is the
 //! majority of the latest accepted recognitions; stairs recognised anywhere are remembered
 //! in the odometry frame as hazards (their nosings' segments).
+//!
+//! The odometry frame is calibrated by the door itself ([`crate::odometry_drift`]): the
+//! accepted sightings of one fixed door give the heading drift of the wheel odometry
+//! (radians per metre driven, from the wheels' scale difference), and both the sightings'
+//! placements and the base are taken through the odometry re-integrated with it. Without
+//! it, a TurtleBot's 0.23 m track turns a 2 % scale difference into 5° per metre, and the
+//! base, blind past the jambs for the last metre before the door and beyond, met the
+//! leaf.
 
 use super::{Landmark, RgbdConfig, RgbdResult, recognise_depth};
 use crate::estimator::{DoorEstimate, DoorEstimator, EstimatorInput, NotFound};
+use crate::odometry_drift::{DriftConfig, LandmarkSighting, OdometryDrift};
 use doorsim_msgs::draw::{Canvas, DrawFrame, Rgba, Shape};
 use doorsim_msgs::{CameraFrame, DoorEntry, Point2, Pose2};
 use serde::{Deserialize, Serialize};
@@ -51,6 +60,10 @@ pub struct RgbdEstimatorConfig {
     pub open_angle_rad: f64,
     /// Opening angle assumed for a semi-open door whose leaf plane was not seen, radians.
     pub semi_open_angle_rad: f64,
+    /// The odometry's drift calibration from the door's sightings.
+    pub drift: DriftConfig,
+    /// Accepted sightings kept for the drift fit and the average, at most.
+    pub history: usize,
 }
 
 impl Default for RgbdEstimatorConfig {
@@ -68,6 +81,8 @@ impl Default for RgbdEstimatorConfig {
             max_hazards: 64,
             open_angle_rad: std::f64::consts::FRAC_PI_2,
             semi_open_angle_rad: 45f64.to_radians(),
+            drift: DriftConfig::default(),
+            history: 50,
         }
     }
 }
@@ -97,6 +112,38 @@ struct Sighting {
     /// Points of the wall plane the direction came from (0: from the jambs).
     wall_support: usize,
     leaf_angle_rad: Option<f64>,
+}
+
+/// An accepted sighting as the drift fit and the average use it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Placed {
+    /// The odometry tick it was made at.
+    tick: u64,
+    /// The opening's front mid-point, base frame, metres.
+    centroid_in_base: Point2,
+    /// The wall's direction along the prior's +x, base frame.
+    axis_in_base: Point2,
+    /// Weights of the centroid and of the direction in the average.
+    weights: [f64; 2],
+    /// The centroid's depth in the sensor frame, metres.
+    depth_m: f64,
+    /// Whether the direction came from the wall's plane.
+    from_plane: bool,
+}
+
+impl Placed {
+    /// As a landmark sighting for the drift fit: the centroid's noise grows with z² as
+    /// the Kinect's depth noise does (1 cm at 1.4 m); a plane's direction is good to
+    /// about half a degree, two jambs' to about two.
+    fn as_landmark(&self) -> LandmarkSighting {
+        LandmarkSighting {
+            tick: self.tick,
+            point_in_base: self.centroid_in_base,
+            axis_in_base: self.axis_in_base,
+            point_sigma_m: 0.005 + 0.0025 * self.depth_m.powi(2),
+            axis_sigma_rad: if self.from_plane { 0.5f64 } else { 2.0 }.to_radians(),
+        }
+    }
 }
 
 /// Weighted sums of the door's sightings in the odometry frame: the centroids, and the
@@ -142,7 +189,12 @@ pub struct RgbdDoorEstimator {
     votes: VecDeque<Landmark>,
     leaf_angle_rad: Option<f64>,
     hazards_in_odom: VecDeque<[Point2; 2]>,
+    /// The raw odometry's latest `odom_from_base` (the stairs are kept in its frame).
     odom_from_base: Pose2,
+    /// The odometry calibrated by the door's sightings: the frame the door is placed in.
+    drift: OdometryDrift,
+    /// The accepted sightings, oldest first.
+    history: VecDeque<Placed>,
     latest: Option<Latest>,
 }
 
@@ -165,6 +217,8 @@ impl RgbdDoorEstimator {
             leaf_angle_rad: None,
             hazards_in_odom: VecDeque::new(),
             odom_from_base: Pose2::IDENTITY,
+            drift: OdometryDrift::new(config.drift),
+            history: VecDeque::new(),
             latest: None,
         }
     }
@@ -206,7 +260,8 @@ impl RgbdDoorEstimator {
         let base_from_sensor = frame.base_from_optical.optical_axis_on_floor();
         let to_base = |c: [f64; 2]| base_from_sensor.transform_point(Point2::new(c[1], -c[0]));
         self.remember_stairs(&result, &to_base, input.odom_from_base);
-        let sighting = sighting(&result, &to_base);
+        let face_width_m = face_opening_width(input.door, self.door_from_base(input));
+        let sighting = sighting(&result, &to_base, face_width_m);
         let accepted = sighting.filter(|s| self.matches(s, input));
         if let Some(s) = accepted {
             self.fuse(&s, input);
@@ -250,10 +305,16 @@ impl RgbdDoorEstimator {
         }
     }
 
-    /// The door estimate, `door_from_base`: the fused placements, else the prior.
+    /// The calibrated odometry's drift, radians of heading per metre driven.
+    pub fn odometry_drift_rad_per_m(&self) -> f64 {
+        self.drift.drift_rad_per_m()
+    }
+
+    /// The door estimate, `door_from_base`: the fused placements (in the calibrated
+    /// odometry frame), else the prior.
     fn door_from_base(&self, input: &EstimatorInput<'_>) -> Pose2 {
         match self.fused.odom_from_door() {
-            Some(odom_from_door) => odom_from_door.inverse() * input.odom_from_base,
+            Some(odom_from_door) => odom_from_door.inverse() * self.drift.odom_from_base(),
             None => prior_door_from_base(input),
         }
     }
@@ -278,7 +339,8 @@ impl RgbdDoorEstimator {
             && (s.width_m - door.width()).abs() <= self.config.width_tolerance_m
     }
 
-    /// Adds a sighting's placement of the door to the average and its state to the votes.
+    /// Adds a sighting to the history, refits the odometry's drift to the history and
+    /// averages its placements of the door; adds its state to the votes.
     fn fuse(&mut self, s: &Sighting, input: &EstimatorInput<'_>) {
         let prior = prior_door_from_base(input);
         let base_from_prior_door = prior.inverse();
@@ -289,20 +351,29 @@ impl RgbdDoorEstimator {
         } else {
             s.wall_in_base.scale(-1.0)
         };
-        let odom = input.odom_from_base;
-        self.fused.face_in_door = face_centre_in_door(input.door, prior);
         // Centroids weigh by the inverse square of their depth (the Kinect's noise grows
         // with z²); a wall direction by its plane's points (two jambs count as 50).
-        let weights = [
-            1.0 / s.depth_m.max(0.5).powi(2),
-            (s.wall_support as f64).max(50.0),
-        ];
-        self.fused.add(
-            odom.transform_point(s.centroid_in_base),
-            odom.transform_vector(axis),
-            weights,
-            self.config.forget.clamp(0.0, 1.0),
-        );
+        self.history.push_back(Placed {
+            tick: self.drift.latest_tick(),
+            centroid_in_base: s.centroid_in_base,
+            axis_in_base: axis,
+            weights: [
+                1.0 / s.depth_m.max(0.5).powi(2),
+                (s.wall_support as f64).max(50.0),
+            ],
+            depth_m: s.depth_m,
+            from_plane: s.wall_support > 0,
+        });
+        let oldest = self.drift.oldest_tick();
+        while self.history.len() > self.config.history.max(1)
+            || self.history.front().is_some_and(|p| p.tick < oldest)
+        {
+            self.history.pop_front();
+        }
+        let landmarks: Vec<LandmarkSighting> =
+            self.history.iter().map(Placed::as_landmark).collect();
+        self.drift.fit(&landmarks);
+        self.fused = self.average(face_centre_in_door(input.door, prior));
         self.votes.push_back(s.state);
         while self.votes.len() > self.config.votes.max(1) {
             self.votes.pop_front();
@@ -310,6 +381,26 @@ impl RgbdDoorEstimator {
         if s.state == Landmark::SemiOpenDoor {
             self.leaf_angle_rad = s.leaf_angle_rad.or(self.leaf_angle_rad);
         }
+    }
+
+    /// The history's placements of the door through the calibrated odometry, earlier ones
+    /// forgotten by [`RgbdEstimatorConfig::forget`] per later one.
+    fn average(&self, face_in_door: Point2) -> Fused {
+        let ticks: Vec<u64> = self.history.iter().map(|p| p.tick).collect();
+        let poses = self.drift.odom_from_base_at(&ticks);
+        let mut fused = Fused {
+            face_in_door,
+            ..Fused::default()
+        };
+        for (p, odom) in self.history.iter().zip(poses) {
+            fused.add(
+                odom.transform_point(p.centroid_in_base),
+                odom.transform_vector(p.axis_in_base),
+                p.weights,
+                self.config.forget.clamp(0.0, 1.0),
+            );
+        }
+        fused
     }
 
     /// The opening angle the estimate reports, from the voted state.
@@ -344,8 +435,26 @@ pub fn face_centre_in_door(door: &DoorEntry, door_from_base: Pose2) -> Point2 {
     Point2::new(0.5 * door.width(), canonical_y * swing_in_door)
 }
 
-/// A frame's door, if it recognised one (also behind stairs), in the base frame.
-fn sighting(result: &RgbdResult, to_base: &dyn Fn([f64; 2]) -> Point2) -> Option<Sighting> {
+/// The opening's width on `door`'s face towards a base at `door_from_base` (the jambs'
+/// distance there), metres.
+fn face_opening_width(door: &DoorEntry, door_from_base: Pose2) -> f64 {
+    let g = &door.geometry;
+    if door_from_base.y * door.swing_sign() > 0.0 {
+        g.width_inside
+    } else {
+        g.width_outside
+    }
+}
+
+/// A frame's door, if it recognised one (also behind stairs), in the base frame. A door
+/// the box cut off is placed with the database's opening width `face_width_m` instead of
+/// the width the recogniser had to assume: its centroid moves along the wall by half the
+/// difference.
+fn sighting(
+    result: &RgbdResult,
+    to_base: &dyn Fn([f64; 2]) -> Point2,
+    face_width_m: f64,
+) -> Option<Sighting> {
     let door = result.recognition.door?;
     let [a, b] = door.jambs_m;
     let along = to_base(b) - to_base(a);
@@ -364,9 +473,20 @@ fn sighting(result: &RgbdResult, to_base: &dyn Fn([f64; 2]) -> Point2) -> Option
             }
         })
         .unwrap_or(along);
+    let mut centroid_in_base = to_base(door.centroid_m);
+    if let Some(cut) = door.cut {
+        let from_jamb = centroid_in_base - to_base(cut.seen_jamb_m);
+        let towards = if wall.dot(from_jamb) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let shift = 0.5 * (face_width_m - cut.assumed_width_m) * towards;
+        centroid_in_base = centroid_in_base + wall.normalized()?.scale(shift);
+    }
     Some(Sighting {
         state: door.state,
-        centroid_in_base: to_base(door.centroid_m),
+        centroid_in_base,
         wall_in_base: wall.normalized()?,
         width_m: along.norm(),
         depth_m: door.centroid_m[1],
@@ -386,6 +506,7 @@ impl DoorEstimator for RgbdDoorEstimator {
 
     fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
         self.odom_from_base = input.odom_from_base;
+        self.drift.record(input.odom_from_base);
         if let Some(frame) = input.camera {
             self.update(frame, input);
         }

@@ -2,6 +2,7 @@
 //! 1.5 m ahead of the base with a 0.9 m opening centred on the base's x axis.
 
 use super::*;
+use crate::odometry_drift::DriftConfig;
 use crate::rgbd::tests::{Box3, depth_of, leaf, mount, stairs, wall_with_opening};
 use doorsim_msgs::image::Intrinsics;
 use doorsim_msgs::{DoorGeometry, OpeningDirection};
@@ -16,7 +17,8 @@ fn door() -> DoorEntry {
         direction: OpeningDirection::Right,
         geometry: DoorGeometry {
             width_inside: 0.88,
-            width_outside: 0.84,
+            // The jambs' distance on the face towards the base: the boxes' opening.
+            width_outside: 0.90,
             hinge_offset: 0.01,
             depth_inside: 0.16,
             depth_outside: 0.0,
@@ -166,4 +168,94 @@ fn stairs_ahead_are_remembered_and_move_with_the_base() {
     assert!(estimator.estimate(&input).is_ok());
     let moved = near(&estimator.gate());
     assert!((moved - (first - 0.5)).abs() < 1e-9, "{moved} vs {first}");
+}
+
+/// Drives the base from 1.3 m before the wall's face to 0.9 m before it (frames every
+/// 5 cm, weaving) and on, blind, to the door plane, its odometry turning `drift_rad_per_m`
+/// less than the base per metre; answers the estimate at the end and the true
+/// `door_from_base` there.
+fn drive_past_the_jambs(config: RgbdEstimatorConfig, drift_rad_per_m: f64) -> (Pose2, Pose2) {
+    let door = door();
+    let boxes = wall_with_opening(0.9);
+    let mut estimator = RgbdDoorEstimator::new(config);
+    let (mut truth, mut odom) = (Pose2::new(-0.2, 0.0, 0.0), Pose2::IDENTITY);
+    let map_from_odom = truth;
+    let mut estimate = None;
+    for k in 0..80u32 {
+        let (ds, dtheta) = (0.02, 0.02 * (0.25 * f64::from(k)).sin());
+        truth = truth * Pose2::new(ds, 0.0, dtheta);
+        odom = odom * Pose2::new(ds, 0.0, dtheta - drift_rad_per_m * ds);
+        let stamp_s = 0.05 * f64::from(k + 1);
+        let seen: Vec<Box3> = boxes.iter().map(|b| b.seen_from(truth)).collect();
+        let f = (k % 2 == 0 && truth.x < 0.6).then(|| frame(&seen, stamp_s));
+        let input = EstimatorInput {
+            stamp_s,
+            door: &door,
+            believed_map_from_base: map_from_odom * odom,
+            odom_from_base: odom,
+            map_from_odom,
+            scan: None,
+            base_from_laser: Pose2::IDENTITY,
+            camera: f.as_ref(),
+            truth: None,
+        };
+        estimate = estimator.estimate(&input).ok();
+    }
+    let estimated = estimate.map_or(Pose2::IDENTITY, |e| e.door_from_base);
+    (estimated, door.map_from_door().inverse() * truth)
+}
+
+#[test]
+fn regression_a_drifting_odometry_carried_the_blind_base_off_the_door_centre() {
+    // A 4 % wheel-scale difference on a 0.23 m track: 0.17 rad per metre.
+    let drift = 0.17;
+    let off = |config| {
+        let (estimated, truth) = drive_past_the_jambs(config, drift);
+        (
+            estimated.translation().distance(truth.translation()),
+            normalize(estimated.theta - truth.theta).abs(),
+        )
+    };
+    let uncalibrated = off(RgbdEstimatorConfig {
+        drift: DriftConfig {
+            max_rad_per_m: 0.0,
+            ..DriftConfig::default()
+        },
+        ..RgbdEstimatorConfig::default()
+    });
+    assert!(uncalibrated.1 > 3f64.to_radians(), "{uncalibrated:?}");
+    let (distance_m, yaw_rad) = off(RgbdEstimatorConfig::default());
+    assert!(
+        distance_m < 0.02,
+        "{distance_m} m off (uncalibrated: {uncalibrated:?})"
+    );
+    assert!(yaw_rad < 1f64.to_radians(), "{yaw_rad} rad off");
+}
+
+#[test]
+fn a_door_cut_by_the_box_is_placed_with_the_databases_width() {
+    // Turned 0.2 rad to the left, the right jamb lies beyond Table 1's box.
+    let pose = Pose2::new(0.2, 0.0, 0.2);
+    let seen: Vec<Box3> = wall_with_opening(0.9)
+        .iter()
+        .map(|b| b.seen_from(pose))
+        .collect();
+    let f = frame(&seen, 0.0);
+    let Some(depth) = f.depth.as_ref() else {
+        panic!("the frame has depth")
+    };
+    let result = recognise_depth(depth, &f.base_from_optical, &RgbdConfig::default());
+    let cut = result.recognition.door.and_then(|d| d.cut);
+    assert!(cut.is_some(), "{:?}", result.recognition.door);
+    let sensor = f.base_from_optical.optical_axis_on_floor();
+    let to_base = |c: [f64; 2]| sensor.transform_point(Point2::new(c[1], -c[0]));
+    let placed = |width_m| {
+        sighting(&result, &to_base, width_m).map(|s| pose.transform_point(s.centroid_in_base))
+    };
+    let truth = Point2::new(1.5, 0.0);
+    let assumed = cut.map_or(0.0, |c| c.assumed_width_m);
+    let guessed = placed(assumed).map_or(f64::INFINITY, |c| c.distance(truth));
+    let known = placed(0.9).map_or(f64::INFINITY, |c| c.distance(truth));
+    assert!(guessed > 0.02, "{guessed}");
+    assert!(known < 0.005, "{known} (with the assumed width: {guessed})");
 }

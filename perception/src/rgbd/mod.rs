@@ -26,7 +26,7 @@ pub use edges::{EdgeConfig, EdgeKind, EdgePoint, edge_points};
 pub use estimator::{RgbdDoorEstimator, RgbdEstimatorConfig, RgbdGate, face_centre_in_door};
 pub use planes::{Plane, RansacConfig, major_planes};
 pub use recognise::{
-    Cluster, ClusterShape, Jump, Landmark, RecogniseConfig, RecognisedDoor, Recognition,
+    Cluster, ClusterShape, CutByBox, Jump, Landmark, RecogniseConfig, RecognisedDoor, Recognition,
 };
 pub use sl0::{Sl0Params, sl0, sparse_mode};
 

@@ -174,11 +174,21 @@ pub struct RecognisedDoor {
     /// A semi-open leaf's angle to its wall, radians, when the leaf's plane was found in
     /// the opening (a leaf seen only by its edge gives none).
     pub leaf_angle_rad: Option<f64>,
-    /// Whether the door's far jamb lies beyond the Narrow Down Filter's box: `jambs_m`
-    /// then holds the one jamb seen and where its wall leaves the box, and the centroid
-    /// assumes the middle of the widths the door can have (see [`recognise`]).
+    /// Where the door's far jamb lies beyond the Narrow Down Filter's box: the jamb seen
+    /// and the width the centroid assumes (`jambs_m` then holds the jamb seen and where
+    /// its wall leaves the box; see [`recognise`]).
     #[serde(default)]
-    pub cut_by_box: bool,
+    pub cut: Option<CutByBox>,
+}
+
+/// How a door whose far jamb the box cuts off was placed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CutByBox {
+    /// The jamb seen, on the floor plane (x, z), metres.
+    pub seen_jamb_m: [f64; 2],
+    /// The opening's width the centroid assumes (the middle of the widths the door can
+    /// have), metres: the centroid lies half of it from the seen jamb along the wall.
+    pub assumed_width_m: f64,
 }
 
 /// The 5th–95th percentile span of `values`.
@@ -915,7 +925,7 @@ fn nearest_door(
         wall_normal,
         wall_inliers: wall.map_or(0, |(_, p)| p.inliers.len()),
         leaf_angle_rad,
-        cut_by_box: false,
+        cut: None,
     })
 }
 
@@ -1037,7 +1047,10 @@ impl CutOpening {
             wall_normal: wall.floor_normal(),
             wall_inliers: wall.inliers.len(),
             leaf_angle_rad,
-            cut_by_box: true,
+            cut: Some(CutByBox {
+                seen_jamb_m: jamb,
+                assumed_width_m: width,
+            }),
         }
     }
 }

@@ -222,7 +222,7 @@ fn a_closed_leaf_filling_the_box_beside_one_reveal_is_a_closed_door() {
         .map(|o| o.door(&planes, &[], &view, config.door_width_m[1]));
     let door = door.expect("a door");
     assert_eq!(door.state, Landmark::ClosedDoor);
-    assert!(door.cut_by_box);
+    assert!(door.cut.is_some());
     assert!(
         (door.centroid_m[1] - 1.30).abs() < 0.01,
         "{:?}",

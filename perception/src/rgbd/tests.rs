@@ -35,6 +35,18 @@ impl Box3 {
         }
     }
 
+    /// The box as a base at `base_pose` sees it (the pose in the base frame the box was
+    /// placed from: x forward, y left, metres and radians).
+    pub(super) fn seen_from(&self, base_pose: doorsim_msgs::Pose2) -> Self {
+        let in_base = doorsim_msgs::Point2::new(self.centre[2], -self.centre[0]);
+        let local = base_pose.inverse().transform_point(in_base);
+        Self {
+            centre: [-local.y, self.centre[1], local.x],
+            half: self.half,
+            yaw_rad: self.yaw_rad + base_pose.theta,
+        }
+    }
+
     /// Distance along unit-z-scaled ray `d` from the origin to the box, if hit.
     fn hit(&self, d: [f64; 3]) -> Option<f64> {
         let (s, c) = self.yaw_rad.sin_cos();
@@ -324,7 +336,7 @@ fn a_closed_door_whose_far_jamb_lies_beyond_the_box_is_still_a_door() {
     let r = recognised(&boxes);
     let door = r.recognition.door.expect("a door");
     assert_eq!(r.recognition.landmark, Some(Landmark::ClosedDoor));
-    assert!(door.cut_by_box);
+    assert!(door.cut.is_some());
     // The width is taken as the middle of the 1.05–1.15 m it can have: 1.10 m.
     let [x, z] = door.centroid_m;
     let true_x = 0.5 * (left + right);
@@ -334,7 +346,7 @@ fn a_closed_door_whose_far_jamb_lies_beyond_the_box_is_still_a_door() {
     );
     // With both jambs in the box, the two-jamb door is found, not a cut one.
     let r = recognised(&wall_with_stopped_opening(-0.45, 0.45));
-    assert!(!r.recognition.door.unwrap().cut_by_box);
+    assert!(r.recognition.door.unwrap().cut.is_none());
 }
 
 #[test]

@@ -1,0 +1,363 @@
+//! Wheel odometry's heading drift, calibrated online from sightings of one fixed landmark.
+//!
+//! A differential drive whose wheels roll with slightly different scale errors `e_l`,
+//! `e_r` turns its odometry by the difference: to first order, with the odometry's own
+//! increments `(ds', dθ')`,
+//!
+//! ```text
+//! dθ = dθ' · (1 − (e_l + e_r)/2) − ds' · (e_r − e_l)/T
+//! ```
+//!
+//! (`T` the track). The second term is a heading drift of `drift = −(e_r − e_l)/T` radians
+//! per metre driven: on a 0.23 m track a 2 % difference is 5° per metre, and a base that
+//! drives a metre past its last landmark sighting is 4 cm and 5° off where its odometry
+//! says. The common scale term is 2 % of each turn and left out.
+//!
+//! A landmark that stands still gives the drift: every sighting, placed in the odometry
+//! frame through the odometry re-integrated with the right drift, puts the landmark in
+//! the same place and at the same angle. [`OdometryDrift::fit`] finds the drift that makes
+//! the sightings agree best (the maximum a posteriori estimate under Gaussian sighting
+//! noise and a Gaussian prior on the drift); [`OdometryDrift::odom_from_base`] is then the
+//! odometry re-integrated with it. This is beyond seed 003, whose purpose (§1) it serves:
+//! the correction of accumulated odometric error by natural landmarks.
+
+use doorsim_msgs::{Point2, Pose2, normalize_angle};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the drift calibration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DriftConfig {
+    /// Standard deviation of the drift's prior (mean 0), radians per metre.
+    pub prior_sigma_rad_per_m: f64,
+    /// Largest drift searched, radians per metre (0: no calibration).
+    pub max_rad_per_m: f64,
+    /// Odometry ticks kept, at most (the oldest are forgotten first).
+    pub max_ticks: usize,
+}
+
+impl Default for DriftConfig {
+    fn default() -> Self {
+        Self {
+            prior_sigma_rad_per_m: 0.1,
+            max_rad_per_m: 0.5,
+            max_ticks: 4000,
+        }
+    }
+}
+
+/// One sighting of the landmark, in the base frame of the tick it was made at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LandmarkSighting {
+    /// The tick ([`OdometryDrift::record`]'s answer) the sighting belongs to.
+    pub tick: u64,
+    /// A point of the landmark, base frame, metres.
+    pub point_in_base: Point2,
+    /// A direction of the landmark (unit), base frame.
+    pub axis_in_base: Point2,
+    /// Standard deviation of the point, metres.
+    pub point_sigma_m: f64,
+    /// Standard deviation of the direction, radians.
+    pub axis_sigma_rad: f64,
+}
+
+/// One odometry increment: the step `prev_from_next` and its forward distance (metres,
+/// signed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Increment {
+    step: Pose2,
+    ds_m: f64,
+}
+
+/// The odometry's ticks and its calibrated heading drift.
+#[derive(Debug, Clone)]
+pub struct OdometryDrift {
+    config: DriftConfig,
+    /// The calibrated `odom_from_base` at the oldest kept tick (the raw one at the first
+    /// tick): the calibrated frame's anchor.
+    anchor: Pose2,
+    /// The tick number of the anchor.
+    anchor_tick: u64,
+    increments: Vec<Increment>,
+    last_raw: Option<Pose2>,
+    drift_rad_per_m: f64,
+}
+
+impl OdometryDrift {
+    /// No ticks yet, no drift.
+    pub fn new(config: DriftConfig) -> Self {
+        Self {
+            config,
+            anchor: Pose2::IDENTITY,
+            anchor_tick: 0,
+            increments: Vec::new(),
+            last_raw: None,
+            drift_rad_per_m: 0.0,
+        }
+    }
+
+    /// The calibrated drift, radians of heading per metre driven forward.
+    pub fn drift_rad_per_m(&self) -> f64 {
+        self.drift_rad_per_m
+    }
+
+    /// Records this tick's raw `odom_from_base`; answers the tick's number.
+    pub fn record(&mut self, odom_from_base: Pose2) -> u64 {
+        match self.last_raw {
+            None => self.anchor = odom_from_base,
+            Some(last) => {
+                let step = last.inverse() * odom_from_base;
+                self.increments.push(Increment {
+                    step,
+                    ds_m: step.translation().norm().copysign(step.x),
+                });
+            }
+        }
+        self.last_raw = Some(odom_from_base);
+        if self.increments.len() > self.config.max_ticks.max(1) {
+            // The anchor moves on with the drift as calibrated, so that no later pose moves.
+            let first = self.increments.remove(0);
+            self.anchor = integrate(self.anchor, first, self.drift_rad_per_m);
+            self.anchor_tick += 1;
+        }
+        self.latest_tick()
+    }
+
+    /// The latest tick's number.
+    pub fn latest_tick(&self) -> u64 {
+        self.anchor_tick + self.increments.len() as u64
+    }
+
+    /// The oldest tick still kept (sightings before it cannot be placed).
+    pub fn oldest_tick(&self) -> u64 {
+        self.anchor_tick
+    }
+
+    /// The calibrated `odom_from_base` at the latest tick (the odometry frame anchored at
+    /// the oldest kept tick).
+    pub fn odom_from_base(&self) -> Pose2 {
+        self.poses(self.drift_rad_per_m, &[self.latest_tick()])[0]
+    }
+
+    /// The calibrated `odom_from_base` at each of `ticks` (ascending; ticks outside the
+    /// kept ones clamp to the nearest).
+    pub fn odom_from_base_at(&self, ticks: &[u64]) -> Vec<Pose2> {
+        self.poses(self.drift_rad_per_m, ticks)
+    }
+
+    /// Fits the drift to `sightings` of one fixed landmark (see the module docs) and keeps
+    /// it; answers it. Fewer than two sightings keep the drift as it was.
+    pub fn fit(&mut self, sightings: &[LandmarkSighting]) -> f64 {
+        let kept: Vec<LandmarkSighting> = sightings
+            .iter()
+            .copied()
+            .filter(|s| s.tick >= self.anchor_tick && s.tick <= self.latest_tick())
+            .collect();
+        if kept.len() < 2 {
+            return self.drift_rad_per_m;
+        }
+        let cost = |drift: f64| self.cost(drift, &kept);
+        self.drift_rad_per_m = minimise(cost, self.config.max_rad_per_m.abs());
+        self.drift_rad_per_m
+    }
+
+    /// The negative log posterior of `drift` (up to a constant): the sightings' scatter in
+    /// the odometry frame re-integrated with it, and the prior.
+    fn cost(&self, drift: f64, sightings: &[LandmarkSighting]) -> f64 {
+        let ticks: Vec<u64> = sightings.iter().map(|s| s.tick).collect();
+        let poses = self.poses(drift, &ticks);
+        let placed: Vec<(Point2, f64)> = sightings
+            .iter()
+            .zip(&poses)
+            .map(|(s, p)| {
+                (
+                    p.transform_point(s.point_in_base),
+                    p.theta + s.axis_in_base.angle(),
+                )
+            })
+            .collect();
+        let point_w: Vec<f64> = sightings.iter().map(|s| s.point_sigma_m.powi(-2)).collect();
+        let axis_w: Vec<f64> = sightings
+            .iter()
+            .map(|s| s.axis_sigma_rad.powi(-2))
+            .collect();
+        let total_w: f64 = point_w.iter().sum();
+        let mean = placed
+            .iter()
+            .zip(&point_w)
+            .fold(Point2::ZERO, |acc, ((p, _), w)| acc + p.scale(*w))
+            .scale(1.0 / total_w);
+        let mean_axis = placed
+            .iter()
+            .zip(&axis_w)
+            .fold(Point2::ZERO, |acc, ((_, a), w)| {
+                acc + Point2::from_angle(*a).scale(*w)
+            })
+            .angle();
+        let scatter: f64 = placed
+            .iter()
+            .zip(point_w.iter().zip(&axis_w))
+            .map(|((p, a), (wp, wa))| {
+                wp * (*p - mean).dot(*p - mean) + wa * normalize_angle(a - mean_axis).powi(2)
+            })
+            .sum();
+        scatter + (drift / self.config.prior_sigma_rad_per_m).powi(2)
+    }
+
+    /// `odom_from_base` at each of `ticks` (ascending), re-integrated with `drift`.
+    fn poses(&self, drift: f64, ticks: &[u64]) -> Vec<Pose2> {
+        let mut out = Vec::with_capacity(ticks.len());
+        let mut pose = self.anchor;
+        let mut at = self.anchor_tick;
+        for &tick in ticks {
+            let tick = tick.clamp(self.anchor_tick, self.latest_tick());
+            while at < tick {
+                let i = (at - self.anchor_tick) as usize;
+                pose = integrate(pose, self.increments[i], drift);
+                at += 1;
+            }
+            out.push(pose);
+        }
+        out
+    }
+}
+
+/// `pose` moved by one increment, its turn corrected by `drift · ds` (and its translation
+/// by half that turn, as a unicycle integrated at its mid-point heading moves).
+fn integrate(pose: Pose2, inc: Increment, drift: f64) -> Pose2 {
+    let turn = drift * inc.ds_m;
+    let half_turn = Pose2::new(0.0, 0.0, 0.5 * turn);
+    let translation = half_turn.transform_vector(inc.step.translation());
+    pose * Pose2::from_parts(translation, inc.step.theta + turn)
+}
+
+/// The minimum of `cost` over `[-limit, limit]`: a grid, then golden sections around the
+/// grid's best.
+fn minimise(cost: impl Fn(f64) -> f64, limit: f64) -> f64 {
+    const GRID: usize = 40;
+    let step = 2.0 * limit / GRID as f64;
+    let best = (0..=GRID)
+        .map(|i| -limit + step * i as f64)
+        .map(|x| (x, cost(x)))
+        .fold((0.0, f64::INFINITY), |b, c| if c.1 < b.1 { c } else { b });
+    let (mut lo, mut hi) = (best.0 - step, best.0 + step);
+    let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..30 {
+        let a = hi - ratio * (hi - lo);
+        let b = lo + ratio * (hi - lo);
+        if cost(a) < cost(b) {
+            hi = b;
+        } else {
+            lo = a;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unicycle moved `ds` forward while it turns by `dtheta`, at its mid-point heading
+    /// (as the simulator's odometry integrates its wheels).
+    fn unicycle(pose: Pose2, ds: f64, dtheta: f64) -> Pose2 {
+        let heading = pose.theta + 0.5 * dtheta;
+        Pose2::new(
+            pose.x + ds * heading.cos(),
+            pose.y + ds * heading.sin(),
+            normalize_angle(pose.theta + dtheta),
+        )
+    }
+
+    /// Drives a base 2 m along a weaving path, its odometry drifting by `drift` per metre;
+    /// sights a fixed landmark every tenth tick.
+    fn drive(drift: f64, turn: f64) -> (OdometryDrift, Vec<LandmarkSighting>, Pose2) {
+        let mut calib = OdometryDrift::new(DriftConfig::default());
+        let landmark = Point2::new(3.0, 0.5);
+        let landmark_axis = 1.2;
+        let mut truth = Pose2::IDENTITY;
+        let mut raw = Pose2::IDENTITY;
+        let mut sightings = Vec::new();
+        calib.record(raw);
+        for k in 0..200 {
+            let (ds, dtheta) = (0.01, turn * (f64::from(k) * 0.05).sin());
+            // The odometry reports the true turn minus the drift.
+            raw = unicycle(raw, ds, dtheta - drift * ds);
+            truth = unicycle(truth, ds, dtheta);
+            let tick = calib.record(raw);
+            if k % 10 == 0 {
+                let base_from_odom = truth.inverse();
+                sightings.push(LandmarkSighting {
+                    tick,
+                    point_in_base: base_from_odom.transform_point(landmark),
+                    axis_in_base: Point2::from_angle(landmark_axis - truth.theta),
+                    point_sigma_m: 0.01,
+                    axis_sigma_rad: 0.01,
+                });
+            }
+        }
+        (calib, sightings, truth)
+    }
+
+    #[test]
+    fn the_drift_of_a_base_driving_past_a_landmark_is_recovered() {
+        for drift in [-0.17, -0.05, 0.0, 0.08, 0.17] {
+            let (mut calib, sightings, truth) = drive(drift, 0.01);
+            let fitted = calib.fit(&sightings);
+            assert!(
+                (fitted - drift).abs() < 1e-3,
+                "drift {drift}: fitted {fitted}"
+            );
+            let odom = calib.odom_from_base();
+            assert!(odom.translation().distance(truth.translation()) < 1e-3);
+            assert!(normalize_angle(odom.theta - truth.theta).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn without_drift_the_calibrated_odometry_is_the_raw_one() {
+        let (mut calib, sightings, _) = drive(0.0, 0.02);
+        calib.fit(&sightings);
+        let raw = calib.last_raw.unwrap_or_default();
+        let odom = calib.odom_from_base();
+        assert!(odom.translation().distance(raw.translation()) < 1e-3);
+    }
+
+    #[test]
+    fn one_sighting_does_not_fit_a_drift() {
+        let (mut calib, sightings, _) = drive(0.1, 0.0);
+        assert_eq!(calib.fit(&sightings[..1]), 0.0);
+    }
+
+    #[test]
+    fn a_standing_base_learns_nothing_and_keeps_the_prior() {
+        let mut calib = OdometryDrift::new(DriftConfig::default());
+        let sightings: Vec<LandmarkSighting> = (0..5)
+            .map(|k| LandmarkSighting {
+                tick: calib.record(Pose2::IDENTITY),
+                point_in_base: Point2::new(2.0, 0.01 * f64::from(k)),
+                axis_in_base: Point2::new(0.0, 1.0),
+                point_sigma_m: 0.01,
+                axis_sigma_rad: 0.01,
+            })
+            .collect();
+        assert!(calib.fit(&sightings).abs() < 1e-6);
+    }
+
+    #[test]
+    fn forgotten_ticks_move_the_anchor_but_not_the_pose() {
+        let mut calib = OdometryDrift::new(DriftConfig {
+            max_ticks: 5,
+            ..DriftConfig::default()
+        });
+        let mut raw = Pose2::IDENTITY;
+        for _ in 0..20 {
+            raw = raw * Pose2::new(0.1, 0.0, 0.05);
+            calib.record(raw);
+        }
+        assert_eq!(calib.oldest_tick(), 14);
+        let odom = calib.odom_from_base();
+        assert!(odom.translation().distance(raw.translation()) < 1e-9);
+        assert!((odom.theta - raw.theta).abs() < 1e-9);
+    }
+}
