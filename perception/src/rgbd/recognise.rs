@@ -415,6 +415,16 @@ fn wall_of<'p>(
     b: [f64; 2],
     view: &View<'_>,
 ) -> Option<(usize, &'p Plane)> {
+    wall_and_offset(planes, a, b, view).map(|(k, p, _)| (k, p))
+}
+
+/// [`wall_of`] and the farther dot's distance from it, metres.
+fn wall_and_offset<'p>(
+    planes: &'p [Plane],
+    a: [f64; 2],
+    b: [f64; 2],
+    view: &View<'_>,
+) -> Option<(usize, &'p Plane, f64)> {
     let off = |p: &Plane| {
         [a, b]
             .iter()
@@ -427,7 +437,8 @@ fn wall_of<'p>(
         .filter(|(_, p)| p.is_vertical() && off(p) < 0.15)
         .filter(|(_, p)| faces_sensor(p, [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]))
         .filter(|(_, p)| runs_on_beside(p, a, b, view))
-        .min_by(|x, y| off(x.1).total_cmp(&off(y.1)))
+        .map(|(k, p)| (k, p, off(p)))
+        .min_by(|x, y| x.2.total_cmp(&y.2))
 }
 
 /// A door's wall is seen at most this far off its normal, radians: further, its face is
@@ -888,21 +899,31 @@ fn stairs_centroid(stairs: &[Jump], clusters: &[Cluster]) -> [f64; 2] {
 /// their extent, metres.
 const SIDE_REACH_M: f64 = 0.1;
 
-/// The door of the jump nearest the sensor (the opening's front), its state and centroid.
+/// A door jump's dots may lie this much farther from their wall than the best-fitting
+/// jump's and still compete by range, metres.
+const WALL_FIT_SLACK_M: f64 = 0.03;
+
+/// The door of the jump nearest the sensor (the opening's front) among those whose dots
+/// stand in their wall about as well as the best's, its state and centroid. A chair's
+/// corner before a door and a jamb behind it make a jump nearer the sensor than the
+/// door's own, in the chair's face; the jamb lies centimetres off that face.
 fn nearest_door(
     doors: &[Jump],
     clusters: &[Cluster],
     planes: &[Plane],
     view: &View<'_>,
 ) -> Option<RecognisedDoor> {
-    let range = |j: &Jump| {
-        let (a, b) = (
-            clusters[j.between[0]].centre_m,
-            clusters[j.between[1]].centre_m,
-        );
-        a[0].hypot(a[1]) + b[0].hypot(b[1])
+    let ends = |j: &Jump| j.between.map(|i| clusters[i].centre_m);
+    let range = |j: &Jump| ends(j).iter().map(|c| c[0].hypot(c[1])).sum::<f64>();
+    let offset = |j: &Jump| {
+        let [a, b] = ends(j);
+        wall_and_offset(planes, a, b, view).map_or(f64::INFINITY, |w| w.2)
     };
-    let door = doors.iter().min_by(|x, y| range(x).total_cmp(&range(y)))?;
+    let best_fit = doors.iter().map(offset).fold(f64::INFINITY, f64::min);
+    let door = doors
+        .iter()
+        .filter(|j| offset(j) <= best_fit + WALL_FIT_SLACK_M)
+        .min_by(|x, y| range(x).total_cmp(&range(y)))?;
     let (a, b) = (
         clusters[door.between[0]].centre_m,
         clusters[door.between[1]].centre_m,

@@ -122,3 +122,13 @@ fn regression_a_semi_open_leaf_was_taken_for_the_wall_of_a_closed_door() {
 fn regression_an_open_leafs_own_edge_was_taken_for_a_semi_open_leafs_free_edge() {
     assert_recognised(Landmark::OpenDoor, 0, 110);
 }
+
+/// Regression (`eval rgbd` closed door at 0°, frame 202: a 0.84 m door, a chair 0.5 m
+/// before its left jamb): the chair's corner and the right jamb made a door jump nearer
+/// the sensor than the door's own, in the chair's face; the door in it read semi-open.
+/// The right jamb lay 8 cm off that face, the door's own jambs within millimetres of
+/// their wall's. Four of the 21 frames wrong in 250 per class and angle were this.
+#[test]
+fn regression_a_chairs_corner_and_a_jamb_were_taken_for_a_door_nearer_than_the_real_one() {
+    assert_recognised(Landmark::ClosedDoor, 0, 202);
+}
