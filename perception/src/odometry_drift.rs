@@ -23,6 +23,7 @@
 
 use doorsim_msgs::{Point2, Pose2, normalize_angle};
 use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
 
 /// Settings of the drift calibration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -69,18 +70,28 @@ struct Increment {
     ds_m: f64,
 }
 
+/// Least standard deviation a sighting is taken with (metres or radians): a zero would
+/// make its weight infinite.
+const MIN_SIGMA: f64 = 1e-6;
+
 /// The odometry's ticks and its calibrated heading drift.
 #[derive(Debug, Clone)]
 pub struct OdometryDrift {
     config: DriftConfig,
-    /// The calibrated `odom_from_base` at the oldest kept tick (the raw one at the first
-    /// tick): the calibrated frame's anchor.
+    /// The calibrated `odom_from_base` at the oldest kept tick: the raw one at the first
+    /// tick, moved on through each forgotten increment with the drift calibrated when it
+    /// was forgotten (so that forgetting moves no later pose).
     anchor: Pose2,
     /// The tick number of the anchor.
     anchor_tick: u64,
-    increments: Vec<Increment>,
+    /// The increment into each later tick, oldest first.
+    increments: VecDeque<Increment>,
+    /// The time of each kept tick from the anchor's on, seconds.
+    stamps_s: VecDeque<f64>,
     last_raw: Option<Pose2>,
     drift_rad_per_m: f64,
+    /// The calibrated `odom_from_base` at the latest tick.
+    latest: Pose2,
 }
 
 impl OdometryDrift {
@@ -90,9 +101,11 @@ impl OdometryDrift {
             config,
             anchor: Pose2::IDENTITY,
             anchor_tick: 0,
-            increments: Vec::new(),
+            increments: VecDeque::new(),
+            stamps_s: VecDeque::new(),
             last_raw: None,
             drift_rad_per_m: 0.0,
+            latest: Pose2::IDENTITY,
         }
     }
 
@@ -101,22 +114,31 @@ impl OdometryDrift {
         self.drift_rad_per_m
     }
 
-    /// Records this tick's raw `odom_from_base`; answers the tick's number.
-    pub fn record(&mut self, odom_from_base: Pose2) -> u64 {
+    /// Records the raw `odom_from_base` of the tick at `stamp_s` (seconds, ascending);
+    /// answers the tick's number.
+    pub fn record(&mut self, stamp_s: f64, odom_from_base: Pose2) -> u64 {
         match self.last_raw {
-            None => self.anchor = odom_from_base,
+            None => {
+                self.anchor = odom_from_base;
+                self.latest = odom_from_base;
+            }
             Some(last) => {
                 let step = last.inverse() * odom_from_base;
-                self.increments.push(Increment {
+                let inc = Increment {
                     step,
                     ds_m: step.translation().norm().copysign(step.x),
-                });
+                };
+                self.increments.push_back(inc);
+                self.latest = integrate(self.latest, inc, self.drift_rad_per_m);
             }
         }
+        self.stamps_s.push_back(stamp_s);
         self.last_raw = Some(odom_from_base);
-        if self.increments.len() > self.config.max_ticks.max(1) {
-            // The anchor moves on with the drift as calibrated, so that no later pose moves.
-            let first = self.increments.remove(0);
+        while self.increments.len() > self.config.max_ticks.max(1) {
+            let Some(first) = self.increments.pop_front() else {
+                break;
+            };
+            self.stamps_s.pop_front();
             self.anchor = integrate(self.anchor, first, self.drift_rad_per_m);
             self.anchor_tick += 1;
         }
@@ -133,36 +155,58 @@ impl OdometryDrift {
         self.anchor_tick
     }
 
-    /// The calibrated `odom_from_base` at the latest tick (the odometry frame anchored at
-    /// the oldest kept tick).
-    pub fn odom_from_base(&self) -> Pose2 {
-        self.poses(self.drift_rad_per_m, &[self.latest_tick()])[0]
+    /// The kept tick nearest in time to `stamp_s` (seconds): the tick whose odometry a
+    /// sensor frame taken then belongs to.
+    pub fn tick_at(&self, stamp_s: f64) -> u64 {
+        let after = self.stamps_s.partition_point(|&t| t < stamp_s);
+        let nearest = match (after.checked_sub(1), self.stamps_s.get(after)) {
+            (Some(before), Some(&t_after)) => {
+                if stamp_s - self.stamps_s[before] <= t_after - stamp_s {
+                    before
+                } else {
+                    after
+                }
+            }
+            (Some(before), None) => before,
+            (None, _) => 0,
+        };
+        self.anchor_tick + nearest as u64
     }
 
-    /// The calibrated `odom_from_base` at each of `ticks` (ascending; ticks outside the
-    /// kept ones clamp to the nearest).
+    /// The calibrated `odom_from_base` at the latest tick (the odometry frame anchored at
+    /// the first tick).
+    pub fn odom_from_base(&self) -> Pose2 {
+        self.latest
+    }
+
+    /// The calibrated `odom_from_base` at each of `ticks` (any order; a tick outside the
+    /// kept ones answers the nearest kept one's).
     pub fn odom_from_base_at(&self, ticks: &[u64]) -> Vec<Pose2> {
         self.poses(self.drift_rad_per_m, ticks)
     }
 
     /// Fits the drift to `sightings` of one fixed landmark (see the module docs) and keeps
-    /// it; answers it. Fewer than two sightings keep the drift as it was.
+    /// it; answers it. Fewer than two sightings of kept ticks keep the drift as it was.
     pub fn fit(&mut self, sightings: &[LandmarkSighting]) -> f64 {
         let kept: Vec<LandmarkSighting> = sightings
             .iter()
             .copied()
             .filter(|s| s.tick >= self.anchor_tick && s.tick <= self.latest_tick())
             .collect();
-        if kept.len() < 2 {
+        let limit = self.config.max_rad_per_m.abs();
+        if kept.len() < 2 || !(limit > 0.0 && limit.is_finite()) {
             return self.drift_rad_per_m;
         }
         let cost = |drift: f64| self.cost(drift, &kept);
-        self.drift_rad_per_m = minimise(cost, self.config.max_rad_per_m.abs());
+        if let Some(drift) = minimise(cost, limit) {
+            self.drift_rad_per_m = drift;
+            self.latest = self.poses(drift, &[self.latest_tick()])[0];
+        }
         self.drift_rad_per_m
     }
 
-    /// The negative log posterior of `drift` (up to a constant): the sightings' scatter in
-    /// the odometry frame re-integrated with it, and the prior.
+    /// The negative log posterior of `drift` (up to a constant and a factor 2): the
+    /// sightings' scatter in the odometry frame re-integrated with it, and the prior.
     fn cost(&self, drift: f64, sightings: &[LandmarkSighting]) -> f64 {
         let ticks: Vec<u64> = sightings.iter().map(|s| s.tick).collect();
         let poses = self.poses(drift, &ticks);
@@ -176,11 +220,9 @@ impl OdometryDrift {
                 )
             })
             .collect();
-        let point_w: Vec<f64> = sightings.iter().map(|s| s.point_sigma_m.powi(-2)).collect();
-        let axis_w: Vec<f64> = sightings
-            .iter()
-            .map(|s| s.axis_sigma_rad.powi(-2))
-            .collect();
+        let weight = |sigma: f64| sigma.max(MIN_SIGMA).powi(-2);
+        let point_w: Vec<f64> = sightings.iter().map(|s| weight(s.point_sigma_m)).collect();
+        let axis_w: Vec<f64> = sightings.iter().map(|s| weight(s.axis_sigma_rad)).collect();
         let total_w: f64 = point_w.iter().sum();
         let mean = placed
             .iter()
@@ -201,22 +243,27 @@ impl OdometryDrift {
                 wp * (*p - mean).dot(*p - mean) + wa * normalize_angle(a - mean_axis).powi(2)
             })
             .sum();
-        scatter + (drift / self.config.prior_sigma_rad_per_m).powi(2)
+        let prior = (drift / self.config.prior_sigma_rad_per_m.max(MIN_SIGMA)).powi(2);
+        scatter + prior
     }
 
-    /// `odom_from_base` at each of `ticks` (ascending), re-integrated with `drift`.
+    /// `odom_from_base` at each of `ticks` (any order), re-integrated with `drift` from
+    /// the anchor.
     fn poses(&self, drift: f64, ticks: &[u64]) -> Vec<Pose2> {
-        let mut out = Vec::with_capacity(ticks.len());
+        let mut order: Vec<usize> = (0..ticks.len()).collect();
+        order.sort_by_key(|&i| ticks[i]);
+        let mut out = vec![self.anchor; ticks.len()];
         let mut pose = self.anchor;
         let mut at = self.anchor_tick;
-        for &tick in ticks {
-            let tick = tick.clamp(self.anchor_tick, self.latest_tick());
+        for i in order {
+            let tick = ticks[i].clamp(self.anchor_tick, self.latest_tick());
             while at < tick {
-                let i = (at - self.anchor_tick) as usize;
-                pose = integrate(pose, self.increments[i], drift);
+                if let Some(inc) = self.increments.get((at - self.anchor_tick) as usize) {
+                    pose = integrate(pose, *inc, drift);
+                }
                 at += 1;
             }
-            out.push(pose);
+            out[i] = pose;
         }
         out
     }
@@ -231,27 +278,29 @@ fn integrate(pose: Pose2, inc: Increment, drift: f64) -> Pose2 {
     pose * Pose2::from_parts(translation, inc.step.theta + turn)
 }
 
-/// The minimum of `cost` over `[-limit, limit]`: a grid, then golden sections around the
-/// grid's best.
-fn minimise(cost: impl Fn(f64) -> f64, limit: f64) -> f64 {
+/// The minimum of `cost` over `[-limit, limit]` (`limit` > 0): a grid, then golden
+/// sections around the grid's best; none when no cost is finite.
+fn minimise(cost: impl Fn(f64) -> f64, limit: f64) -> Option<f64> {
     const GRID: usize = 40;
+    let finite = |x: f64| Some(cost(x)).filter(|c| c.is_finite());
     let step = 2.0 * limit / GRID as f64;
-    let best = (0..=GRID)
+    let (best, _) = (0..=GRID)
         .map(|i| -limit + step * i as f64)
-        .map(|x| (x, cost(x)))
-        .fold((0.0, f64::INFINITY), |b, c| if c.1 < b.1 { c } else { b });
-    let (mut lo, mut hi) = (best.0 - step, best.0 + step);
+        .filter_map(|x| finite(x).map(|c| (x, c)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let (mut lo, mut hi) = ((best - step).max(-limit), (best + step).min(limit));
     let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    let value = |x: f64| finite(x).unwrap_or(f64::INFINITY);
     for _ in 0..30 {
         let a = hi - ratio * (hi - lo);
         let b = lo + ratio * (hi - lo);
-        if cost(a) < cost(b) {
+        if value(a) < value(b) {
             hi = b;
         } else {
             lo = a;
         }
     }
-    0.5 * (lo + hi)
+    Some(0.5 * (lo + hi))
 }
 
 #[cfg(test)]
@@ -269,22 +318,26 @@ mod tests {
         )
     }
 
-    /// Drives a base 2 m along a weaving path, its odometry drifting by `drift` per metre;
-    /// sights a fixed landmark every tenth tick.
-    fn drive(drift: f64, turn: f64) -> (OdometryDrift, Vec<LandmarkSighting>, Pose2) {
-        let mut calib = OdometryDrift::new(DriftConfig::default());
+    /// Drives a base 2 m along a weaving path in 200 ticks of 0.05 s, its odometry
+    /// drifting by `drift` per metre; sights a fixed landmark every tenth tick.
+    fn drive(
+        config: DriftConfig,
+        drift: f64,
+        turn: f64,
+    ) -> (OdometryDrift, Vec<LandmarkSighting>, Pose2) {
+        let mut calib = OdometryDrift::new(config);
         let landmark = Point2::new(3.0, 0.5);
         let landmark_axis = 1.2;
         let mut truth = Pose2::IDENTITY;
         let mut raw = Pose2::IDENTITY;
         let mut sightings = Vec::new();
-        calib.record(raw);
+        calib.record(0.0, raw);
         for k in 0..200 {
             let (ds, dtheta) = (0.01, turn * (f64::from(k) * 0.05).sin());
             // The odometry reports the true turn minus the drift.
             raw = unicycle(raw, ds, dtheta - drift * ds);
             truth = unicycle(truth, ds, dtheta);
-            let tick = calib.record(raw);
+            let tick = calib.record(0.05 * f64::from(k + 1), raw);
             if k % 10 == 0 {
                 let base_from_odom = truth.inverse();
                 sightings.push(LandmarkSighting {
@@ -302,7 +355,7 @@ mod tests {
     #[test]
     fn the_drift_of_a_base_driving_past_a_landmark_is_recovered() {
         for drift in [-0.17, -0.05, 0.0, 0.08, 0.17] {
-            let (mut calib, sightings, truth) = drive(drift, 0.01);
+            let (mut calib, sightings, truth) = drive(DriftConfig::default(), drift, 0.01);
             let fitted = calib.fit(&sightings);
             assert!(
                 (fitted - drift).abs() < 1e-3,
@@ -316,17 +369,20 @@ mod tests {
 
     #[test]
     fn without_drift_the_calibrated_odometry_is_the_raw_one() {
-        let (mut calib, sightings, _) = drive(0.0, 0.02);
+        let (mut calib, sightings, _) = drive(DriftConfig::default(), 0.0, 0.02);
         calib.fit(&sightings);
         let raw = calib.last_raw.unwrap_or_default();
         let odom = calib.odom_from_base();
         assert!(odom.translation().distance(raw.translation()) < 1e-3);
+        assert!(normalize_angle(odom.theta - raw.theta).abs() < 1e-3);
     }
 
     #[test]
-    fn one_sighting_does_not_fit_a_drift() {
-        let (mut calib, sightings, _) = drive(0.1, 0.0);
-        assert_eq!(calib.fit(&sightings[..1]), 0.0);
+    fn one_sighting_keeps_the_drift_fitted_before() {
+        let (mut calib, sightings, _) = drive(DriftConfig::default(), 0.1, 0.0);
+        let fitted = calib.fit(&sightings);
+        assert!((fitted - 0.1).abs() < 1e-3, "{fitted}");
+        assert_eq!(calib.fit(&sightings[..1]), fitted);
     }
 
     #[test]
@@ -334,7 +390,7 @@ mod tests {
         let mut calib = OdometryDrift::new(DriftConfig::default());
         let sightings: Vec<LandmarkSighting> = (0..5)
             .map(|k| LandmarkSighting {
-                tick: calib.record(Pose2::IDENTITY),
+                tick: calib.record(f64::from(k), Pose2::IDENTITY),
                 point_in_base: Point2::new(2.0, 0.01 * f64::from(k)),
                 axis_in_base: Point2::new(0.0, 1.0),
                 point_sigma_m: 0.01,
@@ -345,19 +401,69 @@ mod tests {
     }
 
     #[test]
-    fn forgotten_ticks_move_the_anchor_but_not_the_pose() {
-        let mut calib = OdometryDrift::new(DriftConfig {
-            max_ticks: 5,
+    fn forgotten_ticks_move_the_anchor_but_no_later_pose() {
+        let config = DriftConfig {
+            max_ticks: 100,
             ..DriftConfig::default()
-        });
-        let mut raw = Pose2::IDENTITY;
-        for _ in 0..20 {
-            raw = raw * Pose2::new(0.1, 0.0, 0.05);
-            calib.record(raw);
+        };
+        let (mut calib, sightings, _) = drive(config, 0.15, 0.01);
+        // Ticks 100 to 200 are kept (100 increments); their sightings give the drift.
+        assert_eq!(calib.oldest_tick(), 100);
+        assert!((calib.fit(&sightings) - 0.15).abs() < 2e-3);
+        let kept = [150, 200];
+        let before = calib.odom_from_base_at(&kept);
+        let mut raw = calib.last_raw.unwrap_or_default();
+        for k in 0..40 {
+            raw = raw * Pose2::new(0.01, 0.0, 0.0);
+            calib.record(10.05 + 0.05 * f64::from(k), raw);
         }
-        assert_eq!(calib.oldest_tick(), 14);
-        let odom = calib.odom_from_base();
-        assert!(odom.translation().distance(raw.translation()) < 1e-9);
-        assert!((odom.theta - raw.theta).abs() < 1e-9);
+        assert_eq!(calib.oldest_tick(), 140);
+        let after = calib.odom_from_base_at(&kept);
+        for (b, a) in before.iter().zip(&after) {
+            assert!(
+                b.translation().distance(a.translation()) < 1e-9,
+                "{b:?} {a:?}"
+            );
+            assert!(normalize_angle(b.theta - a.theta).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn a_frame_belongs_to_the_tick_nearest_its_stamp() {
+        let mut calib = OdometryDrift::new(DriftConfig::default());
+        for k in 0..5 {
+            calib.record(
+                0.05 * f64::from(k),
+                Pose2::new(0.1 * f64::from(k), 0.0, 0.0),
+            );
+        }
+        assert_eq!(calib.tick_at(0.11), 2);
+        assert_eq!(calib.tick_at(0.14), 3);
+        assert_eq!(calib.tick_at(-1.0), 0);
+        assert_eq!(calib.tick_at(9.0), 4);
+    }
+
+    #[test]
+    fn degenerate_settings_and_sightings_give_no_nan() {
+        let (mut calib, mut sightings, _) = drive(
+            DriftConfig {
+                prior_sigma_rad_per_m: 0.0,
+                ..DriftConfig::default()
+            },
+            0.1,
+            0.0,
+        );
+        sightings[0].point_sigma_m = 0.0;
+        assert!(calib.fit(&sightings).is_finite());
+        let (mut off, sightings, _) = drive(
+            DriftConfig {
+                max_rad_per_m: f64::NAN,
+                ..DriftConfig::default()
+            },
+            0.1,
+            0.0,
+        );
+        assert_eq!(off.fit(&sightings), 0.0);
+        assert!(off.odom_from_base().is_finite());
     }
 }

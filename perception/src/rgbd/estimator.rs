@@ -45,7 +45,9 @@ pub struct RgbdEstimatorConfig {
     pub tracking_gate_m: f64,
     /// … and its wall within this of the estimate's, radians.
     pub tracking_gate_rad: f64,
-    /// … and its jambs within this of the database's opening width, metres.
+    /// … and its jambs within this of the database's opening width, metres (a door the
+    /// box cut off: from its one jamb to the box's edge; accepting any narrower cut, the
+    /// semi-open suite lost 4 of 20 passages to leaf collisions).
     pub width_tolerance_m: f64,
     /// The door's state is voted on by this many latest accepted recognitions.
     pub votes: usize,
@@ -113,6 +115,13 @@ struct Sighting {
     wall_support: usize,
     leaf_angle_rad: Option<f64>,
 }
+
+/// A sighting replaces the latest in the history unless the base moved on from that one
+/// by this, metres…
+const HISTORY_SPACING_M: f64 = 0.02;
+
+/// … or turned by this, radians.
+const HISTORY_SPACING_RAD: f64 = 1.0 * std::f64::consts::PI / 180.0;
 
 /// An accepted sighting as the drift fit and the average use it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -264,7 +273,8 @@ impl RgbdDoorEstimator {
         let sighting = sighting(&result, &to_base, face_width_m);
         let accepted = sighting.filter(|s| self.matches(s, input));
         if let Some(s) = accepted {
-            self.fuse(&s, input);
+            let tick = self.drift.tick_at(frame.stamp_s);
+            self.fuse(&s, tick, input);
         }
         self.latest = Some(Latest {
             stamp_s: frame.stamp_s,
@@ -339,9 +349,10 @@ impl RgbdDoorEstimator {
             && (s.width_m - door.width()).abs() <= self.config.width_tolerance_m
     }
 
-    /// Adds a sighting to the history, refits the odometry's drift to the history and
-    /// averages its placements of the door; adds its state to the votes.
-    fn fuse(&mut self, s: &Sighting, input: &EstimatorInput<'_>) {
+    /// Adds a sighting made at odometry tick `tick` to the history, refits the odometry's
+    /// drift to the history and averages its placements of the door; adds its state to
+    /// the votes.
+    fn fuse(&mut self, s: &Sighting, tick: u64, input: &EstimatorInput<'_>) {
         let prior = prior_door_from_base(input);
         let base_from_prior_door = prior.inverse();
         // The jambs' line points along the prior's +x.
@@ -353,8 +364,9 @@ impl RgbdDoorEstimator {
         };
         // Centroids weigh by the inverse square of their depth (the Kinect's noise grows
         // with z²); a wall direction by its plane's points (two jambs count as 50).
+        self.keep_spread_out(tick);
         self.history.push_back(Placed {
-            tick: self.drift.latest_tick(),
+            tick,
             centroid_in_base: s.centroid_in_base,
             axis_in_base: axis,
             weights: [
@@ -373,13 +385,33 @@ impl RgbdDoorEstimator {
         let landmarks: Vec<LandmarkSighting> =
             self.history.iter().map(Placed::as_landmark).collect();
         self.drift.fit(&landmarks);
-        self.fused = self.average(face_centre_in_door(input.door, prior));
+        let face_in_door = face_centre_in_door(input.door, self.door_from_base(input));
+        self.fused = self.average(face_in_door);
         self.votes.push_back(s.state);
         while self.votes.len() > self.config.votes.max(1) {
             self.votes.pop_front();
         }
         if s.state == Landmark::SemiOpenDoor {
             self.leaf_angle_rad = s.leaf_angle_rad.or(self.leaf_angle_rad);
+        }
+    }
+
+    /// Drops the latest sighting when the base has not moved on from it by
+    /// [`HISTORY_SPACING_M`] or turned by [`HISTORY_SPACING_RAD`] by `tick`: a base that
+    /// stands (waits, or opens the door with its arm) would otherwise fill the history
+    /// with one view, and the drift fitted to it would fall back to the prior's.
+    fn keep_spread_out(&mut self, tick: u64) {
+        let Some(last) = self.history.back() else {
+            return;
+        };
+        let [then, now] = self.drift.odom_from_base_at(&[last.tick, tick])[..] else {
+            return;
+        };
+        let turned = doorsim_msgs::normalize_angle(now.theta - then.theta).abs();
+        if then.translation().distance(now.translation()) < HISTORY_SPACING_M
+            && turned < HISTORY_SPACING_RAD
+        {
+            self.history.pop_back();
         }
     }
 
@@ -506,7 +538,7 @@ impl DoorEstimator for RgbdDoorEstimator {
 
     fn estimate(&mut self, input: &EstimatorInput<'_>) -> Result<DoorEstimate, NotFound> {
         self.odom_from_base = input.odom_from_base;
-        self.drift.record(input.odom_from_base);
+        self.drift.record(input.stamp_s, input.odom_from_base);
         if let Some(frame) = input.camera {
             self.update(frame, input);
         }

@@ -170,8 +170,8 @@ fn stairs_ahead_are_remembered_and_move_with_the_base() {
     assert!((moved - (first - 0.5)).abs() < 1e-9, "{moved} vs {first}");
 }
 
-/// Drives the base from 1.3 m before the wall's face to 0.9 m before it (frames every
-/// 5 cm, weaving) and on, blind, to the door plane, its odometry turning `drift_rad_per_m`
+/// Drives the base from 1.7 m before the wall's face to 0.9 m before it (frames every
+/// 4 cm, weaving) and on, blind, to the door plane, its odometry turning `drift_rad_per_m`
 /// less than the base per metre; answers the estimate at the end and the true
 /// `door_from_base` there.
 fn drive_past_the_jambs(config: RgbdEstimatorConfig, drift_rad_per_m: f64) -> (Pose2, Pose2) {
@@ -234,28 +234,37 @@ fn regression_a_drifting_odometry_carried_the_blind_base_off_the_door_centre() {
 
 #[test]
 fn a_door_cut_by_the_box_is_placed_with_the_databases_width() {
-    // Turned 0.2 rad to the left, the right jamb lies beyond Table 1's box.
-    let pose = Pose2::new(0.2, 0.0, 0.2);
-    let seen: Vec<Box3> = wall_with_opening(0.9)
-        .iter()
-        .map(|b| b.seen_from(pose))
-        .collect();
-    let f = frame(&seen, 0.0);
-    let Some(depth) = f.depth.as_ref() else {
-        panic!("the frame has depth")
-    };
-    let result = recognise_depth(depth, &f.base_from_optical, &RgbdConfig::default());
-    let cut = result.recognition.door.and_then(|d| d.cut);
-    assert!(cut.is_some(), "{:?}", result.recognition.door);
-    let sensor = f.base_from_optical.optical_axis_on_floor();
-    let to_base = |c: [f64; 2]| sensor.transform_point(Point2::new(c[1], -c[0]));
-    let placed = |width_m| {
-        sighting(&result, &to_base, width_m).map(|s| pose.transform_point(s.centroid_in_base))
-    };
-    let truth = Point2::new(1.5, 0.0);
-    let assumed = cut.map_or(0.0, |c| c.assumed_width_m);
-    let guessed = placed(assumed).map_or(f64::INFINITY, |c| c.distance(truth));
-    let known = placed(0.9).map_or(f64::INFINITY, |c| c.distance(truth));
-    assert!(guessed > 0.02, "{guessed}");
-    assert!(known < 0.005, "{known} (with the assumed width: {guessed})");
+    let door = door();
+    // Turned 0.2 rad to either side, one jamb lies beyond Table 1's box.
+    for turn in [0.2, -0.2] {
+        let pose = Pose2::new(0.2, 0.0, turn);
+        let seen: Vec<Box3> = wall_with_opening(0.9)
+            .iter()
+            .map(|b| b.seen_from(pose))
+            .collect();
+        let f = frame(&seen, 0.0);
+        let Some(depth) = f.depth.as_ref() else {
+            panic!("the frame has depth")
+        };
+        let result = recognise_depth(depth, &f.base_from_optical, &RgbdConfig::default());
+        let cut = result.recognition.door.and_then(|d| d.cut);
+        assert!(cut.is_some(), "{turn}: {:?}", result.recognition.door);
+        let sensor = f.base_from_optical.optical_axis_on_floor();
+        let to_base = |c: [f64; 2]| sensor.transform_point(Point2::new(c[1], -c[0]));
+        let placed = |width_m| {
+            sighting(&result, &to_base, width_m).map(|s| pose.transform_point(s.centroid_in_base))
+        };
+        let truth = Point2::new(1.5, 0.0);
+        let assumed = cut.map_or(0.0, |c| c.assumed_width_m);
+        let guessed = placed(assumed).map_or(f64::INFINITY, |c| c.distance(truth));
+        // The database's opening on the face towards the base: its outside, 0.90 m.
+        let width = face_opening_width(&door, door.map_from_door().inverse() * pose);
+        assert_eq!(width, 0.90);
+        let known = placed(width).map_or(f64::INFINITY, |c| c.distance(truth));
+        assert!(guessed > 0.02, "{turn}: {guessed}");
+        assert!(
+            known < 0.005,
+            "{turn}: {known} (with the assumed width: {guessed})"
+        );
+    }
 }

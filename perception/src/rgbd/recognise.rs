@@ -899,14 +899,17 @@ fn stairs_centroid(stairs: &[Jump], clusters: &[Cluster]) -> [f64; 2] {
 /// their extent, metres.
 const SIDE_REACH_M: f64 = 0.1;
 
-/// A door jump's dots may lie this much farther from their wall than the best-fitting
-/// jump's and still compete by range, metres.
+/// A door jump loses to another across the same bearings whose dots stand in their wall
+/// more than this better, metres.
 const WALL_FIT_SLACK_M: f64 = 0.03;
 
-/// The door of the jump nearest the sensor (the opening's front) among those whose dots
-/// stand in their wall about as well as the best's, its state and centroid. A chair's
-/// corner before a door and a jamb behind it make a jump nearer the sensor than the
-/// door's own, in the chair's face; the jamb lies centimetres off that face.
+/// The door of the jump nearest the sensor (the opening's front), its state and centroid.
+/// A jump is passed over when another across the same bearings from the sensor stands in
+/// its wall better by more than [`WALL_FIT_SLACK_M`]: a chair's corner before a door and a
+/// jamb behind it make a jump nearer the sensor than the door's own, in the chair's face,
+/// and the jamb lies centimetres off that face. (A door beside it in view does not
+/// compete so, nor one seen through it: the near door is then open, its jambs on its
+/// wall's face.)
 fn nearest_door(
     doors: &[Jump],
     clusters: &[Cluster],
@@ -915,14 +918,28 @@ fn nearest_door(
 ) -> Option<RecognisedDoor> {
     let ends = |j: &Jump| j.between.map(|i| clusters[i].centre_m);
     let range = |j: &Jump| ends(j).iter().map(|c| c[0].hypot(c[1])).sum::<f64>();
-    let offset = |j: &Jump| {
-        let [a, b] = ends(j);
-        wall_and_offset(planes, a, b, view).map_or(f64::INFINITY, |w| w.2)
-    };
-    let best_fit = doors.iter().map(offset).fold(f64::INFINITY, f64::min);
-    let door = doors
+    let offsets: Vec<f64> = doors
         .iter()
-        .filter(|j| offset(j) <= best_fit + WALL_FIT_SLACK_M)
+        .map(|j| {
+            let [a, b] = ends(j);
+            wall_and_offset(planes, a, b, view).map_or(f64::INFINITY, |w| w.2)
+        })
+        .collect();
+    let bearings = |j: &Jump| {
+        let [a, b] = ends(j).map(|c| c[0].atan2(c[1]));
+        [a.min(b), a.max(b)]
+    };
+    let overlap = |x: &Jump, y: &Jump| {
+        let ([x0, x1], [y0, y1]) = (bearings(x), bearings(y));
+        x0 <= y1 && y0 <= x1
+    };
+    let beaten = |k: usize| {
+        (0..doors.len())
+            .any(|m| offsets[m] + WALL_FIT_SLACK_M < offsets[k] && overlap(&doors[k], &doors[m]))
+    };
+    let door = (0..doors.len())
+        .filter(|&k| !beaten(k))
+        .map(|k| &doors[k])
         .min_by(|x, y| range(x).total_cmp(&range(y)))?;
     let (a, b) = (
         clusters[door.between[0]].centre_m,
