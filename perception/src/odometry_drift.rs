@@ -318,6 +318,15 @@ mod tests {
         )
     }
 
+    /// Asserts that two poses agree within `tolerance` metres and radians.
+    fn assert_near(a: Pose2, b: Pose2, tolerance: f64) {
+        assert!(
+            a.translation().distance(b.translation()) < tolerance
+                && normalize_angle(a.theta - b.theta).abs() < tolerance,
+            "{a:?} vs {b:?}"
+        );
+    }
+
     /// Drives a base 2 m along a weaving path in 200 ticks of 0.05 s, its odometry
     /// drifting by `drift` per metre; sights a fixed landmark every tenth tick.
     fn drive(
@@ -361,9 +370,7 @@ mod tests {
                 (fitted - drift).abs() < 1e-3,
                 "drift {drift}: fitted {fitted}"
             );
-            let odom = calib.odom_from_base();
-            assert!(odom.translation().distance(truth.translation()) < 1e-3);
-            assert!(normalize_angle(odom.theta - truth.theta).abs() < 1e-3);
+            assert_near(calib.odom_from_base(), truth, 1e-3);
         }
     }
 
@@ -372,9 +379,7 @@ mod tests {
         let (mut calib, sightings, _) = drive(DriftConfig::default(), 0.0, 0.02);
         calib.fit(&sightings);
         let raw = calib.last_raw.unwrap_or_default();
-        let odom = calib.odom_from_base();
-        assert!(odom.translation().distance(raw.translation()) < 1e-3);
-        assert!(normalize_angle(odom.theta - raw.theta).abs() < 1e-3);
+        assert_near(calib.odom_from_base(), raw, 1e-3);
     }
 
     #[test]
@@ -420,11 +425,7 @@ mod tests {
         assert_eq!(calib.oldest_tick(), 140);
         let after = calib.odom_from_base_at(&kept);
         for (b, a) in before.iter().zip(&after) {
-            assert!(
-                b.translation().distance(a.translation()) < 1e-9,
-                "{b:?} {a:?}"
-            );
-            assert!(normalize_angle(b.theta - a.theta).abs() < 1e-9);
+            assert_near(*a, *b, 1e-9);
         }
     }
 
