@@ -132,15 +132,23 @@ struct Placed {
     centroid_in_base: Point2,
     /// The wall's direction along the prior's +x, base frame.
     axis_in_base: Point2,
-    /// Weights of the centroid and of the direction in the average.
-    weights: [f64; 2],
     /// The centroid's depth in the sensor frame, metres.
     depth_m: f64,
-    /// Whether the direction came from the wall's plane.
-    from_plane: bool,
+    /// Points of the wall plane the direction came from (0: from the jambs).
+    wall_support: usize,
 }
 
 impl Placed {
+    /// Weights of the centroid and of the direction in the average: centroids by the
+    /// inverse square of their depth (the Kinect's noise grows with z²), a wall
+    /// direction by its plane's points (two jambs count as 50).
+    fn weights(&self) -> [f64; 2] {
+        [
+            1.0 / self.depth_m.max(0.5).powi(2),
+            (self.wall_support as f64).max(50.0),
+        ]
+    }
+
     /// As a landmark sighting for the drift fit: the centroid's noise grows with z² as
     /// the Kinect's depth noise does (1 cm at 1.4 m); a plane's direction is good to
     /// about half a degree, two jambs' to about two.
@@ -150,7 +158,7 @@ impl Placed {
             point_in_base: self.centroid_in_base,
             axis_in_base: self.axis_in_base,
             point_sigma_m: 0.005 + 0.0025 * self.depth_m.powi(2),
-            axis_sigma_rad: if self.from_plane { 0.5f64 } else { 2.0 }.to_radians(),
+            axis_sigma_rad: if self.wall_support > 0 { 0.5f64 } else { 2.0 }.to_radians(),
         }
     }
 }
@@ -315,11 +323,6 @@ impl RgbdDoorEstimator {
         }
     }
 
-    /// The calibrated odometry's drift, radians of heading per metre driven.
-    pub fn odometry_drift_rad_per_m(&self) -> f64 {
-        self.drift.drift_rad_per_m()
-    }
-
     /// The door estimate, `door_from_base`: the fused placements (in the calibrated
     /// odometry frame), else the prior.
     fn door_from_base(&self, input: &EstimatorInput<'_>) -> Pose2 {
@@ -362,19 +365,13 @@ impl RgbdDoorEstimator {
         } else {
             s.wall_in_base.scale(-1.0)
         };
-        // Centroids weigh by the inverse square of their depth (the Kinect's noise grows
-        // with z²); a wall direction by its plane's points (two jambs count as 50).
         self.keep_spread_out(tick);
         self.history.push_back(Placed {
             tick,
             centroid_in_base: s.centroid_in_base,
             axis_in_base: axis,
-            weights: [
-                1.0 / s.depth_m.max(0.5).powi(2),
-                (s.wall_support as f64).max(50.0),
-            ],
             depth_m: s.depth_m,
-            from_plane: s.wall_support > 0,
+            wall_support: s.wall_support,
         });
         let oldest = self.drift.oldest_tick();
         while self.history.len() > self.config.history.max(1)
@@ -428,7 +425,7 @@ impl RgbdDoorEstimator {
             fused.add(
                 odom.transform_point(p.centroid_in_base),
                 odom.transform_vector(p.axis_in_base),
-                p.weights,
+                p.weights(),
                 self.config.forget.clamp(0.0, 1.0),
             );
         }
@@ -458,8 +455,7 @@ pub fn face_centre_in_door(door: &DoorEntry, door_from_base: Pose2) -> Point2 {
     let g = &door.geometry;
     // The door frame's +y is the baseline's left normal; canonical +y the swing side.
     let swing_in_door = door.swing_sign();
-    let base_on_swing_side = door_from_base.y * swing_in_door > 0.0;
-    let canonical_y = if base_on_swing_side {
+    let canonical_y = if on_swing_side(door, door_from_base) {
         g.frame_inside_y()
     } else {
         g.frame_outside_y()
@@ -467,11 +463,17 @@ pub fn face_centre_in_door(door: &DoorEntry, door_from_base: Pose2) -> Point2 {
     Point2::new(0.5 * door.width(), canonical_y * swing_in_door)
 }
 
+/// Whether a base at `door_from_base` stands on the side `door`'s leaf swings towards
+/// (the frame's inside).
+fn on_swing_side(door: &DoorEntry, door_from_base: Pose2) -> bool {
+    door_from_base.y * door.swing_sign() > 0.0
+}
+
 /// The opening's width on `door`'s face towards a base at `door_from_base` (the jambs'
 /// distance there), metres.
 fn face_opening_width(door: &DoorEntry, door_from_base: Pose2) -> f64 {
     let g = &door.geometry;
-    if door_from_base.y * door.swing_sign() > 0.0 {
+    if on_swing_side(door, door_from_base) {
         g.width_inside
     } else {
         g.width_outside
@@ -504,7 +506,8 @@ fn sighting(
                 tangent.scale(-1.0)
             }
         })
-        .unwrap_or(along);
+        .unwrap_or(along)
+        .normalized()?;
     let mut centroid_in_base = to_base(door.centroid_m);
     if let Some(cut) = door.cut {
         let from_jamb = centroid_in_base - to_base(cut.seen_jamb_m);
@@ -514,12 +517,12 @@ fn sighting(
             -1.0
         };
         let shift = 0.5 * (face_width_m - cut.assumed_width_m) * towards;
-        centroid_in_base = centroid_in_base + wall.normalized()?.scale(shift);
+        centroid_in_base = centroid_in_base + wall.scale(shift);
     }
     Some(Sighting {
         state: door.state,
         centroid_in_base,
-        wall_in_base: wall.normalized()?,
+        wall_in_base: wall,
         width_m: along.norm(),
         depth_m: door.centroid_m[1],
         wall_support: if door.wall_normal.is_some() {

@@ -408,18 +408,8 @@ fn stairs_jumps(clusters: &[Cluster], config: &RecogniseConfig) -> Vec<Jump> {
 /// The wall a pair of dots stands in: of the upright planes passing within 15 cm of both
 /// (at the sensor's height) that run on beside the opening ([`runs_on_beside`]), the one
 /// they lie nearest (a closed leaf recessed 10–15 cm behind the jambs passes near them
-/// too).
+/// too); with it the farther dot's distance from it, metres.
 fn wall_of<'p>(
-    planes: &'p [Plane],
-    a: [f64; 2],
-    b: [f64; 2],
-    view: &View<'_>,
-) -> Option<(usize, &'p Plane)> {
-    wall_and_offset(planes, a, b, view).map(|(k, p, _)| (k, p))
-}
-
-/// [`wall_of`] and the farther dot's distance from it, metres.
-fn wall_and_offset<'p>(
     planes: &'p [Plane],
     a: [f64; 2],
     b: [f64; 2],
@@ -916,14 +906,22 @@ fn nearest_door(
     planes: &[Plane],
     view: &View<'_>,
 ) -> Option<RecognisedDoor> {
-    let ends = |j: &Jump| j.between.map(|i| clusters[i].centre_m);
+    // Each jump's dots, the one with the smaller x first, and its wall.
+    let ends = |j: &Jump| {
+        let [a, b] = j.between.map(|i| clusters[i].centre_m);
+        if a[0] <= b[0] { [a, b] } else { [b, a] }
+    };
     let range = |j: &Jump| ends(j).iter().map(|c| c[0].hypot(c[1])).sum::<f64>();
-    let offsets: Vec<f64> = doors
+    let walls: Vec<_> = doors
         .iter()
         .map(|j| {
             let [a, b] = ends(j);
-            wall_and_offset(planes, a, b, view).map_or(f64::INFINITY, |w| w.2)
+            wall_of(planes, a, b, view)
         })
+        .collect();
+    let offsets: Vec<f64> = walls
+        .iter()
+        .map(|w| w.map_or(f64::INFINITY, |w| w.2))
         .collect();
     let bearings = |j: &Jump| {
         let [a, b] = ends(j).map(|c| c[0].atan2(c[1]));
@@ -939,18 +937,13 @@ fn nearest_door(
     };
     let door = (0..doors.len())
         .filter(|&k| !beaten(k))
-        .map(|k| &doors[k])
-        .min_by(|x, y| range(x).total_cmp(&range(y)))?;
-    let (a, b) = (
-        clusters[door.between[0]].centre_m,
-        clusters[door.between[1]].centre_m,
-    );
-    let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
+        .min_by(|&x, &y| range(&doors[x]).total_cmp(&range(&doors[y])))?;
+    let [a, b] = ends(&doors[door]);
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-    let wall = wall_of(planes, a, b, view);
-    let wall_normal = wall.and_then(|(_, p)| p.floor_normal());
+    let wall = walls[door];
+    let wall_normal = wall.and_then(|(_, p, _)| p.floor_normal());
     let ((state, leaf_angle_rad), centroid_m) =
-        wall.map_or(((Landmark::OpenDoor, None), mid), |(wall, _)| {
+        wall.map_or(((Landmark::OpenDoor, None), mid), |(wall, _, _)| {
             (
                 door_state(planes, wall, clusters, a, b, view),
                 on_wall_face(planes, wall, a, b, view),
@@ -961,7 +954,7 @@ fn nearest_door(
         centroid_m,
         jambs_m: [a, b],
         wall_normal,
-        wall_inliers: wall.map_or(0, |(_, p)| p.inliers.len()),
+        wall_inliers: wall.map_or(0, |(_, p, _)| p.inliers.len()),
         leaf_angle_rad,
         cut: None,
     })
