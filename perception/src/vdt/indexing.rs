@@ -36,6 +36,12 @@ pub struct IndexingConfig {
     /// Assignments whose centres differ by more than this fraction of `w_obj^pred` are
     /// rejected (opposite sides of the frame, §3.3: 80 %).
     pub max_center_shift_fraction: f64,
+    /// `None`: eq. 5's displacement as the paper has it. `Some(f)`: the displacement
+    /// counts in full up to the fraction `f` of `w_obj^pred`, and beyond it, in a gate
+    /// widened `k = max_center_shift_fraction / f` times, at `1/k` (eq. 5 with `c₂ = 0.5`
+    /// is below zero past two object widths, which a widened gate lets in:
+    /// `seed001_long_range` trial 26).
+    pub shift_knee_fraction: Option<f64>,
     /// `c₁`, `c₂` of eq. 5 and `c₃` of eq. 6.
     pub c: [f64; 3],
     /// Hypotheses whose centres and widths differ by less than this fraction of their
@@ -73,6 +79,7 @@ impl Default for IndexingConfig {
             eps_phi_rad: 15f64.to_radians(),
             n_cells: 32,
             max_center_shift_fraction: 0.8,
+            shift_knee_fraction: None,
             c: [0.5, 0.5, 0.5],
             fuse_fraction: 0.04,
             min_p_fin: 1.0,
@@ -236,7 +243,7 @@ impl IndexTable {
             if w_err > dw || x_err > cfg.max_center_shift_fraction * w_obj {
                 continue;
             }
-            let p = (1.0 - c1 * w_err / dw) * (1.0 - c2 * x_err / w_obj);
+            let p = (1.0 - c1 * w_err / dw) * (1.0 - c2 * displacement(x_err, w_obj, cfg));
             let a = entry.width_ratio * (1.0 - c3 * w_err / dw);
             let scale = pair.w_key_px / entry.w_key_px;
             if (scale * w_obj - w_obj).abs() > dw_object {
@@ -255,6 +262,17 @@ impl IndexTable {
     pub fn object_u_px(&self) -> f64 {
         self.object_u_px
     }
+}
+
+/// Eq. 5's displacement `|x_key^extr − x_key^pred| / w_obj^pred`, what lies beyond
+/// [`IndexingConfig::shift_knee_fraction`] (where set) scaled down by the gate's widening.
+fn displacement(x_err_px: f64, w_obj_px: f64, cfg: &IndexingConfig) -> f64 {
+    let x = x_err_px / w_obj_px.max(1e-9);
+    let Some(knee) = cfg.shift_knee_fraction.filter(|k| *k > 0.0) else {
+        return x;
+    };
+    let widening = (cfg.max_center_shift_fraction / knee).max(1.0);
+    x.min(knee) + (x - knee).max(0.0) / widening
 }
 
 /// §3.3's preselection: orientation against the predicted edges' tilts, region of
@@ -613,6 +631,21 @@ mod tests {
         ];
         let kept = preselect(&segments, &pred, 240.0, &cfg);
         assert_eq!(kept, vec![upright(300.0)]);
+    }
+
+    #[test]
+    fn regression_eq5_stays_positive_two_widths_out_in_a_widened_gate_with_the_knee() {
+        let mut cfg = IndexingConfig {
+            max_center_shift_fraction: 2.4,
+            ..IndexingConfig::default()
+        };
+        // The paper's eq. 5: below zero past two widths.
+        assert!((displacement(240.0, 100.0, &cfg) - 2.4).abs() < 1e-12);
+        cfg.shift_knee_fraction = Some(0.8);
+        assert!((displacement(50.0, 100.0, &cfg) - 0.5).abs() < 1e-12);
+        // 0.8 in full, the 1.2 beyond at a third.
+        assert!((displacement(200.0, 100.0, &cfg) - 1.2).abs() < 1e-12);
+        assert!(1.0 - cfg.c[1] * displacement(240.0, 100.0, &cfg) > 0.0);
     }
 
     #[test]

@@ -92,6 +92,14 @@ pub struct VdtConfig {
     pub bearing_gate_fraction: f64,
     /// The near correction's gates ([`near`]).
     pub near: near::NearConfig,
+    /// Once the initial search has run this long without a hypothesis that replaces the
+    /// prior (one round of the three looks takes 2.4–2.8 s), seconds …
+    pub relax_search_after_s: f64,
+    /// … eq. 5's displacement counts beyond this fraction of the object's width at the
+    /// gate's widening ([`IndexingConfig::shift_knee_fraction`]): the search first
+    /// trusts eq. 5 as the paper has it, then the tolerated initial error it widened its
+    /// gates for.
+    pub relaxed_shift_knee_fraction: f64,
 }
 
 impl Default for VdtConfig {
@@ -120,6 +128,8 @@ impl Default for VdtConfig {
             bearing_gate_m: 0.03,
             bearing_gate_fraction: 0.015,
             near: near::NearConfig::default(),
+            relax_search_after_s: 3.0,
+            relaxed_shift_knee_fraction: 0.8,
         }
     }
 }
@@ -155,8 +165,9 @@ impl VdtConfig {
     /// interest and the centre-shift gate widen by the tolerated initial error
     /// (`search_fraction` of the predicted object's width); once it has, the tolerated pose
     /// error of eq. 4 is the estimate's, not the localiser's (§4: the processed region
-    /// shrinks as the hypothesis becomes reliable).
-    fn gates(&self, corrected: bool, search_fraction: f64) -> IndexingConfig {
+    /// shrinks as the hypothesis becomes reliable). `relaxed`: eq. 5's knee
+    /// ([`Self::relaxed_shift_knee_fraction`]) once the search has run long.
+    fn gates(&self, corrected: bool, search_fraction: f64, relaxed: bool) -> IndexingConfig {
         let (eps_par_fraction, eps_phi_rad) = if corrected {
             (self.converged_eps_par_fraction, self.converged_eps_phi_rad)
         } else {
@@ -167,6 +178,7 @@ impl VdtConfig {
             eps_phi_rad,
             roi_margin_fraction: self.indexing.roi_margin_fraction.max(search_fraction),
             max_center_shift_fraction: self.indexing.max_center_shift_fraction.max(search_fraction),
+            shift_knee_fraction: relaxed.then_some(self.relaxed_shift_knee_fraction),
             ..self.indexing
         }
     }
@@ -209,6 +221,8 @@ pub struct VdtEstimator {
     /// Whether the initial search is under way: hypotheses are gathered over its looks
     /// but none replaces the prior until it ends (§3.1 state 2).
     searching: bool,
+    /// When the search's first frame was exposed, seconds.
+    search_since_s: Option<f64>,
     /// The near looks' matches while they last ([`near`]).
     near: Option<near::NearCorrector>,
     /// The latest near correction taken, if any.
@@ -244,6 +258,7 @@ impl VdtEstimator {
             report: FrameReport::default(),
             frozen: false,
             searching: false,
+            search_since_s: None,
             near: None,
             near_shift: None,
         }
@@ -268,6 +283,9 @@ impl VdtEstimator {
     pub fn search(&mut self, on: bool) {
         let ended = self.searching && !on;
         self.searching = on;
+        if !on {
+            self.search_since_s = None;
+        }
         if let (true, Some(local)) = (ended, self.state.as_mut()) {
             local.correct(local.camera_in_odom, &self.cfg);
         }
@@ -399,6 +417,10 @@ impl VdtEstimator {
                 + cfg.prior_error_m / distance)
         };
         let margin = k.fx * cfg.cone_widening_m / distance + search_px;
+        let relaxed = self.searching && {
+            let since = *self.search_since_s.get_or_insert(frame.stamp_s);
+            frame.stamp_s - since >= cfg.relax_search_after_s
+        };
         let mut report = FrameReport {
             stamp_s: frame.stamp_s,
             ..FrameReport::default()
@@ -406,7 +428,11 @@ impl VdtEstimator {
         report.extracted = cfg.segments(grey);
         let mut bearings = Vec::new();
         if let Some(prediction) = predict(&local.model, &door_from_optical, &k, margin) {
-            let gates = cfg.gates(local.corrected, search_px / prediction.object_w_px.max(1.0));
+            let gates = cfg.gates(
+                local.corrected,
+                search_px / prediction.object_w_px.max(1.0),
+                relaxed,
+            );
             let poses = FramePoses {
                 door_from_optical: &door_from_optical,
                 odom_from_optical: &odom_from_optical,
