@@ -389,13 +389,23 @@ impl VdtEstimator {
         };
     }
 
+    /// Whether the frame exposed at `stamp_s` is indexed with the relaxed eq. 5: the
+    /// search has run [`VdtConfig::relax_search_after_s`] since its first frame.
+    fn search_relaxed(&mut self, stamp_s: f64) -> bool {
+        self.searching && {
+            let since = *self.search_since_s.get_or_insert(stamp_s);
+            stamp_s - since >= self.cfg.relax_search_after_s
+        }
+    }
+
     /// Runs one frame (§3.2–3.5) with the base at `odom_from_base`.
     fn process(&mut self, frame: &CameraFrame, odom_from_base: Pose2, door: &DoorEntry) {
         let cfg = self.cfg;
-        let Some(local) = self.state.as_mut() else {
+        let Some(grey) = frame.grey.as_ref() else {
             return;
         };
-        let Some(grey) = frame.grey.as_ref() else {
+        let relaxed = self.search_relaxed(frame.stamp_s);
+        let Some(local) = self.state.as_mut() else {
             return;
         };
         let k = frame.intrinsics;
@@ -417,10 +427,6 @@ impl VdtEstimator {
                 + cfg.prior_error_m / distance)
         };
         let margin = k.fx * cfg.cone_widening_m / distance + search_px;
-        let relaxed = self.searching && {
-            let since = *self.search_since_s.get_or_insert(frame.stamp_s);
-            frame.stamp_s - since >= cfg.relax_search_after_s
-        };
         let mut report = FrameReport {
             stamp_s: frame.stamp_s,
             ..FrameReport::default()
