@@ -53,6 +53,13 @@ pub struct VdtGains {
     pub near_distance_m: Option<f64>,
     /// The near stop counts as reached this close, metres.
     pub near_tolerance_m: f64,
+    /// The drive to the near stop ends where the base stands when it has not come
+    /// `near_progress_m` closer for this long, seconds: the sonar stops the base for
+    /// whatever is in its corridor, the frame itself where the estimate is off, and the
+    /// looks are better taken from a little further than not at all.
+    pub near_stall_s: f64,
+    /// Progress towards the near stop that restarts the stall clock, metres.
+    pub near_progress_m: f64,
 }
 
 impl Default for VdtGains {
@@ -76,6 +83,8 @@ impl Default for VdtGains {
             final_heading_tolerance_rad: 2f64.to_radians(),
             near_distance_m: Some(0.75),
             near_tolerance_m: 0.02,
+            near_stall_s: 3.0,
+            near_progress_m: 0.01,
         }
     }
 }
@@ -205,6 +214,8 @@ pub struct VdtBehaviour {
     entered_s: f64,
     failure: Option<StageFailure>,
     side: Option<f64>,
+    /// While driving to the near stop: the closest it came, metres, and when, seconds.
+    near_progress: Option<(f64, f64)>,
 }
 
 impl VdtBehaviour {
@@ -226,6 +237,7 @@ impl VdtBehaviour {
             entered_s: 0.0,
             failure: None,
             side: None,
+            near_progress: None,
         }
     }
 
@@ -258,6 +270,7 @@ impl VdtBehaviour {
                 -1.0
             });
         let geometry = Geometry::new(&input.view, side, &self.gains);
+        self.track_near_progress(input.stamp_s, &geometry);
         if let Some(next) = self.transition(input, &geometry) {
             // A stage's own data changes every tick; its clock runs from its entry.
             if next.name() != self.stage.name() {
@@ -267,6 +280,24 @@ impl VdtBehaviour {
         }
         let output = self.command(input, &geometry);
         self.check_timeout(input.stamp_s, output)
+    }
+
+    /// Records the drive's progress towards the near stop (cleared in any other stage).
+    fn track_near_progress(&mut self, stamp_s: f64, g: &Geometry) {
+        let driving = self.stage == Stage::NearCorrection(Near::Drive);
+        let to_stop = g.to_near_stop_m();
+        self.near_progress = match self.near_progress {
+            _ if !driving => None,
+            Some((best, at)) if to_stop > best - self.gains.near_progress_m => Some((best, at)),
+            _ => Some((to_stop, stamp_s)),
+        };
+    }
+
+    /// Whether the drive to the near stop has made no progress for
+    /// [`VdtGains::near_stall_s`].
+    fn near_stalled(&self, stamp_s: f64) -> bool {
+        self.near_progress
+            .is_some_and(|(_, at)| stamp_s - at >= self.gains.near_stall_s)
     }
 
     fn stopped(&self, vision: VisionUse) -> VdtOutput {
@@ -366,7 +397,10 @@ impl VdtBehaviour {
             })
         };
         match near {
-            Near::Drive if g.to_near_stop_m() > self.gains.near_tolerance_m => {
+            Near::Drive
+                if g.to_near_stop_m() > self.gains.near_tolerance_m
+                    && !self.near_stalled(input.stamp_s) =>
+            {
                 Stage::NearCorrection(near)
             }
             Near::Drive => look(true, 0),

@@ -126,7 +126,8 @@ fn servo_reaches_the_traverse_point_then_corrects_then_drives_blind_to_the_goal(
 }
 
 /// Ticks at `at` with the head on its last target, one frame per tick, until the stage
-/// changes; returns the pans asked for and the vision uses, tick by tick.
+/// changes or vision freezes (a drive begins); returns the pans asked for and the vision
+/// uses, tick by tick.
 fn look_until_next_stage(b: &mut VdtBehaviour, at: Pose2, t0: f64) -> Vec<(f64, VisionUse)> {
     let stage = b.stage();
     let mut pan = 0.0;
@@ -135,7 +136,7 @@ fn look_until_next_stage(b: &mut VdtBehaviour, at: Pose2, t0: f64) -> Vec<(f64, 
         let out = b.tick(&input(t0 + 0.1 * i as f64, at, pan, true));
         pan = out.head.map_or(pan, |h| h.pan_rad);
         seen.push((pan, out.vision));
-        if b.stage() != stage {
+        if b.stage() != stage || out.vision == VisionUse::Frozen {
             break;
         }
     }
@@ -172,6 +173,60 @@ fn the_near_correction_looks_at_each_jamb_from_the_traverse_point_and_from_close
     let hinge = (0.4f64).atan2(0.75 - 0.15);
     assert!(looked(&near, hinge) && looked(&near, -hinge), "{near:?}");
     assert_eq!(b.stage(), StageName::BlindTraversal);
+}
+
+/// Runs the behaviour to the drive to the near stop (the traverse point's looks done).
+fn drive_to_near_stop(b: &mut VdtBehaviour) -> f64 {
+    run_search(b, Pose2::new(0.43, -3.0, FACING));
+    let at_point = Pose2::new(0.43, -1.4, FACING);
+    b.tick(&input(3.0, at_point, 0.0, false));
+    look_until_next_stage(b, at_point, 3.1);
+    look_until_next_stage(b, at_point, 4.0);
+    6.0
+}
+
+#[test]
+fn regression_a_near_drive_the_sonar_holds_up_takes_its_looks_where_it_stands() {
+    // Long range 26 of seed001: 16° off, the frame in the sonar's corridor stopped the
+    // base 0.32 m short of the near stop, and the stage timed out standing there.
+    let mut b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    let t0 = drive_to_near_stop(&mut b);
+    let held = Pose2::new(0.43, -1.07, FACING);
+    let stall = b.gains.near_stall_s;
+    let mut t = t0;
+    while t < t0 + stall - 0.2 {
+        b.tick(&input(t, held, 0.0, false));
+        t += 0.1;
+    }
+    assert!(
+        b.tick(&input(t, held, 0.0, false)).twist.v_mps > 0.0,
+        "still driving before the stall time"
+    );
+    let out = b.tick(&input(t0 + stall + 0.1, held, 0.0, false));
+    assert_eq!(b.stage(), StageName::NearCorrection);
+    assert_eq!(
+        out.twist,
+        Twist2::default(),
+        "looking, not driving: {out:?}"
+    );
+    assert_eq!(out.vision, VisionUse::NearSettling, "{out:?}");
+}
+
+#[test]
+fn a_near_drive_that_creeps_on_is_not_a_stall() {
+    let mut b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    let t0 = drive_to_near_stop(&mut b);
+    // 2 cm a second: slow, but closing in, for twice the stall time.
+    for i in 0..(20.0 * b.gains.near_stall_s) as usize {
+        let y = -1.2 + 0.002 * i as f64;
+        let out = b.tick(&input(
+            t0 + 0.1 * i as f64,
+            Pose2::new(0.43, y, FACING),
+            0.0,
+            false,
+        ));
+        assert!(out.twist.v_mps > 0.0, "tick {i}: {out:?}");
+    }
 }
 
 #[test]
