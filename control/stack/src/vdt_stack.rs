@@ -9,7 +9,7 @@ use crate::stack::{RobotStack, StackConfig, StackStatus};
 use doorsim_control::{StageStatus, VdtBehaviour, VdtGains, VdtInput, VisionUse};
 use doorsim_msgs::draw::{Canvas, DrawFrame, Shape};
 use doorsim_msgs::{Commands, Observations, Point2};
-use doorsim_perception::{DoorEstimate, DoorEstimator, VdtConfig, VdtEstimator};
+use doorsim_perception::{DoorEstimate, DoorEstimator, EstimatorInput, VdtConfig, VdtEstimator};
 
 /// The VDT stack.
 pub struct VdtStack {
@@ -39,6 +39,20 @@ impl VdtStack {
                 .has_sonar
                 .then(|| SonarFusion::new(config.robot_radius_m)),
         }
+    }
+}
+
+impl VdtStack {
+    /// Applies the near looks' move as the behaviour leaves them, so that the estimate
+    /// this tick reports (the next stage's entry, for triage) is the one that stage drives
+    /// on; the next tick's commands are the same as when it applied then.
+    fn end_near_looks(&mut self, obs: &Observations) {
+        self.estimator.near_look(false);
+        let input = EstimatorInput {
+            camera: None,
+            ..estimator_input(obs)
+        };
+        self.estimate = self.estimator.estimate(&input).ok();
     }
 }
 
@@ -85,6 +99,9 @@ impl RobotStack for VdtStack {
             out.twist = sonar.fuse(self.behaviour.stage(), &input.view, side, out.twist);
         }
         self.vision = out.vision;
+        if near && !matches!(self.vision, VisionUse::NearSettling | VisionUse::NearLook) {
+            self.end_near_looks(obs);
+        }
         Commands {
             base: out.twist,
             head: out.head,
