@@ -40,14 +40,22 @@ impl VdtStack {
                 .then(|| SonarFusion::new(config.robot_radius_m)),
         }
     }
-}
 
-impl VdtStack {
-    /// Applies the near looks' move as the behaviour leaves them, so that the estimate
-    /// this tick reports (the next stage's entry, for triage) is the one that stage drives
-    /// on; the next tick's commands are the same as when it applied then.
-    fn end_near_looks(&mut self, obs: &Observations) {
-        self.estimator.near_look(false);
+    /// Puts the estimator in the mode the behaviour asks for the next frames, and takes
+    /// the estimate that the change makes (an initial search that ends commits its
+    /// hypothesis, the near looks' end moves the door): the estimate this tick reports,
+    /// the next stage's entry for triage, is then the one that stage drives on.
+    fn use_vision(&mut self, vision: VisionUse, obs: &Observations) {
+        self.vision = vision;
+        self.estimator.near_look(matches!(
+            vision,
+            VisionUse::NearSettling | VisionUse::NearLook
+        ));
+        self.estimator.search(vision == VisionUse::Search);
+        self.estimator.freeze(matches!(
+            vision,
+            VisionUse::Frozen | VisionUse::NearSettling
+        ));
         let input = EstimatorInput {
             camera: None,
             ..estimator_input(obs)
@@ -66,13 +74,6 @@ impl RobotStack for VdtStack {
     }
 
     fn tick(&mut self, obs: &Observations) -> Commands {
-        let near = matches!(self.vision, VisionUse::NearSettling | VisionUse::NearLook);
-        self.estimator.near_look(near);
-        self.estimator.search(self.vision == VisionUse::Search);
-        self.estimator.freeze(matches!(
-            self.vision,
-            VisionUse::Frozen | VisionUse::NearSettling
-        ));
         self.estimate = self.estimator.estimate(&estimator_input(obs)).ok();
         if let Some(sonar) = &mut self.sonar {
             sonar.observe(obs.sonar.as_ref());
@@ -98,9 +99,8 @@ impl RobotStack for VdtStack {
         {
             out.twist = sonar.fuse(self.behaviour.stage(), &input.view, side, out.twist);
         }
-        self.vision = out.vision;
-        if near && !matches!(self.vision, VisionUse::NearSettling | VisionUse::NearLook) {
-            self.end_near_looks(obs);
+        if out.vision != self.vision {
+            self.use_vision(out.vision, obs);
         }
         Commands {
             base: out.twist,
