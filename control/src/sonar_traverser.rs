@@ -8,11 +8,15 @@
 //!
 //! Frames: the base frame (x forward, y left, metres), and the *passage frame*, the base
 //! frame turned to the desired heading through the door (x along it, y left of it, same
-//! origin). Echoes are taken as points on their beam axes.
+//! origin). Echoes are taken as points on their beam axes for the sides, and as the arc of
+//! their range across the beam's cone for what stands in the way.
 
 use doorsim_msgs::{Point2, Pose2, SonarReading, Twist2, normalize_angle};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
+
+/// Points an echo's arc is checked at across its beam's cone, less one.
+const ARC_SAMPLES: usize = 4;
 
 /// Geometry, windows and gains of the sonar door traverser (seed 001 §4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -170,14 +174,31 @@ impl SonarDoorTraverser {
         }
     }
 
-    /// Gap from the front to the nearest echo in the corridor ahead (base x > 0, |y| within
-    /// half the robot width), metres; `+inf` when none.
+    /// Gap from the front to the nearest echo certainly in the corridor ahead (base x > 0,
+    /// |y| within half the robot width), metres; `+inf` when none. An echo says only that
+    /// something lies on the arc of its range across the beam's cone, so it counts where
+    /// the whole arc lies in the corridor: a jamb's corner beside the way, heard by a beam
+    /// looking past it, is no obstacle in it.
     fn clearance_ahead_m(&self, reading: &SonarReading) -> f64 {
         let half_width = 0.5 * self.gains.robot_width_m;
+        let half_cone = 0.5 * reading.beam_cone_rad;
+        let arc = |i: usize, r: f64| -> Option<Vec<Point2>> {
+            let mount = reading.base_from_sonar.get(i)?;
+            Some(
+                (0..=ARC_SAMPLES)
+                    .map(|k| -half_cone + 2.0 * half_cone * k as f64 / ARC_SAMPLES as f64)
+                    .map(|a| mount.transform_point(Point2::new(r * a.cos(), r * a.sin())))
+                    .collect(),
+            )
+        };
         reading
-            .points_in_base()
-            .filter(|(_, p)| p.x > 0.0 && p.y.abs() <= half_width)
-            .map(|(_, p)| p.x - self.gains.front_m)
+            .ranges_m
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| reading.is_echo(**r))
+            .filter_map(|(i, r)| arc(i, *r))
+            .filter(|points| points.iter().all(|p| p.x > 0.0 && p.y.abs() <= half_width))
+            .flat_map(|points| points.into_iter().map(|p| p.x - self.gains.front_m))
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -295,7 +316,24 @@ mod tests {
         let advice = traverser().advise(&reading(&[(0, 0.4)]), 0.0);
         assert!(advice.blocked);
         assert_eq!(advice.max_speed_mps, 0.0);
-        assert!((advice.clearance_ahead_m - 0.4).abs() < 1e-12);
+        // The nearest point of the echo's arc: at the cone's edge, 12.5° off the axis.
+        let nearest = 0.4 * 12.5f64.to_radians().cos();
+        assert!((advice.clearance_ahead_m - nearest).abs() < 1e-9);
+    }
+
+    #[test]
+    fn regression_a_corner_heard_past_the_corridor_edge_did_not_stop_the_robot() {
+        // Seed001 long range 26 and window light 10, with corner echoes: a jamb's corner
+        // beside the way, heard 0.35 m out by the transducer looking 22.5° left. Its beam's
+        // axis passes inside the corridor (0.22 m left of the centre line), but the arc of
+        // that range reaches 0.29 m, outside it: the corner may lie there, so it is no
+        // obstacle, and the blind traversal had stood before the door until its timeout.
+        let beside = traverser().advise(&reading(&[(1, 0.35)]), 0.0);
+        assert!(!beside.blocked, "{beside:?}");
+        assert_eq!(beside.clearance_ahead_m, f64::INFINITY);
+        // Straight ahead at the same range the whole arc is in the corridor.
+        let ahead = traverser().advise(&reading(&[(0, 0.35)]), 0.0);
+        assert!(ahead.blocked, "{ahead:?}");
     }
 
     #[test]

@@ -20,8 +20,9 @@ pub struct IndexingConfig {
     /// width outside the predicted region are rejected (region-of-interest preselection;
     /// only significant displacements).
     pub roi_margin_fraction: f64,
-    /// The adaptive minimum length: this fraction of the predicted edges' median visible
-    /// length, pixels …
+    /// The adaptive minimum length: this fraction of the predicted edges' median length
+    /// (each whole edge, also where it runs out of the image: the part in the image
+    /// instead lost more trials than it won, README seed 001), pixels …
     pub min_length_fraction: f64,
     /// … but never below this, pixels.
     pub min_length_px: f64,

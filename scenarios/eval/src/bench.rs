@@ -157,15 +157,11 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
     let (render, render_triangles, render_adapter) = match build() {
         // The camera looks from the start pose.
         Ok(fresh) => render_bench(&fresh, 200),
-        Err(e) => (
-            [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]],
-            0,
-            e.to_string(),
-        ),
+        Err(e) => (nans(), 0, e.to_string()),
     };
     let vdt = match build() {
         Ok(fresh) => vdt_bench(&fresh, &scenario.doors[scenario.task.door_index].entry, 40),
-        Err(_) => [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]],
+        Err(_) => nans(),
     };
     let playbot = [1, 2, 3].map(|phase| {
         build().ok().and_then(|fresh| {
@@ -178,7 +174,7 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
         })
     });
     std::hint::black_box(checksum);
-    let [render_moving, render_static, render_points] = render;
+    let [render_moving, render_static, render_points, render_lens] = render;
     let [vdt_fps, lsd_fps, corners_fps] = vdt;
     let mut figures = vec![
         Figure::of(
@@ -218,6 +214,12 @@ pub fn run(scenario: &Scenario, iterations: u32) -> Result<BenchReport, InputErr
             "the same with three point lights",
             "frames/s",
             render_points,
+            None,
+        ),
+        Figure::of(
+            "the same, no lights, through seed 001's lens (k1 = −0.07) with Kinect-v1 noise: a VDT trial's camera path",
+            "frames/s",
+            render_lens,
             None,
         ),
         Figure::of(
@@ -347,9 +349,10 @@ fn later_phase_figures(
 /// trial's own camera path ([`doorsim_camera::capture`]: render, lens, noise, exposure;
 /// here an ideal lens, no noise, a fixed gain), as the runner does: with the leaves and handles rebuilt from the sim and uploaded every frame
 /// (a leaf moving); with nothing uploaded (no leaf moving); and the latter with three
-/// point lights (a lamp per room and a window's). Returns those three frame rates, the
-/// triangles and the adapter.
-fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
+/// point lights (a lamp per room and a window's); and with nothing uploaded, no lights,
+/// through a distorting lens with the Kinect-v1 noise model, as a VDT trial's camera.
+/// Returns those four frame rates, the triangles and the adapter.
+fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 4], usize, String) {
     use doorsim_camera::{CameraState, Exposure, capture};
     use doorsim_render::{
         Backend, Calibration, CameraNoise, Intrinsics, PanTilt, PanTiltSpec, PointLight,
@@ -357,7 +360,7 @@ fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
     };
     let mut renderer = match Renderer::new(Backend::Auto) {
         Ok(r) => r,
-        Err(e) => return (nan3(), 0, e.to_string()),
+        Err(e) => return (nans(), 0, e.to_string()),
     };
     let mut scene = doorsim_camera::SceneConfig::default();
     let world_from_base = doorsim_camera::world_from_base(sim.robot_pose());
@@ -368,30 +371,41 @@ fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
     };
     let triangles =
         fixed(&scene).triangles() + doorsim_camera::moving_scene_mesh(sim, &scene).triangles();
-    let mut fps: [Vec<f64>; 3] = Default::default();
-    let calibration = Calibration::perturbed(
+    let mut fps: [Vec<f64>; 4] = Default::default();
+    let ideal = Calibration::perturbed(
         Intrinsics::KINECT_V1,
         0.0,
         [0.0; 2],
         RadialDistortion::default(),
     );
+    let lens = Calibration {
+        distortion: RadialDistortion { k1: -0.07, k2: 0.0 },
+        ..ideal
+    };
     let mut state = CameraState::new(Exposure::Fixed(1.0));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     for (case, fps) in fps.iter_mut().enumerate() {
         let leaf_moving = case == 0;
-        if case == 2 {
-            scene.lighting.points = [[-1.5, -1.5, 2.3], [1.0, 1.5, 2.3], [2.0, -0.8, 1.5]]
+        scene.lighting.points = if case == 2 {
+            [[-1.5, -1.5, 2.3], [1.0, 1.5, 2.3], [2.0, -0.8, 1.5]]
                 .map(|position_m| PointLight {
                     position_m,
                     intensity: 1.0,
                 })
-                .to_vec();
-        }
+                .to_vec()
+        } else {
+            Vec::new()
+        };
+        let (calibration, noise) = if case == 3 {
+            (&lens, &CameraNoise::KINECT_V1)
+        } else {
+            (&ideal, &CameraNoise::NONE)
+        };
         let uploaded = renderer.set_mesh(&fixed(&scene)).and_then(|()| {
             renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene))
         });
         if let Err(e) = uploaded {
-            return (nan3(), 0, e.to_string());
+            return (nans(), 0, e.to_string());
         }
         let mut head = PanTilt::new(PanTiltSpec::playbot_like());
         // The first frames compile the shaders (llvmpipe JIT): untimed.
@@ -404,16 +418,16 @@ fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
                     && let Err(e) =
                         renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene))
                 {
-                    return (nan3(), 0, e.to_string());
+                    return (nans(), 0, e.to_string());
                 }
                 head.command(0.3 * (f64::from(f) * 0.05).sin(), 0.1);
                 head.step(0.02);
                 let frame = capture(
                     &mut renderer,
                     world_from_base * head.base_from_optical(),
-                    &calibration,
+                    calibration,
                     &scene.lighting,
-                    &CameraNoise::NONE,
+                    noise,
                     &mut state,
                     &mut rng,
                 );
@@ -421,7 +435,7 @@ fn render_bench(sim: &Sim, frames: u32) -> ([Vec<f64>; 3], usize, String) {
                     Ok(frame) => {
                         std::hint::black_box(frame);
                     }
-                    Err(e) => return (nan3(), triangles, e.to_string()),
+                    Err(e) => return (nans(), triangles, e.to_string()),
                 }
             }
             if repeat > 0 {
@@ -444,16 +458,15 @@ fn vdt_bench(sim: &Sim, door: &doorsim_msgs::DoorEntry, frames: u32) -> [Vec<f64
         Backend, Calibration, CameraNoise, Intrinsics, PanTilt, PanTiltSpec, RadialDistortion,
         Renderer,
     };
-    let nan = || [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]];
     let Ok(mut renderer) = Renderer::new(Backend::Auto) else {
-        return nan();
+        return nans();
     };
     let scene = doorsim_camera::SceneConfig::default();
     let uploaded = renderer
         .set_mesh(&doorsim_camera::static_scene_mesh(sim, &scene))
         .and_then(|()| renderer.set_moving_mesh(&doorsim_camera::moving_scene_mesh(sim, &scene)));
     if uploaded.is_err() {
-        return nan();
+        return nans();
     }
     let k = Intrinsics::LENS_6MM;
     let calibration = Calibration::perturbed(k, 0.0, [0.0; 2], RadialDistortion::default());
@@ -480,7 +493,7 @@ fn vdt_bench(sim: &Sim, door: &doorsim_msgs::DoorEntry, frames: u32) -> [Vec<f64
             &mut state,
             &mut rng,
         ) else {
-            return nan();
+            return nans();
         };
         let grey = GreyImage {
             stamp_s: f64::from(f) * 0.2,
@@ -492,7 +505,7 @@ fn vdt_bench(sim: &Sim, door: &doorsim_msgs::DoorEntry, frames: u32) -> [Vec<f64
     let base_from_optical = doorsim_camera::pose3(head.base_from_optical());
     // One core: LSD's row loops run on rayon, so time them in a one-thread pool.
     let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(1).build() else {
-        return nan();
+        return nans();
     };
     pool.install(|| time_vdt(&taken, door, k, base_from_optical))
 }
@@ -585,8 +598,9 @@ fn rgbd_bench(per_class: usize) -> Vec<f64> {
     })
 }
 
-fn nan3() -> [Vec<f64>; 3] {
-    [vec![f64::NAN], vec![f64::NAN], vec![f64::NAN]]
+/// `N` figures of one NaN sample each: not measured (no renderer, no scene).
+fn nans<const N: usize>() -> [Vec<f64>; N] {
+    std::array::from_fn(|_| vec![f64::NAN])
 }
 
 /// The detector's figures and how many samples each repeat timed.

@@ -291,9 +291,13 @@ mod tests {
             presets.sonar("nomad200").unwrap().ring,
             SonarSpec::nomad200()
         );
+        // The default model with corner echoes on: a real ring hears a jamb's corner.
         assert_eq!(
             presets.sonar("nomad200").unwrap().model,
-            SonarModel::default()
+            SonarModel {
+                corner_radius_m: 0.02,
+                ..SonarModel::default()
+            }
         );
         assert_eq!(
             presets.robot("nomad200").unwrap().sonar.as_deref(),

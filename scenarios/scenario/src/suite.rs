@@ -140,35 +140,56 @@ pub const FAULTS_TRIALS: u64 = 100;
 /// to see a drop of about 20 points, small enough for CI (`scenarios/baselines/`).
 pub const REGRESSION_TRIALS: u64 = 60;
 
-/// The built-in suites, embedded in the binary: (suite, scenario files, trial override).
-/// `regression` is the smoke scenarios with more trials, compared against the committed
-/// baseline `scenarios/baselines/regression.json` by CI; `faults` runs each injected fault;
+/// The `regression` suite's reduced seed 001 (beside the smoke scenarios): the long-range
+/// VDT traversal, rendered camera and all.
+const REGRESSION_SEED001: Files = &[(
+    "seed001_long_range",
+    include_str!("../../suites/seed001/seed001_long_range.toml"),
+)];
+
+/// The built-in suites, embedded in the binary: (suite, lists of scenario files, trial
+/// override). `regression` is the smoke scenarios and seed 001's long range with more
+/// trials, compared against the committed baseline `scenarios/baselines/regression.json`
+/// by CI; `faults` runs each injected fault;
 /// `seed001` is seed 001 §4's experiment (`doorsim eval seed001`); `seed002` seed 002
 /// §5's door opening; `seed003` seed 003's recogniser in the loop (`doorsim eval
 /// seed003`).
-const BUILTIN: &[(&str, Files, Option<u64>)] = &[
-    ("smoke", SMOKE, None),
-    ("regression", SMOKE, Some(REGRESSION_TRIALS)),
-    ("faults", FAULTS, Some(FAULTS_TRIALS)),
-    ("seed001", SEED001, None),
-    ("seed001_integrated", SEED001_INTEGRATED, None),
-    ("seed002", SEED002, None),
-    ("seed003", SEED003, None),
+const BUILTIN: &[(&str, &[Files], Option<u64>)] = &[
+    ("smoke", &[SMOKE], None),
+    (
+        "regression",
+        &[SMOKE, REGRESSION_SEED001],
+        Some(REGRESSION_TRIALS),
+    ),
+    ("faults", &[FAULTS], Some(FAULTS_TRIALS)),
+    ("seed001", &[SEED001], None),
+    ("seed001_integrated", &[SEED001_INTEGRATED], None),
+    ("seed002", &[SEED002], None),
+    ("seed003", &[SEED003], None),
 ];
+
+/// Every (file stem, text) of a built-in suite's lists, in order.
+fn files_of(
+    lists: &'static [Files],
+) -> impl Iterator<Item = &'static (&'static str, &'static str)> {
+    lists.iter().flat_map(|files| files.iter())
+}
 
 /// Names of the built-in suites.
 pub fn builtin_suites() -> impl Iterator<Item = (&'static str, usize)> {
-    BUILTIN.iter().map(|(name, files, _)| (*name, files.len()))
+    BUILTIN
+        .iter()
+        .map(|(name, lists, _)| (*name, files_of(lists).count()))
 }
 
 /// The built-in suites with their scenarios' names and the trial count each runs with
 /// (`None`: the file's own).
 pub fn builtin_suite_contents()
 -> impl Iterator<Item = (&'static str, Vec<&'static str>, Option<u64>)> {
-    BUILTIN.iter().map(|(name, files, trials)| {
+    BUILTIN.iter().map(|(name, lists, trials)| {
         (
             *name,
-            files.iter().map(|(stem, _)| *stem).collect(),
+            files_of(lists).map(|(stem, _)| *stem).collect(),
             *trials,
         )
     })
@@ -195,10 +216,9 @@ struct SuiteTable {
 }
 
 fn load_builtin(name: &str, presets: &Presets) -> Option<Result<Vec<Scenario>, InputError>> {
-    let (suite, files, trials) = BUILTIN.iter().find(|(n, _, _)| *n == name)?;
+    let (suite, lists, trials) = BUILTIN.iter().find(|(n, _, _)| *n == name)?;
     Some(
-        files
-            .iter()
+        files_of(lists)
             .map(|(stem, text)| {
                 let mut scenario = Scenario::from_text(
                     &format!("builtin:{suite}/{stem}.toml"),

@@ -4,7 +4,7 @@
 use crate::config::Exposure;
 use doorsim_msgs::Pose2;
 use doorsim_render::{
-    AutoExposure, Calibration, CameraNoise, Frame, Lighting, RenderError, Renderer,
+    AutoExposure, Calibration, CameraNoise, Frame, LensRemap, Lighting, RenderError, Renderer,
 };
 use glam::{DAffine3, DVec3};
 use rand_chacha::ChaCha8Rng;
@@ -51,6 +51,9 @@ pub struct CameraState {
     noisy: Frame,
     /// The last image: distorted and with sensor noise.
     pub image: Frame,
+    /// The lens's pixel remap, built at the first frame
+    /// ([`doorsim_render::RadialDistortion::apply_remapped`]).
+    remap: Option<LensRemap>,
 }
 
 impl CameraState {
@@ -62,6 +65,7 @@ impl CameraState {
             clean: Frame::default(),
             noisy: Frame::default(),
             image: Frame::default(),
+            remap: None,
         }
     }
 }
@@ -100,9 +104,12 @@ pub fn capture<'s, R: rand::Rng + ?Sized>(
     if let Some(colour_rng) = &mut state.colour_rng {
         noise.apply_colour(&mut state.noisy, colour_rng);
     }
-    calibration
-        .distortion
-        .apply_into(&state.noisy, &calibration.actual, &mut state.image);
+    calibration.distortion.apply_remapped(
+        &state.noisy,
+        &calibration.actual,
+        &mut state.remap,
+        &mut state.image,
+    );
     Ok(&state.image)
 }
 

@@ -56,10 +56,100 @@ impl RadialDistortion {
 
     /// [`RadialDistortion::apply`] into `out`, reusing its buffers.
     pub fn apply_into(&self, frame: &Frame, k: &Intrinsics, out: &mut Frame) {
+        self.apply_remapped(frame, k, &mut None, out);
+    }
+
+    /// [`RadialDistortion::apply_into`] with the pixel remap kept in `remap` between
+    /// calls: built on the first frame, again only when the lens, `k` or the frame's size
+    /// changes. A camera's frames all share one (the per-pixel inversion of the lens is
+    /// most of the cost of a frame).
+    pub fn apply_remapped(
+        &self,
+        frame: &Frame,
+        k: &Intrinsics,
+        remap: &mut Option<LensRemap>,
+        out: &mut Frame,
+    ) {
         if self.is_identity() {
             out.clone_from(frame);
             return;
         }
+        let (w, h) = (frame.width, frame.height);
+        if !remap.as_ref().is_some_and(|r| r.is_for(self, k, w, h)) {
+            *remap = Some(self.remap(k, w, h));
+        }
+        if let Some(r) = remap {
+            r.apply_into(frame, out);
+        }
+    }
+
+    /// The source pixel of every pixel of a `width` × `height` image through this lens
+    /// with intrinsics `k`: what [`RadialDistortion::apply_into`] samples.
+    fn remap(&self, k: &Intrinsics, width: u32, height: u32) -> LensRemap {
+        let mut source = Vec::with_capacity((width * height) as usize);
+        for v in 0..height {
+            for u in 0..width {
+                source.push(self.source_of(k, width, height, u, v));
+            }
+        }
+        LensRemap {
+            distortion: *self,
+            k: *k,
+            width,
+            height,
+            source,
+        }
+    }
+
+    /// The index of the undistorted pixel that distorted pixel (u, v) images, if inside
+    /// the `width` × `height` frame.
+    fn source_of(&self, k: &Intrinsics, width: u32, height: u32, u: u32, v: u32) -> u32 {
+        let xd = (f64::from(u) - k.cx) / k.fx;
+        let yd = (f64::from(v) - k.cy) / k.fy;
+        let (x, y) = self.undistort(xd, yd);
+        let (us, vs) = ((k.fx * x + k.cx).round(), (k.fy * y + k.cy).round());
+        if us >= 0.0 && vs >= 0.0 && us < f64::from(width) && vs < f64::from(height) {
+            vs as u32 * width + us as u32
+        } else {
+            LensRemap::NO_SOURCE
+        }
+    }
+}
+
+/// A lens's pixel remap for one image size and intrinsics, kept between frames by
+/// [`RadialDistortion::apply_remapped`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LensRemap {
+    distortion: RadialDistortion,
+    k: Intrinsics,
+    width: u32,
+    height: u32,
+    /// Per distorted pixel, row-major: its source pixel's index, or
+    /// [`LensRemap::NO_SOURCE`].
+    source: Vec<u32>,
+}
+
+impl LensRemap {
+    /// A pixel whose source falls outside the frame.
+    const NO_SOURCE: u32 = u32::MAX;
+
+    /// Whether this is the remap of `distortion` with `k` on a `width` × `height` image.
+    fn is_for(
+        &self,
+        distortion: &RadialDistortion,
+        k: &Intrinsics,
+        width: u32,
+        height: u32,
+    ) -> bool {
+        self.distortion == *distortion
+            && self.k == *k
+            && self.width == width
+            && self.height == height
+    }
+
+    /// Resamples `frame`, of this remap's size ([`LensRemap::is_for`]), into `out`,
+    /// reusing its buffers: [`RadialDistortion::apply`]'s image.
+    fn apply_into(&self, frame: &Frame, out: &mut Frame) {
         let (w, h) = (frame.width, frame.height);
         out.width = w;
         out.height = h;
@@ -71,20 +161,15 @@ impl RadialDistortion {
         out.rgb.clear();
         out.rgb
             .resize(if colour { 3 * (w * h) as usize } else { 0 }, 0);
-        for v in 0..h {
-            for u in 0..w {
-                let xd = (f64::from(u) - k.cx) / k.fx;
-                let yd = (f64::from(v) - k.cy) / k.fy;
-                let (x, y) = self.undistort(xd, yd);
-                let (us, vs) = ((k.fx * x + k.cx).round(), (k.fy * y + k.cy).round());
-                if us >= 0.0 && vs >= 0.0 && us < f64::from(w) && vs < f64::from(h) {
-                    let (i, j) = ((v * w + u) as usize, (vs as u32 * w + us as u32) as usize);
-                    out.grey[i] = frame.grey[j];
-                    out.depth_m[i] = frame.depth_m[j];
-                    if colour {
-                        out.rgb[3 * i..3 * i + 3].copy_from_slice(&frame.rgb[3 * j..3 * j + 3]);
-                    }
-                }
+        for (i, &j) in self.source.iter().enumerate() {
+            if j == Self::NO_SOURCE {
+                continue;
+            }
+            let j = j as usize;
+            out.grey[i] = frame.grey[j];
+            out.depth_m[i] = frame.depth_m[j];
+            if colour {
+                out.rgb[3 * i..3 * i + 3].copy_from_slice(&frame.rgb[3 * j..3 * j + 3]);
             }
         }
     }
@@ -214,5 +299,41 @@ mod tests {
         // Barrel distortion pulls the image inwards: the corners have no source.
         assert_eq!(out.depth_m[0], INVALID_DEPTH_M);
         assert_eq!(RadialDistortion::default().apply(&frame, &k), frame);
+    }
+
+    #[test]
+    fn one_remap_serves_every_frame_of_its_camera() {
+        let k = Intrinsics::KINECT_V1;
+        let (w, h) = (k.width, k.height);
+        let d = RadialDistortion {
+            k1: -0.07,
+            k2: 0.01,
+        };
+        let remap = d.remap(&k, w, h);
+        for seed in [3u32, 7] {
+            let frame = Frame {
+                width: w,
+                height: h,
+                grey: (0..w * h)
+                    .map(|i| (i.wrapping_mul(seed) % 251) as u8)
+                    .collect(),
+                depth_m: (0..w * h).map(|i| 0.5 + (i % 97) as f32 * 0.01).collect(),
+                rgb: Vec::new(),
+            };
+            let mut out = Frame::default();
+            remap.apply_into(&frame, &mut out);
+            assert_eq!(out, d.apply(&frame, &k));
+        }
+        assert!(remap.is_for(&d, &k, w, h));
+        assert!(!remap.is_for(
+            &RadialDistortion {
+                k1: -0.08,
+                k2: 0.01
+            },
+            &k,
+            w,
+            h
+        ));
+        assert!(!remap.is_for(&d, &k, w / 2, h / 2));
     }
 }

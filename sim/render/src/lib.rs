@@ -22,7 +22,7 @@ mod scene;
 mod thread;
 
 pub use camera::{Intrinsics, PanTilt, PanTiltSpec, WaistMount, camera_from_optical};
-pub use distortion::{Calibration, MountError, RadialDistortion};
+pub use distortion::{Calibration, LensRemap, MountError, RadialDistortion};
 pub use doorsim_msgs::image::INVALID_DEPTH_M;
 pub use exposure::AutoExposure;
 pub use fixtures::{Fixtures, PointLight, Stairs, Window};

@@ -64,17 +64,29 @@ impl CameraNoise {
         self.grey_sigma > 0.0 || self.photons_per_level > 0.0
     }
 
-    /// A grey level (or one colour channel's) with read and shot noise drawn from `rng`.
-    fn noisy_level<R: Rng + ?Sized>(&self, level: u8, rng: &mut R) -> u8 {
-        let level = f64::from(level);
-        let shot = if self.photons_per_level > 0.0 {
-            (level / self.photons_per_level).sqrt()
-        } else {
-            0.0
-        };
-        let sigma = self.grey_sigma.hypot(shot);
-        let n: f64 = StandardNormal.sample(rng);
-        (level + sigma * n).round().clamp(0.0, 255.0) as u8
+    /// The noise's σ at each grey level: read and shot noise together, grey levels.
+    fn level_sigmas(&self) -> [f64; 256] {
+        std::array::from_fn(|level| {
+            let level = level as f64;
+            let shot = if self.photons_per_level > 0.0 {
+                (level / self.photons_per_level).sqrt()
+            } else {
+                0.0
+            };
+            self.grey_sigma.hypot(shot)
+        })
+    }
+
+    /// Grey `levels` (or one colour channel's) with read and shot noise drawn from `rng`,
+    /// in order; `sigmas` from [`Self::level_sigmas`].
+    fn add_level_noise<R: Rng + ?Sized>(sigmas: &[f64; 256], levels: &mut [u8], rng: &mut R) {
+        for g in levels {
+            let n: f64 = StandardNormal.sample(rng);
+            let level = f64::from(*g);
+            *g = (level + sigmas[usize::from(*g)] * n)
+                .round()
+                .clamp(0.0, 255.0) as u8;
+        }
     }
 
     /// Applies the grey-level noise model to each channel of `frame`'s colour image (if it
@@ -82,9 +94,7 @@ impl CameraNoise {
     /// depth images are the same whether or not it also gives colour.
     pub fn apply_colour<R: Rng + ?Sized>(&self, frame: &mut Frame, rng: &mut R) {
         if self.models_grey() {
-            for c in &mut frame.rgb {
-                *c = self.noisy_level(*c, rng);
-            }
+            Self::add_level_noise(&self.level_sigmas(), &mut frame.rgb, rng);
         }
     }
 
@@ -93,9 +103,7 @@ impl CameraNoise {
     pub fn apply<R: Rng + ?Sized>(&self, frame: &mut Frame, k: &Intrinsics, rng: &mut R) {
         let (w, h) = (frame.width as usize, frame.height as usize);
         if self.models_grey() {
-            for g in &mut frame.grey {
-                *g = self.noisy_level(*g, rng);
-            }
+            Self::add_level_noise(&self.level_sigmas(), &mut frame.grey, rng);
         }
         if !self.models_depth() {
             return;
@@ -110,10 +118,12 @@ impl CameraNoise {
         }
         let clean = frame.depth_m.clone();
         let at = |u: usize, v: usize| clean[v * w + u];
+        // Each pixel's ray, once per column and row: `k.ray(u, v)` is [xs[u], ys[v], 1].
+        let xs: Vec<f64> = (0..w).map(|u| k.ray(u as f64, 0.0)[0]).collect();
+        let ys: Vec<f64> = (0..h).map(|v| k.ray(0.0, v as f64)[1]).collect();
         let point = |u: usize, v: usize| {
             let z = f64::from(at(u, v));
-            let [x, y, _] = k.ray(u as f64, v as f64);
-            [x * z, y * z, z]
+            [xs[u] * z, ys[v] * z, z]
         };
         let cos_limit = self.max_incidence_deg.to_radians().cos();
         for v in 0..h {
