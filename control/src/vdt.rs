@@ -129,11 +129,67 @@ enum Near {
     Drive,
 }
 
+/// One initial-search look's progress: the frames taken in its direction, the most
+/// probable hypothesis they gave, and whether the camera now focuses that hypothesis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LookProgress {
+    look: Look,
+    frames: u32,
+    /// The look's most probable frame hypothesis so far: its centre in the base frame,
+    /// metres (the base stands still while it searches), and its `P(fin)`.
+    best: Option<(Point2, f64)>,
+    /// Whether the look's direction is done and the camera focuses `best`.
+    focused: bool,
+}
+
+impl LookProgress {
+    fn start(look: Look) -> Self {
+        Self {
+            look,
+            frames: 0,
+            best: None,
+            focused: false,
+        }
+    }
+
+    /// §3.1 state 2: "after each newly integrated pose estimate, the camera is
+    /// controlled to focus the center of the object". A look takes its frames in its
+    /// direction, then, if they gave a hypothesis, as many frames again with the camera on
+    /// the most probable one's centre (which the offset looks close to the door see only
+    /// in part); `None` once the look is done.
+    fn after(self, frames: u32, hypothesis: Option<(Point2, f64)>, enough: bool) -> Option<Self> {
+        let best = match (self.best, hypothesis) {
+            (Some(b), Some(h)) if self.focused || b.1 >= h.1 => Some(b),
+            (_, Some(h)) if !self.focused => Some(h),
+            (b, _) => b,
+        };
+        match (enough, self.focused, best) {
+            (false, _, _) => Some(Self {
+                frames,
+                best,
+                ..self
+            }),
+            (true, false, Some(_)) => Some(Self {
+                frames: 0,
+                best,
+                focused: true,
+                ..self
+            }),
+            (true, _, _) => None,
+        }
+    }
+
+    /// Where the camera looks, if on a hypothesis: its centre in the base frame, metres.
+    fn focus_in_base(&self) -> Option<Point2> {
+        self.focused.then_some(self.best.map(|b| b.0)).flatten()
+    }
+}
+
 /// A stage and its own data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Stage {
     Initialize,
-    InitialSearch { look: Look, frames: u32 },
+    InitialSearch(LookProgress),
     Servo,
     FinalCorrection { frames: u32 },
     NearCorrection(Near),
@@ -145,7 +201,7 @@ impl Stage {
     fn name(&self) -> StageName {
         match self {
             Stage::Initialize => StageName::Initialize,
-            Stage::InitialSearch { .. } => StageName::InitialSearch,
+            Stage::InitialSearch(_) => StageName::InitialSearch,
             Stage::Servo => StageName::Servo,
             Stage::FinalCorrection { .. } => StageName::FinalCorrection,
             Stage::NearCorrection(_) => StageName::NearCorrection,
@@ -172,6 +228,9 @@ pub struct VdtInput {
     pub converged: bool,
     /// The camera's position in the base frame (its pan origin is close enough), metres.
     pub camera_in_base: Point2,
+    /// The new frame's most probable door hypothesis, if it gave one: the opening's
+    /// centre in the base frame, metres, and its `P(fin)` (seed 001 eq. 5, fused).
+    pub hypothesis_in_base: Option<(Point2, f64)>,
 }
 
 /// What vision is to do with the next frames.
@@ -325,28 +384,29 @@ impl VdtBehaviour {
         let counted = |frames: u32| frames + u32::from(input.new_frame && self.settled(input, g));
         let enough = |frames: u32| frames >= self.gains.frames_per_look;
         match self.stage {
-            Stage::Initialize => Some(Stage::InitialSearch {
-                look: Look::Straight,
-                frames: 0,
-            }),
-            Stage::InitialSearch { look, frames } => {
-                let frames = counted(frames);
-                Some(match (enough(frames), look) {
-                    (false, _) => Stage::InitialSearch { look, frames },
-                    (true, Look::Straight) => Stage::InitialSearch {
-                        look: Look::Clockwise,
-                        frames: 0,
+            Stage::Initialize => Some(Stage::InitialSearch(LookProgress::start(Look::Straight))),
+            Stage::InitialSearch(progress) => {
+                let taken = input.new_frame && self.settled(input, g);
+                let frames = counted(progress.frames);
+                let hypothesis = input.hypothesis_in_base.filter(|_| taken);
+                Some(
+                    match (
+                        progress.after(frames, hypothesis, enough(frames)),
+                        progress.look,
+                    ) {
+                        (Some(next), _) => Stage::InitialSearch(next),
+                        (None, Look::Straight) => {
+                            Stage::InitialSearch(LookProgress::start(Look::Clockwise))
+                        }
+                        (None, Look::Clockwise) => {
+                            Stage::InitialSearch(LookProgress::start(Look::CounterClockwise))
+                        }
+                        (None, Look::CounterClockwise) if input.converged => Stage::Servo,
+                        (None, Look::CounterClockwise) => {
+                            Stage::InitialSearch(LookProgress::start(Look::Straight))
+                        }
                     },
-                    (true, Look::Clockwise) => Stage::InitialSearch {
-                        look: Look::CounterClockwise,
-                        frames: 0,
-                    },
-                    (true, Look::CounterClockwise) if input.converged => Stage::Servo,
-                    (true, Look::CounterClockwise) => Stage::InitialSearch {
-                        look: Look::Straight,
-                        frames: 0,
-                    },
-                })
+                )
             }
             Stage::Servo => (g.to_traverse_point_m() < self.gains.traverse_tolerance_m)
                 .then_some(Stage::FinalCorrection { frames: 0 }),
@@ -433,14 +493,12 @@ impl VdtBehaviour {
         let towards = (g.centre_in_base - input.camera_in_base).angle();
         let offset = self.search_offset_rad(g);
         let pan = match self.stage {
-            Stage::InitialSearch {
-                look: Look::Clockwise,
-                ..
-            } => towards - offset,
-            Stage::InitialSearch {
-                look: Look::CounterClockwise,
-                ..
-            } => towards + offset,
+            Stage::InitialSearch(progress) => match (progress.focus_in_base(), progress.look) {
+                (Some(focus), _) => (focus - input.camera_in_base).angle(),
+                (None, Look::Straight) => towards,
+                (None, Look::Clockwise) => towards - offset,
+                (None, Look::CounterClockwise) => towards + offset,
+            },
             Stage::NearCorrection(Near::Look { jamb, .. }) => g.jamb_bearing(input, jamb),
             Stage::NearCorrection(Near::Drive) => 0.0,
             Stage::BlindTraversal { .. } | Stage::Done => 0.0,
@@ -464,7 +522,7 @@ impl VdtBehaviour {
         });
         let t = &self.gains.traversal;
         let twist = match self.stage {
-            Stage::Initialize | Stage::InitialSearch { .. } | Stage::Done => Twist2::default(),
+            Stage::Initialize | Stage::InitialSearch(_) | Stage::Done => Twist2::default(),
             Stage::Servo => self.drive_to(g, g.traverse_point()),
             Stage::FinalCorrection { .. } => turn_towards(t, g.heading_error_rad()),
             Stage::NearCorrection(Near::Drive) => self.drive_to(g, g.near_stop()),
@@ -494,7 +552,7 @@ impl VdtBehaviour {
             Stage::NearCorrection(Near::Look { .. }) => VisionUse::NearSettling,
             Stage::NearCorrection(Near::Drive) => VisionUse::Frozen,
             Stage::BlindTraversal { .. } | Stage::Done => VisionUse::Frozen,
-            Stage::InitialSearch { .. } => VisionUse::Search,
+            Stage::InitialSearch(_) => VisionUse::Search,
             _ => VisionUse::Track,
         }
     }

@@ -27,6 +27,7 @@ fn input(stamp_s: f64, at: Pose2, pan_rad: f64, new_frame: bool) -> VdtInput {
         new_frame,
         converged: true,
         camera_in_base: Point2::new(0.15, 0.0),
+        hypothesis_in_base: None,
     }
 }
 
@@ -71,6 +72,58 @@ fn the_initial_search_looks_straight_then_clockwise_then_counter_clockwise_then_
     assert!(pans.iter().any(|p| (p - offset).abs() < 0.01), "{pans:?}");
     assert_eq!(b.stage(), StageName::Servo);
     assert_eq!(b.status(), StageStatus::Running);
+}
+
+#[test]
+fn a_look_whose_frames_gave_a_hypothesis_then_focuses_its_centre() {
+    let mut b = VdtBehaviour::new(VdtGains::default(), StageTimeouts::default());
+    // 1.4 m before the door, facing it; every frame finds an opening ahead on the right.
+    let at = Pose2::new(0.43, -1.4, FACING);
+    let found = Point2::new(1.3, -0.5);
+    let mut pan = 0.0;
+    let mut pans: Vec<f64> = Vec::new();
+    for i in 0..40 {
+        let mut tick = input(0.1 * i as f64, at, pan, true);
+        tick.hypothesis_in_base = Some((found, 1.0));
+        pan = b.tick(&tick).head.map_or(pan, |h| h.pan_rad);
+        if b.stage() == StageName::InitialSearch && pans.last() != Some(&pan) {
+            pans.push(pan);
+        }
+    }
+    let focus = (found - Point2::new(0.15, 0.0)).angle();
+    let offset = 15f64.to_radians() + 0.3 / 1.4;
+    let expected = [0.0, focus, -offset, focus, offset, focus];
+    assert_eq!(pans.len(), expected.len(), "{pans:?}");
+    for (p, e) in pans.iter().zip(expected) {
+        assert!((p - e).abs() < 0.01, "{pans:?} against {expected:?}");
+    }
+    // The search has ended (here, already at the traverse point, past the servo).
+    assert_ne!(b.stage(), StageName::InitialSearch);
+}
+
+#[test]
+fn a_look_focuses_its_most_probable_hypothesis_and_ends_after_the_focused_frames() {
+    let [a, b, c] = [
+        (Point2::new(1.0, 0.2), 0.5),
+        (Point2::new(1.2, -0.4), 0.9),
+        (Point2::new(0.8, 0.6), 0.1),
+    ];
+    let look = LookProgress::start(Look::Clockwise);
+    let look = look
+        .after(1, Some(a), false)
+        .and_then(|l| l.after(2, Some(b), false));
+    let focused = look.and_then(|l| l.after(3, Some(c), true));
+    assert_eq!(focused.and_then(|l| l.focus_in_base()), Some(b.0));
+    assert_eq!(focused.map(|l| l.frames), Some(0));
+    // A stronger hypothesis in the focused frames does not move the focus.
+    let still = focused.and_then(|l| l.after(1, Some((a.0, 5.0)), false));
+    assert_eq!(still.and_then(|l| l.focus_in_base()), Some(b.0));
+    assert_eq!(still.and_then(|l| l.after(3, None, true)), None);
+    // A look whose frames gave nothing ends with them.
+    assert_eq!(
+        LookProgress::start(Look::Straight).after(3, None, true),
+        None
+    );
 }
 
 #[test]

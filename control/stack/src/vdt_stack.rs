@@ -92,6 +92,13 @@ impl RobotStack for VdtStack {
             new_frame: obs.camera.is_some() && self.vision != VisionUse::Frozen,
             converged: self.estimator.door_found(),
             camera_in_base: self.camera_in_base,
+            hypothesis_in_base: obs.camera.as_ref().and_then(|_| {
+                let (centre_in_odom, p) = self.estimator.latest_hypothesis()?;
+                Some((
+                    obs.odom_from_base.inverse().transform_point(centre_in_odom),
+                    p,
+                ))
+            }),
         };
         let mut out = self.behaviour.tick(&input);
         if let (Some(sonar), Some(side)) = (&self.sonar, self.behaviour.side())

@@ -93,7 +93,10 @@ pub struct VdtConfig {
     /// The near correction's gates ([`near`]).
     pub near: near::NearConfig,
     /// Once the initial search has run this long without a hypothesis that replaces the
-    /// prior (one round of the three looks takes 2.4–2.8 s), seconds …
+    /// prior, seconds (the three looks take 2.4–2.8 s; the first round's focused frames,
+    /// which the looks that found a hypothesis add, end 3.0–4.4 s in, so these are
+    /// indexed relaxed: 4.5 s, after the whole first round, gave the same 148/150 on the
+    /// seed001 suite) …
     pub relax_search_after_s: f64,
     /// … eq. 5's displacement counts beyond this fraction of the object's width at the
     /// gate's widening ([`IndexingConfig::shift_knee_fraction`]): the search first
@@ -337,6 +340,16 @@ impl VdtEstimator {
     /// Whether vision has replaced the prior.
     pub fn converged(&self) -> bool {
         self.state.as_ref().is_some_and(|s| s.corrected)
+    }
+
+    /// The latest frame's most probable hypothesis, if it gave one: the opening's centre
+    /// in the odometry frame, metres, and its `P(fin)`.
+    pub fn latest_hypothesis(&self) -> Option<(Point2, f64)> {
+        let r = &self.report;
+        r.centres_in_odom
+            .first()
+            .copied()
+            .zip(r.hypotheses.first().map(|h| h.p))
     }
 
     /// The latest frame's report.
