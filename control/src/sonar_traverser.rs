@@ -182,14 +182,12 @@ impl SonarDoorTraverser {
     fn clearance_ahead_m(&self, reading: &SonarReading) -> f64 {
         let half_width = 0.5 * self.gains.robot_width_m;
         let half_cone = 0.5 * reading.beam_cone_rad;
-        let arc = |i: usize, r: f64| -> Option<Vec<Point2>> {
+        let arc = |i: usize, r: f64| -> Option<[Point2; ARC_SAMPLES + 1]> {
             let mount = reading.base_from_sonar.get(i)?;
-            Some(
-                (0..=ARC_SAMPLES)
-                    .map(|k| -half_cone + 2.0 * half_cone * k as f64 / ARC_SAMPLES as f64)
-                    .map(|a| mount.transform_point(Point2::new(r * a.cos(), r * a.sin())))
-                    .collect(),
-            )
+            Some(std::array::from_fn(|k| {
+                let a = -half_cone + 2.0 * half_cone * k as f64 / ARC_SAMPLES as f64;
+                mount.transform_point(Point2::new(r * a.cos(), r * a.sin()))
+            }))
         };
         reading
             .ranges_m

@@ -158,9 +158,10 @@ impl LookProgress {
     /// the most probable one's centre (which the offset looks close to the door see only
     /// in part); `None` once the look is done.
     fn after(self, frames: u32, hypothesis: Option<(Point2, f64)>, enough: bool) -> Option<Self> {
+        // The focus, once taken, stays; until then the more probable one is kept.
         let best = match (self.best, hypothesis) {
-            (Some(b), Some(h)) if self.focused || b.1 >= h.1 => Some(b),
-            (_, Some(h)) if !self.focused => Some(h),
+            (Some(b), Some(h)) if !self.focused && h.1 > b.1 => Some(h),
+            (None, h) if !self.focused => h,
             (b, _) => b,
         };
         match (enough, self.focused, best) {
@@ -387,7 +388,7 @@ impl VdtBehaviour {
             Stage::Initialize => Some(Stage::InitialSearch(LookProgress::start(Look::Straight))),
             Stage::InitialSearch(progress) => {
                 let taken = input.new_frame && self.settled(input, g);
-                let frames = counted(progress.frames);
+                let frames = progress.frames + u32::from(taken);
                 let hypothesis = input.hypothesis_in_base.filter(|_| taken);
                 Some(
                     match (
