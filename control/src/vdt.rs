@@ -45,6 +45,18 @@ pub struct VdtGains {
     pub pan_limits_rad: [f64; 2],
     /// Largest pan rate the servo asks for, rad/s (the head never exceeds its own).
     pub head_rate_radps: f64,
+    /// Beyond seed 001, whose views are level: while it searches, the head tilts down
+    /// until the floor under the estimated door centre lies this far below
+    /// the optical axis, radians. The verification's ground-plane check
+    /// (`doorsim_perception::vdt::indexing::verify`) needs the uprights' floor contacts
+    /// in view, and level they lie below a 480-row image for any door nearer than
+    /// `f·h / 240` (4 m for the 6 mm lens 1.2 m up): a person nearer than the door, whose
+    /// silhouette is as wide as the door further away, then matches. `None`: level.
+    pub floor_below_axis_rad: Option<f64>,
+    /// Largest tilt down it asks for, radians (steeper, the uprights at the image's
+    /// sides lean beyond what the edge detectors follow); where the floor would need
+    /// more, the head stays level.
+    pub max_tilt_rad: f64,
     /// Heading error at the traverse point that the final correction turns away,
     /// radians.
     pub final_heading_tolerance_rad: f64,
@@ -80,6 +92,8 @@ impl Default for VdtGains {
             head_settled_rad: 1.5f64.to_radians(),
             pan_limits_rad: [-150f64.to_radians(), 150f64.to_radians()],
             head_rate_radps: 1.5,
+            floor_below_axis_rad: Some(10f64.to_radians()),
+            max_tilt_rad: 12f64.to_radians(),
             final_heading_tolerance_rad: 2f64.to_radians(),
             near_distance_m: Some(0.75),
             near_tolerance_m: 0.02,
@@ -229,6 +243,8 @@ pub struct VdtInput {
     pub converged: bool,
     /// The camera's position in the base frame (its pan origin is close enough), metres.
     pub camera_in_base: Point2,
+    /// The camera's height above the floor, metres.
+    pub camera_height_m: f64,
     /// The new frame's most probable door hypothesis, if it gave one: the opening's
     /// centre in the base frame, metres, and its `P(fin)` (seed 001 eq. 5, fused).
     pub hypothesis_in_base: Option<(Point2, f64)>,
@@ -481,10 +497,11 @@ impl VdtBehaviour {
 
     /// Whether the head is on its target for this stage.
     fn settled(&self, input: &VdtInput, g: &Geometry) -> bool {
-        let target = self.pan_target(input, g);
-        input
-            .head
-            .is_none_or(|h| (h.pan_rad - target).abs() < self.gains.head_settled_rad)
+        let (pan, tilt) = (self.pan_target(input, g), self.tilt_target(input, g));
+        let tolerance = self.gains.head_settled_rad;
+        input.head.is_none_or(|h| {
+            (h.pan_rad - pan).abs() < tolerance && (h.tilt_rad - tilt).abs() < tolerance
+        })
     }
 
     /// §3.6: the pan that puts the estimated door centre on the optical axis, with the
@@ -508,6 +525,28 @@ impl VdtBehaviour {
         pan.clamp(lo, hi)
     }
 
+    /// The tilt down that shows the floor under the estimated door centre
+    /// [`VdtGains::floor_below_axis_rad`] below the optical axis while the initial search
+    /// chooses the hypothesis, radians. Level where that would take more than
+    /// [`VdtGains::max_tilt_rad`] (closer than about 3 m: the floor stays out of view
+    /// anyway, and a level view keeps the frame above a low occluder in it), and in the
+    /// other stages, as seed 001's.
+    fn tilt_target(&self, input: &VdtInput, g: &Geometry) -> f64 {
+        let Some(below) = self.gains.floor_below_axis_rad else {
+            return 0.0;
+        };
+        if !matches!(self.stage, Stage::InitialSearch(_)) {
+            return 0.0;
+        }
+        let distance = (g.centre_in_base - input.camera_in_base).norm().max(0.1);
+        let wanted = input.camera_height_m.atan2(distance) - below;
+        if wanted > self.gains.max_tilt_rad {
+            0.0
+        } else {
+            wanted.max(0.0)
+        }
+    }
+
     /// The cw/ccw offset: larger the closer the door (§3.1 state 2), radians.
     fn search_offset_rad(&self, g: &Geometry) -> f64 {
         let g_ = &self.gains;
@@ -518,7 +557,7 @@ impl VdtBehaviour {
     fn command(&self, input: &VdtInput, g: &Geometry) -> VdtOutput {
         let head = Some(HeadCommand {
             pan_rad: self.pan_target(input, g),
-            tilt_rad: 0.0,
+            tilt_rad: self.tilt_target(input, g),
             max_rate_radps: Some(self.gains.head_rate_radps),
         });
         let t = &self.gains.traversal;

@@ -27,6 +27,8 @@ fn input(stamp_s: f64, at: Pose2, pan_rad: f64, new_frame: bool) -> VdtInput {
         new_frame,
         converged: true,
         camera_in_base: Point2::new(0.15, 0.0),
+        // On the floor, the floor-view tilt is level: the tests of the pan see it so.
+        camera_height_m: 0.0,
         hypothesis_in_base: None,
     }
 }
@@ -143,6 +145,47 @@ fn a_frame_taken_while_the_head_still_turns_does_not_count() {
         b.tick(&input(0.1 * i as f64, at, 0.17, true));
     }
     assert_eq!(b.stage(), StageName::InitialSearch);
+}
+
+#[test]
+fn the_search_tilts_the_head_to_show_the_floor_under_a_far_door_and_waits_for_the_tilt() {
+    let gains = VdtGains::default();
+    let below = gains.floor_below_axis_rad.unwrap();
+    let mut b = VdtBehaviour::new(gains, StageTimeouts::default());
+    // 4 m before the door centre, the camera 1.2 m up and 0.15 m ahead of the base.
+    let at = Pose2::new(0.43, -4.0, FACING);
+    let tilted = |stamp_s: f64, tilt_rad: f64| VdtInput {
+        camera_height_m: 1.2,
+        head: Some(HeadState {
+            pan_rad: 0.0,
+            tilt_rad,
+        }),
+        ..input(stamp_s, at, 0.0, true)
+    };
+    let out = b.tick(&tilted(0.0, 0.0));
+    let distance = 4.0 - 0.15;
+    let expected = 1.2f64.atan2(distance) - below;
+    let tilt = out.head.map(|h| h.tilt_rad).unwrap();
+    assert!((tilt - expected).abs() < 0.01, "{tilt} vs {expected}");
+    // A level head has not settled: its frames do not count, the look does not end.
+    for i in 1..10 {
+        b.tick(&tilted(0.1 * i as f64, 0.0));
+    }
+    let frames = |b: &VdtBehaviour| match b.stage {
+        Stage::InitialSearch(progress) => Some(progress.frames),
+        _ => None,
+    };
+    assert_eq!(frames(&b), Some(0));
+    // Once on the tilt they count.
+    b.tick(&tilted(1.0, tilt));
+    assert_eq!(frames(&b), Some(1));
+    // Close by, the floor would need more than the limit: the head stays level.
+    let near = VdtInput {
+        view: view(Pose2::new(0.43, -1.0, FACING)),
+        ..tilted(1.1, tilt)
+    };
+    assert!(1.2f64.atan2(0.85) - below > b.gains.max_tilt_rad);
+    assert_eq!(b.tick(&near).head.map(|h| h.tilt_rad), Some(0.0));
 }
 
 /// The paper's behaviour: blind from the traverse point, no near correction.

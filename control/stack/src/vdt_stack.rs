@@ -19,6 +19,8 @@ pub struct VdtStack {
     estimate: Option<DoorEstimate>,
     /// Where the camera sat on the base in the latest frame, metres.
     camera_in_base: Point2,
+    /// The camera's height above the floor in the latest frame, metres.
+    camera_height_m: f64,
     /// What the behaviour asked vision to do with the frames of this tick.
     vision: VisionUse,
     /// The sonar door traverser fused in near the door, when the robot has a ring.
@@ -34,6 +36,7 @@ impl VdtStack {
             aim: Aim::of(config),
             estimate: None,
             camera_in_base: Point2::new(0.15, 0.0),
+            camera_height_m: 0.0,
             vision: VisionUse::Track,
             sonar: config
                 .has_sonar
@@ -79,8 +82,9 @@ impl RobotStack for VdtStack {
             sonar.observe(obs.sonar.as_ref());
         }
         if let Some(frame) = &obs.camera {
-            let [x, y, _] = frame.base_from_optical.translation_m;
+            let [x, y, z] = frame.base_from_optical.translation_m;
             self.camera_in_base = Point2::new(x, y);
+            self.camera_height_m = z;
         }
         let Some(estimate) = self.estimate else {
             return Commands::default();
@@ -92,6 +96,7 @@ impl RobotStack for VdtStack {
             new_frame: obs.camera.is_some() && self.vision != VisionUse::Frozen,
             converged: self.estimator.door_found(),
             camera_in_base: self.camera_in_base,
+            camera_height_m: self.camera_height_m,
             hypothesis_in_base: obs.camera.as_ref().and_then(|_| {
                 let (centre_in_odom, p) = self.estimator.latest_hypothesis()?;
                 Some((

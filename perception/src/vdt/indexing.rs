@@ -3,7 +3,7 @@
 //! pairs with its reliability (eq. 5) and accuracy (eq. 6), the object hypotheses
 //! (eqs. 7–8) and their fusion and rejection.
 
-use super::model::Prediction;
+use super::model::{Prediction, Verticals};
 use super::segments::ImageSegment;
 
 /// The tolerances and weights of §3.3–3.4.
@@ -177,8 +177,9 @@ impl IndexTable {
         let edges = &prediction.edges;
         for (i, a) in edges.iter().enumerate() {
             for b in &edges[i + 1..] {
-                let parallel =
-                    (a.segment.tilt_rad() - b.segment.tilt_rad()).abs() < cfg.parallel_tol_rad;
+                let lean =
+                    |e: &super::model::PredictedEdge| prediction.verticals.lean_rad(&e.segment);
+                let parallel = (lean(a) - lean(b)).abs() < cfg.parallel_tol_rad;
                 let w_key_px = (u_of(&a.segment, cy) - u_of(&b.segment, cy)).abs();
                 if !parallel || a.segment.row_overlap(&b.segment) <= 0.0 || w_key_px < 2.0 {
                     continue;
@@ -276,9 +277,10 @@ fn displacement(x_err_px: f64, w_obj_px: f64, cfg: &IndexingConfig) -> f64 {
     x.min(knee) + (x - knee).max(0.0) / widening
 }
 
-/// §3.3's preselection: orientation against the predicted edges' tilts, region of
-/// interest around the predicted edges, and the adaptive minimum length. Returns the
-/// kept segments.
+/// §3.3's preselection: orientation against the predicted edges' (their lean from the
+/// world's vertical, [`Verticals`], which for seed 001's level camera is their tilt),
+/// region of interest around the predicted edges, and the adaptive minimum length.
+/// Returns the kept segments.
 pub fn preselect(
     segments: &[ImageSegment],
     prediction: &Prediction,
@@ -288,7 +290,7 @@ pub fn preselect(
     let tilts: Vec<f64> = prediction
         .edges
         .iter()
-        .map(|e| e.segment.tilt_rad())
+        .map(|e| prediction.verticals.lean_rad(&e.segment))
         .collect();
     let (u_lo, u_hi) = prediction
         .edges
@@ -310,7 +312,7 @@ pub fn preselect(
         .filter(|s| {
             tilts
                 .iter()
-                .any(|t| (s.tilt_rad() - t).abs() < cfg.orientation_tol_rad)
+                .any(|t| (prediction.verticals.lean_rad(s) - t).abs() < cfg.orientation_tol_rad)
         })
         .filter(|s| {
             let u = u_of(s, cy);
@@ -321,17 +323,20 @@ pub fn preselect(
         .collect()
 }
 
-/// The extracted pairs: near-parallel, overlapping segments (§3.3), with
+/// The extracted pairs: near-parallel (in the world: their leans from the vertical
+/// through each agree), overlapping segments (§3.3), with
 /// `w_key^extr = ½·|(x_o₀ + x_o₁) − (x_l₀ + x_l₁)|` taken at the principal row.
 pub fn extracted_pairs(
     segments: &[ImageSegment],
+    verticals: &Verticals,
     cy: f64,
     cfg: &IndexingConfig,
 ) -> Vec<ExtractedPair> {
+    let leans: Vec<f64> = segments.iter().map(|s| verticals.lean_rad(s)).collect();
     let mut pairs = Vec::new();
     for (i, a) in segments.iter().enumerate() {
         for (j, b) in segments.iter().enumerate().skip(i + 1) {
-            let parallel = (a.tilt_rad() - b.tilt_rad()).abs() < cfg.parallel_tol_rad;
+            let parallel = (leans[i] - leans[j]).abs() < cfg.parallel_tol_rad;
             if !parallel || a.row_overlap(b) < cfg.min_overlap_px {
                 continue;
             }
@@ -396,7 +401,8 @@ pub fn fuse_image_hypotheses(
 ///
 /// Beyond seed 001, whose matching uses columns alone, a match must also respect the
 /// ground plane: the hypothesis puts the door at the prediction's depth divided by its
-/// scale `s`, where an upright edge's floor point lies on row `v' = c_y + s·(v − c_y)`. A
+/// scale `s`, where an upright edge's floor point lies on row `v' = c_y + s·(v − c_y)` for
+/// a level camera ([`crate::vdt::model::FloorPoint::row_at_scale`] for a tilted one). A
 /// segment reaching further down than that (by more than
 /// [`IndexingConfig::floor_tolerance_fraction`] of the edge's length) would stand
 /// beneath the floor: it belongs to something nearer than the door, such as a person whose
@@ -435,9 +441,12 @@ pub fn verify(
     let mut matches = Vec::new();
     for (i, e) in prediction.edges.iter().enumerate() {
         let mapped = h.x_px + scale * (e.u_px - x_obj);
-        let lowest = e.floor_v_px.map_or(f64::INFINITY, |v| {
-            cy + scale * (v - cy) + floor_tolerance_fraction * scale * e.segment.length()
-        });
+        let lowest = e
+            .floor
+            .and_then(|f| f.row_at_scale(scale))
+            .map_or(f64::INFINITY, |v| {
+                v + floor_tolerance_fraction * scale * e.segment.length()
+            });
         let nearest = us
             .iter()
             .filter(|(_, bottom)| *bottom <= lowest)
@@ -491,7 +500,7 @@ fn refit(pairs: &[(f64, f64)]) -> Option<(f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vdt::model::PredictedEdge;
+    use crate::vdt::model::{FloorPoint, PredictedEdge};
 
     fn upright(u: f64) -> ImageSegment {
         ImageSegment::new([u, 50.0], [u, 400.0])
@@ -505,13 +514,14 @@ mod tests {
                     segment: upright(u),
                     u_px: u,
                     model_point_in_door: doorsim_msgs::Point2::new(0.0, 0.0),
-                    floor_v_px: None,
+                    floor: None,
                 })
                 .collect(),
             object_u_px: 0.5 * (object[0] + object[1]),
             object_w_px: object[1] - object[0],
             camera_in_door: doorsim_msgs::Point2::new(0.0, -3.0),
             camera_heading_in_door_rad: std::f64::consts::FRAC_PI_2,
+            verticals: Verticals::LEVEL,
         }
     }
 
@@ -544,7 +554,7 @@ mod tests {
             .iter()
             .map(|u| upright(305.0 + 30.0 + 1.1 * (u - 305.0)))
             .collect();
-        let pairs = extracted_pairs(&seen, 240.0, &cfg);
+        let pairs = extracted_pairs(&seen, &Verticals::LEVEL, 240.0, &cfg);
         let mut hyps = Vec::new();
         for pair in &pairs {
             table.hypotheses(pair, HEAD_ON, &cfg, &mut hyps);
@@ -589,8 +599,14 @@ mod tests {
     fn a_segment_reaching_below_the_floor_at_the_hypothesised_depth_does_not_match() {
         // Three edges whose floor points are on row 400; the hypothesis keeps the scale.
         let mut pred = prediction(&[200.0, 300.0, 400.0], [200.0, 400.0]);
+        // Level, 1 m below a camera with f_y = 800 px, 5 m ahead: row 240 + 800 / 5.
         for e in &mut pred.edges {
-            e.floor_v_px = Some(400.0);
+            e.floor = Some(FloorPoint {
+                along_floor: nalgebra::Vector3::new(0.0, 0.0, 5.0),
+                vertical: nalgebra::Vector3::new(0.0, 1.0, 0.0),
+                fy_px: 800.0,
+                cy_px: 240.0,
+            });
         }
         let h = ImageHypothesis {
             x_px: 300.0,

@@ -810,7 +810,7 @@ fn image_hypotheses(
     let table = IndexTable::build(prediction, cy, cfg);
     let view = view_geometry(prediction);
     let mut hypotheses = Vec::new();
-    for pair in indexing::extracted_pairs(&preselected, cy, cfg) {
+    for pair in indexing::extracted_pairs(&preselected, &prediction.verticals, cy, cfg) {
         table.hypotheses(&pair, view, cfg, &mut hypotheses);
     }
     let fused = indexing::fuse_image_hypotheses(&hypotheses, cfg);

@@ -194,9 +194,99 @@ pub struct PredictedEdge {
     pub u_px: f64,
     /// The model edge's floor point, door frame, metres.
     pub model_point_in_door: Point2,
-    /// The image row of that floor point, pixels; `None` where it lies behind the near
+    /// That floor point as the camera sees it; `None` where it lies behind the near
     /// clipping plane.
-    pub floor_v_px: Option<f64>,
+    pub floor: Option<FloorPoint>,
+}
+
+/// An upright edge's floor point in the optical frame, split into its part along the
+/// floor and its part along the vertical (metres), with the focal length and principal
+/// row that image it (pixels). A hypothesis that sees the door `s` times larger puts it
+/// `1/s` times as far along the floor at the same height below the camera: the floor
+/// point's row then follows from both parts, whatever the camera's tilt.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloorPoint {
+    /// Part along the floor plane, optical frame, metres.
+    pub along_floor: Vector3<f64>,
+    /// Part along the vertical (the camera's height above the floor), optical frame,
+    /// metres.
+    pub vertical: Vector3<f64>,
+    /// `f_y`, pixels.
+    pub fy_px: f64,
+    /// `c_y`, pixels.
+    pub cy_px: f64,
+}
+
+impl FloorPoint {
+    /// The floor point of `point_in_optical` (metres) for a camera whose up direction in
+    /// the optical frame is `up_in_optical` (unit).
+    pub fn new(
+        point_in_optical: Vector3<f64>,
+        up_in_optical: Vector3<f64>,
+        k: &Intrinsics,
+    ) -> Self {
+        let vertical = up_in_optical * point_in_optical.dot(&up_in_optical);
+        Self {
+            along_floor: point_in_optical - vertical,
+            vertical,
+            fy_px: k.fy,
+            cy_px: k.cy,
+        }
+    }
+
+    /// Its image row where a hypothesis scales the door's image by `scale`, pixels;
+    /// `None` where it would lie behind the camera. Level, this is
+    /// `c_y + scale·(v − c_y)`.
+    pub fn row_at_scale(&self, scale: f64) -> Option<f64> {
+        let p = self.along_floor + self.vertical * scale;
+        (p.z > 1e-9).then(|| self.cy_px + self.fy_px * p.y / p.z)
+    }
+}
+
+/// Where the world's verticals meet in the image: their vanishing point `K·up` in
+/// homogeneous pixels (at infinity, `z = 0`, for a level camera). Seed 001's camera is
+/// level, so the door's uprights are parallel in its image; tilted, they converge on
+/// this point, and "near-parallel" (§3.3) is judged on each segment's lean from the
+/// vertical through it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Verticals {
+    /// The vanishing point, homogeneous pixels.
+    pub vanishing_point: Vector3<f64>,
+}
+
+impl Verticals {
+    /// A level camera's: straight down the image.
+    pub const LEVEL: Self = Self {
+        vanishing_point: Vector3::new(0.0, 1.0, 0.0),
+    };
+
+    /// The verticals of a camera whose up direction in the optical frame is
+    /// `up_in_optical`.
+    pub fn new(up_in_optical: Vector3<f64>, k: &Intrinsics) -> Self {
+        let u = up_in_optical;
+        Self {
+            vanishing_point: Vector3::new(k.fx * u.x + k.cx * u.z, k.fy * u.y + k.cy * u.z, u.z),
+        }
+    }
+
+    /// The tilt of the world's vertical through pixel `p` (radians, as
+    /// [`ImageSegment::tilt_rad`]).
+    pub fn tilt_at_rad(&self, p: [f64; 2]) -> f64 {
+        let vp = self.vanishing_point;
+        let (du, dv) = (vp.x - p[0] * vp.z, vp.y - p[1] * vp.z);
+        // Pointing down the image.
+        let (du, dv) = if dv < 0.0 { (-du, -dv) } else { (du, dv) };
+        du.atan2(dv)
+    }
+
+    /// How far `s` leans from the world's vertical through its middle, radians.
+    pub fn lean_rad(&self, s: &ImageSegment) -> f64 {
+        let mid = [
+            0.5 * (s.top[0] + s.bottom[0]),
+            0.5 * (s.top[1] + s.bottom[1]),
+        ];
+        s.tilt_rad() - self.tilt_at_rad(mid)
+    }
 }
 
 /// The predicted view of the door (seed 001 §3.2).
@@ -213,6 +303,8 @@ pub struct Prediction {
     pub camera_in_door: Point2,
     /// Heading of the optical axis in the door frame, radians.
     pub camera_heading_in_door_rad: f64,
+    /// Where the world's verticals meet in the image.
+    pub verticals: Verticals,
 }
 
 /// Nearest depth a predicted edge is kept to, metres.
@@ -259,6 +351,7 @@ pub fn predict(
         object_w_px: (ub - ua).abs(),
         camera_in_door,
         camera_heading_in_door_rad: axis.y.atan2(axis.x),
+        verticals: Verticals::new(optical_from_door.rotation * Vector3::z(), k),
     })
 }
 
@@ -271,6 +364,7 @@ fn project_edge(
 ) -> Option<PredictedEdge> {
     let lo = optical_from_door * Point3::new(e.at_in_door.x, e.at_in_door.y, 0.0);
     let hi = optical_from_door * Point3::new(e.at_in_door.x, e.at_in_door.y, height_m);
+    let up_in_optical = optical_from_door.rotation * Vector3::z();
     let clip = |p: Point3<f64>, q: Point3<f64>| {
         if p.z >= NEAR_M {
             Some(p)
@@ -288,7 +382,7 @@ fn project_edge(
         segment,
         u_px: segment.u_at(k.cy),
         model_point_in_door: e.at_in_door,
-        floor_v_px: (lo.z >= NEAR_M).then(|| uv(lo)[1]),
+        floor: (lo.z >= NEAR_M).then(|| FloorPoint::new(lo.coords, up_in_optical, k)),
     })
 }
 
@@ -379,5 +473,59 @@ pub(crate) mod tests {
         // a metre away on the lock side the line of sight passes beside it.
         assert!(model.hidden(far_hinge, Point2::new(0.43, -3.0)));
         assert!(!model.hidden(far_hinge, Point2::new(1.0, -1.0)));
+    }
+
+    #[test]
+    fn a_tilted_camera_puts_the_floor_point_of_a_nearer_or_further_door_where_the_pinhole_does() {
+        // 12° down: the floor point's row is not c_y + s·(v − c_y) any more.
+        let tilt = 12f64.to_radians();
+        let level = door_from_optical(Point2::new(0.43, -3.0), std::f64::consts::FRAC_PI_2);
+        let cam = level * nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), -tilt);
+        let optical_from_door = cam.inverse();
+        let k = Intrinsics::LENS_6MM;
+        let row = |p: Point3<f64>| {
+            let q = optical_from_door * p;
+            k.cy + k.fy * q.y / q.z
+        };
+        let hinge = Point3::new(0.0, 0.0, 0.0);
+        let up = optical_from_door.rotation * Vector3::z();
+        let floor = FloorPoint::new((optical_from_door * hinge).coords, up, &k);
+        assert!((floor.row_at_scale(1.0).unwrap() - row(hinge)).abs() < 1e-9);
+        // Seen 1.25 times larger, the hinge stands at 0.8 of its distance along the floor.
+        for scale in [0.8, 1.25] {
+            let camera = Point3::new(0.43, -3.0, 0.0);
+            let moved = camera + (hinge - camera) / scale;
+            let expected = row(moved);
+            let got = floor.row_at_scale(scale).unwrap();
+            assert!(
+                (got - expected).abs() < 1e-6,
+                "{scale}: {got} vs {expected}"
+            );
+            // The level formula would be off by pixels.
+            let level_rule = k.cy + scale * (row(hinge) - k.cy);
+            assert!(
+                (level_rule - expected).abs() > 3.0,
+                "{level_rule} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_tilted_camera_sees_the_uprights_converge_and_each_one_lean_nothing_from_its_vertical() {
+        let level = door_from_optical(Point2::new(0.43, -1.6), std::f64::consts::FRAC_PI_2);
+        let tilt = 12f64.to_radians();
+        let cam = level * nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), -tilt);
+        let k = Intrinsics::LENS_6MM;
+        let p = predict(&FrameModel::new(&door(), 2.05), &cam, &k, 0.0).unwrap();
+        let tilts: Vec<f64> = p.edges.iter().map(|e| e.segment.tilt_rad()).collect();
+        let spread = tilts.iter().fold(0.0_f64, |m, t| m.max(*t))
+            - tilts.iter().fold(0.0_f64, |m, t| m.min(*t));
+        assert!(spread > 3f64.to_radians(), "{tilts:?}");
+        for e in &p.edges {
+            assert!(p.verticals.lean_rad(&e.segment).abs() < 1e-6, "{e:?}");
+        }
+        // Level, the verticals are the image's.
+        let seg = ImageSegment::new([100.0, 0.0], [110.0, 100.0]);
+        assert!((Verticals::LEVEL.lean_rad(&seg) - seg.tilt_rad()).abs() < 1e-12);
     }
 }
