@@ -292,6 +292,9 @@ pub struct VdtBehaviour {
     side: Option<f64>,
     /// While driving to the near stop: the closest it came, metres, and when, seconds.
     near_progress: Option<(f64, f64)>,
+    /// The head's tilt at the previous tick, radians: a tilt that stopped short of its
+    /// target (a joint limit, a head without tilt) counts as settled.
+    previous_tilt_rad: Option<f64>,
 }
 
 impl VdtBehaviour {
@@ -314,6 +317,7 @@ impl VdtBehaviour {
             failure: None,
             side: None,
             near_progress: None,
+            previous_tilt_rad: None,
         }
     }
 
@@ -355,6 +359,7 @@ impl VdtBehaviour {
             self.stage = next;
         }
         let output = self.command(input, &geometry);
+        self.previous_tilt_rad = input.head.map(|h| h.tilt_rad);
         self.check_timeout(input.stamp_s, output)
     }
 
@@ -495,12 +500,14 @@ impl VdtBehaviour {
         }
     }
 
-    /// Whether the head is on its target for this stage.
+    /// Whether the head is on its target for this stage (its tilt on it or stopped).
     fn settled(&self, input: &VdtInput, g: &Geometry) -> bool {
         let (pan, tilt) = (self.pan_target(input, g), self.tilt_target(input, g));
         let tolerance = self.gains.head_settled_rad;
+        let stopped = |t: f64| self.previous_tilt_rad.is_some_and(|p| (p - t).abs() < 1e-6);
         input.head.is_none_or(|h| {
-            (h.pan_rad - pan).abs() < tolerance && (h.tilt_rad - tilt).abs() < tolerance
+            (h.pan_rad - pan).abs() < tolerance
+                && ((h.tilt_rad - tilt).abs() < tolerance || stopped(h.tilt_rad))
         })
     }
 

@@ -167,22 +167,27 @@ fn the_search_tilts_the_head_to_show_the_floor_under_a_far_door_and_waits_for_th
     let expected = 1.2f64.atan2(distance) - below;
     let tilt = out.head.map(|h| h.tilt_rad).unwrap();
     assert!((tilt - expected).abs() < 0.01, "{tilt} vs {expected}");
-    // A level head has not settled: its frames do not count, the look does not end.
-    for i in 1..10 {
-        b.tick(&tilted(0.1 * i as f64, 0.0));
+    // A head still tilting has not settled: its frames do not count.
+    for i in 1..5 {
+        b.tick(&tilted(0.1 * i as f64, 0.01 * i as f64));
     }
     let frames = |b: &VdtBehaviour| match b.stage {
         Stage::InitialSearch(progress) => Some(progress.frames),
         _ => None,
     };
     assert_eq!(frames(&b), Some(0));
-    // Once on the tilt they count.
-    b.tick(&tilted(1.0, tilt));
+    // Once on the tilt they count …
+    b.tick(&tilted(0.5, tilt));
     assert_eq!(frames(&b), Some(1));
+    // … and so they do where the tilt stopped short of it (a joint limit).
+    b.tick(&tilted(0.6, 0.05));
+    assert_eq!(frames(&b), Some(1));
+    b.tick(&tilted(0.7, 0.05));
+    assert_eq!(frames(&b), Some(2));
     // Close by, the floor would need more than the limit: the head stays level.
     let near = VdtInput {
         view: view(Pose2::new(0.43, -1.0, FACING)),
-        ..tilted(1.1, tilt)
+        ..tilted(0.8, tilt)
     };
     assert!(1.2f64.atan2(0.85) - below > b.gains.max_tilt_rad);
     assert_eq!(b.tick(&near).head.map(|h| h.tilt_rad), Some(0.0));
