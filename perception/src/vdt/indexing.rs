@@ -175,11 +175,13 @@ impl IndexTable {
         let object_w_px = prediction.object_w_px.max(1.0);
         let mut cells = vec![Vec::new(); 2 * cfg.n_cells + 1];
         let edges = &prediction.edges;
+        let leans: Vec<f64> = edges
+            .iter()
+            .map(|e| prediction.verticals.lean_rad(&e.segment))
+            .collect();
         for (i, a) in edges.iter().enumerate() {
-            for b in &edges[i + 1..] {
-                let lean =
-                    |e: &super::model::PredictedEdge| prediction.verticals.lean_rad(&e.segment);
-                let parallel = (lean(a) - lean(b)).abs() < cfg.parallel_tol_rad;
+            for (j, b) in edges.iter().enumerate().skip(i + 1) {
+                let parallel = (leans[i] - leans[j]).abs() < cfg.parallel_tol_rad;
                 let w_key_px = (u_of(&a.segment, cy) - u_of(&b.segment, cy)).abs();
                 if !parallel || a.segment.row_overlap(&b.segment) <= 0.0 || w_key_px < 2.0 {
                     continue;
@@ -287,7 +289,7 @@ pub fn preselect(
     cy: f64,
     cfg: &IndexingConfig,
 ) -> Vec<ImageSegment> {
-    let tilts: Vec<f64> = prediction
+    let leans: Vec<f64> = prediction
         .edges
         .iter()
         .map(|e| prediction.verticals.lean_rad(&e.segment))
@@ -310,9 +312,10 @@ pub fn preselect(
     segments
         .iter()
         .filter(|s| {
-            tilts
+            let lean = prediction.verticals.lean_rad(s);
+            leans
                 .iter()
-                .any(|t| (prediction.verticals.lean_rad(s) - t).abs() < cfg.orientation_tol_rad)
+                .any(|l| (lean - l).abs() < cfg.orientation_tol_rad)
         })
         .filter(|s| {
             let u = u_of(s, cy);

@@ -332,14 +332,15 @@ pub fn predict(
     let [a, b] = model.opening_facing(camera_in_door);
     let (ua, ub) = (project_u(a)?, project_u(b)?);
     let in_cone = |u: f64| u > -cone_margin_px && u < k.width as f64 + cone_margin_px;
+    let up_in_optical = optical_from_door.rotation * Vector3::z();
     let mut edges = Vec::new();
     for e in model
         .edges
         .iter()
         .filter(|e| e.visible_from(camera_in_door) && !model.hidden(e, camera_in_door))
     {
-        let Some(p) =
-            project_edge(e, model.height_m, &optical_from_door, k).filter(|p| in_cone(p.u_px))
+        let Some(p) = project_edge(e, model.height_m, &optical_from_door, up_in_optical, k)
+            .filter(|p| in_cone(p.u_px))
         else {
             continue;
         };
@@ -351,7 +352,7 @@ pub fn predict(
         object_w_px: (ub - ua).abs(),
         camera_in_door,
         camera_heading_in_door_rad: axis.y.atan2(axis.x),
-        verticals: Verticals::new(optical_from_door.rotation * Vector3::z(), k),
+        verticals: Verticals::new(up_in_optical, k),
     })
 }
 
@@ -360,11 +361,11 @@ fn project_edge(
     e: &ModelEdge,
     height_m: f64,
     optical_from_door: &Isometry3<f64>,
+    up_in_optical: Vector3<f64>,
     k: &Intrinsics,
 ) -> Option<PredictedEdge> {
     let lo = optical_from_door * Point3::new(e.at_in_door.x, e.at_in_door.y, 0.0);
     let hi = optical_from_door * Point3::new(e.at_in_door.x, e.at_in_door.y, height_m);
-    let up_in_optical = optical_from_door.rotation * Vector3::z();
     let clip = |p: Point3<f64>, q: Point3<f64>| {
         if p.z >= NEAR_M {
             Some(p)
